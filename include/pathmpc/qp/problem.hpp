@@ -1,0 +1,61 @@
+// pathmpc — Model Predictive Control for car-like vehicles. MIT licence.
+#pragma once
+
+/// @file qp/problem.hpp
+/// The dense QP standard form shared by the condensing step and the QP solvers:
+///
+///     minimise    1/2 z' H z + g' z
+///     subject to  lb  <= z   <= ub       (simple bounds, n rows)
+///                 lbA <= A z <= ubA      (general rows, m rows; lbA = ubA is an equality)
+///
+/// Absent bounds are +/- infinity. H is symmetric positive semidefinite (n x n), A is m x n.
+
+#include <pathmpc/common.hpp>
+
+#include <cstdint>
+
+namespace pathmpc {
+
+/// Which parts of a QpProblem changed since the solver last saw it. A solver keeps its Hessian
+/// factorisation (and constraint products) when Hessian / Constraints are not set.
+enum QpUpdate : std::uint32_t {
+  kQpUpdateNone = 0u,
+  kQpUpdateHessian = 1u << 0,      ///< H changed
+  kQpUpdateGradient = 1u << 1,     ///< g changed
+  kQpUpdateConstraints = 1u << 2,  ///< A changed
+  kQpUpdateBounds = 1u << 3,       ///< lb, ub, lbA or ubA changed
+  kQpUpdateAll = 0xFu,
+};
+
+/// Storage of one dense QP. Sized once by resize(); the solvers never resize it.
+template <typename Scalar>
+struct QpProblem {
+  MatrixX<Scalar> H;    ///< n x n Hessian, symmetric (both triangles stored)
+  VectorX<Scalar> g;    ///< n gradient
+  MatrixX<Scalar> A;    ///< m x n general constraint matrix
+  VectorX<Scalar> lbA;  ///< m lower bounds of A z (-inf when absent)
+  VectorX<Scalar> ubA;  ///< m upper bounds of A z (+inf when absent)
+  VectorX<Scalar> lb;   ///< n lower bounds of z (-inf when absent)
+  VectorX<Scalar> ub;   ///< n upper bounds of z (+inf when absent)
+  Scalar objective_constant{0};  ///< added to the reported objective only
+
+  QpProblem() = default;
+  QpProblem(Index n, Index m) { resize(n, m); }
+
+  /// Allocates storage for n variables and m general rows: H = 0, g = 0, A = 0, all bounds absent.
+  void resize(Index n, Index m) {
+    H.setZero(n, n);
+    g.setZero(n);
+    A.setZero(m, n);
+    lbA.setConstant(m, -infinity<Scalar>());
+    ubA.setConstant(m, infinity<Scalar>());
+    lb.setConstant(n, -infinity<Scalar>());
+    ub.setConstant(n, infinity<Scalar>());
+    objective_constant = Scalar(0);
+  }
+
+  Index num_variables() const { return g.size(); }
+  Index num_constraints() const { return A.rows(); }
+};
+
+}  // namespace pathmpc

@@ -1,0 +1,28 @@
+find_package(Catch2 2 REQUIRED)
+include(Catch)
+
+# One Catch2 main, compiled once and shared by every test executable.
+add_library(pathmpc_test_main STATIC main.cpp)
+target_link_libraries(pathmpc_test_main PUBLIC Catch2::Catch2 pathmpc::pathmpc pathmpc_warnings)
+target_include_directories(pathmpc_test_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(pathmpc_test_main PUBLIC
+  PATHMPC_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+
+# Every tests/test_<module>.cpp is its own executable; every TEST_CASE its own ctest test.
+file(GLOB _pathmpc_test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+foreach(_src IN LISTS _pathmpc_test_sources)
+  get_filename_component(_name ${_src} NAME_WE)
+  add_executable(${_name} ${_src})
+  target_link_libraries(${_name} PRIVATE pathmpc_test_main)
+  catch_discover_tests(${_name} TEST_PREFIX "${_name}:" PROPERTIES LABELS unit)
+endforeach()
+
+# The installed package works for a downstream project (find_package + link + run).
+add_test(NAME consumer_find_package
+  COMMAND ${CMAKE_COMMAND}
+    -DPATHMPC_BINARY_DIR=${PROJECT_BINARY_DIR}
+    -DCONSUMER_SOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
+    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer_work
+    -DCMAKE_CXX_COMPILER=${CMAKE_CXX_COMPILER}
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
+set_tests_properties(consumer_find_package PROPERTIES LABELS "install")

@@ -1,0 +1,28 @@
+# Installs pathmpc into a temporary prefix, then configures, builds and runs a consumer against it.
+file(REMOVE_RECURSE ${WORK_DIR})
+set(_prefix ${WORK_DIR}/prefix)
+execute_process(COMMAND ${CMAKE_COMMAND} --install ${PATHMPC_BINARY_DIR} --prefix ${_prefix}
+  RESULT_VARIABLE rc)
+if(rc)
+  message(FATAL_ERROR "install failed: ${rc}")
+endif()
+foreach(_f share/pathmpc/cmake/pathmpcConfig.cmake share/pathmpc/cmake/pathmpcConfigVersion.cmake
+           share/pkgconfig/pathmpc.pc include/pathmpc/pathmpc.hpp)
+  if(NOT EXISTS ${_prefix}/${_f})
+    message(FATAL_ERROR "missing installed file ${_f}")
+  endif()
+endforeach()
+execute_process(COMMAND ${CMAKE_COMMAND} -S ${CONSUMER_SOURCE_DIR} -B ${WORK_DIR}/build
+  -DCMAKE_PREFIX_PATH=${_prefix} -DCMAKE_CXX_COMPILER=${CMAKE_CXX_COMPILER}
+  -DCMAKE_BUILD_TYPE=Release RESULT_VARIABLE rc)
+if(rc)
+  message(FATAL_ERROR "consumer configure failed: ${rc}")
+endif()
+execute_process(COMMAND ${CMAKE_COMMAND} --build ${WORK_DIR}/build RESULT_VARIABLE rc)
+if(rc)
+  message(FATAL_ERROR "consumer build failed: ${rc}")
+endif()
+execute_process(COMMAND ${WORK_DIR}/build/consumer RESULT_VARIABLE rc)
+if(rc)
+  message(FATAL_ERROR "consumer run failed: ${rc}")
+endif()

@@ -1,0 +1,18 @@
+// Catch2 main for every pathmpc test executable: prints the library version and the random seed
+// (fixed by default so runs are deterministic; override with --rng-seed N).
+#define CATCH_CONFIG_RUNNER
+#include <catch2/catch.hpp>
+
+#include <pathmpc/version.hpp>
+
+#include <cstdio>
+
+int main(int argc, char* argv[]) {
+  Catch::Session session;
+  session.configData().rngSeed = 20180601u;  // default; --rng-seed overrides
+  const int rc = session.applyCommandLine(argc, argv);
+  if (rc != 0) return rc;
+  std::printf("pathmpc %s tests, rng seed %u\n", pathmpc::kVersionString,
+              session.configData().rngSeed);
+  return session.run();
+}

@@ -1,0 +1,38 @@
+// Shared helpers for the pathmpc tests: per-scalar tolerances, seeded RNG, finite differences.
+#pragma once
+
+#include <catch2/catch.hpp>
+
+#include <Eigen/Dense>
+
+#include <cstdint>
+#include <random>
+
+namespace pathmpc_test {
+
+/// Tolerances that suit each scalar type (Sophus/ensmallen habit).
+template <typename Scalar>
+struct Tol;
+template <>
+struct Tol<double> {
+  static constexpr double tight = 1e-10;
+  static constexpr double loose = 1e-7;
+  static constexpr double fd_step = 1e-6;
+};
+template <>
+struct Tol<float> {
+  static constexpr float tight = 1e-5f;
+  static constexpr float loose = 1e-3f;
+  static constexpr float fd_step = 1e-2f;
+};
+
+/// A generator seeded from Catch's --rng-seed plus a per-test salt, so every test is reproducible.
+inline std::mt19937_64 rng(std::uint64_t salt = 0) {
+  return std::mt19937_64(static_cast<std::uint64_t>(Catch::rngSeed()) * 1000003u + salt);
+}
+
+inline double uniform(std::mt19937_64& g, double lo, double hi) {
+  return std::uniform_real_distribution<double>(lo, hi)(g);
+}
+
+}  // namespace pathmpc_test
