@@ -1,0 +1,84 @@
+// pathmpc — Model Predictive Control for car-like vehicles. MIT licence.
+#pragma once
+
+/// @file bicycle.hpp
+/// The kinematic bicycle in the global frame (formulation §1, thesis eq. 4), with an RK4 step.
+
+#include <pathmpc/common.hpp>
+
+#include <stdexcept>
+#include <string>
+
+namespace pathmpc {
+
+/// Geometry and actuator limits of the vehicle. Defaults: the thesis's 1:10 R/C car.
+template <typename Scalar>
+struct VehicleParameters {
+  Scalar wheelbase{Scalar(0.32)};  ///< l [m], rear axle to front axle, > 0
+  Scalar width{Scalar(0.20)};      ///< [m], > 0 (obstacles are inflated by half of it)
+  Scalar length{Scalar(0.45)};     ///< [m] overall length, > 0 (footprint metrics only)
+  Scalar rear_overhang{Scalar(0.065)};  ///< [m] rear bumper behind the rear axle, >= 0
+  Scalar max_steer{Scalar(30) * pi<Scalar>() / Scalar(180)};       ///< [rad], in (0, pi/2)
+  Scalar max_steer_rate{Scalar(60) * pi<Scalar>() / Scalar(180)};  ///< [rad/s] actuator, > 0
+
+  /// Throws std::invalid_argument naming the first field that is out of range.
+  void validate() const {
+    auto fail = [](const char* field, Scalar value, const char* rule) {
+      throw std::invalid_argument(std::string("VehicleParameters.") + field + ": must be " + rule +
+                                  ", got " + std::to_string(static_cast<double>(value)));
+    };
+    if (!(std::isfinite(wheelbase) && wheelbase > 0)) fail("wheelbase", wheelbase, "finite and > 0");
+    if (!(std::isfinite(width) && width > 0)) fail("width", width, "finite and > 0");
+    if (!(std::isfinite(length) && length > 0)) fail("length", length, "finite and > 0");
+    if (!(std::isfinite(rear_overhang) && rear_overhang >= 0 && rear_overhang < length))
+      fail("rear_overhang", rear_overhang, "in [0, length)");
+    if (!(max_steer > 0 && max_steer < pi<Scalar>() / 2)) fail("max_steer", max_steer, "in (0, pi/2)");
+    if (!(std::isfinite(max_steer_rate) && max_steer_rate > 0))
+      fail("max_steer_rate", max_steer_rate, "finite and > 0");
+  }
+};
+
+/// State of the global-frame model: (X [m], Y [m], psi [rad]) of the rear-axle centre.
+template <typename Scalar>
+using BicycleState = Eigen::Matrix<Scalar, 3, 1>;
+
+/// Kinematic bicycle referenced at the rear axle (zero slip at both wheels):
+///   dX/dt = v cos psi,  dY/dt = v sin psi,  dpsi/dt = v tan(delta) / l.
+template <typename Scalar>
+class KinematicBicycle {
+ public:
+  /// @throws std::invalid_argument when the parameters are out of range.
+  explicit KinematicBicycle(const VehicleParameters<Scalar>& params = {}) : params_(params) {
+    params_.validate();
+  }
+
+  const VehicleParameters<Scalar>& parameters() const { return params_; }
+
+  /// Time derivative of the state for steering delta [rad] and speed v [m/s].
+  BicycleState<Scalar> derivative(const BicycleState<Scalar>& x, Scalar delta, Scalar v) const {
+    BicycleState<Scalar> dx;
+    dx << v * std::cos(x(2)), v * std::sin(x(2)), v * std::tan(delta) / params_.wheelbase;
+    return dx;
+  }
+
+  /// One classical Runge–Kutta step of length dt [s] with delta and v held constant.
+  BicycleState<Scalar> rk4_step(const BicycleState<Scalar>& x, Scalar delta, Scalar v,
+                                Scalar dt) const {
+    const BicycleState<Scalar> k1 = derivative(x, delta, v);
+    const BicycleState<Scalar> k2 = derivative(x + Scalar(0.5) * dt * k1, delta, v);
+    const BicycleState<Scalar> k3 = derivative(x + Scalar(0.5) * dt * k2, delta, v);
+    const BicycleState<Scalar> k4 = derivative(x + dt * k3, delta, v);
+    return x + dt / Scalar(6) * (k1 + Scalar(2) * k2 + Scalar(2) * k3 + k4);
+  }
+
+  /// The same step on a Pose2 (heading wrapped to (-pi, pi]).
+  Pose2<Scalar> rk4_step(const Pose2<Scalar>& p, Scalar delta, Scalar v, Scalar dt) const {
+    const BicycleState<Scalar> x = rk4_step(BicycleState<Scalar>(p.x, p.y, p.yaw), delta, v, dt);
+    return Pose2<Scalar>{x(0), x(1), wrap_angle(x(2))};
+  }
+
+ private:
+  VehicleParameters<Scalar> params_;
+};
+
+}  // namespace pathmpc

@@ -1,0 +1,11 @@
+// pathmpc — Model Predictive Control for car-like vehicles. MIT licence.
+#pragma once
+
+/// @file pathmpc.hpp
+/// Umbrella header: includes every public pathmpc header.
+
+#include <pathmpc/version.hpp>
+#include <pathmpc/common.hpp>
+#include <pathmpc/bicycle.hpp>
+#include <pathmpc/spatial_model.hpp>
+#include <pathmpc/discretise.hpp>

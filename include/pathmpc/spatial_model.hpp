@@ -1,0 +1,80 @@
+// pathmpc — Model Predictive Control for car-like vehicles. MIT licence.
+#pragma once
+
+/// @file spatial_model.hpp
+/// The kinematic bicycle in road-aligned (Frenet) coordinates: the time-domain form
+/// (formulation §3) and the spatial form with arc length s as the independent variable
+/// (formulation §4, thesis eq. 6-8 generalised to a curvature kappa(s)), with analytic Jacobians.
+
+#include <pathmpc/bicycle.hpp>
+
+namespace pathmpc {
+
+/// Spatial state x = (e_y [m], e_psi [rad]); the input is the front steering angle delta [rad].
+template <typename Scalar>
+using SpatialState = Vector2<Scalar>;
+
+/// The kinematic bicycle in Frenet coordinates. All functions are allocation-free and assume
+/// 1 - kappa e_y > 0 (inside the path's radius of curvature) and |e_psi| < pi/2.
+template <typename Scalar>
+class SpatialBicycle {
+ public:
+  explicit SpatialBicycle(Scalar wheelbase) : l_(wheelbase) {
+    if (!(std::isfinite(wheelbase) && wheelbase > 0))
+      throw std::invalid_argument("SpatialBicycle: wheelbase must be finite and > 0, got " +
+                                  std::to_string(static_cast<double>(wheelbase)));
+  }
+  explicit SpatialBicycle(const VehicleParameters<Scalar>& p) : SpatialBicycle(p.wheelbase) {}
+
+  Scalar wheelbase() const { return l_; }
+
+  /// Steering that holds the vehicle on a path of curvature kappa: atan(l kappa).
+  Scalar steady_state_steering(Scalar kappa) const { return std::atan(l_ * kappa); }
+
+  /// Spatial dynamics dx/ds = f(x, delta; kappa):
+  ///   e_y'   = (1 - kappa e_y) tan(e_psi)
+  ///   e_psi' = (1 - kappa e_y) tan(delta) / (l cos(e_psi)) - kappa
+  /// When jx / ju are non-null they receive df/dx (2 x 2) and df/ddelta (2 x 1).
+  SpatialState<Scalar> derivative(const SpatialState<Scalar>& x, Scalar delta, Scalar kappa,
+                                  Matrix2<Scalar>* jx = nullptr,
+                                  Vector2<Scalar>* ju = nullptr) const {
+    const Scalar ey = x(0), epsi = x(1);
+    const Scalar a = Scalar(1) - kappa * ey;  // ratio of path speed to projected speed
+    const Scalar cp = std::cos(epsi), tp = std::tan(epsi);
+    const Scalar td = std::tan(delta);
+    const Scalar r = td / (l_ * cp);  // tan(delta) / (l cos e_psi)
+    SpatialState<Scalar> f(a * tp, a * r - kappa);
+    if (jx != nullptr) {
+      (*jx)(0, 0) = -kappa * tp;
+      (*jx)(0, 1) = a / (cp * cp);
+      (*jx)(1, 0) = -kappa * r;
+      (*jx)(1, 1) = a * r * tp;  // d/de_psi of 1/cos = tan/cos
+    }
+    if (ju != nullptr) {
+      (*ju)(0) = Scalar(0);
+      (*ju)(1) = a * (Scalar(1) + td * td) / (l_ * cp);
+    }
+    return f;
+  }
+
+  /// Time along the path per unit arc length, dt/ds = (1 - kappa e_y) / (v cos e_psi).
+  Scalar time_per_distance(const SpatialState<Scalar>& x, Scalar v, Scalar kappa) const {
+    return (Scalar(1) - kappa * x(0)) / (v * std::cos(x(1)));
+  }
+
+  /// Time-domain Frenet dynamics for the state (s, e_y, e_psi) at speed v [m/s]:
+  ///   ds/dt = v cos(e_psi) / (1 - kappa e_y),  de_y/dt = v sin(e_psi),
+  ///   de_psi/dt = v tan(delta) / l - kappa ds/dt.
+  Eigen::Matrix<Scalar, 3, 1> time_derivative(const Eigen::Matrix<Scalar, 3, 1>& state,
+                                              Scalar delta, Scalar v, Scalar kappa) const {
+    const Scalar sdot = v * std::cos(state(2)) / (Scalar(1) - kappa * state(1));
+    Eigen::Matrix<Scalar, 3, 1> d;
+    d << sdot, v * std::sin(state(2)), v * std::tan(delta) / l_ - kappa * sdot;
+    return d;
+  }
+
+ private:
+  Scalar l_;
+};
+
+}  // namespace pathmpc
