@@ -53,7 +53,8 @@ TEST_CASE("analytic Jacobians match central finite differences", "[model]") {
       SpatialState<double> xp = x, xm = x;
       xp(j) += h;
       xm(j) -= h;
-      fd_x.col(j) = (model.derivative(xp, delta, kappa) - model.derivative(xm, delta, kappa)) / (2 * h);
+      fd_x.col(j) =
+          (model.derivative(xp, delta, kappa) - model.derivative(xm, delta, kappa)) / (2 * h);
     }
     const Vector2<double> fd_u =
         (model.derivative(x, delta + h, kappa) - model.derivative(x, delta - h, kappa)) / (2 * h);
@@ -69,7 +70,8 @@ TEST_CASE("float Jacobians agree with the double ones", "[model]") {
   const SpatialBicycle<float> mf(0.32f);
   for (int trial = 0; trial < 200; ++trial) {
     const double kappa = pathmpc_test::uniform(g, -1, 1);
-    const SpatialState<double> x(pathmpc_test::uniform(g, -0.4, 0.4), pathmpc_test::uniform(g, -1, 1));
+    const SpatialState<double> x(pathmpc_test::uniform(g, -0.4, 0.4),
+                                 pathmpc_test::uniform(g, -1, 1));
     const double delta = pathmpc_test::uniform(g, -0.5, 0.5);
     Matrix2<double> jd;
     Vector2<double> ud;
@@ -146,13 +148,15 @@ TEST_CASE("spatial model in s and time model in t give the same trajectory", "[m
   const double hs = s_end / ns;
   for (int i = 0; i < ns; ++i) {
     const double s = i * hs;
-    const V3 k1 = fs(s, z), k2 = fs(s + hs / 2, z + hs / 2 * k1), k3 = fs(s + hs / 2, z + hs / 2 * k2),
-             k4 = fs(s + hs, z + hs * k3);
+    const V3 k1 = fs(s, z), k2 = fs(s + hs / 2, z + hs / 2 * k1),
+             k3 = fs(s + hs / 2, z + hs / 2 * k2), k4 = fs(s + hs, z + hs * k3);
     z += hs / 6 * (k1 + 2 * k2 + 2 * k3 + k4);
   }
   const double t_end = z(2);
   // Time integration of (s, e_y, e_psi) up to t_end, steering as the same function of s.
-  auto ft = [&](const V3& q) { return model.time_derivative(q, test_steer(q(0)), v, test_kappa(q(0))); };
+  auto ft = [&](const V3& q) {
+    return model.time_derivative(q, test_steer(q(0)), v, test_kappa(q(0)));
+  };
   V3 q(0.0, 0.1, -0.05);
   const int nt = 8000;
   const double ht = t_end / nt;
@@ -179,7 +183,8 @@ TEST_CASE("Frenet time model matches the global bicycle on a circular path", "[m
   for (int i = 0; i < 3000; ++i) {
     x = car.rk4_step(x, delta, v, dt);
     auto f = [&](const Eigen::Vector3d& y) { return model.time_derivative(y, delta, v, 1.0 / R); };
-    const Eigen::Vector3d k1 = f(q), k2 = f(q + dt / 2 * k1), k3 = f(q + dt / 2 * k2), k4 = f(q + dt * k3);
+    const Eigen::Vector3d k1 = f(q), k2 = f(q + dt / 2 * k1), k3 = f(q + dt / 2 * k2),
+                          k4 = f(q + dt * k3);
     q += dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4);
   }
   const double angle = std::atan2(x(1), x(0));
@@ -194,7 +199,8 @@ TEST_CASE("ZOH is exact for the linear model and agrees with Euler as ds -> 0", 
   const SpatialBicycle<double> model(0.32);
   for (int trial = 0; trial < 50; ++trial) {
     const double kappa = pathmpc_test::uniform(g, -1, 1);
-    const SpatialState<double> xb(pathmpc_test::uniform(g, -0.3, 0.3), pathmpc_test::uniform(g, -0.5, 0.5));
+    const SpatialState<double> xb(pathmpc_test::uniform(g, -0.3, 0.3),
+                                  pathmpc_test::uniform(g, -0.5, 0.5));
     const double db = pathmpc_test::uniform(g, -0.4, 0.4);
     const double ds = pathmpc_test::uniform(g, 0.01, 0.3);
     Matrix2<double> A, Ae, jx;
@@ -203,14 +209,16 @@ TEST_CASE("ZOH is exact for the linear model and agrees with Euler as ds -> 0", 
     // Independent: integrate the affine ODE x' = Jx x + Ju u + w with a fine RK4.
     const Vector2<double> f = model.derivative(xb, db, kappa, &jx, &ju);
     const Vector2<double> w = f - jx * xb - ju * db;
-    const Vector2<double> x0(pathmpc_test::uniform(g, -0.5, 0.5), pathmpc_test::uniform(g, -0.5, 0.5));
+    const Vector2<double> x0(pathmpc_test::uniform(g, -0.5, 0.5),
+                             pathmpc_test::uniform(g, -0.5, 0.5));
     const double u = pathmpc_test::uniform(g, -0.5, 0.5);
     Vector2<double> x = x0;
     const int n = 2000;
     const double h = ds / n;
     auto fl = [&](const Vector2<double>& y) { return (jx * y + ju * u + w).eval(); };
     for (int i = 0; i < n; ++i) {
-      const Vector2<double> k1 = fl(x), k2 = fl(x + h / 2 * k1), k3 = fl(x + h / 2 * k2), k4 = fl(x + h * k3);
+      const Vector2<double> k1 = fl(x), k2 = fl(x + h / 2 * k1), k3 = fl(x + h / 2 * k2),
+                            k4 = fl(x + h * k3);
       x += h / 6 * (k1 + 2 * k2 + 2 * k3 + k4);
     }
     CHECK((A * x0 + B * u + c - x).norm() <= 1e-12);
@@ -255,8 +263,8 @@ TEMPLATE_TEST_CASE("linearisation is exact at the operating point", "[discretise
   for (Index k = 0; k < n; ++k) steady(k) = model.steady_state_steering(kappa(k));
   for (auto method : {Discretisation::euler, Discretisation::exact}) {
     linearise_fixed(model, kappa, ds, method, fixed);
-    linearise_moving(model, kappa, Eigen::Matrix<S, 2, Eigen::Dynamic>::Zero(2, n).eval(), steady, ds,
-                     method, moving_eq);
+    linearise_moving(model, kappa, Eigen::Matrix<S, 2, Eigen::Dynamic>::Zero(2, n).eval(), steady,
+                     ds, method, moving_eq);
     for (std::size_t i = 0; i < std::size_t(n); ++i) {
       CHECK(fixed.A[i] == moving_eq.A[i]);
       CHECK(fixed.B[i] == moving_eq.B[i]);

@@ -14,9 +14,9 @@ namespace pathmpc {
 /// Geometry and actuator limits of the vehicle. Defaults: the thesis's 1:10 R/C car.
 template <typename Scalar>
 struct VehicleParameters {
-  Scalar wheelbase{Scalar(0.32)};  ///< l [m], rear axle to front axle, > 0
-  Scalar width{Scalar(0.20)};      ///< [m], > 0 (obstacles are inflated by half of it)
-  Scalar length{Scalar(0.45)};     ///< [m] overall length, > 0 (footprint metrics only)
+  Scalar wheelbase{Scalar(0.32)};       ///< l [m], rear axle to front axle, > 0
+  Scalar width{Scalar(0.20)};           ///< [m], > 0 (obstacles are inflated by half of it)
+  Scalar length{Scalar(0.45)};          ///< [m] overall length, > 0 (footprint metrics only)
   Scalar rear_overhang{Scalar(0.065)};  ///< [m] rear bumper behind the rear axle, >= 0
   Scalar max_steer{Scalar(30) * pi<Scalar>() / Scalar(180)};       ///< [rad], in (0, pi/2)
   Scalar max_steer_rate{Scalar(60) * pi<Scalar>() / Scalar(180)};  ///< [rad/s] actuator, > 0
@@ -27,12 +27,14 @@ struct VehicleParameters {
       throw std::invalid_argument(std::string("VehicleParameters.") + field + ": must be " + rule +
                                   ", got " + std::to_string(static_cast<double>(value)));
     };
-    if (!(std::isfinite(wheelbase) && wheelbase > 0)) fail("wheelbase", wheelbase, "finite and > 0");
+    if (!(std::isfinite(wheelbase) && wheelbase > 0))
+      fail("wheelbase", wheelbase, "finite and > 0");
     if (!(std::isfinite(width) && width > 0)) fail("width", width, "finite and > 0");
     if (!(std::isfinite(length) && length > 0)) fail("length", length, "finite and > 0");
     if (!(std::isfinite(rear_overhang) && rear_overhang >= 0 && rear_overhang < length))
       fail("rear_overhang", rear_overhang, "in [0, length)");
-    if (!(max_steer > 0 && max_steer < pi<Scalar>() / 2)) fail("max_steer", max_steer, "in (0, pi/2)");
+    if (!(max_steer > 0 && max_steer < pi<Scalar>() / 2))
+      fail("max_steer", max_steer, "in (0, pi/2)");
     if (!(std::isfinite(max_steer_rate) && max_steer_rate > 0))
       fail("max_steer_rate", max_steer_rate, "finite and > 0");
   }

@@ -21,7 +21,8 @@ namespace pathmpc {
 /// How a linearised model is discretised over one step ds.
 enum class Discretisation {
   euler,  ///< forward Euler, as in the thesis: A = I + ds Jx, B = ds Ju, c = ds w
-  exact,  ///< zero-order hold: matrix exponential of the affine Jacobian (exact for the linear model)
+  exact,  ///< zero-order hold: matrix exponential of the affine Jacobian (exact for the linear
+          ///< model)
 };
 
 /// Where the model is linearised at each stage of the horizon.
@@ -33,7 +34,9 @@ enum class Linearisation {
 inline const char* to_string(Discretisation d) {
   return d == Discretisation::euler ? "euler" : "exact";
 }
-inline const char* to_string(Linearisation l) { return l == Linearisation::fixed ? "fixed" : "moving"; }
+inline const char* to_string(Linearisation l) {
+  return l == Linearisation::fixed ? "fixed" : "moving";
+}
 
 /// Augmented matrices of one stage in the steering-increment form.
 template <typename Scalar>
@@ -111,8 +114,8 @@ void linearise_fixed(const SpatialBicycle<Scalar>& model, const VectorX<Scalar>&
   for (Index k = 0; k < kappa.size(); ++k) {
     const auto i = static_cast<std::size_t>(k);
     discretise_stage(model, SpatialState<Scalar>::Zero().eval(),
-                     model.steady_state_steering(kappa(k)), kappa(k), ds, method, out.A[i], out.B[i],
-                     out.c[i]);
+                     model.steady_state_steering(kappa(k)), kappa(k), ds, method, out.A[i],
+                     out.B[i], out.c[i]);
   }
 }
 

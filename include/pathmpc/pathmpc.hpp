@@ -4,8 +4,8 @@
 /// @file pathmpc.hpp
 /// Umbrella header: includes every public pathmpc header.
 
-#include <pathmpc/version.hpp>
-#include <pathmpc/common.hpp>
 #include <pathmpc/bicycle.hpp>
-#include <pathmpc/spatial_model.hpp>
+#include <pathmpc/common.hpp>
 #include <pathmpc/discretise.hpp>
+#include <pathmpc/spatial_model.hpp>
+#include <pathmpc/version.hpp>

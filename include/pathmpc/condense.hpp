@@ -1,0 +1,296 @@
+// pathmpc — Model Predictive Control for car-like vehicles. MIT licence.
+#pragma once
+
+/// @file condense.hpp
+/// Condensing of the steering-increment MPC problem (formulation §6-9, thesis eq. 14-19) into the
+/// dense QP of qp/problem.hpp.
+///
+/// Decision vector z = (du_0 .. du_{N-1}, eps_steer, eps_corridor), n = N + 2.
+/// Augmented state xa_k = (e_y, e_psi, u_{k-1}); xa_{k+1} = Aa_k xa_k + Ba_k du_k + ca_k.
+/// Cost (thesis eq. 10, generalised):
+///     sum_{k=1..N} Q1 e_y,k^2 + Q2 e_psi,k^2 + Q4 (u_{k-1} - uref_{k-1})^2 + R du_{k-1}^2
+///     + terminal (Qt1 e_y,N^2 + Qt2 e_psi,N^2) + sum_groups (rho eps + q_eps eps^2),
+/// so that 1/2 z'Hz + g'z + objective_constant equals it exactly.
+/// General rows (m = 4N), grouped so that a working set shifts by one stage within each group:
+///     [0, N)    u_k - eps_steer <= u_max          (steering, upper; soft)
+///     [N, 2N)   u_k + eps_steer >= -u_max         (steering, lower; soft)
+///     [2N, 3N)  e_y,k+1 - eps_corr <= ub_k        (corridor, upper; soft)
+///     [3N, 4N)  e_y,k+1 + eps_corr >= lb_k        (corridor, lower; soft)
+/// Simple bounds: |du_k| <= du_max (hard), eps >= 0.
+///
+/// H and A are built by O(N^2) recursions (forward Gamma columns, backward Riccati-like sums),
+/// never by forming matrix powers or dense products of the stacked matrices. When the stage
+/// matrices (A_k, B_k) and the weights are bit-for-bit those of the previous call, H and A are
+/// kept and only g, the bounds and the constant are refreshed; the returned update mask says so.
+
+#include <pathmpc/discretise.hpp>
+#include <pathmpc/qp/problem.hpp>
+
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace pathmpc {
+
+/// Weights of the MPC cost. Units: Q1 [1/m^2], Q2, Q4, R [1/rad^2]; all >= 0 (the cost is
+/// dimensionless). Defaults: the thesis's experiments (Q1 0.8, Q2 0.03, Q4 0.0015, R 0.1).
+template <typename Scalar>
+struct CostWeights {
+  Scalar e_y{Scalar(0.8)};              ///< Q1, lateral offset
+  Scalar e_psi{Scalar(0.03)};           ///< Q2, heading error
+  Scalar steer{Scalar(0.0015)};         ///< Q4, steering (relative to the reference steering)
+  Scalar steer_rate{Scalar(0.1)};       ///< R, steering increment per step, > 0
+  Scalar terminal_e_y{Scalar(0)};       ///< extra weight on e_y at the last stage
+  Scalar terminal_e_psi{Scalar(0)};     ///< extra weight on e_psi at the last stage
+  Scalar slack_linear{Scalar(1000)};    ///< rho: exact-penalty weight of each slack, >= 0
+  Scalar slack_quadratic{Scalar(100)};  ///< q_eps: quadratic weight of each slack, > 0
+
+  /// Throws std::invalid_argument naming the first bad field.
+  void validate() const {
+    auto check = [](const char* field, Scalar v, bool ok, const char* rule) {
+      if (!ok)
+        throw std::invalid_argument(std::string("CostWeights.") + field + ": must be " + rule +
+                                    ", got " + std::to_string(static_cast<double>(v)));
+    };
+    auto nonneg = [&](const char* f, Scalar v) {
+      check(f, v, std::isfinite(v) && v >= 0, "finite and >= 0");
+    };
+    nonneg("e_y", e_y);
+    nonneg("e_psi", e_psi);
+    nonneg("steer", steer);
+    check("steer_rate", steer_rate, std::isfinite(steer_rate) && steer_rate > 0, "finite and > 0");
+    nonneg("terminal_e_y", terminal_e_y);
+    nonneg("terminal_e_psi", terminal_e_psi);
+    nonneg("slack_linear", slack_linear);
+    check("slack_quadratic", slack_quadratic, std::isfinite(slack_quadratic) && slack_quadratic > 0,
+          "finite and > 0");
+  }
+
+  bool operator==(const CostWeights& o) const {
+    return e_y == o.e_y && e_psi == o.e_psi && steer == o.steer && steer_rate == o.steer_rate &&
+           terminal_e_y == o.terminal_e_y && terminal_e_psi == o.terminal_e_psi &&
+           slack_linear == o.slack_linear && slack_quadratic == o.slack_quadratic;
+  }
+  bool operator!=(const CostWeights& o) const { return !(*this == o); }
+};
+
+/// Per-stage data of one MPC problem; every vector has N entries, entry k refers to the state
+/// xa_{k+1} (arc length s_0 + (k+1) ds) or to the input u_k.
+template <typename Scalar>
+struct StageData {
+  VectorX<Scalar> corridor_lower;  ///< lb_k [m] of e_y,k+1 (-inf when absent)
+  VectorX<Scalar> corridor_upper;  ///< ub_k [m] of e_y,k+1 (+inf when absent)
+  VectorX<Scalar>
+      steer_reference;  ///< uref_k [rad] that Q4 measures u_k against (0 or atan(l kappa))
+  Scalar max_steer{Scalar(30) * pi<Scalar>() / Scalar(180)};  ///< u_max [rad], soft
+  Scalar max_steer_increment{pi<Scalar>() / Scalar(60)};      ///< du_max [rad] per step, hard
+
+  StageData() = default;
+  explicit StageData(Index n) { resize(n); }
+  void resize(Index n) {
+    corridor_lower.setConstant(n, -infinity<Scalar>());
+    corridor_upper.setConstant(n, infinity<Scalar>());
+    steer_reference.setZero(n);
+  }
+};
+
+/// Builds the condensed QP of one MPC step into preallocated storage.
+template <typename Scalar>
+class Condenser {
+ public:
+  using Vector3 = Eigen::Matrix<Scalar, 3, 1>;
+  using Matrix3 = Eigen::Matrix<Scalar, 3, 3>;
+
+  Condenser() = default;
+  /// Allocates everything for a horizon of N >= 1 stages. @throws std::invalid_argument.
+  explicit Condenser(Index horizon) { reserve(horizon); }
+
+  void reserve(Index horizon) {
+    if (horizon < 1)
+      throw std::invalid_argument("Condenser: horizon must be >= 1, got " +
+                                  std::to_string(horizon));
+    n_ = horizon;
+    gamma_.setZero(3 * n_, n_);
+    aa_.assign(static_cast<std::size_t>(n_), Matrix3::Zero());
+    ba_.assign(static_cast<std::size_t>(n_), Vector3::Zero());
+    ca_.assign(static_cast<std::size_t>(n_), Vector3::Zero());
+    p_.assign(static_cast<std::size_t>(n_ + 1), Matrix3::Zero());
+    free_.setZero(3, n_ + 1);
+    lambda_.setZero(3, n_ + 1);
+    have_structure_ = false;
+  }
+
+  Index horizon() const { return n_; }
+  Index num_variables() const { return n_ + 2; }
+  Index num_constraints() const { return 4 * n_; }
+  Index steer_slack_index() const { return n_; }
+  Index corridor_slack_index() const { return n_ + 1; }
+  Index steer_upper_row(Index k) const { return k; }
+  Index steer_lower_row(Index k) const { return n_ + k; }
+  Index corridor_upper_row(Index k) const { return 2 * n_ + k; }
+  Index corridor_lower_row(Index k) const { return 3 * n_ + k; }
+
+  /// Forgets the cached H and A so that the next condense() rebuilds them.
+  void invalidate() { have_structure_ = false; }
+
+  /// Writes the QP for the stage models `model` (N stages), the initial augmented state
+  /// xa0 = (e_y, e_psi, u_prev), the stage data and the weights into `qp` (which must have been
+  /// resized to num_variables() x num_constraints()). Returns the QpUpdate mask of what changed.
+  /// Allocation-free.
+  std::uint32_t condense(const LinearModelSequence<Scalar>& model, const Vector3& xa0,
+                         const StageData<Scalar>& data, const CostWeights<Scalar>& w,
+                         QpProblem<Scalar>& qp) {
+    eigen_assert(model.size() == n_ && qp.num_variables() == n_ + 2 &&
+                 qp.num_constraints() == 4 * n_);
+    bool same = have_structure_ && w == weights_;
+    for (Index k = 0; k < n_; ++k) {
+      const auto i = static_cast<std::size_t>(k);
+      const AugmentedStage<Scalar> st = model.augmented(k);
+      same = same && st.A == aa_[i] && st.B == ba_[i];
+      aa_[i] = st.A;
+      ba_[i] = st.B;
+      ca_[i] = st.c;
+    }
+    std::uint32_t mask = kQpUpdateGradient | kQpUpdateBounds;
+    if (!same) {
+      weights_ = w;
+      build_structure(qp);
+      have_structure_ = true;
+      mask |= kQpUpdateHessian | kQpUpdateConstraints;
+    }
+    build_vectors(xa0, data, qp);
+    return mask;
+  }
+
+  /// Predicted augmented states xa_1..xa_N (3 x N) for the decision vector z, by the same
+  /// linear model the QP was built from: X = Gamma dU + free response.
+  void predict(const VectorX<Scalar>& z, Eigen::Matrix<Scalar, 3, Eigen::Dynamic>& states) const {
+    eigen_assert(states.cols() == n_ && z.size() >= n_);
+    for (Index k = 0; k < n_; ++k) {
+      states.col(k).noalias() = gamma_.block(3 * k, 0, 3, k + 1) * z.head(k + 1);
+      states.col(k) += free_.col(k + 1);
+    }
+  }
+
+  /// Largest violation [m or rad] of the hard (un-slacked) steering and corridor limits of stage k
+  /// for the predicted states (3 x N) — positive where the solution used the slack.
+  static Scalar stage_violation(const Eigen::Matrix<Scalar, 3, Eigen::Dynamic>& states,
+                                const StageData<Scalar>& data, Index k) {
+    const Scalar ey = states(0, k), u = states(2, k);
+    Scalar v = std::max(std::abs(u) - data.max_steer, Scalar(0));
+    v = std::max(v, ey - data.corridor_upper(k));
+    v = std::max(v, data.corridor_lower(k) - ey);
+    return v;
+  }
+
+ private:
+  // H and A: O(N^2) via Gamma columns (forward) and P_m = Q_m + Aa_m' P_{m+1} Aa_m (backward).
+  void build_structure(QpProblem<Scalar>& qp) {
+    const Index n = n_;
+    for (Index j = 0; j < n; ++j) {
+      gamma_.template block<3, 1>(3 * j, j) = ba_[static_cast<std::size_t>(j)];
+      for (Index k = j + 1; k < n; ++k)
+        gamma_.template block<3, 1>(3 * k, j).noalias() =
+            aa_[static_cast<std::size_t>(k)] * gamma_.template block<3, 1>(3 * (k - 1), j);
+    }
+    p_[static_cast<std::size_t>(n)] = stage_weight(n);
+    for (Index m = n - 1; m >= 1; --m) {
+      const auto i = static_cast<std::size_t>(m);
+      p_[i].noalias() = aa_[i].transpose() * p_[i + 1] * aa_[i];
+      p_[i] += stage_weight(m);
+    }
+    qp.H.setZero();
+    for (Index j = 0; j < n; ++j) {
+      // v_j = P_{j+1} Ba_j; H_ij = 2 Gamma_{j+1,i}' v_j for i <= j.
+      const Vector3 v = p_[static_cast<std::size_t>(j + 1)] * ba_[static_cast<std::size_t>(j)];
+      for (Index i = 0; i <= j; ++i) {
+        const Scalar h = Scalar(2) * gamma_.template block<3, 1>(3 * j, i).dot(v);
+        qp.H(i, j) = h;
+        qp.H(j, i) = h;
+      }
+      qp.H(j, j) += Scalar(2) * weights_.steer_rate;
+    }
+    qp.H(n, n) = Scalar(2) * weights_.slack_quadratic;
+    qp.H(n + 1, n + 1) = Scalar(2) * weights_.slack_quadratic;
+
+    qp.A.setZero();
+    for (Index k = 0; k < n; ++k) {
+      for (Index j = 0; j <= k; ++j) {
+        const Scalar u = gamma_(3 * k + 2, j), ey = gamma_(3 * k, j);
+        qp.A(steer_upper_row(k), j) = u;
+        qp.A(steer_lower_row(k), j) = u;
+        qp.A(corridor_upper_row(k), j) = ey;
+        qp.A(corridor_lower_row(k), j) = ey;
+      }
+      qp.A(steer_upper_row(k), n) = Scalar(-1);
+      qp.A(steer_lower_row(k), n) = Scalar(1);
+      qp.A(corridor_upper_row(k), n + 1) = Scalar(-1);
+      qp.A(corridor_lower_row(k), n + 1) = Scalar(1);
+    }
+  }
+
+  // g, bounds and the constant: O(N) via the free response and lambda_m = Q_m d_m + Aa_m'
+  // lambda_{m+1}.
+  void build_vectors(const Vector3& xa0, const StageData<Scalar>& data, QpProblem<Scalar>& qp) {
+    const Index n = n_;
+    free_.col(0) = xa0;
+    for (Index k = 0; k < n; ++k) {
+      const auto i = static_cast<std::size_t>(k);
+      free_.col(k + 1).noalias() = aa_[i] * free_.col(k);
+      free_.col(k + 1) += ca_[i];
+    }
+    Scalar constant = 0;
+    for (Index m = n; m >= 1; --m) {
+      Vector3 d = free_.col(m);
+      d(2) -= data.steer_reference(m - 1);
+      const Vector3 qd = stage_weight(m) * d;
+      constant += d.dot(qd);
+      lambda_.col(m) = qd;
+      if (m < n)
+        lambda_.col(m).noalias() +=
+            aa_[static_cast<std::size_t>(m)].transpose() * lambda_.col(m + 1);
+    }
+    for (Index i = 0; i < n; ++i)
+      qp.g(i) = Scalar(2) * ba_[static_cast<std::size_t>(i)].dot(lambda_.col(i + 1));
+    qp.g(n) = weights_.slack_linear;
+    qp.g(n + 1) = weights_.slack_linear;
+    qp.objective_constant = constant;
+
+    const Scalar inf = infinity<Scalar>();
+    for (Index k = 0; k < n; ++k) {
+      const Scalar u_free = free_(2, k + 1), ey_free = free_(0, k + 1);
+      qp.lbA(steer_upper_row(k)) = -inf;
+      qp.ubA(steer_upper_row(k)) = data.max_steer - u_free;
+      qp.lbA(steer_lower_row(k)) = -data.max_steer - u_free;
+      qp.ubA(steer_lower_row(k)) = inf;
+      qp.lbA(corridor_upper_row(k)) = -inf;
+      qp.ubA(corridor_upper_row(k)) = data.corridor_upper(k) - ey_free;  // +inf stays +inf
+      qp.lbA(corridor_lower_row(k)) = data.corridor_lower(k) - ey_free;
+      qp.ubA(corridor_lower_row(k)) = inf;
+    }
+    qp.lb.head(n).setConstant(-data.max_steer_increment);
+    qp.ub.head(n).setConstant(data.max_steer_increment);
+    qp.lb(n) = qp.lb(n + 1) = Scalar(0);
+    qp.ub(n) = qp.ub(n + 1) = inf;
+  }
+
+  // diag(Q1, Q2, Q4) of state xa_m, plus the terminal weights at m = N.
+  Matrix3 stage_weight(Index m) const {
+    Matrix3 q = Matrix3::Zero();
+    q(0, 0) = weights_.e_y + (m == n_ ? weights_.terminal_e_y : Scalar(0));
+    q(1, 1) = weights_.e_psi + (m == n_ ? weights_.terminal_e_psi : Scalar(0));
+    q(2, 2) = weights_.steer;
+    return q;
+  }
+
+  Index n_{0};
+  CostWeights<Scalar> weights_{};
+  bool have_structure_{false};
+  MatrixX<Scalar> gamma_;        // 3N x N: block (k, j) = d xa_{k+1} / d du_j
+  std::vector<Matrix3> aa_, p_;  // augmented stage matrices; backward sums P_m
+  std::vector<Vector3> ba_, ca_;
+  Eigen::Matrix<Scalar, 3, Eigen::Dynamic> free_;    // free response xa_0..xa_N (dU = 0)
+  Eigen::Matrix<Scalar, 3, Eigen::Dynamic> lambda_;  // backward gradient sums
+};
+
+}  // namespace pathmpc

@@ -1,0 +1,233 @@
+// Tests of the condensed QP against independent state-space computations (formulation §9).
+#include "test_helpers.hpp"
+
+#include <pathmpc/condense.hpp>
+
+using namespace pathmpc;
+
+namespace {
+
+using Vec3 = Eigen::Vector3d;
+using States = Eigen::Matrix<double, 3, Eigen::Dynamic>;
+
+struct RandomProblem {
+  LinearModelSequence<double> model;
+  Vec3 xa0;
+  StageData<double> data;
+  CostWeights<double> weights;
+};
+
+RandomProblem random_problem(std::mt19937_64& g, Index n) {
+  RandomProblem p;
+  const SpatialBicycle<double> bike(0.32);
+  VectorX<double> kappa(n), db(n);
+  Eigen::Matrix<double, 2, Eigen::Dynamic> xb(2, n);
+  for (Index k = 0; k < n; ++k) {
+    kappa(k) = pathmpc_test::uniform(g, -0.5, 0.5);
+    db(k) = pathmpc_test::uniform(g, -0.3, 0.3);
+    xb.col(k) << pathmpc_test::uniform(g, -0.3, 0.3), pathmpc_test::uniform(g, -0.3, 0.3);
+  }
+  p.model.resize(n);
+  linearise_moving(bike, kappa, xb, db, 0.025, Discretisation::exact, p.model);
+  p.xa0 << pathmpc_test::uniform(g, -0.4, 0.4), pathmpc_test::uniform(g, -0.3, 0.3),
+      pathmpc_test::uniform(g, -0.3, 0.3);
+  p.data.resize(n);
+  for (Index k = 0; k < n; ++k) {
+    p.data.corridor_lower(k) = pathmpc_test::uniform(g, -1.0, -0.1);
+    p.data.corridor_upper(k) =
+        (k % 3 == 0) ? infinity<double>() : pathmpc_test::uniform(g, 0.1, 1.0);
+    p.data.steer_reference(k) = pathmpc_test::uniform(g, -0.1, 0.1);
+  }
+  p.weights.e_y = pathmpc_test::uniform(g, 0.1, 2);
+  p.weights.e_psi = pathmpc_test::uniform(g, 0, 1);
+  p.weights.steer = pathmpc_test::uniform(g, 0, 0.5);
+  p.weights.steer_rate = pathmpc_test::uniform(g, 0.01, 1);
+  p.weights.terminal_e_y = pathmpc_test::uniform(g, 0, 3);
+  p.weights.terminal_e_psi = pathmpc_test::uniform(g, 0, 1);
+  return p;
+}
+
+// Independent forward simulation of the augmented model for increments du.
+States simulate(const RandomProblem& p, const VectorX<double>& du) {
+  const Index n = p.model.size();
+  States x(3, n + 1);
+  x.col(0) = p.xa0;
+  for (Index k = 0; k < n; ++k) {
+    const AugmentedStage<double> s = p.model.augmented(k);
+    x.col(k + 1) = s.A * x.col(k) + s.B * du(k) + s.c;
+  }
+  return x;
+}
+
+// The MPC cost written directly in the state space (formulation §7).
+double state_space_cost(const RandomProblem& p, const VectorX<double>& z) {
+  const Index n = p.model.size();
+  const States x = simulate(p, z.head(n));
+  const CostWeights<double>& w = p.weights;
+  double j = 0;
+  for (Index k = 1; k <= n; ++k) {
+    const double ey = x(0, k), epsi = x(1, k), u = x(2, k) - p.data.steer_reference(k - 1);
+    j += w.e_y * ey * ey + w.e_psi * epsi * epsi + w.steer * u * u +
+         w.steer_rate * z(k - 1) * z(k - 1);
+  }
+  j += w.terminal_e_y * x(0, n) * x(0, n) + w.terminal_e_psi * x(1, n) * x(1, n);
+  for (Index s = n; s < n + 2; ++s) j += w.slack_linear * z(s) + w.slack_quadratic * z(s) * z(s);
+  return j;
+}
+
+}  // namespace
+
+TEST_CASE("condensed objective equals the state-space objective", "[condense]") {
+  auto g = pathmpc_test::rng(10);
+  for (Index n : {1, 2, 5, 20, 37}) {
+    const RandomProblem p = random_problem(g, n);
+    Condenser<double> c(n);
+    QpProblem<double> qp(c.num_variables(), c.num_constraints());
+    c.condense(p.model, p.xa0, p.data, p.weights, qp);
+    CHECK((qp.H - qp.H.transpose()).norm() == 0.0);
+    for (int trial = 0; trial < 20; ++trial) {
+      VectorX<double> z = VectorX<double>::Random(n + 2) * 0.1;
+      z.tail(2) = z.tail(2).cwiseAbs();
+      const double condensed = 0.5 * z.dot(qp.H * z) + qp.g.dot(z) + qp.objective_constant;
+      const double direct = state_space_cost(p, z);
+      INFO("N = " << n);
+      CHECK(std::abs(condensed - direct) <= 1e-10 * std::max(1.0, std::abs(direct)));
+    }
+  }
+}
+
+TEST_CASE("condensed minimiser equals the sparse equality-constrained KKT solution", "[condense]") {
+  auto g = pathmpc_test::rng(11);
+  for (Index n : {1, 3, 10, 25}) {
+    const RandomProblem p = random_problem(g, n);
+    Condenser<double> c(n);
+    QpProblem<double> qp(c.num_variables(), c.num_constraints());
+    c.condense(p.model, p.xa0, p.data, p.weights, qp);
+    const VectorX<double> du_condensed = qp.H.topLeftCorner(n, n).ldlt().solve(-qp.g.head(n));
+
+    // Sparse form: variables y = (xa_1..xa_N, du_0..du_{N-1}); equality rows are the dynamics.
+    const Index nx = 3 * n, ny = nx + n;
+    MatrixX<double> W = MatrixX<double>::Zero(ny, ny);
+    VectorX<double> lin = VectorX<double>::Zero(ny);
+    for (Index k = 1; k <= n; ++k) {
+      Eigen::Matrix3d q = Eigen::Matrix3d::Zero();
+      q(0, 0) = p.weights.e_y + (k == n ? p.weights.terminal_e_y : 0.0);
+      q(1, 1) = p.weights.e_psi + (k == n ? p.weights.terminal_e_psi : 0.0);
+      q(2, 2) = p.weights.steer;
+      W.block<3, 3>(3 * (k - 1), 3 * (k - 1)) = q;
+      lin(3 * (k - 1) + 2) = -q(2, 2) * p.data.steer_reference(k - 1);  // from (u - uref)^2
+    }
+    for (Index k = 0; k < n; ++k) W(nx + k, nx + k) = p.weights.steer_rate;
+    MatrixX<double> C = MatrixX<double>::Zero(nx, ny);
+    VectorX<double> b = VectorX<double>::Zero(nx);
+    for (Index k = 0; k < n; ++k) {
+      const AugmentedStage<double> s = p.model.augmented(k);
+      C.block<3, 3>(3 * k, 3 * k) = Eigen::Matrix3d::Identity();
+      if (k > 0) C.block<3, 3>(3 * k, 3 * (k - 1)) = -s.A;
+      C.block<3, 1>(3 * k, nx + k) = -s.B;
+      b.segment<3>(3 * k) = s.c + (k == 0 ? Vec3(s.A * p.xa0) : Vec3::Zero());
+    }
+    // min y'Wy + 2 lin'y  s.t. C y = b  ->  [2W C'; C 0] [y; nu] = [-2 lin; b].
+    MatrixX<double> K = MatrixX<double>::Zero(ny + nx, ny + nx);
+    K.topLeftCorner(ny, ny) = 2 * W;
+    K.topRightCorner(ny, nx) = C.transpose();
+    K.bottomLeftCorner(nx, ny) = C;
+    VectorX<double> rhs(ny + nx);
+    rhs << -2 * lin, b;
+    const VectorX<double> sol = K.fullPivLu().solve(rhs);
+    INFO("N = " << n);
+    CHECK((sol.segment(nx, n) - du_condensed).norm() <= 1e-9 * std::max(1.0, du_condensed.norm()));
+  }
+}
+
+TEST_CASE("constraint rows reproduce the predicted e_y and steering", "[condense]") {
+  auto g = pathmpc_test::rng(12);
+  const Index n = 15;
+  const RandomProblem p = random_problem(g, n);
+  Condenser<double> c(n);
+  QpProblem<double> qp(c.num_variables(), c.num_constraints());
+  c.condense(p.model, p.xa0, p.data, p.weights, qp);
+  const States free_response = simulate(p, VectorX<double>::Zero(n));
+  VectorX<double> z = VectorX<double>::Random(n + 2) * 0.05;
+  z.tail(2).setZero();
+  const States x = simulate(p, z.head(n));
+  const VectorX<double> az = qp.A * z;
+  States predicted(3, n);
+  c.predict(z, predicted);
+  for (Index k = 0; k < n; ++k) {
+    const double tol = 1e-12;
+    CHECK(std::abs(az(c.corridor_upper_row(k)) - (x(0, k + 1) - free_response(0, k + 1))) <= tol);
+    CHECK(std::abs(az(c.corridor_lower_row(k)) - (x(0, k + 1) - free_response(0, k + 1))) <= tol);
+    CHECK(std::abs(az(c.steer_upper_row(k)) - (x(2, k + 1) - free_response(2, k + 1))) <= tol);
+    CHECK(std::abs(az(c.steer_lower_row(k)) - (x(2, k + 1) - free_response(2, k + 1))) <= tol);
+    // Bounds are the limits minus the free response, so the rows bound the true states.
+    CHECK(std::abs(qp.ubA(c.steer_upper_row(k)) - (p.data.max_steer - free_response(2, k + 1))) <=
+          tol);
+    CHECK(std::abs(qp.lbA(c.corridor_lower_row(k)) -
+                   (p.data.corridor_lower(k) - free_response(0, k + 1))) <= tol);
+    if (std::isinf(p.data.corridor_upper(k))) CHECK(std::isinf(qp.ubA(c.corridor_upper_row(k))));
+    CHECK((predicted.col(k) - x.col(k + 1)).norm() <= tol);
+    CHECK(Condenser<double>::stage_violation(predicted, p.data, k) ==
+          Approx(std::max({std::abs(x(2, k + 1)) - p.data.max_steer,
+                           x(0, k + 1) - p.data.corridor_upper(k),
+                           p.data.corridor_lower(k) - x(0, k + 1), 0.0}))
+              .margin(1e-12));
+  }
+  // Slacks loosen their own group's rows only.
+  CHECK(qp.A(c.steer_upper_row(3), c.steer_slack_index()) == -1.0);
+  CHECK(qp.A(c.steer_lower_row(3), c.steer_slack_index()) == 1.0);
+  CHECK(qp.A(c.corridor_upper_row(3), c.steer_slack_index()) == 0.0);
+  CHECK(qp.A(c.corridor_upper_row(3), c.corridor_slack_index()) == -1.0);
+  CHECK(qp.lb(c.steer_slack_index()) == 0.0);
+  CHECK(qp.ub(0) == p.data.max_steer_increment);
+  CHECK(qp.lb(n - 1) == -p.data.max_steer_increment);
+}
+
+TEMPLATE_TEST_CASE("time-invariant reuse gives bit-for-bit the QP of a full rebuild", "[condense]",
+                   float, double) {
+  using S = TestType;
+  const Index n = 20;
+  const SpatialBicycle<S> bike(S(0.32));
+  LinearModelSequence<S> model(n);
+  linearise_fixed(bike, VectorX<S>::Zero(n).eval(), S(0.025), Discretisation::euler, model);
+  StageData<S> data(n);
+  CostWeights<S> w;
+  Condenser<S> reused(n);
+  QpProblem<S> qp1(n + 2, 4 * n);
+  const Eigen::Matrix<S, 3, 1> x0(S(0.4), S(0.0), S(0.0));
+  CHECK(reused.condense(model, x0, data, w, qp1) == kQpUpdateAll);
+  // A later step: new state and corridor, same model and weights -> only g and bounds refreshed.
+  const Eigen::Matrix<S, 3, 1> x1(S(0.35), S(-0.05), S(-0.02));
+  data.corridor_upper(7) = S(0.1);
+  data.corridor_lower(9) = S(-0.3);
+  const std::uint32_t mask = reused.condense(model, x1, data, w, qp1);
+  CHECK(mask == (kQpUpdateGradient | kQpUpdateBounds));
+  Condenser<S> fresh(n);
+  QpProblem<S> qp2(n + 2, 4 * n);
+  CHECK(fresh.condense(model, x1, data, w, qp2) == kQpUpdateAll);
+  CHECK(qp1.H == qp2.H);
+  CHECK(qp1.A == qp2.A);
+  CHECK(qp1.g == qp2.g);
+  CHECK(qp1.lb == qp2.lb);
+  CHECK(qp1.ub == qp2.ub);
+  CHECK(qp1.lbA == qp2.lbA);
+  CHECK(qp1.ubA == qp2.ubA);
+  CHECK(qp1.objective_constant == qp2.objective_constant);
+  // Changing a weight forces the rebuild.
+  w.steer_rate = S(0.2);
+  CHECK(reused.condense(model, x1, data, w, qp1) == kQpUpdateAll);
+}
+
+TEST_CASE("cost weights are validated", "[condense]") {
+  using Catch::Matchers::Contains;
+  CostWeights<double> w;
+  w.steer_rate = 0;
+  CHECK_THROWS_WITH(w.validate(), Contains("steer_rate"));
+  w = {};
+  w.e_y = -1;
+  CHECK_THROWS_WITH(w.validate(), Contains("e_y"));
+  w = {};
+  w.slack_linear = std::numeric_limits<double>::infinity();
+  CHECK_THROWS_WITH(w.validate(), Contains("slack_linear"));
+  CHECK_THROWS_WITH(Condenser<double>(0), Contains("horizon"));
+}
