@@ -1,0 +1,362 @@
+// pathmpc — Model Predictive Control for car-like vehicles. MIT licence.
+#pragma once
+
+/// @file obstacles.hpp
+/// Known static obstacles mapped to per-stage corridor bounds on e_y (formulation §8, thesis §IV).
+///
+/// Each obstacle is an oriented rectangle in global coordinates, inflated by r = half the vehicle
+/// width + a safety margin (so that the vehicle's reference point must stay out of it), and
+/// mapped into the path frame as the box [s_min, s_max] x [ey_min, ey_max] that contains the
+/// inflated rectangle: its boundary is sampled densely and every sample is projected onto the
+/// path, which is correct on curved paths (not just the centre's projection).
+///
+/// Side selection generalises the thesis's rule: an obstacle centred left of the path is passed on
+/// the right and vice versa; one centred on the path takes the side that minimises the lateral
+/// deviation given its neighbours. All obstacles ahead are decided together by a small dynamic
+/// programme over {left, right} with the cost
+///     sum_i |offset_i| + w_turn |offset_i - offset_{i-1}| + (100 if against the centre rule)
+///           + (1e3 if the road leaves no room on that side) + (1e4 if two overlapping obstacles
+///           would close the corridor),
+/// where offset_i is the e_y the pass needs (ey_max for left, ey_min for right, 0 when the
+/// obstacle does not cover the path). A choice is frozen once the obstacle enters the horizon, so
+/// it never flips from step to step. Road edges bound the corridor on both sides. A stage whose
+/// bounds cross (lb > ub) is "closed": the bounds stay soft in the QP (never infeasible) and the
+/// planner reports it.
+
+#include <pathmpc/frenet.hpp>
+#include <pathmpc/path.hpp>
+
+#include <algorithm>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace pathmpc {
+
+/// An oriented rectangle in global coordinates.
+template <typename Scalar>
+struct Obstacle {
+  Scalar x{0};                  ///< centre [m]
+  Scalar y{0};                  ///< centre [m]
+  Scalar length{Scalar(0.14)};  ///< extent along its heading [m], >= 0
+  Scalar width{Scalar(0.14)};   ///< extent across its heading [m], >= 0
+  Scalar yaw{0};                ///< heading [rad]
+
+  /// A circle of radius r, as the square that contains it (conservative).
+  static Obstacle circle(Scalar cx, Scalar cy, Scalar r) {
+    return {cx, cy, 2 * r, 2 * r, Scalar(0)};
+  }
+
+  /// Throws std::invalid_argument naming the bad field.
+  void validate() const {
+    auto fail = [](const char* f, Scalar v) {
+      throw std::invalid_argument(std::string("Obstacle.") + f + ": must be finite" +
+                                  (f[0] == 'l' || f[0] == 'w' ? " and >= 0" : "") + ", got " +
+                                  std::to_string(static_cast<double>(v)));
+    };
+    if (!std::isfinite(x)) fail("x", x);
+    if (!std::isfinite(y)) fail("y", y);
+    if (!(std::isfinite(length) && length >= 0)) fail("length", length);
+    if (!(std::isfinite(width) && width >= 0)) fail("width", width);
+    if (!std::isfinite(yaw)) fail("yaw", yaw);
+  }
+};
+
+/// The inflated obstacle in path coordinates.
+template <typename Scalar>
+struct ObstacleInterval {
+  Scalar s_min{0}, s_max{0};    ///< [m] along the path (s_max - s_min < length on closed paths)
+  Scalar ey_min{0}, ey_max{0};  ///< [m] lateral extent, positive left
+  Scalar s_center{0};           ///< [m] projection of the centre
+  Scalar ey_center{0};          ///< [m] lateral offset of the centre
+  bool relevant{false};         ///< false when the obstacle lies off the road / far from the path
+};
+
+/// On which side of an obstacle the vehicle passes, relative to the path direction.
+enum class PassSide : std::int8_t { undecided = 0, left = 1, right = -1 };
+
+inline const char* to_string(PassSide s) {
+  return s == PassSide::left ? "left" : (s == PassSide::right ? "right" : "undecided");
+}
+
+/// Settings of the corridor planner.
+template <typename Scalar>
+struct CorridorSettings {
+  Scalar inflation{Scalar(0.1)};          ///< r = half vehicle width + safety margin [m], >= 0
+  Scalar edge_inflation{Scalar(0.1)};     ///< what road edges are shrunk by (half width) [m], >= 0
+  Scalar road_left{infinity<Scalar>()};   ///< [m] when the path has no widths (or to override)
+  Scalar road_right{infinity<Scalar>()};  ///< [m]
+  bool use_path_widths{true};  ///< take the edges from the path's widths when it has them
+  Scalar center_tolerance{Scalar(1e-3)};  ///< |ey_center| below this counts as "on the path" [m]
+  Scalar turn_weight{Scalar(1)};          ///< w_turn of the side-selection cost
+  Scalar relevance_distance{Scalar(5)};   ///< obstacles farther from the path are ignored [m]
+  Index boundary_samples{8};              ///< samples per rectangle edge, >= 1
+
+  void validate() const {
+    auto fail = [](const char* f, double v, const char* rule) {
+      throw std::invalid_argument(std::string("CorridorSettings.") + f + ": must be " + rule +
+                                  ", got " + std::to_string(v));
+    };
+    if (!(std::isfinite(inflation) && inflation >= 0))
+      fail("inflation", double(inflation), "finite and >= 0");
+    if (!(std::isfinite(edge_inflation) && edge_inflation >= 0))
+      fail("edge_inflation", double(edge_inflation), "finite and >= 0");
+    if (!(road_left > 0)) fail("road_left", double(road_left), "> 0");
+    if (!(road_right > 0)) fail("road_right", double(road_right), "> 0");
+    if (!(center_tolerance >= 0)) fail("center_tolerance", double(center_tolerance), ">= 0");
+    if (!(turn_weight >= 0)) fail("turn_weight", double(turn_weight), ">= 0");
+    if (!(relevance_distance > 0)) fail("relevance_distance", double(relevance_distance), "> 0");
+    if (boundary_samples < 1) fail("boundary_samples", double(boundary_samples), ">= 1");
+  }
+};
+
+/// Maps obstacles to corridor bounds over the horizon; keeps the side choices between steps.
+template <typename Scalar>
+class CorridorPlanner {
+ public:
+  /// Keeps a pointer to the path: it must outlive the planner. Reserves room for max_obstacles.
+  CorridorPlanner(const ReferencePath<Scalar>& path, const CorridorSettings<Scalar>& settings,
+                  Index max_obstacles = 64)
+      : path_(&path), settings_(settings), projector_(path, projection_settings()) {
+    settings_.validate();
+    reserve(max_obstacles);
+  }
+
+  void reserve(Index max_obstacles) {
+    const auto n = static_cast<std::size_t>(std::max<Index>(max_obstacles, 0));
+    obstacles_.reserve(n);
+    intervals_.reserve(n);
+    sides_.reserve(n);
+    frozen_.reserve(n);
+    order_.reserve(n);
+    ahead_.reserve(n);
+    dp_cost_.reserve(2 * n);
+    dp_from_.reserve(2 * n);
+  }
+
+  /// Replaces the obstacle set (configuration time: may allocate beyond the reserved size) and
+  /// forgets all side choices. @throws std::invalid_argument for a bad obstacle.
+  void set_obstacles(const std::vector<Obstacle<Scalar>>& obstacles) {
+    for (const auto& o : obstacles) o.validate();
+    obstacles_ = obstacles;
+    intervals_.resize(obstacles.size());
+    for (std::size_t i = 0; i < obstacles.size(); ++i) intervals_[i] = map_to_path(obstacles[i]);
+    order_.clear();
+    for (std::size_t i = 0; i < obstacles.size(); ++i)
+      if (intervals_[i].relevant) order_.push_back(static_cast<Index>(i));
+    std::sort(order_.begin(), order_.end(), [&](Index a, Index b) {
+      return intervals_[std::size_t(a)].s_min < intervals_[std::size_t(b)].s_min;
+    });
+    reset_sides();
+  }
+
+  /// Forgets the side choices (e.g. when the vehicle is reset onto another part of the path).
+  void reset_sides() {
+    sides_.assign(obstacles_.size(), PassSide::undecided);
+    frozen_.assign(obstacles_.size(), 0);
+  }
+
+  /// Pins the side of obstacle i (e.g. from a higher-level planner); it is then never re-decided.
+  void set_side(Index i, PassSide side) {
+    sides_.at(std::size_t(i)) = side;
+    frozen_.at(std::size_t(i)) = side != PassSide::undecided ? 1 : 0;
+  }
+
+  const std::vector<Obstacle<Scalar>>& obstacles() const { return obstacles_; }
+  const std::vector<ObstacleInterval<Scalar>>& intervals() const { return intervals_; }
+  PassSide side(Index i) const { return sides_[std::size_t(i)]; }
+  const CorridorSettings<Scalar>& settings() const { return settings_; }
+
+  /// Fills lower(k), upper(k) (k = 0..N-1, N = lower.size()) with the corridor of e_y at
+  /// s_0 + (k + 1) ds, deciding the sides of obstacles ahead. e_y0 is the vehicle's current offset.
+  /// Returns the number of closed stages (lower > upper). Allocation-free after set_obstacles().
+  Index update(Scalar s0, Scalar ds, Scalar e_y0, VectorX<Scalar>& lower, VectorX<Scalar>& upper) {
+    const Index n = lower.size();
+    decide_sides(s0, ds * Scalar(n), e_y0);
+    Index closed = 0;
+    for (Index k = 0; k < n; ++k) {
+      const Scalar s = s0 + Scalar(k + 1) * ds;
+      Scalar lo = -edge_right(s), hi = edge_left(s);
+      for (const Index i : order_) {
+        const auto& iv = intervals_[std::size_t(i)];
+        if (!covers(iv, s)) continue;
+        const PassSide side = sides_[std::size_t(i)];
+        if (side == PassSide::right) hi = std::min(hi, iv.ey_min);
+        if (side == PassSide::left) lo = std::max(lo, iv.ey_max);
+      }
+      lower(k) = lo;
+      upper(k) = hi;
+      if (lo > hi) ++closed;
+    }
+    return closed;
+  }
+
+  /// Corridor bounds from the road edges alone at arc length s: [-right(s), left(s)].
+  Scalar edge_left(Scalar s) const {
+    Scalar w = settings_.road_left;
+    if (settings_.use_path_widths && path_->has_widths()) w = std::min(w, path_->width_left(s));
+    return w - settings_.edge_inflation;
+  }
+  Scalar edge_right(Scalar s) const {
+    Scalar w = settings_.road_right;
+    if (settings_.use_path_widths && path_->has_widths()) w = std::min(w, path_->width_right(s));
+    return w - settings_.edge_inflation;
+  }
+
+  /// True when arc length s lies inside the interval (modulo the length of a closed path).
+  bool covers(const ObstacleInterval<Scalar>& iv, Scalar s) const {
+    if (!path_->closed()) return s >= iv.s_min && s <= iv.s_max;
+    const Scalar rel = path_->wrap_s(s - iv.s_min);
+    return rel <= iv.s_max - iv.s_min;
+  }
+
+ private:
+  static ProjectionSettings<Scalar> projection_settings() {
+    ProjectionSettings<Scalar> p;
+    p.max_distance = infinity<Scalar>();
+    return p;
+  }
+
+  // Samples the inflated rectangle's boundary and projects every sample onto the path.
+  ObstacleInterval<Scalar> map_to_path(const Obstacle<Scalar>& o) {
+    ObstacleInterval<Scalar> iv;
+    projector_.reset();
+    const ProjectionResult<Scalar> centre = projector_.project(Pose2<Scalar>{o.x, o.y, o.yaw});
+    iv.s_center = centre.state.s;
+    iv.ey_center = centre.state.e_y;
+    const Scalar r = settings_.inflation;
+    const Scalar a = o.length / 2 + r, b = o.width / 2 + r;
+    if (!(centre.distance - std::hypot(a, b) <= settings_.relevance_distance)) return iv;
+    const Scalar c = std::cos(o.yaw), sn = std::sin(o.yaw);
+    Scalar ds_min = infinity<Scalar>(), ds_max = -infinity<Scalar>();
+    iv.ey_min = infinity<Scalar>();
+    iv.ey_max = -infinity<Scalar>();
+    const Index m = settings_.boundary_samples;
+    const Scalar corners[5][2] = {{a, b}, {-a, b}, {-a, -b}, {a, -b}, {a, b}};
+    for (int e = 0; e < 4; ++e) {
+      for (Index j = 0; j < m; ++j) {
+        const Scalar t = Scalar(j) / Scalar(m);
+        const Scalar lx = corners[e][0] + t * (corners[e + 1][0] - corners[e][0]);
+        const Scalar ly = corners[e][1] + t * (corners[e + 1][1] - corners[e][1]);
+        const Pose2<Scalar> p{o.x + c * lx - sn * ly, o.y + sn * lx + c * ly, Scalar(0)};
+        const ProjectionResult<Scalar> pr = projector_.project(p, iv.s_center);
+        Scalar rel = pr.state.s - iv.s_center;
+        if (path_->closed()) {
+          const Scalar len = path_->length();
+          rel = path_->wrap_s(rel + len / 2) - len / 2;
+        }
+        ds_min = std::min(ds_min, rel);
+        ds_max = std::max(ds_max, rel);
+        iv.ey_min = std::min(iv.ey_min, pr.state.e_y);
+        iv.ey_max = std::max(iv.ey_max, pr.state.e_y);
+      }
+    }
+    iv.s_min = iv.s_center + ds_min;
+    iv.s_max = iv.s_center + ds_max;
+    // Off the road entirely: it cannot constrain the corridor.
+    const Scalar road_l = edge_left(iv.s_center) + settings_.edge_inflation;
+    const Scalar road_r = edge_right(iv.s_center) + settings_.edge_inflation;
+    iv.relevant = (iv.ey_min < road_l) && (iv.ey_max > -road_r);
+    return iv;
+  }
+
+  // e_y the pass on a side needs: the obstacle's edge, or 0 when it leaves the path free.
+  static Scalar offset(const ObstacleInterval<Scalar>& iv, int side) {
+    return side == 1 ? std::max(iv.ey_max, Scalar(0)) : std::min(iv.ey_min, Scalar(0));
+  }
+
+  Scalar side_cost(const ObstacleInterval<Scalar>& iv, int side) const {
+    Scalar c = std::abs(offset(iv, side));
+    if (iv.ey_center > settings_.center_tolerance && side == 1) c += Scalar(100);
+    if (iv.ey_center < -settings_.center_tolerance && side == -1) c += Scalar(100);
+    // No room between the obstacle and the road edge on that side.
+    if (side == 1 && iv.ey_max > edge_left(iv.s_center)) c += Scalar(1000);
+    if (side == -1 && iv.ey_min < -edge_right(iv.s_center)) c += Scalar(1000);
+    return c;
+  }
+
+  // Arc length from s0 to s, in [-length/2, length/2) on a closed path.
+  Scalar relative(Scalar s, Scalar s0) const {
+    if (!path_->closed()) return s - s0;
+    const Scalar half = path_->length() / 2;
+    return path_->wrap_s(s - s0 + half) - half;
+  }
+
+  Scalar pair_cost(const ObstacleInterval<Scalar>& p, int sp, const ObstacleInterval<Scalar>& q,
+                   int sq, Scalar s0, Scalar interaction) const {
+    const Scalar gap = relative(q.s_min, s0) - relative(p.s_max, s0);
+    Scalar c = settings_.turn_weight * std::abs(offset(q, sq) - offset(p, sp)) *
+               (gap < interaction ? Scalar(1) : Scalar(0.1));
+    if (gap < 0 && sp != sq) {
+      // Overlapping in s on opposite sides: the corridor between them must stay open.
+      const Scalar lo = sq == 1 ? q.ey_max : p.ey_max, hi = sq == 1 ? p.ey_min : q.ey_min;
+      if (lo > hi) c += Scalar(1e4);
+    }
+    return c;
+  }
+
+  // Dynamic programme over the obstacles not yet passed, nearest first; frozen ones keep their
+  // side. Allocation-free: the work vectors were reserved for the obstacle count.
+  void decide_sides(Scalar s0, Scalar horizon_length, Scalar e_y0) {
+    ahead_.clear();
+    for (const Index i : order_)
+      if (relative(intervals_[std::size_t(i)].s_max, s0) >= 0) ahead_.push_back(i);
+    std::sort(ahead_.begin(), ahead_.end(), [&](Index a, Index b) {
+      return relative(intervals_[std::size_t(a)].s_min, s0) <
+             relative(intervals_[std::size_t(b)].s_min, s0);
+    });
+    const std::size_t count = ahead_.size();
+    if (count == 0) return;
+    dp_cost_.assign(2 * count, infinity<Scalar>());
+    dp_from_.assign(2 * count, -1);
+    for (std::size_t j = 0; j < count; ++j) {
+      const std::size_t i = std::size_t(ahead_[j]);
+      const auto& iv = intervals_[i];
+      for (int si = 0; si < 2; ++si) {
+        const int side = si == 0 ? 1 : -1;  // left first: exact ties resolve to the left
+        if (frozen_[i] && int(sides_[i]) != side) continue;
+        const Scalar own = side_cost(iv, side);
+        if (j == 0) {
+          // Where the vehicle is now matters a little (thesis: least lateral deviation).
+          dp_cost_[std::size_t(si)] =
+              own + settings_.turn_weight * Scalar(0.1) * std::abs(offset(iv, side) - e_y0);
+          continue;
+        }
+        const auto& prev = intervals_[std::size_t(ahead_[j - 1])];
+        for (int sp = 0; sp < 2; ++sp) {
+          const Scalar base = dp_cost_[2 * (j - 1) + std::size_t(sp)];
+          if (!(base < infinity<Scalar>())) continue;
+          const Scalar c =
+              base + own + pair_cost(prev, sp == 0 ? 1 : -1, iv, side, s0, horizon_length);
+          if (c < dp_cost_[2 * j + std::size_t(si)]) {
+            dp_cost_[2 * j + std::size_t(si)] = c;
+            dp_from_[2 * j + std::size_t(si)] = sp;
+          }
+        }
+      }
+    }
+    // Backtrack; freeze the obstacles that have entered the horizon.
+    int si = dp_cost_[2 * (count - 1)] <= dp_cost_[2 * (count - 1) + 1] ? 0 : 1;
+    for (std::size_t j = count; j-- > 0;) {
+      const std::size_t i = std::size_t(ahead_[j]);
+      sides_[i] = si == 0 ? PassSide::left : PassSide::right;
+      if (relative(intervals_[i].s_min, s0) <= horizon_length) frozen_[i] = 1;
+      if (j > 0) si = dp_from_[2 * j + std::size_t(si)];
+    }
+  }
+
+  const ReferencePath<Scalar>* path_;
+  CorridorSettings<Scalar> settings_;
+  FrenetProjector<Scalar> projector_;
+  std::vector<Obstacle<Scalar>> obstacles_;
+  std::vector<ObstacleInterval<Scalar>> intervals_;
+  std::vector<PassSide> sides_;
+  std::vector<std::uint8_t> frozen_;
+  std::vector<Index> order_;  // relevant obstacles sorted by s_min
+  std::vector<Index> ahead_;  // those not yet passed, nearest first (per step)
+  std::vector<Scalar> dp_cost_;
+  std::vector<int> dp_from_;
+};
+
+}  // namespace pathmpc

@@ -1,0 +1,212 @@
+// Tests of obstacles -> path-frame intervals -> corridor bounds and side selection (formulation
+// §8).
+#include "test_helpers.hpp"
+
+#include <pathmpc/obstacles.hpp>
+
+using namespace pathmpc;
+using Catch::Matchers::Contains;
+
+namespace {
+
+ReferencePath<double> straight_path() {
+  MatrixX<double> wp(2, 2);
+  wp << -1.0, 0.0, 10.0, 0.0;
+  return ReferencePath<double>(wp);
+}
+
+CorridorSettings<double> thesis_corridor() {
+  CorridorSettings<double> c;
+  c.inflation = 0.1;  // half of the 0.20 m vehicle width, no margin
+  c.edge_inflation = 0.1;
+  c.road_left = 1.0;
+  c.road_right = 1.0;
+  return c;
+}
+
+std::vector<Obstacle<double>> thesis_obstacles() {
+  return {{2.0, 0.03, 0.14, 0.14, 0.0}, {4.0, -0.03, 0.14, 0.14, 0.0}, {6.0, 0.0, 0.14, 0.14, 0.0}};
+}
+
+}  // namespace
+
+TEST_CASE("axis-aligned obstacles on a straight path map to their inflated boxes", "[obstacles]") {
+  const ReferencePath<double> path = straight_path();
+  CorridorPlanner<double> planner(path, thesis_corridor());
+  planner.set_obstacles(thesis_obstacles());
+  REQUIRE(planner.intervals().size() == 3);
+  const double x[3] = {2.0, 4.0, 6.0}, y[3] = {0.03, -0.03, 0.0};
+  for (std::size_t i = 0; i < 3; ++i) {
+    const auto& iv = planner.intervals()[i];
+    CHECK(iv.relevant);
+    // The path starts at x = -1, so s = x + 1; the box grows by 0.07 + 0.1 on each side.
+    CHECK(iv.s_min == Approx(x[i] + 1 - 0.17).margin(1e-9));
+    CHECK(iv.s_max == Approx(x[i] + 1 + 0.17).margin(1e-9));
+    CHECK(iv.ey_min == Approx(y[i] - 0.17).margin(1e-9));
+    CHECK(iv.ey_max == Approx(y[i] + 0.17).margin(1e-9));
+    CHECK(iv.ey_center == Approx(y[i]).margin(1e-12));
+  }
+}
+
+TEST_CASE("intervals on a curved path contain the inflated rectangle (brute force)",
+          "[obstacles]") {
+  // Counter-clockwise circle of radius R about the origin: s = R angle, e_y = R - |p|.
+  const double R = 2.0;
+  const int m = 200;
+  MatrixX<double> wp(m, 2);
+  for (int i = 0; i < m; ++i) {
+    const double a = 2 * pi<double>() * i / m;
+    wp.row(i) << R * std::cos(a), R * std::sin(a);
+  }
+  const ReferencePath<double> path(wp, true);
+  CorridorSettings<double> cs;
+  cs.inflation = 0.1;
+  CorridorPlanner<double> planner(path, cs);
+  auto g = pathmpc_test::rng(40);
+  for (int trial = 0; trial < 20; ++trial) {
+    const double ang = pathmpc_test::uniform(g, 0.5, 5.5),
+                 rad = R + pathmpc_test::uniform(g, -0.3, 0.3);
+    const Obstacle<double> o{rad * std::cos(ang), rad * std::sin(ang),
+                             pathmpc_test::uniform(g, 0.05, 0.4),
+                             pathmpc_test::uniform(g, 0.05, 0.3), pathmpc_test::uniform(g, -3, 3)};
+    planner.set_obstacles({o});
+    const auto& iv = planner.intervals()[0];
+    // Dense sampling of the inflated rectangle's boundary, mapped in closed form.
+    double smin = 1e9, smax = -1e9, emin = 1e9, emax = -1e9;
+    const double a = o.length / 2 + 0.1, b = o.width / 2 + 0.1;
+    for (int k = 0; k < 4000; ++k) {
+      const double t = 4.0 * k / 4000.0;
+      double lx, ly;
+      if (t < 1) {
+        lx = -a + 2 * a * t;
+        ly = -b;
+      } else if (t < 2) {
+        lx = a;
+        ly = -b + 2 * b * (t - 1);
+      } else if (t < 3) {
+        lx = a - 2 * a * (t - 2);
+        ly = b;
+      } else {
+        lx = -a;
+        ly = b - 2 * b * (t - 3);
+      }
+      const double px = o.x + std::cos(o.yaw) * lx - std::sin(o.yaw) * ly;
+      const double py = o.y + std::sin(o.yaw) * lx + std::cos(o.yaw) * ly;
+      double angle = std::atan2(py, px);
+      if (angle < 0) angle += 2 * pi<double>();
+      smin = std::min(smin, R * angle);
+      smax = std::max(smax, R * angle);
+      emin = std::min(emin, R - std::hypot(px, py));
+      emax = std::max(emax, R - std::hypot(px, py));
+    }
+    INFO("trial " << trial);
+    CHECK(iv.s_min == Approx(smin).margin(2e-3));
+    CHECK(iv.s_max == Approx(smax).margin(2e-3));
+    CHECK(iv.ey_min == Approx(emin).margin(2e-3));
+    CHECK(iv.ey_max == Approx(emax).margin(2e-3));
+  }
+}
+
+TEST_CASE("thesis obstacles: right of the first, left of the second, third follows",
+          "[obstacles]") {
+  const ReferencePath<double> path = straight_path();
+  CorridorPlanner<double> planner(path, thesis_corridor());
+  planner.set_obstacles(thesis_obstacles());
+  const Index n = 25;
+  const double ds = 0.025;
+  VectorX<double> lo(n), hi(n);
+  // Drive along the path; bounds at every step are consistent with the sides chosen.
+  for (double s0 = 1.0; s0 < 8.0; s0 += ds) {
+    planner.update(s0, ds, 0.0, lo, hi);
+    for (Index k = 0; k < n; ++k) {
+      const double s = s0 + double(k + 1) * ds;
+      CHECK(lo(k) >= -0.9 - 1e-12);
+      CHECK(hi(k) <= 0.9 + 1e-12);
+      for (std::size_t i = 0; i < 3; ++i) {
+        const auto& iv = planner.intervals()[i];
+        if (s < iv.s_min || s > iv.s_max) continue;
+        if (planner.side(Index(i)) == PassSide::right) CHECK(hi(k) <= iv.ey_min + 1e-12);
+        if (planner.side(Index(i)) == PassSide::left) CHECK(lo(k) >= iv.ey_max - 1e-12);
+      }
+    }
+  }
+  CHECK(planner.side(0) == PassSide::right);
+  CHECK(planner.side(1) == PassSide::left);
+  CHECK(planner.side(2) == PassSide::left);  // on the path: stay on the side of the previous pass
+  // Road edges alone far from obstacles: [-(1 - 0.1), 1 - 0.1].
+  planner.update(8.0, ds, 0.0, lo, hi);
+  CHECK(lo(0) == Approx(-0.9));
+  CHECK(hi(0) == Approx(0.9));
+}
+
+TEST_CASE("a side choice is kept once the obstacle is in the horizon (hysteresis)", "[obstacles]") {
+  const ReferencePath<double> path = straight_path();
+  CorridorPlanner<double> planner(path, thesis_corridor());
+  planner.set_obstacles({{3.0, 0.0, 0.14, 0.14, 0.0}});  // centred on the path: either side
+  VectorX<double> lo(25), hi(25);
+  planner.update(3.5, 0.025, 0.3, lo, hi);  // vehicle left of the path when it comes in view
+  const PassSide first = planner.side(0);
+  CHECK(first == PassSide::left);
+  planner.update(3.6, 0.025, -0.3, lo, hi);  // a disturbance to the right must not flip it
+  CHECK(planner.side(0) == first);
+  planner.reset_sides();
+  planner.update(3.5, 0.025, -0.3, lo, hi);
+  CHECK(planner.side(0) == PassSide::right);
+}
+
+TEST_CASE("two overlapping obstacles that leave no gap are passed on the same side",
+          "[obstacles]") {
+  const ReferencePath<double> path = straight_path();
+  CorridorPlanner<double> planner(path, thesis_corridor());
+  planner.set_obstacles({{3.0, 0.12, 0.14, 0.14, 0.0}, {3.05, -0.12, 0.14, 0.14, 0.0}});
+  VectorX<double> lo(25), hi(25);
+  const Index closed = planner.update(3.2, 0.025, 0.0, lo, hi);
+  CHECK(planner.side(0) == planner.side(1));
+  CHECK(closed == 0);
+}
+
+TEST_CASE("road edges force the side and a blocked road gives closed, soft stages", "[obstacles]") {
+  const ReferencePath<double> path = straight_path();
+  CorridorSettings<double> cs = thesis_corridor();
+  cs.road_left = 0.2;  // left edge at 0.2 - 0.1 = 0.1 < ey_max = -0.02 + 0.17: no room on the left
+  {
+    CorridorPlanner<double> planner(path, cs);
+    planner.set_obstacles(
+        {{3.0, -0.02, 0.14, 0.14, 0.0}});  // centred slightly right: rule says left
+    VectorX<double> lo(25), hi(25);
+    planner.update(3.3, 0.025, 0.0, lo, hi);
+    CHECK(planner.side(0) == PassSide::right);
+  }
+  {
+    CorridorPlanner<double> planner(path, cs);
+    planner.set_obstacles({{3.0, 0.0, 0.14, 2.0, 0.0}});  // a wall across the whole road
+    VectorX<double> lo(25), hi(25);
+    const Index closed = planner.update(3.3, 0.025, 0.0, lo, hi);
+    CHECK(closed > 0);
+  }
+}
+
+TEST_CASE("bad obstacles and corridor settings are rejected by name", "[obstacles]") {
+  const ReferencePath<double> path = straight_path();
+  CorridorPlanner<double> planner(path, thesis_corridor());
+  CHECK_THROWS_WITH(planner.set_obstacles({{std::nan(""), 0.0, 0.1, 0.1, 0.0}}),
+                    Contains("Obstacle.x"));
+  CHECK_THROWS_WITH(planner.set_obstacles({{0.0, 0.0, -0.1, 0.1, 0.0}}),
+                    Contains("Obstacle.length"));
+  CorridorSettings<double> cs;
+  cs.inflation = -1;
+  CHECK_THROWS_WITH(CorridorPlanner<double>(path, cs), Contains("inflation"));
+}
+
+TEST_CASE("corridor planner compiles and works in float", "[obstacles]") {
+  MatrixX<float> wp(2, 2);
+  wp << -1.0f, 0.0f, 10.0f, 0.0f;
+  const ReferencePath<float> path(wp);
+  CorridorSettings<float> cs;
+  CorridorPlanner<float> planner(path, cs);
+  planner.set_obstacles({{2.0f, 0.03f, 0.14f, 0.14f, 0.0f}});
+  VectorX<float> lo(25), hi(25);
+  planner.update(2.5f, 0.025f, 0.0f, lo, hi);
+  CHECK(planner.side(0) == PassSide::right);
+  CHECK(planner.intervals()[0].ey_min == Approx(-0.14f).margin(1e-5f));
+}
