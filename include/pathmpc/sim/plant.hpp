@@ -1,0 +1,205 @@
+// pathmpc — Model Predictive Control for car-like vehicles. MIT licence.
+#pragma once
+
+/// @file sim/plant.hpp
+/// The simulated vehicle ("plant") for closed-loop tests: the nonlinear kinematic bicycle
+/// (KinematicBicycle::rk4_step on a fine internal step) behind a steering actuator with a
+/// command delay, saturation, a rate limit and an optional first-order lag, and a pose
+/// measurement with seeded Gaussian noise. Its VehicleParameters may differ from the
+/// controller's, to test robustness to model mismatch.
+///
+/// Actuator, in the order a command goes through it at each step(command, speed, dt):
+///  1. delay: the command enters a FIFO of delay_steps samples; the one that leaves it (issued
+///     delay_steps calls earlier; at first the initial steering given to reset()) is the one
+///     acted on during this sample;
+///  2. saturation: that command is clamped to [-max_steer, max_steer];
+///  3. dynamics:
+///     - steer_time_constant == 0 (ideal servo, zero-order hold): at the start of the sample the
+///       wheel angle jumps towards the target by at most max_steer_rate * dt and is then held
+///       for the whole sample (this is the controller's own model of the actuator);
+///     - steer_time_constant = tau > 0: the wheel angle follows d delta/dt = (target - delta) /
+///       tau, with |d delta/dt| <= max_steer_rate, integrated exactly (exponential) on each
+///       internal step and held at the step's mean value while the bicycle is integrated over it.
+/// The bicycle is integrated with RK4 on n = ceil(dt / internal_step) equal internal steps.
+///
+/// Measurement: after reset() and after every step(), measured_pose() is the true pose moved by
+/// n_lat ~ N(0, noise_lateral^2) perpendicular to the true heading (to the left for n_lat > 0)
+/// with the yaw offset by n_yaw ~ N(0, noise_yaw^2), wrapped to (-pi, pi]. The generator is
+/// std::mt19937_64 seeded with `seed` at construction and at every reset(), so runs repeat
+/// exactly.
+///
+/// Conventions: SI units, angles in radians, yaw counter-clockwise from the global x axis.
+
+#include <pathmpc/bicycle.hpp>
+#include <pathmpc/common.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <random>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace pathmpc {
+namespace sim {
+
+/// Description of the simulated vehicle. Aggregate with defaults; call validate().
+template <typename Scalar>
+struct PlantSettings {
+  /// The plant's true geometry and actuator limits (max_steer, max_steer_rate are enforced).
+  VehicleParameters<Scalar> vehicle{};
+  /// [s] longest RK4 internal step, > 0; 0 = one tenth of each step()'s dt (i.e. Ts / 10).
+  Scalar internal_step{Scalar(0)};
+  /// [s] time constant of the steering actuator's first-order lag, >= 0; 0 = no lag.
+  Scalar steer_time_constant{Scalar(0)};
+  /// [samples] commands take effect this many step() calls after they are issued, >= 0.
+  int delay_steps{0};
+  /// [m] standard deviation of the measured position's offset across the heading, >= 0.
+  Scalar noise_lateral{Scalar(0)};
+  /// [rad] standard deviation of the measured yaw's offset, >= 0.
+  Scalar noise_yaw{Scalar(0)};
+  /// Seed of the measurement-noise generator (std::mt19937_64).
+  std::uint64_t seed{20180601u};
+
+  /// Throws std::invalid_argument naming the first field that is out of range.
+  void validate() const {
+    vehicle.validate();
+    auto fail = [](const char* field, double value, const char* rule) {
+      throw std::invalid_argument(std::string("PlantSettings.") + field + ": must be " + rule +
+                                  ", got " + std::to_string(value));
+    };
+    if (!(std::isfinite(internal_step) && internal_step >= 0))
+      fail("internal_step", static_cast<double>(internal_step), "finite and >= 0 (0 = dt/10)");
+    if (!(std::isfinite(steer_time_constant) && steer_time_constant >= 0))
+      fail("steer_time_constant", static_cast<double>(steer_time_constant), "finite and >= 0");
+    if (delay_steps < 0) fail("delay_steps", static_cast<double>(delay_steps), ">= 0");
+    if (!(std::isfinite(noise_lateral) && noise_lateral >= 0))
+      fail("noise_lateral", static_cast<double>(noise_lateral), "finite and >= 0");
+    if (!(std::isfinite(noise_yaw) && noise_yaw >= 0))
+      fail("noise_yaw", static_cast<double>(noise_yaw), "finite and >= 0");
+  }
+};
+
+/// The simulated vehicle: true state, actuator state and noisy measurement (see the file
+/// comment for the model). Not thread-safe; copyable.
+template <typename Scalar>
+class Plant {
+ public:
+  /// @throws std::invalid_argument when the settings are out of range.
+  explicit Plant(const PlantSettings<Scalar>& settings = {})
+      : settings_(settings), model_((settings.validate(), settings.vehicle)) {
+    reset(Pose2<Scalar>{});
+  }
+
+  const PlantSettings<Scalar>& settings() const { return settings_; }
+
+  /// Puts the vehicle at `pose` with the wheels at `steering` [rad] (clamped to +-max_steer),
+  /// fills the delay buffer with that steering, zeroes time and distance, reseeds the noise and
+  /// draws a new measurement.
+  /// @throws std::invalid_argument for a non-finite pose or steering.
+  void reset(const Pose2<Scalar>& pose, Scalar steering = Scalar(0)) {
+    if (!(std::isfinite(pose.x) && std::isfinite(pose.y) && std::isfinite(pose.yaw) &&
+          std::isfinite(steering)))
+      throw std::invalid_argument("Plant::reset: pose and steering must be finite");
+    pose_ = Pose2<Scalar>{pose.x, pose.y, wrap_angle(pose.yaw)};
+    steering_ = saturate(steering);
+    applied_command_ = steering_;
+    buffer_.assign(static_cast<std::size_t>(settings_.delay_steps), steering_);
+    head_ = 0;
+    time_ = Scalar(0);
+    distance_ = Scalar(0);
+    rng_.seed(settings_.seed);
+    normal_.reset();
+    measure();
+  }
+
+  /// Advances the plant by dt [s] at speed [m/s] (held constant) with the steering command
+  /// [rad] (the actuator model delays, saturates, rate-limits and lags it).
+  /// @throws std::invalid_argument for a non-finite command or speed, or dt not finite and > 0.
+  void step(Scalar command, Scalar speed, Scalar dt) {
+    if (!(std::isfinite(command) && std::isfinite(speed)))
+      throw std::invalid_argument("Plant::step: command and speed must be finite, got " +
+                                  std::to_string(static_cast<double>(command)) + ", " +
+                                  std::to_string(static_cast<double>(speed)));
+    if (!(std::isfinite(dt) && dt > 0))
+      throw std::invalid_argument("Plant::step: dt must be finite and > 0, got " +
+                                  std::to_string(static_cast<double>(dt)));
+    // 1. delay
+    Scalar acting = command;
+    if (!buffer_.empty()) {  // ring buffer: the oldest command leaves, the new one takes its slot
+      acting = buffer_[head_];
+      buffer_[head_] = command;
+      head_ = (head_ + 1) % buffer_.size();
+    }
+    applied_command_ = acting;
+    // 2. saturation
+    const Scalar target = saturate(acting);
+    // 3. actuator dynamics and the bicycle
+    const Scalar h_max = settings_.internal_step > 0 ? settings_.internal_step : dt / Scalar(10);
+    const int n = std::max(1, static_cast<int>(std::ceil(dt / h_max - Scalar(1e-9))));
+    const Scalar h = dt / static_cast<Scalar>(n);
+    const Scalar rate = settings_.vehicle.max_steer_rate;
+    const Scalar tau = settings_.steer_time_constant;
+    if (tau <= 0) steering_ += clamp(target - steering_, rate * dt);
+    for (int i = 0; i < n; ++i) {
+      Scalar delta = steering_;
+      if (tau > 0) {
+        const Scalar lagged = target + (steering_ - target) * std::exp(-h / tau);
+        const Scalar next = steering_ + clamp(lagged - steering_, rate * h);
+        delta = Scalar(0.5) * (steering_ + next);
+        steering_ = next;
+      }
+      pose_ = model_.rk4_step(pose_, delta, speed, h);
+    }
+    time_ += dt;
+    distance_ += std::abs(speed) * dt;
+    measure();
+  }
+
+  /// The true pose of the rear-axle centre.
+  const Pose2<Scalar>& true_pose() const { return pose_; }
+  /// The noisy measurement of the pose drawn after the last reset() or step().
+  const Pose2<Scalar>& measured_pose() const { return measured_; }
+  /// [rad] the actual wheel angle now.
+  Scalar steering() const { return steering_; }
+  /// [rad] the (unsaturated) command that left the delay buffer at the last step().
+  Scalar applied_command() const { return applied_command_; }
+  /// [s] simulated time since reset().
+  Scalar time() const { return time_; }
+  /// [m] distance driven since reset() (integral of |speed|).
+  Scalar distance_travelled() const { return distance_; }
+
+ private:
+  Scalar saturate(Scalar u) const { return clamp(u, settings_.vehicle.max_steer); }
+  static Scalar clamp(Scalar u, Scalar limit) { return std::min(limit, std::max(-limit, u)); }
+
+  void measure() {
+    measured_ = pose_;
+    if (settings_.noise_lateral > 0) {
+      const Scalar n = static_cast<Scalar>(normal_(rng_)) * settings_.noise_lateral;
+      measured_.x -= n * std::sin(pose_.yaw);
+      measured_.y += n * std::cos(pose_.yaw);
+    }
+    if (settings_.noise_yaw > 0)
+      measured_.yaw =
+          wrap_angle(pose_.yaw + static_cast<Scalar>(normal_(rng_)) * settings_.noise_yaw);
+  }
+
+  PlantSettings<Scalar> settings_;
+  KinematicBicycle<Scalar> model_;
+  Pose2<Scalar> pose_{};
+  Pose2<Scalar> measured_{};
+  Scalar steering_{0};
+  Scalar applied_command_{0};
+  std::vector<Scalar> buffer_;  // delay line, sized once by reset()
+  std::size_t head_{0};
+  Scalar time_{0};
+  Scalar distance_{0};
+  std::mt19937_64 rng_{};
+  std::normal_distribution<double> normal_{0.0, 1.0};
+};
+
+}  // namespace sim
+}  // namespace pathmpc
