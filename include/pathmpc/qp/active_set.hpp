@@ -1,0 +1,183 @@
+// pathmpc — Model Predictive Control for car-like vehicles. MIT licence.
+#pragma once
+
+/// @file qp/active_set.hpp
+/// ActiveSetSolver: a dense dual active-set method (Goldfarb–Idnani type) for convex QPs in the
+/// QpProblem standard form
+///
+///     minimise    1/2 x' H x + g' x (+ objective_constant)
+///     subject to  lb  <= x   <= ub       (n simple bounds)
+///                 lbA <= A x <= ubA      (m general rows; lbA = ubA is an equality)
+///
+/// Method. With H = L L' (Cholesky, kept while H does not change) and v = L' x + L^-1 g the QP is
+/// a least-distance problem min 1/2 |v|^2 over the half-spaces c_j' v >= e_j with normals
+/// c_j = +-L^-1 a_j (a_j = e_j for a bound), kept normalised in an n x (n+m) matrix that is
+/// recomputed only when H or A change. The working set's normals are factorised as
+/// C_W = Q R (Q: n x q with orthonormal columns, R: q x q upper triangular); adding a constraint
+/// costs O(n q) (classical Gram–Schmidt, reorthogonalised when needed), removing one O(n q) Givens
+/// rotations; nothing is refactorised in the iteration. Each iteration adds the most violated
+/// constraint (violation scaled by |L^-1 a_j|), removing blocking constraints on the way (dual
+/// ascent: the dual objective rises strictly at every addition, so working sets do not repeat).
+/// A constraint whose normal is linearly dependent on the active ones moves only the dual
+/// variables; when no active constraint can leave, the problem is infeasible.
+///
+/// Semidefinite H (LP-like problems): proximal-point outer iterations x_k+1 = argmin of the QP
+/// with H + eps I and g - eps x_k, each warm-started from the previous working set with the same
+/// factorisation; eps starts at QpSettings::prox_eps (relative to max H_ii) and shrinks when the
+/// outer iteration converges slowly.
+///
+/// Warm start. The solver keeps its final working set (working_set()); the next solve starts from
+/// it, or from one the caller sets (set_working_set(), clear_working_set()). A working set that is
+/// unchanged and whose H and A are unchanged reuses its factorisation; any other is factorised in
+/// O(n q^2). Bad entries (pointing at an absent bound, linearly dependent, of the wrong sign) are
+/// dropped on the way, so any working set gives the correct optimum.
+///
+/// Cost: no allocation and no exception in solve(); all workspace is sized by the constructor or
+/// reserve(). Per iteration O(n m) for the constraint values A x and O(n q) for the factors.
+
+#include <pathmpc/common.hpp>
+#include <pathmpc/qp/problem.hpp>
+#include <pathmpc/qp/result.hpp>
+#include <pathmpc/qp/settings.hpp>
+
+#include <chrono>
+#include <cstdint>
+
+namespace pathmpc {
+
+/// Dense dual active-set QP solver. Scalar: float or double.
+template <typename Scalar>
+class ActiveSetSolver {
+ public:
+  using Vector = VectorX<Scalar>;
+  using Matrix = MatrixX<Scalar>;
+  /// One entry per constraint, the n bounds first, then the m general rows:
+  /// -1 = active at its lower bound, +1 = active at its upper bound, 0 = inactive.
+  /// An equality (lower = upper) is active with either sign.
+  using WorkingSet = Eigen::Matrix<std::int8_t, Eigen::Dynamic, 1>;
+
+  static constexpr std::int8_t kInactive = 0;
+  static constexpr std::int8_t kAtLower = -1;
+  static constexpr std::int8_t kAtUpper = 1;
+
+  /// An empty solver (n = m = 0); call reserve() before solve().
+  ActiveSetSolver() = default;
+  /// A solver for n variables and m general rows. @throws std::invalid_argument on bad settings or
+  /// n < 0, m < 0.
+  ActiveSetSolver(Index n, Index m, const QpSettings<Scalar>& settings = QpSettings<Scalar>());
+
+  /// Allocates all workspace for n variables and m general rows; forgets the factorisation and
+  /// clears the working set. @throws std::invalid_argument when n < 0 or m < 0.
+  void reserve(Index n, Index m);
+
+  /// @throws std::invalid_argument (from QpSettings::validate()) naming the bad field.
+  void set_settings(const QpSettings<Scalar>& settings);
+  const QpSettings<Scalar>& settings() const { return settings_; }
+
+  /// Solves qp (sizes must be those of reserve(), otherwise the status is invalid_input).
+  /// update_mask (QpUpdate bits) says what changed since the previous solve: without
+  /// kQpUpdateHessian the Cholesky factor of H is kept, without kQpUpdateConstraints (and H kept)
+  /// the transformed constraint normals are kept too. The first solve after reserve() always
+  /// factorises. A mask that claims "unchanged" for data that did change gives wrong results.
+  /// Never throws, never allocates; returns result() (valid until the next solve).
+  const QpResult<Scalar>& solve(const QpProblem<Scalar>& qp,
+                                std::uint32_t update_mask = kQpUpdateAll);
+
+  const QpResult<Scalar>& result() const { return result_; }
+
+  /// Final working set of the last solve (the start of the next). See WorkingSet.
+  const WorkingSet& working_set() const { return ws_; }
+  /// Overwrites the working set the next solve starts from. Any values are accepted (entries that
+  /// are not -1/0/+1 or point at an absent bound are ignored).
+  /// @throws std::invalid_argument when ws.size() != n + m.
+  void set_working_set(const Eigen::Ref<const WorkingSet>& ws);
+  /// The next solve starts cold (empty working set).
+  void clear_working_set();
+
+  Index num_variables() const { return n_; }
+  Index num_constraints() const { return m_; }
+  /// Number of constraints in the working set (after a solve: the active set).
+  Index num_active() const { return q_; }
+  /// The proximal weight eps of the last solve (0 when H was positive definite).
+  Scalar prox_weight() const { return psd_ ? eps_ : Scalar(0); }
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  using IndexVector = Eigen::Matrix<Index, Eigen::Dynamic, 1>;
+  using ByteVector = Eigen::Matrix<std::uint8_t, Eigen::Dynamic, 1>;
+
+  enum : std::uint8_t { kHasLower = 1, kHasUpper = 2, kEquality = 4 };
+
+  QpStatus check_input(const QpProblem<Scalar>& qp, std::uint32_t mask) const;
+  QpStatus factorize(const MatrixX<Scalar>& H);
+  bool cholesky(const MatrixX<Scalar>& H, Scalar shift, Scalar min_pivot);
+  void compute_normals(const MatrixX<Scalar>& A);
+  QpStatus classify_constraints();
+  void load_working_set();
+  bool append_if_independent(Index j, int sigma);
+  QpStatus solve_prox(const QpProblem<Scalar>& qp);
+  QpStatus solve_inner(const QpProblem<Scalar>& qp);
+  void set_gradient(const VectorX<Scalar>& g);
+  Scalar rhs_of(Index j, int sigma) const;
+  void restore_dual_feasibility();
+  void compute_primal(const MatrixX<Scalar>& A);
+  Index select_violated(int& sigma, Scalar& scaled_slack) const;
+  QpStatus add_constraint(Index p, int sigma, Scalar scaled_slack);
+  Scalar project(Index p, int sigma);
+  void drop(Index k);
+  void finish(const QpProblem<Scalar>& qp, QpStatus status);
+  bool out_of_time() const;
+
+  QpSettings<Scalar> settings_{};
+  QpResult<Scalar> result_{};
+  Index n_ = 0;
+  Index m_ = 0;
+
+  // Factorisation of H + eps I and the transformed constraint normals.
+  Matrix L_;           // n x n, lower triangle: Cholesky factor of H + eps I
+  Matrix K_;           // n x (n+m): column j = L^-1 a_j / nu_j
+  Vector inv_nu_;      // n+m: 1 / |L^-1 a_j| (0 for a zero row)
+  Scalar eps_{0};      // proximal weight in L_
+  Scalar h_scale_{0};  // max(max_i H_ii, 1)
+  bool psd_ = false;   // H only semidefinite: proximal outer loop
+  bool factor_valid_ = false;
+  bool normals_valid_ = false;
+
+  // Working set and its factorisation C_W = Q R.
+  Matrix Q_;  // n x n, first q_ columns used
+  Matrix R_;  // n x n, upper-left q_ x q_ used
+  Index q_ = 0;
+  IndexVector widx_;  // n: constraint index of each working-set position
+  Eigen::Matrix<std::int8_t, Eigen::Dynamic, 1> wsig_;  // n: +1 lower side, -1 upper side
+  Vector lam_;      // n: scaled multipliers (>= 0 for inequalities)
+  Vector ew_;       // n: scaled right-hand sides e_j of the working set
+  WorkingSet act_;  // n+m: the working set that Q, R represent
+  WorkingSet ws_;   // n+m: the caller's view (start of the next solve)
+
+  // Constraint data, bounds first then rows.
+  Vector lo_;
+  Vector up_;
+  ByteVector kind_;
+  Vector val_;  // n+m: x, then A x
+
+  // Iteration vectors.
+  Vector v_;     // transformed primal iterate
+  Vector w_;     // L^-1 (g - eps x_c)
+  Vector geff_;  // g - eps x_c
+  Vector xc_;    // proximal centre
+  Vector y_;     // R^-T e_W
+  Vector h_;     // Q' c
+  Vector z_;     // c - Q Q' c
+  Vector r_;     // R^-1 h
+  Vector c_;     // current normal
+  Vector tmp_;
+  Vector hx_;
+
+  int iterations_ = 0;
+  bool have_solution_ = false;
+  Clock::time_point t_start_{};
+};
+
+}  // namespace pathmpc
+
+#include <pathmpc/qp/detail/active_set_impl.hpp>

@@ -1,0 +1,636 @@
+// pathmpc — Model Predictive Control for car-like vehicles. MIT licence.
+#pragma once
+
+/// @file qp/detail/active_set_impl.hpp
+/// Bodies of ActiveSetSolver (see qp/active_set.hpp for the method and the API).
+
+#include <pathmpc/qp/active_set.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace pathmpc {
+
+template <typename Scalar>
+ActiveSetSolver<Scalar>::ActiveSetSolver(Index n, Index m, const QpSettings<Scalar>& settings) {
+  set_settings(settings);
+  reserve(n, m);
+}
+
+template <typename Scalar>
+void ActiveSetSolver<Scalar>::set_settings(const QpSettings<Scalar>& settings) {
+  settings.validate();
+  settings_ = settings;
+}
+
+template <typename Scalar>
+void ActiveSetSolver<Scalar>::reserve(Index n, Index m) {
+  if (n < 0 || m < 0) throw std::invalid_argument("ActiveSetSolver::reserve: n and m must be >= 0");
+  n_ = n;
+  m_ = m;
+  const Index nc = n + m;
+  L_.setZero(n, n);
+  K_.setZero(n, nc);
+  inv_nu_.setZero(nc);
+  Q_.setZero(n, n);
+  R_.setZero(n, n);
+  widx_.setZero(n);
+  wsig_.setZero(n);
+  lam_.setZero(n);
+  ew_.setZero(n);
+  act_.setZero(nc);
+  ws_.setZero(nc);
+  lo_.setZero(nc);
+  up_.setZero(nc);
+  kind_.setZero(nc);
+  val_.setZero(nc);
+  for (Vector* vec : {&v_, &w_, &geff_, &xc_, &y_, &h_, &z_, &r_, &c_, &tmp_, &hx_}) {
+    vec->setZero(n);
+  }
+  result_ = QpResult<Scalar>{};
+  result_.x.setZero(n);
+  result_.y_rows.setZero(m);
+  result_.y_bounds.setZero(n);
+  q_ = 0;
+  eps_ = Scalar(0);
+  h_scale_ = Scalar(1);
+  psd_ = false;
+  factor_valid_ = false;
+  normals_valid_ = false;
+  have_solution_ = false;
+}
+
+template <typename Scalar>
+void ActiveSetSolver<Scalar>::set_working_set(const Eigen::Ref<const WorkingSet>& ws) {
+  if (ws.size() != n_ + m_) {
+    throw std::invalid_argument("ActiveSetSolver::set_working_set: size " +
+                                std::to_string(ws.size()) +
+                                " != n + m = " + std::to_string(n_ + m_));
+  }
+  ws_ = ws;
+}
+
+template <typename Scalar>
+void ActiveSetSolver<Scalar>::clear_working_set() {
+  ws_.setZero();
+}
+
+// ---- solve ----------------------------------------------------------------------------------
+
+template <typename Scalar>
+const QpResult<Scalar>& ActiveSetSolver<Scalar>::solve(const QpProblem<Scalar>& qp,
+                                                       std::uint32_t update_mask) {
+  t_start_ = Clock::now();
+  iterations_ = 0;
+  result_.prox_iterations = 0;
+  const Index n = n_, m = m_;
+  if (qp.H.rows() != n || qp.H.cols() != n || qp.g.size() != n || qp.A.rows() != m ||
+      qp.A.cols() != n || qp.lbA.size() != m || qp.ubA.size() != m || qp.lb.size() != n ||
+      qp.ub.size() != n) {
+    finish(qp, QpStatus::invalid_input);
+    return result_;
+  }
+  std::uint32_t mask = update_mask;
+  if (!factor_valid_) mask |= kQpUpdateHessian;
+  if (!normals_valid_) mask |= kQpUpdateConstraints;
+  QpStatus status = check_input(qp, mask);
+  if (status != QpStatus::optimal) {
+    if (mask & kQpUpdateHessian) factor_valid_ = normals_valid_ = false;
+    if (mask & kQpUpdateConstraints) normals_valid_ = false;
+    finish(qp, status);
+    return result_;
+  }
+  lo_.head(n) = qp.lb;
+  lo_.tail(m) = qp.lbA;
+  up_.head(n) = qp.ub;
+  up_.tail(m) = qp.ubA;
+
+  if (mask & kQpUpdateHessian) {
+    normals_valid_ = false;
+    status = factorize(qp.H);
+  }
+  if (status == QpStatus::optimal && (!normals_valid_ || (mask & kQpUpdateConstraints))) {
+    compute_normals(qp.A);
+  }
+  if (status == QpStatus::optimal) status = classify_constraints();
+  if (status == QpStatus::optimal) {
+    load_working_set();
+    if (psd_) {
+      status = solve_prox(qp);
+    } else {
+      set_gradient(qp.g);
+      status = solve_inner(qp);
+    }
+  }
+  finish(qp, status);
+  return result_;
+}
+
+template <typename Scalar>
+QpStatus ActiveSetSolver<Scalar>::check_input(const QpProblem<Scalar>& qp,
+                                              std::uint32_t mask) const {
+  if ((mask & kQpUpdateHessian) && !qp.H.allFinite()) return QpStatus::invalid_input;
+  if ((mask & kQpUpdateConstraints) && !qp.A.allFinite()) return QpStatus::invalid_input;
+  if (!qp.g.allFinite() || !std::isfinite(qp.objective_constant)) return QpStatus::invalid_input;
+  const Scalar inf = infinity<Scalar>();
+  auto bad = [inf](Scalar lo, Scalar up) {
+    // NaN fails every comparison; a lower bound of +inf or an upper bound of -inf is nonsense.
+    return !(lo <= up) || lo == inf || up == -inf;
+  };
+  for (Index i = 0; i < n_; ++i) {
+    if (bad(qp.lb(i), qp.ub(i))) return QpStatus::invalid_input;
+  }
+  for (Index i = 0; i < m_; ++i) {
+    if (bad(qp.lbA(i), qp.ubA(i))) return QpStatus::invalid_input;
+  }
+  return QpStatus::optimal;
+}
+
+// ---- factorisation of H and the transformed normals -----------------------------------------
+
+template <typename Scalar>
+bool ActiveSetSolver<Scalar>::cholesky(const MatrixX<Scalar>& H, Scalar shift, Scalar min_pivot) {
+  const Index n = n_;
+  L_.template triangularView<Eigen::Lower>() = H;
+  if (shift != Scalar(0)) L_.diagonal().array() += shift;
+  for (Index j = 0; j < n; ++j) {
+    const Index rest = n - j;
+    if (j > 0) {
+      L_.col(j).tail(rest).noalias() -= L_.block(j, 0, rest, j) * L_.row(j).head(j).transpose();
+    }
+    const Scalar d = L_(j, j);
+    if (!(d > min_pivot)) return false;
+    const Scalar s = std::sqrt(d);
+    L_(j, j) = s;
+    if (rest > 1) L_.col(j).tail(rest - 1) /= s;
+  }
+  return true;
+}
+
+template <typename Scalar>
+QpStatus ActiveSetSolver<Scalar>::factorize(const MatrixX<Scalar>& H) {
+  factor_valid_ = false;
+  Scalar dmax(0);
+  for (Index i = 0; i < n_; ++i) dmax = std::max(dmax, std::abs(H(i, i)));
+  h_scale_ = std::max(dmax, Scalar(1));
+  const Scalar ztol = settings_.zero_tol;
+  if (cholesky(H, Scalar(0), ztol * dmax)) {
+    psd_ = false;
+    eps_ = Scalar(0);
+  } else {
+    psd_ = true;
+    eps_ = settings_.prox_eps * h_scale_;
+    if (!cholesky(H, eps_, ztol * eps_)) return QpStatus::nonconvex;
+  }
+  factor_valid_ = true;
+  return QpStatus::optimal;
+}
+
+template <typename Scalar>
+void ActiveSetSolver<Scalar>::compute_normals(const MatrixX<Scalar>& A) {
+  const Index n = n_, m = m_;
+  for (Index j = 0; j < n; ++j) {
+    auto col = K_.col(j);
+    col.head(j).setZero();
+    col(j) = Scalar(1);
+    col.tail(n - j - 1).setZero();
+    L_.bottomRightCorner(n - j, n - j)
+        .template triangularView<Eigen::Lower>()
+        .solveInPlace(col.tail(n - j));
+  }
+  for (Index i = 0; i < m; ++i) {
+    auto col = K_.col(n + i);
+    col = A.row(i).transpose();
+    L_.template triangularView<Eigen::Lower>().solveInPlace(col);
+  }
+  for (Index j = 0; j < n + m; ++j) {
+    const Scalar nu = K_.col(j).norm();
+    if (nu > Scalar(0) && std::isfinite(nu)) {
+      K_.col(j) /= nu;
+      inv_nu_(j) = Scalar(1) / nu;
+    } else {
+      K_.col(j).setZero();
+      inv_nu_(j) = Scalar(0);
+    }
+  }
+  normals_valid_ = true;
+  // The factorisation of the working set refers to the old normals.
+  q_ = 0;
+  act_.setZero();
+}
+
+template <typename Scalar>
+QpStatus ActiveSetSolver<Scalar>::classify_constraints() {
+  const Scalar inf = infinity<Scalar>();
+  const Scalar ptol = settings_.primal_tol;
+  for (Index j = 0; j < n_ + m_; ++j) {
+    const Scalar lo = lo_(j), up = up_(j);
+    std::uint8_t k = 0;
+    if (lo > -inf) k |= kHasLower;
+    if (up < inf) k |= kHasUpper;
+    if (k == (kHasLower | kHasUpper) && lo == up) k |= kEquality;
+    if (inv_nu_(j) == Scalar(0)) {
+      // A zero row: 0 must lie within its bounds.
+      if (lo > ptol * (Scalar(1) + std::abs(lo)) || up < -ptol * (Scalar(1) + std::abs(up))) {
+        return QpStatus::infeasible;
+      }
+      k = 0;
+    }
+    kind_(j) = k;
+  }
+  return QpStatus::optimal;
+}
+
+// ---- working set ----------------------------------------------------------------------------
+
+template <typename Scalar>
+Scalar ActiveSetSolver<Scalar>::project(Index p, int sigma) {
+  const Index q = q_;
+  if (sigma > 0) {
+    c_ = K_.col(p);
+  } else {
+    c_ = -K_.col(p);
+  }
+  z_ = c_;
+  if (q == 0) return z_.norm();
+  auto Qq = Q_.leftCols(q);
+  h_.head(q).noalias() = Qq.transpose() * c_;
+  z_.noalias() -= Qq * h_.head(q);
+  Scalar rho = z_.norm();
+  // Reorthogonalise once when much of c was cancelled ("twice is enough").
+  if (rho < Scalar(0.7071067811865476)) {
+    tmp_.head(q).noalias() = Qq.transpose() * z_;
+    z_.noalias() -= Qq * tmp_.head(q);
+    h_.head(q) += tmp_.head(q);
+    rho = z_.norm();
+  }
+  return rho;
+}
+
+template <typename Scalar>
+bool ActiveSetSolver<Scalar>::append_if_independent(Index j, int sigma) {
+  if (q_ >= n_) return false;
+  const Scalar rho = project(j, sigma);
+  if (!(rho > settings_.zero_tol)) return false;
+  const Index q = q_;
+  Q_.col(q) = z_ / rho;
+  R_.col(q).head(q) = h_.head(q);
+  R_(q, q) = rho;
+  widx_(q) = j;
+  wsig_(q) = static_cast<std::int8_t>(sigma);
+  lam_(q) = Scalar(0);
+  ew_(q) = Scalar(0);
+  act_(j) = sigma > 0 ? kAtLower : kAtUpper;
+  ++q_;
+  return true;
+}
+
+template <typename Scalar>
+void ActiveSetSolver<Scalar>::drop(Index k) {
+  const Index q = q_;
+  // Remove column k of R: the trailing part becomes upper Hessenberg.
+  for (Index c = k; c + 1 < q; ++c) R_.col(c).head(c + 2) = R_.col(c + 1).head(c + 2);
+  for (Index j = k; j + 1 < q; ++j) {
+    const Scalar a = R_(j, j), b = R_(j + 1, j);
+    if (b == Scalar(0)) continue;
+    const Scalar rr = std::sqrt(a * a + b * b);
+    const Scalar cs = a / rr, sn = b / rr;
+    R_(j, j) = rr;
+    R_(j + 1, j) = Scalar(0);
+    for (Index l = j + 1; l + 1 < q; ++l) {
+      const Scalar t1 = R_(j, l), t2 = R_(j + 1, l);
+      R_(j, l) = cs * t1 + sn * t2;
+      R_(j + 1, l) = cs * t2 - sn * t1;
+    }
+    tmp_ = Q_.col(j);
+    Q_.col(j) = cs * tmp_ + sn * Q_.col(j + 1);
+    Q_.col(j + 1) = cs * Q_.col(j + 1) - sn * tmp_;
+  }
+  act_(widx_(k)) = kInactive;
+  for (Index i = k; i + 1 < q; ++i) {
+    widx_(i) = widx_(i + 1);
+    wsig_(i) = wsig_(i + 1);
+    lam_(i) = lam_(i + 1);
+    ew_(i) = ew_(i + 1);
+  }
+  --q_;
+}
+
+template <typename Scalar>
+void ActiveSetSolver<Scalar>::load_working_set() {
+  const Index nc = n_ + m_;
+  bool same = true;
+  for (Index j = 0; j < nc; ++j) {
+    std::int8_t s = ws_(j);
+    const std::uint8_t k = kind_(j);
+    if ((s == kAtLower && !(k & kHasLower)) || (s == kAtUpper && !(k & kHasUpper)) ||
+        (s != kAtLower && s != kAtUpper)) {
+      s = kInactive;
+    }
+    if ((k & kEquality) && s != kInactive && act_(j) != kInactive) s = act_(j);
+    ws_(j) = s;
+    if (s != act_(j)) same = false;
+  }
+  if (same) return;
+  // Factorise the requested working set: equalities first, dependent entries are left out.
+  q_ = 0;
+  act_.setZero();
+  for (int pass = 0; pass < 2; ++pass) {
+    for (Index j = 0; j < nc; ++j) {
+      const std::int8_t s = ws_(j);
+      if (s == kInactive || ((kind_(j) & kEquality) != 0) != (pass == 0)) continue;
+      if (!append_if_independent(j, s == kAtLower ? 1 : -1)) ws_(j) = kInactive;
+    }
+  }
+}
+
+// ---- iterations -----------------------------------------------------------------------------
+
+template <typename Scalar>
+void ActiveSetSolver<Scalar>::set_gradient(const VectorX<Scalar>& g) {
+  w_ = g;
+  L_.template triangularView<Eigen::Lower>().solveInPlace(w_);
+}
+
+template <typename Scalar>
+Scalar ActiveSetSolver<Scalar>::rhs_of(Index j, int sigma) const {
+  const Scalar b = sigma > 0 ? lo_(j) : up_(j);
+  const Scalar e = b * inv_nu_(j) + K_.col(j).dot(w_);
+  return sigma > 0 ? e : -e;
+}
+
+template <typename Scalar>
+void ActiveSetSolver<Scalar>::restore_dual_feasibility() {
+  for (;;) {
+    const Index q = q_;
+    if (q == 0) return;
+    auto Rq = R_.topLeftCorner(q, q);
+    y_.head(q) = ew_.head(q);
+    Rq.template triangularView<Eigen::Upper>().transpose().solveInPlace(y_.head(q));
+    lam_.head(q) = y_.head(q);
+    Rq.template triangularView<Eigen::Upper>().solveInPlace(lam_.head(q));
+    const Scalar tol = settings_.dual_tol * std::max(Scalar(1), lam_.head(q).cwiseAbs().maxCoeff());
+    Index worst = -1;
+    Scalar worst_val = -tol;
+    for (Index i = 0; i < q; ++i) {
+      if (kind_(widx_(i)) & kEquality) continue;
+      if (lam_(i) < worst_val) {
+        worst_val = lam_(i);
+        worst = i;
+      }
+    }
+    if (worst < 0) {
+      for (Index i = 0; i < q; ++i) {
+        if (!(kind_(widx_(i)) & kEquality) && lam_(i) < Scalar(0)) lam_(i) = Scalar(0);
+      }
+      return;
+    }
+    drop(worst);
+    ++iterations_;
+  }
+}
+
+template <typename Scalar>
+void ActiveSetSolver<Scalar>::compute_primal(const MatrixX<Scalar>& A) {
+  auto x = val_.head(n_);
+  x = v_ - w_;
+  L_.template triangularView<Eigen::Lower>().transpose().solveInPlace(x);
+  if (m_ > 0) val_.tail(m_).noalias() = A * x;
+}
+
+template <typename Scalar>
+Index ActiveSetSolver<Scalar>::select_violated(int& sigma, Scalar& scaled_slack) const {
+  const Scalar ptol = settings_.primal_tol;
+  Index best = -1, best_eq = -1;
+  Scalar score = Scalar(0), score_eq = Scalar(0);
+  int sig = 0, sig_eq = 0;
+  Scalar slack = Scalar(0), slack_eq = Scalar(0);
+  for (Index j = 0; j < n_ + m_; ++j) {
+    const std::uint8_t k = kind_(j);
+    if (k == 0 || act_(j) != kInactive) continue;
+    const Scalar vj = val_(j);
+    if (k & kHasLower) {
+      const Scalar lo = lo_(j);
+      const Scalar s = vj - lo;
+      if (s < -ptol * (Scalar(1) + std::abs(lo))) {
+        const Scalar sc = -s * inv_nu_(j);
+        if (k & kEquality) {
+          if (sc > score_eq) score_eq = sc, best_eq = j, sig_eq = 1, slack_eq = s * inv_nu_(j);
+        } else if (sc > score) {
+          score = sc, best = j, sig = 1, slack = s * inv_nu_(j);
+        }
+        continue;
+      }
+    }
+    if (k & kHasUpper) {
+      const Scalar up = up_(j);
+      const Scalar s = up - vj;
+      if (s < -ptol * (Scalar(1) + std::abs(up))) {
+        const Scalar sc = -s * inv_nu_(j);
+        if (k & kEquality) {
+          if (sc > score_eq) score_eq = sc, best_eq = j, sig_eq = -1, slack_eq = s * inv_nu_(j);
+        } else if (sc > score) {
+          score = sc, best = j, sig = -1, slack = s * inv_nu_(j);
+        }
+      }
+    }
+  }
+  if (best_eq >= 0) {
+    sigma = sig_eq;
+    scaled_slack = slack_eq;
+    return best_eq;
+  }
+  sigma = sig;
+  scaled_slack = slack;
+  return best;
+}
+
+template <typename Scalar>
+QpStatus ActiveSetSolver<Scalar>::add_constraint(Index p, int sigma, Scalar slack) {
+  const Scalar ztol = settings_.zero_tol;
+  const Scalar inf = infinity<Scalar>();
+  Scalar lam_p(0);
+  for (;;) {
+    const Index q = q_;
+    const Scalar rho = project(p, sigma);
+    r_.head(q) = h_.head(q);
+    R_.topLeftCorner(q, q).template triangularView<Eigen::Upper>().solveInPlace(r_.head(q));
+    // Dual step: the first active inequality whose multiplier reaches zero.
+    Scalar t1 = inf;
+    Index k = -1;
+    for (Index i = 0; i < q; ++i) {
+      if (r_(i) > ztol && !(kind_(widx_(i)) & kEquality)) {
+        const Scalar t = lam_(i) / r_(i);
+        if (t < t1) t1 = t, k = i;
+      }
+    }
+    const bool dependent = !(rho > ztol) || q >= n_;
+    if (dependent && k < 0) return QpStatus::infeasible;
+    const Scalar t2 = dependent ? inf : -slack / (rho * rho);
+    if (!dependent && t2 <= t1) {
+      // Full step: p joins the working set.
+      Q_.col(q) = z_ / rho;
+      R_.col(q).head(q) = h_.head(q);
+      R_(q, q) = rho;
+      widx_(q) = p;
+      wsig_(q) = static_cast<std::int8_t>(sigma);
+      lam_(q) = lam_p + t2;
+      ew_(q) = rhs_of(p, sigma);
+      act_(p) = sigma > 0 ? kAtLower : kAtUpper;
+      ++q_;
+      ++iterations_;
+      restore_dual_feasibility();
+      v_.noalias() = Q_.leftCols(q_) * y_.head(q_);
+      return QpStatus::optimal;
+    }
+    // Partial step: constraint k leaves, p stays violated (less so).
+    lam_.head(q) -= t1 * r_.head(q);
+    lam_p += t1;
+    if (!dependent) {
+      v_ += t1 * z_;
+      slack += t1 * rho * rho;
+    }
+    drop(k);
+    ++iterations_;
+  }
+}
+
+template <typename Scalar>
+bool ActiveSetSolver<Scalar>::out_of_time() const {
+  if (!(settings_.time_limit > 0.0)) return false;
+  const double elapsed = std::chrono::duration<double>(Clock::now() - t_start_).count();
+  return elapsed > settings_.time_limit;
+}
+
+template <typename Scalar>
+QpStatus ActiveSetSolver<Scalar>::solve_inner(const QpProblem<Scalar>& qp) {
+  for (Index i = 0; i < q_; ++i) ew_(i) = rhs_of(widx_(i), wsig_(i));
+  restore_dual_feasibility();
+  if (q_ > 0) {
+    v_.noalias() = Q_.leftCols(q_) * y_.head(q_);
+  } else {
+    v_.setZero();
+  }
+  for (;;) {
+    compute_primal(qp.A);
+    int sigma = 0;
+    Scalar slack(0);
+    const Index p = select_violated(sigma, slack);
+    if (p < 0) return QpStatus::optimal;
+    if (iterations_ >= settings_.max_iterations) return QpStatus::iteration_limit;
+    if (out_of_time()) return QpStatus::time_limit;
+    const QpStatus s = add_constraint(p, sigma, slack);
+    if (s != QpStatus::optimal) return s;
+  }
+}
+
+template <typename Scalar>
+QpStatus ActiveSetSolver<Scalar>::solve_prox(const QpProblem<Scalar>& qp) {
+  const Index n = n_;
+  if (have_solution_ && result_.x.allFinite()) {
+    xc_ = result_.x;
+  } else {
+    xc_.setZero();
+  }
+  const Scalar gnorm = qp.g.size() > 0 ? qp.g.cwiseAbs().maxCoeff() : Scalar(0);
+  const Scalar stop = settings_.dual_tol * (Scalar(1) + gnorm);
+  Scalar eps_floor = settings_.prox_eps_min * h_scale_;
+  Scalar dx_prev = infinity<Scalar>();
+  int slow = 0;
+  for (int k = 0; k < settings_.max_prox_iterations; ++k) {
+    geff_ = qp.g - eps_ * xc_;
+    set_gradient(geff_);
+    const QpStatus s = solve_inner(qp);
+    ++result_.prox_iterations;
+    if (s != QpStatus::optimal) return s;
+    auto x = val_.head(n);
+    const Scalar dx = n > 0 ? (x - xc_).cwiseAbs().maxCoeff() : Scalar(0);
+    if (eps_ * dx <= stop) return QpStatus::optimal;
+    xc_ = x;
+    // Slow linear convergence: a smaller weight (refactorise, keep the working set).
+    slow = dx > Scalar(0.5) * dx_prev ? slow + 1 : 0;
+    dx_prev = dx;
+    if (slow >= 3 && eps_ > eps_floor) {
+      // Refactorise with the smaller weight and refactorise the same working set. Should H + eps I
+      // not be positive definite for the smaller weight, keep the present one from now on.
+      const Scalar eps_old = eps_;
+      const Scalar eps_new = std::max(eps_floor, eps_ * Scalar(0.01));
+      ws_ = act_;
+      if (cholesky(qp.H, eps_new, settings_.zero_tol * eps_new)) {
+        eps_ = eps_new;
+      } else {
+        cholesky(qp.H, eps_old, settings_.zero_tol * eps_old);
+        eps_floor = eps_old;
+      }
+      compute_normals(qp.A);
+      load_working_set();
+      slow = 0;
+      dx_prev = infinity<Scalar>();
+    }
+  }
+  return QpStatus::iteration_limit;
+}
+
+// ---- result ---------------------------------------------------------------------------------
+
+template <typename Scalar>
+void ActiveSetSolver<Scalar>::finish(const QpProblem<Scalar>& qp, QpStatus status) {
+  QpResult<Scalar>& res = result_;
+  res.iterations = iterations_;
+  const Index n = n_, m = m_;
+  const bool sizes_ok = qp.g.size() == n && qp.H.rows() == n && qp.H.cols() == n &&
+                        qp.A.rows() == m && qp.A.cols() == n;
+  if (status == QpStatus::invalid_input || status == QpStatus::nonconvex || !sizes_ok) {
+    res.status = sizes_ok ? status : QpStatus::invalid_input;
+    res.x.setZero();
+    res.y_rows.setZero();
+    res.y_bounds.setZero();
+    res.objective = Scalar(0);
+    res.primal_residual = infinity<Scalar>();
+    res.dual_residual = infinity<Scalar>();
+    have_solution_ = false;
+  } else {
+    if (status != QpStatus::optimal) compute_primal(qp.A);
+    res.x = val_.head(n);
+    res.y_rows.setZero();
+    res.y_bounds.setZero();
+    for (Index i = 0; i < q_; ++i) {
+      const Index j = widx_(i);
+      const Scalar y = -Scalar(wsig_(i)) * lam_(i) * inv_nu_(j);
+      if (j < n) {
+        res.y_bounds(j) = y;
+      } else {
+        res.y_rows(j - n) = y;
+      }
+    }
+    hx_.noalias() = qp.H * res.x;
+    res.objective = Scalar(0.5) * res.x.dot(hx_) + qp.g.dot(res.x) + qp.objective_constant;
+    tmp_ = hx_ + qp.g + res.y_bounds;
+    for (Index i = 0; i < q_; ++i) {
+      const Index j = widx_(i);
+      if (j >= n) tmp_ += res.y_rows(j - n) * qp.A.row(j - n).transpose();
+    }
+    res.dual_residual = n > 0 ? tmp_.cwiseAbs().maxCoeff() : Scalar(0);
+    Scalar pres(0);
+    for (Index j = 0; j < n + m; ++j) {
+      const Scalar vj = val_(j);
+      pres = std::max(pres, std::max(lo_(j) - vj, vj - up_(j)));
+    }
+    res.primal_residual = pres;
+    res.status = status;
+    if (!res.x.allFinite() || !std::isfinite(res.objective)) {
+      // Overflow on extreme data: never report a non-finite point as a solution.
+      res.status = QpStatus::invalid_input;
+      res.x.setZero();
+      have_solution_ = false;
+    } else {
+      have_solution_ = true;
+    }
+    ws_ = act_;
+  }
+  res.solve_time_us = std::chrono::duration<double, std::micro>(Clock::now() - t_start_).count();
+}
+
+}  // namespace pathmpc

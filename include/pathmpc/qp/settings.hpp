@@ -1,0 +1,101 @@
+// pathmpc — Model Predictive Control for car-like vehicles. MIT licence.
+#pragma once
+
+/// @file qp/settings.hpp
+/// Settings of the dense active-set QP solver (ActiveSetSolver). An aggregate with in-class
+/// defaults that suit the scalar type; validate() throws std::invalid_argument on a bad field.
+
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+#include <string>
+#include <type_traits>
+
+namespace pathmpc {
+
+/// Default tolerances of the QP solver for one scalar type.
+template <typename Scalar>
+struct QpDefaultTolerances;
+
+template <>
+struct QpDefaultTolerances<double> {
+  static constexpr double primal = 1e-9;    ///< relative constraint violation
+  static constexpr double dual = 1e-9;      ///< relative multiplier sign / stationarity
+  static constexpr double zero = 1e-10;     ///< linear dependence and pivot threshold
+  static constexpr double prox_eps = 1e-6;  ///< first proximal weight, relative to max |H_ii|
+  static constexpr double prox_eps_min = 1e-10;
+};
+
+template <>
+struct QpDefaultTolerances<float> {
+  static constexpr float primal = 1e-5f;
+  static constexpr float dual = 1e-5f;
+  static constexpr float zero = 1e-5f;
+  static constexpr float prox_eps = 1e-3f;
+  static constexpr float prox_eps_min = 1e-5f;
+};
+
+/// Settings of ActiveSetSolver<Scalar>. All tolerances are dimensionless (relative).
+template <typename Scalar>
+struct QpSettings {
+  static_assert(std::is_floating_point<Scalar>::value, "QpSettings needs a floating-point Scalar");
+
+  /// A constraint lo <= a'x <= up counts as satisfied when its violation is at most
+  /// primal_tol * (1 + |bound|).
+  Scalar primal_tol = QpDefaultTolerances<Scalar>::primal;
+  /// Multipliers of the wrong sign smaller than dual_tol (relative to the largest one) are taken
+  /// as zero; the proximal outer loop stops when its stationarity error
+  /// eps * |x_k+1 - x_k|_inf is at most dual_tol * (1 + |g|_inf).
+  Scalar dual_tol = QpDefaultTolerances<Scalar>::dual;
+  /// A constraint whose normal has a component of relative size below zero_tol outside the span of
+  /// the active normals counts as linearly dependent on them; Cholesky pivots below
+  /// zero_tol * max H_ii mean that H is only semidefinite.
+  Scalar zero_tol = QpDefaultTolerances<Scalar>::zero;
+  /// Most working-set changes (additions plus removals) in one solve, over all proximal steps.
+  int max_iterations = 10000;
+  /// Wall-clock budget of one solve [s]; 0 = none.
+  double time_limit = 0.0;
+
+  /// Proximal-point outer iterations, used only when H is singular (positive semidefinite):
+  /// each step solves the QP with H + eps I and gradient g - eps x_k.
+  /// First eps, relative to max(max_i H_ii, 1) [-].
+  Scalar prox_eps = QpDefaultTolerances<Scalar>::prox_eps;
+  /// Smallest eps the adaptive rule may reach, relative like prox_eps [-].
+  Scalar prox_eps_min = QpDefaultTolerances<Scalar>::prox_eps_min;
+  /// Most proximal steps in one solve.
+  int max_prox_iterations = 1000;
+
+  /// Throws std::invalid_argument naming the first bad field and its value.
+  void validate() const {
+    check_positive(primal_tol, "primal_tol");
+    check_positive(dual_tol, "dual_tol");
+    check_positive(zero_tol, "zero_tol");
+    if (!(zero_tol < Scalar(1))) fail("zero_tol", zero_tol, "must be < 1");
+    if (max_iterations < 1) fail("max_iterations", max_iterations, "must be >= 1");
+    if (!(time_limit >= 0.0) || !std::isfinite(time_limit)) {
+      fail("time_limit", time_limit, "must be finite and >= 0 (0 = none)");
+    }
+    check_positive(prox_eps, "prox_eps");
+    check_positive(prox_eps_min, "prox_eps_min");
+    if (!(prox_eps_min <= prox_eps)) {
+      fail("prox_eps_min", prox_eps_min, "must be <= prox_eps");
+    }
+    if (max_prox_iterations < 1) {
+      fail("max_prox_iterations", max_prox_iterations, "must be >= 1");
+    }
+  }
+
+ private:
+  static void check_positive(Scalar v, const char* field) {
+    if (!(v > Scalar(0)) || !std::isfinite(v)) {
+      fail(field, v, "must be finite and > 0");
+    }
+  }
+  [[noreturn]] static void fail(const char* field, double value, const char* why) {
+    char buf[64];
+    std::snprintf(buf, sizeof(buf), "%.9g", value);
+    throw std::invalid_argument(std::string("QpSettings::") + field + " = " + buf + ": " + why);
+  }
+};
+
+}  // namespace pathmpc
