@@ -1,0 +1,341 @@
+// pathmpc — Model Predictive Control for car-like vehicles. MIT licence.
+#pragma once
+
+/// @file sim/metrics.hpp
+/// The log of a closed-loop run (filled by run_closed_loop(), sim/closed_loop.hpp, or by hand)
+/// and the figures of merit computed from it: the thesis's requirements (settling distance,
+/// overshoot, obstacle clearance) plus solver statistics.
+///
+/// Definitions (s is the log's unwrapped arc length; "distance from the start" is s - s of the
+/// first row; e_y is the true lateral offset of the rear-axle centre, positive left):
+///  - influence zone of obstacle i: s in [s_min,i - Np ds, s_max,i] of its inflated interval
+///    (Np = horizon, ds = v Ts); on a closed path modulo the lap length. Intervals the controller
+///    ignores (relevant = false) have no zone.
+///  - settling_distance_m: the distance from the start to the point after which |e_y| <=
+///    settle_band (0.1 m) holds until the first row inside an influence zone (or the end of the
+///    run). The point is interpolated linearly (in s) between the last row outside the band and
+///    the next row. 0 when every row of that window is inside the band, or the window is empty;
+///    empty (null) when its last row is outside the band (never settled).
+///  - overshoot_m: the largest |e_y| reached after a sign change of e_y (between two rows of
+///    opposite, non-zero sign; a zero keeps the previous sign) whose later row lies outside every
+///    influence zone, up to the next sign change or the next row inside a zone. 0 when there is
+///    no such sign change.
+///  - clearance_m of an obstacle: the minimum over the rows of the signed distance from the
+///    rear-axle centre (the plant's true pose) to the obstacle rectangle inflated by half the
+///    vehicle width only (not the safety margin), taken exactly as the rounded rectangle
+///    (Minkowski sum with a disc of radius width/2); negative inside. collisions = the number of
+///    obstacles with negative clearance.
+///  - side: "left" / "right" of the obstacle, relative to the path direction: the sign of e_y -
+///    ey_center of its interval at the row of closest approach (the row of minimum clearance).
+///  - footprint_clearance_m: the minimum over the rows of the signed distance between the
+///    vehicle's rectangle (length x width, rear_overhang behind the rear axle, at the true pose)
+///    and the real (not inflated) obstacle rectangle; when they overlap it is minus the
+///    separating-axis penetration depth (detail/geometry.hpp). footprint_collisions counts the
+///    negative ones.
+///  - percentiles: median = the mean of the two middle values for an even count; p99 = the
+///    nearest-rank value, sorted[ceil(0.99 n) - 1].
+
+#include <pathmpc/bicycle.hpp>
+#include <pathmpc/common.hpp>
+#include <pathmpc/detail/geometry.hpp>
+#include <pathmpc/obstacles.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <iomanip>
+#include <limits>
+#include <map>
+#include <optional>
+#include <ostream>
+#include <string>
+#include <vector>
+
+namespace pathmpc {
+namespace sim {
+
+/// One sample of a closed-loop run: the state at time t and what the controller did with it.
+template <typename Scalar>
+struct SimulationRow {
+  Scalar t{0};                 ///< [s] time of the sample
+  Scalar s{0};                 ///< [m] arc length of the true pose, unwrapped over laps
+  Scalar x{0};                 ///< [m] true pose of the rear-axle centre
+  Scalar y{0};                 ///< [m]
+  Scalar yaw{0};               ///< [rad]
+  Scalar e_y{0};               ///< [m] true lateral offset, positive left
+  Scalar e_psi{0};             ///< [rad] true heading error
+  Scalar e_y_measured{0};      ///< [m] the controller's e_y (from the measured pose)
+  Scalar steering_command{0};  ///< [rad] the controller's command at t
+  Scalar steering_actual{0};   ///< [rad] the wheel angle at the end of the sample
+  std::string status;          ///< to_string of the controller's status
+  int qp_iterations{0};
+  double solve_time_us{0};  ///< [us] QP solve
+  double step_time_us{0};   ///< [us] the whole controller step
+  Scalar max_slack{0};      ///< [m or rad]
+};
+
+/// All rows of a run and how it ended.
+template <typename Scalar>
+struct SimulationLog {
+  std::vector<SimulationRow<Scalar>> rows;
+  bool completed{false};    ///< the distance was travelled
+  std::string termination;  ///< why the run ended, in words
+  Scalar path_length{0};    ///< [m] of the reference path (one lap if closed)
+  bool closed_path{false};  ///< s wraps modulo path_length
+
+  /// Writes a header line and one comma-separated line per row (full precision).
+  void write_csv(std::ostream& os) const {
+    os << "t,s,x,y,yaw,e_y,e_psi,e_y_measured,steering_command,steering_actual,status,"
+          "qp_iterations,solve_time_us,step_time_us,max_slack\n";
+    const auto flags = os.flags();
+    const auto precision = os.precision();
+    os << std::setprecision(std::numeric_limits<Scalar>::max_digits10);
+    for (const auto& r : rows)
+      os << r.t << ',' << r.s << ',' << r.x << ',' << r.y << ',' << r.yaw << ',' << r.e_y << ','
+         << r.e_psi << ',' << r.e_y_measured << ',' << r.steering_command << ','
+         << r.steering_actual << ',' << r.status << ',' << r.qp_iterations << ',' << r.solve_time_us
+         << ',' << r.step_time_us << ',' << r.max_slack << '\n';
+    os.flags(flags);
+    os.precision(precision);
+  }
+};
+
+/// Figures for one obstacle.
+template <typename Scalar>
+struct ObstacleMetrics {
+  Scalar clearance_m{infinity<Scalar>()};            ///< reference point to the rounded rectangle
+  Scalar footprint_clearance_m{infinity<Scalar>()};  ///< vehicle rectangle to the real rectangle
+  std::string side{"none"};                          ///< "left" / "right"; "none" for an empty log
+  Index closest_row{-1};                             ///< row of minimum clearance
+  Scalar closest_s{0};                               ///< [m] its s
+};
+
+/// Options of compute_metrics().
+template <typename Scalar>
+struct MetricsSettings {
+  Scalar settle_band{Scalar(0.1)};  ///< [m] |e_y| band of the settling distance, > 0
+};
+
+/// Everything compute_metrics() measures (null = std::nullopt; see the file comment).
+template <typename Scalar>
+struct Metrics {
+  Index steps{0};
+  bool completed{false};
+  std::string termination;
+  Scalar distance_m{0};  ///< [m] along the path, last row's s minus the first's
+  std::optional<Scalar> settling_distance_m;
+  Scalar overshoot_m{0};
+  Scalar max_abs_e_y_m{0};
+  std::vector<ObstacleMetrics<Scalar>> obstacles;  ///< in the order of the obstacle list
+  Index collisions{0};
+  Index footprint_collisions{0};
+  std::optional<Scalar> min_clearance_m;  ///< over the obstacles; null when there are none
+  std::optional<Scalar> max_clearance_m;
+  double solve_time_median_us{0}, solve_time_p99_us{0}, solve_time_max_us{0};
+  double step_time_median_us{0}, step_time_p99_us{0}, step_time_max_us{0};
+  double qp_iterations_median{0};
+  int qp_iterations_max{0};
+  std::map<std::string, Index> status_counts;
+  Scalar max_slack{0};
+
+  /// One JSON object on one line (null for empty optionals).
+  void write_json(std::ostream& os) const {
+    const auto flags = os.flags();
+    const auto precision = os.precision();
+    os << std::setprecision(6);
+    auto opt = [&os](const std::optional<Scalar>& v) {
+      if (v)
+        os << static_cast<double>(*v);
+      else
+        os << "null";
+    };
+    os << "{\"steps\": " << steps << ", \"completed\": " << (completed ? "true" : "false")
+       << ", \"termination\": \"" << termination << "\", \"distance_m\": " << distance_m
+       << ", \"settling_distance_m\": ";
+    opt(settling_distance_m);
+    os << ", \"overshoot_m\": " << overshoot_m << ", \"max_abs_e_y_m\": " << max_abs_e_y_m
+       << ", \"collisions\": " << collisions
+       << ", \"footprint_collisions\": " << footprint_collisions << ", \"min_clearance_m\": ";
+    opt(min_clearance_m);
+    os << ", \"max_clearance_m\": ";
+    opt(max_clearance_m);
+    os << ", \"obstacles\": [";
+    for (std::size_t i = 0; i < obstacles.size(); ++i) {
+      const auto& o = obstacles[i];
+      os << (i ? ", " : "") << "{\"clearance_m\": " << o.clearance_m
+         << ", \"footprint_clearance_m\": " << o.footprint_clearance_m << ", \"side\": \"" << o.side
+         << "\", \"closest_s\": " << o.closest_s << "}";
+    }
+    os << "], \"solve_time_us\": {\"median\": " << solve_time_median_us
+       << ", \"p99\": " << solve_time_p99_us << ", \"max\": " << solve_time_max_us
+       << "}, \"step_time_us\": {\"median\": " << step_time_median_us
+       << ", \"p99\": " << step_time_p99_us << ", \"max\": " << step_time_max_us
+       << "}, \"qp_iterations\": {\"median\": " << qp_iterations_median
+       << ", \"max\": " << qp_iterations_max << "}, \"status_counts\": {";
+    bool first = true;
+    for (const auto& kv : status_counts) {
+      os << (first ? "" : ", ") << '"' << kv.first << "\": " << kv.second;
+      first = false;
+    }
+    os << "}, \"max_slack\": " << max_slack << "}";
+    os.flags(flags);
+    os.precision(precision);
+  }
+};
+
+namespace detail {
+
+/// Median (mean of the middle two for an even count) and nearest-rank p99 of the values; the
+/// vector is sorted in place. 0 for an empty vector.
+inline void median_p99_max(std::vector<double>& v, double& median, double& p99, double& max) {
+  median = p99 = max = 0;
+  if (v.empty()) return;
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  median = n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+  const auto rank = static_cast<std::size_t>(std::ceil(0.99 * static_cast<double>(n)));
+  p99 = v[std::max<std::size_t>(rank, 1) - 1];
+  max = v.back();
+}
+
+}  // namespace detail
+
+/// True when arc length s lies in [lo, hi] (modulo lap on a closed path; hi - lo < lap assumed).
+template <typename Scalar>
+bool in_s_range(Scalar s, Scalar lo, Scalar hi, Scalar lap, bool closed) {
+  if (!closed || !(lap > 0)) return s >= lo && s <= hi;
+  Scalar rel = std::fmod(s - lo, lap);
+  if (rel < 0) rel += lap;
+  return rel <= hi - lo;
+}
+
+/// Computes the metrics of a run (definitions in the file comment).
+/// @param log        the run; rows in time order
+/// @param obstacles  the real obstacles of the run (global frame)
+/// @param intervals  their inflated path-frame intervals as the controller used them
+///                   (MpcController::obstacle_intervals(); same order and size as obstacles)
+/// @param vehicle    the plant's true vehicle (width for the inflation, the footprint)
+/// @param horizon    Np of the controller
+/// @param ds         sampling distance v Ts [m] of the controller
+/// @throws std::invalid_argument when intervals and obstacles differ in size, or ds/horizon < 0.
+template <typename Scalar>
+Metrics<Scalar> compute_metrics(const SimulationLog<Scalar>& log,
+                                const std::vector<Obstacle<Scalar>>& obstacles,
+                                const std::vector<ObstacleInterval<Scalar>>& intervals,
+                                const VehicleParameters<Scalar>& vehicle, Index horizon, Scalar ds,
+                                const MetricsSettings<Scalar>& settings = {}) {
+  if (intervals.size() != obstacles.size())
+    throw std::invalid_argument("compute_metrics: " + std::to_string(intervals.size()) +
+                                " intervals for " + std::to_string(obstacles.size()) +
+                                " obstacles");
+  if (!(ds >= 0) || horizon < 0)
+    throw std::invalid_argument("compute_metrics: ds and horizon must be >= 0");
+  if (!(settings.settle_band > 0))
+    throw std::invalid_argument("compute_metrics: MetricsSettings.settle_band must be > 0");
+
+  Metrics<Scalar> m;
+  const auto& rows = log.rows;
+  const std::size_t n = rows.size();
+  m.steps = static_cast<Index>(n);
+  m.completed = log.completed;
+  m.termination = log.termination;
+  m.obstacles.resize(obstacles.size());
+  if (n == 0) return m;
+  const Scalar s_start = rows.front().s;
+  m.distance_m = rows.back().s - s_start;
+
+  // Influence zones.
+  const Scalar lead = static_cast<Scalar>(horizon) * ds;
+  auto in_zone = [&](Scalar s) {
+    for (const auto& iv : intervals)
+      if (iv.relevant && in_s_range(s, iv.s_min - lead, iv.s_max, log.path_length, log.closed_path))
+        return true;
+    return false;
+  };
+  std::vector<char> zone(n);
+  for (std::size_t k = 0; k < n; ++k) zone[k] = in_zone(rows[k].s) ? 1 : 0;
+
+  // Settling distance over the window before the first zone.
+  std::size_t window = 0;
+  while (window < n && !zone[window]) ++window;
+  const Scalar band = settings.settle_band;
+  std::size_t last_out = n;  // n = none
+  for (std::size_t k = 0; k < window; ++k)
+    if (std::abs(rows[k].e_y) > band) last_out = k;
+  if (last_out == n) {
+    m.settling_distance_m = Scalar(0);
+  } else if (last_out + 1 < window) {
+    const auto& a = rows[last_out];
+    const auto& b = rows[last_out + 1];
+    const Scalar ea = std::abs(a.e_y), eb = std::abs(b.e_y);
+    const Scalar f = (ea - band) / (ea - eb);  // ea > band >= eb
+    m.settling_distance_m = a.s + f * (b.s - a.s) - s_start;
+  }  // else: still outside the band at the window's end: never settled (null)
+
+  // Overshoot: segments that start at a sign change outside the zones.
+  int sign = 0;
+  bool tracking = false;
+  for (std::size_t k = 0; k < n; ++k) {
+    const Scalar e = rows[k].e_y;
+    const int sk = e > 0 ? 1 : (e < 0 ? -1 : 0);
+    const bool change = sk != 0 && sign != 0 && sk != sign;
+    if (sk != 0) sign = sk;
+    if (zone[k]) {
+      tracking = false;
+      continue;
+    }
+    if (change) tracking = true;
+    if (tracking) m.overshoot_m = std::max(m.overshoot_m, std::abs(e));
+  }
+
+  for (const auto& r : rows) {
+    m.max_abs_e_y_m = std::max(m.max_abs_e_y_m, std::abs(r.e_y));
+    m.max_slack = std::max(m.max_slack, r.max_slack);
+    ++m.status_counts[r.status];
+  }
+
+  // Obstacles.
+  const Scalar radius = Scalar(0.5) * vehicle.width;
+  for (std::size_t i = 0; i < obstacles.size(); ++i) {
+    const Obstacle<Scalar>& o = obstacles[i];
+    const pathmpc::detail::OrientedRectangle<Scalar> rect{o.x, o.y, o.length, o.width, o.yaw};
+    ObstacleMetrics<Scalar>& om = m.obstacles[i];
+    for (std::size_t k = 0; k < n; ++k) {
+      const auto& r = rows[k];
+      const Scalar c = pathmpc::detail::point_rounded_rectangle_signed_distance(
+          Vector2<Scalar>(r.x, r.y), rect, radius);
+      if (c < om.clearance_m) {
+        om.clearance_m = c;
+        om.closest_row = static_cast<Index>(k);
+        om.closest_s = r.s;
+      }
+      const auto fp = pathmpc::detail::vehicle_footprint(
+          Pose2<Scalar>{r.x, r.y, r.yaw}, vehicle.length, vehicle.width, vehicle.rear_overhang);
+      om.footprint_clearance_m = std::min(
+          om.footprint_clearance_m, pathmpc::detail::rectangle_rectangle_signed_distance(fp, rect));
+    }
+    const auto& closest = rows[static_cast<std::size_t>(om.closest_row)];
+    om.side = closest.e_y - intervals[i].ey_center >= 0 ? "left" : "right";
+    if (om.clearance_m < 0) ++m.collisions;
+    if (om.footprint_clearance_m < 0) ++m.footprint_collisions;
+    m.min_clearance_m =
+        m.min_clearance_m ? std::min(*m.min_clearance_m, om.clearance_m) : om.clearance_m;
+    m.max_clearance_m =
+        m.max_clearance_m ? std::max(*m.max_clearance_m, om.clearance_m) : om.clearance_m;
+  }
+
+  // Solver statistics.
+  std::vector<double> v(n);
+  for (std::size_t k = 0; k < n; ++k) v[k] = rows[k].solve_time_us;
+  detail::median_p99_max(v, m.solve_time_median_us, m.solve_time_p99_us, m.solve_time_max_us);
+  for (std::size_t k = 0; k < n; ++k) v[k] = rows[k].step_time_us;
+  detail::median_p99_max(v, m.step_time_median_us, m.step_time_p99_us, m.step_time_max_us);
+  for (std::size_t k = 0; k < n; ++k) v[k] = static_cast<double>(rows[k].qp_iterations);
+  double unused_p99 = 0, max_it = 0;
+  detail::median_p99_max(v, m.qp_iterations_median, unused_p99, max_it);
+  m.qp_iterations_max = static_cast<int>(max_it);
+  return m;
+}
+
+}  // namespace sim
+}  // namespace pathmpc

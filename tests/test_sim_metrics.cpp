@@ -1,0 +1,242 @@
+// Tests of sim/metrics.hpp on hand-built logs whose right answers are worked out by hand in the
+// comments.
+#include <pathmpc/sim/metrics.hpp>
+
+#include "test_helpers.hpp"
+
+#include <sstream>
+#include <string>
+#include <vector>
+
+using pathmpc::Obstacle;
+using pathmpc::ObstacleInterval;
+using pathmpc::VehicleParameters;
+using pathmpc::sim::compute_metrics;
+using pathmpc::sim::SimulationLog;
+using pathmpc::sim::SimulationRow;
+
+namespace {
+
+// A log along the x axis (straight path: s = x, e_y = y) with the given e_y at s = s0 + k ds.
+SimulationLog<double> straight_log(const std::vector<double>& e_y, double s0 = 0.0,
+                                   double ds = 0.1) {
+  SimulationLog<double> log;
+  log.path_length = 100;
+  for (std::size_t k = 0; k < e_y.size(); ++k) {
+    SimulationRow<double> r;
+    r.t = 0.05 * static_cast<double>(k);
+    r.s = s0 + ds * static_cast<double>(k);
+    r.x = r.s;
+    r.y = e_y[k];
+    r.e_y = e_y[k];
+    r.status = "optimal";
+    log.rows.push_back(r);
+  }
+  log.completed = true;
+  log.termination = "distance travelled";
+  return log;
+}
+
+ObstacleInterval<double> interval(double s_min, double s_max, double ey_min, double ey_max) {
+  ObstacleInterval<double> iv;
+  iv.s_min = s_min;
+  iv.s_max = s_max;
+  iv.ey_min = ey_min;
+  iv.ey_max = ey_max;
+  iv.s_center = 0.5 * (s_min + s_max);
+  iv.ey_center = 0.5 * (ey_min + ey_max);
+  iv.relevant = true;
+  return iv;
+}
+
+const VehicleParameters<double> kCar{};  // width 0.2, length 0.45, rear overhang 0.065
+
+}  // namespace
+
+TEST_CASE("metrics: settling distance and overshoot without obstacles", "[sim][metrics]") {
+  // Rows at s = 1.0, 1.1, ...: last row outside the 0.1 band is k = 3 (0.15 at s = 1.3); the
+  // next is 0.05 at s = 1.4; the crossing of 0.1 is half-way: s = 1.35 -> 0.35 from the start.
+  // Sign changes: k = 5 (to -), k = 9 (to +), k = 11 (to -). Largest |e_y| after them: 0.05
+  // (k = 6); the zero at k = 8 keeps the sign.
+  const auto log =
+      straight_log({0.4, 0.3, 0.2, 0.15, 0.05, -0.02, -0.05, -0.03, 0.0, 0.01, 0.02, -0.01}, 1.0);
+  const auto m = compute_metrics(log, {}, {}, kCar, 25, 0.025);
+  REQUIRE(m.settling_distance_m);
+  CHECK(*m.settling_distance_m == Approx(0.35));
+  CHECK(m.overshoot_m == Approx(0.05));
+  CHECK(m.max_abs_e_y_m == Approx(0.4));
+  CHECK(m.distance_m == Approx(1.1));
+  CHECK(m.steps == 12);
+  CHECK(m.completed);
+  CHECK(m.collisions == 0);
+  CHECK_FALSE(m.min_clearance_m);
+  CHECK_FALSE(m.max_clearance_m);
+  CHECK(m.status_counts.at("optimal") == 12);
+}
+
+TEST_CASE("metrics: settled from the start, never settled, no sign change", "[sim][metrics]") {
+  const auto inside = compute_metrics(straight_log({0.05, 0.04, 0.02}), {}, {}, kCar, 25, 0.025);
+  REQUIRE(inside.settling_distance_m);
+  CHECK(*inside.settling_distance_m == 0.0);
+  CHECK(inside.overshoot_m == 0.0);  // no sign change
+  const auto never = compute_metrics(straight_log({0.4, 0.3, 0.2}), {}, {}, kCar, 25, 0.025);
+  CHECK_FALSE(never.settling_distance_m);
+  // Leaves the band again later: the last exit counts (0.3 -> 0.0 between s = 0.3 and 0.4:
+  // crossing 0.1 at 2/3 of the way).
+  const auto again =
+      compute_metrics(straight_log({0.05, 0.2, 0.05, 0.3, 0.0, 0.0}), {}, {}, kCar, 25, 0.025);
+  REQUIRE(again.settling_distance_m);
+  CHECK(*again.settling_distance_m == Approx(0.3 + 0.1 * (0.2 / 0.3)));
+  const auto empty = compute_metrics(SimulationLog<double>{}, {}, {}, kCar, 25, 0.025);
+  CHECK(empty.steps == 0);
+  CHECK_FALSE(empty.settling_distance_m);
+}
+
+TEST_CASE("metrics: influence zones bound settling and hide overshoot", "[sim][metrics]") {
+  // One obstacle with interval s in [1.0, 1.4]; Np ds = 4 x 0.1 -> zone [0.6, 1.4].
+  // Rows at s = 0.0 .. 2.2 (step 0.1).
+  const std::vector<double> e_y = {
+      0.3,    0.2,   0.05, -0.04, -0.02, 0.01,    // s 0.0..0.5: settles at 0.2 + 0.1*(0.1/0.15)
+      0.05,   -0.1,  -0.2, -0.25, -0.2,  -0.15,   // s 0.6..1.1: in the zone (ignored)
+      0.1,    -0.2,  -0.2,                        // s 1.2..1.4: in the zone (ignored)
+      -0.1,   0.03,  0.06, 0.02,  -0.01, -0.005,  // s 1.5..2.0: change at 1.6 -> 0.06; at 1.9
+      -0.004, -0.003};
+  const auto log = straight_log(e_y);
+  const Obstacle<double> obs{1.2, 0.0, 0.14, 0.14, 0.0};
+  const auto iv = interval(1.0, 1.4, -0.17, 0.17);
+  const auto m = compute_metrics(log, {obs}, {iv}, kCar, 4, 0.1);
+  REQUIRE(m.settling_distance_m);
+  CHECK(*m.settling_distance_m == Approx(0.1 + 0.1 * (0.1 / 0.15)));
+  // Before the zone: change at s = 0.3 (|0.04|) and 0.5 (|0.01|); after: 0.06.
+  CHECK(m.overshoot_m == Approx(0.06));
+  CHECK(m.max_abs_e_y_m == Approx(0.3));
+
+  // The same log with the zone ignored (relevant = false): the sign changes inside count too.
+  auto ignored = iv;
+  ignored.relevant = false;
+  const auto m2 = compute_metrics(log, {obs}, {ignored}, kCar, 4, 0.1);
+  CHECK(m2.overshoot_m == Approx(0.25));
+
+  // Still outside the band at the last row before the zone: never settled.
+  auto late = log;
+  late.rows[5].e_y = 0.2;
+  CHECK_FALSE(compute_metrics(late, {obs}, {iv}, kCar, 4, 0.1).settling_distance_m);
+}
+
+TEST_CASE("metrics: zones on a closed path wrap modulo the lap", "[sim][metrics]") {
+  CHECK(pathmpc::sim::in_s_range(9.8, -0.3, 0.5, 10.0, true));
+  CHECK(pathmpc::sim::in_s_range(10.3, -0.3, 0.5, 10.0, true));
+  CHECK(pathmpc::sim::in_s_range(20.45, -0.3, 0.5, 10.0, true));
+  CHECK_FALSE(pathmpc::sim::in_s_range(10.6, -0.3, 0.5, 10.0, true));
+  CHECK_FALSE(pathmpc::sim::in_s_range(9.8, -0.3, 0.5, 10.0, false));
+  // Second lap: rows at s = 10.0 .. 10.8 with the interval [0.2, 0.55] and Np ds = 0.5: rows
+  // 10.0 .. 10.5 in the zone, so the window for settling is empty (settled: 0) and the sign
+  // change at s = 10.2 is hidden; the one at 10.7 counts.
+  auto log = straight_log({0.2, -0.3, 0.3, -0.2, 0.1, -0.1, -0.05, 0.02, 0.04}, 10.0);
+  log.closed_path = true;
+  log.path_length = 10.0;
+  const Obstacle<double> obs{0.35, 0.0, 0.14, 0.14, 0.0};
+  const auto m = compute_metrics(log, {obs}, {interval(0.2, 0.55, -0.17, 0.17)}, kCar, 5, 0.1);
+  REQUIRE(m.settling_distance_m);
+  CHECK(*m.settling_distance_m == 0.0);
+  CHECK(m.overshoot_m == Approx(0.04));
+}
+
+TEST_CASE("metrics: clearance, side and footprint of a pass at a known distance",
+          "[sim][metrics]") {
+  // Drive along y = -0.3 from x = 0 to 4 past a 0.14 m square at (2, 0): the reference point
+  // comes within 0.3 - 0.07 = 0.23 of its edge; minus half the width 0.1: clearance 0.13. The
+  // footprint's left side is at y = -0.2: 0.13 from the obstacle's lower edge too.
+  std::vector<double> e_y(401, -0.3);
+  const auto log = straight_log(e_y, 0.0, 0.01);
+  const Obstacle<double> obs{2.0, 0.0, 0.14, 0.14, 0.0};
+  const auto m = compute_metrics(log, {obs}, {interval(1.83, 2.17, -0.17, 0.17)}, kCar, 25, 0.025);
+  REQUIRE(m.obstacles.size() == 1);
+  CHECK(m.obstacles[0].clearance_m == Approx(0.13));
+  CHECK(m.obstacles[0].footprint_clearance_m == Approx(0.13));
+  CHECK(m.obstacles[0].side == "right");
+  CHECK(m.obstacles[0].closest_s >= 1.93 - 1e-9);
+  CHECK(m.obstacles[0].closest_s <= 2.07 + 1e-9);
+  CHECK(m.collisions == 0);
+  CHECK(m.footprint_collisions == 0);
+  REQUIRE(m.min_clearance_m);
+  CHECK(*m.min_clearance_m == Approx(0.13));
+
+  // Past a rounded corner: a single row at (2.07 + 0.09, 0.07 + 0.12) is 0.15 from the corner,
+  // 0.05 from the rounded rectangle; it is left of the obstacle's centre.
+  auto corner = straight_log({0.07 + 0.12});
+  corner.rows[0].x = 2.07 + 0.09;
+  const auto mc =
+      compute_metrics(corner, {obs}, {interval(1.83, 2.17, -0.17, 0.17)}, kCar, 25, 0.025);
+  CHECK(mc.obstacles[0].clearance_m == Approx(0.05));
+  CHECK(mc.obstacles[0].side == "left");
+}
+
+TEST_CASE("metrics: a collision is counted, per obstacle", "[sim][metrics]") {
+  // y = -0.1 past the square at (2, 0): 0.03 from its edge, -0.07 from the rounded rectangle.
+  // The second square at (3, -0.5) is 0.33 below the path: clearance 0.33 - 0.1 = 0.23 (its top
+  // edge at -0.43; the reference point at -0.1).
+  std::vector<double> e_y(401, -0.1);
+  const auto log = straight_log(e_y, 0.0, 0.01);
+  const std::vector<Obstacle<double>> obs = {{2.0, 0.0, 0.14, 0.14, 0.0},
+                                             {3.0, -0.5, 0.14, 0.14, 0.0}};
+  const std::vector<ObstacleInterval<double>> ivs = {interval(1.83, 2.17, -0.17, 0.17),
+                                                     interval(2.83, 3.17, -0.67, -0.33)};
+  const auto m = compute_metrics(log, obs, ivs, kCar, 25, 0.025);
+  CHECK(m.obstacles[0].clearance_m == Approx(-0.07));
+  CHECK(m.obstacles[1].clearance_m == Approx(0.23));
+  CHECK(m.obstacles[0].side == "right");
+  CHECK(m.obstacles[1].side == "left");
+  CHECK(m.collisions == 1);
+  REQUIRE(m.min_clearance_m);
+  REQUIRE(m.max_clearance_m);
+  CHECK(*m.min_clearance_m == Approx(-0.07));
+  CHECK(*m.max_clearance_m == Approx(0.23));
+  // Footprint (y in [-0.2, 0]) overlaps the first square by 0.07 across; the separating-axis
+  // depth is min(0.07, 0.235 along x at its deepest) = 0.07.
+  CHECK(m.obstacles[0].footprint_clearance_m == Approx(-0.07));
+  CHECK(m.obstacles[1].footprint_clearance_m == Approx(0.23));
+  CHECK(m.footprint_collisions == 1);
+  CHECK_THROWS_AS(compute_metrics(log, obs, {ivs[0]}, kCar, 25, 0.025), std::invalid_argument);
+}
+
+TEST_CASE("metrics: solver statistics, status counts, slack", "[sim][metrics]") {
+  auto log = straight_log(std::vector<double>(100, 0.0));
+  for (std::size_t k = 0; k < 100; ++k) {
+    log.rows[k].solve_time_us = static_cast<double>(100 - k);  // 1..100 in reverse
+    log.rows[k].step_time_us = 2.0 * static_cast<double>(k + 1);
+    log.rows[k].qp_iterations = static_cast<int>(k % 7);
+    log.rows[k].max_slack = k == 40 ? 0.003 : 0.0;
+    if (k % 10 == 0) log.rows[k].status = "relaxed";
+  }
+  const auto m = compute_metrics(log, {}, {}, kCar, 25, 0.025);
+  CHECK(m.solve_time_median_us == Approx(50.5));
+  CHECK(m.solve_time_p99_us == Approx(99.0));  // nearest rank: ceil(0.99 * 100) = 99th value
+  CHECK(m.solve_time_max_us == Approx(100.0));
+  CHECK(m.step_time_median_us == Approx(101.0));
+  CHECK(m.step_time_max_us == Approx(200.0));
+  CHECK(m.qp_iterations_max == 6);
+  // k % 7 over 100 rows: 15 zeros, 15 ones, 14 of each of 2..6; rows 50 and 51 sorted are 3.
+  CHECK(m.qp_iterations_median == Approx(3.0));
+  CHECK(m.status_counts.at("relaxed") == 10);
+  CHECK(m.status_counts.at("optimal") == 90);
+  CHECK(m.max_slack == Approx(0.003));
+}
+
+TEST_CASE("log CSV and metrics JSON are well formed", "[sim][metrics]") {
+  const auto log = straight_log({0.4, 0.3});
+  std::ostringstream csv;
+  log.write_csv(csv);
+  const std::string text = csv.str();
+  CHECK(text.rfind("t,s,x,y,yaw,e_y,e_psi,e_y_measured,steering_command,steering_actual,status,"
+                   "qp_iterations,solve_time_us,step_time_us,max_slack\n",
+                   0) == 0);
+  CHECK(std::count(text.begin(), text.end(), '\n') == 3);
+  CHECK(text.find(",optimal,") != std::string::npos);
+  std::ostringstream json;
+  compute_metrics(log, {}, {}, kCar, 25, 0.025).write_json(json);
+  CHECK(json.str().find("\"settling_distance_m\": null") != std::string::npos);
+  CHECK(json.str().find("\"min_clearance_m\": null") != std::string::npos);
+  CHECK(json.str().front() == '{');
+  CHECK(json.str().back() == '}');
+}
