@@ -1,0 +1,183 @@
+// pathmpc — Model Predictive Control for car-like vehicles. MIT licence.
+#pragma once
+
+/// @file sim/closed_loop.hpp
+/// Runs an MpcController against a Plant at the controller's sample time and logs every step.
+///
+/// At each sample k (t_k = k Ts, Ts = controller.settings().sample_time), in this order:
+///  1. the plant's true pose is projected onto the path (a projector of its own, with the
+///     controller's projection settings); its arc length is unwrapped over laps of a closed path
+///     (each step's change is taken in (-length/2, length/2]);
+///  2. the run ends, before stepping, when the distance has been travelled along the path
+///     (completed = true), when t_k >= max_time, when the true pose cannot be projected, or when
+///     the rear-axle centre is off the road: e_y > road_left(s) or e_y < -road_right(s);
+///  3. controller.step(plant.measured_pose(), speed);
+///  4. plant.step(command, speed, Ts); a row is logged (the state at t_k, the command, the wheel
+///     angle at t_k + Ts); then, if the controller reported projection_failed, the run ends.
+/// The caller puts the plant at its start (Plant::reset) and prepares the controller (e.g.
+/// set_obstacles, reset(plant.steering())); run_closed_loop() resets neither.
+
+#include <pathmpc/controller.hpp>
+#include <pathmpc/frenet.hpp>
+#include <pathmpc/path.hpp>
+#include <pathmpc/sim/metrics.hpp>
+#include <pathmpc/sim/plant.hpp>
+
+#include <cmath>
+#include <functional>
+#include <optional>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+namespace pathmpc {
+namespace sim {
+
+/// How long a run lasts and what ends it. Aggregate with defaults; call validate().
+template <typename Scalar>
+struct SimulationSettings {
+  /// [m] along the path to travel, >= 0; 0 = one lap of a closed path, or to the end of an open
+  /// one (from the start's projection).
+  Scalar distance{Scalar(0)};
+  Scalar max_time{Scalar(300)};  ///< [s] the run stops (not completed) at this time, > 0
+  Scalar speed{Scalar(0.5)};     ///< [m/s] constant speed, finite and > 0
+  /// [m] the run stops when e_y > road_left; unset: the path's width_left(s) if it has widths,
+  /// else +inf. Must be > 0 when set.
+  std::optional<Scalar> road_left{};
+  /// [m] the run stops when e_y < -road_right; unset as for road_left.
+  std::optional<Scalar> road_right{};
+  /// Called with every logged row (optional).
+  std::function<void(const SimulationRow<Scalar>&)> progress{};
+
+  /// Throws std::invalid_argument naming the first field that is out of range.
+  void validate() const {
+    auto fail = [](const char* field, double value, const char* rule) {
+      throw std::invalid_argument(std::string("SimulationSettings.") + field + ": must be " + rule +
+                                  ", got " + std::to_string(value));
+    };
+    if (!(std::isfinite(distance) && distance >= 0))
+      fail("distance", static_cast<double>(distance), "finite and >= 0");
+    if (!(max_time > 0)) fail("max_time", static_cast<double>(max_time), "> 0");
+    if (!(std::isfinite(speed) && speed > 0))
+      fail("speed", static_cast<double>(speed), "finite and > 0");
+    if (road_left && !(*road_left > 0)) fail("road_left", static_cast<double>(*road_left), "> 0");
+    if (road_right && !(*road_right > 0))
+      fail("road_right", static_cast<double>(*road_right), "> 0");
+  }
+};
+
+/// Runs the closed loop (see the file comment) and returns its log.
+/// @param controller  stepped once per sample with the plant's measured pose
+/// @param plant       advanced by the controller's sample time per sample
+/// @param path        the reference path (the one the controller tracks)
+/// @throws std::invalid_argument when settings.validate() does, or for an empty path.
+template <typename Scalar>
+SimulationLog<Scalar> run_closed_loop(MpcController<Scalar>& controller, Plant<Scalar>& plant,
+                                      const ReferencePath<Scalar>& path,
+                                      const SimulationSettings<Scalar>& settings) {
+  settings.validate();
+  if (!(path.length() > 0)) throw std::invalid_argument("run_closed_loop: the path is empty");
+  const Scalar ts = controller.settings().sample_time;
+  const Scalar lap = path.length();
+  const bool closed = path.closed();
+
+  SimulationLog<Scalar> log;
+  log.path_length = lap;
+  log.closed_path = closed;
+
+  FrenetProjector<Scalar> projector(path, controller.settings().projection);
+  auto describe = [](const char* what, Scalar value, Scalar s) {
+    std::ostringstream os;
+    os << what << " (e_y = " << value << " m at s = " << s << " m)";
+    return os.str();
+  };
+
+  ProjectionResult<Scalar> first = projector.project(plant.true_pose());
+  if (first.status == ProjectionStatus::too_far_from_path ||
+      first.status == ProjectionStatus::invalid_input) {
+    log.termination = std::string("true pose not on the path: ") + to_string(first.status);
+    return log;
+  }
+  const Scalar s_start = first.state.s;
+  const Scalar target = settings.distance > 0 ? settings.distance
+                                              : (closed ? lap : std::max(Scalar(0), lap - s_start));
+  {
+    const Scalar steps_needed = target / (settings.speed * ts);
+    const Scalar steps_time = settings.max_time / ts;
+    const Scalar expected = std::min(Scalar(1.5) * steps_needed, steps_time) + Scalar(16);
+    if (std::isfinite(expected) && expected < Scalar(1e7))
+      log.rows.reserve(static_cast<std::size_t>(expected));
+  }
+
+  Scalar s_unwrapped = s_start;
+  Scalar s_previous = s_start;
+  for (Index k = 0;; ++k) {
+    const Scalar t = static_cast<Scalar>(k) * ts;
+    const Pose2<Scalar> pose = plant.true_pose();
+    const ProjectionResult<Scalar> pr = k == 0 ? first : projector.project(pose, s_previous);
+    if (pr.status == ProjectionStatus::too_far_from_path ||
+        pr.status == ProjectionStatus::invalid_input) {
+      log.termination = std::string("true pose not on the path: ") + to_string(pr.status);
+      break;
+    }
+    if (k > 0) {
+      Scalar d = pr.state.s - s_previous;
+      if (closed) {
+        if (d > lap / 2) d -= lap;
+        if (d <= -lap / 2) d += lap;
+      }
+      s_unwrapped += d;
+    }
+    s_previous = pr.state.s;
+    if (s_unwrapped - s_start >= target) {
+      log.completed = true;
+      log.termination = "distance travelled";
+      break;
+    }
+    if (t >= settings.max_time - Scalar(1e-9) * ts) {
+      log.termination = "max_time reached";
+      break;
+    }
+    const Scalar e_y = pr.state.e_y;
+    const Scalar left = settings.road_left ? *settings.road_left : path.width_left(pr.state.s);
+    const Scalar right = settings.road_right ? *settings.road_right : path.width_right(pr.state.s);
+    if (e_y > left) {
+      log.termination = describe("left the road on the left", e_y, s_unwrapped);
+      break;
+    }
+    if (e_y < -right) {
+      log.termination = describe("left the road on the right", e_y, s_unwrapped);
+      break;
+    }
+
+    const StepResult<Scalar>& res = controller.step(plant.measured_pose(), settings.speed);
+    plant.step(res.steering, settings.speed, ts);
+
+    SimulationRow<Scalar> row;
+    row.t = t;
+    row.s = s_unwrapped;
+    row.x = pose.x;
+    row.y = pose.y;
+    row.yaw = pose.yaw;
+    row.e_y = e_y;
+    row.e_psi = pr.state.e_psi;
+    row.e_y_measured = res.frenet.e_y;
+    row.steering_command = res.steering;
+    row.steering_actual = plant.steering();
+    row.status = to_string(res.status);
+    row.qp_iterations = res.qp_iterations;
+    row.solve_time_us = res.time_solve_us;
+    row.step_time_us = res.time_total_us;
+    row.max_slack = res.max_slack;
+    log.rows.push_back(row);
+    if (settings.progress) settings.progress(log.rows.back());
+    if (res.status == ControllerStatus::projection_failed) {
+      log.termination = "controller: projection_failed";
+      break;
+    }
+  }
+  return log;
+}
+
+}  // namespace sim
+}  // namespace pathmpc
