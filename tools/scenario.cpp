@@ -1,0 +1,588 @@
+// pathmpc — Model Predictive Control for car-like vehicles. MIT licence.
+// Strict JSON scenario parser (see scenario.hpp and docs/scenario-format.md).
+#include "scenario.hpp"
+
+#include <pathmpc/path_csv.hpp>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <set>
+#include <sstream>
+
+namespace pathmpc {
+namespace tools {
+namespace {
+
+using json = nlohmann::json;
+namespace fs = std::filesystem;
+
+std::string join(const std::string& parent, const std::string& key) {
+  return parent.empty() ? key : parent + "." + key;
+}
+
+/// A short rendering of a JSON value for messages: strings quoted, long values cut.
+std::string show(const json& v) {
+  std::string s = v.dump();
+  if (s.size() > 40) s = s.substr(0, 37) + "...";
+  return s;
+}
+
+const char* type_word(const json& v) {
+  switch (v.type()) {
+    case json::value_t::null:
+      return "null";
+    case json::value_t::boolean:
+      return "a boolean";
+    case json::value_t::string:
+      return "a string";
+    case json::value_t::array:
+      return "an array";
+    case json::value_t::object:
+      return "an object";
+    case json::value_t::number_float:
+      return "a number";
+    case json::value_t::number_integer:
+    case json::value_t::number_unsigned:
+      return "an integer";
+    default:
+      return "a value";
+  }
+}
+
+[[noreturn]] void wrong_type(const std::string& key, const char* expected, const json& v) {
+  throw ScenarioError(key, fmt::format("expected {}, got {} {}", expected, type_word(v), show(v)));
+}
+
+/// A range rule on a double: describes itself for the message.
+struct Range {
+  enum Kind { any, gt, ge, open_interval, half_open } kind{any};
+  double lo{0}, hi{0};
+  bool ok(double v) const {
+    switch (kind) {
+      case any:
+        return true;
+      case gt:
+        return v > lo;
+      case ge:
+        return v >= lo;
+      case open_interval:
+        return v > lo && v < hi;
+      case half_open:
+        return v >= lo && v < hi;
+    }
+    return false;
+  }
+  std::string rule() const {
+    switch (kind) {
+      case gt:
+        return fmt::format("> {}", lo);
+      case ge:
+        return fmt::format(">= {}", lo);
+      case open_interval:
+        return fmt::format("in ({}, {})", lo, hi);
+      case half_open:
+        return fmt::format("in [{}, {})", lo, hi);
+      default:
+        return "finite";
+    }
+  }
+};
+Range any() { return {}; }
+Range gt(double lo) { return {Range::gt, lo, 0}; }
+Range ge(double lo) { return {Range::ge, lo, 0}; }
+Range open(double lo, double hi) { return {Range::open_interval, lo, hi}; }
+
+double as_number(const json& v, const std::string& key, Range r = any()) {
+  if (!v.is_number()) wrong_type(key, "a number", v);
+  const double d = v.get<double>();
+  if (!std::isfinite(d)) throw ScenarioError(key, fmt::format("must be finite, got {}", show(v)));
+  if (!r.ok(d)) throw ScenarioError(key, fmt::format("must be {}, got {}", r.rule(), show(v)));
+  return d;
+}
+
+std::int64_t as_integer(const json& v, const std::string& key, std::int64_t lo, std::int64_t hi) {
+  if (!v.is_number_integer()) wrong_type(key, "an integer", v);
+  if (v.is_number_unsigned() && v.get<std::uint64_t>() > std::uint64_t(hi))
+    throw ScenarioError(key, fmt::format("must be <= {}, got {}", hi, show(v)));
+  const std::int64_t i = v.get<std::int64_t>();
+  if (i < lo) throw ScenarioError(key, fmt::format("must be >= {}, got {}", lo, i));
+  if (i > hi) throw ScenarioError(key, fmt::format("must be <= {}, got {}", hi, i));
+  return i;
+}
+
+/// Reads the members of one JSON object; finish() rejects the keys nobody asked for.
+class Object {
+ public:
+  Object(const json& j, std::string path) : j_(j), path_(std::move(path)) {
+    if (!j.is_object())
+      wrong_type(path_.empty() ? std::string("(top level)") : path_, "an object", j);
+  }
+
+  const std::string& path() const { return path_; }
+  std::string key(const char* name) const { return join(path_, name); }
+  bool has(const char* name) const { return j_.contains(name); }
+
+  /// The member, or nullptr when absent; marks the name as known.
+  const json* get(const char* name) {
+    known_.push_back(name);
+    const auto it = j_.find(name);
+    return it == j_.end() ? nullptr : &*it;
+  }
+  const json& require(const char* name) {
+    const json* v = get(name);
+    if (!v) throw ScenarioError(key(name), "required key is missing");
+    return *v;
+  }
+
+  void number(const char* name, double& out, Range r = any()) {
+    if (const json* v = get(name)) out = as_number(*v, key(name), r);
+  }
+  void optional_number(const char* name, std::optional<double>& out, Range r = any()) {
+    if (const json* v = get(name)) out = as_number(*v, key(name), r);
+  }
+  void integer(const char* name, int& out, int lo, int hi) {
+    if (const json* v = get(name)) out = static_cast<int>(as_integer(*v, key(name), lo, hi));
+  }
+  void boolean(const char* name, bool& out) {
+    if (const json* v = get(name)) {
+      if (!v->is_boolean()) wrong_type(key(name), "a boolean (true or false)", *v);
+      out = v->get<bool>();
+    }
+  }
+  void string(const char* name, std::string& out) {
+    if (const json* v = get(name)) {
+      if (!v->is_string()) wrong_type(key(name), "a string", *v);
+      out = v->get<std::string>();
+    }
+  }
+
+  void finish() const {
+    for (auto it = j_.begin(); it != j_.end(); ++it) {
+      if (std::find(known_.begin(), known_.end(), it.key()) == known_.end()) {
+        std::string list;
+        for (const std::string& k : known_) list += (list.empty() ? "" : ", ") + k;
+        throw ScenarioError(join(path_, it.key()),
+                            fmt::format("unknown key (expected one of: {})", list));
+      }
+    }
+  }
+
+ private:
+  const json& j_;
+  std::string path_;
+  std::vector<std::string> known_;
+};
+
+template <typename Enum>
+Enum parse_choice(const json& v, const std::string& key, const char* a, Enum ea, const char* b,
+                  Enum eb) {
+  if (!v.is_string()) wrong_type(key, fmt::format("\"{}\" or \"{}\"", a, b).c_str(), v);
+  const std::string s = v.get<std::string>();
+  if (s == a) return ea;
+  if (s == b) return eb;
+  throw ScenarioError(key, fmt::format("must be \"{}\" or \"{}\", got {}", a, b, show(v)));
+}
+
+void parse_vehicle(Object o, VehicleSpec& v) {
+  o.number("wheelbase_m", v.wheelbase_m, gt(0));
+  o.number("width_m", v.width_m, gt(0));
+  o.number("length_m", v.length_m, gt(0));
+  o.number("rear_overhang_m", v.rear_overhang_m, ge(0));
+  o.number("max_steer_deg", v.max_steer_deg, open(0, 90));
+  o.number("max_steer_rate_deg_s", v.max_steer_rate_deg_s, gt(0));
+  o.number("steer_time_constant_s", v.steer_time_constant_s, ge(0));
+  o.finish();
+  if (!(v.rear_overhang_m < v.length_m))
+    throw ScenarioError(
+        o.key("rear_overhang_m"),
+        fmt::format("must be < vehicle.length_m ({}), got {}", v.length_m, v.rear_overhang_m));
+}
+
+void parse_path(Object o, PathSpec& p, const std::string& base_dir) {
+  const json* wp = o.get("waypoints");
+  const json* csv = o.get("csv");
+  o.boolean("closed", p.closed);
+  const json* scale = o.get("scale");
+  o.finish();
+  if (wp && csv) throw ScenarioError(o.path(), "give either \"waypoints\" or \"csv\", not both");
+  if (csv) {
+    p.source = PathSpec::Source::csv;
+    if (!csv->is_string()) wrong_type(o.key("csv"), "a file name (string)", *csv);
+    p.csv = csv->get<std::string>();
+    if (p.csv.empty()) throw ScenarioError(o.key("csv"), "must not be empty");
+    fs::path f(p.csv);
+    p.csv_path =
+        f.is_absolute() ? f.string() : (fs::path(base_dir) / f).lexically_normal().string();
+    if (scale) p.scale = as_number(*scale, o.key("scale"), gt(0));
+    return;
+  }
+  if (scale) throw ScenarioError(o.key("scale"), "only allowed together with path.csv");
+  if (!wp) return;  // default waypoints
+  p.source = PathSpec::Source::waypoints;
+  const std::string key = o.key("waypoints");
+  if (!wp->is_array()) wrong_type(key, "an array of [x, y] points", *wp);
+  if (wp->size() < 2)
+    throw ScenarioError(key, fmt::format("needs at least 2 points, got {}", wp->size()));
+  p.waypoints.clear();
+  for (std::size_t i = 0; i < wp->size(); ++i) {
+    const json& pt = (*wp)[i];
+    const std::string k = fmt::format("{}[{}]", key, i);
+    if (!pt.is_array() || pt.size() != 2) wrong_type(k, "a point [x, y]", pt);
+    p.waypoints.push_back({as_number(pt[0], k + "[0]"), as_number(pt[1], k + "[1]")});
+  }
+}
+
+void parse_road(Object o, RoadSpec& r) {
+  o.optional_number("left_m", r.left_m, gt(0));
+  o.optional_number("right_m", r.right_m, gt(0));
+  o.finish();
+}
+
+void parse_start(Object o, StartSpec& s) {
+  const bool frenet = o.has("s_m") || o.has("e_y_m") || o.has("e_psi_deg");
+  o.number("s_m", s.s_m);
+  o.number("e_y_m", s.e_y_m);
+  o.number("e_psi_deg", s.e_psi_deg, open(-90, 90));
+  const json* pose = o.get("pose");
+  o.finish();
+  if (!pose) return;
+  if (frenet)
+    throw ScenarioError(o.path(), "give either s_m / e_y_m / e_psi_deg or pose, not both");
+  s.from_pose = true;
+  Object p(*pose, o.key("pose"));
+  p.number("x_m", s.x_m);
+  p.number("y_m", s.y_m);
+  p.number("yaw_deg", s.yaw_deg);
+  p.finish();
+}
+
+void parse_obstacles(const json& a, std::vector<ObstacleSpec>& out) {
+  if (!a.is_array()) wrong_type("obstacles", "an array of obstacles", a);
+  out.clear();
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    Object o(a[i], fmt::format("obstacles[{}]", i));
+    ObstacleSpec ob;
+    ob.x_m = as_number(o.require("x_m"), o.key("x_m"));
+    ob.y_m = as_number(o.require("y_m"), o.key("y_m"));
+    o.number("length_m", ob.length_m, ge(0));
+    o.number("width_m", ob.width_m, ge(0));
+    o.number("yaw_deg", ob.yaw_deg);
+    o.finish();
+    out.push_back(ob);
+  }
+}
+
+void parse_weights(Object o, WeightsSpec& w) {
+  o.number("e_y", w.e_y, ge(0));
+  o.number("e_psi", w.e_psi, ge(0));
+  o.number("steer", w.steer, ge(0));
+  o.number("steer_rate", w.steer_rate, gt(0));
+  o.number("slack", w.slack, ge(0));
+  o.number("slack_quadratic", w.slack_quadratic, gt(0));
+  o.number("terminal_e_y", w.terminal_e_y, ge(0));
+  o.number("terminal_e_psi", w.terminal_e_psi, ge(0));
+  o.finish();
+}
+
+void parse_controller(Object o, ControllerSpec& c) {
+  o.number("sample_time_s", c.sample_time_s, gt(0));
+  o.integer("horizon", c.horizon, 1, 1000);
+  if (const json* w = o.get("weights")) parse_weights(Object(*w, o.key("weights")), c.weights);
+  o.number("max_steer_step_rad", c.max_steer_step_rad, gt(0));
+  if (const json* v = o.get("linearization"))
+    c.linearization = parse_choice(*v, o.key("linearization"), "fixed", Linearisation::fixed,
+                                   "moving", Linearisation::moving);
+  if (const json* v = o.get("discretization"))
+    c.discretization = parse_choice(*v, o.key("discretization"), "euler", Discretisation::euler,
+                                    "exact", Discretisation::exact);
+  o.number("safety_margin_m", c.safety_margin_m, ge(0));
+  o.integer("delay_steps", c.delay_steps, 0, 100);
+  o.boolean("steer_reference_from_curvature", c.steer_reference_from_curvature);
+  o.integer("max_qp_iterations", c.max_qp_iterations, 1, 100000);
+  o.finish();
+}
+
+void parse_simulation(Object o, SimulationSpec& s) {
+  o.number("distance_m", s.distance_m, ge(0));
+  o.number("max_time_s", s.max_time_s, gt(0));
+  o.integer("delay_steps", s.delay_steps, 0, 100);
+  o.optional_number("plant_wheelbase_m", s.plant_wheelbase_m, gt(0));
+  if (const json* n = o.get("noise")) {
+    Object no(*n, o.key("noise"));
+    no.number("e_y_m", s.noise.e_y_m, ge(0));
+    no.number("yaw_deg", s.noise.yaw_deg, ge(0));
+    if (const json* seed = no.get("seed")) {
+      const std::string k = no.key("seed");
+      if (!seed->is_number_integer()) wrong_type(k, "an integer", *seed);
+      if (!seed->is_number_unsigned())
+        throw ScenarioError(k, fmt::format("must be >= 0, got {}", show(*seed)));
+      s.noise.seed = seed->get<std::uint64_t>();
+    }
+    no.finish();
+  }
+  o.finish();
+}
+
+/// Fits the path with the effective road edges as its widths.
+void build_path(Scenario& sc) {
+  MatrixX<double> xy;
+  VectorX<double> wr, wl;
+  std::vector<int> lines;
+  const bool csv = sc.path.source == PathSpec::Source::csv;
+  if (csv) {
+    PathCsvData<double> d;
+    try {
+      d = read_path_csv_file<double>(sc.path.csv_path, sc.path.scale);
+    } catch (const std::exception& e) {
+      std::string msg = e.what();
+      if (msg.rfind("pathmpc: ", 0) == 0) msg = msg.substr(9);
+      throw ScenarioError("path.csv", msg);
+    }
+    xy = d.xy;
+    lines = d.line;
+    sc.path_has_track_widths = d.has_widths;
+    if (d.has_widths) {
+      wr = d.width_right;
+      wl = d.width_left;
+    }
+  } else {
+    xy.resize(static_cast<Index>(sc.path.waypoints.size()), 2);
+    for (std::size_t i = 0; i < sc.path.waypoints.size(); ++i) {
+      xy(Index(i), 0) = sc.path.waypoints[i][0];
+      xy(Index(i), 1) = sc.path.waypoints[i][1];
+    }
+    sc.path_has_track_widths = false;
+  }
+  const Index n = xy.rows();
+  if (!sc.path_has_track_widths) {
+    wr.setConstant(n, RoadSpec::kDefaultRoad);
+    wl.setConstant(n, RoadSpec::kDefaultRoad);
+  }
+  if (sc.road.right_m) wr.setConstant(n, *sc.road.right_m);
+  if (sc.road.left_m) wl.setConstant(n, *sc.road.left_m);
+  try {
+    sc.reference_path = ReferencePath<double>(xy, wr, wl, sc.path.closed);
+  } catch (const InvalidPathError& e) {
+    std::string msg = e.what();
+    const std::string prefix = "pathmpc::ReferencePath: ";
+    if (msg.rfind(prefix, 0) == 0) msg = msg.substr(prefix.size());
+    if (csv) {
+      const Index w = e.waypoint();
+      if (w >= 0 && w < Index(lines.size()))
+        msg = fmt::format("{}:{}: {}", sc.path.csv_path, lines[std::size_t(w)], msg);
+      else
+        msg = fmt::format("{}: {}", sc.path.csv_path, msg);
+      throw ScenarioError("path.csv", msg);
+    }
+    if (e.waypoint() >= 0)
+      throw ScenarioError(fmt::format("path.waypoints[{}]", e.waypoint()), msg);
+    throw ScenarioError("path.waypoints", msg);
+  }
+}
+
+void check_consistency(Scenario& sc) {
+  const ReferencePath<double>& p = sc.reference_path;
+  if (!sc.start.from_pose && !p.closed() && !(sc.start.s_m >= 0 && sc.start.s_m <= p.length()))
+    throw ScenarioError("start.s_m", fmt::format("must be in [0, {}] (the path's length), got {}",
+                                                 p.length(), sc.start.s_m));
+  if (sc.simulation.distance_m == 0 && !p.closed() && !sc.start.from_pose &&
+      !(sc.start.s_m < p.length()))
+    throw ScenarioError("simulation.distance_m",
+                        "0 means \"to the end of the path\", but the start is at its end");
+}
+
+/// Parses JSON text, rejecting duplicate keys (nlohmann keeps the last one silently).
+json parse_json(const std::string& text, const std::string& source) {
+  std::vector<std::set<std::string>> keys;
+  std::string duplicate;
+  const json::parser_callback_t cb = [&](int, json::parse_event_t ev, json& parsed) {
+    if (ev == json::parse_event_t::object_start) {
+      keys.emplace_back();
+    } else if (ev == json::parse_event_t::object_end) {
+      if (!keys.empty()) keys.pop_back();
+    } else if (ev == json::parse_event_t::key && !keys.empty()) {
+      const std::string k = parsed.get<std::string>();
+      if (!keys.back().insert(k).second && duplicate.empty()) duplicate = k;
+    }
+    return true;
+  };
+  json j;
+  try {
+    j = json::parse(text, cb, /*allow_exceptions=*/true, /*ignore_comments=*/false);
+  } catch (const json::parse_error& e) {
+    std::string what = e.what();
+    // "[json.exception.parse_error.101] parse error at line 3, column 5: ..." -> the part after
+    // the bracket.
+    const auto pos = what.find("] ");
+    if (pos != std::string::npos) what = what.substr(pos + 2);
+    throw ScenarioError(
+        "", fmt::format("{}: invalid JSON: {}", source.empty() ? "<string>" : source, what));
+  }
+  if (!duplicate.empty())
+    throw ScenarioError(duplicate, "duplicate key (each key may appear only once per object)");
+  return j;
+}
+
+std::vector<std::string> split_key(const std::string& key) {
+  std::vector<std::string> parts;
+  std::string cur;
+  for (const char c : key) {
+    if (c == '.') {
+      parts.push_back(cur);
+      cur.clear();
+    } else {
+      cur += c;
+    }
+  }
+  parts.push_back(cur);
+  return parts;
+}
+
+void apply_override(json& doc, const std::string& assignment) {
+  const auto eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw ScenarioError("", fmt::format("--set {}: expected KEY=VALUE", assignment));
+  const std::string key = assignment.substr(0, eq);
+  const std::string text = assignment.substr(eq + 1);
+  json value;
+  try {
+    value = json::parse(text);
+  } catch (const json::parse_error&) {
+    value = text;  // a bare word: a string
+  }
+  json* node = &doc;
+  const std::vector<std::string> parts = split_key(key);
+  for (std::size_t i = 0; i < parts.size(); ++i) {
+    if (parts[i].empty()) throw ScenarioError(key, "--set: empty component in the key");
+    if (!node->is_object())
+      throw ScenarioError(key, "--set: cannot set a member of a value that is not an object");
+    if (i + 1 == parts.size()) {
+      (*node)[parts[i]] = value;
+    } else {
+      if (!node->contains(parts[i])) (*node)[parts[i]] = json::object();
+      node = &(*node)[parts[i]];
+    }
+  }
+}
+
+Scenario parse_document(const json& j, const std::string& base_dir, const std::string& source) {
+  Scenario sc;
+  sc.file = source;
+  sc.name = source.empty() ? std::string("scenario") : fs::path(source).stem().string();
+  Object top(j, "");
+  top.string("name", sc.name);
+  if (const json* v = top.get("vehicle")) parse_vehicle(Object(*v, "vehicle"), sc.vehicle);
+  if (const json* v = top.get("path")) parse_path(Object(*v, "path"), sc.path, base_dir);
+  if (const json* v = top.get("road")) parse_road(Object(*v, "road"), sc.road);
+  if (const json* v = top.get("start")) parse_start(Object(*v, "start"), sc.start);
+  top.number("speed_m_s", sc.speed_m_s, gt(0));
+  if (const json* v = top.get("obstacles")) parse_obstacles(*v, sc.obstacles);
+  if (const json* v = top.get("controller"))
+    parse_controller(Object(*v, "controller"), sc.controller);
+  if (const json* v = top.get("simulation"))
+    parse_simulation(Object(*v, "simulation"), sc.simulation);
+  top.finish();
+  build_path(sc);
+  check_consistency(sc);
+  return sc;
+}
+
+}  // namespace
+
+double Scenario::run_distance(double start_s) const {
+  if (simulation.distance_m > 0) return simulation.distance_m;
+  if (reference_path.closed()) return reference_path.length();
+  return std::max(0.0, reference_path.length() - start_s);
+}
+
+Scenario parse_scenario(const std::string& json_text, const std::string& base_dir,
+                        const std::string& source) {
+  return parse_document(parse_json(json_text, source), base_dir, source);
+}
+
+Scenario load_scenario(const std::string& file, const std::vector<std::string>& overrides) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw ScenarioError("", fmt::format("cannot open scenario file '{}'", file));
+  std::ostringstream os;
+  os << in.rdbuf();
+  json doc = parse_json(os.str(), file);
+  for (const std::string& o : overrides) apply_override(doc, o);
+  std::string base = fs::path(file).parent_path().string();
+  if (base.empty()) base = ".";
+  return parse_document(doc, base, file);
+}
+
+std::string scenario_to_json(const Scenario& sc, int indent) {
+  json j;
+  j["name"] = sc.name;
+  const VehicleSpec& v = sc.vehicle;
+  j["vehicle"] = {{"wheelbase_m", v.wheelbase_m},
+                  {"width_m", v.width_m},
+                  {"length_m", v.length_m},
+                  {"rear_overhang_m", v.rear_overhang_m},
+                  {"max_steer_deg", v.max_steer_deg},
+                  {"max_steer_rate_deg_s", v.max_steer_rate_deg_s},
+                  {"steer_time_constant_s", v.steer_time_constant_s}};
+  if (sc.path.source == PathSpec::Source::csv) {
+    j["path"] = {{"csv", sc.path.csv_path}, {"closed", sc.path.closed}, {"scale", sc.path.scale}};
+  } else {
+    json pts = json::array();
+    for (const auto& p : sc.path.waypoints) pts.push_back({p[0], p[1]});
+    j["path"] = {{"waypoints", pts}, {"closed", sc.path.closed}};
+  }
+  j["road"] = json::object();
+  if (sc.road.left_m) j["road"]["left_m"] = *sc.road.left_m;
+  if (sc.road.right_m) j["road"]["right_m"] = *sc.road.right_m;
+  if (sc.start.from_pose) {
+    j["start"] = {
+        {"pose", {{"x_m", sc.start.x_m}, {"y_m", sc.start.y_m}, {"yaw_deg", sc.start.yaw_deg}}}};
+  } else {
+    j["start"] = {
+        {"s_m", sc.start.s_m}, {"e_y_m", sc.start.e_y_m}, {"e_psi_deg", sc.start.e_psi_deg}};
+  }
+  j["speed_m_s"] = sc.speed_m_s;
+  j["obstacles"] = json::array();
+  for (const ObstacleSpec& o : sc.obstacles)
+    j["obstacles"].push_back({{"x_m", o.x_m},
+                              {"y_m", o.y_m},
+                              {"length_m", o.length_m},
+                              {"width_m", o.width_m},
+                              {"yaw_deg", o.yaw_deg}});
+  const ControllerSpec& c = sc.controller;
+  const WeightsSpec& w = c.weights;
+  j["controller"] = {{"sample_time_s", c.sample_time_s},
+                     {"horizon", c.horizon},
+                     {"weights",
+                      {{"e_y", w.e_y},
+                       {"e_psi", w.e_psi},
+                       {"steer", w.steer},
+                       {"steer_rate", w.steer_rate},
+                       {"slack", w.slack},
+                       {"slack_quadratic", w.slack_quadratic},
+                       {"terminal_e_y", w.terminal_e_y},
+                       {"terminal_e_psi", w.terminal_e_psi}}},
+                     {"max_steer_step_rad", c.max_steer_step_rad},
+                     {"linearization", to_string(c.linearization)},
+                     {"discretization", to_string(c.discretization)},
+                     {"safety_margin_m", c.safety_margin_m},
+                     {"delay_steps", c.delay_steps},
+                     {"steer_reference_from_curvature", c.steer_reference_from_curvature},
+                     {"max_qp_iterations", c.max_qp_iterations}};
+  const SimulationSpec& s = sc.simulation;
+  j["simulation"] = {
+      {"distance_m", s.distance_m},
+      {"max_time_s", s.max_time_s},
+      {"delay_steps", s.delay_steps},
+      {"plant_wheelbase_m", sc.plant_wheelbase()},
+      {"noise", {{"e_y_m", s.noise.e_y_m}, {"yaw_deg", s.noise.yaw_deg}, {"seed", s.noise.seed}}}};
+  return j.dump(indent);
+}
+
+}  // namespace tools
+}  // namespace pathmpc

@@ -1,0 +1,169 @@
+// pathmpc — Model Predictive Control for car-like vehicles. MIT licence.
+#pragma once
+
+/// @file tools/scenario.hpp
+/// Scenario files for `pathmpc-sim` and the examples: a JSON description of the vehicle, the
+/// path, the road, the start, the speed, the obstacles, the controller and the simulation
+/// (docs/scenario-format.md lists every key with its type, unit and default).
+///
+/// Parsing is strict: an unknown key, a value of the wrong type, a value out of range, a duplicate
+/// key, a missing or malformed path file all throw ScenarioError, whose key() is the key path
+/// ("controller.horizon", "obstacles[1].x_m") and whose what() reads
+/// "controller.horizon: must be >= 1, got 0". Every omitted key takes its default: the thesis's
+/// reference scenario (the values below).
+///
+/// The JSON library (nlohmann) is used only by scenario.cpp; this header needs the core only.
+
+#include <pathmpc/discretise.hpp>
+#include <pathmpc/path.hpp>
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace pathmpc {
+namespace tools {
+
+/// A bad scenario: key() names the offending key path ("" for the file as a whole).
+class ScenarioError : public std::runtime_error {
+ public:
+  ScenarioError(const std::string& key, const std::string& message)
+      : std::runtime_error(key.empty() ? message : key + ": " + message), key_(key) {}
+  const std::string& key() const { return key_; }
+
+ private:
+  std::string key_;
+};
+
+struct VehicleSpec {
+  double wheelbase_m{0.32};           ///< l [m], > 0
+  double width_m{0.20};               ///< [m], > 0
+  double length_m{0.45};              ///< [m], > 0 (footprint metrics only)
+  double rear_overhang_m{0.065};      ///< [m] rear bumper behind the rear axle, >= 0
+  double max_steer_deg{30.0};         ///< [deg], in (0, 90)
+  double max_steer_rate_deg_s{60.0};  ///< [deg/s] the plant's actuator rate limit, > 0
+  double steer_time_constant_s{0.0};  ///< [s] the plant's actuator lag, >= 0
+};
+
+struct PathSpec {
+  enum class Source { waypoints, csv };
+  Source source{Source::waypoints};
+  std::vector<std::array<double, 2>> waypoints{{-1.0, 0.0}, {10.0, 0.0}};  ///< [m]
+  std::string csv;       ///< the CSV file as written in the scenario
+  std::string csv_path;  ///< resolved (relative to the scenario file's folder)
+  bool closed{false};
+  double scale{1.0};  ///< multiplies every CSV value, > 0
+};
+
+/// Road edges [m] from the centre line. Unset: the path's track widths when it has them, else
+/// kDefaultRoad. Set: overrides the widths on that side.
+struct RoadSpec {
+  static constexpr double kDefaultRoad = 1.0;
+  std::optional<double> left_m;   ///< > 0
+  std::optional<double> right_m;  ///< > 0
+};
+
+struct StartSpec {
+  bool from_pose{false};  ///< true when given as start.pose
+  double s_m{0.0};        ///< [m] arc length (open path: in [0, length]; closed: any, wrapped)
+  double e_y_m{0.0};      ///< [m] lateral offset, positive left
+  double e_psi_deg{0.0};  ///< [deg] heading error, in (-90, 90)
+  double x_m{0.0};        ///< start.pose.x_m [m]
+  double y_m{0.0};        ///< start.pose.y_m [m]
+  double yaw_deg{0.0};    ///< start.pose.yaw_deg [deg]
+};
+
+struct ObstacleSpec {
+  double x_m{0.0};        ///< centre [m] (required)
+  double y_m{0.0};        ///< centre [m] (required)
+  double length_m{0.14};  ///< along its heading [m], >= 0
+  double width_m{0.14};   ///< across its heading [m], >= 0
+  double yaw_deg{0.0};    ///< heading [deg]
+};
+
+struct WeightsSpec {
+  double e_y{0.8};                ///< Q1, >= 0
+  double e_psi{0.03};             ///< Q2, >= 0
+  double steer{0.0015};           ///< Q4, >= 0
+  double steer_rate{0.1};         ///< R, > 0
+  double slack{1000.0};           ///< rho, linear exact-penalty weight of each slack, >= 0
+  double slack_quadratic{100.0};  ///< quadratic weight of each slack, > 0 (extra key)
+  double terminal_e_y{0.0};       ///< extra weight on e_y at the last stage, >= 0 (extra key)
+  double terminal_e_psi{0.0};     ///< extra weight on e_psi at the last stage, >= 0 (extra key)
+};
+
+struct ControllerSpec {
+  double sample_time_s{0.05};  ///< Ts [s], > 0
+  int horizon{25};             ///< Np, in [1, 1000]
+  WeightsSpec weights{};
+  double max_steer_step_rad{0.05235987755982988};  ///< du_max [rad] per step (pi/60), > 0
+  Linearisation linearization{Linearisation::fixed};
+  Discretisation discretization{Discretisation::euler};
+  double safety_margin_m{0.0};  ///< [m] added to half the vehicle width around obstacles, >= 0
+  int delay_steps{0};           ///< input delay compensated by prediction [samples], in [0, 100]
+  bool steer_reference_from_curvature{true};  ///< extra key: Q4 penalises u - atan(l kappa)
+  int max_qp_iterations{200};                 ///< extra key, >= 1
+};
+
+struct NoiseSpec {
+  double e_y_m{0.0};      ///< lateral position noise std-dev [m], >= 0
+  double yaw_deg{0.0};    ///< yaw noise std-dev [deg], >= 0
+  std::uint64_t seed{1};  ///< >= 0
+};
+
+struct SimulationSpec {
+  double distance_m{9.0};   ///< [m] along the path; 0 = a lap (closed) / to the end (open), >= 0
+  double max_time_s{60.0};  ///< [s], > 0
+  int delay_steps{0};       ///< the plant's command delay [samples], in [0, 100]
+  std::optional<double> plant_wheelbase_m;  ///< [m] > 0; unset = vehicle.wheelbase_m
+  NoiseSpec noise{};
+};
+
+/// A parsed scenario with every default filled in and the path fitted.
+struct Scenario {
+  std::string name;  ///< default: the file's stem ("scenario" for a string)
+  std::string file;  ///< the scenario file ("" when parsed from a string)
+  VehicleSpec vehicle{};
+  PathSpec path{};
+  RoadSpec road{};
+  StartSpec start{};
+  double speed_m_s{0.5};  ///< [m/s], > 0
+  std::vector<ObstacleSpec> obstacles{};
+  ControllerSpec controller{};
+  SimulationSpec simulation{};
+
+  /// The fitted path (with the road edges as its widths: path.hpp's width_left/right).
+  ReferencePath<double> reference_path{};
+  /// The CSV had track widths (they bound the corridor where `road` does not override them).
+  bool path_has_track_widths{false};
+
+  /// [m] the plant's wheelbase (simulation.plant_wheelbase_m or vehicle.wheelbase_m).
+  double plant_wheelbase() const {
+    return simulation.plant_wheelbase_m ? *simulation.plant_wheelbase_m : vehicle.wheelbase_m;
+  }
+  /// [m] how far the run goes along the path from the start's arc length start_s (resolves
+  /// distance_m == 0: a lap of a closed path, the rest of an open one).
+  double run_distance(double start_s) const;
+};
+
+/// Parses scenario JSON text. Relative file names are resolved against base_dir; `source` names
+/// the text in messages and gives the default name (its stem).
+/// @throws ScenarioError for any bad input (see the file comment).
+Scenario parse_scenario(const std::string& json_text, const std::string& base_dir = ".",
+                        const std::string& source = "");
+
+/// Reads and parses a scenario file (relative paths inside it are relative to its folder).
+/// `overrides` are "key.path=JSON value" assignments applied before parsing (pathmpc-sim --set),
+/// e.g. "controller.horizon=35" or "controller.linearization=\"moving\"" (a bare word that is
+/// not JSON is taken as a string).
+/// @throws ScenarioError (key "" and "cannot open ..." for a missing file).
+Scenario load_scenario(const std::string& file, const std::vector<std::string>& overrides = {});
+
+/// The scenario with every value resolved, as JSON text (the file format; reparses to the same).
+std::string scenario_to_json(const Scenario& scenario, int indent = 2);
+
+}  // namespace tools
+}  // namespace pathmpc
