@@ -26,3 +26,15 @@ add_test(NAME consumer_find_package
     -DCMAKE_CXX_COMPILER=${CMAKE_CXX_COMPILER}
     -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
 set_tests_properties(consumer_find_package PROPERTIES LABELS "install")
+
+# Scenario-file parser tests: compile the tool's parser in (nlohmann_json and fmt are tool-only
+# dependencies, never the core's), so they run with or without PATHMPC_BUILD_EXAMPLES.
+if(TARGET test_scenario)
+  find_package(nlohmann_json 3 REQUIRED)
+  find_package(fmt REQUIRED)
+  target_sources(test_scenario PRIVATE ${PROJECT_SOURCE_DIR}/tools/scenario.cpp)
+  target_include_directories(test_scenario PRIVATE ${PROJECT_SOURCE_DIR}/tools)
+  target_link_libraries(test_scenario PRIVATE nlohmann_json::nlohmann_json fmt::fmt)
+  target_compile_definitions(test_scenario PRIVATE
+    PATHMPC_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
+endif()
