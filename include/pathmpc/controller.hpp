@@ -1,0 +1,458 @@
+// pathmpc — Model Predictive Control for car-like vehicles. MIT licence.
+#pragma once
+
+/// @file controller.hpp
+/// The receding-horizon path-tracking and obstacle-avoidance controller (formulation §10).
+///
+/// Call step() at every sample (e.g. 20 Hz) with the measured rear-axle pose and speed; it
+/// projects the pose onto the path, compensates an input delay, linearises and discretises the
+/// spatial bicycle over the horizon, maps obstacles to corridor bounds, condenses, warm-starts the
+/// active-set QP from the previous working set shifted by one stage, and returns a steering
+/// command that is always finite and within the steering and rate limits, with a status that says
+/// how it was obtained. step() never throws and never allocates after construction.
+
+#include <pathmpc/condense.hpp>
+#include <pathmpc/discretise.hpp>
+#include <pathmpc/frenet.hpp>
+#include <pathmpc/obstacles.hpp>
+#include <pathmpc/path.hpp>
+#include <pathmpc/qp/active_set.hpp>
+
+#include <chrono>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace pathmpc {
+
+/// Everything the controller needs besides the vehicle and the path. Defaults: the thesis's
+/// reference scenario (Ts 0.05 s, Np 25, its weights, du_max = pi/60, fixed point, Euler).
+template <typename Scalar>
+struct ControllerSettings {
+  Scalar sample_time{Scalar(0.05)};  ///< Ts [s], > 0
+  Index horizon{25};                 ///< Np, number of stages, >= 1
+  CostWeights<Scalar> weights{};     ///< Q1, Q2, Q4, R, terminal and slack weights
+  Scalar max_steer_increment{pi<Scalar>() / Scalar(60)};  ///< du_max [rad] per step, hard, > 0
+  Linearisation linearisation{Linearisation::fixed};
+  Discretisation discretisation{Discretisation::euler};
+  Scalar safety_margin{Scalar(0)};  ///< [m] added to half the vehicle width around obstacles
+  Index delay_steps{0};             ///< input delay [samples] compensated by prediction, >= 0
+  Scalar min_speed{Scalar(0.05)};   ///< [m/s] below this step() refuses (ds = v Ts -> 0), > 0
+  bool steer_reference_from_curvature{true};  ///< Q4 penalises u - atan(l kappa), not u
+  Scalar road_left{infinity<Scalar>()};       ///< [m] road edge when the path has no widths
+  Scalar road_right{infinity<Scalar>()};      ///< [m]
+  Scalar relaxed_threshold{Scalar(1e-4)};     ///< [m or rad] a slack above this marks "relaxed"
+  Index max_obstacles{64};                    ///< obstacles storable without reallocation
+  ProjectionSettings<Scalar> projection{};
+  QpSettings<Scalar> qp{};
+
+  ControllerSettings() { qp.max_iterations = 200; }
+
+  /// Throws std::invalid_argument naming the first bad field and its value.
+  void validate() const {
+    auto fail = [](const char* f, double v, const char* rule) {
+      throw std::invalid_argument(std::string("ControllerSettings.") + f + ": must be " + rule +
+                                  ", got " + std::to_string(v));
+    };
+    if (!(std::isfinite(sample_time) && sample_time > 0))
+      fail("sample_time", double(sample_time), "finite and > 0");
+    if (horizon < 1) fail("horizon", double(horizon), ">= 1");
+    if (!(std::isfinite(max_steer_increment) && max_steer_increment > 0))
+      fail("max_steer_increment", double(max_steer_increment), "finite and > 0");
+    if (!(std::isfinite(safety_margin) && safety_margin >= 0))
+      fail("safety_margin", double(safety_margin), "finite and >= 0");
+    if (delay_steps < 0) fail("delay_steps", double(delay_steps), ">= 0");
+    if (!(std::isfinite(min_speed) && min_speed > 0))
+      fail("min_speed", double(min_speed), "finite and > 0");
+    if (!(road_left > 0)) fail("road_left", double(road_left), "> 0");
+    if (!(road_right > 0)) fail("road_right", double(road_right), "> 0");
+    if (!(relaxed_threshold >= 0)) fail("relaxed_threshold", double(relaxed_threshold), ">= 0");
+    if (max_obstacles < 0) fail("max_obstacles", double(max_obstacles), ">= 0");
+    weights.validate();
+    projection.validate();
+    qp.validate();
+  }
+};
+
+/// How step() obtained its command. Values > 0 are solutions of this step's QP.
+enum class ControllerStatus : int {
+  optimal = 1,             ///< the QP was solved; no soft constraint was relaxed
+  relaxed = 2,             ///< solved, but a soft limit (corridor or steering) needed its slack
+  suboptimal = 3,          ///< iteration/time limit; the best iterate was feasible and is used
+  fallback_shifted = -1,   ///< QP failed: the previous plan, shifted by one step, is applied
+  fallback_hold = -2,      ///< QP failed and no plan is left: steering held (du = 0)
+  invalid_input = -3,      ///< NaN/Inf pose or speed, or speed below min_speed: steering held
+  projection_failed = -4,  ///< the pose is too far from the path: steering held
+};
+
+constexpr const char* to_string(ControllerStatus s) {
+  switch (s) {
+    case ControllerStatus::optimal:
+      return "optimal";
+    case ControllerStatus::relaxed:
+      return "relaxed";
+    case ControllerStatus::suboptimal:
+      return "suboptimal";
+    case ControllerStatus::fallback_shifted:
+      return "fallback_shifted";
+    case ControllerStatus::fallback_hold:
+      return "fallback_hold";
+    case ControllerStatus::invalid_input:
+      return "invalid_input";
+    case ControllerStatus::projection_failed:
+      return "projection_failed";
+  }
+  return "unknown";
+}
+
+/// True when the command came from this step's optimisation.
+constexpr bool usable(ControllerStatus s) { return static_cast<int>(s) > 0; }
+
+/// Output of one step(); sized at construction and overwritten by every step.
+template <typename Scalar>
+struct StepResult {
+  Scalar steering{0};            ///< command u_0 [rad], within +/- max_steer
+  Scalar steering_increment{0};  ///< u_0 - u_prev [rad], within +/- max_steer_increment
+  ControllerStatus status{ControllerStatus::fallback_hold};
+  QpStatus qp_status{QpStatus::invalid_input};
+  int qp_iterations{0};
+  Scalar max_slack{0};      ///< largest slack of the solution [m or rad]
+  Index relaxed_stages{0};  ///< stages whose hard corridor/steering limit is violated
+  Index first_relaxed_stage{-1};
+  Index closed_stages{0};  ///< stages whose corridor bounds cross (lb > ub)
+  ProjectionStatus projection_status{ProjectionStatus::invalid_input};
+  FrenetState<Scalar> frenet{};           ///< the measured pose in path coordinates
+  FrenetState<Scalar> predicted_start{};  ///< after delay compensation: where the plan starts
+  Scalar ds{0};                           ///< sampling distance v Ts [m]
+  VectorX<Scalar> predicted_s;            ///< N: s_0 + (k+1) ds
+  Eigen::Matrix<Scalar, 3, Eigen::Dynamic> predicted_frenet;  ///< 3 x N: (e_y, e_psi, u_k)
+  Eigen::Matrix<Scalar, 3, Eigen::Dynamic> predicted_world;   ///< 3 x N: (x, y, yaw)
+  VectorX<Scalar> corridor_lower;       ///< N: lb_k [m] of e_y at predicted_s(k)
+  VectorX<Scalar> corridor_upper;       ///< N: ub_k [m]
+  VectorX<Scalar> stage_violation;      ///< N: violation of the hard limits [m or rad], >= 0
+  double time_project_linearise_us{0};  ///< projection, delay compensation, linearisation
+  double time_condense_us{0};           ///< corridor and condensing
+  double time_solve_us{0};              ///< QP solve
+  double time_total_us{0};              ///< the whole step()
+};
+
+/// Receding-horizon MPC for path tracking and obstacle avoidance. Not copyable (it holds
+/// references into its own path).
+template <typename Scalar>
+class MpcController {
+ public:
+  using Vector3 = Eigen::Matrix<Scalar, 3, 1>;
+
+  /// @throws std::invalid_argument for bad parameters or settings.
+  MpcController(const VehicleParameters<Scalar>& vehicle, const ReferencePath<Scalar>& path,
+                const ControllerSettings<Scalar>& settings = {})
+      : vehicle_(validated(vehicle)),
+        settings_(validated(settings)),
+        path_(path),
+        model_(vehicle.wheelbase),
+        projector_(path_, settings.projection),
+        planner_(path_, corridor_settings(), settings.max_obstacles),
+        condenser_(settings.horizon),
+        solver_(settings.horizon + 2, 4 * settings.horizon, settings.qp) {
+    if (path.length() <= Scalar(0)) throw std::invalid_argument("MpcController: the path is empty");
+    const Index n = settings_.horizon;
+    sequence_.resize(n);
+    stage_.resize(n);
+    stage_.max_steer = vehicle_.max_steer;
+    stage_.max_steer_increment = settings_.max_steer_increment;
+    qp_.resize(n + 2, 4 * n);
+    kappa_.setZero(n);
+    x_bar_.setZero(2, n);
+    u_bar_.setZero(n);
+    plan_z_.setZero(n + 2);
+    plan_states_.setZero(3, n);
+    shifted_ws_.setZero(n + 2 + 4 * n);
+    delay_buffer_.setZero(settings_.delay_steps);
+    result_.predicted_s.setZero(n);
+    result_.predicted_frenet.setZero(3, n);
+    result_.predicted_world.setZero(3, n);
+    result_.corridor_lower.setZero(n);
+    result_.corridor_upper.setZero(n);
+    result_.stage_violation.setZero(n);
+    reset();
+  }
+
+  MpcController(const MpcController&) = delete;
+  MpcController& operator=(const MpcController&) = delete;
+
+  const ControllerSettings<Scalar>& settings() const { return settings_; }
+  const VehicleParameters<Scalar>& vehicle() const { return vehicle_; }
+  const ReferencePath<Scalar>& path() const { return path_; }
+  const StepResult<Scalar>& result() const { return result_; }
+  const CorridorPlanner<Scalar>& corridor() const { return planner_; }
+  const std::vector<ObstacleInterval<Scalar>>& obstacle_intervals() const {
+    return planner_.intervals();
+  }
+  /// The QP of the last step (for inspection, dumping and benchmarks).
+  const QpProblem<Scalar>& last_qp() const { return qp_; }
+
+  /// Forgets the warm start, the plan, the side choices and the projection's warm start; the
+  /// previous steering (rate-limit reference) becomes `steering` [rad].
+  void reset(Scalar steering = Scalar(0)) {
+    last_command_ = std::max(-vehicle_.max_steer, std::min(vehicle_.max_steer, steering));
+    delay_buffer_.setConstant(last_command_);
+    have_plan_ = false;
+    plan_age_ = 0;
+    solver_.clear_working_set();
+    projector_.reset();
+    planner_.reset_sides();
+    condenser_.invalidate();
+  }
+
+  /// Replaces the obstacles (between steps; allocation-free up to settings().max_obstacles).
+  /// @throws std::invalid_argument for a bad obstacle.
+  void set_obstacles(const std::vector<Obstacle<Scalar>>& obstacles) {
+    planner_.set_obstacles(obstacles);
+  }
+
+  /// Replaces the path (between steps; reallocates only the path's own storage). Resets the
+  /// warm starts and re-maps the obstacles onto the new path.
+  void set_path(const ReferencePath<Scalar>& path) {
+    if (path.length() <= Scalar(0))
+      throw std::invalid_argument("MpcController::set_path: the path is empty");
+    path_ = path;
+    projector_.set_path(path_);
+    const std::vector<Obstacle<Scalar>> obstacles = planner_.obstacles();
+    planner_.set_obstacles(obstacles);
+    reset(last_command_);
+  }
+
+  /// One control step for the measured rear-axle pose [m, m, rad] and speed v [m/s].
+  /// Never throws, never allocates; the command is finite and within the limits on every path.
+  const StepResult<Scalar>& step(const Pose2<Scalar>& pose, Scalar speed) {
+    using Clock = std::chrono::steady_clock;
+    const auto t0 = Clock::now();
+    StepResult<Scalar>& r = result_;
+    r.qp_iterations = 0;
+    r.max_slack = Scalar(0);
+    r.relaxed_stages = 0;
+    r.first_relaxed_stage = -1;
+    r.closed_stages = 0;
+    r.time_project_linearise_us = r.time_condense_us = r.time_solve_us = 0;
+    r.qp_status = QpStatus::invalid_input;
+
+    if (!(std::isfinite(pose.x) && std::isfinite(pose.y) && std::isfinite(pose.yaw) &&
+          std::isfinite(speed)) ||
+        speed < settings_.min_speed) {
+      r.projection_status = ProjectionStatus::invalid_input;
+      return hold(ControllerStatus::invalid_input, t0);
+    }
+    const ProjectionResult<Scalar> pr = projector_.project(pose);
+    r.projection_status = pr.status;
+    r.frenet = pr.state;
+    if (pr.status == ProjectionStatus::too_far_from_path ||
+        pr.status == ProjectionStatus::invalid_input) {
+      return hold(ControllerStatus::projection_failed, t0);
+    }
+
+    const Index n = settings_.horizon;
+    const Scalar ds = speed * settings_.sample_time;
+    r.ds = ds;
+    // Delay compensation: the commands still in the actuator's queue act first, each for one
+    // sample time (time-domain Frenet dynamics, RK4 with 4 substeps per sample).
+    Eigen::Matrix<Scalar, 3, 1> q(pr.state.s, pr.state.e_y, pr.state.e_psi);
+    for (Index j = 0; j < delay_buffer_.size(); ++j)
+      q = integrate_time(q, delay_buffer_(j), speed, settings_.sample_time);
+    const Scalar s0 = q(0);
+    const SpatialState<Scalar> x0(q(1), q(2));
+    if (!x0.allFinite() || std::abs(x0(1)) >= pi<Scalar>() / 2)
+      return hold(ControllerStatus::invalid_input, t0);
+    r.predicted_start = FrenetState<Scalar>{s0, x0(0), x0(1)};
+    const Scalar u_prev = last_command_;  // already within +/- max_steer
+
+    // Linearisation (formulation §5): curvature per stage, at the stage's start (Euler) or middle.
+    const Scalar kappa_offset =
+        settings_.discretisation == Discretisation::exact ? ds / 2 : Scalar(0);
+    for (Index k = 0; k < n; ++k) kappa_(k) = path_.curvature(s0 + Scalar(k) * ds + kappa_offset);
+    if (settings_.linearisation == Linearisation::moving && have_plan_) {
+      // Previous prediction shifted by one stage: column k of the old plan is the state at
+      // s0 + k ds now; the input of stage k is the old plan's u_{k+1}.
+      x_bar_.col(0) = x0;
+      for (Index k = 1; k < n; ++k) x_bar_.col(k) = plan_states_.template block<2, 1>(0, k);
+      for (Index k = 0; k < n; ++k) u_bar_(k) = plan_states_(2, std::min(k + 1, n - 1));
+      linearise_moving(model_, kappa_, x_bar_, u_bar_, ds, settings_.discretisation, sequence_);
+    } else {
+      linearise_fixed(model_, kappa_, ds, settings_.discretisation, sequence_);
+    }
+    const auto t1 = Clock::now();
+
+    // Corridor (formulation §8) and condensing (§9).
+    r.closed_stages = planner_.update(s0, ds, x0(0), stage_.corridor_lower, stage_.corridor_upper);
+    for (Index k = 0; k < n; ++k)
+      stage_.steer_reference(k) = settings_.steer_reference_from_curvature
+                                      ? model_.steady_state_steering(kappa_(k))
+                                      : Scalar(0);
+    const Vector3 xa0(x0(0), x0(1), u_prev);
+    const std::uint32_t mask = condenser_.condense(sequence_, xa0, stage_, settings_.weights, qp_);
+    if (have_plan_) shift_working_set();
+    const auto t2 = Clock::now();
+
+    // Solve (warm-started).
+    const QpResult<Scalar>& qr = solver_.solve(qp_, mask);
+    const auto t3 = Clock::now();
+    r.qp_status = qr.status;
+    r.qp_iterations = qr.iterations;
+    r.time_project_linearise_us = micros(t1 - t0);
+    r.time_condense_us = micros(t2 - t1);
+    r.time_solve_us = micros(t3 - t2);
+
+    ControllerStatus status;
+    const bool finite = qr.x.allFinite();
+    if (qr.status == QpStatus::optimal && finite) {
+      status = ControllerStatus::optimal;
+    } else if ((qr.status == QpStatus::iteration_limit || qr.status == QpStatus::time_limit) &&
+               finite && qr.primal_residual <= settings_.relaxed_threshold) {
+      status = ControllerStatus::suboptimal;
+    } else if (have_plan_ && plan_age_ + 1 < n) {
+      // Fallback 2: the previous plan, shifted; re-predicted with this step's model.
+      for (Index k = 0; k + 1 < n; ++k) plan_z_(k) = plan_z_(k + 1);
+      plan_z_(n - 1) = Scalar(0);
+      ++plan_age_;
+      solver_.clear_working_set();
+      return apply(plan_z_, ControllerStatus::fallback_shifted, t0, false);
+    } else {
+      solver_.clear_working_set();
+      return hold(ControllerStatus::fallback_hold, t0);
+    }
+    plan_z_ = qr.x;
+    plan_age_ = 0;
+    return apply(plan_z_, status, t0, true);
+  }
+
+ private:
+  template <typename T>
+  static const T& validated(const T& t) {
+    t.validate();
+    return t;
+  }
+
+  CorridorSettings<Scalar> corridor_settings() const {
+    CorridorSettings<Scalar> c;
+    c.inflation = vehicle_.width / 2 + settings_.safety_margin;
+    c.edge_inflation = vehicle_.width / 2;
+    c.road_left = settings_.road_left;
+    c.road_right = settings_.road_right;
+    return c;
+  }
+
+  static double micros(std::chrono::steady_clock::duration d) {
+    return std::chrono::duration<double, std::micro>(d).count();
+  }
+
+  Eigen::Matrix<Scalar, 3, 1> integrate_time(Eigen::Matrix<Scalar, 3, 1> q, Scalar u, Scalar v,
+                                             Scalar duration) const {
+    using V3 = Eigen::Matrix<Scalar, 3, 1>;
+    auto f = [&](const V3& y) { return model_.time_derivative(y, u, v, path_.curvature(y(0))); };
+    const int substeps = 4;
+    const Scalar h = duration / Scalar(substeps);
+    for (int i = 0; i < substeps; ++i) {
+      const V3 k1 = f(q);
+      const V3 k2 = f(q + h / 2 * k1);
+      const V3 k3 = f(q + h / 2 * k2);
+      const V3 k4 = f(q + h * k3);
+      q += h / 6 * (k1 + 2 * k2 + 2 * k3 + k4);
+    }
+    return q;
+  }
+
+  // Warm start: the working set of the last solve moved one stage earlier in every group.
+  void shift_working_set() {
+    const Index n = settings_.horizon;
+    const auto& ws = solver_.working_set();
+    shifted_ws_ = ws;
+    for (Index k = 0; k + 1 < n; ++k) shifted_ws_(k) = ws(k + 1);  // du bounds
+    const Index rows = n + 2;
+    for (Index g = 0; g < 4; ++g)
+      for (Index k = 0; k + 1 < n; ++k) shifted_ws_(rows + g * n + k) = ws(rows + g * n + k + 1);
+    solver_.set_working_set(shifted_ws_);
+  }
+
+  // Applies the first increment of z (clamped to the hard limits) and fills the prediction.
+  const StepResult<Scalar>& apply(const VectorX<Scalar>& z, ControllerStatus status,
+                                  std::chrono::steady_clock::time_point t0, bool fresh) {
+    StepResult<Scalar>& r = result_;
+    const Index n = settings_.horizon;
+    condenser_.predict(z, plan_states_);
+    r.max_slack = std::max(z(n), z(n + 1));
+    for (Index k = 0; k < n; ++k) {
+      const Scalar v = Condenser<Scalar>::stage_violation(plan_states_, stage_, k);
+      r.stage_violation(k) = v;
+      if (v > settings_.relaxed_threshold) {
+        ++r.relaxed_stages;
+        if (r.first_relaxed_stage < 0) r.first_relaxed_stage = k;
+      }
+    }
+    if (fresh && status == ControllerStatus::optimal && r.max_slack > settings_.relaxed_threshold)
+      status = ControllerStatus::relaxed;
+    have_plan_ = true;
+    const Scalar s0 = r.predicted_start.s;
+    for (Index k = 0; k < n; ++k) {
+      const Scalar s = s0 + Scalar(k + 1) * r.ds;
+      r.predicted_s(k) = s;
+      r.predicted_frenet.col(k) = plan_states_.col(k);
+      const Pose2<Scalar> p =
+          frenet_to_pose(path_, FrenetState<Scalar>{s, plan_states_(0, k), plan_states_(1, k)});
+      r.predicted_world.col(k) << p.x, p.y, p.yaw;
+    }
+    r.corridor_lower = stage_.corridor_lower;
+    r.corridor_upper = stage_.corridor_upper;
+    return command(z(0), status, t0);
+  }
+
+  const StepResult<Scalar>& hold(ControllerStatus status,
+                                 std::chrono::steady_clock::time_point t0) {
+    return command(Scalar(0), status, t0);
+  }
+
+  // Saturates u_prev + du to the rate and steering limits; never lets a NaN through.
+  const StepResult<Scalar>& command(Scalar du, ControllerStatus status,
+                                    std::chrono::steady_clock::time_point t0) {
+    StepResult<Scalar>& r = result_;
+    if (!std::isfinite(du)) {
+      du = Scalar(0);
+      status = ControllerStatus::fallback_hold;
+    }
+    const Scalar dmax = settings_.max_steer_increment;
+    du = std::max(-dmax, std::min(dmax, du));
+    const Scalar u =
+        std::max(-vehicle_.max_steer, std::min(vehicle_.max_steer, last_command_ + du));
+    r.steering_increment = u - last_command_;
+    r.steering = u;
+    r.status = status;
+    last_command_ = u;
+    if (delay_buffer_.size() > 0) {
+      for (Index j = 0; j + 1 < delay_buffer_.size(); ++j) delay_buffer_(j) = delay_buffer_(j + 1);
+      delay_buffer_(delay_buffer_.size() - 1) = u;
+    }
+    r.time_total_us = micros(std::chrono::steady_clock::now() - t0);
+    return r;
+  }
+
+  VehicleParameters<Scalar> vehicle_;
+  ControllerSettings<Scalar> settings_;
+  ReferencePath<Scalar> path_;
+  SpatialBicycle<Scalar> model_;
+  FrenetProjector<Scalar> projector_;
+  CorridorPlanner<Scalar> planner_;
+  Condenser<Scalar> condenser_;
+  ActiveSetSolver<Scalar> solver_;
+  LinearModelSequence<Scalar> sequence_;
+  StageData<Scalar> stage_;
+  QpProblem<Scalar> qp_;
+  VectorX<Scalar> kappa_, u_bar_, plan_z_, delay_buffer_;
+  Eigen::Matrix<Scalar, 2, Eigen::Dynamic> x_bar_;
+  Eigen::Matrix<Scalar, 3, Eigen::Dynamic> plan_states_;
+  Eigen::Matrix<std::int8_t, Eigen::Dynamic, 1> shifted_ws_;
+  StepResult<Scalar> result_;
+  Scalar last_command_{0};
+  bool have_plan_{false};
+  Index plan_age_{0};
+};
+
+}  // namespace pathmpc

@@ -1,0 +1,65 @@
+// Proves that MpcController::step() allocates no heap memory after construction: Eigen's own
+// allocation check (EIGEN_RUNTIME_NO_MALLOC, with an eigen_assert that throws) and a count of
+// every global operator new in this executable.
+#define EIGEN_RUNTIME_NO_MALLOC
+// The counting operator new/delete below pair malloc with free; GCC cannot see that.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+#include <stdexcept>
+#define eigen_assert(x) \
+  if (!(x)) throw std::runtime_error("Eigen assertion failed: " #x)
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+namespace {
+std::atomic<long> g_allocations{0};
+}
+void* operator new(std::size_t n) {
+  ++g_allocations;
+  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t n) { return operator new(n); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+
+#include "controller_fixture.hpp"
+#include "test_helpers.hpp"
+
+using namespace pathmpc;
+using namespace pathmpc_test;
+
+TEMPLATE_TEST_CASE("step() allocates nothing after construction", "[controller][nomalloc]", float,
+                   double) {
+  using S = TestType;
+  for (auto lin : {Linearisation::fixed, Linearisation::moving}) {
+    ControllerSettings<S> s = thesis_settings<S>();
+    s.linearisation = lin;
+    s.discretisation = lin == Linearisation::fixed ? Discretisation::euler : Discretisation::exact;
+    s.delay_steps = 2;
+    MpcController<S> c(VehicleParameters<S>{}, thesis_path<S>(), s);
+    c.set_obstacles(thesis_obstacles<S>());
+    SimpleLoop<S> loop(Pose2<S>{S(0), S(-0.4), S(0)});
+    for (int i = 0; i < 300; ++i) {
+      const long before = g_allocations.load();
+      Eigen::internal::set_is_malloc_allowed(false);
+      const StepResult<S>* r = nullptr;
+      REQUIRE_NOTHROW(r = &c.step(loop.pose, loop.speed));
+      Eigen::internal::set_is_malloc_allowed(true);
+      REQUIRE(g_allocations.load() == before);
+      REQUIRE(usable(r->status));
+      loop.advance(r->steering, s.sample_time);
+    }
+    // The failure paths too.
+    Eigen::internal::set_is_malloc_allowed(false);
+    const long before = g_allocations.load();
+    c.step(Pose2<S>{std::numeric_limits<S>::quiet_NaN(), S(0), S(0)}, S(0.5));
+    c.step(Pose2<S>{S(3), S(9), S(0)}, S(0.5));
+    c.step(loop.pose, S(0));
+    Eigen::internal::set_is_malloc_allowed(true);
+    CHECK(g_allocations.load() == before);
+  }
+}
