@@ -2,10 +2,21 @@
 #pragma once
 
 /// @file pathmpc.hpp
-/// Umbrella header: includes every public pathmpc header.
+/// Umbrella header: every public pathmpc header of the core (Eigen only). The optional
+/// pathmpc/format.hpp (fmt formatters) and pathmpc/sim.hpp (closed-loop simulation) are separate.
+/// Data flows one way: path -> frenet -> model -> discretise -> obstacles -> condense -> qp ->
+/// controller.
 
-#include <pathmpc/bicycle.hpp>
-#include <pathmpc/common.hpp>
-#include <pathmpc/discretise.hpp>
-#include <pathmpc/spatial_model.hpp>
 #include <pathmpc/version.hpp>
+#include <pathmpc/common.hpp>
+#include <pathmpc/bicycle.hpp>
+#include <pathmpc/path.hpp>
+#include <pathmpc/path_csv.hpp>
+#include <pathmpc/frenet.hpp>
+#include <pathmpc/spatial_model.hpp>
+#include <pathmpc/discretise.hpp>
+#include <pathmpc/obstacles.hpp>
+#include <pathmpc/condense.hpp>
+#include <pathmpc/qp/problem.hpp>
+#include <pathmpc/qp/active_set.hpp>
+#include <pathmpc/controller.hpp>
