@@ -38,3 +38,9 @@ if(TARGET test_scenario)
   target_compile_definitions(test_scenario PRIVATE
     PATHMPC_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
 endif()
+
+# README shows exactly the example that is built and run.
+add_test(NAME readme_example_in_sync
+  COMMAND ${CMAKE_COMMAND} -DREADME=${PROJECT_SOURCE_DIR}/README.md
+    -DEXAMPLE=${PROJECT_SOURCE_DIR}/examples/00_readme.cpp -P ${CMAKE_CURRENT_SOURCE_DIR}/readme_example_check.cmake)
+set_tests_properties(readme_example_in_sync PROPERTIES LABELS docs)

@@ -1,0 +1,17 @@
+# The README's first code block must be examples/00_readme.cpp (from its #include on), so the
+# example the README shows is the one that is built and run.
+file(READ ${README} readme)
+file(READ ${EXAMPLE} example)
+string(FIND "${readme}" "```cpp\n" start)
+if(start EQUAL -1)
+  message(FATAL_ERROR "README has no ```cpp block")
+endif()
+math(EXPR start "${start} + 7")
+string(SUBSTRING "${readme}" ${start} -1 rest)
+string(FIND "${rest}" "```" stop)
+string(SUBSTRING "${rest}" 0 ${stop} block)
+string(FIND "${example}" "#include <pathmpc/pathmpc.hpp>" from)
+string(SUBSTRING "${example}" ${from} -1 code)
+if(NOT block STREQUAL code)
+  message(FATAL_ERROR "README's example differs from examples/00_readme.cpp")
+endif()
