@@ -7,5 +7,15 @@ find_package(fmt REQUIRED)
 add_library(pathmpc_scenario STATIC scenario.cpp)
 target_include_directories(pathmpc_scenario PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(pathmpc_scenario
-  PUBLIC pathmpc::pathmpc
-  PRIVATE nlohmann_json::nlohmann_json fmt::fmt pathmpc_warnings)
+  PUBLIC pathmpc::pathmpc fmt::fmt
+  PRIVATE nlohmann_json::nlohmann_json pathmpc_warnings)
+
+# Scenario -> controller + plant -> closed-loop run, metrics, summary, log (and plot.hpp).
+add_library(pathmpc_runner STATIC runner.cpp)
+target_link_libraries(pathmpc_runner
+  PUBLIC pathmpc_scenario
+  PRIVATE nlohmann_json::nlohmann_json pathmpc_warnings)
+
+add_executable(pathmpc-sim pathmpc_sim.cpp)
+target_link_libraries(pathmpc-sim PRIVATE pathmpc_runner pathmpc_warnings)
+install(TARGETS pathmpc-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -1,0 +1,197 @@
+// pathmpc — Model Predictive Control for car-like vehicles. MIT licence.
+//
+// pathmpc-sim: runs a scenario file in closed loop and reports what happened.
+//
+//   pathmpc-sim SCENARIO.json [--out DIR] [--quiet] [--set KEY=VALUE]... [--no-plot]
+//
+// Writes DIR/log.csv (one row per step), DIR/summary.json and DIR/trajectory.png (with
+// gnuplot; its script and data are written either way), prints the summary JSON on stdout and
+// exits with 0 when the run completed without collision, 1 when it collided or did not complete,
+// 2 for a bad scenario file or bad arguments. See docs/scenario-format.md.
+#include "plot.hpp"
+#include "runner.hpp"
+#include "scenario.hpp"
+
+#include <pathmpc/format.hpp>
+#include <pathmpc/version.hpp>
+
+#include <fmt/format.h>
+
+#include <unistd.h>
+#include <chrono>
+#include <cstdio>
+#include <exception>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace {
+
+constexpr const char* kUsage =
+    "usage: pathmpc-sim SCENARIO.json [--out DIR] [--quiet] [--set KEY=VALUE]... [--no-plot]\n"
+    "\n"
+    "Runs the scenario in closed loop (MPC controller + simulated vehicle) and writes\n"
+    "DIR/log.csv, DIR/summary.json and DIR/trajectory.png; prints the summary on stdout.\n"
+    "\n"
+    "  --out DIR        output folder (default: pathmpc-sim-out/<scenario name>)\n"
+    "  --quiet          no progress or notes on stderr\n"
+    "  --set KEY=VALUE  override a scenario key before it is checked, e.g.\n"
+    "                   --set controller.horizon=35 --set controller.linearization=moving\n"
+    "  --no-plot        do not write or draw the figure\n"
+    "  --help, --version\n"
+    "\n"
+    "Exit status: 0 completed without collision, 1 collided or not completed,\n"
+    "2 bad scenario file or arguments. Keys and defaults: docs/scenario-format.md.\n";
+
+int bad_usage(const std::string& message) {
+  fmt::print(stderr, "pathmpc-sim: {}\n{}", message, kUsage);
+  return 2;
+}
+
+/// A progress line on stderr, shown only for runs that last longer than a second.
+class Progress {
+ public:
+  Progress(bool enabled, std::string name, double distance)
+      : enabled_(enabled),
+        tty_(::isatty(STDERR_FILENO) == 1),
+        name_(std::move(name)),
+        distance_(distance),
+        start_(Clock::now()),
+        last_(start_) {}
+
+  void update(const pathmpc::sim::SimulationRow<double>& row, double s_start) {
+    if (!enabled_) return;
+    ++steps_;
+    if ((steps_ & 63) != 0) return;
+    const auto now = Clock::now();
+    const double since_start = std::chrono::duration<double>(now - start_).count();
+    const double since_last = std::chrono::duration<double>(now - last_).count();
+    if (since_start < 1.0 || since_last < (tty_ ? 0.25 : 5.0)) return;
+    last_ = now;
+    shown_ = true;
+    const double done = row.s - s_start;
+    fmt::print(stderr,
+               "{}pathmpc-sim: {}: s = {:.1f} / {:.1f} m ({:.0f} %), t = {:.1f} s, "
+               "step {}{}",
+               tty_ ? "\r" : "", name_, done, distance_,
+               distance_ > 0 ? 100.0 * done / distance_ : 0.0, row.t, steps_, tty_ ? "" : "\n");
+    std::fflush(stderr);
+  }
+  void finish() {
+    if (enabled_ && shown_ && tty_) fmt::print(stderr, "\n");
+  }
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  bool enabled_, tty_;
+  std::string name_;
+  double distance_;
+  Clock::time_point start_, last_;
+  long steps_{0};
+  bool shown_{false};
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  namespace fs = std::filesystem;
+  using namespace pathmpc::tools;
+  std::string scenario_file, out_dir;
+  std::vector<std::string> overrides;
+  bool quiet = false, plot = true;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--help" || a == "-h") {
+      fmt::print("{}", kUsage);
+      return 0;
+    } else if (a == "--version") {
+      fmt::print("pathmpc-sim {}\n", pathmpc::kVersionString);
+      return 0;
+    } else if (a == "--quiet" || a == "-q") {
+      quiet = true;
+    } else if (a == "--no-plot") {
+      plot = false;
+    } else if (a == "--out" || a == "--set") {
+      if (i + 1 >= argc) return bad_usage(a + " needs a value");
+      (a == "--out" ? out_dir : (overrides.emplace_back(), overrides.back())) = argv[++i];
+      if (a == "--out" && out_dir.empty()) return bad_usage("--out needs a folder name");
+    } else if (a.rfind("--out=", 0) == 0) {
+      out_dir = a.substr(6);
+    } else if (a.rfind("--set=", 0) == 0) {
+      overrides.push_back(a.substr(6));
+    } else if (!a.empty() && a[0] == '-') {
+      return bad_usage("unknown option '" + a + "'");
+    } else if (scenario_file.empty()) {
+      scenario_file = a;
+    } else {
+      return bad_usage("more than one scenario file ('" + scenario_file + "', '" + a + "')");
+    }
+  }
+  if (scenario_file.empty()) return bad_usage("no scenario file given");
+
+  Scenario sc;
+  try {
+    sc = load_scenario(scenario_file, overrides);
+  } catch (const ScenarioError& e) {
+    fmt::print(stderr, "pathmpc-sim: {}: {}\n", scenario_file, e.what());
+    return 2;
+  }
+  if (out_dir.empty()) out_dir = (fs::path("pathmpc-sim-out") / sc.name).string();
+
+  RunResult run;
+  try {
+    const double s0 = sc.start.from_pose ? 0.0 : sc.start.s_m;
+    Progress progress(!quiet, sc.name, sc.run_distance(s0));
+    double s_start = 0;
+    bool first = true;
+    run = run_scenario(sc, [&](const pathmpc::sim::SimulationRow<double>& row) {
+      if (first) s_start = row.s;
+      first = false;
+      progress.update(row, s_start);
+    });
+    progress.finish();
+  } catch (const std::invalid_argument& e) {  // a setting the library rejects
+    fmt::print(stderr, "pathmpc-sim: {}: {}\n", scenario_file, e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "pathmpc-sim: {}: the run failed: {}\n", scenario_file, e.what());
+    return 1;
+  }
+
+  std::string error;
+  if (!write_log(out_dir, run, error)) {
+    fmt::print(stderr, "pathmpc-sim: {}\n", error);
+    return 1;
+  }
+  std::string image;
+  if (plot) {
+    const std::string script =
+        write_trajectory_plot(out_dir, "trajectory", sc, {{sc.name, &run}},
+                              fmt::format("{}: {}", sc.name, run.metrics.termination));
+    const std::string shown = (fs::path(out_dir) / script).string();
+    if (!gnuplot_available()) {
+      fmt::print(stderr,
+                 "pathmpc-sim: gnuplot is not installed: wrote {} and its data but no image "
+                 "(install gnuplot and run `gnuplot {}` in {})\n",
+                 shown, script, out_dir);
+    } else if (!run_gnuplot(out_dir, script, "trajectory.png", error)) {
+      fmt::print(stderr, "pathmpc-sim: {}\n", error);
+    } else {
+      image = "trajectory.png";
+    }
+  }
+  const std::string summary = summary_json(sc, run, image);
+  if (!write_text((fs::path(out_dir) / "summary.json").string(), summary + "\n", error)) {
+    fmt::print(stderr, "pathmpc-sim: {}\n", error);
+    return 1;
+  }
+  fmt::print("{}\n", summary);
+  if (!quiet) {
+    fmt::print(stderr,
+               "pathmpc-sim: {}: {} after {} steps ({:.2f} s); wrote {}/log.csv, "
+               "summary.json{}\n",
+               sc.name, run.metrics.termination, run.metrics.steps, run.wall_time_s, out_dir,
+               image.empty() ? "" : ", " + image);
+  }
+  return exit_code(run);
+}

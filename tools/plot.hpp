@@ -1,0 +1,270 @@
+// pathmpc — Model Predictive Control for car-like vehicles. MIT licence.
+#pragma once
+
+/// @file tools/plot.hpp
+/// Writes the data and a gnuplot script for the trajectory figure of one or several runs of a
+/// scenario, and runs gnuplot when it is installed.
+///
+/// The figure (PNG, pngcairo when gnuplot has it, else png):
+///  - top: the path (dashed), the road edges, the real obstacles (filled) and the obstacles
+///    inflated as the controller sees them (half the vehicle width + safety margin, dotted
+///    rounded rectangles), and the driven trajectory of every run (rear-axle centre); on a long
+///    path with obstacles, a second top panel shows the region around the obstacles;
+///  - bottom: e_y (solid, left axis) and the steering command (dashed, right axis, degrees) over
+///    the distance along the path s.
+/// Files in DIR (STEM = the figure's name): STEM.gp, STEM_path.dat, STEM_obstacles.dat,
+/// STEM_inflated.dat, STEM_run<i>.dat; the image is STEM.png.
+
+#include "runner.hpp"
+
+#include <fmt/format.h>
+
+#include <pathmpc/detail/geometry.hpp>
+
+#include <unistd.h>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+namespace pathmpc {
+namespace tools {
+
+/// One curve of the figure.
+struct PlotSeries {
+  std::string label;
+  const RunResult* run{nullptr};
+};
+
+namespace plot_detail {
+
+/// A string literal for gnuplot (single quotes; a quote is doubled).
+inline std::string quote(const std::string& s) {
+  std::string out = "'";
+  for (const char c : s) {
+    out += c;
+    if (c == '\'') out += '\'';
+  }
+  return out + "'";
+}
+
+/// A word for the POSIX shell (single quotes; a quote becomes '\'').
+inline std::string shell_quote(const std::string& s) {
+  std::string out = "'";
+  for (const char c : s) {
+    if (c == '\'')
+      out += "'\\''";
+    else
+      out += c;
+  }
+  return out + "'";
+}
+
+/// The boundary of a rectangle grown by a disc of radius r (a rounded rectangle), closed.
+inline std::vector<Vector2<double>> rounded_rectangle(const Obstacle<double>& o, double r) {
+  std::vector<Vector2<double>> pts;
+  const double hl = o.length / 2, hw = o.width / 2;
+  const double c = std::cos(o.yaw), s = std::sin(o.yaw);
+  const double cx[4] = {hl, -hl, -hl, hl}, cy[4] = {hw, hw, -hw, -hw};
+  const int arc = 8;
+  for (int k = 0; k < 4; ++k) {
+    for (int j = 0; j <= arc; ++j) {
+      const double a = (k + double(j) / arc) * pi<double>() / 2;  // corner k spans a quarter
+      const double lx = cx[k] + r * std::cos(a), ly = cy[k] + r * std::sin(a);
+      pts.emplace_back(o.x + c * lx - s * ly, o.y + s * lx + c * ly);
+    }
+  }
+  pts.push_back(pts.front());
+  return pts;
+}
+
+}  // namespace plot_detail
+
+/// True when a `gnuplot` executable is on PATH.
+inline bool gnuplot_available() {
+  const char* path = std::getenv("PATH");
+  if (!path) return false;
+  std::string p = path;
+  std::size_t start = 0;
+  while (start <= p.size()) {
+    const std::size_t colon = std::min(p.find(':', start), p.size());
+    const std::string dir = p.substr(start, colon - start);
+    const std::string exe = (dir.empty() ? std::string(".") : dir) + "/gnuplot";
+    if (::access(exe.c_str(), X_OK) == 0) return true;
+    start = colon + 1;
+  }
+  return false;
+}
+
+/// Writes the data files and STEM.gp into dir (which must exist). Returns the script's file name.
+inline std::string write_trajectory_plot(const std::string& dir, const std::string& stem,
+                                         const Scenario& sc, const std::vector<PlotSeries>& series,
+                                         const std::string& title) {
+  namespace fs = std::filesystem;
+  using plot_detail::quote;
+  const ReferencePath<double>& path = sc.reference_path;
+  const fs::path d(dir);
+
+  // Path and road edges, sampled every <= 5 cm (at most ~4000 points).
+  double x_lo = 1e300, x_hi = -1e300, y_lo = 1e300, y_hi = -1e300;
+  {
+    std::ofstream f(d / (stem + "_path.dat"));
+    f << "# x y x_left y_left x_right y_right\n";
+    const double len = path.length();
+    const double s0 = path.closed() ? 0.0 : std::min(0.0, sc.start.from_pose ? 0.0 : sc.start.s_m);
+    const int n = std::clamp(int(std::ceil(len / 0.05)), 50, 4000);
+    for (int i = 0; i <= n; ++i) {
+      const double s = s0 + (len - s0) * i / n;
+      const PathPoint<double> p = path.evaluate(s);
+      const double nx = -std::sin(p.heading), ny = std::cos(p.heading);
+      const double wl = path.width_left(s), wr = path.width_right(s);
+      f << fmt::format("{:.6f} {:.6f} {:.6f} {:.6f} {:.6f} {:.6f}\n", p.x, p.y, p.x + wl * nx,
+                       p.y + wl * ny, p.x - wr * nx, p.y - wr * ny);
+      x_lo = std::min({x_lo, p.x + wl * nx, p.x - wr * nx});
+      x_hi = std::max({x_hi, p.x + wl * nx, p.x - wr * nx});
+      y_lo = std::min({y_lo, p.y + wl * ny, p.y - wr * ny});
+      y_hi = std::max({y_hi, p.y + wl * ny, p.y - wr * ny});
+    }
+  }
+  // Obstacles: real rectangles and the controller's inflation.
+  const RunResult* first = series.empty() ? nullptr : series.front().run;
+  const std::vector<Obstacle<double>> obs = obstacles(sc);
+  const double inflation =
+      first ? first->inflation_m : sc.vehicle.width_m / 2 + sc.controller.safety_margin_m;
+  double ox_lo = 1e300, ox_hi = -1e300, oy_lo = 1e300, oy_hi = -1e300;
+  if (!obs.empty()) {
+    std::ofstream real(d / (stem + "_obstacles.dat"));
+    std::ofstream infl(d / (stem + "_inflated.dat"));
+    for (const Obstacle<double>& o : obs) {
+      const auto corners = pathmpc::detail::rectangle_corners(
+          pathmpc::detail::OrientedRectangle<double>{o.x, o.y, o.length, o.width, o.yaw});
+      for (int k = 0; k <= 4; ++k) {
+        const auto& c = corners[std::size_t(k % 4)];
+        real << fmt::format("{:.6f} {:.6f}\n", c.x(), c.y());
+      }
+      real << "\n";
+      for (const auto& p : plot_detail::rounded_rectangle(o, inflation)) {
+        infl << fmt::format("{:.6f} {:.6f}\n", p.x(), p.y());
+        ox_lo = std::min(ox_lo, p.x());
+        ox_hi = std::max(ox_hi, p.x());
+        oy_lo = std::min(oy_lo, p.y());
+        oy_hi = std::max(oy_hi, p.y());
+      }
+      infl << "\n";
+    }
+  }
+  // Runs.
+  for (std::size_t i = 0; i < series.size(); ++i) {
+    std::ofstream f(d / fmt::format("{}_run{}.dat", stem, i));
+    f << "# s x y e_y steering_command_deg steering_actual_deg\n";
+    for (const auto& r : series[i].run->log.rows)
+      f << fmt::format("{:.6f} {:.6f} {:.6f} {:.6f} {:.5f} {:.5f}\n", r.s, r.x, r.y, r.e_y,
+                       r.steering_command * 180 / pi<double>(),
+                       r.steering_actual * 180 / pi<double>());
+  }
+
+  // The script.
+  const double ex = x_hi - x_lo, ey = y_hi - y_lo;
+  const bool long_thin = std::max(ex, ey) > 4 * std::min(ex, ey);  // e.g. a straight road
+  const bool detail =
+      !obs.empty() && std::max(ex, ey) > 10 * std::max(ox_hi - ox_lo, oy_hi - oy_lo) + 10;
+  std::string g;
+  g += "# pathmpc-sim trajectory figure; run: gnuplot " + stem + ".gp\n";
+  g += "if (strstrt(GPVAL_TERMINALS, 'pngcairo') > 0) {\n"
+       "  set terminal pngcairo size 1200,900 noenhanced font ',10'\n"
+       "} else {\n"
+       "  set terminal png size 1200,900\n"
+       "}\n";
+  g += "set output " + quote(stem + ".png") + "\n";
+  g += "set grid\nset key outside right top\n";
+  g += "set offsets graph 0.02, graph 0.02, graph 0.05, graph 0.05\n";
+  g += "set multiplot title " + quote(title) + "\n";
+  const std::string P = quote(stem + "_path.dat"), O = quote(stem + "_obstacles.dat"),
+                    I = quote(stem + "_inflated.dat");
+  auto xy_plot = [&](bool with_titles) {
+    std::string t = with_titles ? "" : " notitle";
+    std::string cmd = "plot " + P + " u 1:2 w l dt 2 lc 'gray40'" +
+                      (with_titles ? " t 'path'" : t) + ", '' u 3:4 w l lc 'black'" +
+                      (with_titles ? " t 'road edges'" : t) + ", '' u 5:6 w l lc 'black' notitle";
+    if (!obs.empty()) {
+      cmd += ", " + O + " w filledcurves closed fc 'red' fs solid 0.7" +
+             (with_titles ? " t 'obstacles'" : t);
+      cmd += ", " + I + " w l dt 3 lc 'red'" +
+             (with_titles ? fmt::format(" t 'inflated ({:.3g} m)'", inflation) : t);
+    }
+    for (std::size_t i = 0; i < series.size(); ++i)
+      cmd += ", " + quote(fmt::format("{}_run{}.dat", stem, i)) +
+             fmt::format(" u 2:3 w l lw 2 lc {}", i + 1) +
+             (with_titles ? " t " + quote(series[i].label) : t);
+    return cmd + "\n";
+  };
+  // Top: the whole path (and a detail around the obstacles on long paths).
+  const double top_w = detail ? 0.5 : 1.0;
+  g += fmt::format("set origin 0,0.45\nset size {},0.52\n", top_w);
+  g += "set xlabel 'x [m]'\nset ylabel 'y [m]'\n";
+  if (!long_thin) g += "set size ratio -1\n";
+  if (detail) g += "set key off\n";
+  g += xy_plot(!detail);
+  if (detail) {
+    const double m = std::max(1.0, 0.5 * std::max(ox_hi - ox_lo, oy_hi - oy_lo));
+    g += "set key outside right top\n";
+    g += "set origin 0.5,0.45\nset size 0.5,0.52\nset size ratio -1\n";
+    g += fmt::format("set xrange [{:.4f}:{:.4f}]\nset yrange [{:.4f}:{:.4f}]\n", ox_lo - m,
+                     ox_hi + m, oy_lo - m, oy_hi + m);
+    g += "set title 'around the obstacles'\n";
+    g += xy_plot(true);
+    g += "set autoscale\nunset title\n";
+  }
+  // Bottom: e_y and steering over s.
+  g += "set size noratio\nset origin 0,0\nset size 1,0.45\n";
+  g += "set xlabel 's [m]'\nset ylabel 'e_y [m]'\nset y2label 'steering command [deg]'\n";
+  g += "set ytics nomirror\nset y2tics\n";
+  std::string cmd = "plot ";
+  for (std::size_t i = 0; i < series.size(); ++i) {
+    const std::string file = quote(fmt::format("{}_run{}.dat", stem, i));
+    const std::string lab = series.size() > 1 ? " " + series[i].label : "";
+    cmd += (i ? ", " : "") + file + fmt::format(" u 1:4 w l lw 2 lc {} t ", i + 1) +
+           quote("e_y" + lab) + ", " + file +
+           fmt::format(" u 1:5 axes x1y2 w l dt 2 lc {} t ", i + 1) + quote("steering" + lab);
+  }
+  if (series.empty()) cmd += "0 notitle";
+  g += cmd + "\n";
+  g += "unset multiplot\nset output\n";
+  const std::string script = stem + ".gp";
+  std::ofstream(d / script) << g;
+  return script;
+}
+
+/// Runs gnuplot on dir/script (in dir). False with `error` set when it fails or the image is
+/// missing afterwards.
+inline bool run_gnuplot(const std::string& dir, const std::string& script, const std::string& image,
+                        std::string& error) {
+  namespace fs = std::filesystem;
+  const std::string cmd = "cd " + plot_detail::shell_quote(dir) + " && gnuplot " +
+                          plot_detail::shell_quote(script) + " 2>&1";
+  std::string output;
+  if (FILE* p = ::popen(cmd.c_str(), "r")) {
+    char buf[512];
+    while (std::fgets(buf, sizeof buf, p)) output += buf;
+    const int rc = ::pclose(p);
+    if (rc != 0) {
+      error = fmt::format("gnuplot failed (status {}): {}", rc, output);
+      return false;
+    }
+  } else {
+    error = "cannot start gnuplot";
+    return false;
+  }
+  if (!fs::exists(fs::path(dir) / image)) {
+    error = "gnuplot did not write " + image + ": " + output;
+    return false;
+  }
+  return true;
+}
+
+}  // namespace tools
+}  // namespace pathmpc

@@ -1,0 +1,222 @@
+// pathmpc — Model Predictive Control for car-like vehicles. MIT licence.
+#include "runner.hpp"
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+
+namespace pathmpc {
+namespace tools {
+namespace {
+
+using json = nlohmann::ordered_json;  // keys in the documented order
+
+double deg(double d) { return d * pi<double>() / 180.0; }
+
+/// The double nearest to v rounded to `decimals` decimals, so that the JSON reads well
+/// (0.019258 rather than 0.019257999999999998). Lengths: 6 decimals (1 um), times: 2 (10 ns).
+double round_to(double v, int decimals) {
+  if (!std::isfinite(v)) return v;
+  return std::strtod(fmt::format("{:.{}f}", v, decimals).c_str(), nullptr);
+}
+json length_json(double v) { return std::isfinite(v) ? json(round_to(v, 6)) : json(nullptr); }
+json optional_length(const std::optional<double>& v) { return v ? length_json(*v) : json(nullptr); }
+
+}  // namespace
+
+VehicleParameters<double> controller_vehicle(const Scenario& sc) {
+  VehicleParameters<double> v;
+  v.wheelbase = sc.vehicle.wheelbase_m;
+  v.width = sc.vehicle.width_m;
+  v.length = sc.vehicle.length_m;
+  v.rear_overhang = sc.vehicle.rear_overhang_m;
+  v.max_steer = deg(sc.vehicle.max_steer_deg);
+  v.max_steer_rate = deg(sc.vehicle.max_steer_rate_deg_s);
+  return v;
+}
+
+VehicleParameters<double> plant_vehicle(const Scenario& sc) {
+  VehicleParameters<double> v = controller_vehicle(sc);
+  v.wheelbase = sc.plant_wheelbase();
+  return v;
+}
+
+ControllerSettings<double> controller_settings(const Scenario& sc) {
+  const ControllerSpec& c = sc.controller;
+  ControllerSettings<double> s;
+  s.sample_time = c.sample_time_s;
+  s.horizon = c.horizon;
+  s.weights.e_y = c.weights.e_y;
+  s.weights.e_psi = c.weights.e_psi;
+  s.weights.steer = c.weights.steer;
+  s.weights.steer_rate = c.weights.steer_rate;
+  s.weights.slack_linear = c.weights.slack;
+  s.weights.slack_quadratic = c.weights.slack_quadratic;
+  s.weights.terminal_e_y = c.weights.terminal_e_y;
+  s.weights.terminal_e_psi = c.weights.terminal_e_psi;
+  s.max_steer_increment = c.max_steer_step_rad;
+  s.linearisation = c.linearization;
+  s.discretisation = c.discretization;
+  s.safety_margin = c.safety_margin_m;
+  s.delay_steps = c.delay_steps;
+  s.steer_reference_from_curvature = c.steer_reference_from_curvature;
+  s.qp.max_iterations = c.max_qp_iterations;
+  // The spatial model divides by the speed: allow slow scenarios.
+  s.min_speed = std::min(s.min_speed, 0.5 * sc.speed_m_s);
+  // The road edges are the path's widths (scenario.cpp builds the path with them). A projection
+  // must reach across the widest road.
+  const ReferencePath<double>& p = sc.reference_path;
+  double widest = 0;
+  for (Index i = 0; i <= p.num_segments(); ++i) {
+    const double si = p.waypoint_s(i);
+    widest = std::max({widest, p.width_left(si), p.width_right(si)});
+  }
+  s.projection.max_distance = std::max(s.projection.max_distance, 1.5 * widest);
+  s.projection.search_window =
+      std::max(s.projection.search_window, 4.0 * sc.speed_m_s * c.sample_time_s);
+  s.max_obstacles = std::max<Index>(s.max_obstacles, Index(sc.obstacles.size()));
+  return s;
+}
+
+sim::PlantSettings<double> plant_settings(const Scenario& sc) {
+  sim::PlantSettings<double> p;
+  p.vehicle = plant_vehicle(sc);
+  p.steer_time_constant = sc.vehicle.steer_time_constant_s;
+  p.delay_steps = sc.simulation.delay_steps;
+  p.noise_lateral = sc.simulation.noise.e_y_m;
+  p.noise_yaw = deg(sc.simulation.noise.yaw_deg);
+  p.seed = sc.simulation.noise.seed;
+  return p;
+}
+
+std::vector<Obstacle<double>> obstacles(const Scenario& sc) {
+  std::vector<Obstacle<double>> out;
+  for (const ObstacleSpec& o : sc.obstacles)
+    out.push_back({o.x_m, o.y_m, o.length_m, o.width_m, deg(o.yaw_deg)});
+  return out;
+}
+
+Pose2<double> start_pose(const Scenario& sc) {
+  if (sc.start.from_pose) return {sc.start.x_m, sc.start.y_m, deg(sc.start.yaw_deg)};
+  return frenet_to_pose(sc.reference_path,
+                        FrenetState<double>{sc.start.s_m, sc.start.e_y_m, deg(sc.start.e_psi_deg)});
+}
+
+RunResult run_scenario(const Scenario& sc, const RowCallback& progress) {
+  RunResult run;
+  const VehicleParameters<double> vehicle = controller_vehicle(sc);
+  const ControllerSettings<double> settings = controller_settings(sc);
+  MpcController<double> controller(vehicle, sc.reference_path, settings);
+  run.obstacles = obstacles(sc);
+  controller.set_obstacles(run.obstacles);
+  sim::Plant<double> plant(plant_settings(sc));
+  plant.reset(start_pose(sc));
+  controller.reset(plant.steering());
+
+  sim::SimulationSettings<double> ss;
+  ss.distance = sc.simulation.distance_m;
+  ss.max_time = sc.simulation.max_time_s;
+  ss.speed = sc.speed_m_s;
+  if (progress) ss.progress = progress;
+
+  const auto t0 = std::chrono::steady_clock::now();
+  run.log = sim::run_closed_loop(controller, plant, controller.path(), ss);
+  run.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  run.intervals = controller.obstacle_intervals();
+  run.inflation_m = vehicle.width / 2 + settings.safety_margin;
+  run.half_width_m = vehicle.width / 2;
+  run.metrics = sim::compute_metrics(run.log, run.obstacles, run.intervals, plant_vehicle(sc),
+                                     settings.horizon, sc.speed_m_s * settings.sample_time);
+  return run;
+}
+
+std::string summary_json(const Scenario& sc, const RunResult& run, const std::string& plot,
+                         int indent) {
+  const sim::Metrics<double>& m = run.metrics;
+  json j;
+  j["name"] = sc.name;
+  j["completed"] = m.completed;
+  j["collisions"] = m.collisions;
+  j["steps"] = m.steps;
+  j["settling_distance_m"] = optional_length(m.settling_distance_m);
+  j["overshoot_m"] = length_json(m.overshoot_m);
+  j["max_abs_e_y_m"] = length_json(m.max_abs_e_y_m);
+  json obs = json::array();
+  for (std::size_t i = 0; i < m.obstacles.size(); ++i) {
+    const auto& o = m.obstacles[i];
+    json e;
+    e["index"] = i;
+    e["side"] = o.side;
+    e["clearance_m"] = length_json(o.clearance_m);
+    e["footprint_clearance_m"] = length_json(o.footprint_clearance_m);
+    obs.push_back(e);
+  }
+  j["obstacles"] = obs;
+  j["min_clearance_m"] = optional_length(m.min_clearance_m);
+  j["max_clearance_m"] = optional_length(m.max_clearance_m);
+  auto timing = [](double median, double p99, double max) {
+    json t;
+    t["median"] = round_to(median, 2);
+    t["p99"] = round_to(p99, 2);
+    t["max"] = round_to(max, 2);
+    return t;
+  };
+  j["solve_time_us"] = timing(m.solve_time_median_us, m.solve_time_p99_us, m.solve_time_max_us);
+  json it;
+  it["median"] = m.qp_iterations_median;
+  it["max"] = m.qp_iterations_max;
+  j["qp_iterations"] = it;
+  json counts = json::object();
+  for (const auto& kv : m.status_counts) counts[kv.first] = kv.second;
+  j["status_counts"] = counts;
+  j["max_slack"] = round_to(m.max_slack, 9);
+  // Beyond the required keys:
+  j["termination"] = m.termination;
+  j["distance_m"] = length_json(m.distance_m);
+  j["footprint_collisions"] = m.footprint_collisions;
+  j["step_time_us"] = timing(m.step_time_median_us, m.step_time_p99_us, m.step_time_max_us);
+  j["wall_time_s"] = round_to(run.wall_time_s, 3);
+  j["plot"] = plot.empty() ? json(nullptr) : json(plot);
+  return j.dump(indent);
+}
+
+int exit_code(const RunResult& run) {
+  return run.metrics.completed && run.metrics.collisions == 0 ? 0 : 1;
+}
+
+bool write_log(const std::string& dir, const RunResult& run, std::string& error) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) {
+    error = fmt::format("cannot create the output folder '{}': {}", dir, ec.message());
+    return false;
+  }
+  const std::string file = (fs::path(dir) / "log.csv").string();
+  std::ofstream log(file);
+  if (log) run.log.write_csv(log);
+  if (!log) {
+    error = fmt::format("cannot write '{}'", file);
+    return false;
+  }
+  return true;
+}
+
+bool write_text(const std::string& file, const std::string& text, std::string& error) {
+  std::ofstream f(file);
+  if (f) f << text;
+  if (!f) {
+    error = fmt::format("cannot write '{}'", file);
+    return false;
+  }
+  return true;
+}
+
+}  // namespace tools
+}  // namespace pathmpc

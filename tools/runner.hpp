@@ -1,0 +1,64 @@
+// pathmpc — Model Predictive Control for car-like vehicles. MIT licence.
+#pragma once
+
+/// @file tools/runner.hpp
+/// Runs a Scenario in closed loop (MpcController + sim::Plant + sim::run_closed_loop), computes
+/// its metrics (sim::compute_metrics) and writes the outputs of `pathmpc-sim`: log.csv,
+/// summary.json and the trajectory plot. Shared by the tool and the examples.
+
+#include "scenario.hpp"
+
+#include <pathmpc/controller.hpp>
+#include <pathmpc/sim.hpp>
+
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace pathmpc {
+namespace tools {
+
+/// The controller's view of the vehicle.
+VehicleParameters<double> controller_vehicle(const Scenario& sc);
+/// The plant's vehicle: as the controller's but with simulation.plant_wheelbase_m.
+VehicleParameters<double> plant_vehicle(const Scenario& sc);
+/// The controller settings of the scenario (validated by the controller's constructor).
+ControllerSettings<double> controller_settings(const Scenario& sc);
+sim::PlantSettings<double> plant_settings(const Scenario& sc);
+std::vector<Obstacle<double>> obstacles(const Scenario& sc);
+/// The start pose (start.pose, or the path-frame start mapped to the world).
+Pose2<double> start_pose(const Scenario& sc);
+
+/// Everything a run produced.
+struct RunResult {
+  sim::SimulationLog<double> log;
+  sim::Metrics<double> metrics;
+  std::vector<Obstacle<double>> obstacles;
+  std::vector<ObstacleInterval<double>> intervals;  ///< as the controller mapped them
+  double inflation_m{0};   ///< what the controller inflated obstacles by (w/2 + margin)
+  double half_width_m{0};  ///< what the clearance metric inflates by (w/2)
+  double wall_time_s{0};   ///< of the closed loop
+};
+
+/// Called with every logged row (progress display).
+using RowCallback = std::function<void(const sim::SimulationRow<double>&)>;
+
+/// Builds the controller and plant, runs the closed loop and computes the metrics.
+/// @throws std::invalid_argument when the library rejects a setting (a bad scenario).
+RunResult run_scenario(const Scenario& sc, const RowCallback& progress = {});
+
+/// The summary (the keys of docs/scenario-format.md "Outputs") as pretty JSON text. `plot` is
+/// the figure's file name, "" for none (null).
+std::string summary_json(const Scenario& sc, const RunResult& run, const std::string& plot = "",
+                         int indent = 2);
+
+/// 0 = completed without collision, 1 = collided or not completed.
+int exit_code(const RunResult& run);
+
+/// Creates DIR and writes DIR/log.csv. Returns false with `error` set on failure.
+bool write_log(const std::string& dir, const RunResult& run, std::string& error);
+/// Writes `text` to the file. Returns false with `error` set on failure.
+bool write_text(const std::string& file, const std::string& text, std::string& error);
+
+}  // namespace tools
+}  // namespace pathmpc
