@@ -65,3 +65,5 @@ endif()
 if(PATHMPC_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)
 endif()
+
+add_subdirectory(docs)
