@@ -1,0 +1,372 @@
+// Closed-loop tests: MpcController driving sim::Plant, judged by sim::compute_metrics against the
+// thesis's requirements (formulation.md, "Reference scenario"): straight path along x, v = 0.5
+// m/s, Ts = 0.05 s, l = 0.32 m, width 0.20 m, u_max = 30 deg, du_max = pi/60, Np = 25, Q1 0.8,
+// Q2 0.03, Q4 0.0015, R 0.1 (the ControllerSettings defaults). Every run prints its metrics as one
+// JSON line ("[closed_loop] <label>: {...}") so that the figures can be quoted.
+#include <pathmpc/path_csv.hpp>
+#include <pathmpc/sim.hpp>
+
+#include "test_helpers.hpp"
+
+#include <algorithm>
+#include <cstdio>
+#include <sstream>
+#include <string>
+#include <type_traits>
+#include <vector>
+
+using pathmpc::ControllerSettings;
+using pathmpc::Linearisation;
+using pathmpc::MatrixX;
+using pathmpc::MpcController;
+using pathmpc::Obstacle;
+using pathmpc::Pose2;
+using pathmpc::ReferencePath;
+using pathmpc::VectorX;
+using pathmpc::VehicleParameters;
+using pathmpc::sim::Metrics;
+using pathmpc::sim::Plant;
+using pathmpc::sim::PlantSettings;
+using pathmpc::sim::SimulationLog;
+using pathmpc::sim::SimulationSettings;
+
+namespace {
+
+template <typename S>
+ReferencePath<S> straight_path() {
+  MatrixX<S> wp(2, 2);
+  wp << S(-1), S(0), S(10), S(0);
+  return ReferencePath<S>(wp);
+}
+
+template <typename S>
+std::vector<Obstacle<S>> thesis_obstacles() {
+  return {{S(2.0), S(0.03), S(0.14), S(0.14), S(0)},
+          {S(4.0), S(-0.03), S(0.14), S(0.14), S(0)},
+          {S(6.0), S(0.0), S(0.14), S(0.14), S(0)}};
+}
+
+// A closed oval: straights of length L along y = -R and y = +R, joined by semicircles of radius R
+// centred at (0, 0) and (L, 0); driven counter-clockwise, road half-width w on both sides.
+ReferencePath<double> oval(double R, double L, double w) {
+  const double pi = pathmpc::pi<double>();
+  std::vector<std::pair<double, double>> pts;
+  const int ns = 8, nc = 24;
+  for (int i = 0; i < ns; ++i) pts.emplace_back(L * i / ns, -R);
+  for (int i = 0; i < nc; ++i) {
+    const double a = -pi / 2 + pi * i / nc;
+    pts.emplace_back(L + R * std::cos(a), R * std::sin(a));
+  }
+  for (int i = 0; i < ns; ++i) pts.emplace_back(L - L * i / ns, R);
+  for (int i = 0; i < nc; ++i) {
+    const double a = pi / 2 + pi * i / nc;
+    pts.emplace_back(R * std::cos(a), R * std::sin(a));
+  }
+  MatrixX<double> m(static_cast<pathmpc::Index>(pts.size()), 2);
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    m(static_cast<pathmpc::Index>(i), 0) = pts[i].first;
+    m(static_cast<pathmpc::Index>(i), 1) = pts[i].second;
+  }
+  const VectorX<double> wr = VectorX<double>::Constant(m.rows(), w);
+  return ReferencePath<double>(m, wr, wr, true);
+}
+
+struct Run {
+  Metrics<double> metrics;
+  std::size_t rows{0};
+  std::string termination;
+};
+
+// Runs one closed loop and prints its metrics.
+template <typename S>
+Run run(const char* label, const ReferencePath<S>& path, const ControllerSettings<S>& cs,
+        const PlantSettings<S>& ps, const Pose2<S>& start, const std::vector<Obstacle<S>>& obs,
+        S speed, S distance) {
+  const VehicleParameters<S> controller_vehicle{};  // the controller's model of the car
+  MpcController<S> controller(controller_vehicle, path, cs);
+  controller.set_obstacles(obs);
+  Plant<S> plant(ps);
+  plant.reset(start, S(0));
+  controller.reset(S(0));
+  SimulationSettings<S> ss;
+  ss.speed = speed;
+  ss.distance = distance;
+  ss.max_time = S(1000);
+  const SimulationLog<S> log = pathmpc::sim::run_closed_loop(controller, plant, path, ss);
+  const Metrics<S> m = pathmpc::sim::compute_metrics(
+      log, obs, controller.obstacle_intervals(), ps.vehicle, cs.horizon, speed * cs.sample_time);
+  std::ostringstream os;
+  m.write_json(os);
+  std::printf("[closed_loop] %s%s: %s\n", label, std::is_same<S, float>::value ? " (float)" : "",
+              os.str().c_str());
+  // Hand the figures back in double for uniform checks.
+  Run r;
+  r.rows = log.rows.size();
+  r.termination = log.termination;
+  auto& d = r.metrics;
+  d.steps = m.steps;
+  d.completed = m.completed;
+  d.termination = m.termination;
+  d.distance_m = double(m.distance_m);
+  if (m.settling_distance_m) d.settling_distance_m = double(*m.settling_distance_m);
+  d.overshoot_m = double(m.overshoot_m);
+  d.max_abs_e_y_m = double(m.max_abs_e_y_m);
+  d.collisions = m.collisions;
+  d.footprint_collisions = m.footprint_collisions;
+  for (const auto& o : m.obstacles) {
+    pathmpc::sim::ObstacleMetrics<double> od;
+    od.clearance_m = double(o.clearance_m);
+    od.footprint_clearance_m = double(o.footprint_clearance_m);
+    od.side = o.side;
+    d.obstacles.push_back(od);
+  }
+  if (m.min_clearance_m) d.min_clearance_m = double(*m.min_clearance_m);
+  if (m.max_clearance_m) d.max_clearance_m = double(*m.max_clearance_m);
+  d.max_slack = double(m.max_slack);
+  d.status_counts = m.status_counts;
+  return r;
+}
+
+// Requirement (1): settling within 2 x 0.4 m, overshoot <= 0.07 m.
+void check_recovery(const Run& r) {
+  const auto& m = r.metrics;
+  CHECK(m.completed);
+  REQUIRE(m.settling_distance_m);
+  CHECK(*m.settling_distance_m <= 0.8);
+  CHECK(m.overshoot_m <= 0.07);
+}
+
+// Requirement (2): no collision, clearance in [0, 0.07] m for each obstacle, overshoot <= 0.07.
+void check_obstacles(const Run& r) {
+  const auto& m = r.metrics;
+  CHECK(m.completed);
+  CHECK(m.collisions == 0);
+  REQUIRE(m.obstacles.size() == 3);
+  for (std::size_t i = 0; i < m.obstacles.size(); ++i) {
+    INFO("obstacle " << i);
+    CHECK(m.obstacles[i].clearance_m >= 0.0);
+    CHECK(m.obstacles[i].clearance_m <= 0.07);
+  }
+  CHECK(m.overshoot_m <= 0.07);
+}
+
+// Which of the thesis's requirements a run meets (recovery or obstacle scenario).
+int requirements_met(const Run& r, bool with_obstacles) {
+  const auto& m = r.metrics;
+  int met = 0;
+  met += m.completed ? 1 : 0;
+  met += m.overshoot_m <= 0.07 ? 2 : 0;
+  if (with_obstacles) {
+    met += m.collisions == 0 ? 4 : 0;
+    bool in_range = true;
+    for (const auto& o : m.obstacles)
+      in_range = in_range && o.clearance_m >= 0 && o.clearance_m <= 0.07;
+    met += in_range ? 8 : 0;
+  } else {
+    met += (m.settling_distance_m && *m.settling_distance_m <= 0.8) ? 4 : 0;
+  }
+  return met;
+}
+
+}  // namespace
+
+TEMPLATE_TEST_CASE("closed loop (1): recovery from an initial offset of +-0.4 m",
+                   "[sim][closed_loop]", float, double) {
+  using S = TestType;
+  const auto path = straight_path<S>();
+  for (const S ey0 : {S(0.4), S(-0.4)}) {
+    INFO("e_y0 = " << ey0);
+    const Run r = run<S>(ey0 > 0 ? "(1) e_y0 = +0.4" : "(1) e_y0 = -0.4", path, {}, {},
+                         Pose2<S>{S(0), ey0, S(0)}, {}, S(0.5), S(8));
+    check_recovery(r);
+  }
+}
+
+TEMPLATE_TEST_CASE("closed loop (2): three 0.14 m obstacles passed within 0.07 m",
+                   "[sim][closed_loop]", float, double) {
+  using S = TestType;
+  const Run r = run<S>("(2) three obstacles", straight_path<S>(), {}, {}, Pose2<S>{},
+                       thesis_obstacles<S>(), S(0.5), S(8));
+  check_obstacles(r);
+  // The thesis's side rule: left obstacle passed on the right, right one on the left.
+  CHECK(r.metrics.obstacles[0].side == "right");
+  CHECK(r.metrics.obstacles[1].side == "left");
+}
+
+TEST_CASE("closed loop (3): model mismatch, delay and noise, several seeds", "[sim][closed_loop]") {
+  ControllerSettings<double> cs;
+  cs.horizon = 35;
+  cs.delay_steps = 1;  // compensates the plant's one-step delay
+  cs.safety_margin = 0.02;
+  PlantSettings<double> ps;
+  ps.vehicle.wheelbase = 1.1 * 0.32;  // +10 %
+  ps.delay_steps = 1;
+  ps.noise_lateral = 0.005;
+  ps.noise_yaw = 0.5 * pathmpc::pi<double>() / 180;
+  const auto path = straight_path<double>();
+  for (const std::uint64_t seed : {1u, 2u, 3u, 4u, 5u}) {
+    ps.seed = seed;
+    INFO("seed " << seed);
+    const std::string tag = " seed " + std::to_string(seed);
+    const Run rec = run<double>(("(3) e_y0 = +0.4" + tag).c_str(), path, cs, ps,
+                                Pose2<double>{0, 0.4, 0}, {}, 0.5, 8.0);
+    CHECK(rec.metrics.completed);
+    const Run neg = run<double>(("(3) e_y0 = -0.4" + tag).c_str(), path, cs, ps,
+                                Pose2<double>{0, -0.4, 0}, {}, 0.5, 8.0);
+    CHECK(neg.metrics.completed);
+    const Run obs = run<double>(("(3) three obstacles" + tag).c_str(), path, cs, ps,
+                                Pose2<double>{}, thesis_obstacles<double>(), 0.5, 8.0);
+    CHECK(obs.metrics.completed);
+    CHECK(obs.metrics.collisions == 0);
+  }
+}
+
+TEST_CASE("closed loop (4): fixed and moving linearisation", "[sim][closed_loop]") {
+  const auto path = straight_path<double>();
+  ControllerSettings<double> fixed;
+  fixed.linearisation = Linearisation::fixed;
+  ControllerSettings<double> moving;
+  moving.linearisation = Linearisation::moving;
+  SECTION("du_max = pi/60: both meet requirement (2)") {
+    check_obstacles(run<double>("(4) pi/60 fixed, obstacles", path, fixed, {}, Pose2<double>{},
+                                thesis_obstacles<double>(), 0.5, 8.0));
+    check_obstacles(run<double>("(4) pi/60 moving, obstacles", path, moving, {}, Pose2<double>{},
+                                thesis_obstacles<double>(), 0.5, 8.0));
+  }
+  SECTION("du_max = pi/30: moving meets every requirement that fixed meets") {
+    // The plant's servo must allow the faster rate too: pi/30 per 0.05 s = 120 deg/s.
+    PlantSettings<double> ps;
+    ps.vehicle.max_steer_rate = 2 * pathmpc::pi<double>() / 3;
+    fixed.max_steer_increment = moving.max_steer_increment = pathmpc::pi<double>() / 30;
+    for (const double ey0 : {0.4, -0.4}) {
+      INFO("e_y0 = " << ey0);
+      const std::string tag = ey0 > 0 ? ", e_y0 = +0.4" : ", e_y0 = -0.4";
+      const Run f = run<double>(("(4) pi/30 fixed" + tag).c_str(), path, fixed, ps,
+                                Pose2<double>{0, ey0, 0}, {}, 0.5, 8.0);
+      const Run m = run<double>(("(4) pi/30 moving" + tag).c_str(), path, moving, ps,
+                                Pose2<double>{0, ey0, 0}, {}, 0.5, 8.0);
+      const int rf = requirements_met(f, false), rm = requirements_met(m, false);
+      CHECK((rf & rm) == rf);
+    }
+    const Run f = run<double>("(4) pi/30 fixed, obstacles", path, fixed, ps, Pose2<double>{},
+                              thesis_obstacles<double>(), 0.5, 8.0);
+    const Run m = run<double>("(4) pi/30 moving, obstacles", path, moving, ps, Pose2<double>{},
+                              thesis_obstacles<double>(), 0.5, 8.0);
+    const int rf = requirements_met(f, true), rm = requirements_met(m, true);
+    CHECK((rf & rm) == rf);
+    CHECK(m.metrics.collisions <= f.metrics.collisions);
+  }
+}
+
+TEST_CASE("closed loop (5): a lap of a closed oval at 1 m/s with road edges and obstacles",
+          "[sim][closed_loop]") {
+  const auto path = oval(2.0, 4.0, 0.5);  // 20.57 m lap, road 0.5 m either side
+  const auto p0 = path.evaluate(0);
+  const Pose2<double> start{p0.x, p0.y, p0.heading};
+  const Run free = run<double>("(5) oval, no obstacles", path, {}, {}, start, {}, 1.0, 0.0);
+  CHECK(free.metrics.completed);
+  CHECK(free.metrics.distance_m == Approx(path.length()).margin(0.06));
+  CHECK(free.metrics.max_abs_e_y_m < 0.01);
+  // Right of the path on the first straight, outside the right-hand bend, left on the top
+  // straight (rotated): passed inside the corridor.
+  const std::vector<Obstacle<double>> obs = {
+      {2.0, -2.05, 0.14, 0.14, 0.0}, {6.05, 0.0, 0.14, 0.14, 0.0}, {1.0, 2.1, 0.14, 0.14, 0.3}};
+  const Run r = run<double>("(5) oval, three obstacles", path, {}, {}, start, obs, 1.0, 0.0);
+  CHECK(r.metrics.completed);
+  CHECK(r.metrics.collisions == 0);
+  CHECK(r.metrics.max_abs_e_y_m < 0.5 - 0.1);  // stays inside the road minus half the width
+  CHECK(r.metrics.max_abs_e_y_m < 0.25);
+  for (const auto& o : r.metrics.obstacles) CHECK(o.clearance_m <= 0.07);
+}
+
+TEST_CASE("closed loop (5): a lap of Norisring scaled 0.1 at 1 m/s with obstacles",
+          "[sim][closed_loop]") {
+  const auto path = pathmpc::load_path_csv<double>(
+      std::string(PATHMPC_TEST_DATA_DIR) + "/tracks/Norisring.csv", true, 0.1);
+  const auto p0 = path.evaluate(0);
+  const Pose2<double> start{p0.x, p0.y, p0.heading};
+  // Four obstacles 0.05 m left of the centre line, aligned with it.
+  std::vector<Obstacle<double>> obs;
+  for (const double s : {20.0, 60.0, 100.0, 150.0}) {
+    const auto p = path.evaluate(s);
+    obs.push_back({p.x - 0.05 * std::sin(p.heading), p.y + 0.05 * std::cos(p.heading), 0.14, 0.14,
+                   p.heading});
+  }
+  const Run r =
+      run<double>("(5) Norisring x0.1, four obstacles", path, {}, {}, start, obs, 1.0, 0.0);
+  CHECK(r.metrics.completed);
+  CHECK(r.metrics.distance_m == Approx(path.length()).margin(0.06));
+  CHECK(r.metrics.collisions == 0);
+  CHECK(r.metrics.max_abs_e_y_m < 0.25);
+  for (const auto& o : r.metrics.obstacles) {
+    CHECK(o.side == "right");
+    CHECK(o.clearance_m <= 0.07);
+  }
+}
+
+TEST_CASE("run_closed_loop: laps, time limit, leaving the road, progress, CSV",
+          "[sim][closed_loop]") {
+  const auto path = oval(2.0, 4.0, 0.5);
+  const auto p0 = path.evaluate(0);
+  VehicleParameters<double> vehicle;
+  ControllerSettings<double> cs;
+  SECTION("two laps are counted through the seam") {
+    MpcController<double> c(vehicle, path, cs);
+    Plant<double> plant;
+    plant.reset(Pose2<double>{p0.x, p0.y, p0.heading});
+    SimulationSettings<double> ss;
+    ss.speed = 1.0;
+    ss.distance = 2 * path.length();
+    std::size_t calls = 0;
+    ss.progress = [&calls](const pathmpc::sim::SimulationRow<double>&) { ++calls; };
+    const auto log = pathmpc::sim::run_closed_loop(c, plant, path, ss);
+    CHECK(log.completed);
+    CHECK(log.termination == "distance travelled");
+    CHECK(log.closed_path);
+    CHECK(calls == log.rows.size());
+    CHECK(log.rows.back().s - log.rows.front().s == Approx(2 * path.length()).margin(0.06));
+    CHECK(static_cast<double>(log.rows.size()) == Approx(2 * path.length() / 0.05).margin(3));
+    std::ostringstream csv;
+    log.write_csv(csv);
+    const std::string text = csv.str();
+    CHECK(static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n')) ==
+          log.rows.size() + 1);
+  }
+  SECTION("max_time ends the run, not completed") {
+    MpcController<double> c(vehicle, path, cs);
+    Plant<double> plant;
+    plant.reset(Pose2<double>{p0.x, p0.y, p0.heading});
+    SimulationSettings<double> ss;
+    ss.max_time = 1.0;
+    const auto log = pathmpc::sim::run_closed_loop(c, plant, path, ss);
+    CHECK_FALSE(log.completed);
+    CHECK(log.termination == "max_time reached");
+    CHECK(log.rows.size() == 20);
+    CHECK(log.rows.back().t == Approx(0.95));
+  }
+  SECTION("leaving the road ends the run") {
+    const auto straight = straight_path<double>();
+    MpcController<double> c(vehicle, straight, cs);
+    Plant<double> plant;
+    plant.reset(Pose2<double>{0, 0, -0.3});  // heading 0.3 rad towards the right edge
+    SimulationSettings<double> ss;
+    ss.road_right = 0.05;
+    const auto log = pathmpc::sim::run_closed_loop(c, plant, straight, ss);
+    CHECK_FALSE(log.completed);
+    CHECK_THAT(log.termination, Catch::StartsWith("left the road on the right"));
+    REQUIRE_FALSE(log.rows.empty());
+    CHECK(log.rows.back().e_y >= -0.05);
+  }
+  SECTION("settings are validated") {
+    MpcController<double> c(vehicle, path, cs);
+    Plant<double> plant;
+    SimulationSettings<double> ss;
+    ss.speed = 0;
+    CHECK_THROWS_WITH(pathmpc::sim::run_closed_loop(c, plant, path, ss),
+                      Catch::Contains("SimulationSettings.speed"));
+    ss = {};
+    ss.road_left = -1.0;
+    CHECK_THROWS_WITH(pathmpc::sim::run_closed_loop(c, plant, path, ss),
+                      Catch::Contains("SimulationSettings.road_left"));
+  }
+}
