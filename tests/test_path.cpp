@@ -168,6 +168,16 @@ TEMPLATE_TEST_CASE("straight line of two points: exactly straight, exact length"
   }
 }
 
+TEMPLATE_TEST_CASE("heading is wrapped: a path along -x has heading +pi, not -pi", "[path]", float,
+                   double) {
+  using T = TestType;
+  MatrixX<T> w(2, 2);
+  w << T(10), T(0), T(0), -T(0);  // dy = -0: atan2(-0, -1) would be -pi
+  const ReferencePath<T> path(w);
+  CHECK(path.heading(T(3)) == pathmpc::pi<T>());
+  CHECK(path.evaluate(T(-1)).heading == pathmpc::pi<T>());
+}
+
 TEMPLATE_TEST_CASE("collinear waypoints: exactly straight, exact length", "[path]", float, double) {
   using T = TestType;
   MatrixX<T> w(4, 2);

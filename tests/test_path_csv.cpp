@@ -73,6 +73,16 @@ TEMPLATE_TEST_CASE("CSV: two and four columns, header, comments, blank lines, CR
   CHECK(parse<T>("0,0\n1,0\n").xy.rows() == 2);
 }
 
+TEST_CASE("CSV: the scalar type defaults to double", "[path_csv]") {
+  std::istringstream in("0,0\n3,4\n");
+  const auto d = pathmpc::read_path_csv(in);
+  static_assert(std::is_same<decltype(d), const pathmpc::PathCsvData<double>>::value, "double");
+  CHECK(d.xy(1, 1) == 4.0);
+  const auto path = pathmpc::load_path_csv(track("Norisring"), true);
+  static_assert(std::is_same<decltype(path), const ReferencePath<double>>::value, "double");
+  CHECK(path.closed());
+}
+
 TEST_CASE("CSV: malformed input names the source and the line", "[path_csv]") {
   using D = double;
   CHECK_THROWS_WITH(parse<D>("x,y\n0,0\n1,abc\n"),

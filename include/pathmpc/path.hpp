@@ -158,6 +158,7 @@ class ReferencePath {
     p.x = l.x;
     p.y = l.y;
     p.heading = std::atan2(l.y1, l.x1);
+    if (p.heading <= -pi<Scalar>()) p.heading = pi<Scalar>();  // atan2(-0, x < 0) = -pi
     p.curvature = l.kappa;
     p.curvature_derivative = l.dkappa;
     return p;

@@ -79,7 +79,7 @@ inline std::vector<std::string> csv_split(const std::string& line) {
 /// Reads waypoints from a stream. `source` names it in error messages.
 /// @throws std::runtime_error on malformed content, std::invalid_argument when scale is not
 ///   finite and > 0.
-template <typename Scalar>
+template <typename Scalar = double>
 PathCsvData<Scalar> read_path_csv(std::istream& in, Scalar scale = Scalar(1),
                                   const std::string& source = "<stream>") {
   if (!(scale > Scalar(0)) || !std::isfinite(scale)) {
@@ -167,7 +167,7 @@ PathCsvData<Scalar> read_path_csv(std::istream& in, Scalar scale = Scalar(1),
 
 /// Reads waypoints from a file (see read_path_csv).
 /// @throws std::runtime_error when the file cannot be opened or is malformed.
-template <typename Scalar>
+template <typename Scalar = double>
 PathCsvData<Scalar> read_path_csv_file(const std::string& file, Scalar scale = Scalar(1)) {
   std::ifstream in(file);
   if (!in) throw std::runtime_error("pathmpc: cannot open path file '" + file + "'");
@@ -178,7 +178,7 @@ PathCsvData<Scalar> read_path_csv_file(const std::string& file, Scalar scale = S
 /// @throws std::runtime_error as read_path_csv_file; std::invalid_argument when the waypoints
 ///   are rejected by ReferencePath, with the message prefixed by "<file>:<line>: " of the
 ///   offending row when there is one.
-template <typename Scalar>
+template <typename Scalar = double>
 ReferencePath<Scalar> load_path_csv(const std::string& file, bool closed,
                                     Scalar scale = Scalar(1)) {
   const PathCsvData<Scalar> d = read_path_csv_file<Scalar>(file, scale);
