@@ -4,6 +4,7 @@
 
 #include "test_helpers.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -160,6 +161,20 @@ TEMPLATE_TEST_CASE("real tracks load as closed paths with plausible length and c
       }
       CHECK(kmax * scale < 0.2);
       CHECK(kmax * scale > 0.004);
+      // Arc-length parameterisation on real data (points ~5 m apart, |kappa| up to ~0.16):
+      // the construction's own check, and central differences of the position (double).
+      CHECK(path.arc_length_error() <= 1e-10);
+      if (!is_float) {
+        const double d = 1e-4 * scale;
+        double worst = 0;
+        for (double s = d; s < L - d; s += 0.37 * scale) {
+          const auto a = path.position(T(s - d)), b = path.position(T(s + d));
+          const double kap = double(path.curvature(T(s)));
+          const double speed = std::hypot(double(b.x() - a.x()), double(b.y() - a.y())) / (2 * d);
+          worst = std::max(worst, std::abs(speed - (1.0 - kap * kap * d * d / 6.0)));
+        }
+        CHECK(worst <= 1e-8);  // rounding of ~1 km coordinates over 2e-4 m: ~1e-9
+      }
       // Widths at the waypoints are the file's values.
       for (std::size_t i = 0; i < n; i += 97) {
         const T s = path.waypoint_s(static_cast<Index>(i));

@@ -11,18 +11,23 @@
 /// starting from the chord lengths, the spline is refitted with each knot interval set to the
 /// Gauss–Legendre arc length of the previous fit until the two agree to 1e-14 (relative).
 /// Inside each piece the spline's own parameter u is then close to, but not exactly, arc length;
-/// evaluate() therefore maps the arc length s to u with a quintic Hermite polynomial that matches
-/// the exact inverse u(s) and its first two derivatives at both ends of the piece. The result:
-///   - |dr/ds| = 1 to about 1e-9 (double; measured <= 1e-10 on the TUM race tracks and on circles
-///     with 20 or more waypoints per turn, see tests/test_path.cpp) and the arc length of every
-///     piece is exact to quadrature precision at the waypoints;
+/// evaluate() therefore maps the arc length s to u with piecewise quintic Hermite polynomials that
+/// match the exact inverse u(s) and its first two derivatives at their ends (so u(s) is C2).
+/// The result:
+///   - |dr/ds| = 1 to about 1e-10 (double): the construction splits each piece's map into 1, 2,
+///     4, .. 128 parts until |u'(s) |r'(u)| - 1| <= 1e-11 at 9 points inside every part
+///     (arc_length_error() reports the largest value seen); the tests confirm |dr/ds| - 1 below
+///     1e-9 by central differences on circles, ellipses, a sinusoid and the TUM race tracks. The
+///     arc length of each piece is exact to quadrature precision (8-point Gauss–Legendre on two
+///     halves). With Scalar = float the coefficients are rounded to float, which dominates
+///     (about 1e-6 relative);
 ///   - heading = atan2(y', x') and curvature = (x' y'' - y' x'') / |r'|^3 are evaluated exactly
 ///     for the fitted curve (they do not depend on the parameterisation);
 ///   - curvature_derivative = (d kappa / du) / |r'|.
-/// A path whose waypoints all lie on one line (up to 16 rounding errors of Scalar in the largest
-/// coordinate, and in order) is built as
-/// an exact straight line: curvature and its derivative are exactly 0 and the length is exactly
-/// the distance between the end points.
+/// An open path whose waypoints all lie on one line (up to 16 rounding errors of Scalar in the
+/// largest coordinate, and in order) is built as an exact straight line: curvature and its
+/// derivative are exactly 0 and the length is exactly the distance between the end points.
+/// Construction costs about 1 ms per 200 waypoints (a race track: ~6 ms); evaluate() ~35 ns.
 ///
 /// Open paths beyond their ends: for s < 0 or s > length(), the path continues as the straight
 /// line along the end tangent (curvature 0, curvature derivative 0); the MPC horizon may look past
