@@ -12,7 +12,8 @@ int main(int argc, char* argv[]) {
   session.configData().rngSeed = 20180601u;  // default; --rng-seed overrides
   const int rc = session.applyCommandLine(argc, argv);
   if (rc != 0) return rc;
-  std::printf("pathmpc %s tests, rng seed %u\n", pathmpc::kVersionString,
-              session.configData().rngSeed);
+  // stderr: stdout must stay clean for catch_discover_tests' --list-test-names-only.
+  std::fprintf(stderr, "pathmpc %s tests, rng seed %u\n", pathmpc::kVersionString,
+               session.configData().rngSeed);
   return session.run();
 }
