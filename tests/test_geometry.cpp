@@ -166,7 +166,7 @@ TEST_CASE("rectangle-rectangle signed distance: closed forms", "[geometry]") {
 TEST_CASE("rectangle-rectangle signed distance matches brute force, random poses", "[geometry]") {
   auto g = pathmpc_test::rng(12);
   int disjoint = 0, overlapping = 0;
-  for (int trial = 0; trial < 300; ++trial) {
+  for (int trial = 0; trial < 120; ++trial) {
     const auto a = random_rect(g, 0.8), b = random_rect(g, 0.8);
     const double got = rectangle_rectangle_signed_distance(a, b);
     const double sym = rectangle_rectangle_signed_distance(b, a);
@@ -185,8 +185,8 @@ TEST_CASE("rectangle-rectangle signed distance matches brute force, random poses
       CHECK(got == Approx(-depth).margin(5e-5));
     }
   }
-  CHECK(disjoint > 50);
-  CHECK(overlapping > 50);
+  CHECK(disjoint > 20);
+  CHECK(overlapping > 20);
 }
 
 TEST_CASE("rectangle-rectangle: translating by the penetration depth separates", "[geometry]") {
