@@ -137,8 +137,13 @@ TEMPLATE_TEST_CASE("point-rectangle signed distance matches brute force", "[geom
     const Vector2<TestType> pt = p.cast<TestType>();
     const double got = static_cast<double>(point_rectangle_signed_distance(pt, rt));
     INFO("trial " << trial << " expected " << expected << " got " << got);
-    // Sampling step <= 1/4000 m, so the brute force over-estimates by at most ~1e-4 m squared.
-    CHECK(got == Approx(expected).margin(std::is_same<TestType, float>::value ? 2e-5 : 1e-6));
+    // Samples h <= 1/4000 m apart: the sampled distance over-estimates |d| by at most
+    // sqrt(d^2 + h^2/4) - |d| <= min(h/2, h^2 / (8 |d|)).
+    const double tol = std::is_same<TestType, float>::value ? 2e-6 : 1e-12;
+    const double h = 1.0 / 4000;
+    const double sampling = std::min(h / 2, h * h / (8 * std::abs(expected)));
+    CHECK(std::abs(got) <= std::abs(expected) + tol);
+    CHECK(std::abs(got) >= std::abs(expected) - sampling - tol);
     CHECK((got < 0) == inside_polygon(r, p));
   }
 }
@@ -175,10 +180,15 @@ TEST_CASE("rectangle-rectangle signed distance matches brute force, random poses
     const double depth = brute_depth(a, b, 200000);
     if (depth < 0) {  // a separating direction exists: disjoint
       ++disjoint;
+      // Distance of densely sampled boundary points (corners included) of each to the other;
+      // the minimum of disjoint convex polygons is at a corner of one of them, so the sampled
+      // minimum is exact up to rounding; the samples only add points that must not be closer.
       double d = 1e300;
-      for (const auto& p : boundary_samples(a, 2000))
+      for (const auto& p : boundary_samples(a, 500))
         d = std::min(d, point_rectangle_signed_distance(p, b));
-      CHECK(got == Approx(d).margin(2e-6));
+      for (const auto& p : boundary_samples(b, 500))
+        d = std::min(d, point_rectangle_signed_distance(p, a));
+      CHECK(got == Approx(d).margin(1e-12));
       CHECK(got >= 0.0);
     } else {
       ++overlapping;
