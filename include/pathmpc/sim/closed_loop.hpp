@@ -23,7 +23,9 @@
 #include <pathmpc/sim/metrics.hpp>
 #include <pathmpc/sim/plant.hpp>
 
+#include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <functional>
 #include <optional>
 #include <sstream>
