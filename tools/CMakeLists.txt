@@ -19,3 +19,95 @@ target_link_libraries(pathmpc_runner
 add_executable(pathmpc-sim pathmpc_sim.cpp)
 target_link_libraries(pathmpc-sim PRIVATE pathmpc_runner pathmpc_warnings)
 install(TARGETS pathmpc-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+# ---- tests: pathmpc-sim on the example scenarios and on bad input ------------------------------
+if(PATHMPC_BUILD_TESTS)
+  find_program(PATHMPC_GNUPLOT gnuplot)
+  set(_expect_plot OFF)
+  if(PATHMPC_GNUPLOT)
+    set(_expect_plot ON)
+  endif()
+  set(_scenarios ${PROJECT_SOURCE_DIR}/examples/scenarios)
+  set(_data ${CMAKE_CURRENT_SOURCE_DIR}/test_data)
+  set(_work ${CMAKE_CURRENT_BINARY_DIR}/sim_tests)
+
+  # pathmpc_sim_test(NAME <name> ARGS <a|b|..> RC <code> [STDERR <regex>] [CHECKS <c|c|..>] [RUN])
+  # RUN: a real run; it gets --out and its files and plot are checked.
+  function(pathmpc_sim_test)
+    cmake_parse_arguments(T "RUN" "NAME;ARGS;RC;STDERR;CHECKS" "" ${ARGN})
+    set(_defs -DSIM=$<TARGET_FILE:pathmpc-sim> -DEXPECT_RC=${T_RC})
+    set(_args "${T_ARGS}")
+    if(T_RUN)
+      set(_args "${_args}|--out|${_work}/${T_NAME}|--quiet")
+      list(APPEND _defs -DOUT=${_work}/${T_NAME} -DEXPECT_PLOT=${_expect_plot})
+    endif()
+    list(APPEND _defs "-DARGS=${_args}")
+    if(T_STDERR)
+      list(APPEND _defs "-DEXPECT_STDERR=${T_STDERR}")
+    endif()
+    if(T_CHECKS)
+      list(APPEND _defs "-DCHECKS=${T_CHECKS}")
+    endif()
+    add_test(NAME pathmpc_sim:${T_NAME}
+      COMMAND ${CMAKE_COMMAND} ${_defs} -P ${CMAKE_CURRENT_SOURCE_DIR}/check_sim.cmake)
+    set_tests_properties(pathmpc_sim:${T_NAME} PROPERTIES LABELS tool TIMEOUT 300)
+  endfunction()
+
+  set(_obstacle_checks
+    "completed==true|collisions==0|min_clearance_m>=0|max_clearance_m<=0.07|overshoot_m<=0.07")
+  pathmpc_sim_test(RUN NAME thesis_obstacles RC 0 ARGS ${_scenarios}/thesis_obstacles.json
+    CHECKS "name==thesis-obstacles|steps>300|${_obstacle_checks}|obstacles.0.side==right|obstacles.1.side==left|plot==trajectory.png")
+  pathmpc_sim_test(RUN NAME thesis_track_plus RC 0 ARGS ${_scenarios}/thesis_track_0.4.json
+    CHECKS "completed==true|collisions==0|settling_distance_m<=0.8|overshoot_m<=0.07|max_abs_e_y_m<=0.4001|min_clearance_m==null|max_clearance_m==null")
+  pathmpc_sim_test(RUN NAME thesis_track_minus RC 0 ARGS ${_scenarios}/thesis_track_-0.4.json
+    CHECKS "completed==true|settling_distance_m<=0.8|overshoot_m<=0.07|max_clearance_m==null")
+  pathmpc_sim_test(RUN NAME thesis_fig9_obstacles RC 0
+    ARGS ${_scenarios}/thesis_fig9_obstacles.json CHECKS "${_obstacle_checks}")
+  pathmpc_sim_test(RUN NAME thesis_obstacles_robust RC 0
+    ARGS ${_scenarios}/thesis_obstacles_robust.json
+    CHECKS "completed==true|collisions==0|min_clearance_m>=0")
+  pathmpc_sim_test(RUN NAME thesis_linearisation_fixed RC 0
+    ARGS ${_scenarios}/thesis_linearisation_fixed.json CHECKS "${_obstacle_checks}")
+  pathmpc_sim_test(RUN NAME thesis_linearisation_moving RC 0
+    ARGS ${_scenarios}/thesis_linearisation_moving.json CHECKS "${_obstacle_checks}")
+  pathmpc_sim_test(RUN NAME thesis_fig6_sweep RC 0 ARGS ${_scenarios}/thesis_fig6_sweep.json
+    CHECKS "completed==true|collisions==0")
+  pathmpc_sim_test(RUN NAME race_monza RC 0 ARGS ${_scenarios}/race_monza.json
+    CHECKS "completed==true|collisions==0|steps>11000|min_clearance_m>=0|max_abs_e_y_m<0.3")
+  # --set sweeps a key without another file.
+  pathmpc_sim_test(RUN NAME set_override RC 0
+    ARGS "${_scenarios}/thesis_track_0.4.json|--set|controller.weights.steer=0.1|--set|name=\"swept\""
+    CHECKS "name==swept|completed==true")
+  # Exit 1: did not complete (time limit) / collided (the thesis's Np 25, pi/90 with these weights).
+  pathmpc_sim_test(RUN NAME not_completed RC 1
+    ARGS "${_scenarios}/thesis_track_0.4.json|--set|simulation.max_time_s=1"
+    CHECKS "completed==false|termination==max_time reached")
+  pathmpc_sim_test(RUN NAME collision RC 1
+    ARGS "${_scenarios}/thesis_obstacles.json|--set|controller.horizon=25|--set|controller.max_steer_step_rad=0.0349"
+    CHECKS "completed==true|collisions>0|min_clearance_m<0")
+
+  # Exit 2: bad scenario files and bad arguments, each with its message.
+  pathmpc_sim_test(NAME bad_unknown_key RC 2 ARGS ${_data}/unknown_key.json
+    STDERR "unknown_key.json: controller.horizn: unknown key \\(expected one of: sample_time_s, horizon")
+  pathmpc_sim_test(NAME bad_wrong_type RC 2 ARGS ${_data}/wrong_type.json
+    STDERR "wrong_type.json: controller.horizon: expected an integer, got a string \"25\"")
+  pathmpc_sim_test(NAME bad_out_of_range RC 2 ARGS ${_data}/out_of_range.json
+    STDERR "out_of_range.json: controller.horizon: must be >= 1, got 0")
+  pathmpc_sim_test(NAME bad_missing_file RC 2 ARGS ${_data}/no_such_scenario.json
+    STDERR "cannot open scenario file '[^']*no_such_scenario.json'")
+  pathmpc_sim_test(NAME bad_malformed_csv RC 2 ARGS ${_data}/malformed_csv.json
+    STDERR "path.csv: [^\n]*malformed.csv:3: column 2 \\(y\\) is not a number: 'abc'")
+  pathmpc_sim_test(NAME bad_missing_csv RC 2 ARGS ${_data}/missing_csv.json
+    STDERR "path.csv: cannot open path file '[^']*no_such_track.csv'")
+  pathmpc_sim_test(NAME bad_invalid_json RC 2 ARGS ${_data}/invalid_json.json
+    STDERR "invalid JSON: parse error at line 3")
+  pathmpc_sim_test(NAME bad_set_value RC 2
+    ARGS "${_scenarios}/thesis_track_0.4.json|--set|controller.linearization=ltv"
+    STDERR "controller.linearization: must be \"fixed\" or \"moving\", got \"ltv\"")
+  pathmpc_sim_test(NAME bad_no_arguments RC 2 ARGS "" STDERR "no scenario file given")
+  pathmpc_sim_test(NAME bad_unknown_option RC 2
+    ARGS "${_scenarios}/thesis_track_0.4.json|--fast" STDERR "unknown option '--fast'")
+  pathmpc_sim_test(NAME bad_two_files RC 2 ARGS "${_data}/a.json|${_data}/b.json"
+    STDERR "more than one scenario file")
+  pathmpc_sim_test(NAME help RC 0 ARGS "--help")
+endif()

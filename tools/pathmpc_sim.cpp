@@ -186,6 +186,7 @@ int main(int argc, char** argv) {
     return 1;
   }
   fmt::print("{}\n", summary);
+  std::fflush(stdout);  // before the note on stderr, so that the two do not interleave
   if (!quiet) {
     fmt::print(stderr,
                "pathmpc-sim: {}: {} after {} steps ({:.2f} s); wrote {}/log.csv, "

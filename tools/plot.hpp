@@ -9,11 +9,13 @@
 ///  - top: the path (dashed), the road edges, the real obstacles (filled) and the obstacles
 ///    inflated as the controller sees them (half the vehicle width + safety margin, dotted
 ///    rounded rectangles), and the driven trajectory of every run (rear-axle centre); on a long
-///    path with obstacles, a second top panel shows the region around the obstacles;
+///    path with obstacles, a second top panel shows the region around the first obstacle;
 ///  - bottom: e_y (solid, left axis) and the steering command (dashed, right axis, degrees) over
-///    the distance along the path s.
+///    the distance along the path s (for several runs: e_y and the steering in two panels), with
+///    the inflated obstacles' path-frame boxes [s_min, s_max] x [ey_min, ey_max] as the controller
+///    mapped them.
 /// Files in DIR (STEM = the figure's name): STEM.gp, STEM_path.dat, STEM_obstacles.dat,
-/// STEM_inflated.dat, STEM_run<i>.dat; the image is STEM.png.
+/// STEM_inflated.dat, STEM_intervals.dat, STEM_run<i>.dat; the image is STEM.png.
 
 #include "runner.hpp"
 
@@ -135,6 +137,7 @@ inline std::string write_trajectory_plot(const std::string& dir, const std::stri
   const std::vector<Obstacle<double>> obs = obstacles(sc);
   const double inflation =
       first ? first->inflation_m : sc.vehicle.width_m / 2 + sc.controller.safety_margin_m;
+  // Detail window: around the first obstacle and those within 3 m of it.
   double ox_lo = 1e300, ox_hi = -1e300, oy_lo = 1e300, oy_hi = -1e300;
   if (!obs.empty()) {
     std::ofstream real(d / (stem + "_obstacles.dat"));
@@ -147,14 +150,43 @@ inline std::string write_trajectory_plot(const std::string& dir, const std::stri
         real << fmt::format("{:.6f} {:.6f}\n", c.x(), c.y());
       }
       real << "\n";
+      const bool near_first = std::hypot(o.x - obs[0].x, o.y - obs[0].y) <= 3.0;
       for (const auto& p : plot_detail::rounded_rectangle(o, inflation)) {
         infl << fmt::format("{:.6f} {:.6f}\n", p.x(), p.y());
+        if (!near_first) continue;
         ox_lo = std::min(ox_lo, p.x());
         ox_hi = std::max(ox_hi, p.x());
         oy_lo = std::min(oy_lo, p.y());
         oy_hi = std::max(oy_hi, p.y());
       }
       infl << "\n";
+    }
+  }
+  // The inflated obstacles in the path frame as the controller sees them: boxes
+  // [s_min, s_max] x [ey_min, ey_max], repeated every lap of a closed path within the run.
+  bool have_boxes = false;
+  if (first && !first->intervals.empty() && !first->log.rows.empty()) {
+    std::ofstream f(d / (stem + "_intervals.dat"));
+    double s_lo = 1e300, s_hi = -1e300;
+    for (const PlotSeries& ps : series)
+      for (const auto& r : ps.run->log.rows) {
+        s_lo = std::min(s_lo, r.s);
+        s_hi = std::max(s_hi, r.s);
+      }
+    const double lap = path.closed() ? path.length() : 0.0;
+    for (const ObstacleInterval<double>& iv : first->intervals) {
+      if (!iv.relevant) continue;
+      const int k0 = lap > 0 ? int(std::floor((s_lo - iv.s_max) / lap)) : 0;
+      const int k1 = lap > 0 ? int(std::ceil((s_hi - iv.s_min) / lap)) : 0;
+      for (int k = k0; k <= k1; ++k) {
+        const double a = iv.s_min + k * lap, b = iv.s_max + k * lap;
+        if (b < s_lo || a > s_hi) continue;
+        f << fmt::format(
+            "{0:.6f} {2:.6f}\n{1:.6f} {2:.6f}\n{1:.6f} {3:.6f}\n{0:.6f} {3:.6f}\n"
+            "{0:.6f} {2:.6f}\n\n",
+            a, b, iv.ey_min, iv.ey_max);
+        have_boxes = true;
+      }
     }
   }
   // Runs.
@@ -172,6 +204,7 @@ inline std::string write_trajectory_plot(const std::string& dir, const std::stri
   const bool long_thin = std::max(ex, ey) > 4 * std::min(ex, ey);  // e.g. a straight road
   const bool detail =
       !obs.empty() && std::max(ex, ey) > 10 * std::max(ox_hi - ox_lo, oy_hi - oy_lo) + 10;
+  const std::string B = quote(stem + "_intervals.dat");
   std::string g;
   g += "# pathmpc-sim trajectory figure; run: gnuplot " + stem + ".gp\n";
   g += "if (strstrt(GPVAL_TERMINALS, 'pngcairo') > 0) {\n"
@@ -182,6 +215,7 @@ inline std::string write_trajectory_plot(const std::string& dir, const std::stri
   g += "set output " + quote(stem + ".png") + "\n";
   g += "set grid\nset key outside right top\n";
   g += "set offsets graph 0.02, graph 0.02, graph 0.05, graph 0.05\n";
+  g += "set lmargin at screen 0.07\nset rmargin at screen 0.79\n";  // panels aligned
   g += "set multiplot title " + quote(title) + "\n";
   const std::string P = quote(stem + "_path.dat"), O = quote(stem + "_obstacles.dat"),
                     I = quote(stem + "_inflated.dat");
@@ -207,32 +241,50 @@ inline std::string write_trajectory_plot(const std::string& dir, const std::stri
   g += fmt::format("set origin 0,0.45\nset size {},0.52\n", top_w);
   g += "set xlabel 'x [m]'\nset ylabel 'y [m]'\n";
   if (!long_thin) g += "set size ratio -1\n";
-  if (detail) g += "set key off\n";
+  if (detail) g += "set key off\nset rmargin at screen 0.42\n";
   g += xy_plot(!detail);
   if (detail) {
-    const double m = std::max(1.0, 0.5 * std::max(ox_hi - ox_lo, oy_hi - oy_lo));
+    const double m = std::max(1.0, 0.25 * std::max(ox_hi - ox_lo, oy_hi - oy_lo));
     g += "set key outside right top\n";
     g += "set origin 0.5,0.45\nset size 0.5,0.52\nset size ratio -1\n";
+    g += "set lmargin at screen 0.49\nset rmargin at screen 0.79\n";
     g += fmt::format("set xrange [{:.4f}:{:.4f}]\nset yrange [{:.4f}:{:.4f}]\n", ox_lo - m,
                      ox_hi + m, oy_lo - m, oy_hi + m);
-    g += "set title 'around the obstacles'\n";
+    g += "set title 'around the first obstacle'\n";
     g += xy_plot(true);
-    g += "set autoscale\nunset title\n";
+    g += "set autoscale\nunset title\nset lmargin at screen 0.07\n";
   }
-  // Bottom: e_y and steering over s.
-  g += "set size noratio\nset origin 0,0\nset size 1,0.45\n";
-  g += "set xlabel 's [m]'\nset ylabel 'e_y [m]'\nset y2label 'steering command [deg]'\n";
-  g += "set ytics nomirror\nset y2tics\n";
+  // Bottom: e_y and steering over s; one panel with two y axes for a single run, two panels
+  // (e_y, then steering) for several runs. The labels are in the top panel's key then.
+  g += "set size noratio\nset autoscale xfix\nset offsets 0, 0, graph 0.05, graph 0.05\n";
+  g += "set xlabel 's [m]'\nset ylabel 'e_y [m]'\n";
+  const bool single = series.size() <= 1;
   std::string cmd = "plot ";
+  if (have_boxes) cmd += B + " w l dt 3 lc 'red' t " + (single ? "'obstacles'" : "''") + ", ";
+  if (series.empty()) cmd += "0 notitle";
   for (std::size_t i = 0; i < series.size(); ++i) {
     const std::string file = quote(fmt::format("{}_run{}.dat", stem, i));
-    const std::string lab = series.size() > 1 ? " " + series[i].label : "";
-    cmd += (i ? ", " : "") + file + fmt::format(" u 1:4 w l lw 2 lc {} t ", i + 1) +
-           quote("e_y" + lab) + ", " + file +
-           fmt::format(" u 1:5 axes x1y2 w l dt 2 lc {} t ", i + 1) + quote("steering" + lab);
+    cmd += (i ? ", " : "") + file + fmt::format(" u 1:4 w l lw 2 lc {} ", i + 1) +
+           (single ? "t 'e_y'" : "notitle");
+    if (single) cmd += ", " + file + " u 1:5 axes x1y2 w l dt 2 lc 1 t 'steering'";
   }
-  if (series.empty()) cmd += "0 notitle";
-  g += cmd + "\n";
+  if (single) {
+    g += "set origin 0,0\nset size 1,0.45\n";
+    g += "set y2label 'steering command [deg]'\nset ytics nomirror\nset y2tics\n";
+    g += "set key at screen 0.995, screen 0.43 right top\n";
+    g += cmd + "\n";
+  } else {
+    g += "set origin 0,0.22\nset size 1,0.23\nunset xlabel\nset key off\n";
+    if (have_boxes) g += "set ylabel 'e_y [m], obstacles'\n";
+    g += cmd + "\n";
+    g += "set origin 0,0\nset size 1,0.23\nset xlabel 's [m]'\n";
+    g += "set ylabel 'steering command [deg]'\nset key off\n";
+    std::string st = "plot ";
+    for (std::size_t i = 0; i < series.size(); ++i)
+      st += (i ? ", " : "") + quote(fmt::format("{}_run{}.dat", stem, i)) +
+            fmt::format(" u 1:5 w l lw 1.5 lc {} notitle", i + 1);
+    g += st + "\n";
+  }
   g += "unset multiplot\nset output\n";
   const std::string script = stem + ".gp";
   std::ofstream(d / script) << g;
