@@ -1,0 +1,11 @@
+# Runs the demo scenario: cmake -DSIM=<pathmpc-sim> -DSCENARIO=<file> -DOUT=<dir> -P run_demo.cmake
+execute_process(COMMAND "${SIM}" "${SCENARIO}" --out "${OUT}" RESULT_VARIABLE rc)
+if(EXISTS "${OUT}/trajectory.png")
+  message(STATUS "The figure is ${OUT}/trajectory.png")
+else()
+  message(STATUS "No figure (is gnuplot installed?); its script and data are in ${OUT}/")
+endif()
+message(STATUS "Log: ${OUT}/log.csv, summary: ${OUT}/summary.json")
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "pathmpc-sim exited with ${rc} (1 = collided or not completed, 2 = bad scenario)")
+endif()
