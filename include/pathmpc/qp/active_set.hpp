@@ -40,6 +40,7 @@
 #include <pathmpc/qp/result.hpp>
 #include <pathmpc/qp/settings.hpp>
 
+#include <array>
 #include <chrono>
 #include <cstdint>
 
@@ -120,9 +121,10 @@ class ActiveSetSolver {
   void set_gradient(const VectorX<Scalar>& g);
   Scalar rhs_of(Index j, int sigma) const;
   void restore_dual_feasibility();
-  void compute_primal(const MatrixX<Scalar>& A);
-  Index select_violated(int& sigma, Scalar& scaled_slack) const;
-  QpStatus add_constraint(Index p, int sigma, Scalar scaled_slack);
+  void compute_primal(const QpProblem<Scalar>& qp);
+  Index select_violated(int& sigma, Scalar& scaled_slack, Scalar& scaled_noise) const;
+  enum class AddResult { added, infeasible, retry };
+  AddResult add_constraint(Index p, int sigma, Scalar scaled_slack);
   Scalar project(Index p, int sigma);
   void drop(Index k);
   void finish(const QpProblem<Scalar>& qp, QpStatus status);
@@ -137,6 +139,7 @@ class ActiveSetSolver {
   Matrix L_;           // n x n, lower triangle: Cholesky factor of H + eps I
   Matrix K_;           // n x (n+m): column j = L^-1 a_j / nu_j
   Vector inv_nu_;      // n+m: 1 / |L^-1 a_j| (0 for a zero row)
+  Vector anorm1_;      // n+m: |a_j|_1 (1 for a bound)
   Scalar eps_{0};      // proximal weight in L_
   Scalar h_scale_{0};  // max(max_i H_ii, 1)
   bool psd_ = false;   // H only semidefinite: proximal outer loop
@@ -174,7 +177,16 @@ class ActiveSetSolver {
   Vector hx_;
 
   int iterations_ = 0;
+  Scalar noise_slack_{0};  // scaled slack of the constraint being added that counts as noise
+  Scalar round_{0};
+  Scalar tol_boost_{1};
+  std::uint64_t wshash_ = 0;  // hash of the working set (XOR of keys)
+  std::array<std::uint64_t, 32>
+      hist_{};  // hashes after the last additions  // factor on the violation tolerance (stall
+                // guard), reset per solve  // rounding level of a'x per unit |a|_1: 16 eps |x|_inf
   bool have_solution_ = false;
+  bool refine_ = false;           // iterative refinement of x (this solve)
+  bool ill_conditioned_ = false;  // refine from the start (condition estimate of H)
   Clock::time_point t_start_{};
 };
 

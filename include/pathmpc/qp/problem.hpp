@@ -30,13 +30,13 @@ enum QpUpdate : std::uint32_t {
 /// Storage of one dense QP. Sized once by resize(); the solvers never resize it.
 template <typename Scalar>
 struct QpProblem {
-  MatrixX<Scalar> H;    ///< n x n Hessian, symmetric (both triangles stored)
-  VectorX<Scalar> g;    ///< n gradient
-  MatrixX<Scalar> A;    ///< m x n general constraint matrix
-  VectorX<Scalar> lbA;  ///< m lower bounds of A z (-inf when absent)
-  VectorX<Scalar> ubA;  ///< m upper bounds of A z (+inf when absent)
-  VectorX<Scalar> lb;   ///< n lower bounds of z (-inf when absent)
-  VectorX<Scalar> ub;   ///< n upper bounds of z (+inf when absent)
+  MatrixX<Scalar> H;             ///< n x n Hessian, symmetric (both triangles stored)
+  VectorX<Scalar> g;             ///< n gradient
+  MatrixX<Scalar> A;             ///< m x n general constraint matrix
+  VectorX<Scalar> lbA;           ///< m lower bounds of A z (-inf when absent)
+  VectorX<Scalar> ubA;           ///< m upper bounds of A z (+inf when absent)
+  VectorX<Scalar> lb;            ///< n lower bounds of z (-inf when absent)
+  VectorX<Scalar> ub;            ///< n upper bounds of z (+inf when absent)
   Scalar objective_constant{0};  ///< added to the reported objective only
 
   QpProblem() = default;

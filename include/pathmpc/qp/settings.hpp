@@ -24,6 +24,7 @@ struct QpDefaultTolerances<double> {
   static constexpr double zero = 1e-10;     ///< linear dependence and pivot threshold
   static constexpr double prox_eps = 1e-6;  ///< first proximal weight, relative to max |H_ii|
   static constexpr double prox_eps_min = 1e-10;
+  static constexpr double nonconvex = 1e-5;  ///< eigenvalue bound, relative to |H|_inf
 };
 
 template <>
@@ -33,6 +34,7 @@ struct QpDefaultTolerances<float> {
   static constexpr float zero = 1e-5f;
   static constexpr float prox_eps = 1e-3f;
   static constexpr float prox_eps_min = 1e-5f;
+  static constexpr float nonconvex = 1e-3f;
 };
 
 /// Settings of ActiveSetSolver<Scalar>. All tolerances are dimensionless (relative).
@@ -64,6 +66,10 @@ struct QpSettings {
   Scalar prox_eps_min = QpDefaultTolerances<Scalar>::prox_eps_min;
   /// Most proximal steps in one solve.
   int max_prox_iterations = 1000;
+  /// H counts as nonconvex when H + nonconvex_tol * max(|H|_inf, 1) I is not positive definite;
+  /// smaller negative eigenvalues are taken as rounding errors of a semidefinite H (data given to
+  /// 8 digits, say) and are absorbed by the proximal weight [-].
+  Scalar nonconvex_tol = QpDefaultTolerances<Scalar>::nonconvex;
 
   /// Throws std::invalid_argument naming the first bad field and its value.
   void validate() const {
@@ -80,6 +86,7 @@ struct QpSettings {
     if (!(prox_eps_min <= prox_eps)) {
       fail("prox_eps_min", prox_eps_min, "must be <= prox_eps");
     }
+    check_positive(nonconvex_tol, "nonconvex_tol");
     if (max_prox_iterations < 1) {
       fail("max_prox_iterations", max_prox_iterations, "must be >= 1");
     }

@@ -12,6 +12,17 @@
 #include <stdexcept>
 
 namespace pathmpc {
+namespace detail {
+
+/// A pseudo-random 64-bit key of (constraint, side) for hashing working sets (splitmix64).
+inline std::uint64_t working_set_key(Index j, int sigma) {
+  std::uint64_t z = static_cast<std::uint64_t>(2 * j + (sigma > 0 ? 1 : 0)) + 0x9e3779b97f4a7c15ull;
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+  return z ^ (z >> 31);
+}
+
+}  // namespace detail
 
 template <typename Scalar>
 ActiveSetSolver<Scalar>::ActiveSetSolver(Index n, Index m, const QpSettings<Scalar>& settings) {
@@ -34,6 +45,7 @@ void ActiveSetSolver<Scalar>::reserve(Index n, Index m) {
   L_.setZero(n, n);
   K_.setZero(n, nc);
   inv_nu_.setZero(nc);
+  anorm1_.setZero(nc);
   Q_.setZero(n, n);
   R_.setZero(n, n);
   widx_.setZero(n);
@@ -84,6 +96,7 @@ const QpResult<Scalar>& ActiveSetSolver<Scalar>::solve(const QpProblem<Scalar>& 
                                                        std::uint32_t update_mask) {
   t_start_ = Clock::now();
   iterations_ = 0;
+  tol_boost_ = Scalar(1);
   result_.prox_iterations = 0;
   const Index n = n_, m = m_;
   if (qp.H.rows() != n || qp.H.cols() != n || qp.g.size() != n || qp.A.rows() != m ||
@@ -117,10 +130,12 @@ const QpResult<Scalar>& ActiveSetSolver<Scalar>::solve(const QpProblem<Scalar>& 
   if (status == QpStatus::optimal) status = classify_constraints();
   if (status == QpStatus::optimal) {
     load_working_set();
+    refine_ = psd_ || ill_conditioned_;
     if (psd_) {
       status = solve_prox(qp);
     } else {
-      set_gradient(qp.g);
+      geff_ = qp.g;
+      set_gradient(geff_);
       status = solve_inner(qp);
     }
   }
@@ -180,9 +195,17 @@ QpStatus ActiveSetSolver<Scalar>::factorize(const MatrixX<Scalar>& H) {
     psd_ = false;
     eps_ = Scalar(0);
   } else {
+    // Semidefinite (or indefinite by rounding): proximal weight, raised until H + eps I is
+    // positive definite, up to the nonconvexity bound.
+    Scalar hnorm(1);
+    for (Index i = 0; i < n_; ++i) hnorm = std::max(hnorm, H.row(i).cwiseAbs().sum());
+    const Scalar eps_max = settings_.nonconvex_tol * hnorm;
     psd_ = true;
-    eps_ = settings_.prox_eps * h_scale_;
-    if (!cholesky(H, eps_, ztol * eps_)) return QpStatus::nonconvex;
+    eps_ = std::min(settings_.prox_eps * h_scale_, eps_max);
+    while (!cholesky(H, eps_, ztol * eps_)) {
+      if (eps_ >= eps_max) return QpStatus::nonconvex;
+      eps_ = std::min(eps_ * Scalar(10), eps_max);
+    }
   }
   factor_valid_ = true;
   return QpStatus::optimal;
@@ -205,6 +228,8 @@ void ActiveSetSolver<Scalar>::compute_normals(const MatrixX<Scalar>& A) {
     col = A.row(i).transpose();
     L_.template triangularView<Eigen::Lower>().solveInPlace(col);
   }
+  anorm1_.head(n).setOnes();
+  for (Index i = 0; i < m; ++i) anorm1_(n + i) = A.row(i).cwiseAbs().sum();
   for (Index j = 0; j < n + m; ++j) {
     const Scalar nu = K_.col(j).norm();
     if (nu > Scalar(0) && std::isfinite(nu)) {
@@ -215,9 +240,18 @@ void ActiveSetSolver<Scalar>::compute_normals(const MatrixX<Scalar>& A) {
       inv_nu_(j) = Scalar(0);
     }
   }
+  // Condition estimate max_i (H + eps I)_ii * max_i (H + eps I)^-1_ii: beyond about
+  // 1 / sqrt(machine eps), x = L^-T (v - w) loses digits and is refined.
+  Scalar dmax(0), dinv(0);
+  for (Index i = 0; i < n; ++i) {
+    dmax = std::max(dmax, L_.row(i).head(i + 1).squaredNorm());
+    if (inv_nu_(i) > Scalar(0)) dinv = std::max(dinv, Scalar(1) / (inv_nu_(i) * inv_nu_(i)));
+  }
+  ill_conditioned_ = dmax * dinv > Scalar(0.01) / std::sqrt(std::numeric_limits<Scalar>::epsilon());
   normals_valid_ = true;
   // The factorisation of the working set refers to the old normals.
   q_ = 0;
+  wshash_ = 0;
   act_.setZero();
 }
 
@@ -283,6 +317,7 @@ bool ActiveSetSolver<Scalar>::append_if_independent(Index j, int sigma) {
   lam_(q) = Scalar(0);
   ew_(q) = Scalar(0);
   act_(j) = sigma > 0 ? kAtLower : kAtUpper;
+  wshash_ ^= detail::working_set_key(j, sigma);
   ++q_;
   return true;
 }
@@ -309,6 +344,7 @@ void ActiveSetSolver<Scalar>::drop(Index k) {
     Q_.col(j + 1) = cs * Q_.col(j + 1) - sn * tmp_;
   }
   act_(widx_(k)) = kInactive;
+  wshash_ ^= detail::working_set_key(widx_(k), wsig_(k));
   for (Index i = k; i + 1 < q; ++i) {
     widx_(i) = widx_(i + 1);
     wsig_(i) = wsig_(i + 1);
@@ -336,6 +372,7 @@ void ActiveSetSolver<Scalar>::load_working_set() {
   if (same) return;
   // Factorise the requested working set: equalities first, dependent entries are left out.
   q_ = 0;
+  wshash_ = 0;
   act_.setZero();
   for (int pass = 0; pass < 2; ++pass) {
     for (Index j = 0; j < nc; ++j) {
@@ -393,16 +430,57 @@ void ActiveSetSolver<Scalar>::restore_dual_feasibility() {
 }
 
 template <typename Scalar>
-void ActiveSetSolver<Scalar>::compute_primal(const MatrixX<Scalar>& A) {
-  auto x = val_.head(n_);
+void ActiveSetSolver<Scalar>::compute_primal(const QpProblem<Scalar>& qp) {
+  const Index n = n_, m = m_;
+  auto x = val_.head(n);
   x = v_ - w_;
   L_.template triangularView<Eigen::Lower>().transpose().solveInPlace(x);
-  if (m_ > 0) val_.tail(m_).noalias() = A * x;
+  if (m > 0) val_.tail(m).noalias() = qp.A * x;
+  round_ = Scalar(16) * std::numeric_limits<Scalar>::epsilon() *
+           (n > 0 ? x.cwiseAbs().maxCoeff() : Scalar(0));
+  if (!refine_ || n == 0) return;
+  // One step of iterative refinement of x for the working set in the original space: with a small
+  // proximal weight x = L^-T (v - w) cancels large terms. r1 = (H + eps I) x + g - N lam,
+  // r2 = N' x - b (scaled), correction from the same factorisation.
+  const Index q = q_;
+  tmp_.noalias() = qp.H * x;
+  tmp_ += eps_ * x + geff_;
+  for (Index i = 0; i < q; ++i) {
+    const Index j = widx_(i);
+    const Scalar coef = lam_(i) * Scalar(wsig_(i)) * inv_nu_(j);
+    if (j < n) {
+      tmp_(j) -= coef;
+    } else {
+      tmp_ -= coef * qp.A.row(j - n).transpose();
+    }
+  }
+  L_.template triangularView<Eigen::Lower>().solveInPlace(tmp_);  // w' = L^-1 r1
+  for (Index i = 0; i < q; ++i) {
+    const Index j = widx_(i);
+    const int sg = wsig_(i);
+    const Scalar b = sg > 0 ? lo_(j) : up_(j);
+    const Scalar r2 = Scalar(sg) * (val_(j) - b) * inv_nu_(j);
+    r_(i) = -r2 + Scalar(sg) * K_.col(j).dot(tmp_);
+  }
+  if (q > 0) {
+    auto Rq = R_.topLeftCorner(q, q);
+    Rq.template triangularView<Eigen::Upper>().transpose().solveInPlace(r_.head(q));
+    z_.noalias() = Q_.leftCols(q) * r_.head(q);
+    z_ -= tmp_;
+  } else {
+    z_ = -tmp_;
+  }
+  L_.template triangularView<Eigen::Lower>().transpose().solveInPlace(z_);
+  x += z_;
+  if (m > 0) val_.tail(m).noalias() = qp.A * x;
+  round_ = Scalar(16) * std::numeric_limits<Scalar>::epsilon() * x.cwiseAbs().maxCoeff();
 }
 
 template <typename Scalar>
-Index ActiveSetSolver<Scalar>::select_violated(int& sigma, Scalar& scaled_slack) const {
+Index ActiveSetSolver<Scalar>::select_violated(int& sigma, Scalar& scaled_slack,
+                                               Scalar& scaled_noise) const {
   const Scalar ptol = settings_.primal_tol;
+  const Scalar boost = tol_boost_;
   Index best = -1, best_eq = -1;
   Scalar score = Scalar(0), score_eq = Scalar(0);
   int sig = 0, sig_eq = 0;
@@ -414,7 +492,7 @@ Index ActiveSetSolver<Scalar>::select_violated(int& sigma, Scalar& scaled_slack)
     if (k & kHasLower) {
       const Scalar lo = lo_(j);
       const Scalar s = vj - lo;
-      if (s < -ptol * (Scalar(1) + std::abs(lo))) {
+      if (s < -boost * (ptol * (Scalar(1) + std::abs(lo)) + round_ * anorm1_(j))) {
         const Scalar sc = -s * inv_nu_(j);
         if (k & kEquality) {
           if (sc > score_eq) score_eq = sc, best_eq = j, sig_eq = 1, slack_eq = s * inv_nu_(j);
@@ -427,7 +505,7 @@ Index ActiveSetSolver<Scalar>::select_violated(int& sigma, Scalar& scaled_slack)
     if (k & kHasUpper) {
       const Scalar up = up_(j);
       const Scalar s = up - vj;
-      if (s < -ptol * (Scalar(1) + std::abs(up))) {
+      if (s < -boost * (ptol * (Scalar(1) + std::abs(up)) + round_ * anorm1_(j))) {
         const Scalar sc = -s * inv_nu_(j);
         if (k & kEquality) {
           if (sc > score_eq) score_eq = sc, best_eq = j, sig_eq = -1, slack_eq = s * inv_nu_(j);
@@ -437,18 +515,27 @@ Index ActiveSetSolver<Scalar>::select_violated(int& sigma, Scalar& scaled_slack)
       }
     }
   }
+  const Index p = best_eq >= 0 ? best_eq : best;
   if (best_eq >= 0) {
     sigma = sig_eq;
     scaled_slack = slack_eq;
-    return best_eq;
+  } else {
+    sigma = sig;
+    scaled_slack = slack;
   }
-  sigma = sig;
-  scaled_slack = slack;
-  return best;
+  if (p >= 0) {
+    // 1000 x the violation tolerance of p, scaled like scaled_slack.
+    const Scalar b = sigma > 0 ? lo_(p) : up_(p);
+    scaled_noise = Scalar(1000) * boost * (ptol * (Scalar(1) + std::abs(b)) + round_ * anorm1_(p)) *
+                   inv_nu_(p);
+  }
+  return p;
 }
 
 template <typename Scalar>
-QpStatus ActiveSetSolver<Scalar>::add_constraint(Index p, int sigma, Scalar slack) {
+typename ActiveSetSolver<Scalar>::AddResult ActiveSetSolver<Scalar>::add_constraint(Index p,
+                                                                                    int sigma,
+                                                                                    Scalar slack) {
   const Scalar ztol = settings_.zero_tol;
   const Scalar inf = infinity<Scalar>();
   Scalar lam_p(0);
@@ -467,7 +554,17 @@ QpStatus ActiveSetSolver<Scalar>::add_constraint(Index p, int sigma, Scalar slac
       }
     }
     const bool dependent = !(rho > ztol) || q >= n_;
-    if (dependent && k < 0) return QpStatus::infeasible;
+    if (dependent && k < 0) {
+      // p is a combination of active constraints and no active constraint can leave: the QP is
+      // infeasible, unless the violation is a rounding error of x; refine x first to tell.
+      return refine_ ? AddResult::infeasible : AddResult::retry;
+    }
+    if (dependent && !refine_ && -slack < noise_slack_) {
+      // A dependent constraint violated by little more than the tolerance: at a degenerate vertex
+      // this is typically a rounding error of x, and exchanging constraints over it can cycle.
+      // Refine x from here on and look again.
+      return AddResult::retry;
+    }
     const Scalar t2 = dependent ? inf : -slack / (rho * rho);
     if (!dependent && t2 <= t1) {
       // Full step: p joins the working set.
@@ -479,11 +576,12 @@ QpStatus ActiveSetSolver<Scalar>::add_constraint(Index p, int sigma, Scalar slac
       lam_(q) = lam_p + t2;
       ew_(q) = rhs_of(p, sigma);
       act_(p) = sigma > 0 ? kAtLower : kAtUpper;
+      wshash_ ^= detail::working_set_key(p, sigma);
       ++q_;
       ++iterations_;
       restore_dual_feasibility();
       v_.noalias() = Q_.leftCols(q_) * y_.head(q_);
-      return QpStatus::optimal;
+      return AddResult::added;
     }
     // Partial step: constraint k leaves, p stays violated (less so).
     lam_.head(q) -= t1 * r_.head(q);
@@ -513,16 +611,46 @@ QpStatus ActiveSetSolver<Scalar>::solve_inner(const QpProblem<Scalar>& qp) {
   } else {
     v_.setZero();
   }
+  // Cycle guard: in exact arithmetic the dual objective rises at every addition, so no working
+  // set comes back. When one does (hash of the working set seen among the last additions),
+  // rounding errors of x drive the iteration round: refine x, then widen the violation tolerance
+  // tenfold (at most 1000-fold) for the rest of this solve.
+  hist_.fill(0);
+  std::size_t hist_pos = 0;
   for (;;) {
-    compute_primal(qp.A);
+    compute_primal(qp);
     int sigma = 0;
     Scalar slack(0);
-    const Index p = select_violated(sigma, slack);
+    const Index p = select_violated(sigma, slack, noise_slack_);
     if (p < 0) return QpStatus::optimal;
     if (iterations_ >= settings_.max_iterations) return QpStatus::iteration_limit;
     if (out_of_time()) return QpStatus::time_limit;
-    const QpStatus s = add_constraint(p, sigma, slack);
-    if (s != QpStatus::optimal) return s;
+    const AddResult a = add_constraint(p, sigma, slack);
+    if (a == AddResult::infeasible) return QpStatus::infeasible;
+    if (a == AddResult::added) {
+      bool seen = false;
+      for (const std::uint64_t h : hist_) seen = seen || h == wshash_;
+      hist_[hist_pos] = wshash_;
+      hist_pos = (hist_pos + 1) % hist_.size();
+      if (seen) {
+        hist_.fill(0);
+        if (!refine_) {
+          refine_ = true;
+        } else if (tol_boost_ < Scalar(1000)) {
+          tol_boost_ *= Scalar(10);
+        }
+      }
+    }
+    if (a == AddResult::retry) {
+      // Start again from the present working set with refined primal iterates.
+      refine_ = true;
+      restore_dual_feasibility();
+      if (q_ > 0) {
+        v_.noalias() = Q_.leftCols(q_) * y_.head(q_);
+      } else {
+        v_.setZero();
+      }
+    }
   }
 }
 
@@ -592,7 +720,7 @@ void ActiveSetSolver<Scalar>::finish(const QpProblem<Scalar>& qp, QpStatus statu
     res.dual_residual = infinity<Scalar>();
     have_solution_ = false;
   } else {
-    if (status != QpStatus::optimal) compute_primal(qp.A);
+    if (status != QpStatus::optimal) compute_primal(qp);
     res.x = val_.head(n);
     res.y_rows.setZero();
     res.y_bounds.setZero();

@@ -1,0 +1,674 @@
+// pathmpc — Model Predictive Control for car-like vehicles. MIT licence.
+#pragma once
+
+/// @file qp/detail/qps_impl.hpp
+/// Bodies of the QPS reader and writer (see qp/qps.hpp).
+
+#include <pathmpc/qp/qps.hpp>
+
+#include <type_traits>
+
+namespace pathmpc {
+namespace detail {
+
+inline std::string qps_trim(const std::string& s) {
+  std::size_t b = 0, e = s.size();
+  while (b < e && std::isspace(static_cast<unsigned char>(s[b]))) ++b;
+  while (e > b && std::isspace(static_cast<unsigned char>(s[e - 1]))) --e;
+  return s.substr(b, e - b);
+}
+
+inline std::string qps_upper(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+  return s;
+}
+
+inline std::vector<std::string> qps_split(const std::string& s) {
+  std::vector<std::string> out;
+  std::size_t i = 0;
+  while (i < s.size()) {
+    while (i < s.size() && std::isspace(static_cast<unsigned char>(s[i]))) ++i;
+    if (i >= s.size()) break;
+    std::size_t j = i;
+    while (j < s.size() && !std::isspace(static_cast<unsigned char>(s[j]))) ++j;
+    out.push_back(s.substr(i, j - i));
+    i = j;
+  }
+  return out;
+}
+
+/// Fixed-column MPS fields (1-based columns 2-3, 5-12, 15-22, 25-36, 40-47, 50-61), trimmed.
+inline std::vector<std::string> qps_fixed_fields(const std::string& s) {
+  static const std::size_t kBegin[6] = {1, 4, 14, 24, 39, 49};
+  static const std::size_t kEnd[6] = {3, 12, 22, 36, 47, 61};
+  std::vector<std::string> out(6);
+  for (int f = 0; f < 6; ++f) {
+    if (s.size() > kBegin[f]) out[f] = qps_trim(s.substr(kBegin[f], kEnd[f] - kBegin[f]));
+  }
+  // Text beyond column 61 is not part of any field.
+  return out;
+}
+
+/// A number of a QPS field: strtod (long double: strtold), whole token, D exponent read as E.
+template <typename T = double>
+T qps_number(const std::string& token, std::size_t line) {
+  std::string t = token;
+  for (char& c : t) {
+    if (c == 'd' || c == 'D') c = 'e';
+  }
+  if (t.empty()) throw QpsError(line, "missing number");
+  const char* begin = t.c_str();
+  char* end = nullptr;
+  const T v = std::is_same<T, long double>::value ? T(std::strtold(begin, &end))
+                                                  : T(std::strtod(begin, &end));
+  if (end == begin || *end != '\0') throw QpsError(line, "not a number: '" + token + "'");
+  return v;
+}
+
+/// The far end of a ranged row, b +- |R|, as the reader computes it: in long double, rounded once.
+inline double qps_range_end(double b, long double range, bool up) {
+  const long double r = range < 0 ? -range : range;
+  return static_cast<double>(up ? static_cast<long double>(b) + r
+                                : static_cast<long double>(b) - r);
+}
+
+/// One parse of the whole file in free (fixed = false) or fixed-column format.
+class QpsParser {
+ public:
+  QpsParser(const std::vector<std::string>& lines, bool fixed) : lines_(lines), fixed_(fixed) {}
+
+  QpsData parse() {
+    enum class Section { none, rows, columns, rhs, ranges, bounds, quad, objsense, done };
+    Section section = Section::none;
+    bool have_name = false;
+    for (std::size_t li = 0; li < lines_.size(); ++li) {
+      line_ = li + 1;
+      const std::string& raw = lines_[li];
+      if (raw.empty() || raw[0] == '*' || qps_trim(raw).empty()) continue;
+      if (section == Section::done) throw error("text after ENDATA");
+      if (!std::isspace(static_cast<unsigned char>(raw[0]))) {
+        // A section header.
+        const std::vector<std::string> tok = qps_split(raw);
+        const std::string head = qps_upper(tok[0]);
+        if (head == "NAME") {
+          if (have_name || section != Section::none) throw error("NAME must come first, once");
+          have_name = true;
+          data_.name = qps_trim(raw.substr(4));
+          continue;
+        }
+        if (head == "ROWS") {
+          expect_order(section == Section::none, "ROWS");
+          section = Section::rows;
+        } else if (head == "COLUMNS") {
+          expect_order(section == Section::rows, "COLUMNS");
+          section = Section::columns;
+        } else if (head == "RHS") {
+          expect_order(section == Section::columns, "RHS");
+          section = Section::rhs;
+        } else if (head == "RANGES") {
+          expect_order(section == Section::columns || section == Section::rhs, "RANGES");
+          section = Section::ranges;
+        } else if (head == "BOUNDS") {
+          expect_order(
+              section == Section::columns || section == Section::rhs || section == Section::ranges,
+              "BOUNDS");
+          section = Section::bounds;
+        } else if (head == "QUADOBJ" || head == "QSECTION" || head == "QMATRIX") {
+          expect_order(section == Section::columns || section == Section::rhs ||
+                           section == Section::ranges || section == Section::bounds,
+                       head);
+          if (head == "QSECTION") {
+            const std::string row = tok.size() > 1 ? tok[1] : std::string();
+            if (row != objective_name_) {
+              throw error("QSECTION for row '" + row +
+                          "': quadratic constraints are not supported (only the objective)");
+            }
+          }
+          if (quad_seen_) throw error("a second quadratic objective section");
+          quad_seen_ = true;
+          quad_full_ = head == "QMATRIX";
+          section = Section::quad;
+        } else if (head == "OBJSENSE") {
+          expect_order(section == Section::none, "OBJSENSE");
+          if (tok.size() > 1) set_sense(tok[1]);
+          section = Section::objsense;
+        } else if (head == "ENDATA") {
+          if (section == Section::none || section == Section::rows ||
+              section == Section::objsense) {
+            throw error("ENDATA before COLUMNS");
+          }
+          section = Section::done;
+        } else {
+          throw error("unknown section '" + tok[0] + "'");
+        }
+        continue;
+      }
+      switch (section) {
+        case Section::none:
+          throw error("data line before ROWS");
+        case Section::objsense: {
+          const std::vector<std::string> tok = qps_split(raw);
+          if (tok.size() != 1) throw error("OBJSENSE expects MIN or MAX");
+          set_sense(tok[0]);
+          break;
+        }
+        case Section::rows:
+          parse_row(raw);
+          break;
+        case Section::columns:
+          parse_column(raw);
+          break;
+        case Section::rhs:
+          parse_rhs_or_range(raw, false);
+          break;
+        case Section::ranges:
+          parse_rhs_or_range(raw, true);
+          break;
+        case Section::bounds:
+          parse_bound(raw);
+          break;
+        case Section::quad:
+          parse_quad(raw);
+          break;
+        case Section::done:
+          break;
+      }
+    }
+    if (section != Section::done) {
+      line_ = lines_.size() + 1;
+      throw error("missing ENDATA");
+    }
+    return build();
+  }
+
+ private:
+  struct Row {
+    char type;    // 'N', 'E', 'L', 'G'
+    Index index;  // row of A, -1 for N rows
+    double rhs = 0.0;
+    long double range = 0.0L;
+    bool has_range = false;
+  };
+  struct Entry {
+    Index i;
+    Index j;
+    double v;
+  };
+
+  QpsError error(const std::string& what) const {
+    return QpsError(line_, what + (fixed_ ? " (fixed-column format)" : ""));
+  }
+  void expect_order(bool ok, const std::string& what) const {
+    if (!ok) throw error("section " + what + " out of order");
+  }
+  void set_sense(const std::string& s) {
+    const std::string u = qps_upper(s);
+    if (u == "MAX" || u == "MAXIMIZE") {
+      maximise_ = true;
+    } else if (u == "MIN" || u == "MINIMIZE") {
+      maximise_ = false;
+    } else {
+      throw error("OBJSENSE expects MIN or MAX, not '" + s + "'");
+    }
+  }
+
+  std::vector<std::string> fields(const std::string& raw) const {
+    return fixed_ ? qps_fixed_fields(raw) : qps_split(raw);
+  }
+
+  const Row* find_row(const std::string& name) const {
+    const auto it = row_ids_.find(name);
+    return it == row_ids_.end() ? nullptr : &rows_[it->second];
+  }
+  Index find_column(const std::string& name) const {
+    const auto it = col_ids_.find(name);
+    if (it == col_ids_.end()) throw error("unknown column '" + name + "'");
+    return it->second;
+  }
+
+  void parse_row(const std::string& raw) {
+    std::string type, name;
+    if (fixed_) {
+      const auto f = qps_fixed_fields(raw);
+      type = f[0];
+      name = f[1];
+    } else {
+      const auto t = qps_split(raw);
+      if (t.size() != 2) throw error("ROWS line needs a type and a name");
+      type = t[0];
+      name = t[1];
+    }
+    type = qps_upper(type);
+    if (name.empty()) throw error("ROWS line without a name");
+    if (type != "N" && type != "E" && type != "L" && type != "G") {
+      throw error("unknown row type '" + type + "'");
+    }
+    if (row_ids_.count(name)) throw error("duplicate row '" + name + "'");
+    Row row{type[0], -1};
+    if (type == "N") {
+      if (objective_name_.empty()) objective_name_ = name;
+    } else {
+      row.index = static_cast<Index>(row_names_.size());
+      row_names_.push_back(name);
+    }
+    row_ids_.emplace(name, rows_.size());
+    rows_.push_back(row);
+  }
+
+  void parse_column(const std::string& raw) {
+    std::string col;
+    std::vector<std::pair<std::string, std::string>> pairs;
+    if (fixed_) {
+      const auto f = qps_fixed_fields(raw);
+      if (f[2] == "'MARKER'" || f[3] == "'MARKER'") return;
+      col = f[1];
+      pairs.emplace_back(f[2], f[3]);
+      if (!f[4].empty() || !f[5].empty()) pairs.emplace_back(f[4], f[5]);
+    } else {
+      const auto t = qps_split(raw);
+      for (const auto& s : t) {
+        if (s == "'MARKER'") return;
+      }
+      if (t.size() != 3 && t.size() != 5) {
+        throw error("COLUMNS line needs a column and one or two (row, value) pairs");
+      }
+      col = t[0];
+      pairs.emplace_back(t[1], t[2]);
+      if (t.size() == 5) pairs.emplace_back(t[3], t[4]);
+    }
+    if (col.empty()) throw error("COLUMNS line without a column name");
+    Index j;
+    const auto it = col_ids_.find(col);
+    if (it == col_ids_.end()) {
+      j = static_cast<Index>(col_names_.size());
+      col_ids_.emplace(col, j);
+      col_names_.push_back(col);
+      cost_.push_back(0.0);
+      lb_.push_back(0.0);
+      ub_.push_back(std::numeric_limits<double>::infinity());
+      lb_set_.push_back(false);
+    } else {
+      j = it->second;
+    }
+    for (const auto& pr : pairs) {
+      const Row* row = find_row(pr.first);
+      if (!row) throw error("unknown row '" + pr.first + "'");
+      const double v = qps_number(pr.second, line_);
+      if (row->type == 'N') {
+        if (pr.first == objective_name_) cost_[static_cast<std::size_t>(j)] = v;
+      } else {
+        a_.push_back({row->index, j, v});
+      }
+    }
+  }
+
+  void parse_rhs_or_range(const std::string& raw, bool range) {
+    std::string set;
+    std::vector<std::pair<std::string, std::string>> pairs;
+    if (fixed_) {
+      const auto f = qps_fixed_fields(raw);
+      set = f[1];
+      pairs.emplace_back(f[2], f[3]);
+      if (!f[4].empty() || !f[5].empty()) pairs.emplace_back(f[4], f[5]);
+    } else {
+      const auto t = qps_split(raw);
+      std::size_t k = 0;
+      if (t.size() == 3 || t.size() == 5) {
+        set = t[0];
+        k = 1;
+      } else if (t.size() != 2 && t.size() != 4) {
+        throw error(std::string(range ? "RANGES" : "RHS") +
+                    " line needs [set] and one or two (row, value) pairs");
+      }
+      for (; k + 1 < t.size(); k += 2) pairs.emplace_back(t[k], t[k + 1]);
+    }
+    std::string& first = range ? range_set_ : rhs_set_;
+    if (!first_set_seen(range)) {
+      first = set;
+      (range ? range_seen_ : rhs_seen_) = true;
+    } else if (set != first) {
+      return;  // another set: ignored
+    }
+    for (const auto& pr : pairs) {
+      const auto it = row_ids_.find(pr.first);
+      if (it == row_ids_.end()) throw error("unknown row '" + pr.first + "'");
+      Row& row = rows_[it->second];
+      if (range) {
+        if (row.type == 'N') throw error("RANGES on the free row '" + pr.first + "'");
+        row.range = qps_number<long double>(pr.second, line_);
+        row.has_range = true;
+        continue;
+      }
+      const double v = qps_number(pr.second, line_);
+      if (row.type == 'N') {
+        if (pr.first == objective_name_) constant_ = -v;
+      } else {
+        row.rhs = v;
+      }
+    }
+  }
+  bool first_set_seen(bool range) const { return range ? range_seen_ : rhs_seen_; }
+
+  void parse_bound(const std::string& raw) {
+    std::string type, set, col, value;
+    if (fixed_) {
+      const auto f = qps_fixed_fields(raw);
+      type = qps_upper(f[0]);
+      set = f[1];
+      col = f[2];
+      value = f[3];
+    } else {
+      const auto t = qps_split(raw);
+      if (t.empty()) return;
+      type = qps_upper(t[0]);
+      const bool valueless = type == "FR" || type == "MI" || type == "PL" || type == "BV";
+      if (valueless) {
+        if (t.size() == 2) {
+          col = t[1];
+        } else if (t.size() == 3) {
+          set = t[1];
+          col = t[2];
+        } else if (t.size() == 4 && type == "BV") {
+          set = t[1];
+          col = t[2];
+        } else {
+          throw error("BOUNDS " + type + " line needs [set] and a column");
+        }
+      } else if (t.size() == 3) {
+        col = t[1];
+        value = t[2];
+      } else if (t.size() == 4) {
+        set = t[1];
+        col = t[2];
+        value = t[3];
+      } else {
+        throw error("BOUNDS " + type + " line needs [set], a column and a value");
+      }
+    }
+    if (!bound_seen_) {
+      bound_set_ = set;
+      bound_seen_ = true;
+    } else if (set != bound_set_) {
+      return;
+    }
+    const double inf = std::numeric_limits<double>::infinity();
+    const std::size_t j = static_cast<std::size_t>(find_column(col));
+    if (type == "UP" || type == "UI") {
+      const double v = qps_number(value, line_);
+      ub_[j] = v;
+      if (v < 0.0 && !lb_set_[j]) lb_[j] = -inf;
+    } else if (type == "LO" || type == "LI") {
+      lb_[j] = qps_number(value, line_);
+      lb_set_[j] = true;
+    } else if (type == "FX") {
+      lb_[j] = ub_[j] = qps_number(value, line_);
+      lb_set_[j] = true;
+    } else if (type == "FR") {
+      lb_[j] = -inf;
+      ub_[j] = inf;
+      lb_set_[j] = true;
+    } else if (type == "MI") {
+      lb_[j] = -inf;
+      lb_set_[j] = true;
+    } else if (type == "PL") {
+      ub_[j] = inf;
+    } else if (type == "BV") {
+      lb_[j] = 0.0;
+      ub_[j] = 1.0;
+      lb_set_[j] = true;
+    } else {
+      throw error("unknown bound type '" + type + "'");
+    }
+  }
+
+  void parse_quad(const std::string& raw) {
+    std::string c1, c2, value;
+    if (fixed_) {
+      const auto f = qps_fixed_fields(raw);
+      c1 = f[1];
+      c2 = f[2];
+      value = f[3];
+    } else {
+      const auto t = qps_split(raw);
+      if (t.size() != 3) throw error("quadratic objective line needs two columns and a value");
+      c1 = t[0];
+      c2 = t[1];
+      value = t[2];
+    }
+    q_.push_back({find_column(c1), find_column(c2), qps_number(value, line_)});
+  }
+
+  QpsData build() {
+    const Index n = static_cast<Index>(col_names_.size());
+    const Index m = static_cast<Index>(row_names_.size());
+    QpsData out;
+    out.name = data_.name;
+    QpProblem<double>& qp = out.problem;
+    qp.resize(n, m);
+    for (Index j = 0; j < n; ++j) {
+      const std::size_t s = static_cast<std::size_t>(j);
+      qp.g(j) = cost_[s];
+      qp.lb(j) = lb_[s];
+      qp.ub(j) = ub_[s];
+    }
+    for (const Entry& e : a_) qp.A(e.i, e.j) = e.v;
+    for (const Entry& e : q_) {
+      if (quad_full_) {
+        qp.H(e.i, e.j) = e.v;
+      } else {
+        qp.H(e.i, e.j) = e.v;
+        qp.H(e.j, e.i) = e.v;
+      }
+    }
+    const double inf = std::numeric_limits<double>::infinity();
+    for (const Row& row : rows_) {
+      if (row.type == 'N') continue;
+      const double b = row.rhs;
+      double lo = b, up = b;
+      if (row.type == 'L') {
+        lo = row.has_range ? qps_range_end(b, row.range, false) : -inf;
+      } else if (row.type == 'G') {
+        up = row.has_range ? qps_range_end(b, row.range, true) : inf;
+      } else if (row.has_range) {
+        if (row.range > 0) up = qps_range_end(b, row.range, true);
+        if (row.range < 0) lo = qps_range_end(b, row.range, false);
+      }
+      qp.lbA(row.index) = lo;
+      qp.ubA(row.index) = up;
+    }
+    qp.objective_constant = constant_;
+    if (maximise_) {
+      qp.H = -qp.H;
+      qp.g = -qp.g;
+      qp.objective_constant = -qp.objective_constant;
+    }
+    out.variable_names = col_names_;
+    out.row_names = row_names_;
+    return out;
+  }
+
+  const std::vector<std::string>& lines_;
+  bool fixed_;
+  std::size_t line_ = 0;
+  QpsData data_;
+  std::vector<Row> rows_;
+  std::unordered_map<std::string, std::size_t> row_ids_;
+  std::vector<std::string> row_names_;
+  std::string objective_name_;
+  std::unordered_map<std::string, Index> col_ids_;
+  std::vector<std::string> col_names_;
+  std::vector<double> cost_, lb_, ub_;
+  std::vector<bool> lb_set_;
+  std::vector<Entry> a_, q_;
+  double constant_ = 0.0;
+  bool maximise_ = false;
+  bool quad_seen_ = false, quad_full_ = false;
+  std::string rhs_set_, range_set_, bound_set_;
+  bool rhs_seen_ = false, range_seen_ = false, bound_seen_ = false;
+};
+
+inline std::string qps_format(double v) {
+  char buf[40];
+  std::snprintf(buf, sizeof(buf), "%.17g", v);
+  return buf;
+}
+
+/// A long double with enough digits to be read back exactly by strtold.
+inline std::string qps_format_long(long double v) {
+  char buf[80];
+  std::snprintf(buf, sizeof(buf), "%.*Lg", std::numeric_limits<long double>::max_digits10, v);
+  return buf;
+}
+
+inline long double qps_long_number(const std::string& s) {
+  return std::strtold(s.c_str(), nullptr);
+}
+
+}  // namespace detail
+
+inline QpsData read_qps(std::istream& in) {
+  std::vector<std::string> lines;
+  std::string s;
+  while (std::getline(in, s)) {
+    if (!s.empty() && s.back() == '\r') s.pop_back();
+    lines.push_back(s);
+  }
+  try {
+    return detail::QpsParser(lines, false).parse();
+  } catch (const QpsError& free_error) {
+    // Names with blanks need the fixed-column format; report whichever reading got further.
+    try {
+      return detail::QpsParser(lines, true).parse();
+    } catch (const QpsError& fixed_error) {
+      if (fixed_error.line() > free_error.line()) throw fixed_error;
+      throw free_error;
+    }
+  }
+}
+
+inline QpsData read_qps_file(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("cannot open QPS file '" + path + "'");
+  return read_qps(in);
+}
+
+inline void write_qps(std::ostream& out, const QpProblem<double>& qp, const std::string& name) {
+  using detail::qps_format;
+  const Index n = qp.num_variables(), m = qp.num_constraints();
+  const double inf = std::numeric_limits<double>::infinity();
+  // Row types and right-hand sides; a ranged row must give back both bounds exactly.
+  std::vector<char> type(static_cast<std::size_t>(m));
+  std::vector<double> rhs(static_cast<std::size_t>(m), 0.0);
+  std::vector<long double> range(static_cast<std::size_t>(m));
+  std::vector<bool> ranged(static_cast<std::size_t>(m), false);
+  for (Index i = 0; i < m; ++i) {
+    const std::size_t s = static_cast<std::size_t>(i);
+    const double lo = qp.lbA(i), up = qp.ubA(i);
+    if (lo == up) {
+      type[s] = 'E';
+      rhs[s] = lo;
+    } else if (lo > -inf && up < inf) {
+      // G row [lo, lo + R]: R = up - lo in long double, printed with enough digits to come back
+      // exactly; nudged by a unit in the last place where the difference itself was rounded.
+      long double r = static_cast<long double>(up) - static_cast<long double>(lo);
+      bool found = false;
+      for (int k = 0; k < 16 && !found; ++k) {
+        r = detail::qps_long_number(detail::qps_format_long(r));  // what the reader will see
+        const double back = detail::qps_range_end(lo, r, true);
+        if (back == up) {
+          found = true;
+        } else {
+          r = std::nextafter(r, back < up ? static_cast<long double>(inf) : 0.0L);
+        }
+      }
+      if (!found) {
+        throw std::runtime_error("write_qps: row " + std::to_string(i + 1) +
+                                 " has bounds that a RANGES entry cannot give back exactly");
+      }
+      type[s] = 'G';
+      rhs[s] = lo;
+      range[s] = r;
+      ranged[s] = true;
+    } else if (lo > -inf) {
+      type[s] = 'G';
+      rhs[s] = lo;
+    } else if (up < inf) {
+      type[s] = 'L';
+      rhs[s] = up;
+    } else {
+      type[s] = 'G';  // a free row: G with RHS -inf
+      rhs[s] = -inf;
+    }
+  }
+  std::string nm = name.empty() ? std::string("QP") : name;
+  for (char& c : nm) {
+    if (std::isspace(static_cast<unsigned char>(c))) c = '_';
+  }
+  out << "NAME          " << nm << "\n";
+  out << "ROWS\n N  OBJ\n";
+  for (Index i = 0; i < m; ++i)
+    out << " " << type[static_cast<std::size_t>(i)] << "  R" << i + 1 << "\n";
+  out << "COLUMNS\n";
+  for (Index j = 0; j < n; ++j) {
+    const std::string col = "C" + std::to_string(j + 1);
+    bool any = false;
+    if (qp.g(j) != 0.0) {
+      out << "    " << col << "  OBJ  " << qps_format(qp.g(j)) << "\n";
+      any = true;
+    }
+    for (Index i = 0; i < m; ++i) {
+      if (qp.A(i, j) != 0.0) {
+        out << "    " << col << "  R" << i + 1 << "  " << qps_format(qp.A(i, j)) << "\n";
+        any = true;
+      }
+    }
+    if (!any) out << "    " << col << "  OBJ  0\n";
+  }
+  out << "RHS\n";
+  if (qp.objective_constant != 0.0) {
+    out << "    RHS  OBJ  " << qps_format(-qp.objective_constant) << "\n";
+  }
+  for (Index i = 0; i < m; ++i) {
+    const double b = rhs[static_cast<std::size_t>(i)];
+    if (b != 0.0 || std::isnan(b)) out << "    RHS  R" << i + 1 << "  " << qps_format(b) << "\n";
+  }
+  bool any_range = false;
+  for (Index i = 0; i < m; ++i) {
+    if (!ranged[static_cast<std::size_t>(i)]) continue;
+    if (!any_range) out << "RANGES\n";
+    any_range = true;
+    out << "    RNG  R" << i + 1 << "  "
+        << detail::qps_format_long(range[static_cast<std::size_t>(i)]) << "\n";
+  }
+  out << "BOUNDS\n";
+  for (Index j = 0; j < n; ++j) {
+    const std::string col = "C" + std::to_string(j + 1);
+    const double lo = qp.lb(j), up = qp.ub(j);
+    if (lo == up) {
+      out << " FX BND  " << col << "  " << qps_format(lo) << "\n";
+      continue;
+    }
+    if (lo == -inf && up == inf) {
+      out << " FR BND  " << col << "\n";
+      continue;
+    }
+    if (lo == -inf) {
+      out << " MI BND  " << col << "\n";
+    } else if (lo != 0.0 || up < 0.0 || std::isnan(lo)) {
+      out << " LO BND  " << col << "  " << qps_format(lo) << "\n";
+    }
+    if (up != inf) out << " UP BND  " << col << "  " << qps_format(up) << "\n";
+  }
+  bool any_quad = false;
+  for (Index j = 0; j < n; ++j) {
+    for (Index i = j; i < n; ++i) {
+      if (qp.H(i, j) == 0.0) continue;
+      if (!any_quad) out << "QUADOBJ\n";
+      any_quad = true;
+      out << "    C" << i + 1 << "  C" << j + 1 << "  " << qps_format(qp.H(i, j)) << "\n";
+    }
+  }
+  out << "ENDATA\n";
+}
+
+}  // namespace pathmpc
