@@ -1,10 +1,14 @@
 // Tests of the scenario-file parser of pathmpc-sim (tools/scenario.hpp): every key and its
 // default, the alternative forms of path and start, overrides, the round trip, and every class of
 // bad input (unknown key, wrong type, out of range, missing file, malformed CSV) with its message.
+// Also the fmt formatters of include/pathmpc/format.hpp (this test links fmt).
 #include "scenario.hpp"
+
+#include <pathmpc/format.hpp>
 
 #include "test_helpers.hpp"
 
+#include <unistd.h>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -33,7 +37,7 @@ class TempDir {
  public:
   explicit TempDir(const std::string& tag) {
     dir_ = fs::temp_directory_path() /
-           ("pathmpc_test_scenario_" + tag + "_" + std::to_string(Catch::rngSeed()));
+           ("pathmpc_test_scenario_" + tag + "_" + std::to_string(::getpid()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }
@@ -498,4 +502,36 @@ TEST_CASE("Every example scenario file parses", "[scenario]") {
   }
   std::printf("parsed %d example scenario files\n", count);
   CHECK(count >= 1);
+}
+
+TEST_CASE("fmt formatters print the status enums by name and a step compactly", "[format]") {
+  CHECK(fmt::format("{}", pathmpc::ControllerStatus::optimal) == "optimal");
+  CHECK(fmt::format("{}", pathmpc::ControllerStatus::fallback_shifted) == "fallback_shifted");
+  CHECK(fmt::format("{}", pathmpc::ControllerStatus::projection_failed) == "projection_failed");
+  CHECK(fmt::format("{}", pathmpc::QpStatus::iteration_limit) == "iteration_limit");
+  CHECK(fmt::format("{}", pathmpc::ProjectionStatus::too_far_from_path) == "too_far_from_path");
+  CHECK(fmt::format("{}", pathmpc::PassSide::left) == "left");
+  CHECK(fmt::format("{}", pathmpc::PassSide::right) == "right");
+  CHECK(fmt::format("{}", Linearisation::moving) == "moving");
+  CHECK(fmt::format("{}", Discretisation::exact) == "exact");
+  CHECK(fmt::format("[{:>9}]", pathmpc::QpStatus::optimal) == "[  optimal]");
+  CHECK(fmt::format("[{:<9}]", pathmpc::PassSide::left) == "[left     ]");
+
+  pathmpc::StepResult<double> r;
+  r.steering = 3.0 * kPi / 180;
+  r.steering_increment = -0.5 * kPi / 180;
+  r.status = pathmpc::ControllerStatus::relaxed;
+  r.qp_status = pathmpc::QpStatus::optimal;
+  r.qp_iterations = 4;
+  r.max_slack = 0.0012;
+  r.frenet = {2.5, -0.0123, 0.0};
+  r.relaxed_stages = 2;
+  r.first_relaxed_stage = 7;
+  r.time_total_us = 41.26;
+  CHECK(fmt::format("{}", r) ==
+        "u=+3.00deg du=-0.50deg relaxed qp=4it(optimal) slack=0.0012 s=2.500m e_y=-0.0123m "
+        "relaxed=2@7 t=41.3us");
+  pathmpc::StepResult<float> f;
+  f.status = pathmpc::ControllerStatus::invalid_input;
+  CHECK_THAT(fmt::format("{}", f), StartsWith("u=+0.00deg du=+0.00deg invalid_input qp=0it("));
 }
