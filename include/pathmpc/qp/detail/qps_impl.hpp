@@ -97,7 +97,7 @@ class QpsParser {
           continue;
         }
         if (head == "ROWS") {
-          expect_order(section == Section::none, "ROWS");
+          expect_order(section == Section::none || section == Section::objsense, "ROWS");
           section = Section::rows;
         } else if (head == "COLUMNS") {
           expect_order(section == Section::rows, "COLUMNS");
