@@ -154,6 +154,24 @@ TEST_CASE("a side choice is kept once the obstacle is in the horizon (hysteresis
   CHECK(planner.side(0) == PassSide::right);
 }
 
+TEST_CASE("re-sending the obstacles every sample keeps the side choices", "[obstacles]") {
+  const ReferencePath<double> path = straight_path();
+  CorridorPlanner<double> planner(path, thesis_corridor());
+  planner.set_obstacles({{3.0, 0.0, 0.14, 0.14, 0.0}});
+  VectorX<double> lo(25), hi(25);
+  planner.update(3.5, 0.025, 0.3, lo, hi);  // decided (left) and frozen
+  REQUIRE(planner.side(0) == PassSide::left);
+  // A perception update: the same obstacle measured 1 cm off, plus a new one.
+  planner.set_obstacles({{5.0, 0.0, 0.14, 0.14, 0.0}, {3.01, -0.01, 0.14, 0.14, 0.0}});
+  CHECK(planner.side(0) == PassSide::undecided);
+  CHECK(planner.side(1) == PassSide::left);
+  planner.update(3.6, 0.025, -0.3, lo, hi);  // pulled right: the old obstacle must not flip
+  CHECK(planner.side(1) == PassSide::left);
+  // Moved by more than the match tolerance: a new obstacle, decided afresh.
+  planner.set_obstacles({{3.2, 0.0, 0.14, 0.14, 0.0}});
+  CHECK(planner.side(0) == PassSide::undecided);
+}
+
 TEST_CASE("two overlapping obstacles that leave no gap are passed on the same side",
           "[obstacles]") {
   const ReferencePath<double> path = straight_path();

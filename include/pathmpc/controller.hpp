@@ -47,7 +47,10 @@ struct ControllerSettings {
   ProjectionSettings<Scalar> projection{};
   QpSettings<Scalar> qp{};
 
-  ControllerSettings() { qp.max_iterations = 200; }
+  /// Bounded work per step: 500 working-set changes is ~20x what a warm-started step needs at
+  /// Np = 25 and leaves a cold start at Np = 100 room to finish (a starved solve keeps its
+  /// working set, so the next step continues where it stopped).
+  ControllerSettings() { qp.max_iterations = 500; }
 
   /// Throws std::invalid_argument naming the first bad field and its value.
   void validate() const {
@@ -81,7 +84,8 @@ enum class ControllerStatus : int {
   relaxed = 2,             ///< solved, but a soft limit (corridor or steering) needed its slack
   suboptimal = 3,          ///< iteration/time limit; the best iterate was feasible and is used
   fallback_shifted = -1,   ///< QP failed: the previous plan, shifted by one step, is applied
-  fallback_hold = -2,      ///< QP failed and no plan is left: steering held (du = 0)
+  fallback_hold = -2,      ///< QP failed, no plan left: steering moved toward the path's
+                           ///< steady-state steering atan(l kappa) within the rate limit
   invalid_input = -3,      ///< NaN/Inf pose or speed, or speed below min_speed: steering held
   projection_failed = -4,  ///< the pose is too far from the path: steering held
 };
@@ -211,6 +215,10 @@ class MpcController {
     planner_.set_obstacles(obstacles);
   }
 
+  /// Pins the side on which obstacle i (index into the last set_obstacles()) is passed, e.g. from
+  /// a behaviour planner; PassSide::undecided gives the choice back to the controller.
+  void set_obstacle_side(Index i, PassSide side) { planner_.set_side(i, side); }
+
   /// Replaces the path (between steps; reallocates only the path's own storage). Resets the
   /// warm starts and re-maps the obstacles onto the new path.
   void set_path(const ReferencePath<Scalar>& path) {
@@ -310,15 +318,17 @@ class MpcController {
                finite && qr.primal_residual <= settings_.relaxed_threshold) {
       status = ControllerStatus::suboptimal;
     } else if (have_plan_ && plan_age_ + 1 < n) {
-      // Fallback 2: the previous plan, shifted; re-predicted with this step's model.
+      // Fallback 2: the previous plan, shifted; re-predicted with this step's model. The
+      // solver keeps the working set it reached, so the next step continues from there.
       for (Index k = 0; k + 1 < n; ++k) plan_z_(k) = plan_z_(k + 1);
       plan_z_(n - 1) = Scalar(0);
       ++plan_age_;
-      solver_.clear_working_set();
       return apply(plan_z_, ControllerStatus::fallback_shifted, t0, false);
     } else {
-      solver_.clear_working_set();
-      return hold(ControllerStatus::fallback_hold, t0);
+      // Fallback 3: centre the steering on the path's steady state, within the rate limit, so
+      // that a solver that keeps failing does not leave the wheels locked at a large angle.
+      return command(stage_.steer_reference(0) - last_command_, ControllerStatus::fallback_hold,
+                     t0);
     }
     plan_z_ = qr.x;
     plan_age_ = 0;

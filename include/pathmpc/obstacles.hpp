@@ -92,6 +92,7 @@ struct CorridorSettings {
   Scalar turn_weight{Scalar(1)};          ///< w_turn of the side-selection cost
   Scalar relevance_distance{Scalar(5)};   ///< obstacles farther from the path are ignored [m]
   Index boundary_samples{8};              ///< samples per rectangle edge, >= 1
+  Scalar match_tolerance{Scalar(0.05)};   ///< [m] an obstacle re-sent within this keeps its side
 
   void validate() const {
     auto fail = [](const char* f, double v, const char* rule) {
@@ -108,6 +109,7 @@ struct CorridorSettings {
     if (!(turn_weight >= 0)) fail("turn_weight", double(turn_weight), ">= 0");
     if (!(relevance_distance > 0)) fail("relevance_distance", double(relevance_distance), "> 0");
     if (boundary_samples < 1) fail("boundary_samples", double(boundary_samples), ">= 1");
+    if (!(match_tolerance >= 0)) fail("match_tolerance", double(match_tolerance), ">= 0");
   }
 };
 
@@ -126,6 +128,9 @@ class CorridorPlanner {
   void reserve(Index max_obstacles) {
     const auto n = static_cast<std::size_t>(std::max<Index>(max_obstacles, 0));
     obstacles_.reserve(n);
+    previous_.reserve(n);
+    previous_sides_.reserve(n);
+    previous_frozen_.reserve(n);
     intervals_.reserve(n);
     sides_.reserve(n);
     frozen_.reserve(n);
@@ -135,10 +140,16 @@ class CorridorPlanner {
     dp_from_.reserve(2 * n);
   }
 
-  /// Replaces the obstacle set (configuration time: may allocate beyond the reserved size) and
-  /// forgets all side choices. @throws std::invalid_argument for a bad obstacle.
+  /// Replaces the obstacle set (between steps; allocation-free up to the reserved count). An
+  /// obstacle that matches one of the previous set (centre and size within
+  /// CorridorSettings::match_tolerance) keeps its side choice, so a perception loop that calls
+  /// this every sample does not undo the hysteresis; new obstacles start undecided.
+  /// @throws std::invalid_argument for a bad obstacle.
   void set_obstacles(const std::vector<Obstacle<Scalar>>& obstacles) {
     for (const auto& o : obstacles) o.validate();
+    previous_.swap(obstacles_);
+    previous_sides_.swap(sides_);
+    previous_frozen_.swap(frozen_);
     obstacles_ = obstacles;
     intervals_.resize(obstacles.size());
     for (std::size_t i = 0; i < obstacles.size(); ++i) intervals_[i] = map_to_path(obstacles[i]);
@@ -149,6 +160,19 @@ class CorridorPlanner {
       return intervals_[std::size_t(a)].s_min < intervals_[std::size_t(b)].s_min;
     });
     reset_sides();
+    const Scalar tol = settings_.match_tolerance;
+    for (std::size_t i = 0; i < obstacles_.size(); ++i) {
+      for (std::size_t j = 0; j < previous_.size(); ++j) {
+        const Obstacle<Scalar>& a = obstacles_[i];
+        const Obstacle<Scalar>& b = previous_[j];
+        if (std::abs(a.x - b.x) <= tol && std::abs(a.y - b.y) <= tol &&
+            std::abs(a.length - b.length) <= tol && std::abs(a.width - b.width) <= tol) {
+          sides_[i] = previous_sides_[j];
+          frozen_[i] = previous_frozen_[j];
+          break;
+        }
+      }
+    }
   }
 
   /// Forgets the side choices (e.g. when the vehicle is reset onto another part of the path).
@@ -349,7 +373,9 @@ class CorridorPlanner {
   const ReferencePath<Scalar>* path_;
   CorridorSettings<Scalar> settings_;
   FrenetProjector<Scalar> projector_;
-  std::vector<Obstacle<Scalar>> obstacles_;
+  std::vector<Obstacle<Scalar>> obstacles_, previous_;
+  std::vector<PassSide> previous_sides_;
+  std::vector<std::uint8_t> previous_frozen_;
   std::vector<ObstacleInterval<Scalar>> intervals_;
   std::vector<PassSide> sides_;
   std::vector<std::uint8_t> frozen_;
