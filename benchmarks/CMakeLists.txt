@@ -35,3 +35,62 @@ if(PATHMPC_BUILD_TESTS)
   set_tests_properties(budget_closed_loop PROPERTIES LABELS budget TIMEOUT 300)
 endif()
 # ---- end of the benchmark suite -----------------------------------------------------------------
+
+# ---- QP solver (issue 3): qp_solve tool, bench_qp, tool tests ------------------------------------
+set(_pathmpc_qp_bench_options)
+if(PATHMPC_NATIVE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU"
+   AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  # GCC 12 AVX-512 headers vs -Werror=(maybe-)uninitialized (GCC PR 105593), as above.
+  list(APPEND _pathmpc_qp_bench_options -Wno-uninitialized -Wno-maybe-uninitialized)
+endif()
+add_executable(qp_solve qp_solve.cpp)
+target_link_libraries(qp_solve PRIVATE pathmpc::pathmpc pathmpc_warnings)
+target_compile_options(qp_solve PRIVATE ${_pathmpc_qp_bench_options})
+add_executable(bench_qp bench_qp.cpp)
+target_link_libraries(bench_qp PRIVATE pathmpc::pathmpc pathmpc_warnings benchmark::benchmark)
+target_compile_options(bench_qp PRIVATE ${_pathmpc_qp_bench_options})
+
+if(PATHMPC_BUILD_TESTS)
+  # Runs TOOL with ARGS; checks the exit code, the last line of stdout and stderr (regexes).
+  set(_qp_check ${CMAKE_CURRENT_BINARY_DIR}/qp_solve_check.cmake)
+  file(WRITE ${_qp_check} [=[
+execute_process(COMMAND ${TOOL} ${ARGS} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+if(NOT rc EQUAL EXPECT_RC)
+  message(FATAL_ERROR "exit code ${rc}, expected ${EXPECT_RC}\nstdout:\n${out}\nstderr:\n${err}")
+endif()
+string(STRIP "${out}" out)
+string(REGEX REPLACE "^.*\n" "" last "${out}")
+if(DEFINED LAST_LINE AND NOT last MATCHES "${LAST_LINE}")
+  message(FATAL_ERROR "last line of stdout\n${last}\ndoes not match ${LAST_LINE}")
+endif()
+if(DEFINED STDERR AND NOT err MATCHES "${STDERR}")
+  message(FATAL_ERROR "stderr\n${err}\ndoes not match ${STDERR}")
+endif()
+message(STATUS "${last}")
+]=])
+  set(_qp_mm ${PROJECT_SOURCE_DIR}/tests/data/maros_meszaros)
+  add_test(NAME qp_solve_maros_meszaros
+    COMMAND ${CMAKE_COMMAND} -DTOOL=$<TARGET_FILE:qp_solve> -DARGS=${_qp_mm}/HS118.SIF -DEXPECT_RC=0
+      [=[-DLAST_LINE=^\{"name":"HS118","status":"optimal","objective":664\.82045.*\}$]=]
+      -P ${_qp_check})
+  file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/qp_solve_malformed.qps
+    "NAME BAD\nROWS\n N obj\n L r1\nCOLUMNS\n x r1 one\nENDATA\n")
+  add_test(NAME qp_solve_malformed
+    COMMAND ${CMAKE_COMMAND} -DTOOL=$<TARGET_FILE:qp_solve>
+      -DARGS=${CMAKE_CURRENT_BINARY_DIR}/qp_solve_malformed.qps -DEXPECT_RC=2
+      "-DSTDERR=line 6: not a number: 'one'" -P ${_qp_check})
+  # A sequence: two identical QPs (H kept), then one of another size (new reserve).
+  set(_qp_seq ${CMAKE_CURRENT_BINARY_DIR}/qp_sequence)
+  file(MAKE_DIRECTORY ${_qp_seq})
+  file(COPY_FILE ${_qp_mm}/HS21.SIF ${_qp_seq}/step_000.qps ONLY_IF_DIFFERENT)
+  file(COPY_FILE ${_qp_mm}/HS21.SIF ${_qp_seq}/step_001.qps ONLY_IF_DIFFERENT)
+  file(COPY_FILE ${_qp_mm}/HS35.SIF ${_qp_seq}/step_002.qps ONLY_IF_DIFFERENT)
+  add_test(NAME qp_solve_sequence
+    COMMAND ${CMAKE_COMMAND} -DTOOL=$<TARGET_FILE:qp_solve> "-DARGS=--sequence;${_qp_seq};--repeat;3"
+      -DEXPECT_RC=0
+      [=[-DLAST_LINE="count":3,"repeat":3,"not_optimal":0,.*"qps":\[\{"name":"step_000","status":"optimal".*"name":"step_002","status":"optimal"]=]
+      -P ${_qp_check})
+  set_tests_properties(qp_solve_maros_meszaros qp_solve_malformed qp_solve_sequence
+    PROPERTIES LABELS tool)
+endif()
+# ---- end of the QP solver section ----------------------------------------------------------------
