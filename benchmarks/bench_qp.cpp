@@ -55,7 +55,9 @@ void run(benchmark::State& state, bool warm) {
   const int n = np + 2, m = 4 * np;
   ActiveSetSolver<double> solver(n, m);
   ActiveSetSolver<double>::WorkingSet shifted(n + m);
-  solver.solve(seq.qps[0]);  // factorise H, transform A once
+  // One QP object updated in place, as the controller does (its data is in cache, A and H stay).
+  pathmpc::QpProblem<double> qp = seq.qps[0];
+  solver.solve(qp);  // factorise H, transform A once
   std::vector<double> times;
   times.reserve(1 << 20);
   double iterations = 0.0, active = 0.0;
@@ -68,7 +70,13 @@ void run(benchmark::State& state, bool warm) {
       seq.mpc.shift_into(solver.working_set(), shifted);
       solver.set_working_set(shifted);
     }
-    const auto& r = solver.solve(seq.qps[k], mask);
+    const auto& next = seq.qps[k];
+    qp.g = next.g;
+    qp.lb = next.lb;
+    qp.ub = next.ub;
+    qp.lbA = next.lbA;
+    qp.ubA = next.ubA;
+    const auto& r = solver.solve(qp, mask);
     benchmark::DoNotOptimize(r.x.data());
     if (times.size() < times.capacity()) times.push_back(r.solve_time_us);
     iterations += r.iterations;

@@ -198,6 +198,37 @@ TEST_CASE("qp closed forms: unconstrained, one bound, one equality", "[qp]") {
   CHECK(r3.dual_residual <= 1e-13);
 }
 
+TEST_CASE("qp degenerate sizes: no variables, no rows", "[qp]") {
+  // n = 0: only rows 0 x in [lbA, ubA].
+  QpProblem<double> qp(0, 2);
+  qp.lbA << -1.0, -kInf;
+  qp.ubA << 1.0, 0.0;
+  qp.objective_constant = 2.5;
+  ActiveSetSolver<double> s(0, 2);
+  const auto& r = s.solve(qp);
+  CHECK(r.status == QpStatus::optimal);
+  CHECK(r.objective == 2.5);
+  qp.lbA(1) = 0.5;
+  qp.ubA(1) = kInf;
+  CHECK(s.solve(qp).status == QpStatus::infeasible);
+  // n = 0, m = 0.
+  ActiveSetSolver<double> e(0, 0);
+  CHECK(e.solve(QpProblem<double>(0, 0)).status == QpStatus::optimal);
+  // m = 0, fixed variables only.
+  QpProblem<double> f(2, 0);
+  f.H.setIdentity();
+  f.g << 1, 1;
+  f.lb << 3, -2;
+  f.ub = f.lb;
+  ActiveSetSolver<double> sf(2, 0);
+  const auto& rf = sf.solve(f);
+  REQUIRE(rf.status == QpStatus::optimal);
+  CHECK(rf.x(0) == 3.0);
+  CHECK(rf.x(1) == -2.0);
+  CHECK(rf.y_bounds(0) == Approx(-4.0));  // H x + g + z = 0
+  CHECK(rf.y_bounds(1) == Approx(1.0));
+}
+
 TEST_CASE("qp KKT conditions on many seeded random QPs", "[qp][random]") {
   auto g = rng(101);
   const int count = random_count(10000);
@@ -682,8 +713,12 @@ TEST_CASE("qp update mask: the kept factorisation gives the same result as a new
     for (int j = 0; j < o.n; ++j) p.g(j) += 0.3 * normal(g);
     std::uint32_t mask = pathmpc::kQpUpdateGradient;
     if (step % 3 == 1) {
-      p.A(step % o.m, step % o.n) += 0.1;
-      mask |= pathmpc::kQpUpdateConstraints;
+      // Change A, moving the row's bounds with its activity at x* (stays feasible).
+      const int r = step % o.m, c = step % o.n;
+      p.A(r, c) += 0.1;
+      p.lbA(r) += 0.1 * k.x_star(c);
+      p.ubA(r) += 0.1 * k.x_star(c);
+      mask |= pathmpc::kQpUpdateConstraints | pathmpc::kQpUpdateBounds;
     }
     if (step % 5 == 2) {
       p.H += 0.05 * MatrixXd::Identity(o.n, o.n);

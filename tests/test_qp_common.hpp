@@ -54,10 +54,10 @@ inline MatrixXd random_orthogonal(std::mt19937_64& g, int n) {
 }
 
 /// H = U diag(d) U' with eigenvalues log-spaced over [scale / cond, scale] (shuffled);
-/// rank_deficit of them set to zero (positive semidefinite H).
+/// rank_deficit of them set to zero (positive semidefinite H). U is a product of four random
+/// Householder reflections (dense H, exact eigenvalues, O(n^2)).
 inline MatrixXd random_hessian(std::mt19937_64& g, int n, double cond, double scale,
                                int rank_deficit = 0) {
-  const MatrixXd U = random_orthogonal(g, n);
   VectorXd d(n);
   for (int i = 0; i < n; ++i) {
     const double t = n > 1 ? double(i) / double(n - 1) : 0.0;
@@ -65,7 +65,17 @@ inline MatrixXd random_hessian(std::mt19937_64& g, int n, double cond, double sc
   }
   std::shuffle(d.data(), d.data() + n, g);
   for (int i = 0; i < std::min(rank_deficit, n); ++i) d(i) = 0.0;
-  MatrixXd H = U * d.asDiagonal() * U.transpose();
+  MatrixXd H = d.asDiagonal();
+  for (int k = 0; k < 4 && n > 1; ++k) {
+    // H <- P H P with P = I - 2 v v', |v| = 1.
+    VectorXd v(n);
+    for (int i = 0; i < n; ++i) v(i) = normal(g);
+    v.normalize();
+    const VectorXd hv = H * v;
+    const double vhv = v.dot(hv);
+    H -= 2.0 * (v * hv.transpose() + hv * v.transpose());
+    H += 4.0 * vhv * (v * v.transpose());
+  }
   return 0.5 * (H + H.transpose());
 }
 

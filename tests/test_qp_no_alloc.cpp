@@ -13,6 +13,15 @@
 
 namespace {
 std::atomic<long> g_news{0};
+}  // namespace
+
+// AddressSanitizer brings its own operator new / delete (and reports a mismatch against these
+// replacements), so under ASan only Eigen's malloc check runs; the count runs in the plain build.
+#if defined(__SANITIZE_ADDRESS__)
+#define PATHMPC_COUNT_NEW 0
+#else
+#define PATHMPC_COUNT_NEW 1
+namespace {
 // Out of line, so that the compiler does not pair the std::malloc / std::free inside with the
 // new / delete expressions of the standard library (-Wmismatched-new-delete).
 [[gnu::noinline]] void* counted_allocate(std::size_t size) {
@@ -30,6 +39,7 @@ void operator delete(void* p) noexcept { counted_release(p); }
 void operator delete[](void* p) noexcept { counted_release(p); }
 void operator delete(void* p, std::size_t) noexcept { counted_release(p); }
 void operator delete[](void* p, std::size_t) noexcept { counted_release(p); }
+#endif
 
 #include "test_qp_common.hpp"
 
@@ -75,11 +85,15 @@ TEST_CASE("qp no-allocation check is armed", "[qp][alloc]") {
   Eigen::internal::set_is_malloc_allowed(true);
   CHECK(threw);
   // ... and operator new must be counted.
+#if PATHMPC_COUNT_NEW
   const long before = g_news.load();
   static int* volatile sink = nullptr;  // keeps the allocation from being optimised away
   sink = new int(3);
   delete sink;
   CHECK(g_news.load() - before == 1);
+#else
+  WARN("operator new is not counted under AddressSanitizer (Eigen's malloc check still runs)");
+#endif
 }
 
 TEMPLATE_TEST_CASE("qp solve() does not allocate", "[qp][alloc]", float, double) {

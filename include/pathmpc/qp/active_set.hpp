@@ -78,8 +78,10 @@ class ActiveSetSolver {
   /// Solves qp (sizes must be those of reserve(), otherwise the status is invalid_input).
   /// update_mask (QpUpdate bits) says what changed since the previous solve: without
   /// kQpUpdateHessian the Cholesky factor of H is kept, without kQpUpdateConstraints (and H kept)
-  /// the transformed constraint normals are kept too. The first solve after reserve() always
-  /// factorises. A mask that claims "unchanged" for data that did change gives wrong results.
+  /// the transformed constraint normals are kept too. g and the bounds are read (and checked) at
+  /// every solve, whatever kQpUpdateGradient / kQpUpdateBounds say. The first solve after
+  /// reserve() always factorises. A mask that claims H or A unchanged when they did change gives
+  /// wrong results.
   /// Never throws, never allocates; returns result() (valid until the next solve).
   const QpResult<Scalar>& solve(const QpProblem<Scalar>& qp,
                                 std::uint32_t update_mask = kQpUpdateAll);
@@ -175,6 +177,7 @@ class ActiveSetSolver {
   Vector c_;     // current normal
   Vector tmp_;
   Vector hx_;
+  Vector ymul_;  // m: row coefficients of the refinement
 
   int iterations_ = 0;
   Scalar noise_slack_{0};  // scaled slack of the constraint being added that counts as noise

@@ -46,6 +46,7 @@ void ActiveSetSolver<Scalar>::reserve(Index n, Index m) {
   K_.setZero(n, nc);
   inv_nu_.setZero(nc);
   anorm1_.setZero(nc);
+  ymul_.setZero(m);
   Q_.setZero(n, n);
   R_.setZero(n, n);
   widx_.setZero(n);
@@ -445,15 +446,20 @@ void ActiveSetSolver<Scalar>::compute_primal(const QpProblem<Scalar>& qp) {
   const Index q = q_;
   tmp_.noalias() = qp.H * x;
   tmp_ += eps_ * x + geff_;
+  // - N lam: bounds directly, rows through one product A' c (rows of A are strided).
+  Index rows = 0;
+  for (Index i = 0; i < q; ++i) rows += widx_(i) >= n;
+  if (rows > 0) ymul_.setZero();
   for (Index i = 0; i < q; ++i) {
     const Index j = widx_(i);
     const Scalar coef = lam_(i) * Scalar(wsig_(i)) * inv_nu_(j);
     if (j < n) {
       tmp_(j) -= coef;
     } else {
-      tmp_ -= coef * qp.A.row(j - n).transpose();
+      ymul_(j - n) = coef;
     }
   }
+  if (rows > 0) tmp_.noalias() -= qp.A.transpose() * ymul_;
   L_.template triangularView<Eigen::Lower>().solveInPlace(tmp_);  // w' = L^-1 r1
   for (Index i = 0; i < q; ++i) {
     const Index j = widx_(i);
