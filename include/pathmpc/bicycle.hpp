@@ -54,6 +54,7 @@ class KinematicBicycle {
     params_.validate();
   }
 
+  /// The vehicle parameters (validated at construction).
   const VehicleParameters<Scalar>& parameters() const { return params_; }
 
   /// Time derivative of the state for steering delta [rad] and speed v [m/s].

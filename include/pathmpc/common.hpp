@@ -11,14 +11,19 @@
 
 namespace pathmpc {
 
+/// Signed type of every index, size and dimension in the library (Eigen::Index).
 using Index = Eigen::Index;
 
+/// Dynamic-size column vector (n x 1).
 template <typename Scalar>
 using VectorX = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>;
+/// Dynamic-size matrix (rows x cols, column-major).
 template <typename Scalar>
 using MatrixX = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>;
+/// Fixed-size 2 x 1 vector, e.g. a planar point (x, y) [m].
 template <typename Scalar>
 using Vector2 = Eigen::Matrix<Scalar, 2, 1>;
+/// Fixed-size 2 x 2 matrix.
 template <typename Scalar>
 using Matrix2 = Eigen::Matrix<Scalar, 2, 2>;
 

@@ -66,11 +66,13 @@ struct CostWeights {
           "finite and > 0");
   }
 
+  /// True when every weight is exactly equal (the Condenser's test for reusing H and A).
   bool operator==(const CostWeights& o) const {
     return e_y == o.e_y && e_psi == o.e_psi && steer == o.steer && steer_rate == o.steer_rate &&
            terminal_e_y == o.terminal_e_y && terminal_e_psi == o.terminal_e_psi &&
            slack_linear == o.slack_linear && slack_quadratic == o.slack_quadratic;
   }
+  /// Negation of operator==.
   bool operator!=(const CostWeights& o) const { return !(*this == o); }
 };
 
@@ -86,7 +88,10 @@ struct StageData {
   Scalar max_steer_increment{pi<Scalar>() / Scalar(60)};      ///< du_max [rad] per step, hard
 
   StageData() = default;
+  /// Data for n stages, initialised as by resize(n).
   explicit StageData(Index n) { resize(n); }
+  /// Sizes the vectors to n stages (allocates): no corridor bounds (-inf / +inf) and steering
+  /// reference 0; max_steer and max_steer_increment are kept. @pre n >= 0.
   void resize(Index n) {
     corridor_lower.setConstant(n, -infinity<Scalar>());
     corridor_upper.setConstant(n, infinity<Scalar>());
@@ -98,13 +103,17 @@ struct StageData {
 template <typename Scalar>
 class Condenser {
  public:
+  /// 3 x 1 augmented state xa = (e_y [m], e_psi [rad], u_prev [rad]).
   using Vector3 = Eigen::Matrix<Scalar, 3, 1>;
+  /// 3 x 3 augmented stage matrix.
   using Matrix3 = Eigen::Matrix<Scalar, 3, 3>;
 
   Condenser() = default;
   /// Allocates everything for a horizon of N >= 1 stages. @throws std::invalid_argument.
   explicit Condenser(Index horizon) { reserve(horizon); }
 
+  /// Allocates everything for a horizon of N = horizon stages and forgets the cached H and A.
+  /// @throws std::invalid_argument when horizon < 1.
   void reserve(Index horizon) {
     if (horizon < 1)
       throw std::invalid_argument("Condenser: horizon must be >= 1, got " +
@@ -120,14 +129,23 @@ class Condenser {
     have_structure_ = false;
   }
 
+  /// N, the number of stages (0 before reserve()).
   Index horizon() const { return n_; }
+  /// n = N + 2: the N steering increments and the two slacks.
   Index num_variables() const { return n_ + 2; }
+  /// m = 4N general rows.
   Index num_constraints() const { return 4 * n_; }
+  /// Index N of eps_steer in z.
   Index steer_slack_index() const { return n_; }
+  /// Index N + 1 of eps_corridor in z.
   Index corridor_slack_index() const { return n_ + 1; }
+  /// Row k of u_k - eps_steer <= u_max (steering, upper), 0 <= k < N.
   Index steer_upper_row(Index k) const { return k; }
+  /// Row N + k of u_k + eps_steer >= -u_max (steering, lower), 0 <= k < N.
   Index steer_lower_row(Index k) const { return n_ + k; }
+  /// Row 2N + k of e_y,k+1 - eps_corr <= ub_k (corridor, upper), 0 <= k < N.
   Index corridor_upper_row(Index k) const { return 2 * n_ + k; }
+  /// Row 3N + k of e_y,k+1 + eps_corr >= lb_k (corridor, lower), 0 <= k < N.
   Index corridor_lower_row(Index k) const { return 3 * n_ + k; }
 
   /// Forgets the cached H and A so that the next condense() rebuilds them.

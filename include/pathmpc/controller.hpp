@@ -34,17 +34,27 @@ struct ControllerSettings {
   Index horizon{25};                 ///< Np, number of stages, >= 1
   CostWeights<Scalar> weights{};     ///< Q1, Q2, Q4, R, terminal and slack weights
   Scalar max_steer_increment{pi<Scalar>() / Scalar(60)};  ///< du_max [rad] per step, hard, > 0
+  /// Where each stage is linearised; moving uses fixed while there is no plan (the first step,
+  /// after reset()).
   Linearisation linearisation{Linearisation::fixed};
+  /// How each stage is discretised over ds; exact also takes a stage's curvature at its middle
+  /// (s + ds/2) instead of its start.
   Discretisation discretisation{Discretisation::euler};
   Scalar safety_margin{Scalar(0)};  ///< [m] added to half the vehicle width around obstacles
   Index delay_steps{0};             ///< input delay [samples] compensated by prediction, >= 0
   Scalar min_speed{Scalar(0.05)};   ///< [m/s] below this step() refuses (ds = v Ts -> 0), > 0
   bool steer_reference_from_curvature{true};  ///< Q4 penalises u - atan(l kappa), not u
-  Scalar road_left{infinity<Scalar>()};       ///< [m] road edge when the path has no widths
-  Scalar road_right{infinity<Scalar>()};      ///< [m]
-  Scalar relaxed_threshold{Scalar(1e-4)};     ///< [m or rad] a slack above this marks "relaxed"
-  Index max_obstacles{64};                    ///< obstacles storable without reallocation
+  /// [m] distance from the centre line to the left road edge, > 0 (+inf: none); with path
+  /// widths the smaller of the two applies (CorridorSettings::road_left)
+  Scalar road_left{infinity<Scalar>()};
+  /// [m] distance from the centre line to the right road edge, > 0, as road_left
+  Scalar road_right{infinity<Scalar>()};
+  Scalar relaxed_threshold{Scalar(1e-4)};  ///< [m or rad] a slack above this marks "relaxed"
+  Index max_obstacles{64};                 ///< obstacles storable without reallocation
+  /// Projection of the measured pose; farther than projection.max_distance from the path,
+  /// step() returns projection_failed.
   ProjectionSettings<Scalar> projection{};
+  /// Settings of the active-set QP solver (max_iterations: 500, set by the constructor).
   QpSettings<Scalar> qp{};
 
   /// Bounded work per step: 500 working-set changes is ~20x what a warm-started step needs at
@@ -81,15 +91,22 @@ struct ControllerSettings {
 /// How step() obtained its command. Values > 0 are solutions of this step's QP.
 enum class ControllerStatus : int {
   optimal = 1,             ///< the QP was solved; no soft constraint was relaxed
-  relaxed = 2,             ///< solved, but a soft limit (corridor or steering) needed its slack
-  suboptimal = 3,          ///< iteration/time limit; the best iterate was feasible and is used
+  relaxed = 2,             ///< solved (optimal), but a slack exceeds relaxed_threshold: a soft
+                           ///< limit (corridor or steering) was relaxed
+  suboptimal = 3,          ///< iteration/time limit, but the last iterate's primal residual is
+                           ///< <= relaxed_threshold: it is used
   fallback_shifted = -1,   ///< QP failed: the previous plan, shifted by one step, is applied
-  fallback_hold = -2,      ///< QP failed, no plan left: steering moved toward the path's
-                           ///< steady-state steering atan(l kappa) within the rate limit
-  invalid_input = -3,      ///< NaN/Inf pose or speed, or speed below min_speed: steering held
+  fallback_hold = -2,      ///< QP failed and no plan is left (none yet, or used up after N - 1
+                           ///< shifts): steering moved toward stage 0's steering reference
+                           ///< (atan(l kappa), or 0 without steer_reference_from_curvature)
+                           ///< within the rate limit; also when a command was not finite
+  invalid_input = -3,      ///< NaN/Inf pose or speed, speed below min_speed, or a start state
+                           ///< (after delay compensation) that is not finite or has
+                           ///< |e_psi| >= pi/2: steering held
   projection_failed = -4,  ///< the pose is too far from the path: steering held
 };
 
+/// The enumerator's name, e.g. "fallback_shifted".
 constexpr const char* to_string(ControllerStatus s) {
   switch (s) {
     case ControllerStatus::optimal:
@@ -113,18 +130,24 @@ constexpr const char* to_string(ControllerStatus s) {
 /// True when the command came from this step's optimisation.
 constexpr bool usable(ControllerStatus s) { return static_cast<int>(s) > 0; }
 
-/// Output of one step(); sized at construction and overwritten by every step.
+/// Output of one step(); sized at construction and overwritten by every step. When no plan is
+/// applied (fallback_hold, invalid_input, projection_failed) the prediction (predicted_s,
+/// predicted_frenet, predicted_world, corridor_lower/upper, stage_violation) keeps the values of
+/// the last step that applied one (zeros at first).
 template <typename Scalar>
 struct StepResult {
   Scalar steering{0};            ///< command u_0 [rad], within +/- max_steer
   Scalar steering_increment{0};  ///< u_0 - u_prev [rad], within +/- max_steer_increment
-  ControllerStatus status{ControllerStatus::fallback_hold};
+  ControllerStatus status{ControllerStatus::fallback_hold};  ///< how the command was obtained
+  /// Status of this step's QP solve; invalid_input when no QP was solved
   QpStatus qp_status{QpStatus::invalid_input};
-  int qp_iterations{0};
+  int qp_iterations{0};     ///< working-set changes of this step's solve; 0 when none was solved
   Scalar max_slack{0};      ///< largest slack of the solution [m or rad]
-  Index relaxed_stages{0};  ///< stages whose hard corridor/steering limit is violated
-  Index first_relaxed_stage{-1};
-  Index closed_stages{0};  ///< stages whose corridor bounds cross (lb > ub)
+  Index relaxed_stages{0};  ///< stages whose stage_violation exceeds relaxed_threshold
+  Index first_relaxed_stage{-1};  ///< index k of the first of them, -1 when there is none
+  Index closed_stages{0};         ///< stages whose corridor bounds cross (lb > ub)
+  /// Status of the projection of the measured pose; invalid_input also when the pose or the
+  /// speed was rejected before projecting
   ProjectionStatus projection_status{ProjectionStatus::invalid_input};
   FrenetState<Scalar> frenet{};           ///< the measured pose in path coordinates
   FrenetState<Scalar> predicted_start{};  ///< after delay compensation: where the plan starts
@@ -146,9 +169,12 @@ struct StepResult {
 template <typename Scalar>
 class MpcController {
  public:
+  /// 3 x 1 augmented state (e_y [m], e_psi [rad], u_prev [rad]).
   using Vector3 = Eigen::Matrix<Scalar, 3, 1>;
 
-  /// @throws std::invalid_argument for bad parameters or settings.
+  /// Copies the path and sizes everything for settings.horizon.
+  /// @throws std::invalid_argument for bad parameters or settings (their validate()) or an empty
+  ///   path.
   MpcController(const VehicleParameters<Scalar>& vehicle, const ReferencePath<Scalar>& path,
                 const ControllerSettings<Scalar>& settings = {})
       : vehicle_(validated(vehicle)),
@@ -185,11 +211,18 @@ class MpcController {
   MpcController(const MpcController&) = delete;
   MpcController& operator=(const MpcController&) = delete;
 
+  /// The settings (validated at construction).
   const ControllerSettings<Scalar>& settings() const { return settings_; }
+  /// The vehicle parameters of the controller's model (validated at construction).
   const VehicleParameters<Scalar>& vehicle() const { return vehicle_; }
+  /// The controller's own copy of the reference path.
   const ReferencePath<Scalar>& path() const { return path_; }
+  /// The result of the last step() (the object step() returns).
   const StepResult<Scalar>& result() const { return result_; }
+  /// The corridor planner: the obstacles, their intervals and the side choices.
   const CorridorPlanner<Scalar>& corridor() const { return planner_; }
+  /// The obstacles' intervals in path coordinates, one per obstacle of the last set_obstacles()
+  /// in the same order (what compute_metrics() takes).
   const std::vector<ObstacleInterval<Scalar>>& obstacle_intervals() const {
     return planner_.intervals();
   }
@@ -197,7 +230,8 @@ class MpcController {
   const QpProblem<Scalar>& last_qp() const { return qp_; }
 
   /// Forgets the warm start, the plan, the side choices and the projection's warm start; the
-  /// previous steering (rate-limit reference) becomes `steering` [rad].
+  /// previous steering (rate-limit reference) becomes `steering` [rad], clamped to +/- max_steer,
+  /// and the delay-compensation queue is filled with it.
   void reset(Scalar steering = Scalar(0)) {
     last_command_ = std::max(-vehicle_.max_steer, std::min(vehicle_.max_steer, steering));
     delay_buffer_.setConstant(last_command_);
@@ -217,10 +251,13 @@ class MpcController {
 
   /// Pins the side on which obstacle i (index into the last set_obstacles()) is passed, e.g. from
   /// a behaviour planner; PassSide::undecided gives the choice back to the controller.
+  /// @throws std::out_of_range when i is not an index into the obstacles.
   void set_obstacle_side(Index i, PassSide side) { planner_.set_side(i, side); }
 
-  /// Replaces the path (between steps; reallocates only the path's own storage). Resets the
-  /// warm starts and re-maps the obstacles onto the new path.
+  /// Replaces the path (between steps; allocates: the path's copy, the projector's per-piece
+  /// data and a copy of the obstacle list). Resets the warm starts and re-maps the obstacles onto
+  /// the new path.
+  /// @throws std::invalid_argument when the path is empty.
   void set_path(const ReferencePath<Scalar>& path) {
     if (path.length() <= Scalar(0))
       throw std::invalid_argument("MpcController::set_path: the path is empty");

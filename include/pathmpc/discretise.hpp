@@ -31,9 +31,11 @@ enum class Linearisation {
   moving,  ///< x_bar, delta_bar = the previous prediction shifted by one stage (LTV)
 };
 
+/// The enumerator's name: "euler" or "exact".
 inline const char* to_string(Discretisation d) {
   return d == Discretisation::euler ? "euler" : "exact";
 }
+/// The enumerator's name: "fixed" or "moving".
 inline const char* to_string(Linearisation l) {
   return l == Linearisation::fixed ? "fixed" : "moving";
 }
@@ -54,13 +56,17 @@ struct LinearModelSequence {
   std::vector<Vector2<Scalar>> c;  ///< 2 x 1 affine term of stage k (0 at an equilibrium)
 
   LinearModelSequence() = default;
+  /// Storage for n stages, initialised as by resize(n).
   explicit LinearModelSequence(Index n) { resize(n); }
 
+  /// Sets the number of stages to n (allocates); every stage becomes A = I, B = 0, c = 0.
+  /// @pre n >= 0.
   void resize(Index n) {
     A.assign(static_cast<std::size_t>(n), Matrix2<Scalar>::Identity());
     B.assign(static_cast<std::size_t>(n), Vector2<Scalar>::Zero());
     c.assign(static_cast<std::size_t>(n), Vector2<Scalar>::Zero());
   }
+  /// Number of stages N.
   Index size() const { return static_cast<Index>(A.size()); }
 
   /// Stage k in the augmented steering-increment form (thesis eq. 13).

@@ -33,32 +33,45 @@ struct EnumNameFormatter : fmt::formatter<fmt::string_view> {
 }  // namespace detail
 }  // namespace pathmpc
 
+/// The {fmt} library; pathmpc adds formatter specialisations for its types here.
+namespace fmt {
+
+/// Formats a ControllerStatus as its to_string() name; string format specs apply.
 template <>
-struct fmt::formatter<pathmpc::ControllerStatus>
+struct formatter<pathmpc::ControllerStatus>
     : pathmpc::detail::EnumNameFormatter<pathmpc::ControllerStatus> {};
+/// Formats a QpStatus as its to_string() name; string format specs apply.
 template <>
-struct fmt::formatter<pathmpc::QpStatus> : pathmpc::detail::EnumNameFormatter<pathmpc::QpStatus> {};
+struct formatter<pathmpc::QpStatus> : pathmpc::detail::EnumNameFormatter<pathmpc::QpStatus> {};
+/// Formats a ProjectionStatus as its to_string() name; string format specs apply.
 template <>
-struct fmt::formatter<pathmpc::ProjectionStatus>
+struct formatter<pathmpc::ProjectionStatus>
     : pathmpc::detail::EnumNameFormatter<pathmpc::ProjectionStatus> {};
+/// Formats a PassSide as its to_string() name; string format specs apply.
 template <>
-struct fmt::formatter<pathmpc::PassSide> : pathmpc::detail::EnumNameFormatter<pathmpc::PassSide> {};
+struct formatter<pathmpc::PassSide> : pathmpc::detail::EnumNameFormatter<pathmpc::PassSide> {};
+/// Formats a Linearisation as its to_string() name; string format specs apply.
 template <>
-struct fmt::formatter<pathmpc::Linearisation>
+struct formatter<pathmpc::Linearisation>
     : pathmpc::detail::EnumNameFormatter<pathmpc::Linearisation> {};
+/// Formats a Discretisation as its to_string() name; string format specs apply.
 template <>
-struct fmt::formatter<pathmpc::Discretisation>
+struct formatter<pathmpc::Discretisation>
     : pathmpc::detail::EnumNameFormatter<pathmpc::Discretisation> {};
 
 /// One line per step: command and increment [deg], status, QP iterations and status, largest
-/// slack, the measured pose in path coordinates and the step's time. Only the empty spec "{}".
+/// slack, s and e_y of the measured pose, relaxed / closed stage counts when non-zero, and the
+/// step's time [us]. Only the empty spec "{}".
 template <typename Scalar>
-struct fmt::formatter<pathmpc::StepResult<Scalar>> {
+struct formatter<pathmpc::StepResult<Scalar>> {
+  /// Accepts only the empty spec.
+  /// @throws fmt::format_error for any other spec.
   constexpr auto parse(fmt::format_parse_context& ctx) -> decltype(ctx.begin()) {
     auto it = ctx.begin();
     if (it != ctx.end() && *it != '}') throw fmt::format_error("StepResult takes no format spec");
     return it;
   }
+  /// Writes the line for r to ctx.out().
   template <typename FormatContext>
   auto format(const pathmpc::StepResult<Scalar>& r, FormatContext& ctx) const
       -> decltype(ctx.out()) {
@@ -74,3 +87,5 @@ struct fmt::formatter<pathmpc::StepResult<Scalar>> {
     return fmt::format_to(out, " t={:.1f}us", r.time_total_us);
   }
 };
+
+}  // namespace fmt

@@ -90,6 +90,8 @@ struct ProjectionSettings {
 /// Result of FrenetProjector::project.
 template <typename Scalar>
 struct ProjectionResult {
+  /// Outcome. too_far_from_path still fills state and distance for the closest point found;
+  /// invalid_input leaves state zero and distance +inf.
   ProjectionStatus status{ProjectionStatus::invalid_input};
   FrenetState<Scalar> state{};          ///< closed path: s in [0, length)
   Scalar distance{infinity<Scalar>()};  ///< [m] from the pose to the closest point of the path
@@ -205,10 +207,14 @@ class FrenetProjector {
     reset();
   }
 
+  /// The settings (validated at construction).
   const ProjectionSettings<Scalar>& settings() const { return settings_; }
+  /// The path poses are projected onto.
   const ReferencePath<Scalar>& path() const { return *path_; }
   /// The warm start that project(pose) would use; meaningful when has_warm_start().
   Scalar warm_start() const { return warm_s_; }
+  /// True once a result with status ok, before_start or beyond_end has set the warm start
+  /// (false after construction, reset() and set_path()).
   bool has_warm_start() const { return has_warm_start_; }
 
  private:

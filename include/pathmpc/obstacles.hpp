@@ -66,16 +66,29 @@ struct Obstacle {
 /// The inflated obstacle in path coordinates.
 template <typename Scalar>
 struct ObstacleInterval {
-  Scalar s_min{0}, s_max{0};    ///< [m] along the path (s_max - s_min < length on closed paths)
-  Scalar ey_min{0}, ey_max{0};  ///< [m] lateral extent, positive left
-  Scalar s_center{0};           ///< [m] projection of the centre
-  Scalar ey_center{0};          ///< [m] lateral offset of the centre
-  bool relevant{false};         ///< false when the obstacle lies off the road / far from the path
+  /// [m] smallest arc length of the inflated rectangle's boundary samples (on a closed path it
+  /// may be < 0: the interval is s_center plus offsets taken in [-length/2, length/2))
+  Scalar s_min{0};
+  /// [m] largest arc length of the boundary samples (on a closed path it may be >= length;
+  /// s_max - s_min < length there)
+  Scalar s_max{0};
+  Scalar ey_min{0};      ///< [m] smallest lateral offset of the inflated rectangle, positive left
+  Scalar ey_max{0};      ///< [m] largest lateral offset of the inflated rectangle, positive left
+  Scalar s_center{0};    ///< [m] projection of the centre
+  Scalar ey_center{0};   ///< [m] lateral offset of the centre
+  bool relevant{false};  ///< false when the obstacle lies entirely beyond a road edge, or farther
+                         ///< than relevance_distance from the path (then only s_center and
+                         ///< ey_center are filled, the other bounds are 0)
 };
 
 /// On which side of an obstacle the vehicle passes, relative to the path direction.
-enum class PassSide : std::int8_t { undecided = 0, left = 1, right = -1 };
+enum class PassSide : std::int8_t {
+  undecided = 0,  ///< not chosen yet: the obstacle does not bound the corridor
+  left = 1,       ///< pass on its left: the corridor's lower bound is raised to ey_max
+  right = -1,     ///< pass on its right: the corridor's upper bound is lowered to ey_min
+};
 
+/// The enumerator's name: "left", "right" or "undecided".
 inline const char* to_string(PassSide s) {
   return s == PassSide::left ? "left" : (s == PassSide::right ? "right" : "undecided");
 }
@@ -83,10 +96,13 @@ inline const char* to_string(PassSide s) {
 /// Settings of the corridor planner.
 template <typename Scalar>
 struct CorridorSettings {
-  Scalar inflation{Scalar(0.1)};          ///< r = half vehicle width + safety margin [m], >= 0
-  Scalar edge_inflation{Scalar(0.1)};     ///< what road edges are shrunk by (half width) [m], >= 0
-  Scalar road_left{infinity<Scalar>()};   ///< [m] when the path has no widths (or to override)
-  Scalar road_right{infinity<Scalar>()};  ///< [m]
+  Scalar inflation{Scalar(0.1)};       ///< r = half vehicle width + safety margin [m], >= 0
+  Scalar edge_inflation{Scalar(0.1)};  ///< what road edges are shrunk by (half width) [m], >= 0
+  /// [m] distance from the centre line to the left road edge, > 0 (+inf: none); with path
+  /// widths in use the smaller of the two applies
+  Scalar road_left{infinity<Scalar>()};
+  /// [m] distance from the centre line to the right road edge, > 0, as road_left
+  Scalar road_right{infinity<Scalar>()};
   bool use_path_widths{true};  ///< take the edges from the path's widths when it has them
   Scalar center_tolerance{Scalar(1e-3)};  ///< |ey_center| below this counts as "on the path" [m]
   Scalar turn_weight{Scalar(1)};          ///< w_turn of the side-selection cost
@@ -94,6 +110,7 @@ struct CorridorSettings {
   Index boundary_samples{8};              ///< samples per rectangle edge, >= 1
   Scalar match_tolerance{Scalar(0.05)};   ///< [m] an obstacle re-sent within this keeps its side
 
+  /// @throws std::invalid_argument naming the first field that is out of range and its value.
   void validate() const {
     auto fail = [](const char* f, double v, const char* rule) {
       throw std::invalid_argument(std::string("CorridorSettings.") + f + ": must be " + rule +
@@ -118,6 +135,7 @@ template <typename Scalar>
 class CorridorPlanner {
  public:
   /// Keeps a pointer to the path: it must outlive the planner. Reserves room for max_obstacles.
+  /// @throws std::invalid_argument when settings.validate() does, or the path is empty.
   CorridorPlanner(const ReferencePath<Scalar>& path, const CorridorSettings<Scalar>& settings,
                   Index max_obstacles = 64)
       : path_(&path), settings_(settings), projector_(path, projection_settings()) {
@@ -125,6 +143,8 @@ class CorridorPlanner {
     reserve(max_obstacles);
   }
 
+  /// Reserves storage for max_obstacles obstacles (a negative count counts as 0), so that
+  /// set_obstacles() and update() do not allocate up to that many.
   void reserve(Index max_obstacles) {
     const auto n = static_cast<std::size_t>(std::max<Index>(max_obstacles, 0));
     obstacles_.reserve(n);
@@ -182,19 +202,28 @@ class CorridorPlanner {
   }
 
   /// Pins the side of obstacle i (e.g. from a higher-level planner); it is then never re-decided.
+  /// @throws std::out_of_range when i is not an index into obstacles().
   void set_side(Index i, PassSide side) {
     sides_.at(std::size_t(i)) = side;
     frozen_.at(std::size_t(i)) = side != PassSide::undecided ? 1 : 0;
   }
 
+  /// The obstacles of the last set_obstacles().
   const std::vector<Obstacle<Scalar>>& obstacles() const { return obstacles_; }
+  /// Their intervals in path coordinates, one per obstacle in the same order (irrelevant ones
+  /// included, with relevant = false).
   const std::vector<ObstacleInterval<Scalar>>& intervals() const { return intervals_; }
+  /// The current side choice for obstacle i: undecided until update() decides it (relevant
+  /// obstacles ahead only) or set_side() pins it, or kept from a matching previous obstacle.
+  /// @pre 0 <= i < obstacles().size() (not checked, unlike set_side()).
   PassSide side(Index i) const { return sides_[std::size_t(i)]; }
+  /// The settings (validated at construction).
   const CorridorSettings<Scalar>& settings() const { return settings_; }
 
   /// Fills lower(k), upper(k) (k = 0..N-1, N = lower.size()) with the corridor of e_y at
   /// s_0 + (k + 1) ds, deciding the sides of obstacles ahead. e_y0 is the vehicle's current offset.
   /// Returns the number of closed stages (lower > upper). Allocation-free after set_obstacles().
+  /// @pre upper.size() == lower.size().
   Index update(Scalar s0, Scalar ds, Scalar e_y0, VectorX<Scalar>& lower, VectorX<Scalar>& upper) {
     const Index n = lower.size();
     decide_sides(s0, ds * Scalar(n), e_y0);
@@ -216,12 +245,17 @@ class CorridorPlanner {
     return closed;
   }
 
-  /// Corridor bounds from the road edges alone at arc length s: [-right(s), left(s)].
+  /// Distance [m] from the centre line to the left edge of the corridor at arc length s from the
+  /// road alone (road_left, or the path's width_left(s) when smaller and in use, minus
+  /// edge_inflation): the road-only corridor is [-edge_right(s), edge_left(s)].
   Scalar edge_left(Scalar s) const {
     Scalar w = settings_.road_left;
     if (settings_.use_path_widths && path_->has_widths()) w = std::min(w, path_->width_left(s));
     return w - settings_.edge_inflation;
   }
+  /// Distance [m] from the centre line to the right edge of the corridor at arc length s from the
+  /// road alone (road_right, or the path's width_right(s) when smaller and in use, minus
+  /// edge_inflation); see edge_left().
   Scalar edge_right(Scalar s) const {
     Scalar w = settings_.road_right;
     if (settings_.use_path_widths && path_->has_widths()) w = std::min(w, path_->width_right(s));

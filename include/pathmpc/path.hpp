@@ -69,8 +69,8 @@ template <typename Scalar>
 struct PathFrame {
   Scalar x{0};          ///< [m]
   Scalar y{0};          ///< [m]
-  Scalar tx{1};         ///< unit tangent = (cos heading, sin heading)
-  Scalar ty{0};         ///< unit tangent = (cos heading, sin heading)
+  Scalar tx{1};         ///< x component of the unit tangent: cos heading
+  Scalar ty{0};         ///< y component of the unit tangent: sin heading
   Scalar curvature{0};  ///< [1/m]
 };
 
@@ -78,8 +78,11 @@ struct PathFrame {
 /// says what is wrong; waypoint() is the index (row of the waypoint matrix) it concerns, or -1.
 class InvalidPathError : public std::invalid_argument {
  public:
+  /// An error whose what() is `message`, about row `waypoint` of the waypoint matrix (-1: none
+  /// in particular).
   InvalidPathError(const std::string& message, Index waypoint)
       : std::invalid_argument(message), waypoint_(waypoint) {}
+  /// The row of the waypoint matrix the error concerns, or -1 when it concerns no single one.
   Index waypoint() const { return waypoint_; }
 
  private:
@@ -117,6 +120,7 @@ class ReferencePath {
 
   /// Total arc length [m] (closed: of one lap).
   Scalar length() const { return length_; }
+  /// True for a closed path (periodic spline; s wraps modulo length()).
   bool closed() const { return closed_; }
   /// Number of waypoints kept (a dropped closing duplicate is not counted).
   Index num_waypoints() const { return static_cast<Index>(waypoints_.size()); }
@@ -183,6 +187,8 @@ class ReferencePath {
     return f;
   }
 
+  /// Position (x, y) [m] at arc length s (beyond the ends of an open path: on the straight
+  /// continuation).
   Vector2<Scalar> position(Scalar s) const {
     const PathFrame<Scalar> f = frame(s);
     return Vector2<Scalar>(f.x, f.y);
@@ -194,6 +200,8 @@ class ReferencePath {
   /// d kappa / ds [1/m^2].
   Scalar curvature_derivative(Scalar s) const { return evaluate(s).curvature_derivative; }
 
+  /// True when the path was built with road widths; without them width_left() and
+  /// width_right() return +inf.
   bool has_widths() const { return has_widths_; }
   /// Distance [m] from the centre line to the left road edge at s; +inf without widths.
   Scalar width_left(Scalar s) const {

@@ -166,7 +166,8 @@ PathCsvData<Scalar> read_path_csv(std::istream& in, Scalar scale = Scalar(1),
 }
 
 /// Reads waypoints from a file (see read_path_csv).
-/// @throws std::runtime_error when the file cannot be opened or is malformed.
+/// @throws std::runtime_error when the file cannot be opened or is malformed;
+///   std::invalid_argument when scale is not finite and > 0.
 template <typename Scalar = double>
 PathCsvData<Scalar> read_path_csv_file(const std::string& file, Scalar scale = Scalar(1)) {
   std::ifstream in(file);
@@ -175,9 +176,9 @@ PathCsvData<Scalar> read_path_csv_file(const std::string& file, Scalar scale = S
 }
 
 /// Reads a file and fits the path through it (with its widths when the file has 4 columns).
-/// @throws std::runtime_error as read_path_csv_file; std::invalid_argument when the waypoints
-///   are rejected by ReferencePath, with the message prefixed by "<file>:<line>: " of the
-///   offending row when there is one.
+/// @throws std::runtime_error as read_path_csv_file; std::invalid_argument for a bad scale, or
+///   (as InvalidPathError) when the waypoints are rejected by ReferencePath, with the message
+///   prefixed by "<file>:<line>: " of the offending row when there is one.
 template <typename Scalar = double>
 ReferencePath<Scalar> load_path_csv(const std::string& file, bool closed,
                                     Scalar scale = Scalar(1)) {

@@ -19,13 +19,18 @@ using SpatialState = Vector2<Scalar>;
 template <typename Scalar>
 class SpatialBicycle {
  public:
+  /// The model of a vehicle with wheelbase l = `wheelbase` [m].
+  /// @throws std::invalid_argument when wheelbase is not finite and > 0.
   explicit SpatialBicycle(Scalar wheelbase) : l_(wheelbase) {
     if (!(std::isfinite(wheelbase) && wheelbase > 0))
       throw std::invalid_argument("SpatialBicycle: wheelbase must be finite and > 0, got " +
                                   std::to_string(static_cast<double>(wheelbase)));
   }
+  /// The model with p.wheelbase; the other fields of p are neither used nor validated.
+  /// @throws std::invalid_argument when p.wheelbase is not finite and > 0.
   explicit SpatialBicycle(const VehicleParameters<Scalar>& p) : SpatialBicycle(p.wheelbase) {}
 
+  /// Wheelbase l [m].
   Scalar wheelbase() const { return l_; }
 
   /// Steering that holds the vehicle on a path of curvature kappa: atan(l kappa).

@@ -72,6 +72,7 @@ struct SimulationSettings {
 /// @param controller  stepped once per sample with the plant's measured pose
 /// @param plant       advanced by the controller's sample time per sample
 /// @param path        the reference path (the one the controller tracks)
+/// @param settings    the run's distance, time limit, speed, road edges and progress callback
 /// @throws std::invalid_argument when settings.validate() does, or for an empty path.
 template <typename Scalar>
 SimulationLog<Scalar> run_closed_loop(MpcController<Scalar>& controller, Plant<Scalar>& plant,

@@ -68,20 +68,20 @@ struct SimulationRow {
   Scalar steering_command{0};  ///< [rad] the controller's command at t
   Scalar steering_actual{0};   ///< [rad] the wheel angle at the end of the sample
   std::string status;          ///< to_string of the controller's status
-  int qp_iterations{0};
-  double solve_time_us{0};  ///< [us] QP solve
-  double step_time_us{0};   ///< [us] the whole controller step
-  Scalar max_slack{0};      ///< [m or rad]
+  int qp_iterations{0};        ///< QP working-set changes of the step (0 when none was solved)
+  double solve_time_us{0};     ///< [us] QP solve
+  double step_time_us{0};      ///< [us] the whole controller step
+  Scalar max_slack{0};         ///< [m or rad]
 };
 
 /// All rows of a run and how it ended.
 template <typename Scalar>
 struct SimulationLog {
-  std::vector<SimulationRow<Scalar>> rows;
-  bool completed{false};    ///< the distance was travelled
-  std::string termination;  ///< why the run ended, in words
-  Scalar path_length{0};    ///< [m] of the reference path (one lap if closed)
-  bool closed_path{false};  ///< s wraps modulo path_length
+  std::vector<SimulationRow<Scalar>> rows;  ///< one per controller step, in time order
+  bool completed{false};                    ///< the distance was travelled
+  std::string termination;                  ///< why the run ended, in words
+  Scalar path_length{0};                    ///< [m] of the reference path (one lap if closed)
+  bool closed_path{false};                  ///< s wraps modulo path_length
 
   /// Writes a header line and one comma-separated line per row (full precision).
   void write_csv(std::ostream& os) const {
@@ -119,24 +119,31 @@ struct MetricsSettings {
 /// Everything compute_metrics() measures (null = std::nullopt; see the file comment).
 template <typename Scalar>
 struct Metrics {
-  Index steps{0};
-  bool completed{false};
-  std::string termination;
-  Scalar distance_m{0};  ///< [m] along the path, last row's s minus the first's
+  Index steps{0};           ///< number of rows (controller steps) in the log
+  bool completed{false};    ///< SimulationLog::completed: the distance was travelled
+  std::string termination;  ///< SimulationLog::termination: why the run ended
+  Scalar distance_m{0};     ///< [m] along the path, last row's s minus the first's
+  /// [m] settling distance from the start; null when never settled, or for an empty log
   std::optional<Scalar> settling_distance_m;
-  Scalar overshoot_m{0};
-  Scalar max_abs_e_y_m{0};
+  Scalar overshoot_m{0};    ///< [m] largest |e_y| after a sign change outside the zones, or 0
+  Scalar max_abs_e_y_m{0};  ///< [m] largest |e_y| over all rows
   std::vector<ObstacleMetrics<Scalar>> obstacles;  ///< in the order of the obstacle list
-  Index collisions{0};
-  Index footprint_collisions{0};
-  std::optional<Scalar> min_clearance_m;  ///< over the obstacles; null when there are none
+  Index collisions{0};                             ///< obstacles with clearance_m < 0
+  Index footprint_collisions{0};                   ///< obstacles with footprint_clearance_m < 0
+  /// [m] smallest clearance_m over the obstacles; null when there are none or the log is empty
+  std::optional<Scalar> min_clearance_m;
+  /// [m] largest clearance_m over the obstacles; null when there are none or the log is empty
   std::optional<Scalar> max_clearance_m;
-  double solve_time_median_us{0}, solve_time_p99_us{0}, solve_time_max_us{0};
-  double step_time_median_us{0}, step_time_p99_us{0}, step_time_max_us{0};
-  double qp_iterations_median{0};
-  int qp_iterations_max{0};
-  std::map<std::string, Index> status_counts;
-  Scalar max_slack{0};
+  double solve_time_median_us{0};  ///< [us] median of the rows' solve_time_us
+  double solve_time_p99_us{0};     ///< [us] nearest-rank 99th percentile of solve_time_us
+  double solve_time_max_us{0};     ///< [us] largest solve_time_us
+  double step_time_median_us{0};   ///< [us] median of the rows' step_time_us
+  double step_time_p99_us{0};      ///< [us] nearest-rank 99th percentile of step_time_us
+  double step_time_max_us{0};      ///< [us] largest step_time_us
+  double qp_iterations_median{0};  ///< median of the rows' qp_iterations
+  int qp_iterations_max{0};        ///< largest qp_iterations of a row
+  std::map<std::string, Index> status_counts;  ///< number of rows per controller status name
+  Scalar max_slack{0};                         ///< [m or rad] largest max_slack of a row
 
   /// One JSON object on one line (null for empty optionals).
   void write_json(std::ostream& os) const {
@@ -217,7 +224,9 @@ bool in_s_range(Scalar s, Scalar lo, Scalar hi, Scalar lap, bool closed) {
 /// @param vehicle    the plant's true vehicle (width for the inflation, the footprint)
 /// @param horizon    Np of the controller
 /// @param ds         sampling distance v Ts [m] of the controller
-/// @throws std::invalid_argument when intervals and obstacles differ in size, or ds/horizon < 0.
+/// @param settings   options (the settling band)
+/// @throws std::invalid_argument when intervals and obstacles differ in size, ds/horizon < 0,
+///   or settings.settle_band is not > 0.
 template <typename Scalar>
 Metrics<Scalar> compute_metrics(const SimulationLog<Scalar>& log,
                                 const std::vector<Obstacle<Scalar>>& obstacles,

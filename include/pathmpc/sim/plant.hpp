@@ -93,6 +93,7 @@ class Plant {
     reset(Pose2<Scalar>{});
   }
 
+  /// The settings (validated at construction).
   const PlantSettings<Scalar>& settings() const { return settings_; }
 
   /// Puts the vehicle at `pose` with the wheels at `steering` [rad] (clamped to +-max_steer),
