@@ -13,7 +13,14 @@
 
 namespace pathmpc {
 
-/// Library version as "major.minor.patch".
-inline constexpr const char* kVersionString = "0.1.0";
+/// @cond
+#define PATHMPC_DETAIL_STR2(x) #x
+#define PATHMPC_DETAIL_STR(x) PATHMPC_DETAIL_STR2(x)
+/// @endcond
+
+/// Library version as "major.minor.patch", built from the three macros above.
+inline constexpr const char* kVersionString =
+    PATHMPC_DETAIL_STR(PATHMPC_VERSION_MAJOR) "." PATHMPC_DETAIL_STR(
+        PATHMPC_VERSION_MINOR) "." PATHMPC_DETAIL_STR(PATHMPC_VERSION_PATCH);
 
 }  // namespace pathmpc

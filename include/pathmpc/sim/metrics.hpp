@@ -323,8 +323,11 @@ Metrics<Scalar> compute_metrics(const SimulationLog<Scalar>& log,
       om.footprint_clearance_m = std::min(
           om.footprint_clearance_m, pathmpc::detail::rectangle_rectangle_signed_distance(fp, rect));
     }
-    const auto& closest = rows[static_cast<std::size_t>(om.closest_row)];
-    om.side = closest.e_y - intervals[i].ey_center >= 0 ? "left" : "right";
+    // No finite clearance at all (e.g. NaN poses): no closest row, the side stays unknown.
+    if (om.closest_row >= 0) {
+      const auto& closest = rows[static_cast<std::size_t>(om.closest_row)];
+      om.side = closest.e_y - intervals[i].ey_center >= 0 ? "left" : "right";
+    }
     if (om.clearance_m < 0) ++m.collisions;
     if (om.footprint_clearance_m < 0) ++m.footprint_collisions;
     m.min_clearance_m =
