@@ -32,8 +32,23 @@
 /// O(n q^2). Bad entries (pointing at an absent bound, linearly dependent, of the wrong sign) are
 /// dropped on the way, so any working set gives the correct optimum.
 ///
+/// Accuracy. A constraint counts as violated when lo - a'x (or a'x - up) exceeds
+/// primal_tol * (1 + |bound|) + 16 eps_mach |a|_1 |x|_inf (the rounding level of a'x). When
+/// H is badly conditioned (estimate above 0.01 / sqrt(eps_mach)) or semidefinite, every primal
+/// iterate gets one step of iterative refinement in the original space. In exact arithmetic no
+/// working set repeats; should one repeat (rounding at a degenerate vertex), the solver turns on
+/// refinement and then widens the violation tolerance tenfold, at most 1000-fold, for the rest of
+/// that solve (the result still reports the true residuals). A dependent constraint is declared
+/// infeasible only after refinement has confirmed its violation.
+///
+/// Iterations (QpResult::iterations) count working-set changes: additions plus removals, the
+/// removals that make a warm-start working set dual feasible included; factorising a warm-start
+/// working set is not counted.
+///
 /// Cost: no allocation and no exception in solve(); all workspace is sized by the constructor or
-/// reserve(). Per iteration O(n m) for the constraint values A x and O(n q) for the factors.
+/// reserve() (about n (2n + m) scalars plus the n x (n+m) normals). Per iteration O(n m) for the
+/// constraint values A x and O(n q) for the factors; a new H costs O(n^3 / 3) for the Cholesky
+/// factor and O(n^2 (n + m)) for the transformed normals, a new A (H kept) O(n^2 m).
 
 #include <pathmpc/common.hpp>
 #include <pathmpc/qp/problem.hpp>
@@ -50,16 +65,16 @@ namespace pathmpc {
 template <typename Scalar>
 class ActiveSetSolver {
  public:
-  using Vector = VectorX<Scalar>;
-  using Matrix = MatrixX<Scalar>;
+  using Vector = VectorX<Scalar>;  ///< dynamic column vector of Scalar
+  using Matrix = MatrixX<Scalar>;  ///< dynamic column-major matrix of Scalar
   /// One entry per constraint, the n bounds first, then the m general rows:
   /// -1 = active at its lower bound, +1 = active at its upper bound, 0 = inactive.
   /// An equality (lower = upper) is active with either sign.
   using WorkingSet = Eigen::Matrix<std::int8_t, Eigen::Dynamic, 1>;
 
-  static constexpr std::int8_t kInactive = 0;
-  static constexpr std::int8_t kAtLower = -1;
-  static constexpr std::int8_t kAtUpper = 1;
+  static constexpr std::int8_t kInactive = 0;  ///< WorkingSet entry: not in the working set
+  static constexpr std::int8_t kAtLower = -1;  ///< WorkingSet entry: active at its lower bound
+  static constexpr std::int8_t kAtUpper = 1;   ///< WorkingSet entry: active at its upper bound
 
   /// An empty solver (n = m = 0); call reserve() before solve().
   ActiveSetSolver() = default;
@@ -73,6 +88,7 @@ class ActiveSetSolver {
 
   /// @throws std::invalid_argument (from QpSettings::validate()) naming the bad field.
   void set_settings(const QpSettings<Scalar>& settings);
+  /// The settings in use.
   const QpSettings<Scalar>& settings() const { return settings_; }
 
   /// Solves qp (sizes must be those of reserve(), otherwise the status is invalid_input).
@@ -86,6 +102,7 @@ class ActiveSetSolver {
   const QpResult<Scalar>& solve(const QpProblem<Scalar>& qp,
                                 std::uint32_t update_mask = kQpUpdateAll);
 
+  /// The result of the last solve() (status invalid_input before the first).
   const QpResult<Scalar>& result() const { return result_; }
 
   /// Final working set of the last solve (the start of the next). See WorkingSet.
@@ -97,7 +114,9 @@ class ActiveSetSolver {
   /// The next solve starts cold (empty working set).
   void clear_working_set();
 
+  /// n, as given to the constructor or reserve().
   Index num_variables() const { return n_; }
+  /// m (general rows), as given to the constructor or reserve().
   Index num_constraints() const { return m_; }
   /// Number of constraints in the working set (after a solve: the active set).
   Index num_active() const { return q_; }

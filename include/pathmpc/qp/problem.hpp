@@ -40,6 +40,7 @@ struct QpProblem {
   Scalar objective_constant{0};  ///< added to the reported objective only
 
   QpProblem() = default;
+  /// Storage for n variables and m general rows, as resize(n, m).
   QpProblem(Index n, Index m) { resize(n, m); }
 
   /// Allocates storage for n variables and m general rows: H = 0, g = 0, A = 0, all bounds absent.
@@ -54,7 +55,9 @@ struct QpProblem {
     objective_constant = Scalar(0);
   }
 
+  /// n, the number of variables.
   Index num_variables() const { return g.size(); }
+  /// m, the number of general rows.
   Index num_constraints() const { return A.rows(); }
 };
 

@@ -7,7 +7,7 @@
 /// The objective is objective_constant + g'x + 1/2 x'Hx, where objective_constant is minus the RHS
 /// value given on the objective row. Sections: NAME, ROWS, COLUMNS (MARKER lines ignored), RHS,
 /// RANGES, BOUNDS (UP, LO, FX, FR, MI, PL, BV; LI and UI read as LO and UP), QUADOBJ or
-/// QSECTION <objective row> (each off-diagonal entry listed once and mirrored), QMATRIX (full
+/// QSECTION \<objective row\> (each off-diagonal entry listed once and mirrored), QMATRIX (full
 /// matrix, both triangles listed), OBJSENSE (MIN or MAX; MAX negates the objective), ENDATA.
 /// - The objective is the first N row; other N rows are free rows and are dropped.
 /// - Default bounds 0 <= x < inf. UP with a negative value and no LO gives lb = -inf; UP with value
@@ -43,8 +43,10 @@ namespace pathmpc {
 /// A malformed QPS file; line() is the 1-based line number the message names.
 class QpsError : public std::runtime_error {
  public:
+  /// An error at 1-based line `line` of the input, with its description.
   QpsError(std::size_t line, const std::string& message)
       : std::runtime_error("QPS line " + std::to_string(line) + ": " + message), line_(line) {}
+  /// The 1-based line number the error refers to.
   std::size_t line() const noexcept { return line_; }
 
  private:

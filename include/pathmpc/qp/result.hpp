@@ -52,11 +52,11 @@ constexpr bool usable(QpStatus status) { return static_cast<int>(status) > 0; }
 /// lb/ub.
 template <typename Scalar>
 struct QpResult {
-  QpStatus status = QpStatus::invalid_input;
-  VectorX<Scalar> x;           ///< n: solution (or last iterate when not optimal)
-  VectorX<Scalar> y_rows;      ///< m: multipliers of lbA <= A x <= ubA
-  VectorX<Scalar> y_bounds;    ///< n: multipliers of lb <= x <= ub
-  Scalar objective{0};         ///< 1/2 x'Hx + g'x + objective_constant at x
+  QpStatus status = QpStatus::invalid_input;  ///< why the solver stopped; usable() when > 0
+  VectorX<Scalar> x;                          ///< n: solution (or last iterate when not optimal)
+  VectorX<Scalar> y_rows;                     ///< m: multipliers of lbA <= A x <= ubA
+  VectorX<Scalar> y_bounds;                   ///< n: multipliers of lb <= x <= ub
+  Scalar objective{0};                        ///< 1/2 x'Hx + g'x + objective_constant at x
   int iterations = 0;          ///< working-set changes (additions + removals), all proximal steps
   int prox_iterations = 0;     ///< proximal outer steps (0 when H was positive definite)
   Scalar primal_residual{0};   ///< max violation of lb <= x <= ub and lbA <= A x <= ubA

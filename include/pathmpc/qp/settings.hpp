@@ -17,24 +17,26 @@ namespace pathmpc {
 template <typename Scalar>
 struct QpDefaultTolerances;
 
+/// Defaults for double precision.
 template <>
 struct QpDefaultTolerances<double> {
-  static constexpr double primal = 1e-9;    ///< relative constraint violation
-  static constexpr double dual = 1e-9;      ///< relative multiplier sign / stationarity
-  static constexpr double zero = 1e-10;     ///< linear dependence and pivot threshold
-  static constexpr double prox_eps = 1e-6;  ///< first proximal weight, relative to max |H_ii|
-  static constexpr double prox_eps_min = 1e-10;
-  static constexpr double nonconvex = 1e-5;  ///< eigenvalue bound, relative to |H|_inf
+  static constexpr double primal = 1e-9;         ///< relative constraint violation
+  static constexpr double dual = 1e-9;           ///< relative multiplier sign / stationarity
+  static constexpr double zero = 1e-10;          ///< linear dependence and pivot threshold
+  static constexpr double prox_eps = 1e-6;       ///< first proximal weight, relative to max |H_ii|
+  static constexpr double prox_eps_min = 1e-10;  ///< smallest proximal weight, relative
+  static constexpr double nonconvex = 1e-5;      ///< eigenvalue bound, relative to |H|_inf
 };
 
+/// Defaults for single precision (looser: float has about 7 significant digits).
 template <>
 struct QpDefaultTolerances<float> {
-  static constexpr float primal = 1e-5f;
-  static constexpr float dual = 1e-5f;
-  static constexpr float zero = 1e-5f;
-  static constexpr float prox_eps = 1e-3f;
-  static constexpr float prox_eps_min = 1e-5f;
-  static constexpr float nonconvex = 1e-3f;
+  static constexpr float primal = 1e-5f;        ///< relative constraint violation
+  static constexpr float dual = 1e-5f;          ///< relative multiplier sign / stationarity
+  static constexpr float zero = 1e-5f;          ///< linear dependence and pivot threshold
+  static constexpr float prox_eps = 1e-3f;      ///< first proximal weight, relative to max |H_ii|
+  static constexpr float prox_eps_min = 1e-5f;  ///< smallest proximal weight, relative
+  static constexpr float nonconvex = 1e-3f;     ///< eigenvalue bound, relative to |H|_inf
 };
 
 /// Settings of ActiveSetSolver<Scalar>. All tolerances are dimensionless (relative).
