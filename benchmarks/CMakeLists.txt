@@ -9,7 +9,7 @@ endif()
 string(STRIP "${_pathmpc_bench_flags}" _pathmpc_bench_flags)
 # GCC 12's own AVX-512 headers (_mm512_undefined_ps: `__m512 __Y = __Y;`) trip -Werror=(maybe-)
 # uninitialized once Eigen's AVX-512 packets are inlined at -O3 -march=native (GCC PR 105593,
-# fixed in GCC 13). Only the benchmark targets, only that configuration.
+# fixed in later releases). Only the benchmark targets, only that configuration.
 set(_pathmpc_bench_options)
 if(PATHMPC_NATIVE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU"
    AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)

@@ -647,7 +647,7 @@ int write_plot(const std::string& file, const std::vector<Record>& recs,
                  "%s$d%d using 1:2 with linespoints lw 2 pt 7 lc rgb '%s' title '%s median', "
                  "$d%d using 1:3 with linespoints lw 1 dt 2 pt 6 lc rgb '%s' title '%s worst'",
                  c == 0 ? "" : ", ", c, colors[c], names[c], c, colors[c], names[c]);
-  std::fprintf(gp, "\n");
+  std::fprintf(gp, ", %g with lines dt 3 lw 1 lc rgb '#000000' title '50 ms budget'\n", kBudgetUs);
   const int rc = pclose(gp);
   if (rc != 0) std::fprintf(stderr, "bench_closed_loop: gnuplot failed (%d)\n", rc);
   return rc == 0 ? 0 : 1;
