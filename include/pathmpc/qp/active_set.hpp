@@ -149,6 +149,8 @@ class ActiveSetSolver {
   Scalar project(Index p, int sigma);
   void drop(Index k);
   void finish(const QpProblem<Scalar>& qp, QpStatus status);
+  Scalar stationarity_error(const QpProblem<Scalar>& qp);
+  QpStatus switch_to_prox(const QpProblem<Scalar>& qp);
   bool out_of_time() const;
 
   QpSettings<Scalar> settings_{};
@@ -207,8 +209,10 @@ class ActiveSetSolver {
       hist_{};  // hashes after the last additions  // factor on the violation tolerance (stall
                 // guard), reset per solve  // rounding level of a'x per unit |a|_1: 16 eps |x|_inf
   bool have_solution_ = false;
-  bool refine_ = false;           // iterative refinement of x (this solve)
-  bool ill_conditioned_ = false;  // refine from the start (condition estimate of H)
+  bool residuals_current_ = false;  // result_ x, multipliers, hx_ are those of the iterate
+  int refine_steps_ = 1;            // refinement steps per primal iterate
+  bool refine_ = false;             // iterative refinement of x (this solve)
+  bool ill_conditioned_ = false;    // refine from the start (condition estimate of H)
   Clock::time_point t_start_{};
 };
 

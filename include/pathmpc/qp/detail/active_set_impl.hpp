@@ -97,7 +97,9 @@ const QpResult<Scalar>& ActiveSetSolver<Scalar>::solve(const QpProblem<Scalar>& 
                                                        std::uint32_t update_mask) {
   t_start_ = Clock::now();
   iterations_ = 0;
+  residuals_current_ = false;
   tol_boost_ = Scalar(1);
+  refine_steps_ = 1;
   result_.prox_iterations = 0;
   const Index n = n_, m = m_;
   if (qp.H.rows() != n || qp.H.cols() != n || qp.g.size() != n || qp.A.rows() != m ||
@@ -138,6 +140,13 @@ const QpResult<Scalar>& ActiveSetSolver<Scalar>::solve(const QpProblem<Scalar>& 
       geff_ = qp.g;
       set_gradient(geff_);
       status = solve_inner(qp);
+      if (status == QpStatus::optimal &&
+          stationarity_error(qp) > Scalar(1000) * settings_.dual_tol) {
+        // The Cholesky factor passed, but H is so close to singular that the solution does not
+        // satisfy H x + g + A'y + z = 0: treat H as semidefinite (proximal iterations) from the
+        // present working set on.
+        status = switch_to_prox(qp);
+      }
     }
   }
   finish(qp, status);
@@ -210,6 +219,23 @@ QpStatus ActiveSetSolver<Scalar>::factorize(const MatrixX<Scalar>& H) {
   }
   factor_valid_ = true;
   return QpStatus::optimal;
+}
+
+template <typename Scalar>
+QpStatus ActiveSetSolver<Scalar>::switch_to_prox(const QpProblem<Scalar>& qp) {
+  psd_ = true;
+  eps_ = settings_.prox_eps * h_scale_;
+  if (!cholesky(qp.H, eps_, settings_.zero_tol * eps_)) {
+    factor_valid_ = normals_valid_ = false;
+    return QpStatus::nonconvex;
+  }
+  ws_ = act_;
+  compute_normals(qp.A);
+  load_working_set();
+  refine_ = true;
+  residuals_current_ = false;
+  have_solution_ = result_.x.allFinite();  // the proximal centre starts at the present x
+  return solve_prox(qp);
 }
 
 template <typename Scalar>
@@ -440,45 +466,47 @@ void ActiveSetSolver<Scalar>::compute_primal(const QpProblem<Scalar>& qp) {
   round_ = Scalar(16) * std::numeric_limits<Scalar>::epsilon() *
            (n > 0 ? x.cwiseAbs().maxCoeff() : Scalar(0));
   if (!refine_ || n == 0) return;
-  // One step of iterative refinement of x for the working set in the original space: with a small
-  // proximal weight x = L^-T (v - w) cancels large terms. r1 = (H + eps I) x + g - N lam,
-  // r2 = N' x - b (scaled), correction from the same factorisation.
-  const Index q = q_;
-  tmp_.noalias() = qp.H * x;
-  tmp_ += eps_ * x + geff_;
-  // - N lam: bounds directly, rows through one product A' c (rows of A are strided).
-  Index rows = 0;
-  for (Index i = 0; i < q; ++i) rows += widx_(i) >= n;
-  if (rows > 0) ymul_.setZero();
-  for (Index i = 0; i < q; ++i) {
-    const Index j = widx_(i);
-    const Scalar coef = lam_(i) * Scalar(wsig_(i)) * inv_nu_(j);
-    if (j < n) {
-      tmp_(j) -= coef;
-    } else {
-      ymul_(j - n) = coef;
+  for (int step = 0; step < refine_steps_; ++step) {
+    // One step of iterative refinement of x for the working set in the original space: with a small
+    // proximal weight x = L^-T (v - w) cancels large terms. r1 = (H + eps I) x + g - N lam,
+    // r2 = N' x - b (scaled), correction from the same factorisation.
+    const Index q = q_;
+    tmp_.noalias() = qp.H * x;
+    tmp_ += eps_ * x + geff_;
+    // - N lam: bounds directly, rows through one product A' c (rows of A are strided).
+    Index rows = 0;
+    for (Index i = 0; i < q; ++i) rows += widx_(i) >= n;
+    if (rows > 0) ymul_.setZero();
+    for (Index i = 0; i < q; ++i) {
+      const Index j = widx_(i);
+      const Scalar coef = lam_(i) * Scalar(wsig_(i)) * inv_nu_(j);
+      if (j < n) {
+        tmp_(j) -= coef;
+      } else {
+        ymul_(j - n) = coef;
+      }
     }
+    if (rows > 0) tmp_.noalias() -= qp.A.transpose() * ymul_;
+    L_.template triangularView<Eigen::Lower>().solveInPlace(tmp_);  // w' = L^-1 r1
+    for (Index i = 0; i < q; ++i) {
+      const Index j = widx_(i);
+      const int sg = wsig_(i);
+      const Scalar b = sg > 0 ? lo_(j) : up_(j);
+      const Scalar r2 = Scalar(sg) * (val_(j) - b) * inv_nu_(j);
+      r_(i) = -r2 + Scalar(sg) * K_.col(j).dot(tmp_);
+    }
+    if (q > 0) {
+      auto Rq = R_.topLeftCorner(q, q);
+      Rq.template triangularView<Eigen::Upper>().transpose().solveInPlace(r_.head(q));
+      z_.noalias() = Q_.leftCols(q) * r_.head(q);
+      z_ -= tmp_;
+    } else {
+      z_ = -tmp_;
+    }
+    L_.template triangularView<Eigen::Lower>().transpose().solveInPlace(z_);
+    x += z_;
+    if (m > 0) val_.tail(m).noalias() = qp.A * x;
   }
-  if (rows > 0) tmp_.noalias() -= qp.A.transpose() * ymul_;
-  L_.template triangularView<Eigen::Lower>().solveInPlace(tmp_);  // w' = L^-1 r1
-  for (Index i = 0; i < q; ++i) {
-    const Index j = widx_(i);
-    const int sg = wsig_(i);
-    const Scalar b = sg > 0 ? lo_(j) : up_(j);
-    const Scalar r2 = Scalar(sg) * (val_(j) - b) * inv_nu_(j);
-    r_(i) = -r2 + Scalar(sg) * K_.col(j).dot(tmp_);
-  }
-  if (q > 0) {
-    auto Rq = R_.topLeftCorner(q, q);
-    Rq.template triangularView<Eigen::Upper>().transpose().solveInPlace(r_.head(q));
-    z_.noalias() = Q_.leftCols(q) * r_.head(q);
-    z_ -= tmp_;
-  } else {
-    z_ = -tmp_;
-  }
-  L_.template triangularView<Eigen::Lower>().transpose().solveInPlace(z_);
-  x += z_;
-  if (m > 0) val_.tail(m).noalias() = qp.A * x;
   round_ = Scalar(16) * std::numeric_limits<Scalar>::epsilon() * x.cwiseAbs().maxCoeff();
 }
 
@@ -642,8 +670,18 @@ QpStatus ActiveSetSolver<Scalar>::solve_inner(const QpProblem<Scalar>& qp) {
         hist_.fill(0);
         if (!refine_) {
           refine_ = true;
+        } else if (refine_steps_ < 2) {
+          refine_steps_ = 2;
         } else if (tol_boost_ < Scalar(1000)) {
           tol_boost_ *= Scalar(10);
+        } else {
+          // Still cycling: the iterate is as accurate as this problem allows. It counts as
+          // optimal when no constraint is violated by more than 10^4 x the tolerance.
+          tol_boost_ = Scalar(10000);
+          compute_primal(qp);
+          int sg = 0;
+          Scalar sl(0), ns(0);
+          return select_violated(sg, sl, ns) < 0 ? QpStatus::optimal : QpStatus::iteration_limit;
         }
       }
     }
@@ -710,6 +748,41 @@ QpStatus ActiveSetSolver<Scalar>::solve_prox(const QpProblem<Scalar>& qp) {
 // ---- result ---------------------------------------------------------------------------------
 
 template <typename Scalar>
+Scalar ActiveSetSolver<Scalar>::stationarity_error(const QpProblem<Scalar>& qp) {
+  QpResult<Scalar>& res = result_;
+  const Index n = n_;
+  res.x = val_.head(n);
+  res.y_rows.setZero();
+  res.y_bounds.setZero();
+  for (Index i = 0; i < q_; ++i) {
+    const Index j = widx_(i);
+    const Scalar y = -Scalar(wsig_(i)) * lam_(i) * inv_nu_(j);
+    if (j < n) {
+      res.y_bounds(j) = y;
+    } else {
+      res.y_rows(j - n) = y;
+    }
+  }
+  hx_.noalias() = qp.H * res.x;
+  z_.setZero();  // A' y_rows, over the active rows only
+  for (Index i = 0; i < q_; ++i) {
+    const Index j = widx_(i);
+    if (j >= n) z_ += res.y_rows(j - n) * qp.A.row(j - n).transpose();
+  }
+  tmp_ = hx_ + qp.g + res.y_bounds + z_;
+  residuals_current_ = true;
+  if (n == 0) {
+    res.dual_residual = Scalar(0);
+    return Scalar(0);
+  }
+  res.dual_residual = tmp_.cwiseAbs().maxCoeff();
+  const Scalar scale =
+      Scalar(1) + std::max(std::max(hx_.cwiseAbs().maxCoeff(), qp.g.cwiseAbs().maxCoeff()),
+                           std::max(z_.cwiseAbs().maxCoeff(), res.y_bounds.cwiseAbs().maxCoeff()));
+  return res.dual_residual / scale;
+}
+
+template <typename Scalar>
 void ActiveSetSolver<Scalar>::finish(const QpProblem<Scalar>& qp, QpStatus status) {
   QpResult<Scalar>& res = result_;
   res.iterations = iterations_;
@@ -726,27 +799,12 @@ void ActiveSetSolver<Scalar>::finish(const QpProblem<Scalar>& qp, QpStatus statu
     res.dual_residual = infinity<Scalar>();
     have_solution_ = false;
   } else {
-    if (status != QpStatus::optimal) compute_primal(qp);
-    res.x = val_.head(n);
-    res.y_rows.setZero();
-    res.y_bounds.setZero();
-    for (Index i = 0; i < q_; ++i) {
-      const Index j = widx_(i);
-      const Scalar y = -Scalar(wsig_(i)) * lam_(i) * inv_nu_(j);
-      if (j < n) {
-        res.y_bounds(j) = y;
-      } else {
-        res.y_rows(j - n) = y;
-      }
+    if (status != QpStatus::optimal) {
+      compute_primal(qp);
+      residuals_current_ = false;
     }
-    hx_.noalias() = qp.H * res.x;
+    if (!residuals_current_) stationarity_error(qp);
     res.objective = Scalar(0.5) * res.x.dot(hx_) + qp.g.dot(res.x) + qp.objective_constant;
-    tmp_ = hx_ + qp.g + res.y_bounds;
-    for (Index i = 0; i < q_; ++i) {
-      const Index j = widx_(i);
-      if (j >= n) tmp_ += res.y_rows(j - n) * qp.A.row(j - n).transpose();
-    }
-    res.dual_residual = n > 0 ? tmp_.cwiseAbs().maxCoeff() : Scalar(0);
     Scalar pres(0);
     for (Index j = 0; j < n + m; ++j) {
       const Scalar vj = val_(j);
