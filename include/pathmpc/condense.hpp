@@ -184,9 +184,13 @@ class Condenser {
   /// linear model the QP was built from: X = Gamma dU + free response.
   void predict(const VectorX<Scalar>& z, Eigen::Matrix<Scalar, 3, Eigen::Dynamic>& states) const {
     eigen_assert(states.cols() == n_ && z.size() >= n_);
+    // The forward recursion xa_{k+1} = Aa_k xa_k + Ba_k du_k + ca_k: O(N), the same model as
+    // Gamma dU + free response (which would cost O(N^2)).
+    Vector3 x = free_.col(0);
     for (Index k = 0; k < n_; ++k) {
-      states.col(k).noalias() = gamma_.block(3 * k, 0, 3, k + 1) * z.head(k + 1);
-      states.col(k) += free_.col(k + 1);
+      const auto i = static_cast<std::size_t>(k);
+      x = (aa_[i] * x + ba_[i] * z(k) + ca_[i]).eval();
+      states.col(k) = x;
     }
   }
 
