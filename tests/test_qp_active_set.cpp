@@ -7,6 +7,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <sstream>
 #include <vector>
 
 using pathmpc::ActiveSetSolver;
@@ -580,6 +581,49 @@ TEST_CASE("qp semidefinite H: LP and rank-deficient QPs via proximal iterations"
       CHECK(objective(k.qp, r.x) == Approx(k.f_star).epsilon(1e-8).margin(1e-8));
     }
   }
+}
+
+TEST_CASE("qp singular H whose unpivoted Cholesky factor passes (regression)", "[qp]") {
+  // A rank-3 4 x 4 H from the random generator (--rng-seed 12): rounding splits its zero
+  // eigenvalue into pivots 2e-8 and 4e-10, so the factor "succeeds"; two variables are free.
+  // The solver must notice the poor stationarity and fall back to proximal iterations.
+  std::istringstream in(R"(NAME          case15814
+ROWS
+ N  OBJ
+COLUMNS
+    C1  OBJ  -0.016961529577548047
+    C2  OBJ  1.8061169737761937
+    C3  OBJ  -0.43655780239019293
+    C4  OBJ  0.60937813948701292
+RHS
+    RHS  OBJ  1.5202841827576086
+BOUNDS
+ FR BND  C1
+ LO BND  C2  0.12785001886407946
+ FR BND  C3
+ LO BND  C4  2.6464886444504407
+ UP BND  C4  3.1673225098074291
+QUADOBJ
+    C1  C1  0.20872167154114984
+    C2  C1  -0.069936685545047339
+    C3  C1  -0.0036189758088605029
+    C4  C1  0.0045760676280752199
+    C2  C2  0.14983695967164518
+    C3  C2  -0.20032006469665325
+    C4  C2  -0.14466507234745518
+    C3  C3  0.32137924976382348
+    C4  C3  0.22817421324457615
+    C4  C4  0.27639664723030621
+ENDATA
+)");
+  const auto d = pathmpc::read_qps(in);
+  ActiveSetSolver<double> s(4, 0);
+  const auto& r = s.solve(d.problem);
+  REQUIRE(r.status == QpStatus::optimal);
+  const KktErrors e = kkt_errors(d.problem, r.x, r.y_rows, r.y_bounds);
+  INFO("primal " << e.primal << " stationarity " << e.stationarity);
+  CHECK(e.worst() <= 1e-9);
+  CHECK(r.prox_iterations >= 1);
 }
 
 TEST_CASE("qp warm start gives the cold solution in fewer iterations", "[qp][warm]") {
