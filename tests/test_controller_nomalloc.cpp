@@ -15,6 +15,9 @@
 namespace {
 std::atomic<long> g_allocations{0};
 }
+// Under AddressSanitizer the sanitizer owns operator new/delete (replacing them mixes its
+// allocator with free()), so there only Eigen's check is armed; the count is checked elsewhere.
+#ifndef __SANITIZE_ADDRESS__
 void* operator new(std::size_t n) {
   ++g_allocations;
   if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
@@ -25,6 +28,7 @@ void operator delete(void* p) noexcept { std::free(p); }
 void operator delete[](void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+#endif
 
 #include "controller_fixture.hpp"
 #include "test_helpers.hpp"

@@ -263,8 +263,7 @@ class MpcController {
       throw std::invalid_argument("MpcController::set_path: the path is empty");
     path_ = path;
     projector_.set_path(path_);
-    const std::vector<Obstacle<Scalar>> obstacles = planner_.obstacles();
-    planner_.set_obstacles(obstacles);
+    planner_.set_path(path_);  // its own projector must see the new path's pieces too
     reset(last_command_);
   }
 

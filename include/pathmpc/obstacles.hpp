@@ -195,6 +195,20 @@ class CorridorPlanner {
     }
   }
 
+  /// Switches to another path (which must outlive the planner) and re-maps the obstacles onto
+  /// it; side choices are forgotten. Between steps only (the projector re-sizes its search data).
+  /// @throws std::invalid_argument when the path is empty.
+  void set_path(const ReferencePath<Scalar>& path) {
+    if (!(path.length() > Scalar(0)))
+      throw std::invalid_argument("CorridorPlanner::set_path: the path is empty");
+    path_ = &path;
+    projector_.set_path(path);
+    const std::vector<Obstacle<Scalar>> obstacles = obstacles_;
+    obstacles_.clear();
+    set_obstacles(obstacles);
+    reset_sides();
+  }
+
   /// Forgets the side choices (e.g. when the vehicle is reset onto another part of the path).
   void reset_sides() {
     sides_.assign(obstacles_.size(), PassSide::undecided);
