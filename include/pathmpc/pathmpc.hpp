@@ -7,6 +7,8 @@
 /// Data flows one way: path -> frenet -> model -> discretise -> obstacles -> condense -> qp ->
 /// controller.
 
+// Listed in data-flow order, not alphabetically.
+// clang-format off
 #include <pathmpc/version.hpp>
 #include <pathmpc/common.hpp>
 #include <pathmpc/bicycle.hpp>
@@ -20,3 +22,4 @@
 #include <pathmpc/qp/problem.hpp>
 #include <pathmpc/qp/active_set.hpp>
 #include <pathmpc/controller.hpp>
+// clang-format on
