@@ -24,6 +24,7 @@
 #include <pathmpc/controller.hpp>
 #include <pathmpc/qp/qps.hpp>
 #include <pathmpc/sim/plant.hpp>
+#include "../tests/controller_fixture.hpp"
 
 #include <Eigen/Core>
 
@@ -70,19 +71,9 @@ double thread_cpu_us() {
 
 // ---- the scenario ------------------------------------------------------------------------------
 
-template <typename S>
-pathmpc::ReferencePath<S> thesis_path() {
-  pathmpc::MatrixX<S> wp(2, 2);
-  wp << S(-1), S(0), S(10), S(0);
-  return pathmpc::ReferencePath<S>(wp);
-}
-
-template <typename S>
-std::vector<pathmpc::Obstacle<S>> thesis_obstacles() {
-  return {{S(2.0), S(0.03), S(0.14), S(0.14), S(0)},
-          {S(4.0), S(-0.03), S(0.14), S(0.14), S(0)},
-          {S(6.0), S(0.0), S(0.14), S(0.14), S(0)}};
-}
+// The thesis's path and obstacles: one definition, shared with the controller tests.
+using pathmpc_test::thesis_obstacles;
+using pathmpc_test::thesis_path;
 
 template <typename S>
 pathmpc::ControllerSettings<S> thesis_settings(Index np, Linearisation lin) {
