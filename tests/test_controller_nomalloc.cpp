@@ -39,21 +39,37 @@ using namespace pathmpc_test;
 TEMPLATE_TEST_CASE("step() allocates nothing after construction", "[controller][nomalloc]", float,
                    double) {
   using S = TestType;
-  for (auto lin : {Linearisation::fixed, Linearisation::moving}) {
+  // The default horizon for the whole run; long horizons for a few steps, so that the blocked
+  // products of the QP solver's normals (row panels sized to stay on the stack) are covered.
+  struct Case {
+    Linearisation lin;
+    Index horizon;
+    int steps;
+  };
+  const Index default_horizon = thesis_settings<S>().horizon;
+  for (const Case& cs :
+       {Case{Linearisation::fixed, default_horizon, 300},
+        Case{Linearisation::moving, default_horizon, 300}, Case{Linearisation::fixed, 100, 40},
+        Case{Linearisation::moving, 100, 40}, Case{Linearisation::moving, 200, 20}}) {
+    const Linearisation lin = cs.lin;
     ControllerSettings<S> s = thesis_settings<S>();
+    s.horizon = cs.horizon;
     s.linearisation = lin;
     s.discretisation = lin == Linearisation::fixed ? Discretisation::euler : Discretisation::exact;
     s.delay_steps = 2;
     MpcController<S> c(VehicleParameters<S>{}, thesis_path<S>(), s);
     c.set_obstacles(thesis_obstacles<S>());
     SimpleLoop<S> loop(Pose2<S>{S(0), S(-0.4), S(0)});
-    for (int i = 0; i < 300; ++i) {
+    for (int i = 0; i < cs.steps; ++i) {
       const long before = g_allocations.load();
       Eigen::internal::set_is_malloc_allowed(false);
       const StepResult<S>* r = nullptr;
       REQUIRE_NOTHROW(r = &c.step(loop.pose, loop.speed));
       Eigen::internal::set_is_malloc_allowed(true);
-      REQUIRE(g_allocations.load() == before);
+      // (No CAPTURE/INFO in this loop: Catch allocates for them at every assertion.)
+      if (g_allocations.load() != before)
+        FAIL("operator new in step() at horizon " << cs.horizon << ", linearisation "
+                                                  << static_cast<int>(lin) << ", step " << i);
       REQUIRE(usable(r->status));
       loop.advance(r->steering, s.sample_time);
     }

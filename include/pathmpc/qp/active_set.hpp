@@ -11,15 +11,15 @@
 ///
 /// Method. With H = L L' (Cholesky, kept while H does not change) and v = L' x + L^-1 g the QP is
 /// a least-distance problem min 1/2 |v|^2 over the half-spaces c_j' v >= e_j with normals
-/// c_j = +-L^-1 a_j (a_j = e_j for a bound), kept normalised in an n x (n+m) matrix that is
-/// recomputed only when H or A change. The working set's normals are factorised as
-/// C_W = Q R (Q: n x q with orthonormal columns, R: q x q upper triangular); adding a constraint
-/// costs O(n q) (classical Gram–Schmidt, reorthogonalised when needed), removing one O(n q) Givens
-/// rotations; nothing is refactorised in the iteration. Each iteration adds the most violated
-/// constraint (violation scaled by |L^-1 a_j|), removing blocking constraints on the way (dual
-/// ascent: the dual objective rises strictly at every addition, so working sets do not repeat).
-/// A constraint whose normal is linearly dependent on the active ones moves only the dual
-/// variables; when no active constraint can leave, the problem is infeasible.
+/// c_j = +-L^-1 a_j (a_j = e_j for a bound), kept normalised as the rows of an (n+m) x n matrix
+/// that is recomputed only when H or A change (a blocked triangular solve). The working set's
+/// normals are factorised as C_W = Q R (Q: n x q with orthonormal columns, R: q x q upper
+/// triangular); adding a constraint costs O(n q) (classical Gram–Schmidt, reorthogonalised when
+/// needed), removing one O(n q) Givens rotations; nothing is refactorised in the iteration. Each
+/// iteration adds the most violated constraint (violation scaled by |L^-1 a_j|), removing blocking
+/// constraints on the way (dual ascent: the dual objective rises strictly at every addition, so
+/// working sets do not repeat). A constraint whose normal is linearly dependent on the active ones
+/// moves only the dual variables; when no active constraint can leave, the problem is infeasible.
 ///
 /// Semidefinite H (LP-like problems): proximal-point outer iterations x_k+1 = argmin of the QP
 /// with H + eps I and g - eps x_k, each warm-started from the previous working set with the same
@@ -46,7 +46,7 @@
 /// working set is not counted.
 ///
 /// Cost: no allocation and no exception in solve(); all workspace is sized by the constructor or
-/// reserve() (about n (2n + m) scalars plus the n x (n+m) normals). Per iteration O(n m) for the
+/// reserve() (about n (2n + m) scalars plus the (n+m) x n normals). Per iteration O(n m) for the
 /// constraint values A x and O(n q) for the factors; a new H costs O(n^3 / 3) for the Cholesky
 /// factor and O(n^2 (n + m)) for the transformed normals, a new A (H kept) O(n^2 m).
 
@@ -160,7 +160,7 @@ class ActiveSetSolver {
 
   // Factorisation of H + eps I and the transformed constraint normals.
   Matrix L_;           // n x n, lower triangle: Cholesky factor of H + eps I
-  Matrix K_;           // n x (n+m): column j = L^-1 a_j / nu_j
+  Matrix Kt_;          // (n+m) x n: row j = (L^-1 a_j / nu_j)', the normal c_j
   Vector inv_nu_;      // n+m: 1 / |L^-1 a_j| (0 for a zero row)
   Vector anorm1_;      // n+m: |a_j|_1 (1 for a bound)
   Scalar eps_{0};      // proximal weight in L_

@@ -43,7 +43,7 @@ void ActiveSetSolver<Scalar>::reserve(Index n, Index m) {
   m_ = m;
   const Index nc = n + m;
   L_.setZero(n, n);
-  K_.setZero(n, nc);
+  Kt_.setZero(nc, n);
   inv_nu_.setZero(nc);
   anorm1_.setZero(nc);
   ymul_.setZero(m);
@@ -156,9 +156,12 @@ const QpResult<Scalar>& ActiveSetSolver<Scalar>::solve(const QpProblem<Scalar>& 
 template <typename Scalar>
 QpStatus ActiveSetSolver<Scalar>::check_input(const QpProblem<Scalar>& qp,
                                               std::uint32_t mask) const {
-  if ((mask & kQpUpdateHessian) && !qp.H.allFinite()) return QpStatus::invalid_input;
-  if ((mask & kQpUpdateConstraints) && !qp.A.allFinite()) return QpStatus::invalid_input;
-  if (!qp.g.allFinite() || !std::isfinite(qp.objective_constant)) return QpStatus::invalid_input;
+  // 0 * v is 0 for every finite v and NaN for +-inf and NaN: one vectorised pass (Eigen's
+  // allFinite() compares entry by entry).
+  auto finite = [](const auto& M) { return (M.array() * Scalar(0)).sum() == Scalar(0); };
+  if ((mask & kQpUpdateHessian) && !finite(qp.H)) return QpStatus::invalid_input;
+  if ((mask & kQpUpdateConstraints) && !finite(qp.A)) return QpStatus::invalid_input;
+  if (!finite(qp.g) || !std::isfinite(qp.objective_constant)) return QpStatus::invalid_input;
   const Scalar inf = infinity<Scalar>();
   auto bad = [inf](Scalar lo, Scalar up) {
     // NaN fails every comparison; a lower bound of +inf or an upper bound of -inf is nonsense.
@@ -240,32 +243,61 @@ QpStatus ActiveSetSolver<Scalar>::switch_to_prox(const QpProblem<Scalar>& qp) {
 
 template <typename Scalar>
 void ActiveSetSolver<Scalar>::compute_normals(const MatrixX<Scalar>& A) {
-  const Index n = n_, m = m_;
-  for (Index j = 0; j < n; ++j) {
-    auto col = K_.col(j);
-    col.head(j).setZero();
-    col(j) = Scalar(1);
-    col.tail(n - j - 1).setZero();
-    L_.bottomRightCorner(n - j, n - j)
-        .template triangularView<Eigen::Lower>()
-        .solveInPlace(col.tail(n - j));
-  }
-  for (Index i = 0; i < m; ++i) {
-    auto col = K_.col(n + i);
-    col = A.row(i).transpose();
-    L_.template triangularView<Eigen::Lower>().solveInPlace(col);
+  const Index n = n_, m = m_, nc = n + m;
+  // Row j of Kt_ is c_j' = (L^-1 a_j)', so Kt_ L' = [I; A]: a triangular solve from the right,
+  // left-looking in blocks of kBlock columns. Each block first subtracts the contribution of all
+  // columns before it with one matrix-matrix product (in row panels small enough that Eigen's
+  // packing buffers stay on the stack: no heap allocation), then solves its own columns one by one.
+  // This streams Kt_ once per block instead of once per column (one triangular solve per
+  // constraint was 80 % of a moving-linearisation step at Np = 100). The bounds' block is L^-T,
+  // upper triangular, so only its rows 0..j enter column j.
+  constexpr Index kBlock = 8;
+  const Index panel =
+      std::max<Index>(8, std::min<Index>(256, (8192 / std::max<Index>(n, 1)) / 8 * 8));
+  auto update = [&](Index row0, Index rows, Index j0, Index bs) {
+    for (Index r = row0; r < row0 + rows; r += panel) {
+      const Index pr = std::min(panel, row0 + rows - r);
+      Kt_.block(r, j0, pr, bs).noalias() -=
+          Kt_.block(r, 0, pr, j0) * L_.block(j0, 0, bs, j0).transpose();
+    }
+  };
+  for (Index j0 = 0; j0 < n; j0 += kBlock) {
+    const Index bs = std::min(kBlock, n - j0);
+    Kt_.block(0, j0, n, bs).setZero();
+    for (Index j = j0; j < j0 + bs; ++j) Kt_(j, j) = Scalar(1);
+    if (m > 0) Kt_.block(n, j0, m, bs) = A.middleCols(j0, bs);
+    if (j0 > 0) {
+      update(0, j0, j0, bs);  // rows j0.. of the bounds' block are still zero here
+      update(n, m, j0, bs);
+    }
+    for (Index j = j0; j < j0 + bs; ++j) {
+      const Index jj = j - j0;
+      const Scalar inv_d = Scalar(1) / L_(j, j);
+      tmp_.head(jj) = L_.row(j).segment(j0, jj).transpose();
+      auto col = Kt_.col(j);
+      if (jj > 0) col.head(j).noalias() -= Kt_.block(0, j0, j, jj) * tmp_.head(jj);
+      col.head(j + 1) *= inv_d;
+      if (m > 0) {
+        auto rows = col.tail(m);
+        if (jj > 0) rows.noalias() -= Kt_.block(n, j0, m, jj) * tmp_.head(jj);
+        rows *= inv_d;
+      }
+    }
   }
   anorm1_.head(n).setOnes();
-  for (Index i = 0; i < m; ++i) anorm1_(n + i) = A.row(i).cwiseAbs().sum();
-  for (Index j = 0; j < n + m; ++j) {
-    const Scalar nu = K_.col(j).norm();
-    if (nu > Scalar(0) && std::isfinite(nu)) {
-      K_.col(j) /= nu;
-      inv_nu_(j) = Scalar(1) / nu;
-    } else {
-      K_.col(j).setZero();
-      inv_nu_(j) = Scalar(0);
-    }
+  anorm1_.tail(m).setZero();
+  inv_nu_.setZero();
+  for (Index j = 0; j < n; ++j) {
+    anorm1_.tail(m) += A.col(j).cwiseAbs();
+    inv_nu_ += Kt_.col(j).cwiseAbs2();  // squared row norms, column by column (contiguous)
+  }
+  for (Index j = 0; j < nc; ++j) {
+    const Scalar nu = std::sqrt(inv_nu_(j));
+    inv_nu_(j) = nu > Scalar(0) && std::isfinite(nu) ? Scalar(1) / nu : Scalar(0);
+  }
+  for (Index j = 0; j < n; ++j) Kt_.col(j) = Kt_.col(j).cwiseProduct(inv_nu_);
+  for (Index j = 0; j < nc; ++j) {
+    if (inv_nu_(j) == Scalar(0)) Kt_.row(j).setZero();  // a zero (or overflowing) row: no normal
   }
   // Condition estimate max_i (H + eps I)_ii * max_i (H + eps I)^-1_ii: beyond about
   // 1 / sqrt(machine eps), x = L^-T (v - w) loses digits and is refined.
@@ -310,9 +342,9 @@ template <typename Scalar>
 Scalar ActiveSetSolver<Scalar>::project(Index p, int sigma) {
   const Index q = q_;
   if (sigma > 0) {
-    c_ = K_.col(p);
+    c_ = Kt_.row(p).transpose();
   } else {
-    c_ = -K_.col(p);
+    c_ = -Kt_.row(p).transpose();
   }
   z_ = c_;
   if (q == 0) return z_.norm();
@@ -421,7 +453,7 @@ void ActiveSetSolver<Scalar>::set_gradient(const VectorX<Scalar>& g) {
 template <typename Scalar>
 Scalar ActiveSetSolver<Scalar>::rhs_of(Index j, int sigma) const {
   const Scalar b = sigma > 0 ? lo_(j) : up_(j);
-  const Scalar e = b * inv_nu_(j) + K_.col(j).dot(w_);
+  const Scalar e = b * inv_nu_(j) + Kt_.row(j).dot(w_.transpose());
   return sigma > 0 ? e : -e;
 }
 
@@ -493,7 +525,7 @@ void ActiveSetSolver<Scalar>::compute_primal(const QpProblem<Scalar>& qp) {
       const int sg = wsig_(i);
       const Scalar b = sg > 0 ? lo_(j) : up_(j);
       const Scalar r2 = Scalar(sg) * (val_(j) - b) * inv_nu_(j);
-      r_(i) = -r2 + Scalar(sg) * K_.col(j).dot(tmp_);
+      r_(i) = -r2 + Scalar(sg) * Kt_.row(j).dot(tmp_.transpose());
     }
     if (q > 0) {
       auto Rq = R_.topLeftCorner(q, q);
