@@ -209,11 +209,13 @@ class Condenser {
   // H and A: O(N^2) via Gamma columns (forward) and P_m = Q_m + Aa_m' P_{m+1} Aa_m (backward).
   void build_structure(QpProblem<Scalar>& qp) {
     const Index n = n_;
-    for (Index j = 0; j < n; ++j) {
-      gamma_.template block<3, 1>(3 * j, j) = ba_[static_cast<std::size_t>(j)];
-      for (Index k = j + 1; k < n; ++k)
-        gamma_.template block<3, 1>(3 * k, j).noalias() =
-            aa_[static_cast<std::size_t>(k)] * gamma_.template block<3, 1>(3 * (k - 1), j);
+    // Stage by stage: Gamma_{k,j} = Aa_k Gamma_{k-1,j} for all j < k at once (independent columns;
+    // running j outer instead makes each product wait for the previous one).
+    for (Index k = 0; k < n; ++k) {
+      if (k > 0)
+        gamma_.block(3 * k, 0, 3, k).noalias() =
+            aa_[static_cast<std::size_t>(k)].lazyProduct(gamma_.block(3 * (k - 1), 0, 3, k));
+      gamma_.template block<3, 1>(3 * k, k) = ba_[static_cast<std::size_t>(k)];
     }
     p_[static_cast<std::size_t>(n)] = stage_weight(n);
     for (Index m = n - 1; m >= 1; --m) {
@@ -221,34 +223,42 @@ class Condenser {
       p_[i].noalias() = aa_[i].transpose() * p_[i + 1] * aa_[i];
       p_[i] += stage_weight(m);
     }
-    qp.H.setZero();
+    // Column by column (contiguous writes), then mirrored: H is exactly symmetric.
+    // H_ij = 2 Gamma_{j+1,i}' P_{j+1} Ba_j for i <= j.
     for (Index j = 0; j < n; ++j) {
-      // v_j = P_{j+1} Ba_j; H_ij = 2 Gamma_{j+1,i}' v_j for i <= j.
-      const Vector3 v = p_[static_cast<std::size_t>(j + 1)] * ba_[static_cast<std::size_t>(j)];
-      for (Index i = 0; i <= j; ++i) {
-        const Scalar h = Scalar(2) * gamma_.template block<3, 1>(3 * j, i).dot(v);
-        qp.H(i, j) = h;
-        qp.H(j, i) = h;
-      }
+      const Vector3 v =
+          Scalar(2) * (p_[static_cast<std::size_t>(j + 1)] * ba_[static_cast<std::size_t>(j)]);
+      qp.H.col(j).head(j + 1).noalias() = gamma_.block(3 * j, 0, 3, j + 1).transpose() * v;
       qp.H(j, j) += Scalar(2) * weights_.steer_rate;
+      qp.H.col(j).tail(n + 2 - j - 1).setZero();
     }
+    for (Index j = 0; j < n; ++j)
+      for (Index i = 0; i < j; ++i) qp.H(j, i) = qp.H(i, j);
+    qp.H.col(n).setZero();
+    qp.H.col(n + 1).setZero();
     qp.H(n, n) = Scalar(2) * weights_.slack_quadratic;
     qp.H(n + 1, n + 1) = Scalar(2) * weights_.slack_quadratic;
 
-    qp.A.setZero();
-    for (Index k = 0; k < n; ++k) {
-      for (Index j = 0; j <= k; ++j) {
+    // A, column by column: the increment du_j acts on stages k >= j only.
+    for (Index j = 0; j < n; ++j) {
+      auto col = qp.A.col(j);
+      for (Index g = 0; g < 4; ++g) col.segment(g * n, j).setZero();
+      for (Index k = j; k < n; ++k) {
         const Scalar u = gamma_(3 * k + 2, j), ey = gamma_(3 * k, j);
-        qp.A(steer_upper_row(k), j) = u;
-        qp.A(steer_lower_row(k), j) = u;
-        qp.A(corridor_upper_row(k), j) = ey;
-        qp.A(corridor_lower_row(k), j) = ey;
+        col(steer_upper_row(k)) = u;
+        col(steer_lower_row(k)) = u;
+        col(corridor_upper_row(k)) = ey;
+        col(corridor_lower_row(k)) = ey;
       }
-      qp.A(steer_upper_row(k), n) = Scalar(-1);
-      qp.A(steer_lower_row(k), n) = Scalar(1);
-      qp.A(corridor_upper_row(k), n + 1) = Scalar(-1);
-      qp.A(corridor_lower_row(k), n + 1) = Scalar(1);
     }
+    auto steer_slack = qp.A.col(n);
+    auto corridor_slack = qp.A.col(n + 1);
+    steer_slack.setZero();
+    corridor_slack.setZero();
+    steer_slack.segment(steer_upper_row(0), n).setConstant(Scalar(-1));
+    steer_slack.segment(steer_lower_row(0), n).setConstant(Scalar(1));
+    corridor_slack.segment(corridor_upper_row(0), n).setConstant(Scalar(-1));
+    corridor_slack.segment(corridor_lower_row(0), n).setConstant(Scalar(1));
   }
 
   // g, bounds and the constant: O(N) via the free response and lambda_m = Q_m d_m + Aa_m'
