@@ -141,9 +141,9 @@ class ActiveSetSolver {
   QpStatus solve_inner(const QpProblem<Scalar>& qp);
   void set_gradient(const VectorX<Scalar>& g);
   Scalar rhs_of(Index j, int sigma) const;
-  void restore_dual_feasibility();
+  bool restore_dual_feasibility(bool y_current = false);
   void compute_primal(const QpProblem<Scalar>& qp);
-  Index select_violated(int& sigma, Scalar& scaled_slack, Scalar& scaled_noise) const;
+  Index select_violated(int& sigma, Scalar& scaled_slack, Scalar& scaled_noise);
   enum class AddResult { added, infeasible, retry };
   AddResult add_constraint(Index p, int sigma, Scalar scaled_slack);
   Scalar project(Index p, int sigma);
@@ -184,7 +184,12 @@ class ActiveSetSolver {
   Vector lo_;
   Vector up_;
   ByteVector kind_;
-  Vector val_;  // n+m: x, then A x
+  Vector val_;                   // n+m: x, then A x
+  Vector tol_lo_, tol_up_;       // n+m: primal_tol (1 + |bound|), 0 for an absent bound
+  Vector cand_;                  // n+m: 1 for a bounded constraint outside the working set, else 0
+  Vector score_;                 // n+m: scaled violations (select_violated)
+  bool has_equalities_ = false;  // some lower bound equals its upper bound
+  bool stalled_ = false;         // solve_inner gave up cycling (iteration_limit before the limit)
 
   // Iteration vectors.
   Vector v_;     // transformed primal iterate

@@ -59,6 +59,10 @@ void ActiveSetSolver<Scalar>::reserve(Index n, Index m) {
   up_.setZero(nc);
   kind_.setZero(nc);
   val_.setZero(nc);
+  tol_lo_.setZero(nc);
+  tol_up_.setZero(nc);
+  cand_.setZero(nc);
+  score_.setZero(nc);
   for (Vector* vec : {&v_, &w_, &geff_, &xc_, &y_, &h_, &z_, &r_, &c_, &tmp_, &hx_}) {
     vec->setZero(n);
   }
@@ -97,6 +101,7 @@ const QpResult<Scalar>& ActiveSetSolver<Scalar>::solve(const QpProblem<Scalar>& 
                                                        std::uint32_t update_mask) {
   t_start_ = Clock::now();
   iterations_ = 0;
+  stalled_ = false;
   residuals_current_ = false;
   tol_boost_ = Scalar(1);
   refine_steps_ = 1;
@@ -140,11 +145,13 @@ const QpResult<Scalar>& ActiveSetSolver<Scalar>::solve(const QpProblem<Scalar>& 
       geff_ = qp.g;
       set_gradient(geff_);
       status = solve_inner(qp);
-      if (status == QpStatus::optimal &&
-          stationarity_error(qp) > Scalar(1000) * settings_.dual_tol) {
+      if ((status == QpStatus::optimal &&
+           stationarity_error(qp) > Scalar(1000) * settings_.dual_tol) ||
+          (status == QpStatus::iteration_limit && stalled_)) {
         // The Cholesky factor passed, but H is so close to singular that the solution does not
-        // satisfy H x + g + A'y + z = 0: treat H as semidefinite (proximal iterations) from the
-        // present working set on.
+        // satisfy H x + g + A'y + z = 0, or the iteration cycles however x is refined: treat H as
+        // semidefinite (proximal iterations) from the present working set on.
+        if (stalled_) result_.x = val_.head(n);  // the proximal centre: the last iterate
         status = switch_to_prox(qp);
       }
     }
@@ -318,8 +325,11 @@ template <typename Scalar>
 QpStatus ActiveSetSolver<Scalar>::classify_constraints() {
   const Scalar inf = infinity<Scalar>();
   const Scalar ptol = settings_.primal_tol;
+  has_equalities_ = false;
   for (Index j = 0; j < n_ + m_; ++j) {
     const Scalar lo = lo_(j), up = up_(j);
+    tol_lo_(j) = lo > -inf ? ptol * (Scalar(1) + std::abs(lo)) : Scalar(0);
+    tol_up_(j) = up < inf ? ptol * (Scalar(1) + std::abs(up)) : Scalar(0);
     std::uint8_t k = 0;
     if (lo > -inf) k |= kHasLower;
     if (up < inf) k |= kHasUpper;
@@ -332,6 +342,7 @@ QpStatus ActiveSetSolver<Scalar>::classify_constraints() {
       k = 0;
     }
     kind_(j) = k;
+    has_equalities_ = has_equalities_ || (k & kEquality);
   }
   return QpStatus::optimal;
 }
@@ -376,6 +387,7 @@ bool ActiveSetSolver<Scalar>::append_if_independent(Index j, int sigma) {
   lam_(q) = Scalar(0);
   ew_(q) = Scalar(0);
   act_(j) = sigma > 0 ? kAtLower : kAtUpper;
+  cand_(j) = Scalar(0);
   wshash_ ^= detail::working_set_key(j, sigma);
   ++q_;
   return true;
@@ -401,8 +413,14 @@ void ActiveSetSolver<Scalar>::drop(Index k) {
     tmp_ = Q_.col(j);
     Q_.col(j) = cs * tmp_ + sn * Q_.col(j + 1);
     Q_.col(j + 1) = cs * Q_.col(j + 1) - sn * tmp_;
+    // h = Q' c of the constraint being added (add_constraint) rotates with Q's columns; column
+    // q - 1 ends up as the direction that left the span.
+    const Scalar h1 = h_(j), h2 = h_(j + 1);
+    h_(j) = cs * h1 + sn * h2;
+    h_(j + 1) = cs * h2 - sn * h1;
   }
   act_(widx_(k)) = kInactive;
+  cand_(widx_(k)) = Scalar(1);
   wshash_ ^= detail::working_set_key(widx_(k), wsig_(k));
   for (Index i = k; i + 1 < q; ++i) {
     widx_(i) = widx_(i + 1);
@@ -428,18 +446,22 @@ void ActiveSetSolver<Scalar>::load_working_set() {
     ws_(j) = s;
     if (s != act_(j)) same = false;
   }
-  if (same) return;
-  // Factorise the requested working set: equalities first, dependent entries are left out.
-  q_ = 0;
-  wshash_ = 0;
-  act_.setZero();
-  for (int pass = 0; pass < 2; ++pass) {
-    for (Index j = 0; j < nc; ++j) {
-      const std::int8_t s = ws_(j);
-      if (s == kInactive || ((kind_(j) & kEquality) != 0) != (pass == 0)) continue;
-      if (!append_if_independent(j, s == kAtLower ? 1 : -1)) ws_(j) = kInactive;
+  if (!same) {
+    // Factorise the requested working set: equalities first, dependent entries are left out.
+    q_ = 0;
+    wshash_ = 0;
+    act_.setZero();
+    for (int pass = 0; pass < 2; ++pass) {
+      for (Index j = 0; j < nc; ++j) {
+        const std::int8_t s = ws_(j);
+        if (s == kInactive || ((kind_(j) & kEquality) != 0) != (pass == 0)) continue;
+        if (!append_if_independent(j, s == kAtLower ? 1 : -1)) ws_(j) = kInactive;
+      }
     }
   }
+  // Candidates for addition: constraints with a bound that are not in the working set.
+  for (Index j = 0; j < nc; ++j)
+    cand_(j) = kind_(j) != 0 && act_(j) == kInactive ? Scalar(1) : Scalar(0);
 }
 
 // ---- iterations -----------------------------------------------------------------------------
@@ -458,13 +480,16 @@ Scalar ActiveSetSolver<Scalar>::rhs_of(Index j, int sigma) const {
 }
 
 template <typename Scalar>
-void ActiveSetSolver<Scalar>::restore_dual_feasibility() {
-  for (;;) {
+bool ActiveSetSolver<Scalar>::restore_dual_feasibility(bool y_current) {
+  bool dropped = false;
+  for (;; y_current = false) {
     const Index q = q_;
-    if (q == 0) return;
+    if (q == 0) return dropped;
     auto Rq = R_.topLeftCorner(q, q);
-    y_.head(q) = ew_.head(q);
-    Rq.template triangularView<Eigen::Upper>().transpose().solveInPlace(y_.head(q));
+    if (!y_current) {
+      y_.head(q) = ew_.head(q);
+      Rq.template triangularView<Eigen::Upper>().transpose().solveInPlace(y_.head(q));
+    }
     lam_.head(q) = y_.head(q);
     Rq.template triangularView<Eigen::Upper>().solveInPlace(lam_.head(q));
     const Scalar tol = settings_.dual_tol * std::max(Scalar(1), lam_.head(q).cwiseAbs().maxCoeff());
@@ -481,9 +506,10 @@ void ActiveSetSolver<Scalar>::restore_dual_feasibility() {
       for (Index i = 0; i < q; ++i) {
         if (!(kind_(widx_(i)) & kEquality) && lam_(i) < Scalar(0)) lam_(i) = Scalar(0);
       }
-      return;
+      return dropped;
     }
     drop(worst);
+    dropped = true;
     ++iterations_;
   }
 }
@@ -544,9 +570,29 @@ void ActiveSetSolver<Scalar>::compute_primal(const QpProblem<Scalar>& qp) {
 
 template <typename Scalar>
 Index ActiveSetSolver<Scalar>::select_violated(int& sigma, Scalar& scaled_slack,
-                                               Scalar& scaled_noise) const {
+                                               Scalar& scaled_noise) {
   const Scalar ptol = settings_.primal_tol;
   const Scalar boost = tol_boost_;
+  if (!has_equalities_) {
+    // Vectorised: violation beyond the tolerance, scaled by 1 / |L^-1 a_j|, over the candidates
+    // (an infinite bound gives -inf, which the max with 0 removes). The most violated one wins.
+    const Scalar rnd = round_;
+    score_.array() =
+        (((lo_ - val_).array() - boost * (tol_lo_.array() + rnd * anorm1_.array()))
+             .cwiseMax((val_ - up_).array() - boost * (tol_up_.array() + rnd * anorm1_.array()))
+             .cwiseMax(Scalar(0)) *
+         inv_nu_.array() * cand_.array());
+    const Scalar best = n_ + m_ > 0 ? score_.maxCoeff() : Scalar(0);
+    if (!(best > Scalar(0))) return -1;
+    Index p = 0;
+    while (score_(p) != best) ++p;
+    const bool lower = (lo_(p) - val_(p)) - boost * (tol_lo_(p) + rnd * anorm1_(p)) > Scalar(0);
+    sigma = lower ? 1 : -1;
+    scaled_slack = (lower ? val_(p) - lo_(p) : up_(p) - val_(p)) * inv_nu_(p);
+    scaled_noise =
+        Scalar(1000) * boost * ((lower ? tol_lo_(p) : tol_up_(p)) + rnd * anorm1_(p)) * inv_nu_(p);
+    return p;
+  }
   Index best = -1, best_eq = -1;
   Scalar score = Scalar(0), score_eq = Scalar(0);
   int sig = 0, sig_eq = 0;
@@ -605,9 +651,10 @@ typename ActiveSetSolver<Scalar>::AddResult ActiveSetSolver<Scalar>::add_constra
   const Scalar ztol = settings_.zero_tol;
   const Scalar inf = infinity<Scalar>();
   Scalar lam_p(0);
+  Scalar rho = project(p, sigma);
+  bool dropped = false;
   for (;;) {
     const Index q = q_;
-    const Scalar rho = project(p, sigma);
     r_.head(q) = h_.head(q);
     R_.topLeftCorner(q, q).template triangularView<Eigen::Upper>().solveInPlace(r_.head(q));
     // Dual step: the first active inequality whose multiplier reaches zero.
@@ -642,10 +689,21 @@ typename ActiveSetSolver<Scalar>::AddResult ActiveSetSolver<Scalar>::add_constra
       lam_(q) = lam_p + t2;
       ew_(q) = rhs_of(p, sigma);
       act_(p) = sigma > 0 ? kAtLower : kAtUpper;
+      cand_(p) = Scalar(0);
       wshash_ ^= detail::working_set_key(p, sigma);
       ++q_;
       ++iterations_;
-      restore_dual_feasibility();
+      if (!dropped) {
+        // R gained a last column and nothing else changed: y = R^-T e gains its last entry (the
+        // last step of the forward substitution) and v = Q y one term, O(n + q) instead of O(n q).
+        y_(q) = (ew_(q) - R_.col(q).head(q).dot(y_.head(q))) / rho;
+        if (!restore_dual_feasibility(true)) {
+          v_.noalias() += y_(q) * Q_.col(q);
+          return AddResult::added;
+        }
+      } else {
+        restore_dual_feasibility(false);
+      }
       v_.noalias() = Q_.leftCols(q_) * y_.head(q_);
       return AddResult::added;
     }
@@ -657,7 +715,12 @@ typename ActiveSetSolver<Scalar>::AddResult ActiveSetSolver<Scalar>::add_constra
       slack += t1 * rho * rho;
     }
     drop(k);
+    dropped = true;
     ++iterations_;
+    // The span lost one direction, now Q_.col(q_) (drop rotated h_ with Q): c's component along
+    // it joins z, O(n) instead of projecting c afresh.
+    z_.noalias() += h_(q_) * Q_.col(q_);
+    rho = z_.norm();
   }
 }
 
@@ -713,7 +776,9 @@ QpStatus ActiveSetSolver<Scalar>::solve_inner(const QpProblem<Scalar>& qp) {
           compute_primal(qp);
           int sg = 0;
           Scalar sl(0), ns(0);
-          return select_violated(sg, sl, ns) < 0 ? QpStatus::optimal : QpStatus::iteration_limit;
+          if (select_violated(sg, sl, ns) < 0) return QpStatus::optimal;
+          stalled_ = true;
+          return QpStatus::iteration_limit;
         }
       }
     }
