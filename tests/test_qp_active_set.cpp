@@ -746,6 +746,52 @@ TEST_CASE("qp warm start from arbitrary working sets gives the optimum", "[qp][w
                   std::invalid_argument);
 }
 
+TEST_CASE(
+    "qp warm start a few entries away from the factorised working set (updated, not "
+    "refactorised) gives the optimum of a fresh solver",
+    "[qp][warm]") {
+  // H and A are kept, so the solver drops and appends the differing entries of its factorised
+  // working set instead of factorising the requested one afresh; a new solver factorises it
+  // afresh. Both must reach the known optimum.
+  auto g = rng(717);
+  int updated = 0;
+  for (int i = 0; i < 400; ++i) {
+    KnownQpOptions o;
+    o.n = uniform_int(g, 2, 30);
+    o.m = uniform_int(g, 0, 60);
+    o.cond = std::pow(10.0, uniform(g, 0.0, 3.0));
+    o.p_equality = 0.0;  // the update path is for inequality-only problems
+    o.p_active = uniform(g, 0.3, 0.9);
+    const KnownQp k = random_known_qp(g, o);
+    ActiveSetSolver<double> kept(o.n, o.m);
+    REQUIRE(kept.solve(k.qp).status == QpStatus::optimal);
+    ActiveSetSolver<double>::WorkingSet ws = kept.working_set();
+    // Change 1-3 entries: leave, join (either side), or switch sides.
+    const int changes = uniform_int(g, 1, 3);
+    for (int c = 0; c < changes; ++c) {
+      const int j = uniform_int(g, 0, o.n + o.m - 1);
+      ws(j) = static_cast<std::int8_t>(ws(j) != 0 ? (coin(g, 0.5) ? 0 : -ws(j))
+                                                  : (coin(g, 0.5) ? -1 : 1));
+    }
+    updated += kept.num_active() > 2 * changes;
+    kept.set_working_set(ws);
+    const auto& r = kept.solve(k.qp, pathmpc::kQpUpdateGradient | pathmpc::kQpUpdateBounds);
+    INFO(describe(i, o) << " status " << pathmpc::to_string(r.status));
+    REQUIRE(r.status == QpStatus::optimal);
+    const KktErrors e = kkt_errors(k.qp, r.x, r.y_rows, r.y_bounds);
+    INFO("primal " << e.primal << " stationarity " << e.stationarity << " sign " << e.sign
+                   << " complementarity " << e.complementarity);
+    CHECK(e.worst() <= 1e-7);
+    ActiveSetSolver<double> fresh(o.n, o.m);
+    fresh.set_working_set(ws);
+    const auto& rf = fresh.solve(k.qp);
+    REQUIRE(rf.status == QpStatus::optimal);
+    CHECK(objective(k.qp, r.x) == Approx(k.f_star).epsilon(1e-8).margin(1e-8));
+    CHECK(objective(k.qp, rf.x) == Approx(objective(k.qp, r.x)).epsilon(1e-9).margin(1e-9));
+  }
+  CHECK(updated > 100);  // most cases take the update path (few changes, many active)
+}
+
 TEST_CASE("qp update mask: the kept factorisation gives the same result as a new one", "[qp]") {
   auto g = rng(808);
   KnownQpOptions o;

@@ -446,6 +446,28 @@ void ActiveSetSolver<Scalar>::load_working_set() {
     ws_(j) = s;
     if (s != act_(j)) same = false;
   }
+  if (!same && !has_equalities_ && q_ > 0) {
+    // The factorised working set (act_, normals unchanged) and the requested one often differ in
+    // a few entries only (a block of active rows shifted by one stage differs at its two ends):
+    // then drop and append those, O(n q) each, instead of factorising all q afresh (O(n q^2)).
+    Index n_drop = 0, n_add = 0;
+    for (Index j = 0; j < nc; ++j) {
+      if (ws_(j) == act_(j)) continue;
+      n_drop += act_(j) != kInactive;
+      n_add += ws_(j) != kInactive;
+    }
+    const Index q_new = q_ - n_drop + n_add;
+    if ((n_drop + 2 * n_add) * q_ < q_new * q_new) {
+      for (Index i = q_ - 1; i >= 0; --i) {
+        if (ws_(widx_(i)) != act_(widx_(i))) drop(i);
+      }
+      for (Index j = 0; j < nc; ++j) {
+        if (ws_(j) == kInactive || act_(j) != kInactive) continue;
+        if (!append_if_independent(j, ws_(j) == kAtLower ? 1 : -1)) ws_(j) = kInactive;
+      }
+      same = true;
+    }
+  }
   if (!same) {
     // Factorise the requested working set: equalities first, dependent entries are left out.
     q_ = 0;
