@@ -185,7 +185,7 @@ class ActiveSetSolver {
   Vector up_;
   ByteVector kind_;
   Vector val_;                   // n+m: x, then A x
-  Vector tol_lo_, tol_up_;       // n+m: primal_tol (1 + |bound|), 0 for an absent bound
+  Vector tol_lo_, tol_up_;       // n+m: primal_tol (1 + |bound|) (inf for an absent bound)
   Vector cand_;                  // n+m: 1 for a bounded constraint outside the working set, else 0
   Vector score_;                 // n+m: scaled violations (select_violated)
   bool has_equalities_ = false;  // some lower bound equals its upper bound

@@ -326,10 +326,11 @@ QpStatus ActiveSetSolver<Scalar>::classify_constraints() {
   const Scalar inf = infinity<Scalar>();
   const Scalar ptol = settings_.primal_tol;
   has_equalities_ = false;
+  // Violation tolerances (infinite for an absent bound, whose violation is -inf anyway).
+  tol_lo_.array() = ptol * (Scalar(1) + lo_.array().abs());
+  tol_up_.array() = ptol * (Scalar(1) + up_.array().abs());
   for (Index j = 0; j < n_ + m_; ++j) {
     const Scalar lo = lo_(j), up = up_(j);
-    tol_lo_(j) = lo > -inf ? ptol * (Scalar(1) + std::abs(lo)) : Scalar(0);
-    tol_up_(j) = up < inf ? ptol * (Scalar(1) + std::abs(up)) : Scalar(0);
     std::uint8_t k = 0;
     if (lo > -inf) k |= kHasLower;
     if (up < inf) k |= kHasUpper;
@@ -343,6 +344,9 @@ QpStatus ActiveSetSolver<Scalar>::classify_constraints() {
     }
     kind_(j) = k;
     has_equalities_ = has_equalities_ || (k & kEquality);
+    // Candidates for addition: constraints with a bound outside the factorised working set (kept
+    // up to date by append, add and drop).
+    cand_(j) = k != 0 && act_(j) == kInactive ? Scalar(1) : Scalar(0);
   }
   return QpStatus::optimal;
 }
@@ -420,7 +424,7 @@ void ActiveSetSolver<Scalar>::drop(Index k) {
     h_(j + 1) = cs * h2 - sn * h1;
   }
   act_(widx_(k)) = kInactive;
-  cand_(widx_(k)) = Scalar(1);
+  cand_(widx_(k)) = kind_(widx_(k)) != 0 ? Scalar(1) : Scalar(0);
   wshash_ ^= detail::working_set_key(widx_(k), wsig_(k));
   for (Index i = k; i + 1 < q; ++i) {
     widx_(i) = widx_(i + 1);
@@ -434,7 +438,7 @@ void ActiveSetSolver<Scalar>::drop(Index k) {
 template <typename Scalar>
 void ActiveSetSolver<Scalar>::load_working_set() {
   const Index nc = n_ + m_;
-  bool same = true;
+  Index n_drop = 0, n_add = 0;  // entries to leave / to join the factorised working set
   for (Index j = 0; j < nc; ++j) {
     std::int8_t s = ws_(j);
     const std::uint8_t k = kind_(j);
@@ -444,18 +448,16 @@ void ActiveSetSolver<Scalar>::load_working_set() {
     }
     if ((k & kEquality) && s != kInactive && act_(j) != kInactive) s = act_(j);
     ws_(j) = s;
-    if (s != act_(j)) same = false;
+    if (s != act_(j)) {
+      n_drop += act_(j) != kInactive;
+      n_add += s != kInactive;
+    }
   }
+  bool same = n_drop == 0 && n_add == 0;
   if (!same && !has_equalities_ && q_ > 0) {
     // The factorised working set (act_, normals unchanged) and the requested one often differ in
     // a few entries only (a block of active rows shifted by one stage differs at its two ends):
     // then drop and append those, O(n q) each, instead of factorising all q afresh (O(n q^2)).
-    Index n_drop = 0, n_add = 0;
-    for (Index j = 0; j < nc; ++j) {
-      if (ws_(j) == act_(j)) continue;
-      n_drop += act_(j) != kInactive;
-      n_add += ws_(j) != kInactive;
-    }
     const Index q_new = q_ - n_drop + n_add;
     if ((n_drop + 2 * n_add) * q_ < q_new * q_new) {
       for (Index i = q_ - 1; i >= 0; --i) {
@@ -473,6 +475,7 @@ void ActiveSetSolver<Scalar>::load_working_set() {
     q_ = 0;
     wshash_ = 0;
     act_.setZero();
+    for (Index j = 0; j < nc; ++j) cand_(j) = kind_(j) != 0 ? Scalar(1) : Scalar(0);
     for (int pass = 0; pass < 2; ++pass) {
       for (Index j = 0; j < nc; ++j) {
         const std::int8_t s = ws_(j);
@@ -481,9 +484,6 @@ void ActiveSetSolver<Scalar>::load_working_set() {
       }
     }
   }
-  // Candidates for addition: constraints with a bound that are not in the working set.
-  for (Index j = 0; j < nc; ++j)
-    cand_(j) = kind_(j) != 0 && act_(j) == kInactive ? Scalar(1) : Scalar(0);
 }
 
 // ---- iterations -----------------------------------------------------------------------------
