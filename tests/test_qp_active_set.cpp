@@ -792,6 +792,31 @@ TEST_CASE(
   CHECK(updated > 100);  // most cases take the update path (few changes, many active)
 }
 
+TEST_CASE("qp a cold start after clear_working_set() repeats a new solver bit for bit",
+          "[qp][warm]") {
+  // Semidefinite H (proximal iterations, whose centre could carry over from the previous solve)
+  // and positive definite H; kQpUpdateAll, so the factorisation is new as well.
+  auto g = rng(727);
+  for (int i = 0; i < 60; ++i) {
+    KnownQpOptions o;
+    o.n = uniform_int(g, 2, 25);
+    o.m = uniform_int(g, 0, 40);
+    o.rank_deficit = i % 2 == 0 ? uniform_int(g, 1, std::max(1, o.n / 2)) : 0;
+    const KnownQp first = random_known_qp(g, o);
+    const KnownQp second = random_known_qp(g, o);
+    ActiveSetSolver<double> used(o.n, o.m), fresh(o.n, o.m);
+    REQUIRE(used.solve(first.qp).status == QpStatus::optimal);
+    used.clear_working_set();
+    const auto& ru = used.solve(second.qp);
+    const auto& rf = fresh.solve(second.qp);
+    INFO(describe(i, o));
+    REQUIRE(ru.status == rf.status);
+    CHECK(ru.iterations == rf.iterations);
+    CHECK(ru.prox_iterations == rf.prox_iterations);
+    CHECK((ru.x.array() == rf.x.array()).all());
+  }
+}
+
 TEST_CASE("qp update mask: the kept factorisation gives the same result as a new one", "[qp]") {
   auto g = rng(808);
   KnownQpOptions o;

@@ -111,7 +111,8 @@ class ActiveSetSolver {
   /// are not -1/0/+1 or point at an absent bound are ignored).
   /// @throws std::invalid_argument when ws.size() != n + m.
   void set_working_set(const Eigen::Ref<const WorkingSet>& ws);
-  /// The next solve starts cold (empty working set).
+  /// The next solve starts cold: empty working set, and (semidefinite H) the proximal iterations
+  /// start from x = 0 rather than from the last solution, so that it repeats a new solver's solve.
   void clear_working_set();
 
   /// n, as given to the constructor or reserve().

@@ -92,6 +92,7 @@ void ActiveSetSolver<Scalar>::set_working_set(const Eigen::Ref<const WorkingSet>
 template <typename Scalar>
 void ActiveSetSolver<Scalar>::clear_working_set() {
   ws_.setZero();
+  have_solution_ = false;  // nor does a proximal centre carry over: a cold start repeats exactly
 }
 
 // ---- solve ----------------------------------------------------------------------------------
