@@ -119,7 +119,7 @@ class Condenser {
       throw std::invalid_argument("Condenser: horizon must be >= 1, got " +
                                   std::to_string(horizon));
     n_ = horizon;
-    gamma_.setZero(3 * n_, n_);
+    gamma_t_.setZero(n_, 3 * n_);
     aa_.assign(static_cast<std::size_t>(n_), Matrix3::Zero());
     ba_.assign(static_cast<std::size_t>(n_), Vector3::Zero());
     ca_.assign(static_cast<std::size_t>(n_), Vector3::Zero());
@@ -209,13 +209,15 @@ class Condenser {
   // H and A: O(N^2) via Gamma columns (forward) and P_m = Q_m + Aa_m' P_{m+1} Aa_m (backward).
   void build_structure(QpProblem<Scalar>& qp) {
     const Index n = n_;
-    // Stage by stage: Gamma_{k,j} = Aa_k Gamma_{k-1,j} for all j < k at once (independent columns;
-    // running j outer instead makes each product wait for the previous one).
+    // Stage by stage: Gamma_{k,j} = Aa_k Gamma_{k-1,j} for all j < k at once, stored transposed
+    // so that the product runs down contiguous columns of length k (running j outer instead makes
+    // each 3 x 3 product wait for the previous one).
     for (Index k = 0; k < n; ++k) {
       if (k > 0)
-        gamma_.block(3 * k, 0, 3, k).noalias() =
-            aa_[static_cast<std::size_t>(k)].lazyProduct(gamma_.block(3 * (k - 1), 0, 3, k));
-      gamma_.template block<3, 1>(3 * k, k) = ba_[static_cast<std::size_t>(k)];
+        gamma_t_.block(0, 3 * k, k, 3).noalias() =
+            gamma_t_.block(0, 3 * (k - 1), k, 3)
+                .lazyProduct(aa_[static_cast<std::size_t>(k)].transpose());
+      gamma_t_.template block<1, 3>(k, 3 * k) = ba_[static_cast<std::size_t>(k)].transpose();
     }
     p_[static_cast<std::size_t>(n)] = stage_weight(n);
     for (Index m = n - 1; m >= 1; --m) {
@@ -228,7 +230,7 @@ class Condenser {
     for (Index j = 0; j < n; ++j) {
       const Vector3 v =
           Scalar(2) * (p_[static_cast<std::size_t>(j + 1)] * ba_[static_cast<std::size_t>(j)]);
-      qp.H.col(j).head(j + 1).noalias() = gamma_.block(3 * j, 0, 3, j + 1).transpose() * v;
+      qp.H.col(j).head(j + 1).noalias() = gamma_t_.block(0, 3 * j, j + 1, 3) * v;
       qp.H(j, j) += Scalar(2) * weights_.steer_rate;
       qp.H.col(j).tail(n + 2 - j - 1).setZero();
     }
@@ -244,7 +246,7 @@ class Condenser {
       auto col = qp.A.col(j);
       for (Index g = 0; g < 4; ++g) col.segment(g * n, j).setZero();
       for (Index k = j; k < n; ++k) {
-        const Scalar u = gamma_(3 * k + 2, j), ey = gamma_(3 * k, j);
+        const Scalar u = gamma_t_(j, 3 * k + 2), ey = gamma_t_(j, 3 * k);
         col(steer_upper_row(k)) = u;
         col(steer_lower_row(k)) = u;
         col(corridor_upper_row(k)) = ey;
@@ -318,7 +320,7 @@ class Condenser {
   Index n_{0};
   CostWeights<Scalar> weights_{};
   bool have_structure_{false};
-  MatrixX<Scalar> gamma_;        // 3N x N: block (k, j) = d xa_{k+1} / d du_j
+  MatrixX<Scalar> gamma_t_;      // N x 3N: block (j, k) = (d xa_{k+1} / d du_j)'
   std::vector<Matrix3> aa_, p_;  // augmented stage matrices; backward sums P_m
   std::vector<Vector3> ba_, ca_;
   Eigen::Matrix<Scalar, 3, Eigen::Dynamic> free_;    // free response xa_0..xa_N (dU = 0)
