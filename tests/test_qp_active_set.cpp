@@ -35,6 +35,20 @@ std::string describe(int i, const KnownQpOptions& o) {
   return buf;
 }
 
+/// The solve ended optimal and its point satisfies the KKT conditions within tol; returns the
+/// largest KKT error.
+template <typename S>
+double require_optimal_kkt(const QpProblem<S>& qp, const pathmpc::QpResult<S>& r,
+                           const std::string& what, double tol) {
+  INFO(what << " status " << pathmpc::to_string(r.status));
+  REQUIRE(r.status == QpStatus::optimal);
+  const KktErrors e = kkt_errors(qp, r.x, r.y_rows, r.y_bounds);
+  INFO("primal " << e.primal << " stationarity " << e.stationarity << " sign " << e.sign
+                 << " complementarity " << e.complementarity);
+  CHECK(e.worst() <= tol);
+  return e.worst();
+}
+
 /// Brute force for small QPs (H positive definite): every assignment of the constraints to
 /// inactive / at lower / at upper with at most n active, the equality-constrained minimiser from
 /// a dense KKT solve; the feasible one with the lowest objective is the optimum. Returns false
@@ -572,12 +586,7 @@ TEST_CASE("qp semidefinite H: LP and rank-deficient QPs via proximal iterations"
       const KnownQp k = random_known_qp(g, o);
       ActiveSetSolver<double> s(o.n, o.m);
       const auto& r = s.solve(k.qp);
-      INFO(describe(i, o) << " status " << pathmpc::to_string(r.status));
-      REQUIRE(r.status == QpStatus::optimal);
-      const KktErrors e = kkt_errors(k.qp, r.x, r.y_rows, r.y_bounds);
-      INFO("primal " << e.primal << " stationarity " << e.stationarity << " sign " << e.sign
-                     << " complementarity " << e.complementarity);
-      CHECK(e.worst() <= 1e-7);
+      require_optimal_kkt(k.qp, r, describe(i, o), 1e-7);
       CHECK(objective(k.qp, r.x) == Approx(k.f_star).epsilon(1e-8).margin(1e-8));
     }
   }
@@ -733,12 +742,7 @@ TEST_CASE("qp warm start from arbitrary working sets gives the optimum", "[qp][w
     }
     s.set_working_set(ws);
     const auto& r = s.solve(k.qp);
-    INFO(describe(i, o) << " status " << pathmpc::to_string(r.status));
-    REQUIRE(r.status == QpStatus::optimal);
-    const KktErrors e = kkt_errors(k.qp, r.x, r.y_rows, r.y_bounds);
-    INFO("primal " << e.primal << " stationarity " << e.stationarity << " sign " << e.sign
-                   << " complementarity " << e.complementarity);
-    CHECK(e.worst() <= 1e-7);
+    require_optimal_kkt(k.qp, r, describe(i, o), 1e-7);
     CHECK(objective(k.qp, r.x) == Approx(k.f_star).epsilon(1e-8).margin(1e-8));
   }
   ActiveSetSolver<double> s(3, 1);
@@ -776,12 +780,7 @@ TEST_CASE(
     updated += kept.num_active() > 2 * changes;
     kept.set_working_set(ws);
     const auto& r = kept.solve(k.qp, pathmpc::kQpUpdateGradient | pathmpc::kQpUpdateBounds);
-    INFO(describe(i, o) << " status " << pathmpc::to_string(r.status));
-    REQUIRE(r.status == QpStatus::optimal);
-    const KktErrors e = kkt_errors(k.qp, r.x, r.y_rows, r.y_bounds);
-    INFO("primal " << e.primal << " stationarity " << e.stationarity << " sign " << e.sign
-                   << " complementarity " << e.complementarity);
-    CHECK(e.worst() <= 1e-7);
+    require_optimal_kkt(k.qp, r, describe(i, o), 1e-7);
     ActiveSetSolver<double> fresh(o.n, o.m);
     fresh.set_working_set(ws);
     const auto& rf = fresh.solve(k.qp);
@@ -901,13 +900,7 @@ TEMPLATE_TEST_CASE("qp random QPs in float and double", "[qp][random]", float, d
     const QpProblem<Scalar> qp = cast_qp<Scalar>(k.qp);
     ActiveSetSolver<Scalar> s(o.n, o.m);
     const auto& r = s.solve(qp);
-    INFO(describe(i, o) << " status " << pathmpc::to_string(r.status));
-    REQUIRE(r.status == QpStatus::optimal);
-    const KktErrors e = kkt_errors(qp, r.x, r.y_rows, r.y_bounds);
-    INFO("primal " << e.primal << " stationarity " << e.stationarity << " sign " << e.sign
-                   << " complementarity " << e.complementarity);
-    CHECK(e.worst() <= tol);
-    worst = std::max(worst, e.worst());
+    worst = std::max(worst, require_optimal_kkt(qp, r, describe(i, o), tol));
     // The double problem's optimum, evaluated on the cast data.
     const double f = objective(qp, r.x);
     CHECK(std::abs(f - k.f_star) <= 10 * tol * (1.0 + std::abs(k.f_star)));
