@@ -635,6 +635,19 @@ ENDATA
   CHECK(r.prox_iterations >= 1);
 }
 
+TEST_CASE("qp rank-deficient H that cycles after its Cholesky factor passed (regression)", "[qp]") {
+  // Case 35618 of the random KKT test at seed 1 (tests/data/qp/SOURCE.md): the cycle guard gives
+  // up in the positive definite path; the solver must go on with proximal iterations and reach
+  // the optimum the generator constructed.
+  const auto d =
+      pathmpc::read_qps_file(std::string(PATHMPC_TEST_DATA_DIR) + "/qp/rank_deficient_cycling.qps");
+  ActiveSetSolver<double> s(d.problem.num_variables(), d.problem.num_constraints());
+  const auto& r = s.solve(d.problem);
+  require_optimal_kkt(d.problem, r, "case 35618", 1e-7);
+  CHECK(r.prox_iterations >= 1);
+  CHECK(objective(d.problem, r.x) == Approx(3.5204561906223559).epsilon(1e-8));
+}
+
 TEST_CASE("qp warm start gives the cold solution in fewer iterations", "[qp][warm]") {
   SECTION("MPC-like closed loop") {
     for (int np : {10, 25}) {
