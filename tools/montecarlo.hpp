@@ -1,0 +1,188 @@
+// pathmpc — Model Predictive Control for car-like vehicles. MIT licence.
+#pragma once
+
+/// @file tools/montecarlo.hpp
+/// The Monte Carlo generator and runner behind `pathmpc-montecarlo` (docs/montecarlo.md): seeded
+/// random closed-loop scenes (a smooth random path, a road, 0..6 rectangular obstacles that always
+/// leave a free gap, a random start and speed, and one plant-mismatch class), each expressed as
+/// scenario JSON text (docs/scenario-format.md) and run by tools::run_scenario().
+///
+/// A scene is identified by (class, seed). Its geometry (path, road, obstacles, start, speed)
+/// depends on the seed only, so the classes see the same scenes and differ by their mismatch
+/// alone; the mismatch is drawn from a second stream of the same seed. The random numbers come
+/// from std::mt19937_64 with our own conversions to real numbers (the standard distributions are
+/// implementation-defined), so a scene is the same on every platform and for any thread count.
+///
+/// This library is meant to be scripted (later, from Python): everything the command does is a
+/// function here; the command only parses arguments and writes files.
+
+#include "runner.hpp"
+#include "scenario.hpp"
+
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace pathmpc {
+namespace tools {
+namespace montecarlo {
+
+/// How the simulated plant differs from the controller's model.
+enum class MismatchClass {
+  ideal,      ///< ideal actuator, no mismatch
+  wheelbase,  ///< the plant's wheelbase is off by a random percentage
+  lag,        ///< first-order steering lag (unknown to the controller) + a declared delay
+  delay,      ///< a plant command delay, declared to the controller or not
+  noise,      ///< measurement noise on the lateral position and the yaw
+};
+
+/// All classes, in the documented order.
+const std::vector<MismatchClass>& all_classes();
+/// "ideal", "wheelbase", "lag", "delay", "noise".
+const char* to_string(MismatchClass c);
+/// The class named `name`, or nothing.
+std::optional<MismatchClass> parse_class(const std::string& name);
+
+/// A closed interval [min, max] to draw from uniformly.
+struct Range {
+  double min{0};
+  double max{0};
+};
+
+/// What the generator draws and how (every field is a command-line option; docs/montecarlo.md).
+struct GeneratorSettings {
+  // Scene geometry.
+  Range speed_m_s{0.3, 0.8};
+  Range road_half_width_m{0.5, 0.8};  ///< left and right drawn independently
+  int min_obstacles{0};
+  int max_obstacles{6};
+  Range obstacle_size_m{0.08, 0.30};      ///< length and width drawn independently
+  double obstacle_offset_m{0.25};         ///< |lateral offset of its centre| <= this
+  Range obstacle_spacing_m{1.0, 3.5};     ///< free distance along the path between obstacles
+  double gap_extra_m{0.10};               ///< the free gap is >= width + 2 margin + this
+  double manoeuvre_radius_m{1.5};         ///< radius of the S-curve of the spacing rule
+  double min_turn_radius_m{2.0};          ///< of the path (>= 2x the vehicle's own: 0.55 m)
+  double waypoint_spacing_m{1.0};
+  double start_offset_m{0.25};            ///< |start e_y| <= this
+  double start_heading_deg{15.0};         ///< |start e_psi| <= this
+  // Mismatch classes.
+  double wheelbase_error_pct{10.0};       ///< wheelbase: plant = l (1 + u), |u| <= this %
+  Range lag_s{0.03, 0.10};                ///< lag: vehicle.steer_time_constant_s
+  int max_delay_steps{2};                 ///< lag and delay: 0..this steps
+  Range noise_e_y_m{0.0, 0.01};           ///< noise: simulation.noise.e_y_m
+  Range noise_yaw_deg{0.0, 1.0};          ///< noise: simulation.noise.yaw_deg
+  // Controller.
+  int horizon{35};
+  double safety_margin_m{0.02};
+
+  /// @throws std::invalid_argument whose message starts with the option's name ("--speed: ...").
+  void validate() const;
+};
+
+/// One generated scene: what was drawn, and the scenario that expresses it.
+struct Scene {
+  MismatchClass mismatch{MismatchClass::ideal};
+  std::uint64_t seed{0};
+  double speed_m_s{0};
+  double road_left_m{0};
+  double road_right_m{0};
+  int obstacles{0};
+  double distance_m{0};             ///< run distance along the path
+  double wheelbase_error_pct{0};    ///< plant wheelbase error [%]
+  double steer_time_constant_s{0};  ///< plant lag [s]
+  int plant_delay_steps{0};
+  int controller_delay_steps{0};    ///< the delay declared to (compensated by) the controller
+  double noise_e_y_m{0};
+  double noise_yaw_deg{0};
+  std::string scenario_json;        ///< the scene in the scenario file format
+};
+
+/// Generates scene (mismatch, seed). Deterministic: the same arguments give the same scene.
+/// @throws std::invalid_argument when settings.validate() does.
+Scene generate_scene(const GeneratorSettings& settings, MismatchClass mismatch,
+                     std::uint64_t seed);
+
+/// The worst margin of a point set to the road edges over a run (negative = outside).
+struct RoadMargins {
+  double body_m{0};       ///< the body rectangle's corners
+  double reference_m{0};  ///< the rear-axle centre
+};
+
+/// Road margins of the logged poses of a run of `sc`: for every row, min over the points of
+/// min(width_left(s) - e_y, e_y + width_right(s)), each point projected onto the path.
+RoadMargins road_margins(const Scenario& sc, const sim::SimulationLog<double>& log);
+
+/// What one scene gave.
+struct SceneOutcome {
+  Scene scene;
+  bool completed{false};
+  std::string termination;
+  Index body_collisions{0};                 ///< metrics.footprint_collisions
+  Index reference_collisions{0};            ///< metrics.collisions (reference point)
+  std::optional<double> body_clearance_m;   ///< min footprint_clearance_m; none w/o obstacles
+  std::optional<double> reference_clearance_m;  ///< min clearance_m; none w/o obstacles
+  RoadMargins road{};
+  bool body_road_departure{false};       ///< road.body_m < 0
+  bool reference_road_departure{false};  ///< road.reference_m < 0 or the run left the road
+  bool nan{false};                       ///< a non-finite command or pose was logged
+  Index steps{0};
+  std::map<std::string, Index> status_counts;
+  Index unusable_steps{0};     ///< steps whose status is a failure (usable() false)
+  double solve_time_max_us{0};
+  double wall_time_s{0};
+  std::string error;           ///< non-empty when the run threw (then nothing else is valid)
+};
+
+/// Parses the scene's scenario, runs it and evaluates it. Never throws: a failure of the run is
+/// recorded in `error` (and counts as not completed).
+SceneOutcome run_scene(const Scene& scene);
+
+/// A batch: `scenes_per_class` scenes per class, seeds base_seed .. base_seed + n - 1.
+struct BatchSettings {
+  GeneratorSettings generator{};
+  std::vector<MismatchClass> classes{all_classes()};
+  int scenes_per_class{100};
+  std::uint64_t base_seed{1};
+  int jobs{2};  ///< worker threads, >= 1
+};
+
+/// Called after each finished scene with the number done and the total (from any thread, under a
+/// lock).
+using BatchProgress = std::function<void(int done, int total)>;
+
+/// Generates and runs the batch on `jobs` threads. The outcomes come in (class, seed) order
+/// whatever the thread count.
+std::vector<SceneOutcome> run_batch(const BatchSettings& batch, const BatchProgress& progress = {});
+
+/// The rows of DIR/scenes.csv with a header line. timings = false leaves the timing column
+/// empty, so that two runs compare byte for byte.
+std::string scenes_csv(const std::vector<SceneOutcome>& outcomes, bool timings = true);
+
+/// DIR/summary.json: per class and overall rates, the worst seeds, the command line. timings =
+/// false writes the wall time per scene as null (as scenes_csv).
+std::string summary_json(const std::vector<SceneOutcome>& outcomes,
+                         const std::string& command_line, bool timings = true, int indent = 2);
+
+/// The properties --fail-on can assert; names as in docs/montecarlo.md.
+enum class Property {
+  body_collision,
+  reference_collision,
+  body_road_departure,
+  reference_road_departure,
+  incomplete,
+  nan,
+  unusable_status,
+  error,
+};
+const std::vector<Property>& all_properties();
+const char* to_string(Property p);
+std::optional<Property> parse_property(const std::string& name);
+/// True when the outcome shows the property.
+bool shows(const SceneOutcome& outcome, Property p);
+
+}  // namespace montecarlo
+}  // namespace tools
+}  // namespace pathmpc

@@ -1,0 +1,581 @@
+// pathmpc — Model Predictive Control for car-like vehicles. MIT licence.
+//
+// The scene generator and the runner of `pathmpc-montecarlo` (montecarlo.hpp). The generator's
+// rules are documented in docs/montecarlo.md ("How a scene is generated"); the comments below say
+// which rule each piece implements.
+#include "montecarlo.hpp"
+
+#include <pathmpc/detail/geometry.hpp>
+#include <pathmpc/frenet.hpp>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <cmath>
+#include <exception>
+#include <limits>
+#include <mutex>
+#include <random>
+#include <stdexcept>
+#include <thread>
+
+namespace pathmpc {
+namespace tools {
+namespace montecarlo {
+namespace {
+
+using json = nlohmann::ordered_json;
+
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
+constexpr double kStartS = 1.0;              // [m] the start's arc length on the path
+constexpr double kMinDistance = 4.0;         // [m] shortest run (scenes without obstacles)
+constexpr double kExitLength = 1.0;          // [m] driven after the last obstacle's rear edge
+constexpr double kStartRoadMargin = 0.02;    // [m] the body starts this far inside the road
+constexpr double kSteerBackHeadingRad = 60 * kDeg;  // the path turns back towards x beyond
+const double kMinHeadingCos = std::cos(85 * kDeg);  // the fitted path's heading within +-85 deg
+constexpr int kMaxAttempts = 100;            // redraws before giving up on one element
+
+/// Rounds to 1e-6 so that the scenario file reads well; every check uses the rounded value, so
+/// the file is exactly the scene that was checked.
+double r6(double v) { return std::round(v * 1e6) / 1e6; }
+double r3(double v) { return std::round(v * 1e3) / 1e3; }
+
+/// SplitMix64's finaliser: decorrelates nearby seeds before they seed the engine.
+std::uint64_t mix(std::uint64_t z) {
+  z += 0x9E3779B97F4A7C15ull;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
+/// A seeded stream of random numbers that is the same on every platform: std::mt19937_64 is fully
+/// specified, the standard distributions are not, so the conversions are ours.
+class Random {
+ public:
+  Random(std::uint64_t seed, std::uint64_t stream) : engine_(mix(mix(seed) ^ mix(~stream))) {}
+  double unit() { return static_cast<double>(engine_() >> 11) * 0x1.0p-53; }  // [0, 1)
+  double uniform(double lo, double hi) { return lo + (hi - lo) * unit(); }
+  double uniform(const Range& r) { return uniform(r.min, r.max); }
+  double symmetric(double half) { return uniform(-half, half); }
+  int integer(int lo, int hi) {  // [lo, hi]; the modulo bias is negligible for small ranges
+    return lo + static_cast<int>(engine_() % static_cast<std::uint64_t>(hi - lo + 1));
+  }
+  bool coin() { return (engine_() >> 63) != 0; }
+
+ private:
+  std::mt19937_64 engine_;
+};
+
+enum Stream : std::uint64_t { kGeometry = 1, kMismatch = 2 };
+
+/// The rectangle of an obstacle in the path frame: the ranges of s and e_y its outline covers.
+struct FrenetExtent {
+  double s_min{0}, s_max{0}, e_min{0}, e_max{0};
+};
+
+/// Samples the outline (5 points per edge) and projects every point; on a path whose radius is
+/// >= min_turn_radius (>> the obstacle) this is exact to well below a millimetre.
+FrenetExtent frenet_extent(FrenetProjector<double>& projector, const ObstacleSpec& o, double s0) {
+  const pathmpc::detail::OrientedRectangle<double> rect{o.x_m, o.y_m, o.length_m, o.width_m,
+                                                        o.yaw_deg * kDeg};
+  const auto corners = pathmpc::detail::rectangle_corners(rect);
+  FrenetExtent e{std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),
+                 std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
+  for (std::size_t c = 0; c < 4; ++c) {
+    const Vector2<double>& a = corners[c];
+    const Vector2<double>& b = corners[(c + 1) % 4];
+    for (int k = 0; k < 5; ++k) {
+      const Vector2<double> p = a + (b - a) * (k / 5.0);
+      const ProjectionResult<double> r = projector.project(Pose2<double>{p.x(), p.y(), 0.0}, s0);
+      e.s_min = std::min(e.s_min, r.state.s);
+      e.s_max = std::max(e.s_max, r.state.s);
+      e.e_min = std::min(e.e_min, r.state.e_y);
+      e.e_max = std::max(e.e_max, r.state.e_y);
+    }
+  }
+  return e;
+}
+
+/// The random path: equally spaced waypoints whose turn (curvature) is a bounded random walk, so
+/// that it varies smoothly and the fitted spline follows it: curvature within 0.7 / min_turn_radius,
+/// changed by at most half of that per waypoint, and steered back once the heading is more than
+/// 60 deg off the x axis (so the path never turns back on itself: x grows along it). The fitted
+/// spline is then checked every 5 cm (|curvature| <= 1 / min_turn_radius, heading within +-85 deg
+/// of x); a path that fails is redrawn with a smaller bound.
+struct PathDraw {
+  std::vector<std::array<double, 2>> waypoints;
+  ReferencePath<double> path;
+};
+
+/// The waypoints of one draw of the random walk.
+MatrixX<double> walk_waypoints(Random& rng, double spacing, int n, double max_curvature) {
+  MatrixX<double> xy(n, 2);
+  double x = 0, y = 0, heading = 0, curvature = 0;
+  for (int i = 0; i < n; ++i) {
+    xy(i, 0) = r6(x);
+    xy(i, 1) = r6(y);
+    double change = rng.symmetric(0.5 * max_curvature);
+    if (std::abs(heading) > kSteerBackHeadingRad) change -= std::copysign(0.5 * max_curvature, heading);
+    curvature = std::clamp(curvature + change, -max_curvature, max_curvature);
+    // The chord of an arc of this curvature over one spacing.
+    x += spacing * std::cos(heading + 0.5 * curvature * spacing);
+    y += spacing * std::sin(heading + 0.5 * curvature * spacing);
+    heading += curvature * spacing;
+  }
+  return xy;
+}
+
+/// True when the fitted path keeps the curvature bound and the heading limit.
+bool path_acceptable(const ReferencePath<double>& path, double min_turn_radius) {
+  for (double s = 0; s <= path.length(); s += 0.05) {
+    const PathPoint<double> p = path.evaluate(s);
+    if (std::abs(p.curvature) * min_turn_radius > 1.0 || std::cos(p.heading) < kMinHeadingCos)
+      return false;
+  }
+  return true;
+}
+
+PathDraw draw_path(Random& rng, const GeneratorSettings& g, double length, double road_left,
+                   double road_right) {
+  const double d = g.waypoint_spacing_m;
+  const int n = static_cast<int>(std::ceil(length / d)) + 1;
+  double max_curvature = 0.7 / g.min_turn_radius_m;
+  for (int attempt = 0;; ++attempt) {
+    const MatrixX<double> xy = walk_waypoints(rng, d, n, max_curvature);
+    const VectorX<double> wr = VectorX<double>::Constant(n, road_right);
+    const VectorX<double> wl = VectorX<double>::Constant(n, road_left);
+    PathDraw p;
+    p.path = ReferencePath<double>(xy, wr, wl, false);  // as scenario.cpp fits it
+    if (path_acceptable(p.path, g.min_turn_radius_m)) {
+      for (int i = 0; i < n; ++i) p.waypoints.push_back({xy(i, 0), xy(i, 1)});
+      return p;
+    }
+    if (attempt >= 3) max_curvature *= 0.8;  // deterministic, and ends: a straight path passes
+  }
+}
+
+/// The corridor band of the rear-axle centre beside an obstacle on its free side, as its middle:
+/// between the obstacle + half the width + the margin and the road edge - half the width.
+struct Passage {
+  double s_max{0};    ///< [m] where the obstacle ends along the path
+  double middle{0};   ///< [m] e_y of the middle of the free band
+};
+
+struct ObstacleDraw {
+  ObstacleSpec spec;
+  FrenetExtent extent;
+  Passage passage;
+};
+
+/// The free-gap rule: the wider side between the obstacle and the road edge must be >= vehicle
+/// width + 2 safety margin + gap_extra. Returns the passage on that side, or nothing.
+std::optional<Passage> free_passage(const FrenetExtent& e, const GeneratorSettings& g,
+                                    double road_left, double road_right) {
+  const VehicleSpec vehicle{};
+  const double required = vehicle.width_m + 2 * g.safety_margin_m + g.gap_extra_m;
+  const double gap_left = road_left - e.e_max;
+  const double gap_right = e.e_min + road_right;
+  if (std::max(gap_left, gap_right) < required) return std::nullopt;
+  const double clear = vehicle.width_m / 2 + g.safety_margin_m;
+  Passage p;
+  p.s_max = e.s_max;
+  p.middle = gap_left >= gap_right
+                 ? 0.5 * ((e.e_max + clear) + (road_left - vehicle.width_m / 2))
+                 : 0.5 * ((e.e_min - clear) + (-road_right + vehicle.width_m / 2));
+  return p;
+}
+
+/// The spacing rule: between the rear edge of one obstacle (or the start) and the front edge of
+/// the next there must be room for the body (its length) plus an S-curve of radius
+/// manoeuvre_radius from one passage's middle to the other's: 2 sqrt(R |delta e|).
+double required_spacing(const GeneratorSettings& g, double lateral_change) {
+  const VehicleSpec vehicle{};
+  return vehicle.length_m + 2 * std::sqrt(g.manoeuvre_radius_m * std::abs(lateral_change));
+}
+
+ObstacleSpec obstacle_at(const ReferencePath<double>& path, double s, double offset, double length,
+                         double width, double relative_yaw_deg) {
+  const Pose2<double> centre = frenet_to_pose(path, FrenetState<double>{s, offset, 0.0});
+  ObstacleSpec o;
+  o.x_m = r6(centre.x);
+  o.y_m = r6(centre.y);
+  o.length_m = r6(length);
+  o.width_m = r6(width);
+  o.yaw_deg = r6(std::remainder(centre.yaw / kDeg + relative_yaw_deg, 360.0));
+  return o;
+}
+
+/// Draws the next obstacle after `previous`, or nothing after kMaxAttempts failed draws. Its size,
+/// yaw (relative to the path) and offset are drawn, and the free distance from the previous
+/// passage; the distance is raised to the spacing rule's minimum, the obstacle moved there, and
+/// both rules checked again on its final (rounded) geometry.
+std::optional<ObstacleDraw> draw_obstacle(Random& rng, const GeneratorSettings& g,
+                                          const ReferencePath<double>& path,
+                                          FrenetProjector<double>& projector,
+                                          const Passage& previous, double road_left,
+                                          double road_right) {
+  for (int attempt = 0; attempt < kMaxAttempts; ++attempt) {
+    const double length = rng.uniform(g.obstacle_size_m);
+    const double width = rng.uniform(g.obstacle_size_m);
+    const double yaw = rng.uniform(-90.0, 90.0);
+    const double offset = rng.symmetric(g.obstacle_offset_m);
+    const double free = rng.uniform(g.obstacle_spacing_m);
+    const double half_diagonal = 0.5 * std::hypot(length, width);
+    double s = previous.s_max + free + half_diagonal;
+    ObstacleDraw d;
+    for (int nudge = 0; nudge < 20; ++nudge) {
+      d.spec = obstacle_at(path, s, offset, length, width, yaw);
+      d.extent = frenet_extent(projector, d.spec, s);
+      const std::optional<Passage> passage = free_passage(d.extent, g, road_left, road_right);
+      if (!passage) break;  // redraw: no side is wide enough
+      d.passage = *passage;
+      const double needed =
+          std::max(free, required_spacing(g, d.passage.middle - previous.middle));
+      const double missing = needed - (d.extent.s_min - previous.s_max);
+      if (missing <= 0) return d;
+      s += missing + 1e-3;  // move it back along the path and check again
+    }
+  }
+  return std::nullopt;
+}
+
+/// The start: e_y and e_psi drawn, redrawn until every body corner is kStartRoadMargin inside the
+/// road (a centred, aligned start after kMaxAttempts).
+StartSpec draw_start(Random& rng, const GeneratorSettings& g, const ReferencePath<double>& path,
+                     FrenetProjector<double>& projector) {
+  const VehicleSpec v{};
+  StartSpec st;
+  st.s_m = kStartS;
+  for (int attempt = 0; attempt < kMaxAttempts; ++attempt) {
+    st.e_y_m = r6(rng.symmetric(g.start_offset_m));
+    st.e_psi_deg = r6(rng.symmetric(g.start_heading_deg));
+    const Pose2<double> pose =
+        frenet_to_pose(path, FrenetState<double>{st.s_m, st.e_y_m, st.e_psi_deg * kDeg});
+    const auto body = pathmpc::detail::rectangle_corners(
+        pathmpc::detail::vehicle_footprint(pose, v.length_m, v.width_m, v.rear_overhang_m));
+    bool inside = true;
+    for (const Vector2<double>& c : body) {
+      const FrenetState<double> f =
+          projector.project(Pose2<double>{c.x(), c.y(), 0.0}, st.s_m).state;
+      inside = inside && f.e_y <= path.width_left(f.s) - kStartRoadMargin &&
+               f.e_y >= -path.width_right(f.s) + kStartRoadMargin;
+    }
+    if (inside) return st;
+  }
+  st.e_y_m = st.e_psi_deg = 0;
+  return st;
+}
+
+/// The longest path a scene can need: the start, the obstacles at their largest spacing and size,
+/// the exit, and a tail so the horizon never runs off the end.
+double path_length_bound(const GeneratorSettings& g) {
+  const VehicleSpec v{};
+  const double widest_road = 2 * g.road_half_width_m.max;
+  const double spacing = std::max(g.obstacle_spacing_m.max, required_spacing(g, widest_road));
+  const double obstacle = std::sqrt(2.0) * g.obstacle_size_m.max;
+  const double per_obstacle = spacing + obstacle + 0.1;  // + the nudges of draw_obstacle
+  const double tail = g.horizon * g.speed_m_s.max * ControllerSpec{}.sample_time_s + 1.0;
+  return kStartS + g.max_obstacles * per_obstacle + std::max(kMinDistance, v.length_m + kExitLength) +
+         tail;
+}
+
+}  // namespace
+
+const std::vector<MismatchClass>& all_classes() {
+  static const std::vector<MismatchClass> classes{MismatchClass::ideal, MismatchClass::wheelbase,
+                                                  MismatchClass::lag, MismatchClass::delay,
+                                                  MismatchClass::noise};
+  return classes;
+}
+
+const char* to_string(MismatchClass c) {
+  switch (c) {
+    case MismatchClass::ideal:
+      return "ideal";
+    case MismatchClass::wheelbase:
+      return "wheelbase";
+    case MismatchClass::lag:
+      return "lag";
+    case MismatchClass::delay:
+      return "delay";
+    case MismatchClass::noise:
+      return "noise";
+  }
+  return "unknown";
+}
+
+std::optional<MismatchClass> parse_class(const std::string& name) {
+  for (MismatchClass c : all_classes())
+    if (name == to_string(c)) return c;
+  return std::nullopt;
+}
+
+void GeneratorSettings::validate() const {
+  auto fail = [](const char* option, const std::string& rule) {
+    throw std::invalid_argument(fmt::format("{}: {}", option, rule));
+  };
+  auto range = [&](const char* option, const Range& r, double lo, double hi) {
+    if (!(r.min >= lo && r.min <= r.max && r.max <= hi))
+      fail(option, fmt::format("must satisfy {} <= MIN <= MAX <= {}, got {},{}", lo, hi, r.min,
+                               r.max));
+  };
+  auto number = [&](const char* option, double v, double lo, double hi) {
+    if (!(v >= lo && v <= hi)) fail(option, fmt::format("must be in [{}, {}], got {}", lo, hi, v));
+  };
+  range("--speed", speed_m_s, 0.05, 5.0);
+  if (!(speed_m_s.min > 0)) fail("--speed", "MIN must be > 0");
+  range("--road-half-width", road_half_width_m, 0.3, 5.0);
+  if (!(road_half_width_m.max < 0.8 * min_turn_radius_m))  // else the road's inner edge folds
+    fail("--road-half-width", fmt::format("MAX must be < 0.8 x --min-turn-radius ({}), got {}",
+                                          min_turn_radius_m, road_half_width_m.max));
+  if (!(min_obstacles >= 0 && min_obstacles <= max_obstacles && max_obstacles <= 20))
+    fail("--obstacles", fmt::format("must satisfy 0 <= MIN <= MAX <= 20, got {},{}", min_obstacles,
+                                    max_obstacles));
+  range("--obstacle-size", obstacle_size_m, 0.01, 1.0);
+  number("--obstacle-offset", obstacle_offset_m, 0.0, 2.0);
+  range("--obstacle-spacing", obstacle_spacing_m, 0.0, 20.0);
+  number("--gap-extra", gap_extra_m, 0.0, 2.0);
+  number("--manoeuvre-radius", manoeuvre_radius_m, 0.0, 100.0);
+  number("--min-turn-radius", min_turn_radius_m, 0.6, 1000.0);
+  number("--waypoint-spacing", waypoint_spacing_m, 0.2, 10.0);
+  number("--start-offset", start_offset_m, 0.0, 2.0);
+  number("--start-heading", start_heading_deg, 0.0, 45.0);
+  number("--wheelbase-error", wheelbase_error_pct, 0.0, 50.0);
+  range("--lag", lag_s, 0.0, 1.0);
+  if (!(max_delay_steps >= 0 && max_delay_steps <= 100))
+    fail("--max-delay", fmt::format("must be in [0, 100], got {}", max_delay_steps));
+  range("--noise-e-y", noise_e_y_m, 0.0, 0.5);
+  range("--noise-yaw", noise_yaw_deg, 0.0, 20.0);
+  if (!(horizon >= 1 && horizon <= 1000))
+    fail("--horizon", fmt::format("must be in [1, 1000], got {}", horizon));
+  number("--safety-margin", safety_margin_m, 0.0, 1.0);
+}
+
+namespace {
+
+/// The mismatch of a class, from its own stream of the seed (so the geometry does not depend on
+/// the class).
+void draw_mismatch(Scene& scene, const GeneratorSettings& g) {
+  Random rng(scene.seed, kMismatch + 16 * static_cast<std::uint64_t>(scene.mismatch));
+  switch (scene.mismatch) {
+    case MismatchClass::ideal:
+      break;
+    case MismatchClass::wheelbase:
+      scene.wheelbase_error_pct = r6(rng.symmetric(g.wheelbase_error_pct));
+      break;
+    case MismatchClass::lag:
+      scene.steer_time_constant_s = r6(rng.uniform(g.lag_s));
+      scene.plant_delay_steps = rng.integer(0, g.max_delay_steps);
+      scene.controller_delay_steps = scene.plant_delay_steps;  // declared
+      break;
+    case MismatchClass::delay:
+      scene.plant_delay_steps = rng.integer(0, g.max_delay_steps);
+      scene.controller_delay_steps = rng.coin() ? scene.plant_delay_steps : 0;
+      break;
+    case MismatchClass::noise:
+      scene.noise_e_y_m = r6(rng.uniform(g.noise_e_y_m));
+      scene.noise_yaw_deg = r6(rng.uniform(g.noise_yaw_deg));
+      break;
+  }
+}
+
+json waypoints_json(const std::vector<std::array<double, 2>>& waypoints) {
+  json a = json::array();
+  for (const auto& w : waypoints) a.push_back({w[0], w[1]});
+  return a;
+}
+
+/// The scene in the scenario file format: every key the scene sets, the rest at its default.
+std::string scenario_text(const Scene& scene, const GeneratorSettings& g, const PathDraw& path,
+                          const StartSpec& start, const std::vector<ObstacleSpec>& obstacles) {
+  const VehicleSpec v{};
+  json j;
+  j["name"] = fmt::format("mc-{}-{}", to_string(scene.mismatch), scene.seed);
+  j["vehicle"] = {{"wheelbase_m", v.wheelbase_m},
+                  {"width_m", v.width_m},
+                  {"length_m", v.length_m},
+                  {"rear_overhang_m", v.rear_overhang_m},
+                  {"max_steer_deg", v.max_steer_deg},
+                  {"max_steer_rate_deg_s", v.max_steer_rate_deg_s},
+                  {"steer_time_constant_s", scene.steer_time_constant_s}};
+  j["path"] = {{"waypoints", waypoints_json(path.waypoints)}, {"closed", false}};
+  j["road"] = {{"left_m", scene.road_left_m}, {"right_m", scene.road_right_m}};
+  j["start"] = {{"s_m", start.s_m}, {"e_y_m", start.e_y_m}, {"e_psi_deg", start.e_psi_deg}};
+  j["speed_m_s"] = scene.speed_m_s;
+  json obs = json::array();
+  for (const ObstacleSpec& o : obstacles)
+    obs.push_back({{"x_m", o.x_m},
+                   {"y_m", o.y_m},
+                   {"length_m", o.length_m},
+                   {"width_m", o.width_m},
+                   {"yaw_deg", o.yaw_deg}});
+  j["obstacles"] = obs;
+  j["controller"] = {{"horizon", g.horizon},
+                     {"safety_margin_m", g.safety_margin_m},
+                     {"delay_steps", scene.controller_delay_steps}};
+  // Three times the nominal time: a run that needs longer has stalled.
+  const double max_time = r3(3 * scene.distance_m / scene.speed_m_s + 5.0);
+  j["simulation"] = {
+      {"distance_m", scene.distance_m},
+      {"max_time_s", max_time},
+      {"delay_steps", scene.plant_delay_steps},
+      {"plant_wheelbase_m", r6(v.wheelbase_m * (1 + scene.wheelbase_error_pct / 100))},
+      {"noise",
+       {{"e_y_m", scene.noise_e_y_m}, {"yaw_deg", scene.noise_yaw_deg}, {"seed", scene.seed}}}};
+  return j.dump(2) + "\n";
+}
+
+}  // namespace
+
+Scene generate_scene(const GeneratorSettings& g, MismatchClass mismatch, std::uint64_t seed) {
+  g.validate();
+  Scene scene;
+  scene.mismatch = mismatch;
+  scene.seed = seed;
+  Random rng(seed, kGeometry);
+  scene.speed_m_s = r3(rng.uniform(g.speed_m_s));
+  scene.road_left_m = r3(rng.uniform(g.road_half_width_m));
+  scene.road_right_m = r3(rng.uniform(g.road_half_width_m));
+  const int wanted = rng.integer(g.min_obstacles, g.max_obstacles);
+  const PathDraw path =
+      draw_path(rng, g, path_length_bound(g), scene.road_left_m, scene.road_right_m);
+  ProjectionSettings<double> ps;
+  ps.max_distance = std::numeric_limits<double>::infinity();  // report, never reject
+  FrenetProjector<double> projector(path.path, ps);
+  const StartSpec start = draw_start(rng, g, path.path, projector);
+
+  std::vector<ObstacleSpec> obstacles;
+  Passage previous{start.s_m, start.e_y_m};
+  for (int i = 0; i < wanted; ++i) {
+    const std::optional<ObstacleDraw> d = draw_obstacle(rng, g, path.path, projector, previous,
+                                                        scene.road_left_m, scene.road_right_m);
+    if (!d) break;  // documented: fewer obstacles (the count is in the outputs)
+    obstacles.push_back(d->spec);
+    previous = d->passage;
+  }
+  scene.obstacles = static_cast<int>(obstacles.size());
+  const VehicleSpec v{};
+  scene.distance_m =
+      r3(std::max(kMinDistance, previous.s_max - start.s_m + v.length_m + kExitLength));
+  draw_mismatch(scene, g);
+  scene.scenario_json = scenario_text(scene, g, path, start, obstacles);
+  return scene;
+}
+
+RoadMargins road_margins(const Scenario& sc, const sim::SimulationLog<double>& log) {
+  const ReferencePath<double>& path = sc.reference_path;
+  ProjectionSettings<double> ps;
+  ps.max_distance = std::numeric_limits<double>::infinity();
+  FrenetProjector<double> projector(path, ps);
+  const VehicleSpec& v = sc.vehicle;
+  auto margin = [&](const FrenetState<double>& f) {
+    return std::min(path.width_left(f.s) - f.e_y, f.e_y + path.width_right(f.s));
+  };
+  RoadMargins m{std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
+  for (const sim::SimulationRow<double>& r : log.rows) {
+    const double s = path.closed() ? path.wrap_s(r.s) : r.s;
+    m.reference_m = std::min(m.reference_m, margin(FrenetState<double>{s, r.e_y, r.e_psi}));
+    const auto body = pathmpc::detail::rectangle_corners(pathmpc::detail::vehicle_footprint(
+        Pose2<double>{r.x, r.y, r.yaw}, v.length_m, v.width_m, v.rear_overhang_m));
+    for (const Vector2<double>& c : body) {
+      const ProjectionResult<double> p = projector.project(Pose2<double>{c.x(), c.y(), 0.0}, s);
+      // A corner that cannot be projected (NaN pose) counts as off the road.
+      const double cm = p.status == ProjectionStatus::invalid_input ? -infinity<double>()
+                                                                    : margin(p.state);
+      m.body_m = std::min(m.body_m, cm);
+    }
+  }
+  return m;
+}
+
+namespace {
+
+bool finite_row(const sim::SimulationRow<double>& r) {
+  return std::isfinite(r.steering_command) && std::isfinite(r.steering_actual) &&
+         std::isfinite(r.x) && std::isfinite(r.y) && std::isfinite(r.yaw);
+}
+
+void evaluate(const Scenario& sc, const RunResult& run, SceneOutcome& out) {
+  const sim::Metrics<double>& m = run.metrics;
+  out.completed = m.completed;
+  out.termination = m.termination;
+  out.body_collisions = m.footprint_collisions;
+  out.reference_collisions = m.collisions;
+  for (const sim::ObstacleMetrics<double>& o : m.obstacles)
+    out.body_clearance_m = std::min(out.body_clearance_m.value_or(o.footprint_clearance_m),
+                                    o.footprint_clearance_m);
+  out.reference_clearance_m = m.min_clearance_m;
+  out.road = road_margins(sc, run.log);
+  out.body_road_departure = out.road.body_m < 0;
+  // The closed loop ends before logging a row with the rear-axle centre off the road; its
+  // termination says so.
+  out.reference_road_departure =
+      out.road.reference_m < 0 || m.termination.rfind("left the road", 0) == 0;
+  out.nan = false;
+  for (const sim::SimulationRow<double>& r : run.log.rows) out.nan = out.nan || !finite_row(r);
+  out.steps = m.steps;
+  out.status_counts = m.status_counts;
+  out.unusable_steps = 0;
+  for (const auto& kv : m.status_counts)
+    if (kv.first != "optimal" && kv.first != "relaxed" && kv.first != "suboptimal")
+      out.unusable_steps += kv.second;  // the failures: usable(status) is false
+  out.solve_time_max_us = m.solve_time_max_us;
+  out.wall_time_s = run.wall_time_s;
+}
+
+}  // namespace
+
+SceneOutcome run_scene(const Scene& scene) {
+  SceneOutcome out;
+  out.scene = scene;
+  try {
+    const Scenario sc = parse_scenario(scene.scenario_json, ".",
+                                       fmt::format("mc-{}-{}", to_string(scene.mismatch),
+                                                   scene.seed));
+    const RunResult run = run_scenario(sc);
+    evaluate(sc, run, out);
+  } catch (const std::exception& e) {
+    out.error = e.what();
+    out.termination = "error: " + out.error;
+  }
+  return out;
+}
+
+std::vector<SceneOutcome> run_batch(const BatchSettings& batch, const BatchProgress& progress) {
+  batch.generator.validate();
+  if (batch.jobs < 1) throw std::invalid_argument(fmt::format("--jobs: must be >= 1"));
+  struct Job {
+    MismatchClass mismatch;
+    std::uint64_t seed;
+  };
+  std::vector<Job> jobs;
+  for (MismatchClass c : batch.classes)
+    for (int i = 0; i < batch.scenes_per_class; ++i)
+      jobs.push_back({c, batch.base_seed + static_cast<std::uint64_t>(i)});
+  std::vector<SceneOutcome> outcomes(jobs.size());
+  std::atomic<std::size_t> next{0};
+  std::mutex progress_mutex;
+  int done = 0;
+  auto worker = [&]() {
+    for (std::size_t k = next++; k < jobs.size(); k = next++) {
+      // Each scene depends on its (class, seed) only: the order of the workers does not matter.
+      outcomes[k] = run_scene(generate_scene(batch.generator, jobs[k].mismatch, jobs[k].seed));
+      std::lock_guard<std::mutex> lock(progress_mutex);
+      ++done;
+      if (progress) progress(done, static_cast<int>(jobs.size()));
+    }
+  };
+  const int threads = std::min<int>(batch.jobs, std::max<int>(1, static_cast<int>(jobs.size())));
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
+  worker();
+  for (std::thread& t : pool) t.join();
+  return outcomes;
+}
+
+}  // namespace montecarlo
+}  // namespace tools
+}  // namespace pathmpc
