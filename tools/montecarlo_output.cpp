@@ -1,0 +1,205 @@
+// pathmpc — Model Predictive Control for car-like vehicles. MIT licence.
+//
+// The outputs of `pathmpc-montecarlo` (montecarlo.hpp): scenes.csv, summary.json and the
+// properties that --fail-on asserts. Columns and keys are documented in docs/montecarlo.md.
+#include "montecarlo.hpp"
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <limits>
+
+namespace pathmpc {
+namespace tools {
+namespace montecarlo {
+namespace {
+
+using json = nlohmann::ordered_json;
+
+std::string length_text(double v) { return std::isfinite(v) ? fmt::format("{:.6f}", v) : ""; }
+std::string optional_text(const std::optional<double>& v) { return v ? length_text(*v) : ""; }
+const char* bool_text(bool b) { return b ? "true" : "false"; }
+
+/// CSV quoting: the termination text is free text.
+std::string quoted(const std::string& text) {
+  std::string q = "\"";
+  for (char c : text) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return q + "\"";
+}
+
+std::string csv_row(const SceneOutcome& o, bool timings) {
+  const Scene& s = o.scene;
+  auto count = [&o](const char* status) {
+    const auto it = o.status_counts.find(status);
+    return it == o.status_counts.end() ? Index(0) : it->second;
+  };
+  return fmt::format(
+      "{},{},{:.3f},{:.3f},{:.3f},{},{:.3f},{:.6f},{:.6f},{},{},{},{:.6f},{:.6f},{},{},{},{},{},{},"
+      "{},{},{},{},{},{},{},{},{},{},{}\n",
+      to_string(s.mismatch), s.seed, s.speed_m_s, s.road_left_m, s.road_right_m, s.obstacles,
+      s.distance_m, s.wheelbase_error_pct, s.steer_time_constant_s, s.plant_delay_steps,
+      s.controller_delay_steps, bool_text(s.controller_delay_steps == s.plant_delay_steps),
+      s.noise_e_y_m, s.noise_yaw_deg, bool_text(o.completed), quoted(o.termination),
+      o.body_collisions, o.reference_collisions, optional_text(o.body_clearance_m),
+      optional_text(o.reference_clearance_m), bool_text(o.body_road_departure),
+      length_text(o.road.body_m), bool_text(o.reference_road_departure),
+      length_text(o.road.reference_m), bool_text(o.nan), o.steps, count("optimal"),
+      count("relaxed"), count("suboptimal"), o.unusable_steps,
+      timings ? fmt::format("{:.2f}", o.solve_time_max_us) : std::string());
+}
+
+/// Rounded to 1 um (lengths) so the JSON reads well; null for none / non-finite.
+json length_json(double v) {
+  if (!std::isfinite(v)) return nullptr;
+  return std::strtod(fmt::format("{:.6f}", v).c_str(), nullptr);
+}
+json optional_json(const std::optional<double>& v) { return v ? length_json(*v) : json(nullptr); }
+json rate_json(Index n, Index total) {
+  return total ? json(std::round(1e6 * double(n) / double(total)) / 1e6) : json(nullptr);
+}
+
+/// Counts, rates, extremes and the worst seeds of a group of outcomes.
+json group_json(const std::vector<const SceneOutcome*>& group, bool timings) {
+  json j;
+  const Index n = static_cast<Index>(group.size());
+  j["scenes"] = n;
+  for (Property p : all_properties()) {
+    Index k = 0;
+    for (const SceneOutcome* o : group) k += shows(*o, p) ? 1 : 0;
+    j[fmt::format("{}_scenes", to_string(p))] = k;
+    j[fmt::format("{}_rate", to_string(p))] = rate_json(k, n);
+  }
+  double body = infinity<double>(), reference = infinity<double>();
+  double body_road = infinity<double>(), wall = 0;
+  Index obstacles = 0;
+  for (const SceneOutcome* o : group) {
+    if (o->body_clearance_m) body = std::min(body, *o->body_clearance_m);
+    if (o->reference_clearance_m) reference = std::min(reference, *o->reference_clearance_m);
+    body_road = std::min(body_road, o->road.body_m);
+    wall += o->wall_time_s;
+    obstacles += o->scene.obstacles;
+  }
+  j["obstacles"] = obstacles;
+  j["min_body_clearance_m"] = length_json(body);
+  j["min_reference_clearance_m"] = length_json(reference);
+  j["min_body_road_margin_m"] = length_json(body_road);
+  j["wall_time_per_scene_s"] =
+      timings && n ? json(std::round(1e4 * wall / double(n)) / 1e4) : json(nullptr);
+  // The 10 worst by body clearance (scenes without obstacles have none and are left out).
+  std::vector<const SceneOutcome*> ranked;
+  for (const SceneOutcome* o : group)
+    if (o->body_clearance_m) ranked.push_back(o);
+  std::stable_sort(ranked.begin(), ranked.end(), [](const SceneOutcome* a, const SceneOutcome* b) {
+    return *a->body_clearance_m < *b->body_clearance_m;
+  });
+  json worst = json::array();
+  for (std::size_t i = 0; i < std::min<std::size_t>(10, ranked.size()); ++i) {
+    const SceneOutcome& o = *ranked[i];
+    worst.push_back({{"class", to_string(o.scene.mismatch)},
+                     {"seed", o.scene.seed},
+                     {"body_clearance_m", optional_json(o.body_clearance_m)},
+                     {"reference_clearance_m", optional_json(o.reference_clearance_m)},
+                     {"body_road_margin_m", length_json(o.road.body_m)},
+                     {"termination", o.termination}});
+  }
+  j["worst_by_body_clearance"] = worst;
+  return j;
+}
+
+}  // namespace
+
+std::string scenes_csv(const std::vector<SceneOutcome>& outcomes, bool timings) {
+  std::string csv =
+      "class,seed,speed_m_s,road_left_m,road_right_m,obstacles,distance_m,wheelbase_error_pct,"
+      "steer_time_constant_s,plant_delay_steps,controller_delay_steps,delay_declared,noise_e_y_m,"
+      "noise_yaw_deg,completed,termination,body_collisions,reference_collisions,"
+      "body_clearance_min_m,reference_clearance_min_m,body_road_departure,body_road_margin_min_m,"
+      "reference_road_departure,reference_road_margin_min_m,nan,steps,steps_optimal,"
+      "steps_relaxed,steps_suboptimal,steps_unusable,solve_time_max_us\n";
+  for (const SceneOutcome& o : outcomes) csv += csv_row(o, timings);
+  return csv;
+}
+
+std::string summary_json(const std::vector<SceneOutcome>& outcomes,
+                         const std::string& command_line, bool timings, int indent) {
+  json j;
+  j["command_line"] = command_line;
+  json classes = json::object();
+  for (MismatchClass c : all_classes()) {
+    std::vector<const SceneOutcome*> group;
+    for (const SceneOutcome& o : outcomes)
+      if (o.scene.mismatch == c) group.push_back(&o);
+    if (!group.empty()) classes[to_string(c)] = group_json(group, timings);
+  }
+  j["classes"] = classes;
+  std::vector<const SceneOutcome*> all;
+  for (const SceneOutcome& o : outcomes) all.push_back(&o);
+  j["overall"] = group_json(all, timings);
+  return j.dump(indent) + "\n";
+}
+
+const std::vector<Property>& all_properties() {
+  static const std::vector<Property> properties{
+      Property::body_collision,      Property::reference_collision,
+      Property::body_road_departure, Property::reference_road_departure,
+      Property::incomplete,          Property::nan,
+      Property::unusable_status,     Property::error};
+  return properties;
+}
+
+const char* to_string(Property p) {
+  switch (p) {
+    case Property::body_collision:
+      return "body_collision";
+    case Property::reference_collision:
+      return "reference_collision";
+    case Property::body_road_departure:
+      return "road_departure";
+    case Property::reference_road_departure:
+      return "reference_road_departure";
+    case Property::incomplete:
+      return "incomplete";
+    case Property::nan:
+      return "nan";
+    case Property::unusable_status:
+      return "unusable_status";
+    case Property::error:
+      return "error";
+  }
+  return "unknown";
+}
+
+std::optional<Property> parse_property(const std::string& name) {
+  for (Property p : all_properties())
+    if (name == to_string(p)) return p;
+  return std::nullopt;
+}
+
+bool shows(const SceneOutcome& o, Property p) {
+  switch (p) {
+    case Property::body_collision:
+      return o.body_collisions > 0;
+    case Property::reference_collision:
+      return o.reference_collisions > 0;
+    case Property::body_road_departure:
+      return o.body_road_departure;
+    case Property::reference_road_departure:
+      return o.reference_road_departure;
+    case Property::incomplete:
+      return !o.completed;
+    case Property::nan:
+      return o.nan;
+    case Property::unusable_status:
+      return o.unusable_steps > 0;
+    case Property::error:
+      return !o.error.empty();
+  }
+  return false;
+}
+
+}  // namespace montecarlo
+}  // namespace tools
+}  // namespace pathmpc
