@@ -128,17 +128,19 @@ struct Options {
 
 using Handler = std::function<void(Options&, const std::string& option, const std::string& value)>;
 
-/// The options that take a value, each with what it sets.
-const std::map<std::string, Handler>& value_options() {
+using S = const std::string&;
+
+int positive_int(S option, S value, long long max) {
+  const long long n = parse_integer(option, value);
+  if (n < 1 || n > max) bad(option, fmt::format("must be in [1, {}], got {}", max, n));
+  return static_cast<int>(n);
+}
+
+/// The options of the run that take a value, each with what it sets.
+std::map<std::string, Handler> run_options() {
   using O = Options;
-  using S = const std::string&;
-  auto positive_int = [](S o, S v, long long max) {
-    const long long n = parse_integer(o, v);
-    if (n < 1 || n > max) bad(o, fmt::format("must be in [1, {}], got {}", max, n));
-    return static_cast<int>(n);
-  };
-  static const std::map<std::string, Handler> table{
-      {"--scenes", [=](O& x, S o, S v) { x.batch.scenes_per_class = positive_int(o, v, 10000000); }},
+  return {
+      {"--scenes", [](O& x, S o, S v) { x.batch.scenes_per_class = positive_int(o, v, 10000000); }},
       {"--seed",
        [](O& x, S o, S v) {
          if (v.empty() || v[0] == '-') bad(o, fmt::format("expected an integer >= 0, got '{}'", v));
@@ -155,7 +157,7 @@ const std::map<std::string, Handler>& value_options() {
            x.batch.classes.push_back(*c);
          }
        }},
-      {"--jobs", [=](O& x, S o, S v) { x.batch.jobs = positive_int(o, v, 256); }},
+      {"--jobs", [](O& x, S o, S v) { x.batch.jobs = positive_int(o, v, 256); }},
       {"--out",
        [](O& x, S o, S v) {
          if (v.empty()) bad(o, "needs a folder name");
@@ -174,6 +176,13 @@ const std::map<std::string, Handler>& value_options() {
          if (v.empty() || v[0] == '-') bad(o, fmt::format("expected a seed >= 0, got '{}'", v));
          x.write_scenario = static_cast<std::uint64_t>(parse_integer(o, v));
        }},
+  };
+}
+
+/// The generator's options (GeneratorSettings), each with what it sets.
+std::map<std::string, Handler> generator_options() {
+  using O = Options;
+  return {
       {"--speed", [](O& x, S o, S v) { x.batch.generator.speed_m_s = parse_range(o, v); }},
       {"--road-half-width",
        [](O& x, S o, S v) { x.batch.generator.road_half_width_m = parse_range(o, v); }},
@@ -211,10 +220,19 @@ const std::map<std::string, Handler>& value_options() {
       {"--noise-e-y", [](O& x, S o, S v) { x.batch.generator.noise_e_y_m = parse_range(o, v); }},
       {"--noise-yaw", [](O& x, S o, S v) { x.batch.generator.noise_yaw_deg = parse_range(o, v); }},
       {"--horizon",
-       [=](O& x, S o, S v) { x.batch.generator.horizon = positive_int(o, v, 1000); }},
+       [](O& x, S o, S v) { x.batch.generator.horizon = positive_int(o, v, 1000); }},
       {"--safety-margin",
        [](O& x, S o, S v) { x.batch.generator.safety_margin_m = parse_number(o, v); }},
   };
+}
+
+/// Every option that takes a value.
+const std::map<std::string, Handler>& value_options() {
+  static const std::map<std::string, Handler> table = [] {
+    std::map<std::string, Handler> t = run_options();
+    t.merge(generator_options());
+    return t;
+  }();
   return table;
 }
 
