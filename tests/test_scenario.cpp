@@ -535,3 +535,96 @@ TEST_CASE("fmt formatters print the status enums by name and a step compactly", 
   f.status = pathmpc::ControllerStatus::invalid_input;
   CHECK_THAT(fmt::format("{}", f), StartsWith("u=+0.00deg du=+0.00deg invalid_input qp=0it("));
 }
+
+// ---- Hardening: inputs found by fuzzing (issue 11) -----------------------------------------------
+
+TEST_CASE("A number beyond the range of double is an error naming its key", "[scenario][bad-input]") {
+  // nlohmann throws out_of_range (not parse_error) for these; it used to escape and abort.
+  CHECK(error_of(R"({"speed_m_s": 1e400})") ==
+        "speed_m_s | speed_m_s: number out of range: number overflow parsing '1e400'");
+  CHECK_THAT(error_of(R"({"controller": {"weights": {"e_y": -1e309}}})"),
+             StartsWith("controller.weights.e_y | controller.weights.e_y: number out of range"));
+  CHECK_THAT(error_of(R"({"path": {"waypoints": [[0, 0], [1e999, 0]]}})"),
+             StartsWith("path.waypoints[1][0] | path.waypoints[1][0]: number out of range"));
+  CHECK_THAT(error_of(R"({"obstacles": [{"x_m": 1, "y_m": 0}, {"x_m": 1, "y_m": 2e308}]})"),
+             StartsWith("obstacles[1].y_m | obstacles[1].y_m: number out of range"));
+  TempDir dir("range");
+  const std::string f = dir.write("s.json", "{}");
+  try {
+    load_scenario(f, {"speed_m_s=1e400"});
+    FAIL("no error");
+  } catch (const ScenarioError& e) {
+    CHECK(e.key() == "speed_m_s");
+    CHECK_THAT(e.what(), StartsWith("speed_m_s: number out of range"));
+  }
+  CHECK_THROWS_WITH(load_scenario(f, {"obstacles=[{\"x_m\": 1, \"y_m\": 1e400}]"}),
+                    StartsWith("obstacles[0].y_m: number out of range"));
+}
+
+TEST_CASE("Deep nesting is refused while parsing, with a short message", "[scenario][bad-input]") {
+  // 100,000 '[' under a key of the wrong type used to overflow the stack while the message
+  // printed the value.
+  const std::string deep = "{\"name\": " + std::string(100000, '[') + std::string(100000, ']') + "}";
+  const std::string e = error_of(deep);
+  CHECK(e == "name | name: nested more than 16 levels deep");
+  // Within the limit: the wrong type is reported with a bounded rendering of the value.
+  const std::string shallow = "{\"name\": " + std::string(10, '[') + std::string(10, ']') + "}";
+  CHECK(error_of(shallow) == "name | name: expected a string, got an array [[[[[[[[[[]]]]]]]]]]");
+  std::string wide = "{\"name\": [0";
+  for (int i = 0; i < 20000; ++i) wide += ",1";
+  CHECK(error_of(wide + "]}") ==
+        "name | name: expected a string, got an array [0,1,1,1,1,1,1,1,1,1,1,1,1,1,1,1,1,1,...");
+  TempDir dir("deep");
+  const std::string f = dir.write("s.json", "{}");
+  CHECK_THROWS_WITH(load_scenario(f, {"vehicle=" + std::string(50, '[') + std::string(50, ']')}),
+                    Equals("vehicle: nested more than 16 levels deep"));
+}
+
+TEST_CASE("Invalid UTF-8 is an error naming the key, or replaced in names", "[scenario][bad-input]") {
+  TempDir dir("utf8");
+  const std::string f = dir.write("s.json", "{}");
+  // A value that is not JSON and not UTF-8 (nlohmann could not even print it).
+  CHECK_THROWS_WITH(load_scenario(f, {"controller.horizon=\xff"}),
+                    Equals("controller.horizon: --set: the value is not valid UTF-8"));
+  CHECK_THROWS_WITH(load_scenario(f, {"name=a\xff"}),
+                    Equals("name: --set: the value is not valid UTF-8"));
+  CHECK_THROWS_WITH(load_scenario(f, {"na\xc3me=1"}),
+                    StartsWith("na?me: --set: the key is not valid UTF-8"));
+  // JSON text with invalid UTF-8 in a string is invalid JSON.
+  CHECK_THAT(error_of("{\"name\": \"a\xff\"}"), Contains("invalid JSON"));
+  // The file's own name: the default scenario name replaces the bytes, and everything that is
+  // written (the resolved JSON) stays valid UTF-8.
+  const std::string g = dir.write("bad\xff\xc3name.json", R"({"speed_m_s": 0.4})");
+  const Scenario s = load_scenario(g);
+  CHECK(s.name == "bad??name");
+  CHECK_NOTHROW(parse_scenario(scenario_to_json(s)));
+  // Well-formed multi-byte names are kept.
+  CHECK(parse_scenario(R"({"name": "Spa–Francorchamps ∅"})").name == "Spa–Francorchamps ∅");
+}
+
+TEST_CASE("A duplicate key is named by its whole key path", "[scenario][bad-input]") {
+  CHECK(error_of(R"({"obstacles": [{"x_m": 1, "y_m": 0}, {"x_m": 1, "x_m": 2, "y_m": 0}]})") ==
+        "obstacles[1].x_m | obstacles[1].x_m: duplicate key (each key may appear only once per "
+        "object)");
+  CHECK_THAT(error_of(R"({"controller": {"weights": {"e_y": 1, "e_y": 2}}})"),
+             StartsWith("controller.weights.e_y | controller.weights.e_y: duplicate key"));
+  // The same key in two different objects is not a duplicate.
+  CHECK_NOTHROW(parse_scenario(R"({"obstacles": [{"x_m": 1, "y_m": 0}, {"x_m": 2, "y_m": 0}]})"));
+}
+
+TEST_CASE("A scenario name becomes one safe file-name component", "[scenario][bad-input]") {
+  using pathmpc::tools::safe_file_name;
+  CHECK(safe_file_name("thesis-obstacles") == "thesis-obstacles");
+  CHECK(safe_file_name("/somewhere/else") == "_somewhere_else");
+  CHECK(safe_file_name("../../x") == "_.._.._x");
+  CHECK(safe_file_name("..") == "_..");
+  CHECK(safe_file_name(".") == "_.");
+  CHECK(safe_file_name("") == "_");
+  CHECK(safe_file_name("a\\b:c d\xc3\xa9") == "a_b_c_d__");
+  CHECK(safe_file_name(std::string(300, 'x')).size() == 100);
+  // Whatever the name, the folder it gives stays directly under its parent.
+  for (const std::string name : {"../../x", "/abs", "a/../../b", "..", "~", "x/\0y"}) {
+    const fs::path p = fs::path("pathmpc-sim-out") / safe_file_name(name);
+    CHECK(p.lexically_normal().parent_path() == fs::path("pathmpc-sim-out"));
+  }
+}

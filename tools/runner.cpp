@@ -183,7 +183,7 @@ std::string summary_json(const Scenario& sc, const RunResult& run, const std::st
   j["step_time_us"] = timing(m.step_time_median_us, m.step_time_p99_us, m.step_time_max_us);
   j["wall_time_s"] = round_to(run.wall_time_s, 3);
   j["plot"] = plot.empty() ? json(nullptr) : json(plot);
-  return j.dump(indent);
+  return j.dump(indent, ' ', false, json::error_handler_t::replace);
 }
 
 int exit_code(const RunResult& run) {

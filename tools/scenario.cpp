@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -26,10 +27,73 @@ std::string join(const std::string& parent, const std::string& key) {
   return parent.empty() ? key : parent + "." + key;
 }
 
-/// A short rendering of a JSON value for messages: strings quoted, long values cut.
+/// The deepest nesting of arrays and objects a scenario may have (the format needs 4: e.g.
+/// path.waypoints[i][0]); deeper input is refused while parsing, so that no later recursion
+/// (printing, destruction) runs deep.
+constexpr int kMaxNesting = 16;
+
+/// A short rendering of a JSON value for messages: strings quoted, long values cut, invalid UTF-8
+/// replaced. (Printing recurses: parse_json() bounds the depth first.)
 std::string show(const json& v) {
-  std::string s = v.dump();
+  std::string s = v.dump(-1, ' ', false, json::error_handler_t::replace);
   if (s.size() > 40) s = s.substr(0, 37) + "...";
+  return s;
+}
+
+/// True when s is well-formed UTF-8 (RFC 3629: no overlong forms, no surrogates, <= U+10FFFF).
+bool valid_utf8(const std::string& s) {
+  std::size_t i = 0;
+  while (i < s.size()) {
+    const auto c = static_cast<unsigned char>(s[i]);
+    std::size_t len = 0;
+    unsigned lo = 0x80, hi = 0xBF;  // the allowed range of the second byte
+    if (c < 0x80) {
+      ++i;
+      continue;
+    } else if (c >= 0xC2 && c <= 0xDF) {
+      len = 2;
+    } else if (c >= 0xE0 && c <= 0xEF) {
+      len = 3;
+      if (c == 0xE0) lo = 0xA0;
+      if (c == 0xED) hi = 0x9F;
+    } else if (c >= 0xF0 && c <= 0xF4) {
+      len = 4;
+      if (c == 0xF0) lo = 0x90;
+      if (c == 0xF4) hi = 0x8F;
+    } else {
+      return false;
+    }
+    if (i + len > s.size()) return false;
+    for (std::size_t k = 1; k < len; ++k) {
+      const auto b = static_cast<unsigned char>(s[i + k]);
+      if (b < (k == 1 ? lo : 0x80) || b > (k == 1 ? hi : 0xBF)) return false;
+    }
+    i += len;
+  }
+  return true;
+}
+
+/// s with every byte that is not part of well-formed UTF-8 replaced by '?'.
+std::string replace_invalid_utf8(const std::string& s) {
+  std::string out;
+  for (std::size_t i = 0; i < s.size();) {
+    std::size_t len = 1;
+    while (len <= 4 && i + len <= s.size() && !valid_utf8(s.substr(i, len))) ++len;
+    if (len <= 4 && i + len <= s.size()) {
+      out += s.substr(i, len);
+      i += len;
+    } else {
+      out += '?';
+      ++i;
+    }
+  }
+  return out;
+}
+
+std::string checked_string(const json& v, const std::string& key) {
+  std::string s = v.get<std::string>();
+  if (!valid_utf8(s))
+    throw ScenarioError(key, fmt::format("is not valid UTF-8: {}", show(v)));
   return s;
 }
 
@@ -158,7 +222,7 @@ class Object {
   void string(const char* name, std::string& out) {
     if (const json* v = get(name)) {
       if (!v->is_string()) wrong_type(key(name), "a string", *v);
-      out = v->get<std::string>();
+      out = checked_string(*v, key(name));
     }
   }
 
@@ -214,7 +278,7 @@ void parse_path(Object o, PathSpec& p, const std::string& base_dir) {
   if (csv) {
     p.source = PathSpec::Source::csv;
     if (!csv->is_string()) wrong_type(o.key("csv"), "a file name (string)", *csv);
-    p.csv = csv->get<std::string>();
+    p.csv = checked_string(*csv, o.key("csv"));
     if (p.csv.empty()) throw ScenarioError(o.key("csv"), "must not be empty");
     fs::path f(p.csv);
     p.csv_path =
@@ -397,36 +461,105 @@ void check_consistency(Scenario& sc) {
                         "0 means \"to the end of the path\", but the start is at its end");
 }
 
-/// Parses JSON text, rejecting duplicate keys (nlohmann keeps the last one silently).
-json parse_json(const std::string& text, const std::string& source) {
-  std::vector<std::set<std::string>> keys;
-  std::string duplicate;
-  const json::parser_callback_t cb = [&](int, json::parse_event_t ev, json& parsed) {
-    if (ev == json::parse_event_t::object_start) {
-      keys.emplace_back();
-    } else if (ev == json::parse_event_t::object_end) {
-      if (!keys.empty()) keys.pop_back();
-    } else if (ev == json::parse_event_t::key && !keys.empty()) {
-      const std::string k = parsed.get<std::string>();
-      if (!keys.back().insert(k).second && duplicate.empty()) duplicate = k;
+/// Where the parser is in the document, as a key path ("obstacles[1].x_m"), so that errors found
+/// while parsing (a duplicate key, a number out of range, too deep a nesting) name their key.
+class KeyTracker {
+ public:
+  /// Follows one parse event; throws ScenarioError for a duplicate key or too deep a nesting.
+  void on(json::parse_event_t ev, const json& parsed) {
+    using E = json::parse_event_t;
+    switch (ev) {
+      case E::object_start:
+      case E::array_start:
+        if (frames_.size() >= std::size_t(kMaxNesting))  // named by the key it starts under
+          throw ScenarioError(key_path_without_indices(),
+                              fmt::format("nested more than {} levels deep", kMaxNesting));
+        frames_.push_back({ev == E::array_start, 0, {}, {}});
+        break;
+      case E::object_end:
+      case E::array_end:
+        if (!frames_.empty()) frames_.pop_back();
+        next_element();
+        break;
+      case E::key: {
+        Frame& f = frames_.back();
+        f.key = parsed.get<std::string>();
+        if (!f.keys.insert(f.key).second)
+          throw ScenarioError(path(),
+                              "duplicate key (each key may appear only once per object)");
+        break;
+      }
+      case E::value:
+        next_element();
+        break;
     }
+  }
+
+  /// The key path of the value being parsed ("" at the top level).
+  std::string path() const { return path_of(frames_.size()); }
+
+ private:
+  struct Frame {
+    bool array;
+    std::size_t index;           // arrays: the element being parsed
+    std::string key;             // objects: the member being parsed
+    std::set<std::string> keys;  // objects: the members seen
+  };
+
+  /// The path without the array indices at its end ("name" for name[0][0][0]).
+  std::string key_path_without_indices() const {
+    std::size_t n = frames_.size();
+    while (n > 0 && frames_[n - 1].array) --n;
+    return path_of(n);
+  }
+  std::string path_of(std::size_t count) const {
+    std::string p;
+    for (std::size_t i = 0; i < count; ++i) {
+      const Frame& f = frames_[i];
+      if (f.array)
+        p += fmt::format("[{}]", f.index);
+      else if (!f.key.empty())
+        p += (p.empty() ? "" : ".") + replace_invalid_utf8(f.key);
+    }
+    return p;
+  }
+  void next_element() {
+    if (!frames_.empty() && frames_.back().array) ++frames_.back().index;
+  }
+  std::vector<Frame> frames_;
+};
+
+/// Text that is not JSON (as opposed to JSON with a bad value).
+class JsonSyntaxError : public ScenarioError {
+ public:
+  explicit JsonSyntaxError(const std::string& message) : ScenarioError("", message) {}
+};
+
+/// nlohmann's message without its "[json.exception.parse_error.101] " prefix.
+std::string json_message(const json::exception& e) {
+  std::string what = e.what();
+  const auto pos = what.find("] ");
+  return pos == std::string::npos ? what : what.substr(pos + 2);
+}
+
+/// Parses JSON text, rejecting duplicate keys (nlohmann keeps the last one silently), numbers
+/// outside the range of double and nesting deeper than kMaxNesting, each with its key path.
+json parse_json(const std::string& text, const std::string& source) {
+  KeyTracker tracker;
+  const json::parser_callback_t cb = [&](int, json::parse_event_t ev, json& parsed) {
+    tracker.on(ev, parsed);
     return true;
   };
-  json j;
+  const std::string where = source.empty() ? "<string>" : replace_invalid_utf8(source);
   try {
-    j = json::parse(text, cb, /*allow_exceptions=*/true, /*ignore_comments=*/false);
+    return json::parse(text, cb, /*allow_exceptions=*/true, /*ignore_comments=*/false);
   } catch (const json::parse_error& e) {
-    std::string what = e.what();
-    // "[json.exception.parse_error.101] parse error at line 3, column 5: ..." -> the part after
-    // the bracket.
-    const auto pos = what.find("] ");
-    if (pos != std::string::npos) what = what.substr(pos + 2);
-    throw ScenarioError(
-        "", fmt::format("{}: invalid JSON: {}", source.empty() ? "<string>" : source, what));
+    throw JsonSyntaxError(fmt::format("{}: invalid JSON: {}", where, json_message(e)));
+  } catch (const json::out_of_range& e) {  // a number beyond the range of double (1e400)
+    throw ScenarioError(tracker.path(), fmt::format("number out of range: {}", json_message(e)));
+  } catch (const json::exception& e) {
+    throw ScenarioError(tracker.path(), fmt::format("invalid JSON: {}", json_message(e)));
   }
-  if (!duplicate.empty())
-    throw ScenarioError(duplicate, "duplicate key (each key may appear only once per object)");
-  return j;
 }
 
 std::vector<std::string> split_key(const std::string& key) {
@@ -450,11 +583,18 @@ void apply_override(json& doc, const std::string& assignment) {
     throw ScenarioError("", fmt::format("--set {}: expected KEY=VALUE", assignment));
   const std::string key = assignment.substr(0, eq);
   const std::string text = assignment.substr(eq + 1);
+  if (!valid_utf8(key))
+    throw ScenarioError(replace_invalid_utf8(key), "--set: the key is not valid UTF-8");
   json value;
   try {
-    value = json::parse(text);
-  } catch (const json::parse_error&) {
-    value = text;  // a bare word: a string
+    value = parse_json(text, "");
+  } catch (const JsonSyntaxError&) {
+    // A bare word that is not JSON is a string (nlohmann could not print invalid UTF-8).
+    if (!valid_utf8(text)) throw ScenarioError(key, "--set: the value is not valid UTF-8");
+    value = text;
+  } catch (const ScenarioError& e) {  // a number out of range, too deep a nesting: this key's
+    const std::string inner = e.key().empty() || e.key()[0] == '[' ? e.key() : "." + e.key();
+    throw ScenarioError(key + inner, e.message());
   }
   json* node = &doc;
   const std::vector<std::string> parts = split_key(key);
@@ -474,7 +614,9 @@ void apply_override(json& doc, const std::string& assignment) {
 Scenario parse_document(const json& j, const std::string& base_dir, const std::string& source) {
   Scenario sc;
   sc.file = source;
-  sc.name = source.empty() ? std::string("scenario") : fs::path(source).stem().string();
+  // A file name is bytes, a scenario name is text (it is written into summary.json).
+  sc.name =
+      source.empty() ? std::string("scenario") : replace_invalid_utf8(fs::path(source).stem().string());
   Object top(j, "");
   top.string("name", sc.name);
   if (const json* v = top.get("vehicle")) parse_vehicle(Object(*v, "vehicle"), sc.vehicle);
@@ -494,6 +636,17 @@ Scenario parse_document(const json& j, const std::string& base_dir, const std::s
 }
 
 }  // namespace
+
+std::string safe_file_name(const std::string& name) {
+  std::string out;
+  for (const char c : name) {
+    const bool keep = std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' ||
+                      c == '.' || c == '+' || c == '=' || c == ',';
+    out += keep && static_cast<unsigned char>(c) < 0x80 ? c : '_';
+  }
+  if (out.empty() || out[0] == '.') out.insert(out.begin(), '_');  // never "", "." or ".."
+  return out.size() > 100 ? out.substr(0, 100) : out;
+}
 
 double Scenario::run_distance(double start_s) const {
   if (simulation.distance_m > 0) return simulation.distance_m;
@@ -581,7 +734,7 @@ std::string scenario_to_json(const Scenario& sc, int indent) {
       {"delay_steps", s.delay_steps},
       {"plant_wheelbase_m", sc.plant_wheelbase()},
       {"noise", {{"e_y_m", s.noise.e_y_m}, {"yaw_deg", s.noise.yaw_deg}, {"seed", s.noise.seed}}}};
-  return j.dump(indent);
+  return j.dump(indent, ' ', false, json::error_handler_t::replace);
 }
 
 }  // namespace tools

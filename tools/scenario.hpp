@@ -31,11 +31,17 @@ namespace tools {
 class ScenarioError : public std::runtime_error {
  public:
   ScenarioError(const std::string& key, const std::string& message)
-      : std::runtime_error(key.empty() ? message : key + ": " + message), key_(key) {}
+      : std::runtime_error(key.empty() ? message : key + ": " + message),
+        key_(key),
+        message_(message) {}
+  /// The key path, e.g. "obstacles[1].x_m" ("" for the file as a whole).
   const std::string& key() const { return key_; }
+  /// What is wrong, without the key.
+  const std::string& message() const { return message_; }
 
  private:
   std::string key_;
+  std::string message_;
 };
 
 struct VehicleSpec {
@@ -161,6 +167,12 @@ Scenario parse_scenario(const std::string& json_text, const std::string& base_di
 /// not JSON is taken as a string).
 /// @throws ScenarioError (key "" and "cannot open ..." for a missing file).
 Scenario load_scenario(const std::string& file, const std::vector<std::string>& overrides = {});
+
+/// `name` made a single file-name component: every byte other than ASCII letters, digits and
+/// "-_.+=," becomes '_', a leading '.' gets a '_' before it (so never "", "." or ".."), at most
+/// 100 bytes. pathmpc-sim's default output folder is pathmpc-sim-out/<safe_file_name(name)>, which
+/// therefore never leaves pathmpc-sim-out/.
+std::string safe_file_name(const std::string& name);
 
 /// The scenario with every value resolved, as JSON text (the file format; reparses to the same).
 std::string scenario_to_json(const Scenario& scenario, int indent = 2);
