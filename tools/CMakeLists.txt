@@ -110,4 +110,27 @@ if(PATHMPC_BUILD_TESTS)
   pathmpc_sim_test(NAME bad_two_files RC 2 ARGS "${_data}/a.json|${_data}/b.json"
     STDERR "more than one scenario file")
   pathmpc_sim_test(NAME help RC 0 ARGS "--help")
+
+  # Inputs that fuzzing found to crash pathmpc-sim (issue 11): each exits 2 naming the key.
+  pathmpc_sim_test(NAME bad_number_out_of_range RC 2 ARGS ${_data}/number_out_of_range.json
+    STDERR "number_out_of_range.json: obstacles\\[1\\].y_m: number out of range: number overflow parsing '1e400'")
+  pathmpc_sim_test(NAME bad_set_number_out_of_range RC 2
+    ARGS "${_scenarios}/thesis_track_0.4.json|--set|speed_m_s=1e309"
+    STDERR "speed_m_s: number out of range: number overflow parsing '1e309'")
+  pathmpc_sim_test(NAME bad_duplicate_key RC 2 ARGS ${_data}/duplicate_key.json
+    STDERR "duplicate_key.json: obstacles\\[1\\].x_m: duplicate key")
+  # 100,000 nested '[' under a key of the wrong type (200 KB): it used to overflow the stack.
+  string(REPEAT "[" 100000 _open)
+  string(REPEAT "]" 100000 _close)
+  file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/deep_nesting.json "{\"name\": ${_open}${_close}}\n")
+  pathmpc_sim_test(NAME bad_deep_nesting RC 2 ARGS ${CMAKE_CURRENT_BINARY_DIR}/deep_nesting.json
+    STDERR "deep_nesting.json: name: nested more than 16 levels deep")
+  find_program(PATHMPC_SH sh)
+  if(PATHMPC_SH)
+    add_test(NAME pathmpc_sim:hardening_bytes_and_names
+      COMMAND ${PATHMPC_SH} ${CMAKE_CURRENT_SOURCE_DIR}/check_sim_hardening.sh
+        $<TARGET_FILE:pathmpc-sim> ${_scenarios}/thesis_track_0.4.json ${_work}/hardening)
+    set_tests_properties(pathmpc_sim:hardening_bytes_and_names PROPERTIES LABELS tool TIMEOUT 300
+      PASS_REGULAR_EXPRESSION "all hardening checks passed")
+  endif()
 endif()

@@ -91,14 +91,16 @@ class Progress {
   bool shown_{false};
 };
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  namespace fs = std::filesystem;
-  using namespace pathmpc::tools;
+/// The command line, parsed.
+struct Arguments {
   std::string scenario_file, out_dir;
   std::vector<std::string> overrides;
   bool quiet = false, plot = true;
+};
+
+/// Parses argv into `args`; returns -1 to go on, else the exit status (--help, --version, bad
+/// usage).
+int parse_arguments(int argc, char** argv, Arguments& args) {
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--help" || a == "-h") {
@@ -108,91 +110,130 @@ int main(int argc, char** argv) {
       fmt::print("pathmpc-sim {}\n", pathmpc::kVersionString);
       return 0;
     } else if (a == "--quiet" || a == "-q") {
-      quiet = true;
+      args.quiet = true;
     } else if (a == "--no-plot") {
-      plot = false;
+      args.plot = false;
     } else if (a == "--out" || a == "--set") {
       if (i + 1 >= argc) return bad_usage(a + " needs a value");
-      (a == "--out" ? out_dir : (overrides.emplace_back(), overrides.back())) = argv[++i];
-      if (a == "--out" && out_dir.empty()) return bad_usage("--out needs a folder name");
+      (a == "--out" ? args.out_dir : (args.overrides.emplace_back(), args.overrides.back())) =
+          argv[++i];
+      if (a == "--out" && args.out_dir.empty()) return bad_usage("--out needs a folder name");
     } else if (a.rfind("--out=", 0) == 0) {
-      out_dir = a.substr(6);
+      args.out_dir = a.substr(6);
     } else if (a.rfind("--set=", 0) == 0) {
-      overrides.push_back(a.substr(6));
+      args.overrides.push_back(a.substr(6));
     } else if (!a.empty() && a[0] == '-') {
       return bad_usage("unknown option '" + a + "'");
-    } else if (scenario_file.empty()) {
-      scenario_file = a;
+    } else if (args.scenario_file.empty()) {
+      args.scenario_file = a;
     } else {
-      return bad_usage("more than one scenario file ('" + scenario_file + "', '" + a + "')");
+      return bad_usage("more than one scenario file ('" + args.scenario_file + "', '" + a + "')");
     }
   }
-  if (scenario_file.empty()) return bad_usage("no scenario file given");
+  if (args.scenario_file.empty()) return bad_usage("no scenario file given");
+  return -1;
+}
 
-  Scenario sc;
-  try {
-    sc = load_scenario(scenario_file, overrides);
-  } catch (const ScenarioError& e) {
-    fmt::print(stderr, "pathmpc-sim: {}: {}\n", scenario_file, e.what());
-    return 2;
-  }
-  if (out_dir.empty()) out_dir = (fs::path("pathmpc-sim-out") / sc.name).string();
-
-  RunResult run;
+/// Runs the closed loop with a progress line. Returns -1 on success, else the exit status.
+int run(const pathmpc::tools::Scenario& sc, const Arguments& args,
+        pathmpc::tools::RunResult& result) {
+  using namespace pathmpc::tools;
   try {
     const double s0 = sc.start.from_pose ? 0.0 : sc.start.s_m;
-    Progress progress(!quiet, sc.name, sc.run_distance(s0));
+    Progress progress(!args.quiet, sc.name, sc.run_distance(s0));
     double s_start = 0;
     bool first = true;
-    run = run_scenario(sc, [&](const pathmpc::sim::SimulationRow<double>& row) {
+    result = run_scenario(sc, [&](const pathmpc::sim::SimulationRow<double>& row) {
       if (first) s_start = row.s;
       first = false;
       progress.update(row, s_start);
     });
     progress.finish();
   } catch (const std::invalid_argument& e) {  // a setting the library rejects
-    fmt::print(stderr, "pathmpc-sim: {}: {}\n", scenario_file, e.what());
+    fmt::print(stderr, "pathmpc-sim: {}: {}\n", args.scenario_file, e.what());
     return 2;
   } catch (const std::exception& e) {
-    fmt::print(stderr, "pathmpc-sim: {}: the run failed: {}\n", scenario_file, e.what());
+    fmt::print(stderr, "pathmpc-sim: {}: the run failed: {}\n", args.scenario_file, e.what());
     return 1;
   }
+  return -1;
+}
 
+/// Writes the figure (when asked and gnuplot is there); returns its file name or "".
+std::string plot(const pathmpc::tools::Scenario& sc, const pathmpc::tools::RunResult& run,
+                 const std::string& out_dir) {
+  namespace fs = std::filesystem;
+  using namespace pathmpc::tools;
+  const std::string script =
+      write_trajectory_plot(out_dir, "trajectory", sc, {{sc.name, &run}},
+                            fmt::format("{}: {}", sc.name, run.metrics.termination));
+  const std::string shown = (fs::path(out_dir) / script).string();
   std::string error;
-  if (!write_log(out_dir, run, error)) {
+  if (!gnuplot_available()) {
+    fmt::print(stderr,
+               "pathmpc-sim: gnuplot is not installed: wrote {} and its data but no image "
+               "(install gnuplot and run `gnuplot {}` in {})\n",
+               shown, script, out_dir);
+  } else if (!run_gnuplot(out_dir, script, "trajectory.png", error)) {
+    fmt::print(stderr, "pathmpc-sim: {}\n", error);
+  } else {
+    return "trajectory.png";
+  }
+  return "";
+}
+
+int main_checked(int argc, char** argv) {
+  namespace fs = std::filesystem;
+  using namespace pathmpc::tools;
+  Arguments args;
+  if (const int rc = parse_arguments(argc, argv, args); rc >= 0) return rc;
+  Scenario sc;
+  try {
+    sc = load_scenario(args.scenario_file, args.overrides);
+  } catch (const ScenarioError& e) {
+    fmt::print(stderr, "pathmpc-sim: {}: {}\n", args.scenario_file, e.what());
+    return 2;
+  }
+  // The name is the scenario's text; as a folder it must stay inside pathmpc-sim-out/.
+  const std::string out_dir = args.out_dir.empty()
+                                  ? (fs::path("pathmpc-sim-out") / safe_file_name(sc.name)).string()
+                                  : args.out_dir;
+  RunResult result;
+  if (const int rc = run(sc, args, result); rc >= 0) return rc;
+  std::string error;
+  if (!write_log(out_dir, result, error)) {
     fmt::print(stderr, "pathmpc-sim: {}\n", error);
     return 1;
   }
-  std::string image;
-  if (plot) {
-    const std::string script =
-        write_trajectory_plot(out_dir, "trajectory", sc, {{sc.name, &run}},
-                              fmt::format("{}: {}", sc.name, run.metrics.termination));
-    const std::string shown = (fs::path(out_dir) / script).string();
-    if (!gnuplot_available()) {
-      fmt::print(stderr,
-                 "pathmpc-sim: gnuplot is not installed: wrote {} and its data but no image "
-                 "(install gnuplot and run `gnuplot {}` in {})\n",
-                 shown, script, out_dir);
-    } else if (!run_gnuplot(out_dir, script, "trajectory.png", error)) {
-      fmt::print(stderr, "pathmpc-sim: {}\n", error);
-    } else {
-      image = "trajectory.png";
-    }
-  }
-  const std::string summary = summary_json(sc, run, image);
+  const std::string image = args.plot ? plot(sc, result, out_dir) : std::string();
+  const std::string summary = summary_json(sc, result, image);
   if (!write_text((fs::path(out_dir) / "summary.json").string(), summary + "\n", error)) {
     fmt::print(stderr, "pathmpc-sim: {}\n", error);
     return 1;
   }
   fmt::print("{}\n", summary);
   std::fflush(stdout);  // before the note on stderr, so that the two do not interleave
-  if (!quiet) {
+  if (!args.quiet) {
     fmt::print(stderr,
                "pathmpc-sim: {}: {} after {} steps ({:.2f} s); wrote {}/log.csv, "
                "summary.json{}\n",
-               sc.name, run.metrics.termination, run.metrics.steps, run.wall_time_s, out_dir,
-               image.empty() ? "" : ", " + image);
+               sc.name, result.metrics.termination, result.metrics.steps, result.wall_time_s,
+               out_dir, image.empty() ? "" : ", " + image);
   }
-  return exit_code(run);
+  return exit_code(result);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // Every expected failure has its own message and status above; this is the last guard, so
+  // that nothing ends in std::terminate (an abort).
+  try {
+    return main_checked(argc, argv);
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "pathmpc-sim: internal error: {}\n", e.what());
+  } catch (...) {
+    fmt::print(stderr, "pathmpc-sim: internal error: unknown exception\n");
+  }
+  return 1;
 }
