@@ -83,3 +83,34 @@ TEMPLATE_TEST_CASE("step() allocates nothing after construction", "[controller][
     CHECK(g_allocations.load() == before);
   }
 }
+
+// Hardening: more obstacles than ControllerSettings::max_obstacles. set_obstacles() may allocate
+// (configuration time) but must size every buffer, so that step() still allocates nothing (the
+// side-selection buffers used to grow inside step()).
+TEMPLATE_TEST_CASE("step() allocates nothing with more obstacles than max_obstacles",
+                   "[controller][nomalloc]", float, double) {
+  using S = TestType;
+  ControllerSettings<S> s = thesis_settings<S>();
+  s.max_obstacles = 2;
+  MpcController<S> c(VehicleParameters<S>{}, thesis_path<S>(), s);
+  // 12 small obstacles ahead, alternating sides, all within reach of the horizon early on.
+  std::vector<Obstacle<S>> obstacles;
+  for (int i = 0; i < 12; ++i)
+    obstacles.push_back({S(1.0 + 0.5 * i), S(i % 2 == 0 ? 0.3 : -0.3), S(0.05), S(0.05), S(0)});
+  c.set_obstacles(obstacles);
+  SimpleLoop<S> loop(Pose2<S>{S(0), S(0), S(0)});
+  long grew = 0;
+  for (int i = 0; i < 120; ++i) {
+    const long before = g_allocations.load();
+    Eigen::internal::set_is_malloc_allowed(false);
+    const StepResult<S>* r = nullptr;
+    REQUIRE_NOTHROW(r = &c.step(loop.pose, loop.speed));
+    Eigen::internal::set_is_malloc_allowed(true);
+    grew += g_allocations.load() - before;
+    loop.advance(r->steering, s.sample_time);
+  }
+  CHECK(grew == 0);
+  // Every obstacle was seen: its side was decided while it was ahead.
+  for (Index i = 0; i < Index(obstacles.size()); ++i)
+    CHECK(c.corridor().side(i) != PassSide::undecided);
+}

@@ -160,13 +160,16 @@ class CorridorPlanner {
     dp_from_.reserve(2 * n);
   }
 
-  /// Replaces the obstacle set (between steps; allocation-free up to the reserved count). An
+  /// Replaces the obstacle set (between steps; allocation-free up to the reserved count, and
+  /// beyond it this call grows every buffer, so that update() never allocates). An
   /// obstacle that matches one of the previous set (centre and size within
   /// CorridorSettings::match_tolerance) keeps its side choice, so a perception loop that calls
   /// this every sample does not undo the hysteresis; new obstacles start undecided.
   /// @throws std::invalid_argument for a bad obstacle.
   void set_obstacles(const std::vector<Obstacle<Scalar>>& obstacles) {
     for (const auto& o : obstacles) o.validate();
+    // More obstacles than reserved: grow here (configuration time), never in update().
+    reserve(std::max(Index(obstacles.size()), Index(obstacles_.capacity())));
     previous_.swap(obstacles_);
     previous_sides_.swap(sides_);
     previous_frozen_.swap(frozen_);
