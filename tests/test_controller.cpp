@@ -76,6 +76,26 @@ TEMPLATE_TEST_CASE("bad input gives its status and a finite, held command", "[co
   CHECK(usable(c.step(ok, S(0.5)).status));
 }
 
+// Hardening: reset(NaN) used to clamp NaN to +max_steer (std::max/min pass NaN through in the
+// order used), so the next step commanded full left lock while reporting invalid_input.
+TEMPLATE_TEST_CASE("reset() rejects a steering that is not finite and keeps the old reference",
+                   "[controller]", float, double) {
+  using S = TestType;
+  MpcController<S> c(VehicleParameters<S>{}, thesis_path<S>(), thesis_settings<S>());
+  c.reset(S(0.1));
+  const S nan = std::numeric_limits<S>::quiet_NaN(), inf = std::numeric_limits<S>::infinity();
+  for (const S bad : {nan, inf, -inf})
+    CHECK_THROWS_WITH(c.reset(bad), Contains("MpcController::reset: the steering must be finite"));
+  // The rate-limit reference is still 0.1 rad: a bad step holds it, a good one moves from it by
+  // at most one increment.
+  const StepResult<S>& held = c.step(Pose2<S>{S(0), S(0), S(0)}, nan);
+  CHECK(held.status == ControllerStatus::invalid_input);
+  CHECK(held.steering == S(0.1));
+  const StepResult<S>& r = c.step(Pose2<S>{S(0), S(0), S(0)}, S(0.5));
+  CHECK(usable(r.status));
+  CHECK(std::abs(r.steering - S(0.1)) <= c.settings().max_steer_increment * S(1.0001));
+}
+
 TEMPLATE_TEST_CASE("commands respect the steering and rate limits from any start", "[controller]",
                    float, double) {
   using S = TestType;

@@ -232,7 +232,12 @@ class MpcController {
   /// Forgets the warm start, the plan, the side choices and the projection's warm start; the
   /// previous steering (rate-limit reference) becomes `steering` [rad], clamped to +/- max_steer,
   /// and the delay-compensation queue is filled with it.
+  /// @throws std::invalid_argument when `steering` is not finite (a failed measurement must not
+  ///   become the rate-limit reference: clamped, NaN or Inf would command a full lock).
   void reset(Scalar steering = Scalar(0)) {
+    if (!std::isfinite(steering))
+      throw std::invalid_argument("MpcController::reset: the steering must be finite, got " +
+                                  std::to_string(double(steering)));
     last_command_ = std::max(-vehicle_.max_steer, std::min(vehicle_.max_steer, steering));
     delay_buffer_.setConstant(last_command_);
     have_plan_ = false;
