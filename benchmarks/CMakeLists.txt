@@ -79,6 +79,12 @@ message(STATUS "${last}")
     COMMAND ${CMAKE_COMMAND} -DTOOL=$<TARGET_FILE:qp_solve>
       -DARGS=${CMAKE_CURRENT_BINARY_DIR}/qp_solve_malformed.qps -DEXPECT_RC=2
       "-DSTDERR=line 6: not a number: 'one'" -P ${_qp_check})
+  # A QP larger than the dense-size limit is refused before it is allocated (exit 2).
+  add_test(NAME qp_solve_too_large
+    COMMAND ${CMAKE_COMMAND} -DTOOL=$<TARGET_FILE:qp_solve>
+      "-DARGS=${_qp_mm}/HS118.SIF;--max-dense-gb;1e-6" -DEXPECT_RC=2
+      "-DSTDERR=the dense QP of 15 variables and 17 rows needs 4.47e-06 GB, more than the limit of 1e-06 GB"
+      -P ${_qp_check})
   # A sequence: two identical QPs (H kept), then one of another size (new reserve).
   set(_qp_seq ${CMAKE_CURRENT_BINARY_DIR}/qp_sequence)
   file(MAKE_DIRECTORY ${_qp_seq})
@@ -90,7 +96,7 @@ message(STATUS "${last}")
       -DEXPECT_RC=0
       [=[-DLAST_LINE="count":3,"repeat":3,"not_optimal":0,.*"qps":\[\{"name":"step_000","status":"optimal".*"name":"step_002","status":"optimal"]=]
       -P ${_qp_check})
-  set_tests_properties(qp_solve_maros_meszaros qp_solve_malformed qp_solve_sequence
+  set_tests_properties(qp_solve_maros_meszaros qp_solve_malformed qp_solve_too_large qp_solve_sequence
     PROPERTIES LABELS tool)
 endif()
 # ---- end of the QP solver section ----------------------------------------------------------------

@@ -10,6 +10,9 @@
 //       one), the whole sequence N times (each repetition starts cold). Last line of stdout: JSON
 //       with per-QP median / p90 / max solve time and iterations, and overall medians.
 //
+//   --max-dense-gb X: refuse QPs whose dense H and A need more than X GB (default 2 GiB, the
+//       reader's QpsReadLimits), with exit 2, before allocating them.
+//
 // Exit codes: 0 every solve optimal, 1 some solve not optimal (JSON still printed), 2 bad usage or
 // an unreadable / malformed file (message on stderr, naming the line).
 #include <pathmpc/qp.hpp>
@@ -61,15 +64,17 @@ double quantile(std::vector<double> v, double q) {
 
 int usage() {
   std::fprintf(stderr,
-               "usage: qp_solve FILE.qps [--repeat N]\n"
-               "       qp_solve --sequence DIR [--repeat N]\n");
+               "usage: qp_solve FILE.qps [--repeat N] [--max-dense-gb X]\n"
+               "       qp_solve --sequence DIR [--repeat N] [--max-dense-gb X]\n");
   return 2;
 }
+
+pathmpc::QpsReadLimits g_limits;  // set once from the command line
 
 int solve_one(const std::string& path, int repeat) {
   pathmpc::QpsData data;
   try {
-    data = pathmpc::read_qps_file(path);
+    data = pathmpc::read_qps_file(path, g_limits);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "qp_solve: %s: %s\n", path.c_str(), e.what());
     return 2;
@@ -120,7 +125,7 @@ int solve_sequence(const std::string& dir, int repeat) {
   std::vector<pathmpc::QpsData> qps;
   for (const auto& f : files) {
     try {
-      qps.push_back(pathmpc::read_qps_file(f));
+      qps.push_back(pathmpc::read_qps_file(f, g_limits));
     } catch (const std::exception& e) {
       std::fprintf(stderr, "qp_solve: %s: %s\n", f.c_str(), e.what());
       return 2;
@@ -201,6 +206,11 @@ int main(int argc, char** argv) {
       const long r = std::strtol(argv[++i], &end, 10);
       if (*end != '\0' || r < 1 || r > 1000000) return usage();
       repeat = static_cast<int>(r);
+    } else if (a == "--max-dense-gb" && i + 1 < argc) {
+      char* end = nullptr;
+      const double gb = std::strtod(argv[++i], &end);
+      if (*end != '\0' || !(gb > 0 && gb < 1e6)) return usage();
+      g_limits.max_dense_bytes = gb * 1e9;
     } else if (!a.empty() && a[0] != '-' && file.empty()) {
       file = a;
     } else {

@@ -322,3 +322,36 @@ TEST_CASE("qps: Maros-Meszaros files read, write and read back identically", "[q
   CHECK(pathmpc::read_qps_file(dir + "HS21.SIF").problem.objective_constant == -100.0);
   CHECK_THROWS_AS(pathmpc::read_qps_file(dir + "NO_SUCH_FILE.SIF"), std::runtime_error);
 }
+
+// Hardening: a small file may declare a dense problem far beyond the machine (the fuzzed file
+// declared 40,000 rows and columns: 25.6 GB of H and A). The reader refuses it before allocating.
+TEST_CASE("qps: a file declaring a huge dense problem is refused before allocating", "[qp][qps]") {
+  const int n = 12000;  // 8 (n^2 + n^2) bytes = 2.3 GB > the 2 GiB default
+  std::ostringstream text;
+  text << "NAME HUGE\nROWS\n N obj\n";
+  for (int i = 0; i < n; ++i) text << " L R" << i << "\n";
+  text << "COLUMNS\n";
+  for (int j = 0; j < n; ++j) text << " C" << j << " R" << j << " 1\n";
+  text << "RHS\n RHS R0 1\nENDATA\n";
+  const std::string file = text.str();
+  const std::size_t endata_line = std::size_t(n) * 2 + 7;
+  try {
+    std::istringstream in(file);
+    pathmpc::read_qps(in);
+    FAIL("a 2.3 GB dense problem was read");
+  } catch (const pathmpc::QpsSizeError& e) {
+    const std::string msg = e.what();
+    INFO(msg);
+    CHECK(e.line() == endata_line);  // the size is known at ENDATA
+    CHECK(msg.find("12000 variables and 12000 rows needs 2.3 GB") != std::string::npos);
+    CHECK(msg.find("QpsReadLimits::max_dense_bytes") != std::string::npos);
+  }
+  // The limit is the caller's: a small one refuses a small QP, a large one is not consulted for it.
+  const std::string small = "NAME S\nROWS\n N obj\n L r\nCOLUMNS\n x r 1\nRHS\n RHS r 1\nENDATA\n";
+  pathmpc::QpsReadLimits tight;
+  tight.max_dense_bytes = 8 * (1 + 1 + 3 + 2) - 1;  // one byte short of this QP (n = m = 1)
+  std::istringstream a(small), b(small);
+  CHECK_THROWS_AS(pathmpc::read_qps(a, tight), pathmpc::QpsSizeError);
+  tight.max_dense_bytes += 1;
+  CHECK(pathmpc::read_qps(b, tight).problem.num_variables() == 1);
+}

@@ -53,6 +53,20 @@ class QpsError : public std::runtime_error {
   std::size_t line_;
 };
 
+/// A QPS file whose dense problem would exceed QpsReadLimits::max_dense_bytes (checked before
+/// anything of that size is allocated).
+class QpsSizeError : public QpsError {
+ public:
+  using QpsError::QpsError;
+};
+
+/// Limits of the reader. QpProblem is dense: n columns and m rows take 8 (n^2 + m n) bytes for H
+/// and A, so a small file may declare a problem too large for the machine.
+struct QpsReadLimits {
+  /// [bytes] the largest dense problem (H, A and the vectors) read; larger throws QpsSizeError.
+  double max_dense_bytes{2.0 * 1024 * 1024 * 1024};
+};
+
 /// A QP read from a QPS file, with its names.
 struct QpsData {
   std::string name;                         ///< from the NAME line
@@ -61,10 +75,12 @@ struct QpsData {
   std::vector<std::string> row_names;       ///< m, the non-objective rows in the order of ROWS
 };
 
-/// Reads a QPS file from a stream. @throws QpsError on malformed input.
-QpsData read_qps(std::istream& in);
-/// Reads a QPS file. @throws std::runtime_error when it cannot be opened, QpsError when malformed.
-QpsData read_qps_file(const std::string& path);
+/// Reads a QPS file from a stream.
+/// @throws QpsError on malformed input, QpsSizeError when the dense problem exceeds the limit.
+QpsData read_qps(std::istream& in, const QpsReadLimits& limits = {});
+/// Reads a QPS file. @throws std::runtime_error when it cannot be opened, QpsError when malformed,
+///   QpsSizeError when the dense problem exceeds the limit.
+QpsData read_qps_file(const std::string& path, const QpsReadLimits& limits = {});
 
 /// Writes qp in free MPS/QPS format (names C1.., R1.., objective OBJ; numbers with %.17g), so that
 /// read_qps() gives back the same numbers exactly (H is written from its lower triangle).

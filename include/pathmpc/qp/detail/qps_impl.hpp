@@ -75,7 +75,8 @@ inline double qps_range_end(double b, long double range, bool up) {
 /// One parse of the whole file in free (fixed = false) or fixed-column format.
 class QpsParser {
  public:
-  QpsParser(const std::vector<std::string>& lines, bool fixed) : lines_(lines), fixed_(fixed) {}
+  QpsParser(const std::vector<std::string>& lines, bool fixed, const QpsReadLimits& limits)
+      : lines_(lines), fixed_(fixed), limits_(limits) {}
 
   QpsData parse() {
     enum class Section { none, rows, columns, rhs, ranges, bounds, quad, objsense, done };
@@ -194,6 +195,21 @@ class QpsParser {
     Index j;
     double v;
   };
+
+  // Refuses, before allocating, a dense problem larger than the limit.
+  void check_dense_size(Index n, Index m) const {
+    const double dn = double(n), dm = double(m);
+    const double bytes = 8.0 * (dn * dn + dm * dn + 3.0 * dn + 2.0 * dm);
+    if (!(bytes <= limits_.max_dense_bytes)) {
+      char msg[240];
+      std::snprintf(msg, sizeof msg,
+                    "the dense QP of %lld variables and %lld rows needs %.3g GB, more than the "
+                    "limit of %.3g GB (QpsReadLimits::max_dense_bytes)",
+                    static_cast<long long>(n), static_cast<long long>(m), bytes / 1e9,
+                    limits_.max_dense_bytes / 1e9);
+      throw QpsSizeError(line_, msg);
+    }
+  }
 
   QpsError error(const std::string& what) const {
     return QpsError(line_, what + (fixed_ ? " (fixed-column format)" : ""));
@@ -441,6 +457,7 @@ class QpsParser {
   QpsData build() {
     const Index n = static_cast<Index>(col_names_.size());
     const Index m = static_cast<Index>(row_names_.size());
+    check_dense_size(n, m);
     QpsData out;
     out.name = data_.name;
     QpProblem<double>& qp = out.problem;
@@ -489,6 +506,7 @@ class QpsParser {
 
   const std::vector<std::string>& lines_;
   bool fixed_;
+  QpsReadLimits limits_;
   std::size_t line_ = 0;
   QpsData data_;
   std::vector<Row> rows_;
@@ -526,7 +544,7 @@ inline long double qps_long_number(const std::string& s) {
 
 }  // namespace detail
 
-inline QpsData read_qps(std::istream& in) {
+inline QpsData read_qps(std::istream& in, const QpsReadLimits& limits) {
   std::vector<std::string> lines;
   std::string s;
   while (std::getline(in, s)) {
@@ -534,11 +552,13 @@ inline QpsData read_qps(std::istream& in) {
     lines.push_back(s);
   }
   try {
-    return detail::QpsParser(lines, false).parse();
+    return detail::QpsParser(lines, false, limits).parse();
+  } catch (const QpsSizeError&) {
+    throw;  // well-formed but too large: the fixed-column reading would say the same
   } catch (const QpsError& free_error) {
     // Names with blanks need the fixed-column format; report whichever reading got further.
     try {
-      return detail::QpsParser(lines, true).parse();
+      return detail::QpsParser(lines, true, limits).parse();
     } catch (const QpsError& fixed_error) {
       if (fixed_error.line() > free_error.line()) throw fixed_error;
       throw free_error;
@@ -546,10 +566,10 @@ inline QpsData read_qps(std::istream& in) {
   }
 }
 
-inline QpsData read_qps_file(const std::string& path) {
+inline QpsData read_qps_file(const std::string& path, const QpsReadLimits& limits) {
   std::ifstream in(path);
   if (!in) throw std::runtime_error("cannot open QPS file '" + path + "'");
-  return read_qps(in);
+  return read_qps(in, limits);
 }
 
 inline void write_qps(std::ostream& out, const QpProblem<double>& qp, const std::string& name) {
