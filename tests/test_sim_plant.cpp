@@ -244,3 +244,21 @@ TEST_CASE("plant settings validation names the field and the value", "[sim][plan
   CHECK_THROWS_WITH(plant.step(std::nan(""), 0.5, 0.05), Catch::Contains("command"));
   CHECK_THROWS_AS(plant.reset(Pose2<double>{std::nan(""), 0, 0}), std::invalid_argument);
 }
+
+// Hardening: internal_step = 1e-12 s passed validate() and then overflowed the int count of
+// internal steps (dt / h = 5e10; UBSan: float-cast-overflow). It is checked against the step.
+TEST_CASE("plant internal step too short for the sample time is a setting error", "[sim][plant]") {
+  PlantSettings<double> ps;
+  ps.internal_step = 1e-12;
+  CHECK_NOTHROW(ps.validate());  // alone it is a valid length
+  CHECK_THROWS_WITH(ps.validate(0.05), Catch::Contains("PlantSettings.internal_step") &&
+                                           Catch::Contains("1e-12") &&
+                                           Catch::Contains("dt = 0.05 s"));
+  Plant<double> plant(ps);
+  CHECK_THROWS_WITH(plant.step(0.1, 0.5, 0.05), Catch::Contains("PlantSettings.internal_step"));
+  // The bound is dt / 1e6: just inside it the step runs (1e6 internal steps of 5e-8 s here).
+  ps.internal_step = 0.05 / 1e6 * 1.0000001;
+  CHECK_NOTHROW(ps.validate(0.05));
+  ps.internal_step = 0.05 / 1e6 * 0.99;
+  CHECK_THROWS(ps.validate(0.05));
+}

@@ -81,6 +81,7 @@ SimulationLog<Scalar> run_closed_loop(MpcController<Scalar>& controller, Plant<S
   settings.validate();
   if (!(path.length() > 0)) throw std::invalid_argument("run_closed_loop: the path is empty");
   const Scalar ts = controller.settings().sample_time;
+  plant.settings().validate(ts);  // before the first step: internal_step against Ts
   const Scalar lap = path.length();
   const bool closed = path.closed();
 

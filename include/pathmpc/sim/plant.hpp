@@ -38,6 +38,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <random>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -62,6 +63,22 @@ struct PlantSettings {
   Scalar noise_yaw{Scalar(0)};
   /// Seed of the measurement-noise generator (std::mt19937_64).
   std::uint64_t seed{20180601u};
+
+  /// The most RK4 internal steps one step() may take: dt / internal_step beyond this is a
+  /// setting error (1e-12 s against Ts = 0.05 s would be 5e10 steps, and overflow the count).
+  static constexpr double kMaxInternalSteps = 1e6;
+
+  /// Throws std::invalid_argument when internal_step is too short for steps of `dt` [s]
+  /// (more than kMaxInternalSteps internal steps), and for what validate() rejects.
+  void validate(Scalar dt) const {
+    validate();
+    if (internal_step > 0 && !(double(dt) / double(internal_step) <= kMaxInternalSteps)) {
+      std::ostringstream os;
+      os << "PlantSettings.internal_step: must be >= dt / 1e6 = " << double(dt) / 1e6
+         << " s (dt = " << double(dt) << " s), got " << double(internal_step);
+      throw std::invalid_argument(os.str());
+    }
+  }
 
   /// Throws std::invalid_argument naming the first field that is out of range.
   void validate() const {
@@ -127,6 +144,7 @@ class Plant {
     if (!(std::isfinite(dt) && dt > 0))
       throw std::invalid_argument("Plant::step: dt must be finite and > 0, got " +
                                   std::to_string(static_cast<double>(dt)));
+    settings_.validate(dt);  // bounds the internal step count below (no int overflow)
     // 1. delay
     Scalar acting = command;
     if (!buffer_.empty()) {  // ring buffer: the oldest command leaves, the new one takes its slot
