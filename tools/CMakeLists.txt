@@ -134,3 +134,56 @@ if(PATHMPC_BUILD_TESTS)
       PASS_REGULAR_EXPRESSION "all hardening checks passed")
   endif()
 endif()
+
+# ---- pathmpc-montecarlo (begin)
+# Seeded random closed-loop scenes per plant-mismatch class (docs/montecarlo.md). The library is
+# separate from the command so that bindings can script the generator and the runner.
+find_package(Threads REQUIRED)
+add_library(pathmpc_montecarlo STATIC montecarlo_scene.cpp montecarlo_output.cpp)
+target_link_libraries(pathmpc_montecarlo
+  PUBLIC pathmpc_runner Threads::Threads
+  PRIVATE nlohmann_json::nlohmann_json pathmpc_warnings)
+
+add_executable(pathmpc-montecarlo montecarlo.cpp)
+target_link_libraries(pathmpc-montecarlo PRIVATE pathmpc_montecarlo pathmpc_warnings)
+install(TARGETS pathmpc-montecarlo RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+if(PATHMPC_BUILD_TESTS)
+  set(_mc_work ${CMAKE_CURRENT_BINARY_DIR}/montecarlo_tests)
+  # pathmpc_mc_test(<name> <mode> [RC <n>] [STDERR <regex>] ARGS <a|b|..>)
+  function(pathmpc_mc_test name mode)
+    cmake_parse_arguments(T "" "RC;STDERR;ARGS" "" ${ARGN})
+    set(_defs -DMC=$<TARGET_FILE:pathmpc-montecarlo> -DSIM=$<TARGET_FILE:pathmpc-sim>
+      -DMODE=${mode} -DWORK=${_mc_work}/${name} "-DARGS=${T_ARGS}")
+    if(DEFINED T_RC)
+      list(APPEND _defs -DEXPECT_RC=${T_RC})
+    endif()
+    if(T_STDERR)
+      list(APPEND _defs "-DEXPECT_STDERR=${T_STDERR}")
+    endif()
+    add_test(NAME pathmpc_montecarlo:${name}
+      COMMAND ${CMAKE_COMMAND} ${_defs} -P ${CMAKE_CURRENT_SOURCE_DIR}/check_montecarlo.cmake)
+    set_tests_properties(pathmpc_montecarlo:${name} PROPERTIES LABELS tool TIMEOUT 300)
+  endfunction()
+
+  # What holds today in the ideal class. Not asserted: body collisions and body road departures
+  # (the controller does not model the footprint yet) and reference-point collisions (ideal:22
+  # has one: the obstacle enters the short horizon of a slow run late). docs/montecarlo.md.
+  pathmpc_mc_test(ideal_sample run RC 0
+    ARGS "--scenes|50|--classes|ideal|--seed|1|--jobs|1|--quiet|--fail-on|reference_road_departure,nan,incomplete,error")
+  pathmpc_mc_test(deterministic deterministic
+    ARGS "--scenes|6|--classes|ideal,delay,noise|--seed|100")
+  pathmpc_mc_test(replay replay ARGS "--write-scenario|7")
+  # --fail-on fails the run: 2.5 m/s with a 3-stage horizon cannot avoid six obstacles.
+  pathmpc_mc_test(fail_on_shows run RC 1 STDERR "--fail-on body_collision: 3 scene"
+    ARGS "--scenes|3|--classes|ideal|--quiet|--obstacles|6,6|--speed|2.5,2.5|--horizon|3|--fail-on|body_collision")
+  pathmpc_mc_test(bad_option run RC 2 STDERR "--fast: unknown option" ARGS "--fast")
+  pathmpc_mc_test(bad_range run RC 2 STDERR "--speed: expected MIN,MAX, got '0.5'"
+    ARGS "--speed|0.5")
+  pathmpc_mc_test(bad_class run RC 2 STDERR "--classes: unknown class 'perfect'"
+    ARGS "--classes|ideal,perfect")
+  pathmpc_mc_test(bad_property run RC 2 STDERR "--fail-on: unknown property 'crash'"
+    ARGS "--fail-on|crash")
+  pathmpc_mc_test(help run RC 0 ARGS "--help")
+endif()
+# ---- pathmpc-montecarlo (end)
