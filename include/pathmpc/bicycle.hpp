@@ -2,7 +2,8 @@
 #pragma once
 
 /// @file bicycle.hpp
-/// The kinematic bicycle in the global frame (formulation §1, thesis eq. 4), with an RK4 step.
+/// The kinematic bicycle in the global frame (docs/formulation.md §2; thesis Eq. (4a)-(4c)), with
+/// an RK4 step.
 
 #include <pathmpc/common.hpp>
 
@@ -45,7 +46,8 @@ template <typename Scalar>
 using BicycleState = Eigen::Matrix<Scalar, 3, 1>;
 
 /// Kinematic bicycle referenced at the rear axle (zero slip at both wheels):
-///   dX/dt = v cos psi,  dY/dt = v sin psi,  dpsi/dt = v tan(delta) / l.
+///   dX/dt = v cos psi,  dY/dt = v sin psi,  dpsi/dt = v tan(delta) / l
+/// (docs/formulation.md §2; thesis Eq. (4a)-(4c)).
 template <typename Scalar>
 class KinematicBicycle {
  public:

@@ -3,11 +3,12 @@
 
 /// @file discretise.hpp
 /// Linearisation of the spatial bicycle about an operating point and its discretisation over one
-/// sampling distance ds = v Ts (formulation §5-6, thesis §III-C eq. 11-13):
+/// sampling distance ds = v Ts (docs/formulation.md §7-8; thesis §III-C and Eq. (12)):
 ///
 ///     x_{k+1} = A_k x_k + B_k delta_k + c_k
 ///
-/// and the augmented steering-increment form with xa = (e_y, e_psi, u_prev):
+/// and the augmented steering-increment form with xa = (e_y, e_psi, u_prev) (docs/formulation.md
+/// §9; thesis Eq. (11), (13)):
 ///
 ///     xa_{k+1} = [A_k B_k; 0 1] xa_k + [B_k; 1] du_k + [c_k; 0].
 
@@ -69,7 +70,8 @@ struct LinearModelSequence {
   /// Number of stages N.
   Index size() const { return static_cast<Index>(A.size()); }
 
-  /// Stage k in the augmented steering-increment form (thesis eq. 13).
+  /// Stage k in the augmented steering-increment form (docs/formulation.md §9; thesis Eq. (13),
+  /// with 0 in the steering row of the affine term as Eq. (11) requires).
   AugmentedStage<Scalar> augmented(Index k) const {
     const auto i = static_cast<std::size_t>(k);
     AugmentedStage<Scalar> s;
@@ -85,7 +87,9 @@ struct LinearModelSequence {
 
 /// Linearises the spatial model about (x_bar, delta_bar) at curvature kappa and discretises it over
 /// ds [m]. The affine term keeps the linear model exact at the operating point:
-/// w = f(x_bar, delta_bar) - Jx x_bar - Ju delta_bar.
+/// w = f(x_bar, delta_bar) - Jx x_bar - Ju delta_bar (docs/formulation.md §7). Euler gives
+/// A = I + ds Jx, B = ds Ju, c = ds w (§8; thesis Eq. (12) on a straight path at the fixed point);
+/// exact is the zero-order hold of §8 (one 4 x 4 matrix exponential).
 template <typename Scalar>
 void discretise_stage(const SpatialBicycle<Scalar>& model, const SpatialState<Scalar>& x_bar,
                       Scalar delta_bar, Scalar kappa, Scalar ds, Discretisation method,
@@ -113,6 +117,8 @@ void discretise_stage(const SpatialBicycle<Scalar>& model, const SpatialState<Sc
 
 /// Fixed-point linearisation over the horizon: stage k about x_bar = 0, delta_bar = atan(l
 /// kappa_k). kappa has one curvature [1/m] per stage; out must have kappa.size() stages.
+/// See docs/formulation.md §7; for kappa = 0 this is the thesis's operating point
+/// e_y = e_psi = delta = 0 (thesis §III-C).
 template <typename Scalar>
 void linearise_fixed(const SpatialBicycle<Scalar>& model, const VectorX<Scalar>& kappa, Scalar ds,
                      Discretisation method, LinearModelSequence<Scalar>& out) {
@@ -127,6 +133,7 @@ void linearise_fixed(const SpatialBicycle<Scalar>& model, const VectorX<Scalar>&
 
 /// Linearisation along a trajectory (LTV): stage k about (x_bar.col(k), delta_bar(k)).
 /// x_bar is 2 x N, delta_bar and kappa have N entries; out must have N stages.
+/// See docs/formulation.md §7 (the thesis's linearisation around the last calculated state).
 template <typename Scalar>
 void linearise_moving(const SpatialBicycle<Scalar>& model, const VectorX<Scalar>& kappa,
                       const Eigen::Matrix<Scalar, 2, Eigen::Dynamic>& x_bar,

@@ -3,8 +3,9 @@
 
 /// @file spatial_model.hpp
 /// The kinematic bicycle in road-aligned (Frenet) coordinates: the time-domain form
-/// (formulation §3) and the spatial form with arc length s as the independent variable
-/// (formulation §4, thesis eq. 6-8 generalised to a curvature kappa(s)), with analytic Jacobians.
+/// (docs/formulation.md §5; thesis Eq. (5a)-(5c)) and the spatial form with arc length s as the
+/// independent variable (docs/formulation.md §6; thesis Eq. (6)-(8b), generalised to a curvature
+/// kappa(s) = 1/rho_s), with analytic Jacobians (docs/formulation.md §6).
 
 #include <pathmpc/bicycle.hpp>
 
@@ -33,13 +34,15 @@ class SpatialBicycle {
   /// Wheelbase l [m].
   Scalar wheelbase() const { return l_; }
 
-  /// Steering that holds the vehicle on a path of curvature kappa: atan(l kappa).
+  /// Steering that holds the vehicle on a path of curvature kappa: atan(l kappa)
+  /// (docs/formulation.md §6).
   Scalar steady_state_steering(Scalar kappa) const { return std::atan(l_ * kappa); }
 
   /// Spatial dynamics dx/ds = f(x, delta; kappa):
   ///   e_y'   = (1 - kappa e_y) tan(e_psi)
   ///   e_psi' = (1 - kappa e_y) tan(delta) / (l cos(e_psi)) - kappa
   /// When jx / ju are non-null they receive df/dx (2 x 2) and df/ddelta (2 x 1).
+  /// See docs/formulation.md §6 (f and its Jacobians); thesis Eq. (8a), (8b) with 1/rho_s = kappa.
   SpatialState<Scalar> derivative(const SpatialState<Scalar>& x, Scalar delta, Scalar kappa,
                                   Matrix2<Scalar>* jx = nullptr,
                                   Vector2<Scalar>* ju = nullptr) const {
@@ -62,7 +65,8 @@ class SpatialBicycle {
     return f;
   }
 
-  /// Time along the path per unit arc length, dt/ds = (1 - kappa e_y) / (v cos e_psi).
+  /// Time along the path per unit arc length, dt/ds = (1 - kappa e_y) / (v cos e_psi)
+  /// (docs/formulation.md §6; thesis Eq. (7) with (5c)).
   Scalar time_per_distance(const SpatialState<Scalar>& x, Scalar v, Scalar kappa) const {
     return (Scalar(1) - kappa * x(0)) / (v * std::cos(x(1)));
   }
@@ -70,6 +74,7 @@ class SpatialBicycle {
   /// Time-domain Frenet dynamics for the state (s, e_y, e_psi) at speed v [m/s]:
   ///   ds/dt = v cos(e_psi) / (1 - kappa e_y),  de_y/dt = v sin(e_psi),
   ///   de_psi/dt = v tan(delta) / l - kappa ds/dt.
+  /// See docs/formulation.md §5; thesis Eq. (5a)-(5c) with 1/rho_s = kappa.
   Eigen::Matrix<Scalar, 3, 1> time_derivative(const Eigen::Matrix<Scalar, 3, 1>& state,
                                               Scalar delta, Scalar v, Scalar kappa) const {
     const Scalar sdot = v * std::cos(state(2)) / (Scalar(1) - kappa * state(1));

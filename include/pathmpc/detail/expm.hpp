@@ -4,7 +4,8 @@
 /// @file detail/expm.hpp
 /// Matrix exponential of a small fixed-size matrix by scaling and squaring with a Taylor series.
 /// Used for the zero-order-hold discretisation, where the argument is J ds with a small norm,
-/// so few squarings are needed and the result is accurate to rounding.
+/// so few squarings are needed and the result is accurate to rounding (docs/formulation.md §8,
+/// "exact"; the thesis discretises with forward Euler only, Eq. (12)).
 
 #include <Eigen/Dense>
 

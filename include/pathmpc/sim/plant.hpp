@@ -6,7 +6,8 @@
 /// (KinematicBicycle::rk4_step on a fine internal step) behind a steering actuator with a
 /// command delay, saturation, a rate limit and an optional first-order lag, and a pose
 /// measurement with seeded Gaussian noise. Its VehicleParameters may differ from the
-/// controller's, to test robustness to model mismatch.
+/// controller's, to test robustness to model mismatch. The bicycle is that of docs/formulation.md
+/// §2 (thesis Eq. (4a)-(4c)).
 ///
 /// Actuator, in the order a command goes through it at each step(command, speed, dt):
 ///  1. delay: the command enters a FIFO of delay_steps samples; the one that leaves it (issued
