@@ -2,12 +2,14 @@
 #pragma once
 
 /// @file condense.hpp
-/// Condensing of the steering-increment MPC problem (formulation §6-9, thesis eq. 14-19) into the
-/// dense QP of qp/problem.hpp.
+/// Condensing of the steering-increment MPC problem into the dense QP of qp/problem.hpp:
+/// docs/formulation.md §10 (cost and constraints; thesis Eq. (10a)-(10e)), §11 (slacks and the
+/// exact penalty) and §13 (condensing; thesis Eq. (14)-(19), here without the states as variables
+/// and without the matrix powers of Eq. (16)).
 ///
 /// Decision vector z = (du_0 .. du_{N-1}, eps_steer, eps_corridor), n = N + 2.
 /// Augmented state xa_k = (e_y, e_psi, u_{k-1}); xa_{k+1} = Aa_k xa_k + Ba_k du_k + ca_k.
-/// Cost (thesis eq. 10, generalised):
+/// Cost (docs/formulation.md §10; thesis Eq. (10a), generalised):
 ///     sum_{k=1..N} Q1 e_y,k^2 + Q2 e_psi,k^2 + Q4 (u_{k-1} - uref_{k-1})^2 + R du_{k-1}^2
 ///     + terminal (Qt1 e_y,N^2 + Qt2 e_psi,N^2) + sum_groups (rho eps + q_eps eps^2),
 /// so that 1/2 z'Hz + g'z + objective_constant equals it exactly.
@@ -34,6 +36,8 @@ namespace pathmpc {
 
 /// Weights of the MPC cost. Units: Q1 [1/m^2], Q2, Q4, R [1/rad^2]; all >= 0 (the cost is
 /// dimensionless). Defaults: the thesis's experiments (Q1 0.8, Q2 0.03, Q4 0.0015, R 0.1).
+/// See docs/formulation.md §10-11; thesis Eq. (10a) (its Q3 eps^2 is replaced by rho eps +
+/// q_eps eps^2 per constraint group).
 template <typename Scalar>
 struct CostWeights {
   Scalar e_y{Scalar(0.8)};              ///< Q1, lateral offset
@@ -154,7 +158,7 @@ class Condenser {
   /// Writes the QP for the stage models `model` (N stages), the initial augmented state
   /// xa0 = (e_y, e_psi, u_prev), the stage data and the weights into `qp` (which must have been
   /// resized to num_variables() x num_constraints()). Returns the QpUpdate mask of what changed.
-  /// Allocation-free.
+  /// Allocation-free. See docs/formulation.md §13; the dense counterpart of thesis Eq. (14)-(19).
   std::uint32_t condense(const LinearModelSequence<Scalar>& model, const Vector3& xa0,
                          const StageData<Scalar>& data, const CostWeights<Scalar>& w,
                          QpProblem<Scalar>& qp) {
@@ -181,7 +185,8 @@ class Condenser {
   }
 
   /// Predicted augmented states xa_1..xa_N (3 x N) for the decision vector z, by the same
-  /// linear model the QP was built from: X = Gamma dU + free response.
+  /// linear model the QP was built from: X = Gamma dU + free response (docs/formulation.md §13,
+  /// "Prediction"; the condensed form of thesis Eq. (16)).
   void predict(const VectorX<Scalar>& z, Eigen::Matrix<Scalar, 3, Eigen::Dynamic>& states) const {
     eigen_assert(states.cols() == n_ && z.size() >= n_);
     // The forward recursion xa_{k+1} = Aa_k xa_k + Ba_k du_k + ca_k: O(N), the same model as
@@ -195,7 +200,8 @@ class Condenser {
   }
 
   /// Largest violation [m or rad] of the hard (un-slacked) steering and corridor limits of stage k
-  /// for the predicted states (3 x N) — positive where the solution used the slack.
+  /// for the predicted states (3 x N) — positive where the solution used the slack
+  /// (docs/formulation.md §11).
   static Scalar stage_violation(const Eigen::Matrix<Scalar, 3, Eigen::Dynamic>& states,
                                 const StageData<Scalar>& data, Index k) {
     const Scalar ey = states(0, k), u = states(2, k);
@@ -207,6 +213,7 @@ class Condenser {
 
  private:
   // H and A: O(N^2) via Gamma columns (forward) and P_m = Q_m + Aa_m' P_{m+1} Aa_m (backward).
+  // docs/formulation.md §13, "Hessian"; replaces the stacked matrices of thesis Eq. (16).
   void build_structure(QpProblem<Scalar>& qp) {
     const Index n = n_;
     // Stage by stage: Gamma_{k,j} = Aa_k Gamma_{k-1,j} for all j < k at once, stored transposed
@@ -264,7 +271,7 @@ class Condenser {
   }
 
   // g, bounds and the constant: O(N) via the free response and lambda_m = Q_m d_m + Aa_m'
-  // lambda_{m+1}.
+  // lambda_{m+1} (docs/formulation.md §13, "Gradient and constant").
   void build_vectors(const Vector3& xa0, const StageData<Scalar>& data, QpProblem<Scalar>& qp) {
     const Index n = n_;
     free_.col(0) = xa0;

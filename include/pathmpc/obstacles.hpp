@@ -2,7 +2,8 @@
 #pragma once
 
 /// @file obstacles.hpp
-/// Known static obstacles mapped to per-stage corridor bounds on e_y (formulation §8, thesis §IV).
+/// Known static obstacles mapped to per-stage corridor bounds on e_y (docs/formulation.md §12;
+/// thesis §IV and the obstacle rows of Eq. (19)).
 ///
 /// Each obstacle is an oriented rectangle in global coordinates, inflated by r = half the vehicle
 /// width + a safety margin (so that the vehicle's reference point must stay out of it), and
@@ -130,7 +131,8 @@ struct CorridorSettings {
   }
 };
 
-/// Maps obstacles to corridor bounds over the horizon; keeps the side choices between steps.
+/// Maps obstacles to corridor bounds over the horizon; keeps the side choices between steps
+/// (docs/formulation.md §12).
 template <typename Scalar>
 class CorridorPlanner {
  public:
@@ -240,6 +242,7 @@ class CorridorPlanner {
   /// Fills lower(k), upper(k) (k = 0..N-1, N = lower.size()) with the corridor of e_y at
   /// s_0 + (k + 1) ds, deciding the sides of obstacles ahead. e_y0 is the vehicle's current offset.
   /// Returns the number of closed stages (lower > upper). Allocation-free after set_obstacles().
+  /// See docs/formulation.md §12, "Bounds"; the bounds of the obstacle rows of thesis Eq. (19).
   /// @pre upper.size() == lower.size().
   Index update(Scalar s0, Scalar ds, Scalar e_y0, VectorX<Scalar>& lower, VectorX<Scalar>& upper) {
     const Index n = lower.size();
@@ -293,7 +296,8 @@ class CorridorPlanner {
     return p;
   }
 
-  // Samples the inflated rectangle's boundary and projects every sample onto the path.
+  // Samples the inflated rectangle's boundary and projects every sample onto the path
+  // (docs/formulation.md §12, "Mapping").
   ObstacleInterval<Scalar> map_to_path(const Obstacle<Scalar>& o) {
     ObstacleInterval<Scalar> iv;
     projector_.reset();
@@ -373,6 +377,7 @@ class CorridorPlanner {
 
   // Dynamic programme over the obstacles not yet passed, nearest first; frozen ones keep their
   // side. Allocation-free: the work vectors were reserved for the obstacle count.
+  // docs/formulation.md §12, "Side selection"; generalises the thesis's rule (§IV).
   void decide_sides(Scalar s0, Scalar horizon_length, Scalar e_y0) {
     ahead_.clear();
     for (const Index i : order_)

@@ -2,7 +2,8 @@
 #pragma once
 
 /// @file path.hpp
-/// A smooth reference path parameterised by arc length, fitted through waypoints.
+/// A smooth reference path parameterised by arc length, fitted through waypoints
+/// (docs/formulation.md §3; no thesis equation: the thesis's path is the x axis, kappa = 0).
 ///
 /// Curve. The path is an interpolating C2 cubic spline r(u) = (x(u), y(u)) through the waypoints
 /// (natural, i.e. zero second derivative, at the ends of an open path; periodic for a closed

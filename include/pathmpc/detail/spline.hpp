@@ -6,6 +6,7 @@
 /// splines (natural or periodic) through waypoints, Gauss–Legendre arc length, iterative
 /// re-knotting to arc length and the quintic Hermite map from arc length to the spline parameter.
 /// Nothing here is used at evaluation time except through the coefficients it produces.
+/// See docs/formulation.md §3 (no thesis equation: the thesis has no path fitting).
 
 #include <algorithm>
 #include <array>

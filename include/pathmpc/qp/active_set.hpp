@@ -3,7 +3,8 @@
 
 /// @file qp/active_set.hpp
 /// ActiveSetSolver: a dense dual active-set method (Goldfarb–Idnani type) for convex QPs in the
-/// QpProblem standard form
+/// QpProblem standard form (docs/formulation.md §14; no thesis equation: the thesis solved its QP,
+/// Eq. (14), with MATLAB's quadprog)
 ///
 ///     minimise    1/2 x' H x + g' x (+ objective_constant)
 ///     subject to  lb  <= x   <= ub       (n simple bounds)

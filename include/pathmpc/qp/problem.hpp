@@ -2,7 +2,8 @@
 #pragma once
 
 /// @file qp/problem.hpp
-/// The dense QP standard form shared by the condensing step and the QP solvers:
+/// The dense QP standard form shared by the condensing step and the QP solvers
+/// (docs/formulation.md §13-14; generalises thesis Eq. (14): linear term, bounds, two-sided rows):
 ///
 ///     minimise    1/2 z' H z + g' z
 ///     subject to  lb  <= z   <= ub       (simple bounds, n rows)

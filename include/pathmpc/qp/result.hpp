@@ -2,7 +2,8 @@
 #pragma once
 
 /// @file qp/result.hpp
-/// Outcome of one QP solve: a status code and the solution with its multipliers and diagnostics.
+/// Outcome of one QP solve: a status code and the solution with its multipliers and diagnostics
+/// (docs/formulation.md §14; multiplier signs in docs/conventions.md).
 
 #include <pathmpc/common.hpp>
 

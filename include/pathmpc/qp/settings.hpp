@@ -4,6 +4,7 @@
 /// @file qp/settings.hpp
 /// Settings of the dense active-set QP solver (ActiveSetSolver). An aggregate with in-class
 /// defaults that suit the scalar type; validate() throws std::invalid_argument on a bad field.
+/// See docs/formulation.md §14.
 
 #include <cmath>
 #include <cstdio>
