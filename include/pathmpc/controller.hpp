@@ -2,7 +2,9 @@
 #pragma once
 
 /// @file controller.hpp
-/// The receding-horizon path-tracking and obstacle-avoidance controller (formulation §10).
+/// The receding-horizon path-tracking and obstacle-avoidance controller (docs/formulation.md §1
+/// and §15; thesis §V: the problem of Eq. (10a)-(10e) solved at every sample, its first increment
+/// applied as u_0 = u_prev + du_0, Eq. (11)).
 ///
 /// Call step() at every sample (e.g. 20 Hz) with the measured rear-axle pose and speed; it
 /// projects the pose onto the path, compensates an input delay, linearises and discretises the
@@ -274,6 +276,7 @@ class MpcController {
 
   /// One control step for the measured rear-axle pose [m, m, rad] and speed v [m/s].
   /// Never throws, never allocates; the command is finite and within the limits on every path.
+  /// See docs/formulation.md §15 (the stages in order, and the status table of its step 6).
   const StepResult<Scalar>& step(const Pose2<Scalar>& pose, Scalar speed) {
     using Clock = std::chrono::steady_clock;
     const auto t0 = Clock::now();
@@ -305,6 +308,7 @@ class MpcController {
     r.ds = ds;
     // Delay compensation: the commands still in the actuator's queue act first, each for one
     // sample time (time-domain Frenet dynamics, RK4 with 4 substeps per sample).
+    // docs/formulation.md §15, step 3 (the dynamics of §5).
     Eigen::Matrix<Scalar, 3, 1> q(pr.state.s, pr.state.e_y, pr.state.e_psi);
     for (Index j = 0; j < delay_buffer_.size(); ++j)
       q = integrate_time(q, delay_buffer_(j), speed, settings_.sample_time);
@@ -315,7 +319,7 @@ class MpcController {
     r.predicted_start = FrenetState<Scalar>{s0, x0(0), x0(1)};
     const Scalar u_prev = last_command_;  // already within +/- max_steer
 
-    // Linearisation (formulation §5): curvature per stage, at the stage's start (Euler) or middle.
+    // Linearisation (formulation §7): curvature per stage, at the stage's start (Euler) or middle.
     const Scalar kappa_offset =
         settings_.discretisation == Discretisation::exact ? ds / 2 : Scalar(0);
     for (Index k = 0; k < n; ++k) kappa_(k) = path_.curvature(s0 + Scalar(k) * ds + kappa_offset);
@@ -331,7 +335,7 @@ class MpcController {
     }
     const auto t1 = Clock::now();
 
-    // Corridor (formulation §8) and condensing (§9).
+    // Corridor (formulation §12) and condensing (§10, §13).
     r.closed_stages = planner_.update(s0, ds, x0(0), stage_.corridor_lower, stage_.corridor_upper);
     for (Index k = 0; k < n; ++k)
       stage_.steer_reference(k) = settings_.steer_reference_from_curvature
@@ -412,7 +416,8 @@ class MpcController {
     return q;
   }
 
-  // Warm start: the working set of the last solve moved one stage earlier in every group.
+  // Warm start: the working set of the last solve moved one stage earlier in every group
+  // (docs/formulation.md §15, step 5; §14, "Warm start").
   void shift_working_set() {
     const Index n = settings_.horizon;
     const auto& ws = solver_.working_set();
@@ -461,7 +466,8 @@ class MpcController {
     return command(Scalar(0), status, t0);
   }
 
-  // Saturates u_prev + du to the rate and steering limits; never lets a NaN through.
+  // Saturates u_prev + du to the rate and steering limits; never lets a NaN through
+  // (docs/formulation.md §15, step 7).
   const StepResult<Scalar>& command(Scalar du, ControllerStatus status,
                                     std::chrono::steady_clock::time_point t0) {
     StepResult<Scalar>& r = result_;

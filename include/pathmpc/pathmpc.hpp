@@ -5,7 +5,7 @@
 /// Umbrella header: every public pathmpc header of the core (Eigen only). The optional
 /// pathmpc/format.hpp (fmt formatters) and pathmpc/sim.hpp (closed-loop simulation) are separate.
 /// Data flows one way: path -> frenet -> model -> discretise -> obstacles -> condense -> qp ->
-/// controller.
+/// controller (one step's stages, in this order: docs/formulation.md §1).
 
 // Listed in data-flow order, not alphabetically.
 // clang-format off

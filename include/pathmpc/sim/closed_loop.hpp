@@ -2,7 +2,8 @@
 #pragma once
 
 /// @file sim/closed_loop.hpp
-/// Runs an MpcController against a Plant at the controller's sample time and logs every step.
+/// Runs an MpcController against a Plant at the controller's sample time and logs every step
+/// (the receding horizon of docs/formulation.md §15 in closed loop).
 ///
 /// At each sample k (t_k = k Ts, Ts = controller.settings().sample_time), in this order:
 ///  1. the plant's true pose is projected onto the path (a projector of its own, with the

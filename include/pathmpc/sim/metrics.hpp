@@ -3,8 +3,8 @@
 
 /// @file sim/metrics.hpp
 /// The log of a closed-loop run (filled by run_closed_loop(), sim/closed_loop.hpp, or by hand)
-/// and the figures of merit computed from it: the thesis's requirements (settling distance,
-/// overshoot, obstacle clearance) plus solver statistics.
+/// and the figures of merit computed from it: the thesis's requirements (its §I-A: settling
+/// distance, overshoot, obstacle clearance; no equation) plus solver statistics.
 ///
 /// Definitions (s is the log's unwrapped arc length; "distance from the start" is s - s of the
 /// first row; e_y is the true lateral offset of the rear-axle centre, positive left):
