@@ -1,8 +1,9 @@
 // Closed-loop tests: MpcController driving sim::Plant, judged by sim::compute_metrics against the
-// thesis's requirements (formulation.md, "Reference scenario"): straight path along x, v = 0.5
-// m/s, Ts = 0.05 s, l = 0.32 m, width 0.20 m, u_max = 30 deg, du_max = pi/60, Np = 25, Q1 0.8,
-// Q2 0.03, Q4 0.0015, R 0.1 (the ControllerSettings defaults). Every run prints its metrics as one
-// JSON line ("[closed_loop] <label>: {...}") so that the figures can be quoted.
+// thesis's requirements (the specification shared/docs/formulation.md, "Reference scenario"):
+// straight path along x, v = 0.5 m/s, Ts = 0.05 s, l = 0.32 m, width 0.20 m, u_max = 30 deg,
+// du_max = pi/60, Np = 25, Q1 0.8, Q2 0.03, Q4 0.0015, R 0.1 (the ControllerSettings defaults).
+// Every run prints its metrics as one JSON line ("[closed_loop] <label>: {...}") so that the
+// figures can be quoted.
 #include <pathmpc/path_csv.hpp>
 #include <pathmpc/sim.hpp>
 

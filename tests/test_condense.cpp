@@ -1,4 +1,5 @@
-// Tests of the condensed QP against independent state-space computations (formulation §9).
+// Tests of the condensed QP against independent state-space computations (docs/formulation.md
+// §13).
 #include "test_helpers.hpp"
 
 #include <pathmpc/condense.hpp>
@@ -59,7 +60,7 @@ States simulate(const RandomProblem& p, const VectorX<double>& du) {
   return x;
 }
 
-// The MPC cost written directly in the state space (formulation §7).
+// The MPC cost written directly in the state space (docs/formulation.md §10).
 double state_space_cost(const RandomProblem& p, const VectorX<double>& z) {
   const Index n = p.model.size();
   const States x = simulate(p, z.head(n));

@@ -1,4 +1,4 @@
-// Tests of the vehicle models, linearisation and discretisation (formulation §1, §3-6).
+// Tests of the vehicle models, linearisation and discretisation (docs/formulation.md §2, §5-9).
 #include "test_helpers.hpp"
 
 #include <pathmpc/bicycle.hpp>

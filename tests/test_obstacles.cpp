@@ -1,5 +1,5 @@
-// Tests of obstacles -> path-frame intervals -> corridor bounds and side selection (formulation
-// §8).
+// Tests of obstacles -> path-frame intervals -> corridor bounds and side selection
+// (docs/formulation.md §12).
 #include "test_helpers.hpp"
 
 #include <pathmpc/obstacles.hpp>
