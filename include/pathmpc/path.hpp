@@ -313,21 +313,6 @@ class ReferencePath {
     return os.str();
   }
 
-  /// [m] the diagonal of the waypoints' axis-aligned bounding box (finite waypoints). A plain
-  /// loop, not Eigen's minCoeff/maxCoeff: GCC 12 with AVX-512 reports a false
-  /// -Wmaybe-uninitialized inside those reductions (GCC PR 105593).
-  static double diagonal_of_bounding_box(const MatrixX<Scalar>& wp) {
-    double lo[2] = {infinity<double>(), infinity<double>()};
-    double hi[2] = {-infinity<double>(), -infinity<double>()};
-    for (Index i = 0; i < wp.rows(); ++i) {
-      for (int c = 0; c < 2; ++c) {
-        lo[c] = std::min(lo[c], double(wp(i, c)));
-        hi[c] = std::max(hi[c], double(wp(i, c)));
-      }
-    }
-    return wp.rows() > 0 ? std::hypot(hi[0] - lo[0], hi[1] - lo[1]) : 0.0;
-  }
-
   void build(const MatrixX<Scalar>& wp, const VectorX<Scalar>* wr, const VectorX<Scalar>* wl,
              bool closed) {
     if (wp.cols() != 2) {
@@ -363,7 +348,8 @@ class ReferencePath {
       }
     }
     // Duplicate test relative to the size of the waypoint cloud.
-    const double extent = diagonal_of_bounding_box(wp);
+    const double extent = std::hypot(double(wp.col(0).maxCoeff()) - double(wp.col(0).minCoeff()),
+                                     double(wp.col(1).maxCoeff()) - double(wp.col(1).minCoeff()));
     const double dup_tol = 1e-9 * extent;
     auto dist = [&](Index i, Index j) {
       return std::hypot(double(wp(j, 0)) - double(wp(i, 0)), double(wp(j, 1)) - double(wp(i, 1)));
