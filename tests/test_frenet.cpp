@@ -504,3 +504,21 @@ TEST_CASE("projection timing (informational)", "[.][timing]") {
               std::chrono::duration<double, std::micro>(t1 - t0).count() / 2000, acc);
   SUCCEED();
 }
+
+// Found by tests/fuzz (fuzz_path_csv, regressions/path_csv/projection_hairpin_missed.csv): the
+// path turns back towards the pose inside the neighbour interval of the best global sample, so g
+// has the same sign at both ends of it; the projection used to return the sample itself (0.17 m
+// away, not a stationary point) for a pose lying exactly on the path.
+TEST_CASE("global search finds a point on the path next to a hairpin", "[frenet]") {
+  pathmpc::MatrixX<double> wp(4, 2);
+  wp << 1.0, 0.1, 4.0, 2.0, 3.0, 0.9, 4.0, 1.2;
+  const pathmpc::ReferencePath<double> path(wp);
+  const double s = 0.5 * path.length();
+  const pathmpc::PathPoint<double> on = path.evaluate(s);
+  pathmpc::FrenetProjector<double> projector(path);
+  const auto r = projector.project(pathmpc::Pose2<double>{on.x, on.y, on.heading});
+  CHECK(r.status == pathmpc::ProjectionStatus::ok);
+  CHECK(r.distance < 1e-9);
+  CHECK(std::abs(r.state.s - s) < 1e-9);
+  CHECK(std::abs(r.state.e_y) < 1e-9);
+}

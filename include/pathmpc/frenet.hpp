@@ -3,7 +3,8 @@
 
 /// @file frenet.hpp
 /// Road-aligned (Frenet) coordinates relative to a ReferencePath, and the projection of a global
-/// pose onto the path (formulation §2).
+/// pose onto the path (docs/formulation.md §4; thesis Eq. (5b), (9a)-(9c), with the path's
+/// X_s(s), Y_s(s), psi_s(s) functions of s).
 ///
 ///     X   = X_s(s) - e_y sin(psi_s(s))
 ///     Y   = Y_s(s) + e_y cos(psi_s(s))
@@ -275,14 +276,40 @@ class FrenetProjector {
       c.beyond = em.g > Scalar(0) ? 1 : 0;
       return c;
     }
-    // Bracket the root of g (g > 0 before the minimum of the distance, < 0 after it).
+    // Bracket the root of g (g > 0 before the minimum of the distance, < 0 after it). When g has
+    // the same sign at the far end of the neighbour interval (the path turns back towards p, so g
+    // changes sign twice in it), the first sign change is looked for at kScan points in between;
+    // without one, the sample is kept.
+    constexpr int kScan = 16;
     Scalar a = lo, b = hi;
     if (em.g > Scalar(0)) {
       a = s_mid;
-      if (!(eval(p, b).g < Scalar(0))) b = s_mid;  // no sign change: keep the sample
+      if (!(eval(p, b).g < Scalar(0))) {
+        b = s_mid;  // no sign change: keep the sample
+        for (int k = 1; k < kScan; ++k) {
+          const Scalar sk = s_mid + (hi - s_mid) * Scalar(k) / Scalar(kScan);
+          if (eval(p, sk).g < Scalar(0)) {
+            b = sk;
+            break;
+          }
+          a = sk;
+        }
+        if (b == s_mid) a = s_mid;
+      }
     } else if (em.g < Scalar(0)) {
       b = s_mid;
-      if (!(eval(p, a).g > Scalar(0))) a = s_mid;
+      if (!(eval(p, a).g > Scalar(0))) {
+        a = s_mid;
+        for (int k = 1; k < kScan; ++k) {
+          const Scalar sk = s_mid - (s_mid - lo) * Scalar(k) / Scalar(kScan);
+          if (eval(p, sk).g > Scalar(0)) {
+            a = sk;
+            break;
+          }
+          b = sk;
+        }
+        if (a == s_mid) b = s_mid;
+      }
     } else {
       a = b = s_mid;
     }
