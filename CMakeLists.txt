@@ -17,6 +17,7 @@ option(PATHMPC_BUILD_TESTS "Build the pathmpc unit tests" ${PROJECT_IS_TOP_LEVEL
 option(PATHMPC_BUILD_EXAMPLES "Build the pathmpc examples and tools" ${PROJECT_IS_TOP_LEVEL})
 option(PATHMPC_BUILD_BENCHMARKS "Build the pathmpc benchmarks" ${PROJECT_IS_TOP_LEVEL})
 option(PATHMPC_NATIVE "Compile tests, examples and benchmarks with -march=native" OFF)
+option(PATHMPC_BUILD_FUZZERS "Build the libFuzzer targets in tests/fuzz (needs clang)" OFF)
 
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
@@ -64,6 +65,10 @@ install(FILES ${PROJECT_BINARY_DIR}/pathmpc.pc DESTINATION ${CMAKE_INSTALL_DATAD
 if(PATHMPC_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+# Fuzz targets (clang) and their corpus replay (ctest fuzz_replay:*): tests/fuzz/README.md.
+if(PATHMPC_BUILD_TESTS OR PATHMPC_BUILD_FUZZERS)
+  add_subdirectory(tests/fuzz)
 endif()
 if(PATHMPC_BUILD_EXAMPLES)
   add_subdirectory(examples)
