@@ -37,12 +37,13 @@ add_library(pathmpc_warnings INTERFACE)
 target_compile_options(pathmpc_warnings INTERFACE -Wall -Wextra -Wpedantic -Werror)
 if(PATHMPC_NATIVE)
   target_compile_options(pathmpc_warnings INTERFACE -march=native)
-  # GCC 12 with AVX-512 reports -Wmaybe-uninitialized inside its own intrinsics
+  # GCC 12 with AVX-512 reports -W(maybe-)uninitialized inside its own intrinsics
   # (_mm512_undefined_pd in avx512fintrin.h) wherever Eigen's vectorised reductions and product
   # kernels are inlined: a false positive (GCC PR 105593, fixed in GCC 13). It stays a warning
   # here; the default and CI test builds keep it an error, so real cases are still caught.
   if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
-    target_compile_options(pathmpc_warnings INTERFACE -Wno-error=maybe-uninitialized)
+    target_compile_options(pathmpc_warnings INTERFACE
+      -Wno-error=maybe-uninitialized -Wno-error=uninitialized)
   endif()
 endif()
 
