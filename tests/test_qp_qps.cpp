@@ -199,6 +199,11 @@ TEST_CASE("qps: QSECTION, QMATRIX, OBJSENSE, CRLF, sets without names", "[qp][qp
   const QpsData b = read_string(head + "QMATRIX\r\n x y 0.5\r\n y x 0.5\r\n y y 2\r\nENDATA\r\n");
   CHECK(b.problem.H(0, 1) == 0.5);
   CHECK(b.problem.H(1, 0) == 0.5);
+  // Found by fuzzing: (x, y) without an equal (y, x) gave an asymmetric H.
+  expect_error(head + "QMATRIX\r\n x y 0.5\r\n y y 2\r\nENDATA\r\n", 14,
+               "QMATRIX entry (x, y) = 0.5 differs from (y, x) = 0");
+  expect_error(head + "QMATRIX\r\n x y 0.5\r\n y x 0.25\r\nENDATA\r\n", 14,
+               "differs from (y, x) = 0.25");
   const QpsData c = read_string("NAME\nOBJSENSE\n    MAX\nROWS\n N o\nCOLUMNS\n x o 1\nENDATA\n");
   CHECK(c.problem.g(0) == -1.0);
   expect_error(head + "QSECTION c1\r\n x y 1\r\nENDATA\r\n", 13, "quadratic constraints");

@@ -194,7 +194,25 @@ class QpsParser {
     Index i;
     Index j;
     double v;
+    std::size_t line = 0;  // where it was read (quadratic entries)
   };
+
+  // QMATRIX lists both triangles; an entry without its equal mirror would leave H asymmetric
+  // (QpsData promises a symmetric H, and the writer keeps one triangle).
+  void check_symmetric(const Eigen::MatrixXd& H) const {
+    for (const Entry& e : q_) {
+      if (!(H(e.i, e.j) == H(e.j, e.i))) {
+        const std::string& a = col_names_[std::size_t(e.i)];
+        const std::string& b = col_names_[std::size_t(e.j)];
+        char vij[32], vji[32];
+        std::snprintf(vij, sizeof vij, "%.17g", H(e.i, e.j));
+        std::snprintf(vji, sizeof vji, "%.17g", H(e.j, e.i));
+        throw QpsError(e.line, "QMATRIX entry (" + a + ", " + b + ") = " + vij + " differs from (" +
+                                   b + ", " + a + ") = " + vji +
+                                   ": QMATRIX lists both triangles of a symmetric matrix");
+      }
+    }
+  }
 
   // Refuses, before allocating, a dense problem larger than the limit.
   void check_dense_size(Index n, Index m) const {
@@ -451,7 +469,7 @@ class QpsParser {
       c2 = t[1];
       value = t[2];
     }
-    q_.push_back({find_column(c1), find_column(c2), qps_number(value, line_)});
+    q_.push_back({find_column(c1), find_column(c2), qps_number(value, line_), line_});
   }
 
   QpsData build() {
@@ -477,6 +495,7 @@ class QpsParser {
         qp.H(e.j, e.i) = e.v;
       }
     }
+    if (quad_full_) check_symmetric(qp.H);
     const double inf = std::numeric_limits<double>::infinity();
     for (const Row& row : rows_) {
       if (row.type == 'N') continue;
