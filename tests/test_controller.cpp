@@ -136,30 +136,35 @@ TEST_CASE("prediction is consistent: world = frenet_to_pose(frenet), corridor re
   }
 }
 
-TEST_CASE("warm start takes fewer QP iterations than cold starts over a closed loop",
+// The same QPs, warm and cold: each step's QP (last_qp()) is solved again by a new solver, so
+// both solve exactly the same problem; the solutions must agree and the warm start must save work.
+TEST_CASE("warm start takes fewer QP iterations than cold starts on the same QPs",
           "[controller]") {
-  MpcController<double> warm(VehicleParameters<double>{}, thesis_path<double>(),
-                             thesis_settings<double>());
-  MpcController<double> cold(VehicleParameters<double>{}, thesis_path<double>(),
-                             thesis_settings<double>());
+  const ControllerSettings<double> settings = thesis_settings<double>();
+  MpcController<double> warm(VehicleParameters<double>{}, thesis_path<double>(), settings);
   warm.set_obstacles(thesis_obstacles<double>());
-  cold.set_obstacles(thesis_obstacles<double>());
   SimpleLoop<double> loop(Pose2<double>{0.0, -0.4, 0.0});
+  const Index n = settings.horizon;
   long warm_iterations = 0, cold_iterations = 0;
   for (int i = 0; i < 200; ++i) {
     const StepResult<double>& r = warm.step(loop.pose, loop.speed);
-    REQUIRE(usable(r.status));
+    REQUIRE((r.status == ControllerStatus::optimal || r.status == ControllerStatus::relaxed));
     warm_iterations += r.qp_iterations;
-    // The same problem solved cold: the solution (and so the command) must agree.
-    const double prev = cold.result().steering;
-    cold.reset(prev);
-    (void)prev;
-    const StepResult<double>& q = cold.step(loop.pose, loop.speed);
-    cold_iterations += q.qp_iterations;
-    loop.advance(r.steering, warm.settings().sample_time);
+    ActiveSetSolver<double> cold(warm.last_qp().num_variables(),
+                                 warm.last_qp().num_constraints(), settings.qp);
+    const QpResult<double>& q = cold.solve(warm.last_qp());
+    REQUIRE(q.status == QpStatus::optimal);
+    cold_iterations += q.iterations;
+    // The cold solution's steering sequence u_k = u_prev + sum_{j <= k} du_j is the warm plan's.
+    double u = r.steering - r.steering_increment;
+    for (Index k = 0; k < n; ++k) {
+      u += q.x(k);
+      CHECK(u == Approx(r.predicted_frenet(2, k)).margin(1e-7));
+    }
+    loop.advance(r.steering, settings.sample_time);
   }
   INFO("warm " << warm_iterations << " cold " << cold_iterations);
-  CHECK(warm_iterations < cold_iterations);
+  CHECK(warm_iterations < cold_iterations / 2);
 }
 
 TEST_CASE("delay compensation predicts through the queued commands", "[controller]") {
