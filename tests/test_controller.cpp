@@ -23,14 +23,26 @@ TEST_CASE("controller settings are validated by name", "[controller]") {
     mutate(s);
     CHECK_THROWS_WITH((MpcController<double>(car, path, s)), Contains(field));
   };
-  expect([](auto& s) { s.sample_time = 0; }, "sample_time");
-  expect([](auto& s) { s.horizon = 0; }, "horizon");
+  // One message format everywhere: "Owner.field: must be RULE, got VALUE", the value printed
+  // exactly (std::to_string used to print -1e-9 as "-0.000000").
+  expect([](auto& s) { s.sample_time = 0; },
+         "ControllerSettings.sample_time: must be finite and > 0, got 0");
+  expect([](auto& s) { s.horizon = 0; }, "ControllerSettings.horizon: must be >= 1, got 0");
   expect([](auto& s) { s.max_steer_increment = -1; }, "max_steer_increment");
   expect([](auto& s) { s.delay_steps = -1; }, "delay_steps");
   expect([](auto& s) { s.min_speed = 0; }, "min_speed");
-  expect([](auto& s) { s.weights.steer_rate = 0; }, "steer_rate");
-  expect([](auto& s) { s.qp.max_iterations = 0; }, "max_iterations");
-  expect([](auto& s) { s.safety_margin = std::nan(""); }, "safety_margin");
+  expect([](auto& s) { s.weights.steer_rate = 0; },
+         "CostWeights.steer_rate: must be finite and > 0, got 0");
+  expect([](auto& s) { s.qp.max_iterations = 0; },
+         "QpSettings.max_iterations: must be >= 1, got 0");
+  expect([](auto& s) { s.qp.primal_tol = -1e-9; },
+         "QpSettings.primal_tol: must be finite and > 0, got -1e-09");
+  expect([](auto& s) { s.safety_margin = std::nan(""); },
+         "ControllerSettings.safety_margin: must be finite and >= 0, got nan");
+  expect([](auto& s) { s.safety_margin = -0.1; },
+         "ControllerSettings.safety_margin: must be finite and >= 0, got -0.1");
+  expect([](auto& s) { s.projection.max_distance = 0; },
+         "ProjectionSettings.max_distance: must be > 0, got 0");
   VehicleParameters<double> bad;
   bad.wheelbase = -1;
   CHECK_THROWS_WITH((MpcController<double>(bad, path, thesis_settings<double>())),
@@ -138,8 +150,7 @@ TEST_CASE("prediction is consistent: world = frenet_to_pose(frenet), corridor re
 
 // The same QPs, warm and cold: each step's QP (last_qp()) is solved again by a new solver, so
 // both solve exactly the same problem; the solutions must agree and the warm start must save work.
-TEST_CASE("warm start takes fewer QP iterations than cold starts on the same QPs",
-          "[controller]") {
+TEST_CASE("warm start takes fewer QP iterations than cold starts on the same QPs", "[controller]") {
   const ControllerSettings<double> settings = thesis_settings<double>();
   MpcController<double> warm(VehicleParameters<double>{}, thesis_path<double>(), settings);
   warm.set_obstacles(thesis_obstacles<double>());
@@ -150,8 +161,8 @@ TEST_CASE("warm start takes fewer QP iterations than cold starts on the same QPs
     const StepResult<double>& r = warm.step(loop.pose, loop.speed);
     REQUIRE((r.status == ControllerStatus::optimal || r.status == ControllerStatus::relaxed));
     warm_iterations += r.qp_iterations;
-    ActiveSetSolver<double> cold(warm.last_qp().num_variables(),
-                                 warm.last_qp().num_constraints(), settings.qp);
+    ActiveSetSolver<double> cold(warm.last_qp().num_variables(), warm.last_qp().num_constraints(),
+                                 settings.qp);
     const QpResult<double>& q = cold.solve(warm.last_qp());
     REQUIRE(q.status == QpStatus::optimal);
     cold_iterations += q.iterations;

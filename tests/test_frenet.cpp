@@ -349,18 +349,22 @@ TEST_CASE("settings are validated with the field and value in the message", "[fr
   ProjectionSettings<double> s;
   CHECK_NOTHROW(s.validate());
   s.max_distance = 0;
-  CHECK_THROWS_WITH(s.validate(), Contains("max_distance = 0 must be > 0"));
+  CHECK_THROWS_WITH(s.validate(), Contains("ProjectionSettings.max_distance: must be > 0, got 0"));
   s.max_distance = std::numeric_limits<double>::quiet_NaN();
-  CHECK_THROWS_WITH(s.validate(), Contains("max_distance = nan"));
+  CHECK_THROWS_WITH(s.validate(),
+                    Contains("ProjectionSettings.max_distance: must be > 0, got nan"));
   s.max_distance = std::numeric_limits<double>::infinity();  // allowed: no distance check
   CHECK_NOTHROW(s.validate());
   s.search_window = -1;
-  CHECK_THROWS_WITH(s.validate(), Contains("search_window = -1 must be finite and > 0"));
+  CHECK_THROWS_WITH(s.validate(),
+                    Contains("ProjectionSettings.search_window: must be finite and > 0, got -1"));
   s.search_window = std::numeric_limits<double>::infinity();
-  CHECK_THROWS_WITH(s.validate(), Contains("search_window = inf"));
+  CHECK_THROWS_WITH(s.validate(),
+                    Contains("ProjectionSettings.search_window: must be finite and > 0, got inf"));
   s.search_window = 2;
   s.max_iterations = 0;
-  CHECK_THROWS_WITH(s.validate(), Contains("max_iterations = 0 must be >= 1"));
+  CHECK_THROWS_WITH(s.validate(),
+                    Contains("ProjectionSettings.max_iterations: must be >= 1, got 0"));
   const auto path = ellipse<double>();
   CHECK_THROWS_AS(FrenetProjector<double>(path, s), std::invalid_argument);
   const ReferencePath<double> empty;
@@ -521,4 +525,13 @@ TEST_CASE("global search finds a point on the path next to a hairpin", "[frenet]
   CHECK(r.distance < 1e-9);
   CHECK(std::abs(r.state.s - s) < 1e-9);
   CHECK(std::abs(r.state.e_y) < 1e-9);
+}
+
+TEST_CASE("usable(ProjectionStatus): a state on the path or on its end tangents", "[frenet]") {
+  using pathmpc::ProjectionStatus;
+  CHECK(usable(ProjectionStatus::ok));
+  CHECK(usable(ProjectionStatus::before_start));
+  CHECK(usable(ProjectionStatus::beyond_end));
+  CHECK_FALSE(usable(ProjectionStatus::too_far_from_path));
+  CHECK_FALSE(usable(ProjectionStatus::invalid_input));
 }

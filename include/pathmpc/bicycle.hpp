@@ -6,6 +6,7 @@
 /// an RK4 step.
 
 #include <pathmpc/common.hpp>
+#include <pathmpc/detail/validate.hpp>
 
 #include <stdexcept>
 #include <string>
@@ -24,20 +25,16 @@ struct VehicleParameters {
 
   /// Throws std::invalid_argument naming the first field that is out of range.
   void validate() const {
-    auto fail = [](const char* field, Scalar value, const char* rule) {
-      throw std::invalid_argument(std::string("VehicleParameters.") + field + ": must be " + rule +
-                                  ", got " + std::to_string(static_cast<double>(value)));
-    };
-    if (!(std::isfinite(wheelbase) && wheelbase > 0))
-      fail("wheelbase", wheelbase, "finite and > 0");
-    if (!(std::isfinite(width) && width > 0)) fail("width", width, "finite and > 0");
-    if (!(std::isfinite(length) && length > 0)) fail("length", length, "finite and > 0");
-    if (!(std::isfinite(rear_overhang) && rear_overhang >= 0 && rear_overhang < length))
-      fail("rear_overhang", rear_overhang, "in [0, length)");
-    if (!(max_steer > 0 && max_steer < pi<Scalar>() / 2))
-      fail("max_steer", max_steer, "in (0, pi/2)");
-    if (!(std::isfinite(max_steer_rate) && max_steer_rate > 0))
-      fail("max_steer_rate", max_steer_rate, "finite and > 0");
+    using detail::require;
+    const char* owner = "VehicleParameters";
+    detail::require_positive(owner, "wheelbase", double(wheelbase));
+    detail::require_positive(owner, "width", double(width));
+    detail::require_positive(owner, "length", double(length));
+    require(std::isfinite(rear_overhang) && rear_overhang >= 0 && rear_overhang < length, owner,
+            "rear_overhang", double(rear_overhang), "in [0, length)");
+    require(max_steer > 0 && max_steer < pi<Scalar>() / 2, owner, "max_steer", double(max_steer),
+            "in (0, pi/2)");
+    detail::require_positive(owner, "max_steer_rate", double(max_steer_rate));
   }
 };
 

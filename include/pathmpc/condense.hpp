@@ -25,6 +25,7 @@
 /// matrices (A_k, B_k) and the weights are bit-for-bit those of the previous call, H and A are
 /// kept and only g, the bounds and the constant are refreshed; the returned update mask says so.
 
+#include <pathmpc/detail/validate.hpp>
 #include <pathmpc/discretise.hpp>
 #include <pathmpc/qp/problem.hpp>
 
@@ -51,23 +52,15 @@ struct CostWeights {
 
   /// Throws std::invalid_argument naming the first bad field.
   void validate() const {
-    auto check = [](const char* field, Scalar v, bool ok, const char* rule) {
-      if (!ok)
-        throw std::invalid_argument(std::string("CostWeights.") + field + ": must be " + rule +
-                                    ", got " + std::to_string(static_cast<double>(v)));
-    };
-    auto nonneg = [&](const char* f, Scalar v) {
-      check(f, v, std::isfinite(v) && v >= 0, "finite and >= 0");
-    };
-    nonneg("e_y", e_y);
-    nonneg("e_psi", e_psi);
-    nonneg("steer", steer);
-    check("steer_rate", steer_rate, std::isfinite(steer_rate) && steer_rate > 0, "finite and > 0");
-    nonneg("terminal_e_y", terminal_e_y);
-    nonneg("terminal_e_psi", terminal_e_psi);
-    nonneg("slack_linear", slack_linear);
-    check("slack_quadratic", slack_quadratic, std::isfinite(slack_quadratic) && slack_quadratic > 0,
-          "finite and > 0");
+    const char* owner = "CostWeights";
+    detail::require_non_negative(owner, "e_y", double(e_y));
+    detail::require_non_negative(owner, "e_psi", double(e_psi));
+    detail::require_non_negative(owner, "steer", double(steer));
+    detail::require_positive(owner, "steer_rate", double(steer_rate));
+    detail::require_non_negative(owner, "terminal_e_y", double(terminal_e_y));
+    detail::require_non_negative(owner, "terminal_e_psi", double(terminal_e_psi));
+    detail::require_non_negative(owner, "slack_linear", double(slack_linear));
+    detail::require_positive(owner, "slack_quadratic", double(slack_quadratic));
   }
 
   /// True when every weight is exactly equal (the Condenser's test for reusing H and A).

@@ -14,6 +14,7 @@
 /// how it was obtained. step() never throws and never allocates after construction.
 
 #include <pathmpc/condense.hpp>
+#include <pathmpc/detail/validate.hpp>
 #include <pathmpc/discretise.hpp>
 #include <pathmpc/frenet.hpp>
 #include <pathmpc/obstacles.hpp>
@@ -66,24 +67,18 @@ struct ControllerSettings {
 
   /// Throws std::invalid_argument naming the first bad field and its value.
   void validate() const {
-    auto fail = [](const char* f, double v, const char* rule) {
-      throw std::invalid_argument(std::string("ControllerSettings.") + f + ": must be " + rule +
-                                  ", got " + std::to_string(v));
-    };
-    if (!(std::isfinite(sample_time) && sample_time > 0))
-      fail("sample_time", double(sample_time), "finite and > 0");
-    if (horizon < 1) fail("horizon", double(horizon), ">= 1");
-    if (!(std::isfinite(max_steer_increment) && max_steer_increment > 0))
-      fail("max_steer_increment", double(max_steer_increment), "finite and > 0");
-    if (!(std::isfinite(safety_margin) && safety_margin >= 0))
-      fail("safety_margin", double(safety_margin), "finite and >= 0");
-    if (delay_steps < 0) fail("delay_steps", double(delay_steps), ">= 0");
-    if (!(std::isfinite(min_speed) && min_speed > 0))
-      fail("min_speed", double(min_speed), "finite and > 0");
-    if (!(road_left > 0)) fail("road_left", double(road_left), "> 0");
-    if (!(road_right > 0)) fail("road_right", double(road_right), "> 0");
-    if (!(relaxed_threshold >= 0)) fail("relaxed_threshold", double(relaxed_threshold), ">= 0");
-    if (max_obstacles < 0) fail("max_obstacles", double(max_obstacles), ">= 0");
+    using detail::require;
+    const char* owner = "ControllerSettings";
+    detail::require_positive(owner, "sample_time", double(sample_time));
+    require(horizon >= 1, owner, "horizon", double(horizon), ">= 1");
+    detail::require_positive(owner, "max_steer_increment", double(max_steer_increment));
+    detail::require_non_negative(owner, "safety_margin", double(safety_margin));
+    require(delay_steps >= 0, owner, "delay_steps", double(delay_steps), ">= 0");
+    detail::require_positive(owner, "min_speed", double(min_speed));
+    require(road_left > 0, owner, "road_left", double(road_left), "> 0");
+    require(road_right > 0, owner, "road_right", double(road_right), "> 0");
+    require(relaxed_threshold >= 0, owner, "relaxed_threshold", double(relaxed_threshold), ">= 0");
+    require(max_obstacles >= 0, owner, "max_obstacles", double(max_obstacles), ">= 0");
     weights.validate();
     projection.validate();
     qp.validate();
@@ -298,8 +293,7 @@ class MpcController {
     const ProjectionResult<Scalar> pr = projector_.project(pose);
     r.projection_status = pr.status;
     r.frenet = pr.state;
-    if (pr.status == ProjectionStatus::too_far_from_path ||
-        pr.status == ProjectionStatus::invalid_input) {
+    if (!usable(pr.status)) {
       return hold(ControllerStatus::projection_failed, t0);
     }
 

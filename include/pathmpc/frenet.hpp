@@ -16,6 +16,7 @@
 /// no other part of the path is as close.
 
 #include <pathmpc/common.hpp>
+#include <pathmpc/detail/validate.hpp>
 #include <pathmpc/path.hpp>
 
 #include <algorithm>
@@ -46,6 +47,11 @@ enum class ProjectionStatus {
   invalid_input,      ///< the pose (or the guess) has a NaN or Inf; the state is zero
 };
 
+/// True when the state can be used: ok, or before_start / beyond_end (on the tangent there).
+constexpr bool usable(ProjectionStatus status) {
+  return status != ProjectionStatus::too_far_from_path && status != ProjectionStatus::invalid_input;
+}
+
 /// The enumerator's name, e.g. "too_far_from_path".
 inline const char* to_string(ProjectionStatus status) {
   switch (status) {
@@ -75,16 +81,10 @@ struct ProjectionSettings {
 
   /// @throws std::invalid_argument naming the field and its value when a setting is out of range.
   void validate() const {
-    auto bad = [](const char* field, double value, const char* rule) {
-      std::ostringstream os;
-      os << "pathmpc::ProjectionSettings: " << field << " = " << value << " " << rule;
-      throw std::invalid_argument(os.str());
-    };
-    if (!(max_distance > Scalar(0))) bad("max_distance", double(max_distance), "must be > 0");
-    if (!(search_window > Scalar(0)) || !std::isfinite(search_window)) {
-      bad("search_window", double(search_window), "must be finite and > 0");
-    }
-    if (max_iterations < 1) bad("max_iterations", max_iterations, "must be >= 1");
+    const char* owner = "ProjectionSettings";
+    detail::require(max_distance > Scalar(0), owner, "max_distance", double(max_distance), "> 0");
+    detail::require_positive(owner, "search_window", double(search_window));
+    detail::require(max_iterations >= 1, owner, "max_iterations", double(max_iterations), ">= 1");
   }
 };
 

@@ -24,6 +24,7 @@
 /// bounds cross (lb > ub) is "closed": the bounds stay soft in the QP (never infeasible) and the
 /// planner reports it.
 
+#include <pathmpc/detail/validate.hpp>
 #include <pathmpc/frenet.hpp>
 #include <pathmpc/path.hpp>
 
@@ -51,16 +52,12 @@ struct Obstacle {
 
   /// Throws std::invalid_argument naming the bad field.
   void validate() const {
-    auto fail = [](const char* f, Scalar v) {
-      throw std::invalid_argument(std::string("Obstacle.") + f + ": must be finite" +
-                                  (f[0] == 'l' || f[0] == 'w' ? " and >= 0" : "") + ", got " +
-                                  std::to_string(static_cast<double>(v)));
-    };
-    if (!std::isfinite(x)) fail("x", x);
-    if (!std::isfinite(y)) fail("y", y);
-    if (!(std::isfinite(length) && length >= 0)) fail("length", length);
-    if (!(std::isfinite(width) && width >= 0)) fail("width", width);
-    if (!std::isfinite(yaw)) fail("yaw", yaw);
+    using detail::require;
+    require(std::isfinite(x), "Obstacle", "x", double(x), "finite");
+    require(std::isfinite(y), "Obstacle", "y", double(y), "finite");
+    detail::require_non_negative("Obstacle", "length", double(length));
+    detail::require_non_negative("Obstacle", "width", double(width));
+    require(std::isfinite(yaw), "Obstacle", "yaw", double(yaw), "finite");
   }
 };
 
@@ -113,21 +110,17 @@ struct CorridorSettings {
 
   /// @throws std::invalid_argument naming the first field that is out of range and its value.
   void validate() const {
-    auto fail = [](const char* f, double v, const char* rule) {
-      throw std::invalid_argument(std::string("CorridorSettings.") + f + ": must be " + rule +
-                                  ", got " + std::to_string(v));
-    };
-    if (!(std::isfinite(inflation) && inflation >= 0))
-      fail("inflation", double(inflation), "finite and >= 0");
-    if (!(std::isfinite(edge_inflation) && edge_inflation >= 0))
-      fail("edge_inflation", double(edge_inflation), "finite and >= 0");
-    if (!(road_left > 0)) fail("road_left", double(road_left), "> 0");
-    if (!(road_right > 0)) fail("road_right", double(road_right), "> 0");
-    if (!(center_tolerance >= 0)) fail("center_tolerance", double(center_tolerance), ">= 0");
-    if (!(turn_weight >= 0)) fail("turn_weight", double(turn_weight), ">= 0");
-    if (!(relevance_distance > 0)) fail("relevance_distance", double(relevance_distance), "> 0");
-    if (boundary_samples < 1) fail("boundary_samples", double(boundary_samples), ">= 1");
-    if (!(match_tolerance >= 0)) fail("match_tolerance", double(match_tolerance), ">= 0");
+    using detail::require;
+    const char* owner = "CorridorSettings";
+    detail::require_non_negative(owner, "inflation", double(inflation));
+    detail::require_non_negative(owner, "edge_inflation", double(edge_inflation));
+    require(road_left > 0, owner, "road_left", double(road_left), "> 0");
+    require(road_right > 0, owner, "road_right", double(road_right), "> 0");
+    require(center_tolerance >= 0, owner, "center_tolerance", double(center_tolerance), ">= 0");
+    require(turn_weight >= 0, owner, "turn_weight", double(turn_weight), ">= 0");
+    require(relevance_distance > 0, owner, "relevance_distance", double(relevance_distance), "> 0");
+    require(boundary_samples >= 1, owner, "boundary_samples", double(boundary_samples), ">= 1");
+    require(match_tolerance >= 0, owner, "match_tolerance", double(match_tolerance), ">= 0");
   }
 };
 

@@ -6,6 +6,8 @@
 /// defaults that suit the scalar type; validate() throws std::invalid_argument on a bad field.
 /// See docs/formulation.md §14.
 
+#include <pathmpc/detail/validate.hpp>
+
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
@@ -76,35 +78,22 @@ struct QpSettings {
 
   /// Throws std::invalid_argument naming the first bad field and its value.
   void validate() const {
-    check_positive(primal_tol, "primal_tol");
-    check_positive(dual_tol, "dual_tol");
-    check_positive(zero_tol, "zero_tol");
-    if (!(zero_tol < Scalar(1))) fail("zero_tol", zero_tol, "must be < 1");
-    if (max_iterations < 1) fail("max_iterations", max_iterations, "must be >= 1");
-    if (!(time_limit >= 0.0) || !std::isfinite(time_limit)) {
-      fail("time_limit", time_limit, "must be finite and >= 0 (0 = none)");
-    }
-    check_positive(prox_eps, "prox_eps");
-    check_positive(prox_eps_min, "prox_eps_min");
-    if (!(prox_eps_min <= prox_eps)) {
-      fail("prox_eps_min", prox_eps_min, "must be <= prox_eps");
-    }
-    check_positive(nonconvex_tol, "nonconvex_tol");
-    if (max_prox_iterations < 1) {
-      fail("max_prox_iterations", max_prox_iterations, "must be >= 1");
-    }
-  }
-
- private:
-  static void check_positive(Scalar v, const char* field) {
-    if (!(v > Scalar(0)) || !std::isfinite(v)) {
-      fail(field, v, "must be finite and > 0");
-    }
-  }
-  [[noreturn]] static void fail(const char* field, double value, const char* why) {
-    char buf[64];
-    std::snprintf(buf, sizeof(buf), "%.9g", value);
-    throw std::invalid_argument(std::string("QpSettings::") + field + " = " + buf + ": " + why);
+    using detail::require;
+    using detail::require_positive;
+    const char* owner = "QpSettings";
+    require_positive(owner, "primal_tol", double(primal_tol));
+    require_positive(owner, "dual_tol", double(dual_tol));
+    require_positive(owner, "zero_tol", double(zero_tol));
+    require(zero_tol < Scalar(1), owner, "zero_tol", double(zero_tol), "< 1");
+    require(max_iterations >= 1, owner, "max_iterations", double(max_iterations), ">= 1");
+    require(std::isfinite(time_limit) && time_limit >= 0.0, owner, "time_limit", time_limit,
+            "finite and >= 0 (0 = none)");
+    require_positive(owner, "prox_eps", double(prox_eps));
+    require_positive(owner, "prox_eps_min", double(prox_eps_min));
+    require(prox_eps_min <= prox_eps, owner, "prox_eps_min", double(prox_eps_min), "<= prox_eps");
+    require_positive(owner, "nonconvex_tol", double(nonconvex_tol));
+    require(max_prox_iterations >= 1, owner, "max_prox_iterations", double(max_prox_iterations),
+            ">= 1");
   }
 };
 

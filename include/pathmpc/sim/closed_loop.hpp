@@ -19,6 +19,7 @@
 /// set_obstacles, reset(plant.steering())); run_closed_loop() resets neither.
 
 #include <pathmpc/controller.hpp>
+#include <pathmpc/detail/validate.hpp>
 #include <pathmpc/frenet.hpp>
 #include <pathmpc/path.hpp>
 #include <pathmpc/sim/metrics.hpp>
@@ -54,18 +55,13 @@ struct SimulationSettings {
 
   /// Throws std::invalid_argument naming the first field that is out of range.
   void validate() const {
-    auto fail = [](const char* field, double value, const char* rule) {
-      throw std::invalid_argument(std::string("SimulationSettings.") + field + ": must be " + rule +
-                                  ", got " + std::to_string(value));
-    };
-    if (!(std::isfinite(distance) && distance >= 0))
-      fail("distance", static_cast<double>(distance), "finite and >= 0");
-    if (!(max_time > 0)) fail("max_time", static_cast<double>(max_time), "> 0");
-    if (!(std::isfinite(speed) && speed > 0))
-      fail("speed", static_cast<double>(speed), "finite and > 0");
-    if (road_left && !(*road_left > 0)) fail("road_left", static_cast<double>(*road_left), "> 0");
-    if (road_right && !(*road_right > 0))
-      fail("road_right", static_cast<double>(*road_right), "> 0");
+    using pathmpc::detail::require;
+    const char* owner = "SimulationSettings";
+    pathmpc::detail::require_non_negative(owner, "distance", double(distance));
+    require(max_time > 0, owner, "max_time", double(max_time), "> 0");
+    pathmpc::detail::require_positive(owner, "speed", double(speed));
+    if (road_left) require(*road_left > 0, owner, "road_left", double(*road_left), "> 0");
+    if (road_right) require(*road_right > 0, owner, "road_right", double(*road_right), "> 0");
   }
 };
 
@@ -98,8 +94,7 @@ SimulationLog<Scalar> run_closed_loop(MpcController<Scalar>& controller, Plant<S
   };
 
   ProjectionResult<Scalar> first = projector.project(plant.true_pose());
-  if (first.status == ProjectionStatus::too_far_from_path ||
-      first.status == ProjectionStatus::invalid_input) {
+  if (!usable(first.status)) {
     log.termination = std::string("true pose not on the path: ") + to_string(first.status);
     return log;
   }
@@ -120,8 +115,7 @@ SimulationLog<Scalar> run_closed_loop(MpcController<Scalar>& controller, Plant<S
     const Scalar t = static_cast<Scalar>(k) * ts;
     const Pose2<Scalar> pose = plant.true_pose();
     const ProjectionResult<Scalar> pr = k == 0 ? first : projector.project(pose, s_previous);
-    if (pr.status == ProjectionStatus::too_far_from_path ||
-        pr.status == ProjectionStatus::invalid_input) {
+    if (!usable(pr.status)) {
       log.termination = std::string("true pose not on the path: ") + to_string(pr.status);
       break;
     }

@@ -33,6 +33,7 @@
 
 #include <pathmpc/bicycle.hpp>
 #include <pathmpc/common.hpp>
+#include <pathmpc/detail/validate.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -84,19 +85,15 @@ struct PlantSettings {
   /// Throws std::invalid_argument naming the first field that is out of range.
   void validate() const {
     vehicle.validate();
-    auto fail = [](const char* field, double value, const char* rule) {
-      throw std::invalid_argument(std::string("PlantSettings.") + field + ": must be " + rule +
-                                  ", got " + std::to_string(value));
-    };
-    if (!(std::isfinite(internal_step) && internal_step >= 0))
-      fail("internal_step", static_cast<double>(internal_step), "finite and >= 0 (0 = dt/10)");
-    if (!(std::isfinite(steer_time_constant) && steer_time_constant >= 0))
-      fail("steer_time_constant", static_cast<double>(steer_time_constant), "finite and >= 0");
-    if (delay_steps < 0) fail("delay_steps", static_cast<double>(delay_steps), ">= 0");
-    if (!(std::isfinite(noise_lateral) && noise_lateral >= 0))
-      fail("noise_lateral", static_cast<double>(noise_lateral), "finite and >= 0");
-    if (!(std::isfinite(noise_yaw) && noise_yaw >= 0))
-      fail("noise_yaw", static_cast<double>(noise_yaw), "finite and >= 0");
+    using pathmpc::detail::require;
+    const char* owner = "PlantSettings";
+    require(std::isfinite(internal_step) && internal_step >= 0, owner, "internal_step",
+            double(internal_step), "finite and >= 0 (0 = dt/10)");
+    pathmpc::detail::require_non_negative(owner, "steer_time_constant",
+                                          double(steer_time_constant));
+    require(delay_steps >= 0, owner, "delay_steps", double(delay_steps), ">= 0");
+    pathmpc::detail::require_non_negative(owner, "noise_lateral", double(noise_lateral));
+    pathmpc::detail::require_non_negative(owner, "noise_yaw", double(noise_yaw));
   }
 };
 
