@@ -17,13 +17,11 @@ template <>
 struct Tol<double> {
   static constexpr double tight = 1e-10;
   static constexpr double loose = 1e-7;
-  static constexpr double fd_step = 1e-6;
 };
 template <>
 struct Tol<float> {
   static constexpr float tight = 1e-5f;
   static constexpr float loose = 1e-3f;
-  static constexpr float fd_step = 1e-2f;
 };
 
 /// A generator seeded from Catch's --rng-seed plus a per-test salt, so every test is reproducible.

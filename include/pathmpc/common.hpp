@@ -48,12 +48,6 @@ Scalar wrap_angle(Scalar a) {
   return a - pi<Scalar>();
 }
 
-/// True when every coefficient of an Eigen expression is finite (no NaN/Inf).
-template <typename Derived>
-bool all_finite(const Eigen::MatrixBase<Derived>& m) {
-  return m.allFinite();
-}
-
 /// A planar pose in the global frame: position [m] of the rear-axle centre and
 /// heading [rad], counter-clockwise from the global x axis.
 template <typename Scalar>

@@ -32,15 +32,6 @@ struct OrientedRectangle {
   Scalar yaw{0};     ///< [rad]
 };
 
-/// The rectangle grown by d on every side (d may be negative; the sides are clamped at 0).
-template <typename Scalar>
-OrientedRectangle<Scalar> inflate(const OrientedRectangle<Scalar>& r, Scalar d) {
-  OrientedRectangle<Scalar> out = r;
-  out.length = std::max(Scalar(0), r.length + Scalar(2) * d);
-  out.width = std::max(Scalar(0), r.width + Scalar(2) * d);
-  return out;
-}
-
 /// The footprint of a vehicle whose reference point (rear-axle centre) has the given pose: a
 /// rectangle of the given length and width that reaches rear_overhang behind the reference point.
 template <typename Scalar>
@@ -159,12 +150,6 @@ Scalar rectangle_rectangle_signed_distance(const OrientedRectangle<Scalar>& a,
     }
   }
   return d;
-}
-
-/// True when the two closed rectangles share at least one point.
-template <typename Scalar>
-bool rectangles_intersect(const OrientedRectangle<Scalar>& a, const OrientedRectangle<Scalar>& b) {
-  return rectangle_rectangle_signed_distance(a, b) <= Scalar(0);
 }
 
 }  // namespace detail
