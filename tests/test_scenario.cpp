@@ -4,6 +4,7 @@
 // Also the fmt formatters of include/pathmpc/format.hpp (this test links fmt).
 #include "scenario.hpp"
 
+#include <pathmpc/controller.hpp>
 #include <pathmpc/format.hpp>
 
 #include "test_helpers.hpp"
@@ -110,7 +111,7 @@ TEST_CASE("Omitted keys take the thesis scenario's defaults", "[scenario]") {
   CHECK(s.controller.safety_margin_m == 0.0);
   CHECK(s.controller.delay_steps == 0);
   CHECK(s.controller.steer_reference_from_curvature);
-  CHECK(s.controller.max_qp_iterations == 200);
+  CHECK(s.controller.max_qp_iterations == 500);
   CHECK(s.simulation.distance_m == 9.0);
   CHECK(s.simulation.max_time_s == 60.0);
   CHECK(s.simulation.delay_steps == 0);
@@ -536,9 +537,11 @@ TEST_CASE("fmt formatters print the status enums by name and a step compactly", 
   CHECK_THAT(fmt::format("{}", f), StartsWith("u=+0.00deg du=+0.00deg invalid_input qp=0it("));
 }
 
-// ---- Hardening: inputs found by fuzzing (issue 11) -----------------------------------------------
+// ---- Hardening: inputs found by fuzzing (issue 11)
+// -----------------------------------------------
 
-TEST_CASE("A number beyond the range of double is an error naming its key", "[scenario][bad-input]") {
+TEST_CASE("A number beyond the range of double is an error naming its key",
+          "[scenario][bad-input]") {
   // nlohmann throws out_of_range (not parse_error) for these; it used to escape and abort.
   CHECK(error_of(R"({"speed_m_s": 1e400})") ==
         "speed_m_s | speed_m_s: number out of range: number overflow parsing '1e400'");
@@ -564,7 +567,8 @@ TEST_CASE("A number beyond the range of double is an error naming its key", "[sc
 TEST_CASE("Deep nesting is refused while parsing, with a short message", "[scenario][bad-input]") {
   // 100,000 '[' under a key of the wrong type used to overflow the stack while the message
   // printed the value.
-  const std::string deep = "{\"name\": " + std::string(100000, '[') + std::string(100000, ']') + "}";
+  const std::string deep =
+      "{\"name\": " + std::string(100000, '[') + std::string(100000, ']') + "}";
   const std::string e = error_of(deep);
   CHECK(e == "name | name: nested more than 16 levels deep");
   // Within the limit: the wrong type is reported with a bounded rendering of the value.
@@ -580,7 +584,8 @@ TEST_CASE("Deep nesting is refused while parsing, with a short message", "[scena
                     Equals("vehicle: nested more than 16 levels deep"));
 }
 
-TEST_CASE("Invalid UTF-8 is an error naming the key, or replaced in names", "[scenario][bad-input]") {
+TEST_CASE("Invalid UTF-8 is an error naming the key, or replaced in names",
+          "[scenario][bad-input]") {
   TempDir dir("utf8");
   const std::string f = dir.write("s.json", "{}");
   // A value that is not JSON and not UTF-8 (nlohmann could not even print it).
@@ -627,4 +632,22 @@ TEST_CASE("A scenario name becomes one safe file-name component", "[scenario][ba
     const fs::path p = fs::path("pathmpc-sim-out") / safe_file_name(name);
     CHECK(p.lexically_normal().parent_path() == fs::path("pathmpc-sim-out"));
   }
+}
+
+// The scenario layer takes its defaults from the library, so that a scenario file and a program
+// that constructs ControllerSettings itself run the same controller.
+TEST_CASE("Scenario defaults are the library's where the library has one", "[scenario]") {
+  const Scenario s = parse_scenario("{}");
+  const pathmpc::ControllerSettings<double> lib;
+  CHECK(s.controller.max_qp_iterations == lib.qp.max_iterations);
+  CHECK(s.controller.sample_time_s == lib.sample_time);
+  CHECK(s.controller.horizon == lib.horizon);
+  CHECK(s.controller.max_steer_step_rad == lib.max_steer_increment);
+  CHECK(s.controller.safety_margin_m == lib.safety_margin);
+  CHECK(s.controller.weights.e_y == lib.weights.e_y);
+  CHECK(s.controller.weights.e_psi == lib.weights.e_psi);
+  CHECK(s.controller.weights.steer == lib.weights.steer);
+  CHECK(s.controller.weights.steer_rate == lib.weights.steer_rate);
+  CHECK(s.controller.weights.slack == lib.weights.slack_linear);
+  CHECK(s.controller.weights.slack_quadratic == lib.weights.slack_quadratic);
 }

@@ -111,7 +111,7 @@ struct ControllerSpec {
   double safety_margin_m{0.0};  ///< [m] added to half the vehicle width around obstacles, >= 0
   int delay_steps{0};           ///< input delay compensated by prediction [samples], in [0, 100]
   bool steer_reference_from_curvature{true};  ///< extra key: Q4 penalises u - atan(l kappa)
-  int max_qp_iterations{200};                 ///< extra key, >= 1
+  int max_qp_iterations{500};  ///< extra key, in [1, 100000]; ControllerSettings's default
 };
 
 struct NoiseSpec {
