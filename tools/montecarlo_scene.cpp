@@ -9,7 +9,6 @@
 #include <pathmpc/frenet.hpp>
 
 #include <fmt/format.h>
-#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <array>
@@ -27,16 +26,14 @@ namespace tools {
 namespace montecarlo {
 namespace {
 
-using json = nlohmann::ordered_json;
-
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
-constexpr double kStartS = 1.0;              // [m] the start's arc length on the path
-constexpr double kMinDistance = 4.0;         // [m] shortest run (scenes without obstacles)
-constexpr double kExitLength = 1.0;          // [m] driven after the last obstacle's rear edge
-constexpr double kStartRoadMargin = 0.02;    // [m] the body starts this far inside the road
+constexpr double kStartS = 1.0;            // [m] the start's arc length on the path
+constexpr double kMinDistance = 4.0;       // [m] shortest run (scenes without obstacles)
+constexpr double kExitLength = 1.0;        // [m] driven after the last obstacle's rear edge
+constexpr double kStartRoadMargin = 0.02;  // [m] the body starts this far inside the road
 constexpr double kSteerBackHeadingRad = 60 * kDeg;  // the path turns back towards x beyond
 const double kMinHeadingCos = std::cos(85 * kDeg);  // the fitted path's heading within +-85 deg
-constexpr int kMaxAttempts = 100;            // redraws before giving up on one element
+constexpr int kMaxAttempts = 100;                   // redraws before giving up on one element
 
 /// Rounds to 1e-6 so that the scenario file reads well; every check uses the rounded value, so
 /// the file is exactly the scene that was checked.
@@ -100,11 +97,11 @@ FrenetExtent frenet_extent(FrenetProjector<double>& projector, const ObstacleSpe
 }
 
 /// The random path: equally spaced waypoints whose turn (curvature) is a bounded random walk, so
-/// that it varies smoothly and the fitted spline follows it: curvature within 0.7 / min_turn_radius,
-/// changed by at most half of that per waypoint, and steered back once the heading is more than
-/// 60 deg off the x axis (so the path never turns back on itself: x grows along it). The fitted
-/// spline is then checked every 5 cm (|curvature| <= 1 / min_turn_radius, heading within +-85 deg
-/// of x); a path that fails is redrawn with a smaller bound.
+/// that it varies smoothly and the fitted spline follows it: curvature within 0.7 /
+/// min_turn_radius, changed by at most half of that per waypoint, and steered back once the heading
+/// is more than 60 deg off the x axis (so the path never turns back on itself: x grows along it).
+/// The fitted spline is then checked every 5 cm (|curvature| <= 1 / min_turn_radius, heading within
+/// +-85 deg of x); a path that fails is redrawn with a smaller bound.
 struct PathDraw {
   std::vector<std::array<double, 2>> waypoints;
   ReferencePath<double> path;
@@ -118,7 +115,8 @@ MatrixX<double> walk_waypoints(Random& rng, double spacing, int n, double max_cu
     xy(i, 0) = r6(x);
     xy(i, 1) = r6(y);
     double change = rng.symmetric(0.5 * max_curvature);
-    if (std::abs(heading) > kSteerBackHeadingRad) change -= std::copysign(0.5 * max_curvature, heading);
+    if (std::abs(heading) > kSteerBackHeadingRad)
+      change -= std::copysign(0.5 * max_curvature, heading);
     curvature = std::clamp(curvature + change, -max_curvature, max_curvature);
     // The chord of an arc of this curvature over one spacing.
     x += spacing * std::cos(heading + 0.5 * curvature * spacing);
@@ -160,8 +158,8 @@ PathDraw draw_path(Random& rng, const GeneratorSettings& g, double length, doubl
 /// The corridor band of the rear-axle centre beside an obstacle on its free side, as its middle:
 /// between the obstacle + half the width + the margin and the road edge - half the width.
 struct Passage {
-  double s_max{0};    ///< [m] where the obstacle ends along the path
-  double middle{0};   ///< [m] e_y of the middle of the free band
+  double s_max{0};   ///< [m] where the obstacle ends along the path
+  double middle{0};  ///< [m] e_y of the middle of the free band
 };
 
 struct ObstacleDraw {
@@ -232,8 +230,7 @@ std::optional<ObstacleDraw> draw_obstacle(Random& rng, const GeneratorSettings& 
       const std::optional<Passage> passage = free_passage(d.extent, g, road_left, road_right);
       if (!passage) break;  // redraw: no side is wide enough
       d.passage = *passage;
-      const double needed =
-          std::max(free, required_spacing(g, d.passage.middle - previous.middle));
+      const double needed = std::max(free, required_spacing(g, d.passage.middle - previous.middle));
       const double missing = needed - (d.extent.s_min - previous.s_max);
       if (missing <= 0) return d;
       s += missing + 1e-3;  // move it back along the path and check again
@@ -278,8 +275,8 @@ double path_length_bound(const GeneratorSettings& g) {
   const double obstacle = std::sqrt(2.0) * g.obstacle_size_m.max;
   const double per_obstacle = spacing + obstacle + 0.1;  // + the nudges of draw_obstacle
   const double tail = g.horizon * g.speed_m_s.max * ControllerSpec{}.sample_time_s + 1.0;
-  return kStartS + g.max_obstacles * per_obstacle + std::max(kMinDistance, v.length_m + kExitLength) +
-         tail;
+  return kStartS + g.max_obstacles * per_obstacle +
+         std::max(kMinDistance, v.length_m + kExitLength) + tail;
 }
 
 }  // namespace
@@ -319,8 +316,8 @@ void GeneratorSettings::validate() const {
   };
   auto range = [&](const char* option, const Range& r, double lo, double hi) {
     if (!(r.min >= lo && r.min <= r.max && r.max <= hi))
-      fail(option, fmt::format("must satisfy {} <= MIN <= MAX <= {}, got {},{}", lo, hi, r.min,
-                               r.max));
+      fail(option,
+           fmt::format("must satisfy {} <= MIN <= MAX <= {}, got {},{}", lo, hi, r.min, r.max));
   };
   auto number = [&](const char* option, double v, double lo, double hi) {
     if (!(v >= lo && v <= hi)) fail(option, fmt::format("must be in [{}, {}], got {}", lo, hi, v));
@@ -382,50 +379,32 @@ void draw_mismatch(Scene& scene, const GeneratorSettings& g) {
   }
 }
 
-json waypoints_json(const std::vector<std::array<double, 2>>& waypoints) {
-  json a = json::array();
-  for (const auto& w : waypoints) a.push_back({w[0], w[1]});
-  return a;
-}
-
-/// The scene in the scenario file format: every key the scene sets, the rest at its default.
+/// The scene as a scenario (the file format's writer, scenario_to_json, makes it text): what
+/// the scene draws, the rest at the scenario format's defaults.
 std::string scenario_text(const Scene& scene, const GeneratorSettings& g, const PathDraw& path,
                           const StartSpec& start, const std::vector<ObstacleSpec>& obstacles) {
-  const VehicleSpec v{};
-  json j;
-  j["name"] = fmt::format("mc-{}-{}", to_string(scene.mismatch), scene.seed);
-  j["vehicle"] = {{"wheelbase_m", v.wheelbase_m},
-                  {"width_m", v.width_m},
-                  {"length_m", v.length_m},
-                  {"rear_overhang_m", v.rear_overhang_m},
-                  {"max_steer_deg", v.max_steer_deg},
-                  {"max_steer_rate_deg_s", v.max_steer_rate_deg_s},
-                  {"steer_time_constant_s", scene.steer_time_constant_s}};
-  j["path"] = {{"waypoints", waypoints_json(path.waypoints)}, {"closed", false}};
-  j["road"] = {{"left_m", scene.road_left_m}, {"right_m", scene.road_right_m}};
-  j["start"] = {{"s_m", start.s_m}, {"e_y_m", start.e_y_m}, {"e_psi_deg", start.e_psi_deg}};
-  j["speed_m_s"] = scene.speed_m_s;
-  json obs = json::array();
-  for (const ObstacleSpec& o : obstacles)
-    obs.push_back({{"x_m", o.x_m},
-                   {"y_m", o.y_m},
-                   {"length_m", o.length_m},
-                   {"width_m", o.width_m},
-                   {"yaw_deg", o.yaw_deg}});
-  j["obstacles"] = obs;
-  j["controller"] = {{"horizon", g.horizon},
-                     {"safety_margin_m", g.safety_margin_m},
-                     {"delay_steps", scene.controller_delay_steps}};
+  Scenario sc;
+  sc.name = fmt::format("mc-{}-{}", to_string(scene.mismatch), scene.seed);
+  sc.vehicle.steer_time_constant_s = scene.steer_time_constant_s;
+  sc.path.waypoints = path.waypoints;
+  sc.road.left_m = scene.road_left_m;
+  sc.road.right_m = scene.road_right_m;
+  sc.start = start;
+  sc.speed_m_s = scene.speed_m_s;
+  sc.obstacles = obstacles;
+  sc.controller.horizon = g.horizon;
+  sc.controller.safety_margin_m = g.safety_margin_m;
+  sc.controller.delay_steps = scene.controller_delay_steps;
+  SimulationSpec& sim = sc.simulation;
+  sim.distance_m = scene.distance_m;
   // Three times the nominal time: a run that needs longer has stalled.
-  const double max_time = r3(3 * scene.distance_m / scene.speed_m_s + 5.0);
-  j["simulation"] = {
-      {"distance_m", scene.distance_m},
-      {"max_time_s", max_time},
-      {"delay_steps", scene.plant_delay_steps},
-      {"plant_wheelbase_m", r6(v.wheelbase_m * (1 + scene.wheelbase_error_pct / 100))},
-      {"noise",
-       {{"e_y_m", scene.noise_e_y_m}, {"yaw_deg", scene.noise_yaw_deg}, {"seed", scene.seed}}}};
-  return j.dump(2) + "\n";
+  sim.max_time_s = r3(3 * scene.distance_m / scene.speed_m_s + 5.0);
+  sim.delay_steps = scene.plant_delay_steps;
+  sim.plant_wheelbase_m = r6(sc.vehicle.wheelbase_m * (1 + scene.wheelbase_error_pct / 100));
+  sim.noise.e_y_m = scene.noise_e_y_m;
+  sim.noise.yaw_deg = scene.noise_yaw_deg;
+  sim.noise.seed = scene.seed;
+  return scenario_to_json(sc) + "\n";
 }
 
 }  // namespace
@@ -483,8 +462,8 @@ RoadMargins road_margins(const Scenario& sc, const sim::SimulationLog<double>& l
     for (const Vector2<double>& c : body) {
       const ProjectionResult<double> p = projector.project(Pose2<double>{c.x(), c.y(), 0.0}, s);
       // A corner that cannot be projected (NaN pose) counts as off the road.
-      const double cm = p.status == ProjectionStatus::invalid_input ? -infinity<double>()
-                                                                    : margin(p.state);
+      const double cm =
+          p.status == ProjectionStatus::invalid_input ? -infinity<double>() : margin(p.state);
       m.body_m = std::min(m.body_m, cm);
     }
   }
@@ -505,8 +484,8 @@ void evaluate(const Scenario& sc, const RunResult& run, SceneOutcome& out) {
   out.body_collisions = m.footprint_collisions;
   out.reference_collisions = m.collisions;
   for (const sim::ObstacleMetrics<double>& o : m.obstacles)
-    out.body_clearance_m = std::min(out.body_clearance_m.value_or(o.footprint_clearance_m),
-                                    o.footprint_clearance_m);
+    out.body_clearance_m =
+        std::min(out.body_clearance_m.value_or(o.footprint_clearance_m), o.footprint_clearance_m);
   out.reference_clearance_m = m.min_clearance_m;
   out.road = road_margins(sc, run.log);
   out.body_road_departure = out.road.body_m < 0;
@@ -532,9 +511,8 @@ SceneOutcome run_scene(const Scene& scene) {
   SceneOutcome out;
   out.scene = scene;
   try {
-    const Scenario sc = parse_scenario(scene.scenario_json, ".",
-                                       fmt::format("mc-{}-{}", to_string(scene.mismatch),
-                                                   scene.seed));
+    const Scenario sc = parse_scenario(
+        scene.scenario_json, ".", fmt::format("mc-{}-{}", to_string(scene.mismatch), scene.seed));
     const RunResult run = run_scenario(sc);
     evaluate(sc, run, out);
   } catch (const std::exception& e) {
