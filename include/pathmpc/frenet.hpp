@@ -101,8 +101,8 @@ struct ProjectionResult {
   bool used_global_search{false};       ///< the whole path was scanned
 };
 
-/// The global pose of a Frenet state (formulation §2). Beyond the ends of an open path the path's
-/// straight continuation is used; closed paths wrap s.
+/// The global pose of a Frenet state (docs/formulation.md §4). Beyond the ends of an open path
+/// the path's straight continuation is used; closed paths wrap s.
 template <typename Scalar>
 Pose2<Scalar> frenet_to_pose(const ReferencePath<Scalar>& path, const FrenetState<Scalar>& f) {
   const PathPoint<Scalar> p = path.evaluate(f.s);
