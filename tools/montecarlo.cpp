@@ -219,8 +219,7 @@ std::map<std::string, Handler> generator_options() {
        }},
       {"--noise-e-y", [](O& x, S o, S v) { x.batch.generator.noise_e_y_m = parse_range(o, v); }},
       {"--noise-yaw", [](O& x, S o, S v) { x.batch.generator.noise_yaw_deg = parse_range(o, v); }},
-      {"--horizon",
-       [](O& x, S o, S v) { x.batch.generator.horizon = positive_int(o, v, 1000); }},
+      {"--horizon", [](O& x, S o, S v) { x.batch.generator.horizon = positive_int(o, v, 1000); }},
       {"--safety-margin",
        [](O& x, S o, S v) { x.batch.generator.safety_margin_m = parse_number(o, v); }},
   };
@@ -343,15 +342,15 @@ bool report_failures(const Options& opt, const std::vector<mc::SceneOutcome>& ou
   for (mc::Property p : opt.fail_on) {
     std::vector<std::string> seen;
     for (const mc::SceneOutcome& o : outcomes)
-      if (mc::shows(o, p)) seen.push_back(fmt::format("{}:{}", mc::to_string(o.scene.mismatch),
-                                                      o.scene.seed));
+      if (mc::shows(o, p))
+        seen.push_back(fmt::format("{}:{}", mc::to_string(o.scene.mismatch), o.scene.seed));
     if (seen.empty()) continue;
     failed = true;
     std::string first;
     for (std::size_t i = 0; i < std::min<std::size_t>(10, seen.size()); ++i)
       first += (i ? " " : "") + seen[i];
-    fmt::print(stderr, "pathmpc-montecarlo: --fail-on {}: {} scene(s), e.g. {}\n",
-               mc::to_string(p), seen.size(), first);
+    fmt::print(stderr, "pathmpc-montecarlo: --fail-on {}: {} scene(s), e.g. {}\n", mc::to_string(p),
+               seen.size(), first);
   }
   return failed;
 }

@@ -59,21 +59,21 @@ struct GeneratorSettings {
   Range road_half_width_m{0.5, 0.8};  ///< left and right drawn independently
   int min_obstacles{0};
   int max_obstacles{6};
-  Range obstacle_size_m{0.08, 0.30};      ///< length and width drawn independently
-  double obstacle_offset_m{0.25};         ///< |lateral offset of its centre| <= this
-  Range obstacle_spacing_m{1.0, 3.5};     ///< free distance along the path between obstacles
-  double gap_extra_m{0.10};               ///< the free gap is >= width + 2 margin + this
-  double manoeuvre_radius_m{1.5};         ///< radius of the S-curve of the spacing rule
-  double min_turn_radius_m{2.0};          ///< of the path (>= 2x the vehicle's own: 0.55 m)
+  Range obstacle_size_m{0.08, 0.30};   ///< length and width drawn independently
+  double obstacle_offset_m{0.25};      ///< |lateral offset of its centre| <= this
+  Range obstacle_spacing_m{1.0, 3.5};  ///< free distance along the path between obstacles
+  double gap_extra_m{0.10};            ///< the free gap is >= width + 2 margin + this
+  double manoeuvre_radius_m{1.5};      ///< radius of the S-curve of the spacing rule
+  double min_turn_radius_m{2.0};       ///< of the path (>= 2x the vehicle's own: 0.55 m)
   double waypoint_spacing_m{1.0};
-  double start_offset_m{0.25};            ///< |start e_y| <= this
-  double start_heading_deg{15.0};         ///< |start e_psi| <= this
+  double start_offset_m{0.25};     ///< |start e_y| <= this
+  double start_heading_deg{15.0};  ///< |start e_psi| <= this
   // Mismatch classes.
-  double wheelbase_error_pct{10.0};       ///< wheelbase: plant = l (1 + u), |u| <= this %
-  Range lag_s{0.03, 0.10};                ///< lag: vehicle.steer_time_constant_s
-  int max_delay_steps{2};                 ///< lag and delay: 0..this steps
-  Range noise_e_y_m{0.0, 0.01};           ///< noise: simulation.noise.e_y_m
-  Range noise_yaw_deg{0.0, 1.0};          ///< noise: simulation.noise.yaw_deg
+  double wheelbase_error_pct{10.0};  ///< wheelbase: plant = l (1 + u), |u| <= this %
+  Range lag_s{0.03, 0.10};           ///< lag: vehicle.steer_time_constant_s
+  int max_delay_steps{2};            ///< lag and delay: 0..this steps
+  Range noise_e_y_m{0.0, 0.01};      ///< noise: simulation.noise.e_y_m
+  Range noise_yaw_deg{0.0, 1.0};     ///< noise: simulation.noise.yaw_deg
   // Controller.
   int horizon{35};
   double safety_margin_m{0.02};
@@ -94,16 +94,15 @@ struct Scene {
   double wheelbase_error_pct{0};    ///< plant wheelbase error [%]
   double steer_time_constant_s{0};  ///< plant lag [s]
   int plant_delay_steps{0};
-  int controller_delay_steps{0};    ///< the delay declared to (compensated by) the controller
+  int controller_delay_steps{0};  ///< the delay declared to (compensated by) the controller
   double noise_e_y_m{0};
   double noise_yaw_deg{0};
-  std::string scenario_json;        ///< the scene in the scenario file format
+  std::string scenario_json;  ///< the scene in the scenario file format
 };
 
 /// Generates scene (mismatch, seed). Deterministic: the same arguments give the same scene.
 /// @throws std::invalid_argument when settings.validate() does.
-Scene generate_scene(const GeneratorSettings& settings, MismatchClass mismatch,
-                     std::uint64_t seed);
+Scene generate_scene(const GeneratorSettings& settings, MismatchClass mismatch, std::uint64_t seed);
 
 /// The worst margin of a point set to the road edges over a run (negative = outside).
 struct RoadMargins {
@@ -120,9 +119,9 @@ struct SceneOutcome {
   Scene scene;
   bool completed{false};
   std::string termination;
-  Index body_collisions{0};                 ///< metrics.footprint_collisions
-  Index reference_collisions{0};            ///< metrics.collisions (reference point)
-  std::optional<double> body_clearance_m;   ///< min footprint_clearance_m; none w/o obstacles
+  Index body_collisions{0};                     ///< metrics.footprint_collisions
+  Index reference_collisions{0};                ///< metrics.collisions (reference point)
+  std::optional<double> body_clearance_m;       ///< min footprint_clearance_m; none w/o obstacles
   std::optional<double> reference_clearance_m;  ///< min clearance_m; none w/o obstacles
   RoadMargins road{};
   bool body_road_departure{false};       ///< road.body_m < 0
@@ -130,10 +129,10 @@ struct SceneOutcome {
   bool nan{false};                       ///< a non-finite command or pose was logged
   Index steps{0};
   std::map<std::string, Index> status_counts;
-  Index unusable_steps{0};     ///< steps whose status is a failure (usable() false)
+  Index unusable_steps{0};  ///< steps whose status is a failure (usable() false)
   double solve_time_max_us{0};
   double wall_time_s{0};
-  std::string error;           ///< non-empty when the run threw (then nothing else is valid)
+  std::string error;  ///< non-empty when the run threw (then nothing else is valid)
 };
 
 /// Parses the scene's scenario, runs it and evaluates it. Never throws: a failure of the run is
@@ -163,8 +162,8 @@ std::string scenes_csv(const std::vector<SceneOutcome>& outcomes, bool timings =
 
 /// DIR/summary.json: per class and overall rates, the worst seeds, the command line. timings =
 /// false writes the wall time per scene as null (as scenes_csv).
-std::string summary_json(const std::vector<SceneOutcome>& outcomes,
-                         const std::string& command_line, bool timings = true, int indent = 2);
+std::string summary_json(const std::vector<SceneOutcome>& outcomes, const std::string& command_line,
+                         bool timings = true, int indent = 2);
 
 /// The properties --fail-on can assert; names as in docs/montecarlo.md.
 enum class Property {

@@ -123,8 +123,8 @@ std::string scenes_csv(const std::vector<SceneOutcome>& outcomes, bool timings) 
   return csv;
 }
 
-std::string summary_json(const std::vector<SceneOutcome>& outcomes,
-                         const std::string& command_line, bool timings, int indent) {
+std::string summary_json(const std::vector<SceneOutcome>& outcomes, const std::string& command_line,
+                         bool timings, int indent) {
   json j;
   j["command_line"] = command_line;
   json classes = json::object();

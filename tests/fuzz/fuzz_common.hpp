@@ -41,9 +41,7 @@ inline bool skip_known_defects() {
 }
 
 /// Two doubles are the same number (NaN equals NaN; -0 equals +0).
-inline bool same_number(double a, double b) {
-  return a == b || (std::isnan(a) && std::isnan(b));
-}
+inline bool same_number(double a, double b) { return a == b || (std::isnan(a) && std::isnan(b)); }
 
 /// "%.17g" of a double, for messages.
 inline std::string num(double v) {

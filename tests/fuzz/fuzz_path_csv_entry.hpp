@@ -43,8 +43,8 @@ inline void check_path(const pathmpc::ReferencePath<double>& path, bool has_widt
   // Paths far below a micrometre (waypoints 1e-150 apart) have curvatures beyond 1e150 whose
   // derivatives overflow: not a use case, not checked.
   if (!(L >= 1e-9)) return;
-  const double s_values[] = {0.0, L * 0.25, L * 0.5, L * (1.0 - 1e-12), L, -0.5 * L, 1.5 * L,
-                             std::nextafter(L, 0.0)};
+  const double s_values[] = {0.0, L * 0.25, L * 0.5, L * (1.0 - 1e-12),
+                             L,   -0.5 * L, 1.5 * L, std::nextafter(L, 0.0)};
   for (const double s : s_values) {
     if (!std::isfinite(s)) continue;  // 1.5 L overflows for a path of length ~1e308
     const std::string at = tag + "s = " + num(s) + " (length " + num(L) + "): ";
@@ -68,8 +68,8 @@ inline void check_path(const pathmpc::ReferencePath<double>& path, bool has_widt
       fuzz_check(wl == pathmpc::infinity<double>() && wr == pathmpc::infinity<double>(), kTarget,
                  at + "widths of a path without widths not +inf");
     }
-    fuzz_check(path.segment_index(s) >= 0 && path.segment_index(s) < path.num_segments(),
-               kTarget, at + "segment_index out of range");
+    fuzz_check(path.segment_index(s) >= 0 && path.segment_index(s) < path.num_segments(), kTarget,
+               at + "segment_index out of range");
   }
 
   // Projection of a point on the path and of one beside it (distance ~ 0 and frenet_to_pose
@@ -89,8 +89,9 @@ inline void check_path(const pathmpc::ReferencePath<double>& path, bool has_widt
     pose.yaw = mid.heading;
     projector.reset();
     const pathmpc::ProjectionResult<double> r = projector.project(pose);
-    const std::string at = tag + "projection of a point " + num(offset) + " m left of s = " +
-                           num(0.5 * L) + ": status " + pathmpc::to_string(r.status) + ": ";
+    const std::string at = tag + "projection of a point " + num(offset) +
+                           " m left of s = " + num(0.5 * L) + ": status " +
+                           pathmpc::to_string(r.status) + ": ";
     fuzz_check(r.status != pathmpc::ProjectionStatus::invalid_input &&
                    r.status != pathmpc::ProjectionStatus::too_far_from_path,
                kTarget, at + "not usable");
@@ -112,9 +113,9 @@ inline void check_path(const pathmpc::ReferencePath<double>& path, bool has_widt
                at + "frenet_to_pose does not give the pose back");
     // Warm-started again from the result.
     const pathmpc::ProjectionResult<double> r2 = projector.project(pose);
-    fuzz_check(std::isfinite(r2.state.s) && std::isfinite(r2.distance) &&
-                   r2.distance <= r.distance + tol,
-               kTarget, at + "warm-started projection is farther than the first");
+    fuzz_check(
+        std::isfinite(r2.state.s) && std::isfinite(r2.distance) && r2.distance <= r.distance + tol,
+        kTarget, at + "warm-started projection is farther than the first");
   }
 }
 
@@ -133,9 +134,9 @@ inline int run(const std::string& text) {
              "inconsistent PathCsvData");
   fuzz_check(d.xy.allFinite(), kTarget, "non-finite waypoint accepted");
   if (d.has_widths) {
-    fuzz_check(d.width_right.size() == n && d.width_left.size() == n &&
-                   d.width_right.allFinite() && d.width_left.allFinite() &&
-                   d.width_right.minCoeff() >= 0 && d.width_left.minCoeff() >= 0,
+    fuzz_check(d.width_right.size() == n && d.width_left.size() == n && d.width_right.allFinite() &&
+                   d.width_left.allFinite() && d.width_right.minCoeff() >= 0 &&
+                   d.width_left.minCoeff() >= 0,
                kTarget, "bad widths accepted");
   }
   // The float reader rounds (or overflows to inf); it must not crash.

@@ -17,10 +17,10 @@
 #include <cstddef>
 #include <cstdint>
 #include <new>
-#include <type_traits>
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 
 namespace pathmpc_fuzz {
 
@@ -128,7 +128,7 @@ inline int run(const std::string& text) {
   const pathmpc::QpProblem<double>& qp = d.problem;
   const pathmpc::Index n = qp.num_variables(), m = qp.num_constraints();
   // Campaign mode: an asymmetric QMATRIX gives an asymmetric H (README "Known defects").
-  if (skip_known_defects() && qp.H.rows() == qp.H.cols() && 
+  if (skip_known_defects() && qp.H.rows() == qp.H.cols() &&
       !same_numbers(qp.H, pathmpc::MatrixX<double>(qp.H.transpose())))
     return -1;
   fuzz_check(qp.H.rows() == n && qp.H.cols() == n && qp.A.rows() == m && qp.A.cols() == n &&
@@ -151,8 +151,8 @@ inline int run(const std::string& text) {
     try {
       e = pathmpc::read_qps(in);
     } catch (const std::runtime_error& ex) {
-      fuzz_fail(kTarget, std::string("write_qps() output does not read back: ") + ex.what() +
-                             "\n" + os.str());
+      fuzz_fail(kTarget, std::string("write_qps() output does not read back: ") + ex.what() + "\n" +
+                             os.str());
     }
     const pathmpc::QpProblem<double>& q2 = e.problem;
     fuzz_check(same_numbers(qp.H, q2.H), kTarget, "round trip changed H\n" + os.str());

@@ -69,10 +69,10 @@ inline std::size_t nesting_depth(const std::string& text) {
   return best;
 }
 
-#define PATHMPC_FUZZ_SAME(field)                                                        \
-  fuzz_check(same_number(double(a.field), double(b.field)), "fuzz_scenario",            \
-             "round trip changed " #field ": " + num(double(a.field)) + " -> " +       \
-                 num(double(b.field)))
+#define PATHMPC_FUZZ_SAME(field)                                      \
+  fuzz_check(                                                         \
+      same_number(double(a.field), double(b.field)), "fuzz_scenario", \
+      "round trip changed " #field ": " + num(double(a.field)) + " -> " + num(double(b.field)))
 #define PATHMPC_FUZZ_EQ(field) \
   fuzz_check(a.field == b.field, "fuzz_scenario", "round trip changed " #field)
 
@@ -162,9 +162,8 @@ inline int run(const std::string& text) {
   try {
     b = parse_scenario(out, base, "fuzz.json");
   } catch (const ScenarioError& e) {
-    fuzz_fail("fuzz_scenario",
-              std::string("scenario_to_json() output does not parse again: ") + e.what() + "\n" +
-                  out);
+    fuzz_fail("fuzz_scenario", std::string("scenario_to_json() output does not parse again: ") +
+                                   e.what() + "\n" + out);
   }
   check_same(a, b);
   fuzz_check(scenario_to_json(b) == out, "fuzz_scenario", "second round trip differs");
