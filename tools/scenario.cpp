@@ -40,34 +40,38 @@ std::string show(const json& v) {
   return s;
 }
 
-/// True when s is well-formed UTF-8 (RFC 3629: no overlong forms, no surrogates, <= U+10FFFF).
+/// The length of the well-formed UTF-8 sequence that starts at s[i] (RFC 3629: no overlong
+/// forms, no surrogates, <= U+10FFFF), 0 when the bytes there are not one.
+std::size_t utf8_sequence_length(const std::string& s, std::size_t i) {
+  const auto c = static_cast<unsigned char>(s[i]);
+  if (c < 0x80) return 1;
+  std::size_t len = 0;
+  unsigned lo = 0x80, hi = 0xBF;  // the allowed range of the second byte
+  if (c >= 0xC2 && c <= 0xDF) {
+    len = 2;
+  } else if (c >= 0xE0 && c <= 0xEF) {
+    len = 3;
+    if (c == 0xE0) lo = 0xA0;
+    if (c == 0xED) hi = 0x9F;
+  } else if (c >= 0xF0 && c <= 0xF4) {
+    len = 4;
+    if (c == 0xF0) lo = 0x90;
+    if (c == 0xF4) hi = 0x8F;
+  } else {
+    return 0;
+  }
+  if (i + len > s.size()) return 0;
+  for (std::size_t k = 1; k < len; ++k) {
+    const auto byte = static_cast<unsigned char>(s[i + k]);
+    if (byte < (k == 1 ? lo : 0x80) || byte > (k == 1 ? hi : 0xBF)) return 0;
+  }
+  return len;
+}
+
 bool valid_utf8(const std::string& s) {
-  std::size_t i = 0;
-  while (i < s.size()) {
-    const auto c = static_cast<unsigned char>(s[i]);
-    std::size_t len = 0;
-    unsigned lo = 0x80, hi = 0xBF;  // the allowed range of the second byte
-    if (c < 0x80) {
-      ++i;
-      continue;
-    } else if (c >= 0xC2 && c <= 0xDF) {
-      len = 2;
-    } else if (c >= 0xE0 && c <= 0xEF) {
-      len = 3;
-      if (c == 0xE0) lo = 0xA0;
-      if (c == 0xED) hi = 0x9F;
-    } else if (c >= 0xF0 && c <= 0xF4) {
-      len = 4;
-      if (c == 0xF0) lo = 0x90;
-      if (c == 0xF4) hi = 0x8F;
-    } else {
-      return false;
-    }
-    if (i + len > s.size()) return false;
-    for (std::size_t k = 1; k < len; ++k) {
-      const auto b = static_cast<unsigned char>(s[i + k]);
-      if (b < (k == 1 ? lo : 0x80) || b > (k == 1 ? hi : 0xBF)) return false;
-    }
+  for (std::size_t i = 0; i < s.size();) {
+    const std::size_t len = utf8_sequence_length(s, i);
+    if (len == 0) return false;
     i += len;
   }
   return true;
@@ -77,23 +81,16 @@ bool valid_utf8(const std::string& s) {
 std::string replace_invalid_utf8(const std::string& s) {
   std::string out;
   for (std::size_t i = 0; i < s.size();) {
-    std::size_t len = 1;
-    while (len <= 4 && i + len <= s.size() && !valid_utf8(s.substr(i, len))) ++len;
-    if (len <= 4 && i + len <= s.size()) {
-      out += s.substr(i, len);
-      i += len;
-    } else {
-      out += '?';
-      ++i;
-    }
+    const std::size_t len = utf8_sequence_length(s, i);
+    out += len == 0 ? std::string("?") : s.substr(i, len);
+    i += len == 0 ? 1 : len;
   }
   return out;
 }
 
 std::string checked_string(const json& v, const std::string& key) {
   std::string s = v.get<std::string>();
-  if (!valid_utf8(s))
-    throw ScenarioError(key, fmt::format("is not valid UTF-8: {}", show(v)));
+  if (!valid_utf8(s)) throw ScenarioError(key, fmt::format("is not valid UTF-8: {}", show(v)));
   return s;
 }
 
@@ -485,8 +482,7 @@ class KeyTracker {
         Frame& f = frames_.back();
         f.key = parsed.get<std::string>();
         if (!f.keys.insert(f.key).second)
-          throw ScenarioError(path(),
-                              "duplicate key (each key may appear only once per object)");
+          throw ScenarioError(path(), "duplicate key (each key may appear only once per object)");
         break;
       }
       case E::value:
@@ -615,8 +611,8 @@ Scenario parse_document(const json& j, const std::string& base_dir, const std::s
   Scenario sc;
   sc.file = source;
   // A file name is bytes, a scenario name is text (it is written into summary.json).
-  sc.name =
-      source.empty() ? std::string("scenario") : replace_invalid_utf8(fs::path(source).stem().string());
+  sc.name = source.empty() ? std::string("scenario")
+                           : replace_invalid_utf8(fs::path(source).stem().string());
   Object top(j, "");
   top.string("name", sc.name);
   if (const json* v = top.get("vehicle")) parse_vehicle(Object(*v, "vehicle"), sc.vehicle);

@@ -22,9 +22,10 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <sstream>
 #include <stdexcept>
 #include <string>
+#include <tuple>
+#include <utility>
 #include <vector>
 
 namespace pathmpc {
@@ -255,6 +256,25 @@ class FrenetProjector {
     return (p - r).squaredNorm();
   }
 
+  /// Where g, of sign `sign` at s_mid, first changes sign on the way to `far`: at `far` itself,
+  /// or, when g has the same sign there (the path turns back towards p inside the interval, so g
+  /// changes sign twice), at the first of 16 points in between that has the other sign. Returns
+  /// {the last point with the sign, the first without}; {s_mid, s_mid} when there is none (the
+  /// sample is kept).
+  std::pair<Scalar, Scalar> first_sign_change(const Vector2<Scalar>& p, Scalar s_mid, Scalar far,
+                                              Scalar sign) const {
+    auto flipped = [&](Scalar s) { return sign * eval(p, s).g < Scalar(0); };
+    if (flipped(far)) return {s_mid, far};
+    constexpr int kScan = 16;
+    Scalar inside = s_mid;
+    for (int k = 1; k < kScan; ++k) {
+      const Scalar sk = s_mid + (far - s_mid) * Scalar(k) / Scalar(kScan);
+      if (flipped(sk)) return {inside, sk};
+      inside = sk;
+    }
+    return {s_mid, s_mid};
+  }
+
   /// Minimum of |p - r(s)| near the sample s_mid whose neighbours are lo < s_mid < hi (each
   /// sampled no closer than s_mid). Handles the ends of an open path.
   Candidate refine(const Vector2<Scalar>& p, Scalar lo, Scalar s_mid, Scalar hi,
@@ -276,40 +296,12 @@ class FrenetProjector {
       c.beyond = em.g > Scalar(0) ? 1 : 0;
       return c;
     }
-    // Bracket the root of g (g > 0 before the minimum of the distance, < 0 after it). When g has
-    // the same sign at the far end of the neighbour interval (the path turns back towards p, so g
-    // changes sign twice in it), the first sign change is looked for at kScan points in between;
-    // without one, the sample is kept.
-    constexpr int kScan = 16;
+    // Bracket the root of g (g > 0 before the minimum of the distance, < 0 after it).
     Scalar a = lo, b = hi;
     if (em.g > Scalar(0)) {
-      a = s_mid;
-      if (!(eval(p, b).g < Scalar(0))) {
-        b = s_mid;  // no sign change: keep the sample
-        for (int k = 1; k < kScan; ++k) {
-          const Scalar sk = s_mid + (hi - s_mid) * Scalar(k) / Scalar(kScan);
-          if (eval(p, sk).g < Scalar(0)) {
-            b = sk;
-            break;
-          }
-          a = sk;
-        }
-        if (b == s_mid) a = s_mid;
-      }
+      std::tie(a, b) = first_sign_change(p, s_mid, hi, Scalar(1));
     } else if (em.g < Scalar(0)) {
-      b = s_mid;
-      if (!(eval(p, a).g > Scalar(0))) {
-        a = s_mid;
-        for (int k = 1; k < kScan; ++k) {
-          const Scalar sk = s_mid - (s_mid - lo) * Scalar(k) / Scalar(kScan);
-          if (eval(p, sk).g > Scalar(0)) {
-            a = sk;
-            break;
-          }
-          b = sk;
-        }
-        if (a == s_mid) b = s_mid;
-      }
+      std::tie(b, a) = first_sign_change(p, s_mid, lo, Scalar(-1));
     } else {
       a = b = s_mid;
     }

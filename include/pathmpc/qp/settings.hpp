@@ -9,7 +9,6 @@
 #include <pathmpc/detail/validate.hpp>
 
 #include <cmath>
-#include <cstdio>
 #include <stdexcept>
 #include <string>
 #include <type_traits>

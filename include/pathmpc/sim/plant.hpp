@@ -40,7 +40,6 @@
 #include <cstddef>
 #include <cstdint>
 #include <random>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -74,12 +73,17 @@ struct PlantSettings {
   /// (more than kMaxInternalSteps internal steps), and for what validate() rejects.
   void validate(Scalar dt) const {
     validate();
-    if (internal_step > 0 && !(double(dt) / double(internal_step) <= kMaxInternalSteps)) {
-      std::ostringstream os;
-      os << "PlantSettings.internal_step: must be >= dt / 1e6 = " << double(dt) / 1e6
-         << " s (dt = " << double(dt) << " s), got " << double(internal_step);
-      throw std::invalid_argument(os.str());
-    }
+    validate_internal_step(dt);
+  }
+
+  /// The internal_step part of validate(dt) alone (Plant::step() checks it for its dt).
+  void validate_internal_step(Scalar dt) const {
+    if (!(internal_step > 0) || double(dt) / double(internal_step) <= kMaxInternalSteps) return;
+    using pathmpc::detail::format_number;
+    const std::string rule = ">= dt / 1e6 = " + format_number(double(dt) / 1e6) +
+                             " s (dt = " + format_number(double(dt)) + " s)";
+    pathmpc::detail::require(false, "PlantSettings", "internal_step", double(internal_step),
+                             rule.c_str());
   }
 
   /// Throws std::invalid_argument naming the first field that is out of range.
@@ -142,7 +146,7 @@ class Plant {
     if (!(std::isfinite(dt) && dt > 0))
       throw std::invalid_argument("Plant::step: dt must be finite and > 0, got " +
                                   std::to_string(static_cast<double>(dt)));
-    settings_.validate(dt);  // bounds the internal step count below (no int overflow)
+    settings_.validate_internal_step(dt);  // bounds the internal step count (no int overflow)
     // 1. delay
     Scalar acting = command;
     if (!buffer_.empty()) {  // ring buffer: the oldest command leaves, the new one takes its slot

@@ -4,6 +4,7 @@
 /// @file qp/detail/qps_impl.hpp
 /// Bodies of the QPS reader and writer (see qp/qps.hpp).
 
+#include <pathmpc/detail/validate.hpp>
 #include <pathmpc/qp/qps.hpp>
 
 #include <type_traits>
@@ -204,11 +205,9 @@ class QpsParser {
       if (!(H(e.i, e.j) == H(e.j, e.i))) {
         const std::string& a = col_names_[std::size_t(e.i)];
         const std::string& b = col_names_[std::size_t(e.j)];
-        char vij[32], vji[32];
-        std::snprintf(vij, sizeof vij, "%.17g", H(e.i, e.j));
-        std::snprintf(vji, sizeof vji, "%.17g", H(e.j, e.i));
-        throw QpsError(e.line, "QMATRIX entry (" + a + ", " + b + ") = " + vij + " differs from (" +
-                                   b + ", " + a + ") = " + vji +
+        throw QpsError(e.line, "QMATRIX entry (" + a + ", " + b +
+                                   ") = " + format_number(H(e.i, e.j)) + " differs from (" + b +
+                                   ", " + a + ") = " + format_number(H(e.j, e.i)) +
                                    ": QMATRIX lists both triangles of a symmetric matrix");
       }
     }
