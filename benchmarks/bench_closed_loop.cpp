@@ -80,8 +80,8 @@ pathmpc::ControllerSettings<S> thesis_settings(Index np, Linearisation lin) {
   pathmpc::ControllerSettings<S> s;  // defaults: the thesis scenario
   s.horizon = np;
   s.linearisation = lin;
-  s.road_left = S(1);
-  s.road_right = S(1);
+  s.corridor.road_left = S(1);
+  s.corridor.road_right = S(1);
   return s;
 }
 

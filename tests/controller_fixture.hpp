@@ -25,8 +25,8 @@ std::vector<pathmpc::Obstacle<S>> thesis_obstacles() {
 template <typename S>
 pathmpc::ControllerSettings<S> thesis_settings() {
   pathmpc::ControllerSettings<S> s;  // defaults are the thesis scenario
-  s.road_left = S(1);
-  s.road_right = S(1);
+  s.corridor.road_left = S(1);
+  s.corridor.road_right = S(1);
   return s;
 }
 

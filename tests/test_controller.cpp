@@ -43,6 +43,10 @@ TEST_CASE("controller settings are validated by name", "[controller]") {
          "ControllerSettings.safety_margin: must be finite and >= 0, got -0.1");
   expect([](auto& s) { s.projection.max_distance = 0; },
          "ProjectionSettings.max_distance: must be > 0, got 0");
+  expect([](auto& s) { s.corridor.road_left = 0; },
+         "CorridorSettings.road_left: must be > 0, got 0");
+  expect([](auto& s) { s.corridor.relevance_distance = -1; },
+         "CorridorSettings.relevance_distance: must be > 0, got -1");
   VehicleParameters<double> bad;
   bad.wheelbase = -1;
   CHECK_THROWS_WITH((MpcController<double>(bad, path, thesis_settings<double>())),
@@ -50,6 +54,29 @@ TEST_CASE("controller settings are validated by name", "[controller]") {
   CHECK_THROWS_WITH(
       (MpcController<double>(car, ReferencePath<double>(), thesis_settings<double>())),
       Contains("empty"));
+}
+
+TEST_CASE("the corridor settings nested in ControllerSettings reach the corridor planner",
+          "[controller]") {
+  // The road edge comes from settings.corridor alone: the corridor's upper bound is the road's
+  // left edge less half the vehicle width, the lower bound the right edge less half the width.
+  const VehicleParameters<double> car;  // width 0.2 m
+  ControllerSettings<double> s = thesis_settings<double>();
+  s.corridor.road_left = 0.4;
+  s.corridor.road_right = 0.3;
+  s.corridor.relevance_distance = 0.5;
+  MpcController<double> mpc(car, thesis_path<double>(), s);
+  CHECK(mpc.corridor().settings().relevance_distance == 0.5);
+  CHECK(mpc.corridor().inflation().obstacle == Approx(car.width / 2 + s.safety_margin));
+  CHECK(mpc.corridor().inflation().road_edge == Approx(car.width / 2));
+  // An obstacle 0.8 m beside the path is farther than relevance_distance: it must not bound.
+  mpc.set_obstacles({{1.0, -0.8, 0.1, 0.1, 0.0}});
+  const StepResult<double>& r = mpc.step(Pose2<double>{0.0, 0.0, 0.0}, 0.5);
+  REQUIRE(usable(r.status));
+  for (Index k = 0; k < s.horizon; ++k) {
+    CHECK(r.corridor_upper(k) == Approx(0.4 - car.width / 2));
+    CHECK(r.corridor_lower(k) == Approx(-(0.3 - car.width / 2)));
+  }
 }
 
 TEMPLATE_TEST_CASE("bad input gives its status and a finite, held command", "[controller]", float,

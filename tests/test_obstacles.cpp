@@ -15,10 +15,11 @@ ReferencePath<double> straight_path() {
   return ReferencePath<double>(wp);
 }
 
+// Half of the thesis's 0.20 m vehicle width, no margin: obstacles grow and the road shrinks by it.
+const CorridorInflation<double> kHalfWidth{0.1, 0.1};
+
 CorridorSettings<double> thesis_corridor() {
   CorridorSettings<double> c;
-  c.inflation = 0.1;  // half of the 0.20 m vehicle width, no margin
-  c.edge_inflation = 0.1;
   c.road_left = 1.0;
   c.road_right = 1.0;
   return c;
@@ -32,7 +33,7 @@ std::vector<Obstacle<double>> thesis_obstacles() {
 
 TEST_CASE("axis-aligned obstacles on a straight path map to their inflated boxes", "[obstacles]") {
   const ReferencePath<double> path = straight_path();
-  CorridorPlanner<double> planner(path, thesis_corridor());
+  CorridorPlanner<double> planner(path, thesis_corridor(), kHalfWidth);
   planner.set_obstacles(thesis_obstacles());
   REQUIRE(planner.intervals().size() == 3);
   const double x[3] = {2.0, 4.0, 6.0}, y[3] = {0.03, -0.03, 0.0};
@@ -59,9 +60,7 @@ TEST_CASE("intervals on a curved path contain the inflated rectangle (brute forc
     wp.row(i) << R * std::cos(a), R * std::sin(a);
   }
   const ReferencePath<double> path(wp, true);
-  CorridorSettings<double> cs;
-  cs.inflation = 0.1;
-  CorridorPlanner<double> planner(path, cs);
+  CorridorPlanner<double> planner(path, CorridorSettings<double>{}, kHalfWidth);
   auto g = pathmpc_test::rng(40);
   for (int trial = 0; trial < 20; ++trial) {
     const double ang = pathmpc_test::uniform(g, 0.5, 5.5),
@@ -110,7 +109,7 @@ TEST_CASE("intervals on a curved path contain the inflated rectangle (brute forc
 TEST_CASE("thesis obstacles: right of the first, left of the second, third follows",
           "[obstacles]") {
   const ReferencePath<double> path = straight_path();
-  CorridorPlanner<double> planner(path, thesis_corridor());
+  CorridorPlanner<double> planner(path, thesis_corridor(), kHalfWidth);
   planner.set_obstacles(thesis_obstacles());
   const Index n = 25;
   const double ds = 0.025;
@@ -141,7 +140,7 @@ TEST_CASE("thesis obstacles: right of the first, left of the second, third follo
 
 TEST_CASE("a side choice is kept once the obstacle is in the horizon (hysteresis)", "[obstacles]") {
   const ReferencePath<double> path = straight_path();
-  CorridorPlanner<double> planner(path, thesis_corridor());
+  CorridorPlanner<double> planner(path, thesis_corridor(), kHalfWidth);
   planner.set_obstacles({{3.0, 0.0, 0.14, 0.14, 0.0}});  // centred on the path: either side
   VectorX<double> lo(25), hi(25);
   planner.update(3.5, 0.025, 0.3, lo, hi);  // vehicle left of the path when it comes in view
@@ -156,7 +155,7 @@ TEST_CASE("a side choice is kept once the obstacle is in the horizon (hysteresis
 
 TEST_CASE("re-sending the obstacles every sample keeps the side choices", "[obstacles]") {
   const ReferencePath<double> path = straight_path();
-  CorridorPlanner<double> planner(path, thesis_corridor());
+  CorridorPlanner<double> planner(path, thesis_corridor(), kHalfWidth);
   planner.set_obstacles({{3.0, 0.0, 0.14, 0.14, 0.0}});
   VectorX<double> lo(25), hi(25);
   planner.update(3.5, 0.025, 0.3, lo, hi);  // decided (left) and frozen
@@ -175,7 +174,7 @@ TEST_CASE("re-sending the obstacles every sample keeps the side choices", "[obst
 TEST_CASE("two overlapping obstacles that leave no gap are passed on the same side",
           "[obstacles]") {
   const ReferencePath<double> path = straight_path();
-  CorridorPlanner<double> planner(path, thesis_corridor());
+  CorridorPlanner<double> planner(path, thesis_corridor(), kHalfWidth);
   planner.set_obstacles({{3.0, 0.12, 0.14, 0.14, 0.0}, {3.05, -0.12, 0.14, 0.14, 0.0}});
   VectorX<double> lo(25), hi(25);
   const Index closed = planner.update(3.2, 0.025, 0.0, lo, hi);
@@ -188,7 +187,7 @@ TEST_CASE("road edges force the side and a blocked road gives closed, soft stage
   CorridorSettings<double> cs = thesis_corridor();
   cs.road_left = 0.2;  // left edge at 0.2 - 0.1 = 0.1 < ey_max = -0.02 + 0.17: no room on the left
   {
-    CorridorPlanner<double> planner(path, cs);
+    CorridorPlanner<double> planner(path, cs, kHalfWidth);
     planner.set_obstacles(
         {{3.0, -0.02, 0.14, 0.14, 0.0}});  // centred slightly right: rule says left
     VectorX<double> lo(25), hi(25);
@@ -196,7 +195,7 @@ TEST_CASE("road edges force the side and a blocked road gives closed, soft stage
     CHECK(planner.side(0) == PassSide::right);
   }
   {
-    CorridorPlanner<double> planner(path, cs);
+    CorridorPlanner<double> planner(path, cs, kHalfWidth);
     planner.set_obstacles({{3.0, 0.0, 0.14, 2.0, 0.0}});  // a wall across the whole road
     VectorX<double> lo(25), hi(25);
     const Index closed = planner.update(3.3, 0.025, 0.0, lo, hi);
@@ -206,14 +205,19 @@ TEST_CASE("road edges force the side and a blocked road gives closed, soft stage
 
 TEST_CASE("bad obstacles and corridor settings are rejected by name", "[obstacles]") {
   const ReferencePath<double> path = straight_path();
-  CorridorPlanner<double> planner(path, thesis_corridor());
+  CorridorPlanner<double> planner(path, thesis_corridor(), kHalfWidth);
   CHECK_THROWS_WITH(planner.set_obstacles({{std::nan(""), 0.0, 0.1, 0.1, 0.0}}),
                     Contains("Obstacle.x"));
   CHECK_THROWS_WITH(planner.set_obstacles({{0.0, 0.0, -0.1, 0.1, 0.0}}),
                     Contains("Obstacle.length"));
+  CHECK_THROWS_WITH(CorridorPlanner<double>(path, {}, CorridorInflation<double>{-1, 0.1}),
+                    Contains("CorridorInflation.obstacle: must be finite and >= 0, got -1"));
+  CHECK_THROWS_WITH(CorridorPlanner<double>(path, {}, CorridorInflation<double>{0.1, -0.5}),
+                    Contains("CorridorInflation.road_edge"));
   CorridorSettings<double> cs;
-  cs.inflation = -1;
-  CHECK_THROWS_WITH(CorridorPlanner<double>(path, cs), Contains("inflation"));
+  cs.boundary_samples = 0;
+  CHECK_THROWS_WITH(CorridorPlanner<double>(path, cs),
+                    Contains("CorridorSettings.boundary_samples"));
 }
 
 TEST_CASE("corridor planner compiles and works in float", "[obstacles]") {
@@ -221,7 +225,7 @@ TEST_CASE("corridor planner compiles and works in float", "[obstacles]") {
   wp << -1.0f, 0.0f, 10.0f, 0.0f;
   const ReferencePath<float> path(wp);
   CorridorSettings<float> cs;
-  CorridorPlanner<float> planner(path, cs);
+  CorridorPlanner<float> planner(path, cs, CorridorInflation<float>{0.1f, 0.1f});
   planner.set_obstacles({{2.0f, 0.03f, 0.14f, 0.14f, 0.0f}});
   VectorX<float> lo(25), hi(25);
   planner.update(2.5f, 0.025f, 0.0f, lo, hi);

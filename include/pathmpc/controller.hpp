@@ -47,16 +47,14 @@ struct ControllerSettings {
   Index delay_steps{0};             ///< input delay [samples] compensated by prediction, >= 0
   Scalar min_speed{Scalar(0.05)};   ///< [m/s] below this step() refuses (ds = v Ts -> 0), > 0
   bool steer_reference_from_curvature{true};  ///< Q4 penalises u - atan(l kappa), not u
-  /// [m] distance from the centre line to the left road edge, > 0 (+inf: none); with path
-  /// widths the smaller of the two applies (CorridorSettings::road_left)
-  Scalar road_left{infinity<Scalar>()};
-  /// [m] distance from the centre line to the right road edge, > 0, as road_left
-  Scalar road_right{infinity<Scalar>()};
-  Scalar relaxed_threshold{Scalar(1e-4)};  ///< [m or rad] a slack above this marks "relaxed"
-  Index max_obstacles{64};                 ///< obstacles storable without reallocation
+  Scalar relaxed_threshold{Scalar(1e-4)};     ///< [m or rad] a slack above this marks "relaxed"
+  Index max_obstacles{64};                    ///< obstacles storable without reallocation
   /// Projection of the measured pose; farther than projection.max_distance from the path,
   /// step() returns projection_failed.
   ProjectionSettings<Scalar> projection{};
+  /// The corridor planner's settings: road edges (road_left/right, the path's widths), the
+  /// side-selection cost, obstacle relevance and matching (docs/formulation.md §12).
+  CorridorSettings<Scalar> corridor{};
   /// Settings of the active-set QP solver (max_iterations: 500, set by the constructor).
   QpSettings<Scalar> qp{};
 
@@ -75,11 +73,10 @@ struct ControllerSettings {
     detail::require_non_negative(owner, "safety_margin", double(safety_margin));
     require(delay_steps >= 0, owner, "delay_steps", double(delay_steps), ">= 0");
     detail::require_positive(owner, "min_speed", double(min_speed));
-    require(road_left > 0, owner, "road_left", double(road_left), "> 0");
-    require(road_right > 0, owner, "road_right", double(road_right), "> 0");
     require(relaxed_threshold >= 0, owner, "relaxed_threshold", double(relaxed_threshold), ">= 0");
     require(max_obstacles >= 0, owner, "max_obstacles", double(max_obstacles), ">= 0");
     weights.validate();
+    corridor.validate();
     projection.validate();
     qp.validate();
   }
@@ -179,7 +176,7 @@ class MpcController {
         path_(path),
         model_(vehicle.wheelbase),
         projector_(path_, settings.projection),
-        planner_(path_, corridor_settings(), settings.max_obstacles),
+        planner_(path_, settings.corridor, corridor_inflation(), settings.max_obstacles),
         condenser_(settings.horizon),
         solver_(settings.horizon + 2, 4 * settings.horizon, settings.qp) {
     if (path.length() <= Scalar(0)) throw std::invalid_argument("MpcController: the path is empty");
@@ -381,13 +378,10 @@ class MpcController {
     return t;
   }
 
-  CorridorSettings<Scalar> corridor_settings() const {
-    CorridorSettings<Scalar> c;
-    c.inflation = vehicle_.width / 2 + settings_.safety_margin;
-    c.edge_inflation = vehicle_.width / 2;
-    c.road_left = settings_.road_left;
-    c.road_right = settings_.road_right;
-    return c;
+  // Obstacles grow by half the width plus the margin, the road shrinks by half the width, so
+  // that the rear-axle point's corridor keeps the body's side clear (docs/formulation.md §12).
+  CorridorInflation<Scalar> corridor_inflation() const {
+    return {vehicle_.width / 2 + settings_.safety_margin, vehicle_.width / 2};
   }
 
   static double micros(std::chrono::steady_clock::duration d) {

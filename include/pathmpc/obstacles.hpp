@@ -91,11 +91,23 @@ inline const char* to_string(PassSide s) {
   return s == PassSide::left ? "left" : (s == PassSide::right ? "right" : "undecided");
 }
 
-/// Settings of the corridor planner.
+/// How far the corridor planner grows obstacles and shrinks the road. Not a tuning setting:
+/// MpcController derives it from the vehicle width and ControllerSettings::safety_margin.
+template <typename Scalar>
+struct CorridorInflation {
+  Scalar obstacle{Scalar(0.1)};   ///< r = half vehicle width + safety margin [m], >= 0
+  Scalar road_edge{Scalar(0.1)};  ///< what road edges are shrunk by (half width) [m], >= 0
+
+  /// @throws std::invalid_argument naming the first field that is out of range and its value.
+  void validate() const {
+    detail::require_non_negative("CorridorInflation", "obstacle", double(obstacle));
+    detail::require_non_negative("CorridorInflation", "road_edge", double(road_edge));
+  }
+};
+
+/// Settings of the corridor planner (ControllerSettings::corridor; docs/formulation.md §12).
 template <typename Scalar>
 struct CorridorSettings {
-  Scalar inflation{Scalar(0.1)};       ///< r = half vehicle width + safety margin [m], >= 0
-  Scalar edge_inflation{Scalar(0.1)};  ///< what road edges are shrunk by (half width) [m], >= 0
   /// [m] distance from the centre line to the left road edge, > 0 (+inf: none); with path
   /// widths in use the smaller of the two applies
   Scalar road_left{infinity<Scalar>()};
@@ -112,8 +124,6 @@ struct CorridorSettings {
   void validate() const {
     using detail::require;
     const char* owner = "CorridorSettings";
-    detail::require_non_negative(owner, "inflation", double(inflation));
-    detail::require_non_negative(owner, "edge_inflation", double(edge_inflation));
     require(road_left > 0, owner, "road_left", double(road_left), "> 0");
     require(road_right > 0, owner, "road_right", double(road_right), "> 0");
     require(center_tolerance >= 0, owner, "center_tolerance", double(center_tolerance), ">= 0");
@@ -130,11 +140,16 @@ template <typename Scalar>
 class CorridorPlanner {
  public:
   /// Keeps a pointer to the path: it must outlive the planner. Reserves room for max_obstacles.
-  /// @throws std::invalid_argument when settings.validate() does, or the path is empty.
+  /// @throws std::invalid_argument when settings.validate() or inflation.validate() does, or the
+  ///   path is empty.
   CorridorPlanner(const ReferencePath<Scalar>& path, const CorridorSettings<Scalar>& settings,
-                  Index max_obstacles = 64)
-      : path_(&path), settings_(settings), projector_(path, projection_settings()) {
+                  const CorridorInflation<Scalar>& inflation = {}, Index max_obstacles = 64)
+      : path_(&path),
+        settings_(settings),
+        inflation_(inflation),
+        projector_(path, projection_settings()) {
     settings_.validate();
+    inflation_.validate();
     reserve(max_obstacles);
   }
 
@@ -231,6 +246,8 @@ class CorridorPlanner {
   PassSide side(Index i) const { return sides_[std::size_t(i)]; }
   /// The settings (validated at construction).
   const CorridorSettings<Scalar>& settings() const { return settings_; }
+  /// How far obstacles are grown and the road edges shrunk.
+  const CorridorInflation<Scalar>& inflation() const { return inflation_; }
 
   /// Fills lower(k), upper(k) (k = 0..N-1, N = lower.size()) with the corridor of e_y at
   /// s_0 + (k + 1) ds, deciding the sides of obstacles ahead. e_y0 is the vehicle's current offset.
@@ -260,19 +277,19 @@ class CorridorPlanner {
 
   /// Distance [m] from the centre line to the left edge of the corridor at arc length s from the
   /// road alone (road_left, or the path's width_left(s) when smaller and in use, minus
-  /// edge_inflation): the road-only corridor is [-edge_right(s), edge_left(s)].
+  /// CorridorInflation::road_edge): the road-only corridor is [-edge_right(s), edge_left(s)].
   Scalar edge_left(Scalar s) const {
     Scalar w = settings_.road_left;
     if (settings_.use_path_widths && path_->has_widths()) w = std::min(w, path_->width_left(s));
-    return w - settings_.edge_inflation;
+    return w - inflation_.road_edge;
   }
   /// Distance [m] from the centre line to the right edge of the corridor at arc length s from the
   /// road alone (road_right, or the path's width_right(s) when smaller and in use, minus
-  /// edge_inflation); see edge_left().
+  /// CorridorInflation::road_edge); see edge_left().
   Scalar edge_right(Scalar s) const {
     Scalar w = settings_.road_right;
     if (settings_.use_path_widths && path_->has_widths()) w = std::min(w, path_->width_right(s));
-    return w - settings_.edge_inflation;
+    return w - inflation_.road_edge;
   }
 
   /// True when arc length s lies inside the interval (modulo the length of a closed path).
@@ -297,7 +314,7 @@ class CorridorPlanner {
     const ProjectionResult<Scalar> centre = projector_.project(Pose2<Scalar>{o.x, o.y, o.yaw});
     iv.s_center = centre.state.s;
     iv.ey_center = centre.state.e_y;
-    const Scalar r = settings_.inflation;
+    const Scalar r = inflation_.obstacle;
     const Scalar a = o.length / 2 + r, b = o.width / 2 + r;
     if (!(centre.distance - std::hypot(a, b) <= settings_.relevance_distance)) return iv;
     const Scalar c = std::cos(o.yaw), sn = std::sin(o.yaw);
@@ -327,8 +344,8 @@ class CorridorPlanner {
     iv.s_min = iv.s_center + ds_min;
     iv.s_max = iv.s_center + ds_max;
     // Off the road entirely: it cannot constrain the corridor.
-    const Scalar road_l = edge_left(iv.s_center) + settings_.edge_inflation;
-    const Scalar road_r = edge_right(iv.s_center) + settings_.edge_inflation;
+    const Scalar road_l = edge_left(iv.s_center) + inflation_.road_edge;
+    const Scalar road_r = edge_right(iv.s_center) + inflation_.road_edge;
     iv.relevant = (iv.ey_min < road_l) && (iv.ey_max > -road_r);
     return iv;
   }
@@ -421,6 +438,7 @@ class CorridorPlanner {
 
   const ReferencePath<Scalar>* path_;
   CorridorSettings<Scalar> settings_;
+  CorridorInflation<Scalar> inflation_;
   FrenetProjector<Scalar> projector_;
   std::vector<Obstacle<Scalar>> obstacles_, previous_;
   std::vector<PassSide> previous_sides_;
