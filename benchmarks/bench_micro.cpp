@@ -153,7 +153,8 @@ void BM_Condense(benchmark::State& state) {
   data.corridor_upper.setConstant(0.9);
   for (Index k = np / 3; k < np / 3 + 6 && k < np; ++k) data.corridor_upper(k) = -0.19;
   const pathmpc::CostWeights<double> w{};
-  pathmpc::QpProblem<double> qp(np + 2, 4 * np);
+  const pathmpc::OcpLayout layout(np);
+  pathmpc::QpProblem<double> qp(layout.num_variables(), layout.num_constraints());
   pathmpc::Condenser<double> cond(np);
   Eigen::Vector3d xa0(-0.3, 0.1, 0.02);
   cond.condense(seq, xa0, data, w, qp);
@@ -212,23 +213,15 @@ const QpSequence& qp_sequence(Index np) {
     s.ub.push_back(q.ub);
     loop.advance(r.steering);
   }
-  pathmpc::ActiveSetSolver<double> solver(np + 2, 4 * np, thesis_settings<double>(np, {}).qp);
+  const pathmpc::OcpLayout layout(np);
+  pathmpc::ActiveSetSolver<double> solver(layout.num_variables(), layout.num_constraints(),
+                                          thesis_settings<double>(np, {}).qp);
   for (std::size_t k = 0; k < s.g.size(); ++k) {
     s.load(k);
     solver.solve(s.qp, pathmpc::kQpUpdateAll);
     s.optimal_ws.push_back(solver.working_set());
   }
   return s;
-}
-
-// The working set moved one stage earlier in every group (what MpcController does).
-void shift(const pathmpc::ActiveSetSolver<double>::WorkingSet& ws, Index np,
-           pathmpc::ActiveSetSolver<double>::WorkingSet& out) {
-  out = ws;
-  for (Index k = 0; k + 1 < np; ++k) out(k) = ws(k + 1);
-  const Index rows = np + 2;
-  for (Index g = 0; g < 4; ++g)
-    for (Index k = 0; k + 1 < np; ++k) out(rows + g * np + k) = ws(rows + g * np + k + 1);
 }
 
 enum class Start { warm_shifted, warm_optimal, cold, cold_refactor };
@@ -242,8 +235,10 @@ template <Start St>
 void BM_QpSolve(benchmark::State& state) {
   const Index np = state.range(0);
   QpSequence& seq = const_cast<QpSequence&>(qp_sequence(np));
-  pathmpc::ActiveSetSolver<double> solver(np + 2, 4 * np, thesis_settings<double>(np, {}).qp);
-  pathmpc::ActiveSetSolver<double>::WorkingSet ws(np + 2 + 4 * np);
+  const pathmpc::OcpLayout layout(np);
+  pathmpc::ActiveSetSolver<double> solver(layout.num_variables(), layout.num_constraints(),
+                                          thesis_settings<double>(np, {}).qp);
+  pathmpc::ActiveSetSolver<double>::WorkingSet ws(layout.working_set_size());
   const std::uint32_t keep = seq.constant_structure
                                  ? (pathmpc::kQpUpdateGradient | pathmpc::kQpUpdateBounds)
                                  : pathmpc::kQpUpdateAll;
@@ -260,7 +255,7 @@ void BM_QpSolve(benchmark::State& state) {
         if (k == 0) {
           solver.clear_working_set();
         } else {
-          shift(solver.working_set(), np, ws);
+          layout.shift_working_set(solver.working_set(), ws);
           solver.set_working_set(ws);
         }
         break;

@@ -4,6 +4,9 @@
 
 #include <pathmpc/condense.hpp>
 
+#include <cstdint>
+#include <vector>
+
 using namespace pathmpc;
 
 namespace {
@@ -141,6 +144,49 @@ TEST_CASE("condensed minimiser equals the sparse equality-constrained KKT soluti
   }
 }
 
+TEST_CASE("the layout's indices are distinct and shifting moves every stage entry by one",
+          "[condense]") {
+  // Brute force: label every working-set entry by what it is (kind, stage) from the layout's
+  // own index functions, check the labels cover 0..n+m-1 exactly once, then check that the shift
+  // gives each stage k the entry of stage k+1 of the same kind and leaves the rest alone.
+  for (Index n : {1, 2, 7, 25}) {
+    const OcpLayout L(n);
+    REQUIRE(L.num_variables() == n + 2);
+    REQUIRE(L.num_constraints() == 4 * n);
+    const Index size = L.working_set_size();
+    std::vector<int> kind(std::size_t(size), -1), stage(std::size_t(size), -1);
+    auto label = [&](Index i, int k, Index s) {
+      REQUIRE(i >= 0);
+      REQUIRE(i < size);
+      CHECK(kind[std::size_t(i)] == -1);  // no index used twice
+      kind[std::size_t(i)] = k;
+      stage[std::size_t(i)] = int(s);
+    };
+    for (Index k = 0; k < n; ++k) {
+      label(L.increment(k), 0, k);
+      for (Index g = 0; g < OcpLayout::kRowGroups; ++g)
+        label(L.working_set_row(L.row(RowGroup(g), k)), int(g) + 1, k);
+    }
+    label(L.steer_slack(), 10, -1);
+    label(L.corridor_slack(), 11, -1);
+    for (Index i = 0; i < size; ++i) CHECK(kind[std::size_t(i)] != -1);  // every index used
+    // Entries: a value per index, so that the shift's source can be read back.
+    Eigen::Matrix<std::int8_t, Eigen::Dynamic, 1> ws(size), out(size);
+    for (Index i = 0; i < size; ++i) ws(i) = std::int8_t(i % 100);
+    L.shift_working_set(ws, out);
+    for (Index i = 0; i < size; ++i) {
+      const int k = kind[std::size_t(i)], s = stage[std::size_t(i)];
+      Index source = i;  // slacks and the last stage keep their own entries
+      if (s >= 0 && s + 1 < n)
+        for (Index j = 0; j < size; ++j)
+          if (kind[std::size_t(j)] == k && stage[std::size_t(j)] == s + 1) source = j;
+      CHECK(out(i) == ws(source));
+    }
+  }
+  CHECK_THROWS_WITH(OcpLayout(0),
+                    Catch::Matchers::Contains("OcpLayout: horizon must be >= 1, got 0"));
+}
+
 TEST_CASE("constraint rows reproduce the predicted e_y and steering", "[condense]") {
   auto g = pathmpc_test::rng(12);
   const Index n = 15;
@@ -155,18 +201,30 @@ TEST_CASE("constraint rows reproduce the predicted e_y and steering", "[condense
   const VectorX<double> az = qp.A * z;
   States predicted(3, n);
   c.predict(z, predicted);
+  const OcpLayout& L = c.layout();
+  using G = RowGroup;
   for (Index k = 0; k < n; ++k) {
     const double tol = 1e-12;
-    CHECK(std::abs(az(c.corridor_upper_row(k)) - (x(0, k + 1) - free_response(0, k + 1))) <= tol);
-    CHECK(std::abs(az(c.corridor_lower_row(k)) - (x(0, k + 1) - free_response(0, k + 1))) <= tol);
-    CHECK(std::abs(az(c.steer_upper_row(k)) - (x(2, k + 1) - free_response(2, k + 1))) <= tol);
-    CHECK(std::abs(az(c.steer_lower_row(k)) - (x(2, k + 1) - free_response(2, k + 1))) <= tol);
-    // Bounds are the limits minus the free response, so the rows bound the true states.
-    CHECK(std::abs(qp.ubA(c.steer_upper_row(k)) - (p.data.max_steer - free_response(2, k + 1))) <=
+    // Slacks loosen their own group's rows only: -1 on the upper rows, +1 on the lower rows.
+    CHECK(qp.A(L.row(G::steer_upper, k), L.steer_slack()) == -1.0);
+    CHECK(qp.A(L.row(G::steer_lower, k), L.steer_slack()) == 1.0);
+    CHECK(qp.A(L.row(G::corridor_upper, k), L.steer_slack()) == 0.0);
+    CHECK(qp.A(L.row(G::corridor_upper, k), L.corridor_slack()) == -1.0);
+    CHECK(qp.A(L.row(G::corridor_lower, k), L.corridor_slack()) == 1.0);
+    CHECK(qp.A(L.row(G::steer_lower, k), L.corridor_slack()) == 0.0);
+    CHECK(std::abs(az(L.row(G::corridor_upper, k)) - (x(0, k + 1) - free_response(0, k + 1))) <=
           tol);
-    CHECK(std::abs(qp.lbA(c.corridor_lower_row(k)) -
+    CHECK(std::abs(az(L.row(G::corridor_lower, k)) - (x(0, k + 1) - free_response(0, k + 1))) <=
+          tol);
+    CHECK(std::abs(az(L.row(G::steer_upper, k)) - (x(2, k + 1) - free_response(2, k + 1))) <= tol);
+    CHECK(std::abs(az(L.row(G::steer_lower, k)) - (x(2, k + 1) - free_response(2, k + 1))) <= tol);
+    // Bounds are the limits minus the free response, so the rows bound the true states.
+    CHECK(std::abs(qp.ubA(L.row(G::steer_upper, k)) -
+                   (p.data.max_steer - free_response(2, k + 1))) <= tol);
+    CHECK(std::abs(qp.lbA(L.row(G::corridor_lower, k)) -
                    (p.data.corridor_lower(k) - free_response(0, k + 1))) <= tol);
-    if (std::isinf(p.data.corridor_upper(k))) CHECK(std::isinf(qp.ubA(c.corridor_upper_row(k))));
+    if (std::isinf(p.data.corridor_upper(k)))
+      CHECK(std::isinf(qp.ubA(L.row(G::corridor_upper, k))));
     CHECK((predicted.col(k) - x.col(k + 1)).norm() <= tol);
     CHECK(Condenser<double>::stage_violation(predicted, p.data, k) ==
           Approx(std::max({std::abs(x(2, k + 1)) - p.data.max_steer,
@@ -174,14 +232,10 @@ TEST_CASE("constraint rows reproduce the predicted e_y and steering", "[condense
                            p.data.corridor_lower(k) - x(0, k + 1), 0.0}))
               .margin(1e-12));
   }
-  // Slacks loosen their own group's rows only.
-  CHECK(qp.A(c.steer_upper_row(3), c.steer_slack_index()) == -1.0);
-  CHECK(qp.A(c.steer_lower_row(3), c.steer_slack_index()) == 1.0);
-  CHECK(qp.A(c.corridor_upper_row(3), c.steer_slack_index()) == 0.0);
-  CHECK(qp.A(c.corridor_upper_row(3), c.corridor_slack_index()) == -1.0);
-  CHECK(qp.lb(c.steer_slack_index()) == 0.0);
-  CHECK(qp.ub(0) == p.data.max_steer_increment);
-  CHECK(qp.lb(n - 1) == -p.data.max_steer_increment);
+  CHECK(qp.lb(L.steer_slack()) == 0.0);
+  CHECK(qp.lb(L.corridor_slack()) == 0.0);
+  CHECK(qp.ub(L.increment(0)) == p.data.max_steer_increment);
+  CHECK(qp.lb(L.increment(n - 1)) == -p.data.max_steer_increment);
 }
 
 TEMPLATE_TEST_CASE("time-invariant reuse gives bit-for-bit the QP of a full rebuild", "[condense]",

@@ -13,7 +13,8 @@
 ///     sum_{k=1..N} Q1 e_y,k^2 + Q2 e_psi,k^2 + Q4 (u_{k-1} - uref_{k-1})^2 + R du_{k-1}^2
 ///     + terminal (Qt1 e_y,N^2 + Qt2 e_psi,N^2) + sum_groups (rho eps + q_eps eps^2),
 /// so that 1/2 z'Hz + g'z + objective_constant equals it exactly.
-/// General rows (m = 4N), grouped so that a working set shifts by one stage within each group:
+/// General rows (m = 4N), grouped so that a working set shifts by one stage within each group
+/// (the indices of z, of the rows and of the working set belong to OcpLayout, ocp_layout.hpp):
 ///     [0, N)    u_k - eps_steer <= u_max          (steering, upper; soft)
 ///     [N, 2N)   u_k + eps_steer >= -u_max         (steering, lower; soft)
 ///     [2N, 3N)  e_y,k+1 - eps_corr <= ub_k        (corridor, upper; soft)
@@ -27,6 +28,7 @@
 
 #include <pathmpc/detail/validate.hpp>
 #include <pathmpc/discretise.hpp>
+#include <pathmpc/ocp_layout.hpp>
 #include <pathmpc/qp/problem.hpp>
 
 #include <stdexcept>
@@ -116,6 +118,7 @@ class Condenser {
       throw std::invalid_argument("Condenser: horizon must be >= 1, got " +
                                   std::to_string(horizon));
     n_ = horizon;
+    layout_ = OcpLayout(horizon);
     gamma_t_.setZero(n_, 3 * n_);
     aa_.assign(static_cast<std::size_t>(n_), Matrix3::Zero());
     ba_.assign(static_cast<std::size_t>(n_), Vector3::Zero());
@@ -128,22 +131,12 @@ class Condenser {
 
   /// N, the number of stages (0 before reserve()).
   Index horizon() const { return n_; }
+  /// Where the variables and rows of the QP sit (the one owner of these indices).
+  const OcpLayout& layout() const { return layout_; }
   /// n = N + 2: the N steering increments and the two slacks.
-  Index num_variables() const { return n_ + 2; }
+  Index num_variables() const { return layout_.num_variables(); }
   /// m = 4N general rows.
-  Index num_constraints() const { return 4 * n_; }
-  /// Index N of eps_steer in z.
-  Index steer_slack_index() const { return n_; }
-  /// Index N + 1 of eps_corridor in z.
-  Index corridor_slack_index() const { return n_ + 1; }
-  /// Row k of u_k - eps_steer <= u_max (steering, upper), 0 <= k < N.
-  Index steer_upper_row(Index k) const { return k; }
-  /// Row N + k of u_k + eps_steer >= -u_max (steering, lower), 0 <= k < N.
-  Index steer_lower_row(Index k) const { return n_ + k; }
-  /// Row 2N + k of e_y,k+1 - eps_corr <= ub_k (corridor, upper), 0 <= k < N.
-  Index corridor_upper_row(Index k) const { return 2 * n_ + k; }
-  /// Row 3N + k of e_y,k+1 + eps_corr >= lb_k (corridor, lower), 0 <= k < N.
-  Index corridor_lower_row(Index k) const { return 3 * n_ + k; }
+  Index num_constraints() const { return layout_.num_constraints(); }
 
   /// Forgets the cached H and A so that the next condense() rebuilds them.
   void invalidate() { have_structure_ = false; }
@@ -155,8 +148,8 @@ class Condenser {
   std::uint32_t condense(const LinearModelSequence<Scalar>& model, const Vector3& xa0,
                          const StageData<Scalar>& data, const CostWeights<Scalar>& w,
                          QpProblem<Scalar>& qp) {
-    eigen_assert(model.size() == n_ && qp.num_variables() == n_ + 2 &&
-                 qp.num_constraints() == 4 * n_);
+    eigen_assert(model.size() == n_ && qp.num_variables() == num_variables() &&
+                 qp.num_constraints() == num_constraints());
     bool same = have_structure_ && w == weights_;
     for (Index k = 0; k < n_; ++k) {
       const auto i = static_cast<std::size_t>(k);
@@ -226,41 +219,44 @@ class Condenser {
       p_[i] += stage_weight(m);
     }
     // Column by column (contiguous writes), then mirrored: H is exactly symmetric.
-    // H_ij = 2 Gamma_{j+1,i}' P_{j+1} Ba_j for i <= j.
+    // H_ij = 2 Gamma_{j+1,i}' P_{j+1} Ba_j for i <= j (z's first N entries are the du_j).
+    const OcpLayout& L = layout_;
+    const Index es = L.steer_slack(), ec = L.corridor_slack();
     for (Index j = 0; j < n; ++j) {
       const Vector3 v =
           Scalar(2) * (p_[static_cast<std::size_t>(j + 1)] * ba_[static_cast<std::size_t>(j)]);
       qp.H.col(j).head(j + 1).noalias() = gamma_t_.block(0, 3 * j, j + 1, 3) * v;
       qp.H(j, j) += Scalar(2) * weights_.steer_rate;
-      qp.H.col(j).tail(n + 2 - j - 1).setZero();
+      qp.H.col(j).tail(L.num_variables() - j - 1).setZero();
     }
     for (Index j = 0; j < n; ++j)
       for (Index i = 0; i < j; ++i) qp.H(j, i) = qp.H(i, j);
-    qp.H.col(n).setZero();
-    qp.H.col(n + 1).setZero();
-    qp.H(n, n) = Scalar(2) * weights_.slack_quadratic;
-    qp.H(n + 1, n + 1) = Scalar(2) * weights_.slack_quadratic;
+    qp.H.col(es).setZero();
+    qp.H.col(ec).setZero();
+    qp.H(es, es) = Scalar(2) * weights_.slack_quadratic;
+    qp.H(ec, ec) = Scalar(2) * weights_.slack_quadratic;
 
     // A, column by column: the increment du_j acts on stages k >= j only.
     for (Index j = 0; j < n; ++j) {
-      auto col = qp.A.col(j);
-      for (Index g = 0; g < 4; ++g) col.segment(g * n, j).setZero();
+      auto col = qp.A.col(L.increment(j));
+      for (Index g = 0; g < OcpLayout::kRowGroups; ++g)
+        col.segment(L.first_row(RowGroup(g)), j).setZero();
       for (Index k = j; k < n; ++k) {
         const Scalar u = gamma_t_(j, 3 * k + 2), ey = gamma_t_(j, 3 * k);
-        col(steer_upper_row(k)) = u;
-        col(steer_lower_row(k)) = u;
-        col(corridor_upper_row(k)) = ey;
-        col(corridor_lower_row(k)) = ey;
+        col(L.row(RowGroup::steer_upper, k)) = u;
+        col(L.row(RowGroup::steer_lower, k)) = u;
+        col(L.row(RowGroup::corridor_upper, k)) = ey;
+        col(L.row(RowGroup::corridor_lower, k)) = ey;
       }
     }
-    auto steer_slack = qp.A.col(n);
-    auto corridor_slack = qp.A.col(n + 1);
+    auto steer_slack = qp.A.col(es);
+    auto corridor_slack = qp.A.col(ec);
     steer_slack.setZero();
     corridor_slack.setZero();
-    steer_slack.segment(steer_upper_row(0), n).setConstant(Scalar(-1));
-    steer_slack.segment(steer_lower_row(0), n).setConstant(Scalar(1));
-    corridor_slack.segment(corridor_upper_row(0), n).setConstant(Scalar(-1));
-    corridor_slack.segment(corridor_lower_row(0), n).setConstant(Scalar(1));
+    steer_slack.segment(L.first_row(RowGroup::steer_upper), n).setConstant(Scalar(-1));
+    steer_slack.segment(L.first_row(RowGroup::steer_lower), n).setConstant(Scalar(1));
+    corridor_slack.segment(L.first_row(RowGroup::corridor_upper), n).setConstant(Scalar(-1));
+    corridor_slack.segment(L.first_row(RowGroup::corridor_lower), n).setConstant(Scalar(1));
   }
 
   // g, bounds and the constant: O(N) via the free response and lambda_m = Q_m d_m + Aa_m'
@@ -284,28 +280,32 @@ class Condenser {
         lambda_.col(m).noalias() +=
             aa_[static_cast<std::size_t>(m)].transpose() * lambda_.col(m + 1);
     }
+    const OcpLayout& L = layout_;
+    const Index es = L.steer_slack(), ec = L.corridor_slack();
     for (Index i = 0; i < n; ++i)
-      qp.g(i) = Scalar(2) * ba_[static_cast<std::size_t>(i)].dot(lambda_.col(i + 1));
-    qp.g(n) = weights_.slack_linear;
-    qp.g(n + 1) = weights_.slack_linear;
+      qp.g(L.increment(i)) = Scalar(2) * ba_[static_cast<std::size_t>(i)].dot(lambda_.col(i + 1));
+    qp.g(es) = weights_.slack_linear;
+    qp.g(ec) = weights_.slack_linear;
     qp.objective_constant = constant;
 
     const Scalar inf = infinity<Scalar>();
     for (Index k = 0; k < n; ++k) {
       const Scalar u_free = free_(2, k + 1), ey_free = free_(0, k + 1);
-      qp.lbA(steer_upper_row(k)) = -inf;
-      qp.ubA(steer_upper_row(k)) = data.max_steer - u_free;
-      qp.lbA(steer_lower_row(k)) = -data.max_steer - u_free;
-      qp.ubA(steer_lower_row(k)) = inf;
-      qp.lbA(corridor_upper_row(k)) = -inf;
-      qp.ubA(corridor_upper_row(k)) = data.corridor_upper(k) - ey_free;  // +inf stays +inf
-      qp.lbA(corridor_lower_row(k)) = data.corridor_lower(k) - ey_free;
-      qp.ubA(corridor_lower_row(k)) = inf;
+      const Index su = L.row(RowGroup::steer_upper, k), sl = L.row(RowGroup::steer_lower, k);
+      const Index cu = L.row(RowGroup::corridor_upper, k), cl = L.row(RowGroup::corridor_lower, k);
+      qp.lbA(su) = -inf;
+      qp.ubA(su) = data.max_steer - u_free;
+      qp.lbA(sl) = -data.max_steer - u_free;
+      qp.ubA(sl) = inf;
+      qp.lbA(cu) = -inf;
+      qp.ubA(cu) = data.corridor_upper(k) - ey_free;  // +inf stays +inf
+      qp.lbA(cl) = data.corridor_lower(k) - ey_free;
+      qp.ubA(cl) = inf;
+      qp.lb(L.increment(k)) = -data.max_steer_increment;
+      qp.ub(L.increment(k)) = data.max_steer_increment;
     }
-    qp.lb.head(n).setConstant(-data.max_steer_increment);
-    qp.ub.head(n).setConstant(data.max_steer_increment);
-    qp.lb(n) = qp.lb(n + 1) = Scalar(0);
-    qp.ub(n) = qp.ub(n + 1) = inf;
+    qp.lb(es) = qp.lb(ec) = Scalar(0);
+    qp.ub(es) = qp.ub(ec) = inf;
   }
 
   // diag(Q1, Q2, Q4) of state xa_m, plus the terminal weights at m = N.
@@ -318,6 +318,7 @@ class Condenser {
   }
 
   Index n_{0};
+  OcpLayout layout_{};
   CostWeights<Scalar> weights_{};
   bool have_structure_{false};
   MatrixX<Scalar> gamma_t_;      // N x 3N: block (j, k) = (d xa_{k+1} / d du_j)'

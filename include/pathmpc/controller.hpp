@@ -178,20 +178,21 @@ class MpcController {
         projector_(path_, settings.projection),
         planner_(path_, settings.corridor, corridor_inflation(), settings.max_obstacles),
         condenser_(settings.horizon),
-        solver_(settings.horizon + 2, 4 * settings.horizon, settings.qp) {
+        solver_(condenser_.num_variables(), condenser_.num_constraints(), settings.qp) {
     if (path.length() <= Scalar(0)) throw std::invalid_argument("MpcController: the path is empty");
     const Index n = settings_.horizon;
     sequence_.resize(n);
     stage_.resize(n);
     stage_.max_steer = vehicle_.max_steer;
     stage_.max_steer_increment = settings_.max_steer_increment;
-    qp_.resize(n + 2, 4 * n);
+    const OcpLayout& layout = condenser_.layout();
+    qp_.resize(layout.num_variables(), layout.num_constraints());
     kappa_.setZero(n);
     x_bar_.setZero(2, n);
     u_bar_.setZero(n);
-    plan_z_.setZero(n + 2);
+    plan_z_.setZero(layout.num_variables());
     plan_states_.setZero(3, n);
-    shifted_ws_.setZero(n + 2 + 4 * n);
+    shifted_ws_.setZero(layout.working_set_size());
     delay_buffer_.setZero(settings_.delay_steps);
     result_.predicted_s.setZero(n);
     result_.predicted_frenet.setZero(3, n);
@@ -356,8 +357,10 @@ class MpcController {
     } else if (have_plan_ && plan_age_ + 1 < n) {
       // Fallback 2: the previous plan, shifted; re-predicted with this step's model. The
       // solver keeps the working set it reached, so the next step continues from there.
-      for (Index k = 0; k + 1 < n; ++k) plan_z_(k) = plan_z_(k + 1);
-      plan_z_(n - 1) = Scalar(0);
+      const OcpLayout& layout = condenser_.layout();
+      for (Index k = 0; k + 1 < n; ++k)
+        plan_z_(layout.increment(k)) = plan_z_(layout.increment(k + 1));
+      plan_z_(layout.increment(n - 1)) = Scalar(0);
       ++plan_age_;
       return apply(plan_z_, ControllerStatus::fallback_shifted, t0, false);
     } else {
@@ -407,13 +410,7 @@ class MpcController {
   // Warm start: the working set of the last solve moved one stage earlier in every group
   // (docs/formulation.md §15, step 5; §14, "Warm start").
   void shift_working_set() {
-    const Index n = settings_.horizon;
-    const auto& ws = solver_.working_set();
-    shifted_ws_ = ws;
-    for (Index k = 0; k + 1 < n; ++k) shifted_ws_(k) = ws(k + 1);  // du bounds
-    const Index rows = n + 2;
-    for (Index g = 0; g < 4; ++g)
-      for (Index k = 0; k + 1 < n; ++k) shifted_ws_(rows + g * n + k) = ws(rows + g * n + k + 1);
+    condenser_.layout().shift_working_set(solver_.working_set(), shifted_ws_);
     solver_.set_working_set(shifted_ws_);
   }
 
@@ -423,7 +420,8 @@ class MpcController {
     StepResult<Scalar>& r = result_;
     const Index n = settings_.horizon;
     condenser_.predict(z, plan_states_);
-    r.max_slack = std::max(z(n), z(n + 1));
+    r.max_slack =
+        std::max(z(condenser_.layout().steer_slack()), z(condenser_.layout().corridor_slack()));
     for (Index k = 0; k < n; ++k) {
       const Scalar v = Condenser<Scalar>::stage_violation(plan_states_, stage_, k);
       r.stage_violation(k) = v;
@@ -446,7 +444,7 @@ class MpcController {
     }
     r.corridor_lower = stage_.corridor_lower;
     r.corridor_upper = stage_.corridor_upper;
-    return command(z(0), status, t0);
+    return command(z(condenser_.layout().increment(0)), status, t0);
   }
 
   const StepResult<Scalar>& hold(ControllerStatus status,

@@ -18,6 +18,7 @@
 #include <pathmpc/spatial_model.hpp>
 #include <pathmpc/discretise.hpp>
 #include <pathmpc/obstacles.hpp>
+#include <pathmpc/ocp_layout.hpp>
 #include <pathmpc/condense.hpp>
 #include <pathmpc/qp/problem.hpp>
 #include <pathmpc/qp/active_set.hpp>
