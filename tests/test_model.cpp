@@ -194,6 +194,48 @@ TEST_CASE("Frenet time model matches the global bicycle on a circular path", "[m
   CHECK(std::abs(wrap_angle(q(2) - (x(2) - (angle + pi<double>() / 2)))) <= 1e-8);
 }
 
+TEMPLATE_TEST_CASE("the delay predictor integrate_time matches the closed form on a straight path",
+                   "[model]", float, double) {
+  // kappa = 0 and a held steering: the yaw rate w = v tan(delta) / l is constant, so
+  //   e_psi(t) = e_psi0 + w t,  e_y(t) = e_y0 + (v / w) (cos e_psi0 - cos e_psi(t)),
+  //   s(t) = s0 + (v / w) (sin e_psi(t) - sin e_psi0).
+  using S = TestType;
+  const SpatialBicycle<S> model(S(0.32));
+  const auto straight = [](S) { return S(0); };
+  const S v = S(0.8), dt = S(0.05);
+  for (const S delta : {S(-0.3), S(0.05), S(0.4)}) {
+    const Eigen::Matrix<S, 3, 1> q0(S(1.5), S(-0.2), S(0.3));
+    const Eigen::Matrix<S, 3, 1> q = model.integrate_time(q0, delta, v, dt, straight);
+    const double w = double(v) * std::tan(double(delta)) / 0.32, t = double(dt);
+    const double psi = double(q0(2)) + w * t;
+    const double tol = std::is_same<S, float>::value ? 2e-6 : 1e-9;  // RK4, 4 steps of 12.5 ms
+    CHECK(std::abs(double(q(2)) - psi) <= tol);
+    CHECK(std::abs(double(q(1)) -
+                   (double(q0(1)) + double(v) / w * (std::cos(double(q0(2))) - std::cos(psi)))) <=
+          tol);
+    CHECK(std::abs(double(q(0)) -
+                   (double(q0(0)) + double(v) / w * (std::sin(psi) - std::sin(double(q0(2)))))) <=
+          tol);
+  }
+}
+
+TEST_CASE("the delay predictor integrate_time converges to the global bicycle on a circle",
+          "[model]") {
+  // Circle of radius R (as above); one sample of 0.1 s, 4 RK4 substeps vs the global bicycle
+  // integrated with 1000 steps: the error of RK4 is O(h^4), here well below 1e-7 m.
+  const double R = 3.0, v = 1.0, delta = 0.08, dt = 0.1;
+  const KinematicBicycle<double> car;
+  const SpatialBicycle<double> model(0.32);
+  BicycleState<double> x(R + 0.2, 0.0, pi<double>() / 2 + 0.1);
+  for (int i = 0; i < 1000; ++i) x = car.rk4_step(x, delta, v, dt / 1000);
+  const Eigen::Vector3d q = model.integrate_time(Eigen::Vector3d(0.0, -0.2, 0.1), delta, v, dt,
+                                                 [&](double) { return 1.0 / R; });
+  const double angle = std::atan2(x(1), x(0));
+  CHECK(std::abs(q(0) - R * angle) <= 1e-7);
+  CHECK(std::abs(q(1) - (R - x.head<2>().norm())) <= 1e-7);
+  CHECK(std::abs(wrap_angle(q(2) - (x(2) - (angle + pi<double>() / 2)))) <= 1e-7);
+}
+
 TEST_CASE("ZOH is exact for the linear model and agrees with Euler as ds -> 0", "[discretise]") {
   auto g = pathmpc_test::rng(3);
   const SpatialBicycle<double> model(0.32);

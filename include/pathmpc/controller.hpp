@@ -270,111 +270,12 @@ class MpcController {
   /// One control step for the measured rear-axle pose [m, m, rad] and speed v [m/s].
   /// Never throws, never allocates; the command is finite and within the limits on every path.
   /// See docs/formulation.md §15 (the stages in order, and the status table of its step 6).
-  const StepResult<Scalar>& step(const Pose2<Scalar>& pose, Scalar speed) {
-    using Clock = std::chrono::steady_clock;
-    const auto t0 = Clock::now();
-    StepResult<Scalar>& r = result_;
-    r.qp_iterations = 0;
-    r.max_slack = Scalar(0);
-    r.relaxed_stages = 0;
-    r.first_relaxed_stage = -1;
-    r.closed_stages = 0;
-    r.time_project_linearise_us = r.time_condense_us = r.time_solve_us = 0;
-    r.qp_status = QpStatus::invalid_input;
-
-    if (!(std::isfinite(pose.x) && std::isfinite(pose.y) && std::isfinite(pose.yaw) &&
-          std::isfinite(speed)) ||
-        speed < settings_.min_speed) {
-      r.projection_status = ProjectionStatus::invalid_input;
-      return hold(ControllerStatus::invalid_input, t0);
-    }
-    const ProjectionResult<Scalar> pr = projector_.project(pose);
-    r.projection_status = pr.status;
-    r.frenet = pr.state;
-    if (!usable(pr.status)) {
-      return hold(ControllerStatus::projection_failed, t0);
-    }
-
-    const Index n = settings_.horizon;
-    const Scalar ds = speed * settings_.sample_time;
-    r.ds = ds;
-    // Delay compensation: the commands still in the actuator's queue act first, each for one
-    // sample time (time-domain Frenet dynamics, RK4 with 4 substeps per sample).
-    // docs/formulation.md §15, step 3 (the dynamics of §5).
-    Eigen::Matrix<Scalar, 3, 1> q(pr.state.s, pr.state.e_y, pr.state.e_psi);
-    for (Index j = 0; j < delay_buffer_.size(); ++j)
-      q = integrate_time(q, delay_buffer_(j), speed, settings_.sample_time);
-    const Scalar s0 = q(0);
-    const SpatialState<Scalar> x0(q(1), q(2));
-    if (!x0.allFinite() || std::abs(x0(1)) >= pi<Scalar>() / 2)
-      return hold(ControllerStatus::invalid_input, t0);
-    r.predicted_start = FrenetState<Scalar>{s0, x0(0), x0(1)};
-    const Scalar u_prev = last_command_;  // already within +/- max_steer
-
-    // Linearisation (formulation §7): curvature per stage, at the stage's start (Euler) or middle.
-    const Scalar kappa_offset =
-        settings_.discretisation == Discretisation::exact ? ds / 2 : Scalar(0);
-    for (Index k = 0; k < n; ++k) kappa_(k) = path_.curvature(s0 + Scalar(k) * ds + kappa_offset);
-    if (settings_.linearisation == Linearisation::moving && have_plan_) {
-      // Previous prediction shifted by one stage: column k of the old plan is the state at
-      // s0 + k ds now; the input of stage k is the old plan's u_{k+1}.
-      x_bar_.col(0) = x0;
-      for (Index k = 1; k < n; ++k) x_bar_.col(k) = plan_states_.template block<2, 1>(0, k);
-      for (Index k = 0; k < n; ++k) u_bar_(k) = plan_states_(2, std::min(k + 1, n - 1));
-      linearise_moving(model_, kappa_, x_bar_, u_bar_, ds, settings_.discretisation, sequence_);
-    } else {
-      linearise_fixed(model_, kappa_, ds, settings_.discretisation, sequence_);
-    }
-    const auto t1 = Clock::now();
-
-    // Corridor (formulation §12) and condensing (§10, §13).
-    r.closed_stages = planner_.update(s0, ds, x0(0), stage_.corridor_lower, stage_.corridor_upper);
-    for (Index k = 0; k < n; ++k)
-      stage_.steer_reference(k) = settings_.steer_reference_from_curvature
-                                      ? model_.steady_state_steering(kappa_(k))
-                                      : Scalar(0);
-    const Vector3 xa0(x0(0), x0(1), u_prev);
-    const std::uint32_t mask = condenser_.condense(sequence_, xa0, stage_, settings_.weights, qp_);
-    if (have_plan_) shift_working_set();
-    const auto t2 = Clock::now();
-
-    // Solve (warm-started).
-    const QpResult<Scalar>& qr = solver_.solve(qp_, mask);
-    const auto t3 = Clock::now();
-    r.qp_status = qr.status;
-    r.qp_iterations = qr.iterations;
-    r.time_project_linearise_us = micros(t1 - t0);
-    r.time_condense_us = micros(t2 - t1);
-    r.time_solve_us = micros(t3 - t2);
-
-    ControllerStatus status;
-    const bool finite = qr.x.allFinite();
-    if (qr.status == QpStatus::optimal && finite) {
-      status = ControllerStatus::optimal;
-    } else if ((qr.status == QpStatus::iteration_limit || qr.status == QpStatus::time_limit) &&
-               finite && qr.primal_residual <= settings_.relaxed_threshold) {
-      status = ControllerStatus::suboptimal;
-    } else if (have_plan_ && plan_age_ + 1 < n) {
-      // Fallback 2: the previous plan, shifted; re-predicted with this step's model. The
-      // solver keeps the working set it reached, so the next step continues from there.
-      const OcpLayout& layout = condenser_.layout();
-      for (Index k = 0; k + 1 < n; ++k)
-        plan_z_(layout.increment(k)) = plan_z_(layout.increment(k + 1));
-      plan_z_(layout.increment(n - 1)) = Scalar(0);
-      ++plan_age_;
-      return apply(plan_z_, ControllerStatus::fallback_shifted, t0, false);
-    } else {
-      // Fallback 3: centre the steering on the path's steady state, within the rate limit, so
-      // that a solver that keeps failing does not leave the wheels locked at a large angle.
-      return command(stage_.steer_reference(0) - last_command_, ControllerStatus::fallback_hold,
-                     t0);
-    }
-    plan_z_ = qr.x;
-    plan_age_ = 0;
-    return apply(plan_z_, status, t0, true);
-  }
+  const StepResult<Scalar>& step(const Pose2<Scalar>& pose, Scalar speed);
 
  private:
+  using Clock = std::chrono::steady_clock;
+  using FrenetVector = Eigen::Matrix<Scalar, 3, 1>;  // (s, e_y, e_psi)
+
   template <typename T>
   static const T& validated(const T& t) {
     t.validate();
@@ -387,95 +288,24 @@ class MpcController {
     return {vehicle_.width / 2 + settings_.safety_margin, vehicle_.width / 2};
   }
 
-  static double micros(std::chrono::steady_clock::duration d) {
+  static double micros(Clock::duration d) {
     return std::chrono::duration<double, std::micro>(d).count();
   }
 
-  Eigen::Matrix<Scalar, 3, 1> integrate_time(Eigen::Matrix<Scalar, 3, 1> q, Scalar u, Scalar v,
-                                             Scalar duration) const {
-    using V3 = Eigen::Matrix<Scalar, 3, 1>;
-    auto f = [&](const V3& y) { return model_.time_derivative(y, u, v, path_.curvature(y(0))); };
-    const int substeps = 4;
-    const Scalar h = duration / Scalar(substeps);
-    for (int i = 0; i < substeps; ++i) {
-      const V3 k1 = f(q);
-      const V3 k2 = f(q + h / 2 * k1);
-      const V3 k3 = f(q + h / 2 * k2);
-      const V3 k4 = f(q + h * k3);
-      q += h / 6 * (k1 + 2 * k2 + 2 * k3 + k4);
-    }
-    return q;
-  }
-
-  // Warm start: the working set of the last solve moved one stage earlier in every group
-  // (docs/formulation.md §15, step 5; §14, "Warm start").
-  void shift_working_set() {
-    condenser_.layout().shift_working_set(solver_.working_set(), shifted_ws_);
-    solver_.set_working_set(shifted_ws_);
-  }
-
-  // Applies the first increment of z (clamped to the hard limits) and fills the prediction.
+  // The stages of step(), in order (docs/formulation.md §15, steps 1-7).
+  void begin_step();
+  bool predict_start(const FrenetState<Scalar>& measured, Scalar speed);
+  void linearise(Scalar ds);
+  std::uint32_t build_qp(Scalar ds);
+  const StepResult<Scalar>& use_solution(const QpResult<Scalar>& qr, Clock::time_point t0);
+  void shift_working_set();
   const StepResult<Scalar>& apply(const VectorX<Scalar>& z, ControllerStatus status,
-                                  std::chrono::steady_clock::time_point t0, bool fresh) {
-    StepResult<Scalar>& r = result_;
-    const Index n = settings_.horizon;
-    condenser_.predict(z, plan_states_);
-    r.max_slack =
-        std::max(z(condenser_.layout().steer_slack()), z(condenser_.layout().corridor_slack()));
-    for (Index k = 0; k < n; ++k) {
-      const Scalar v = Condenser<Scalar>::stage_violation(plan_states_, stage_, k);
-      r.stage_violation(k) = v;
-      if (v > settings_.relaxed_threshold) {
-        ++r.relaxed_stages;
-        if (r.first_relaxed_stage < 0) r.first_relaxed_stage = k;
-      }
-    }
-    if (fresh && status == ControllerStatus::optimal && r.max_slack > settings_.relaxed_threshold)
-      status = ControllerStatus::relaxed;
-    have_plan_ = true;
-    const Scalar s0 = r.predicted_start.s;
-    for (Index k = 0; k < n; ++k) {
-      const Scalar s = s0 + Scalar(k + 1) * r.ds;
-      r.predicted_s(k) = s;
-      r.predicted_frenet.col(k) = plan_states_.col(k);
-      const Pose2<Scalar> p =
-          frenet_to_pose(path_, FrenetState<Scalar>{s, plan_states_(0, k), plan_states_(1, k)});
-      r.predicted_world.col(k) << p.x, p.y, p.yaw;
-    }
-    r.corridor_lower = stage_.corridor_lower;
-    r.corridor_upper = stage_.corridor_upper;
-    return command(z(condenser_.layout().increment(0)), status, t0);
-  }
-
-  const StepResult<Scalar>& hold(ControllerStatus status,
-                                 std::chrono::steady_clock::time_point t0) {
+                                  Clock::time_point t0, bool fresh);
+  void fill_prediction();
+  const StepResult<Scalar>& hold(ControllerStatus status, Clock::time_point t0) {
     return command(Scalar(0), status, t0);
   }
-
-  // Saturates u_prev + du to the rate and steering limits; never lets a NaN through
-  // (docs/formulation.md §15, step 7).
-  const StepResult<Scalar>& command(Scalar du, ControllerStatus status,
-                                    std::chrono::steady_clock::time_point t0) {
-    StepResult<Scalar>& r = result_;
-    if (!std::isfinite(du)) {
-      du = Scalar(0);
-      status = ControllerStatus::fallback_hold;
-    }
-    const Scalar dmax = settings_.max_steer_increment;
-    du = std::max(-dmax, std::min(dmax, du));
-    const Scalar u =
-        std::max(-vehicle_.max_steer, std::min(vehicle_.max_steer, last_command_ + du));
-    r.steering_increment = u - last_command_;
-    r.steering = u;
-    r.status = status;
-    last_command_ = u;
-    if (delay_buffer_.size() > 0) {
-      for (Index j = 0; j + 1 < delay_buffer_.size(); ++j) delay_buffer_(j) = delay_buffer_(j + 1);
-      delay_buffer_(delay_buffer_.size() - 1) = u;
-    }
-    r.time_total_us = micros(std::chrono::steady_clock::now() - t0);
-    return r;
-  }
+  const StepResult<Scalar>& command(Scalar du, ControllerStatus status, Clock::time_point t0);
 
   VehicleParameters<Scalar> vehicle_;
   ControllerSettings<Scalar> settings_;
@@ -497,5 +327,221 @@ class MpcController {
   bool have_plan_{false};
   Index plan_age_{0};
 };
+
+// ---- step() and its stages ------------------------------------------------------------------
+
+template <typename Scalar>
+const StepResult<Scalar>& MpcController<Scalar>::step(const Pose2<Scalar>& pose, Scalar speed) {
+  const auto t0 = Clock::now();
+  begin_step();
+  StepResult<Scalar>& r = result_;
+  // 1. Measurement.
+  if (!(std::isfinite(pose.x) && std::isfinite(pose.y) && std::isfinite(pose.yaw) &&
+        std::isfinite(speed)) ||
+      speed < settings_.min_speed) {
+    r.projection_status = ProjectionStatus::invalid_input;
+    return hold(ControllerStatus::invalid_input, t0);
+  }
+  // 2. Projection onto the path.
+  const ProjectionResult<Scalar> pr = projector_.project(pose);
+  r.projection_status = pr.status;
+  r.frenet = pr.state;
+  if (!usable(pr.status)) return hold(ControllerStatus::projection_failed, t0);
+  // 3. Delay compensation.
+  const Scalar ds = speed * settings_.sample_time;
+  r.ds = ds;
+  if (!predict_start(pr.state, speed)) return hold(ControllerStatus::invalid_input, t0);
+  // 4. Linearisation and discretisation.
+  linearise(ds);
+  const auto t1 = Clock::now();
+  // 5. Corridor, condensing and the warm start.
+  const std::uint32_t mask = build_qp(ds);
+  const auto t2 = Clock::now();
+  // 6. Solve.
+  const QpResult<Scalar>& qr = solver_.solve(qp_, mask);
+  const auto t3 = Clock::now();
+  r.qp_status = qr.status;
+  r.qp_iterations = qr.iterations;
+  r.time_project_linearise_us = micros(t1 - t0);
+  r.time_condense_us = micros(t2 - t1);
+  r.time_solve_us = micros(t3 - t2);
+  // 6-7. Classification, fallbacks and the command.
+  return use_solution(qr, t0);
+}
+
+// Clears what every step overwrites, so that a step that stops early reports no stale counts.
+template <typename Scalar>
+void MpcController<Scalar>::begin_step() {
+  StepResult<Scalar>& r = result_;
+  r.qp_iterations = 0;
+  r.max_slack = Scalar(0);
+  r.relaxed_stages = 0;
+  r.first_relaxed_stage = -1;
+  r.closed_stages = 0;
+  r.time_project_linearise_us = r.time_condense_us = r.time_solve_us = 0;
+  r.qp_status = QpStatus::invalid_input;
+}
+
+// Where the plan starts: the commands still in the actuator's queue act first, each for one
+// sample time (time-domain Frenet dynamics, RK4 with 4 substeps per sample). False when that
+// start is unusable (not finite, or |e_psi| >= pi/2 where the spatial model is singular).
+// docs/formulation.md §15, step 3 (the dynamics of §5).
+template <typename Scalar>
+bool MpcController<Scalar>::predict_start(const FrenetState<Scalar>& measured, Scalar speed) {
+  FrenetVector q(measured.s, measured.e_y, measured.e_psi);
+  const auto curvature = [this](Scalar s) { return path_.curvature(s); };
+  for (Index j = 0; j < delay_buffer_.size(); ++j)
+    q = model_.integrate_time(q, delay_buffer_(j), speed, settings_.sample_time, curvature);
+  if (!q.allFinite() || std::abs(q(2)) >= pi<Scalar>() / 2) return false;
+  result_.predicted_start = FrenetState<Scalar>{q(0), q(1), q(2)};
+  return true;
+}
+
+// The stage models over the horizon (docs/formulation.md §7-9): curvature per stage, at the
+// stage's start (Euler) or middle (exact); about the previous plan shifted by one stage (moving)
+// or about the path (fixed).
+template <typename Scalar>
+void MpcController<Scalar>::linearise(Scalar ds) {
+  const Index n = settings_.horizon;
+  const FrenetState<Scalar>& start = result_.predicted_start;
+  const Scalar kappa_offset =
+      settings_.discretisation == Discretisation::exact ? ds / 2 : Scalar(0);
+  for (Index k = 0; k < n; ++k)
+    kappa_(k) = path_.curvature(start.s + Scalar(k) * ds + kappa_offset);
+  if (settings_.linearisation == Linearisation::moving && have_plan_) {
+    // Column k of the old plan is the state at s0 + k ds now; the input of stage k is the old
+    // plan's u_{k+1}.
+    x_bar_.col(0) = SpatialState<Scalar>(start.e_y, start.e_psi);
+    for (Index k = 1; k < n; ++k) x_bar_.col(k) = plan_states_.template block<2, 1>(0, k);
+    for (Index k = 0; k < n; ++k) u_bar_(k) = plan_states_(2, std::min(k + 1, n - 1));
+    linearise_moving(model_, kappa_, x_bar_, u_bar_, ds, settings_.discretisation, sequence_);
+  } else {
+    linearise_fixed(model_, kappa_, ds, settings_.discretisation, sequence_);
+  }
+}
+
+// The corridor (docs/formulation.md §12), the steering reference, the condensed QP (§10, §13)
+// and the warm start (§14). Returns the QpUpdate mask of what changed since the last QP.
+template <typename Scalar>
+std::uint32_t MpcController<Scalar>::build_qp(Scalar ds) {
+  const Index n = settings_.horizon;
+  const FrenetState<Scalar>& start = result_.predicted_start;
+  result_.closed_stages =
+      planner_.update(start.s, ds, start.e_y, stage_.corridor_lower, stage_.corridor_upper);
+  for (Index k = 0; k < n; ++k)
+    stage_.steer_reference(k) = settings_.steer_reference_from_curvature
+                                    ? model_.steady_state_steering(kappa_(k))
+                                    : Scalar(0);
+  const Vector3 xa0(start.e_y, start.e_psi, last_command_);  // u_prev is within +/- max_steer
+  const std::uint32_t mask = condenser_.condense(sequence_, xa0, stage_, settings_.weights, qp_);
+  if (have_plan_) shift_working_set();
+  return mask;
+}
+
+// The status table of docs/formulation.md §15, step 6: this QP's solution when it is usable,
+// else the fallback ladder (the previous plan shifted, then hold).
+template <typename Scalar>
+const StepResult<Scalar>& MpcController<Scalar>::use_solution(const QpResult<Scalar>& qr,
+                                                              Clock::time_point t0) {
+  const Index n = settings_.horizon;
+  const bool finite = qr.x.allFinite();
+  ControllerStatus status;
+  if (qr.status == QpStatus::optimal && finite) {
+    status = ControllerStatus::optimal;
+  } else if ((qr.status == QpStatus::iteration_limit || qr.status == QpStatus::time_limit) &&
+             finite && qr.primal_residual <= settings_.relaxed_threshold) {
+    status = ControllerStatus::suboptimal;
+  } else if (have_plan_ && plan_age_ + 1 < n) {
+    // Fallback 2: the previous plan, shifted; re-predicted with this step's model. The solver
+    // keeps the working set it reached, so the next step continues from there.
+    const OcpLayout& layout = condenser_.layout();
+    for (Index k = 0; k + 1 < n; ++k)
+      plan_z_(layout.increment(k)) = plan_z_(layout.increment(k + 1));
+    plan_z_(layout.increment(n - 1)) = Scalar(0);
+    ++plan_age_;
+    return apply(plan_z_, ControllerStatus::fallback_shifted, t0, false);
+  } else {
+    // Fallback 3: centre the steering on the path's steady state, within the rate limit, so that
+    // a solver that keeps failing does not leave the wheels locked at a large angle.
+    return command(stage_.steer_reference(0) - last_command_, ControllerStatus::fallback_hold, t0);
+  }
+  plan_z_ = qr.x;
+  plan_age_ = 0;
+  return apply(plan_z_, status, t0, true);
+}
+
+// Warm start: the working set of the last solve moved one stage earlier in every group
+// (docs/formulation.md §15, step 5; §14, "Warm start").
+template <typename Scalar>
+void MpcController<Scalar>::shift_working_set() {
+  condenser_.layout().shift_working_set(solver_.working_set(), shifted_ws_);
+  solver_.set_working_set(shifted_ws_);
+}
+
+// Applies the first increment of z (clamped to the hard limits) and fills the prediction.
+template <typename Scalar>
+const StepResult<Scalar>& MpcController<Scalar>::apply(const VectorX<Scalar>& z,
+                                                       ControllerStatus status,
+                                                       Clock::time_point t0, bool fresh) {
+  StepResult<Scalar>& r = result_;
+  const OcpLayout& layout = condenser_.layout();
+  condenser_.predict(z, plan_states_);
+  r.max_slack = std::max(z(layout.steer_slack()), z(layout.corridor_slack()));
+  for (Index k = 0; k < settings_.horizon; ++k) {
+    const Scalar v = Condenser<Scalar>::stage_violation(plan_states_, stage_, k);
+    r.stage_violation(k) = v;
+    if (v > settings_.relaxed_threshold) {
+      ++r.relaxed_stages;
+      if (r.first_relaxed_stage < 0) r.first_relaxed_stage = k;
+    }
+  }
+  if (fresh && status == ControllerStatus::optimal && r.max_slack > settings_.relaxed_threshold)
+    status = ControllerStatus::relaxed;
+  have_plan_ = true;
+  fill_prediction();
+  return command(z(layout.increment(0)), status, t0);
+}
+
+// The plan in path and world coordinates, and its corridor, for the caller.
+template <typename Scalar>
+void MpcController<Scalar>::fill_prediction() {
+  StepResult<Scalar>& r = result_;
+  const Scalar s0 = r.predicted_start.s;
+  for (Index k = 0; k < settings_.horizon; ++k) {
+    const Scalar s = s0 + Scalar(k + 1) * r.ds;
+    r.predicted_s(k) = s;
+    r.predicted_frenet.col(k) = plan_states_.col(k);
+    const Pose2<Scalar> p =
+        frenet_to_pose(path_, FrenetState<Scalar>{s, plan_states_(0, k), plan_states_(1, k)});
+    r.predicted_world.col(k) << p.x, p.y, p.yaw;
+  }
+  r.corridor_lower = stage_.corridor_lower;
+  r.corridor_upper = stage_.corridor_upper;
+}
+
+// Saturates u_prev + du to the rate and steering limits; never lets a NaN through
+// (docs/formulation.md §15, step 7).
+template <typename Scalar>
+const StepResult<Scalar>& MpcController<Scalar>::command(Scalar du, ControllerStatus status,
+                                                         Clock::time_point t0) {
+  StepResult<Scalar>& r = result_;
+  if (!std::isfinite(du)) {
+    du = Scalar(0);
+    status = ControllerStatus::fallback_hold;
+  }
+  const Scalar dmax = settings_.max_steer_increment;
+  du = std::max(-dmax, std::min(dmax, du));
+  const Scalar u = std::max(-vehicle_.max_steer, std::min(vehicle_.max_steer, last_command_ + du));
+  r.steering_increment = u - last_command_;
+  r.steering = u;
+  r.status = status;
+  last_command_ = u;
+  if (delay_buffer_.size() > 0) {
+    for (Index j = 0; j + 1 < delay_buffer_.size(); ++j) delay_buffer_(j) = delay_buffer_(j + 1);
+    delay_buffer_(delay_buffer_.size() - 1) = u;
+  }
+  r.time_total_us = micros(Clock::now() - t0);
+  return r;
+}
 
 }  // namespace pathmpc

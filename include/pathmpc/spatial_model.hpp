@@ -83,6 +83,28 @@ class SpatialBicycle {
     return d;
   }
 
+  /// The Frenet state (s, e_y, e_psi) after `duration` [s] at speed v [m/s] with the steering
+  /// delta held, by `substeps` classical RK4 steps of time_derivative(); `curvature(s)` gives the
+  /// path's kappa at arc length s. The delay predictor of docs/formulation.md §15, step 3: the
+  /// commands still queued in the actuator act in time, before the spatial horizon starts.
+  /// Allocation-free. @pre substeps >= 1.
+  template <typename CurvatureAt>
+  Eigen::Matrix<Scalar, 3, 1> integrate_time(Eigen::Matrix<Scalar, 3, 1> state, Scalar delta,
+                                             Scalar v, Scalar duration,
+                                             const CurvatureAt& curvature, int substeps = 4) const {
+    using V3 = Eigen::Matrix<Scalar, 3, 1>;
+    auto f = [&](const V3& y) { return time_derivative(y, delta, v, curvature(y(0))); };
+    const Scalar h = duration / Scalar(substeps);
+    for (int i = 0; i < substeps; ++i) {
+      const V3 k1 = f(state);
+      const V3 k2 = f(state + h / 2 * k1);
+      const V3 k3 = f(state + h / 2 * k2);
+      const V3 k4 = f(state + h * k3);
+      state += h / 6 * (k1 + 2 * k2 + 2 * k3 + k4);
+    }
+    return state;
+  }
+
  private:
   Scalar l_;
 };
