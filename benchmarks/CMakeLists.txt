@@ -17,7 +17,7 @@ if(PATHMPC_NATIVE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU"
 endif()
 
 add_executable(bench_closed_loop bench_closed_loop.cpp)
-target_link_libraries(bench_closed_loop PRIVATE pathmpc::pathmpc pathmpc_warnings)
+target_link_libraries(bench_closed_loop PRIVATE pathmpc::pathmpc pathmpc_instances pathmpc_warnings)
 target_compile_options(bench_closed_loop PRIVATE ${_pathmpc_bench_options})
 target_compile_definitions(bench_closed_loop PRIVATE
   PATHMPC_BENCH_FLAGS="${_pathmpc_bench_flags}"
@@ -25,7 +25,7 @@ target_compile_definitions(bench_closed_loop PRIVATE
   PATHMPC_BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 add_executable(bench_micro bench_micro.cpp)
-target_link_libraries(bench_micro PRIVATE pathmpc::pathmpc pathmpc_warnings benchmark::benchmark)
+target_link_libraries(bench_micro PRIVATE pathmpc::pathmpc pathmpc_instances pathmpc_warnings benchmark::benchmark)
 target_compile_options(bench_micro PRIVATE ${_pathmpc_bench_options})
 
 # The only benchmark ctest runs: the closed loop at Np = 20, 25, 35 (fixed/moving, double/float),
@@ -44,10 +44,10 @@ if(PATHMPC_NATIVE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU"
   list(APPEND _pathmpc_qp_bench_options -Wno-uninitialized -Wno-maybe-uninitialized)
 endif()
 add_executable(qp_solve qp_solve.cpp)
-target_link_libraries(qp_solve PRIVATE pathmpc::pathmpc pathmpc_warnings)
+target_link_libraries(qp_solve PRIVATE pathmpc::pathmpc pathmpc_instances pathmpc_warnings)
 target_compile_options(qp_solve PRIVATE ${_pathmpc_qp_bench_options})
 add_executable(bench_qp bench_qp.cpp)
-target_link_libraries(bench_qp PRIVATE pathmpc::pathmpc pathmpc_warnings benchmark::benchmark)
+target_link_libraries(bench_qp PRIVATE pathmpc::pathmpc pathmpc_instances pathmpc_warnings benchmark::benchmark)
 target_compile_options(bench_qp PRIVATE ${_pathmpc_qp_bench_options})
 
 if(PATHMPC_BUILD_TESTS)

@@ -3,7 +3,9 @@ include(Catch)
 
 # One Catch2 main, compiled once and shared by every test executable.
 add_library(pathmpc_test_main STATIC main.cpp)
-target_link_libraries(pathmpc_test_main PUBLIC Catch2::Catch2 pathmpc::pathmpc pathmpc_warnings)
+# Catch2's runner is not what the tests measure: -O0 halves its compile time (the largest file).
+set_source_files_properties(main.cpp PROPERTIES COMPILE_OPTIONS -O0)
+target_link_libraries(pathmpc_test_main PUBLIC Catch2::Catch2 pathmpc::pathmpc pathmpc_instances pathmpc_warnings)
 target_include_directories(pathmpc_test_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(pathmpc_test_main PUBLIC
   PATHMPC_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
@@ -27,12 +29,17 @@ add_test(NAME consumer_find_package
     -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
 set_tests_properties(consumer_find_package PROPERTIES LABELS "install")
 
-# Scenario-file parser tests: compile the tool's parser in (nlohmann_json and fmt are tool-only
-# dependencies, never the core's), so they run with or without PATHMPC_BUILD_EXAMPLES.
+# Scenario-file parser tests: link the tool's parser, or compile it in when the tools are not built
+# (nlohmann_json and fmt are tool-only dependencies, never the core's), so they run with or
+# without PATHMPC_BUILD_EXAMPLES.
 if(TARGET test_scenario)
   find_package(nlohmann_json 3 REQUIRED)
   find_package(fmt REQUIRED)
-  target_sources(test_scenario PRIVATE ${PROJECT_SOURCE_DIR}/tools/scenario.cpp)
+  if(TARGET pathmpc_scenario)
+    target_link_libraries(test_scenario PRIVATE pathmpc_scenario)
+  else()
+    target_sources(test_scenario PRIVATE ${PROJECT_SOURCE_DIR}/tools/scenario.cpp)
+  endif()
   target_include_directories(test_scenario PRIVATE ${PROJECT_SOURCE_DIR}/tools)
   target_link_libraries(test_scenario PRIVATE nlohmann_json::nlohmann_json fmt::fmt)
   target_compile_definitions(test_scenario PRIVATE

@@ -7,7 +7,7 @@ find_package(fmt REQUIRED)
 add_library(pathmpc_scenario STATIC scenario.cpp)
 target_include_directories(pathmpc_scenario PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(pathmpc_scenario
-  PUBLIC pathmpc::pathmpc fmt::fmt
+  PUBLIC pathmpc::pathmpc pathmpc_instances fmt::fmt
   PRIVATE nlohmann_json::nlohmann_json pathmpc_warnings)
 
 # Scenario -> controller + plant -> closed-loop run, metrics, summary, log (and plot.hpp).

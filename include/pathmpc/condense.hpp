@@ -147,28 +147,7 @@ class Condenser {
   /// Allocation-free. See docs/formulation.md §13; the dense counterpart of thesis Eq. (14)-(19).
   std::uint32_t condense(const LinearModelSequence<Scalar>& model, const Vector3& xa0,
                          const StageData<Scalar>& data, const CostWeights<Scalar>& w,
-                         QpProblem<Scalar>& qp) {
-    eigen_assert(model.size() == n_ && qp.num_variables() == num_variables() &&
-                 qp.num_constraints() == num_constraints());
-    bool same = have_structure_ && w == weights_;
-    for (Index k = 0; k < n_; ++k) {
-      const auto i = static_cast<std::size_t>(k);
-      const AugmentedStage<Scalar> st = model.augmented(k);
-      same = same && st.A == aa_[i] && st.B == ba_[i];
-      aa_[i] = st.A;
-      ba_[i] = st.B;
-      ca_[i] = st.c;
-    }
-    std::uint32_t mask = kQpUpdateGradient | kQpUpdateBounds;
-    if (!same) {
-      weights_ = w;
-      build_structure(qp);
-      have_structure_ = true;
-      mask |= kQpUpdateHessian | kQpUpdateConstraints;
-    }
-    build_vectors(xa0, data, qp);
-    return mask;
-  }
+                         QpProblem<Scalar>& qp);
 
   /// Predicted augmented states xa_1..xa_N (3 x N) for the decision vector z, by the same
   /// linear model the QP was built from: X = Gamma dU + free response (docs/formulation.md §13,
@@ -200,113 +179,11 @@ class Condenser {
  private:
   // H and A: O(N^2) via Gamma columns (forward) and P_m = Q_m + Aa_m' P_{m+1} Aa_m (backward).
   // docs/formulation.md §13, "Hessian"; replaces the stacked matrices of thesis Eq. (16).
-  void build_structure(QpProblem<Scalar>& qp) {
-    const Index n = n_;
-    // Stage by stage: Gamma_{k,j} = Aa_k Gamma_{k-1,j} for all j < k at once, stored transposed
-    // so that the product runs down contiguous columns of length k (running j outer instead makes
-    // each 3 x 3 product wait for the previous one).
-    for (Index k = 0; k < n; ++k) {
-      if (k > 0)
-        gamma_t_.block(0, 3 * k, k, 3).noalias() =
-            gamma_t_.block(0, 3 * (k - 1), k, 3)
-                .lazyProduct(aa_[static_cast<std::size_t>(k)].transpose());
-      gamma_t_.template block<1, 3>(k, 3 * k) = ba_[static_cast<std::size_t>(k)].transpose();
-    }
-    p_[static_cast<std::size_t>(n)] = stage_weight(n);
-    for (Index m = n - 1; m >= 1; --m) {
-      const auto i = static_cast<std::size_t>(m);
-      p_[i].noalias() = aa_[i].transpose() * p_[i + 1] * aa_[i];
-      p_[i] += stage_weight(m);
-    }
-    // Column by column (contiguous writes), then mirrored: H is exactly symmetric.
-    // H_ij = 2 Gamma_{j+1,i}' P_{j+1} Ba_j for i <= j (z's first N entries are the du_j).
-    const OcpLayout& L = layout_;
-    const Index es = L.steer_slack(), ec = L.corridor_slack();
-    for (Index j = 0; j < n; ++j) {
-      const Vector3 v =
-          Scalar(2) * (p_[static_cast<std::size_t>(j + 1)] * ba_[static_cast<std::size_t>(j)]);
-      qp.H.col(j).head(j + 1).noalias() = gamma_t_.block(0, 3 * j, j + 1, 3) * v;
-      qp.H(j, j) += Scalar(2) * weights_.steer_rate;
-      qp.H.col(j).tail(L.num_variables() - j - 1).setZero();
-    }
-    for (Index j = 0; j < n; ++j)
-      for (Index i = 0; i < j; ++i) qp.H(j, i) = qp.H(i, j);
-    qp.H.col(es).setZero();
-    qp.H.col(ec).setZero();
-    qp.H(es, es) = Scalar(2) * weights_.slack_quadratic;
-    qp.H(ec, ec) = Scalar(2) * weights_.slack_quadratic;
-
-    // A, column by column: the increment du_j acts on stages k >= j only.
-    for (Index j = 0; j < n; ++j) {
-      auto col = qp.A.col(L.increment(j));
-      for (Index g = 0; g < OcpLayout::kRowGroups; ++g)
-        col.segment(L.first_row(RowGroup(g)), j).setZero();
-      for (Index k = j; k < n; ++k) {
-        const Scalar u = gamma_t_(j, 3 * k + 2), ey = gamma_t_(j, 3 * k);
-        col(L.row(RowGroup::steer_upper, k)) = u;
-        col(L.row(RowGroup::steer_lower, k)) = u;
-        col(L.row(RowGroup::corridor_upper, k)) = ey;
-        col(L.row(RowGroup::corridor_lower, k)) = ey;
-      }
-    }
-    auto steer_slack = qp.A.col(es);
-    auto corridor_slack = qp.A.col(ec);
-    steer_slack.setZero();
-    corridor_slack.setZero();
-    steer_slack.segment(L.first_row(RowGroup::steer_upper), n).setConstant(Scalar(-1));
-    steer_slack.segment(L.first_row(RowGroup::steer_lower), n).setConstant(Scalar(1));
-    corridor_slack.segment(L.first_row(RowGroup::corridor_upper), n).setConstant(Scalar(-1));
-    corridor_slack.segment(L.first_row(RowGroup::corridor_lower), n).setConstant(Scalar(1));
-  }
+  void build_structure(QpProblem<Scalar>& qp);
 
   // g, bounds and the constant: O(N) via the free response and lambda_m = Q_m d_m + Aa_m'
   // lambda_{m+1} (docs/formulation.md §13, "Gradient and constant").
-  void build_vectors(const Vector3& xa0, const StageData<Scalar>& data, QpProblem<Scalar>& qp) {
-    const Index n = n_;
-    free_.col(0) = xa0;
-    for (Index k = 0; k < n; ++k) {
-      const auto i = static_cast<std::size_t>(k);
-      free_.col(k + 1).noalias() = aa_[i] * free_.col(k);
-      free_.col(k + 1) += ca_[i];
-    }
-    Scalar constant = 0;
-    for (Index m = n; m >= 1; --m) {
-      Vector3 d = free_.col(m);
-      d(2) -= data.steer_reference(m - 1);
-      const Vector3 qd = stage_weight(m) * d;
-      constant += d.dot(qd);
-      lambda_.col(m) = qd;
-      if (m < n)
-        lambda_.col(m).noalias() +=
-            aa_[static_cast<std::size_t>(m)].transpose() * lambda_.col(m + 1);
-    }
-    const OcpLayout& L = layout_;
-    const Index es = L.steer_slack(), ec = L.corridor_slack();
-    for (Index i = 0; i < n; ++i)
-      qp.g(L.increment(i)) = Scalar(2) * ba_[static_cast<std::size_t>(i)].dot(lambda_.col(i + 1));
-    qp.g(es) = weights_.slack_linear;
-    qp.g(ec) = weights_.slack_linear;
-    qp.objective_constant = constant;
-
-    const Scalar inf = infinity<Scalar>();
-    for (Index k = 0; k < n; ++k) {
-      const Scalar u_free = free_(2, k + 1), ey_free = free_(0, k + 1);
-      const Index su = L.row(RowGroup::steer_upper, k), sl = L.row(RowGroup::steer_lower, k);
-      const Index cu = L.row(RowGroup::corridor_upper, k), cl = L.row(RowGroup::corridor_lower, k);
-      qp.lbA(su) = -inf;
-      qp.ubA(su) = data.max_steer - u_free;
-      qp.lbA(sl) = -data.max_steer - u_free;
-      qp.ubA(sl) = inf;
-      qp.lbA(cu) = -inf;
-      qp.ubA(cu) = data.corridor_upper(k) - ey_free;  // +inf stays +inf
-      qp.lbA(cl) = data.corridor_lower(k) - ey_free;
-      qp.ubA(cl) = inf;
-      qp.lb(L.increment(k)) = -data.max_steer_increment;
-      qp.ub(L.increment(k)) = data.max_steer_increment;
-    }
-    qp.lb(es) = qp.lb(ec) = Scalar(0);
-    qp.ub(es) = qp.ub(ec) = inf;
-  }
+  void build_vectors(const Vector3& xa0, const StageData<Scalar>& data, QpProblem<Scalar>& qp);
 
   // diag(Q1, Q2, Q4) of state xa_m, plus the terminal weights at m = N.
   Matrix3 stage_weight(Index m) const {
@@ -328,4 +205,144 @@ class Condenser {
   Eigen::Matrix<Scalar, 3, Eigen::Dynamic> lambda_;  // backward gradient sums
 };
 
+template <typename Scalar>
+std::uint32_t Condenser<Scalar>::condense(const LinearModelSequence<Scalar>& model,
+                                          const Vector3& xa0, const StageData<Scalar>& data,
+                                          const CostWeights<Scalar>& w, QpProblem<Scalar>& qp) {
+  eigen_assert(model.size() == n_ && qp.num_variables() == num_variables() &&
+               qp.num_constraints() == num_constraints());
+  bool same = have_structure_ && w == weights_;
+  for (Index k = 0; k < n_; ++k) {
+    const auto i = static_cast<std::size_t>(k);
+    const AugmentedStage<Scalar> st = model.augmented(k);
+    same = same && st.A == aa_[i] && st.B == ba_[i];
+    aa_[i] = st.A;
+    ba_[i] = st.B;
+    ca_[i] = st.c;
+  }
+  std::uint32_t mask = kQpUpdateGradient | kQpUpdateBounds;
+  if (!same) {
+    weights_ = w;
+    build_structure(qp);
+    have_structure_ = true;
+    mask |= kQpUpdateHessian | kQpUpdateConstraints;
+  }
+  build_vectors(xa0, data, qp);
+  return mask;
+}
+
+template <typename Scalar>
+void Condenser<Scalar>::build_structure(QpProblem<Scalar>& qp) {
+  const Index n = n_;
+  // Stage by stage: Gamma_{k,j} = Aa_k Gamma_{k-1,j} for all j < k at once, stored transposed
+  // so that the product runs down contiguous columns of length k (running j outer instead makes
+  // each 3 x 3 product wait for the previous one).
+  for (Index k = 0; k < n; ++k) {
+    if (k > 0)
+      gamma_t_.block(0, 3 * k, k, 3).noalias() =
+          gamma_t_.block(0, 3 * (k - 1), k, 3)
+              .lazyProduct(aa_[static_cast<std::size_t>(k)].transpose());
+    gamma_t_.template block<1, 3>(k, 3 * k) = ba_[static_cast<std::size_t>(k)].transpose();
+  }
+  p_[static_cast<std::size_t>(n)] = stage_weight(n);
+  for (Index m = n - 1; m >= 1; --m) {
+    const auto i = static_cast<std::size_t>(m);
+    p_[i].noalias() = aa_[i].transpose() * p_[i + 1] * aa_[i];
+    p_[i] += stage_weight(m);
+  }
+  // Column by column (contiguous writes), then mirrored: H is exactly symmetric.
+  // H_ij = 2 Gamma_{j+1,i}' P_{j+1} Ba_j for i <= j (z's first N entries are the du_j).
+  const OcpLayout& L = layout_;
+  const Index es = L.steer_slack(), ec = L.corridor_slack();
+  for (Index j = 0; j < n; ++j) {
+    const Vector3 v =
+        Scalar(2) * (p_[static_cast<std::size_t>(j + 1)] * ba_[static_cast<std::size_t>(j)]);
+    qp.H.col(j).head(j + 1).noalias() = gamma_t_.block(0, 3 * j, j + 1, 3) * v;
+    qp.H(j, j) += Scalar(2) * weights_.steer_rate;
+    qp.H.col(j).tail(L.num_variables() - j - 1).setZero();
+  }
+  for (Index j = 0; j < n; ++j)
+    for (Index i = 0; i < j; ++i) qp.H(j, i) = qp.H(i, j);
+  qp.H.col(es).setZero();
+  qp.H.col(ec).setZero();
+  qp.H(es, es) = Scalar(2) * weights_.slack_quadratic;
+  qp.H(ec, ec) = Scalar(2) * weights_.slack_quadratic;
+
+  // A, column by column: the increment du_j acts on stages k >= j only.
+  for (Index j = 0; j < n; ++j) {
+    auto col = qp.A.col(L.increment(j));
+    for (Index g = 0; g < OcpLayout::kRowGroups; ++g)
+      col.segment(L.first_row(RowGroup(g)), j).setZero();
+    for (Index k = j; k < n; ++k) {
+      const Scalar u = gamma_t_(j, 3 * k + 2), ey = gamma_t_(j, 3 * k);
+      col(L.row(RowGroup::steer_upper, k)) = u;
+      col(L.row(RowGroup::steer_lower, k)) = u;
+      col(L.row(RowGroup::corridor_upper, k)) = ey;
+      col(L.row(RowGroup::corridor_lower, k)) = ey;
+    }
+  }
+  auto steer_slack = qp.A.col(es);
+  auto corridor_slack = qp.A.col(ec);
+  steer_slack.setZero();
+  corridor_slack.setZero();
+  steer_slack.segment(L.first_row(RowGroup::steer_upper), n).setConstant(Scalar(-1));
+  steer_slack.segment(L.first_row(RowGroup::steer_lower), n).setConstant(Scalar(1));
+  corridor_slack.segment(L.first_row(RowGroup::corridor_upper), n).setConstant(Scalar(-1));
+  corridor_slack.segment(L.first_row(RowGroup::corridor_lower), n).setConstant(Scalar(1));
+}
+
+template <typename Scalar>
+void Condenser<Scalar>::build_vectors(const Vector3& xa0, const StageData<Scalar>& data,
+                                      QpProblem<Scalar>& qp) {
+  const Index n = n_;
+  free_.col(0) = xa0;
+  for (Index k = 0; k < n; ++k) {
+    const auto i = static_cast<std::size_t>(k);
+    free_.col(k + 1).noalias() = aa_[i] * free_.col(k);
+    free_.col(k + 1) += ca_[i];
+  }
+  Scalar constant = 0;
+  for (Index m = n; m >= 1; --m) {
+    Vector3 d = free_.col(m);
+    d(2) -= data.steer_reference(m - 1);
+    const Vector3 qd = stage_weight(m) * d;
+    constant += d.dot(qd);
+    lambda_.col(m) = qd;
+    if (m < n)
+      lambda_.col(m).noalias() += aa_[static_cast<std::size_t>(m)].transpose() * lambda_.col(m + 1);
+  }
+  const OcpLayout& L = layout_;
+  const Index es = L.steer_slack(), ec = L.corridor_slack();
+  for (Index i = 0; i < n; ++i)
+    qp.g(L.increment(i)) = Scalar(2) * ba_[static_cast<std::size_t>(i)].dot(lambda_.col(i + 1));
+  qp.g(es) = weights_.slack_linear;
+  qp.g(ec) = weights_.slack_linear;
+  qp.objective_constant = constant;
+
+  const Scalar inf = infinity<Scalar>();
+  for (Index k = 0; k < n; ++k) {
+    const Scalar u_free = free_(2, k + 1), ey_free = free_(0, k + 1);
+    const Index su = L.row(RowGroup::steer_upper, k), sl = L.row(RowGroup::steer_lower, k);
+    const Index cu = L.row(RowGroup::corridor_upper, k), cl = L.row(RowGroup::corridor_lower, k);
+    qp.lbA(su) = -inf;
+    qp.ubA(su) = data.max_steer - u_free;
+    qp.lbA(sl) = -data.max_steer - u_free;
+    qp.ubA(sl) = inf;
+    qp.lbA(cu) = -inf;
+    qp.ubA(cu) = data.corridor_upper(k) - ey_free;  // +inf stays +inf
+    qp.lbA(cl) = data.corridor_lower(k) - ey_free;
+    qp.ubA(cl) = inf;
+    qp.lb(L.increment(k)) = -data.max_steer_increment;
+    qp.ub(L.increment(k)) = data.max_steer_increment;
+  }
+  qp.lb(es) = qp.lb(ec) = Scalar(0);
+  qp.ub(es) = qp.ub(ec) = inf;
+}
+
 }  // namespace pathmpc
+
+#ifdef PATHMPC_EXTERN_TEMPLATES
+// Compiled once, in the file that expands PATHMPC_INSTANTIATE (instantiate.hpp).
+extern template class pathmpc::Condenser<double>;
+extern template class pathmpc::Condenser<float>;
+#endif

@@ -545,3 +545,9 @@ const StepResult<Scalar>& MpcController<Scalar>::command(Scalar du, ControllerSt
 }
 
 }  // namespace pathmpc
+
+#ifdef PATHMPC_EXTERN_TEMPLATES
+// Compiled once, in the file that expands PATHMPC_INSTANTIATE (instantiate.hpp).
+extern template class pathmpc::MpcController<double>;
+extern template class pathmpc::MpcController<float>;
+#endif

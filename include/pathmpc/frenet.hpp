@@ -486,3 +486,9 @@ class FrenetProjector {
 };
 
 }  // namespace pathmpc
+
+#ifdef PATHMPC_EXTERN_TEMPLATES
+// Compiled once, in the file that expands PATHMPC_INSTANTIATE (instantiate.hpp).
+extern template class pathmpc::FrenetProjector<double>;
+extern template class pathmpc::FrenetProjector<float>;
+#endif

@@ -453,3 +453,9 @@ class CorridorPlanner {
 };
 
 }  // namespace pathmpc
+
+#ifdef PATHMPC_EXTERN_TEMPLATES
+// Compiled once, in the file that expands PATHMPC_INSTANTIATE (instantiate.hpp).
+extern template class pathmpc::CorridorPlanner<double>;
+extern template class pathmpc::CorridorPlanner<float>;
+#endif

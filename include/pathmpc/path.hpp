@@ -516,3 +516,9 @@ class ReferencePath {
 };
 
 }  // namespace pathmpc
+
+#ifdef PATHMPC_EXTERN_TEMPLATES
+// Compiled once, in the file that expands PATHMPC_INSTANTIATE (instantiate.hpp).
+extern template class pathmpc::ReferencePath<double>;
+extern template class pathmpc::ReferencePath<float>;
+#endif

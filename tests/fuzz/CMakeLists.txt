@@ -10,13 +10,19 @@ find_package(fmt REQUIRED)
 
 set(_fuzz_targets scenario qps path_csv)
 
-# Sources and dependencies of one target's entry, shared by the fuzzer and the replay.
+# Sources and dependencies of one target's entry, shared by the fuzzer and the replay. The
+# fuzzer compiles tools/scenario.cpp itself (it must be instrumented); the replay links the
+# tools' copy when there is one.
 function(pathmpc_fuzz_entry exe target)
   target_sources(${exe} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_${target}.cpp)
   target_include_directories(${exe} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(${exe} PRIVATE pathmpc::pathmpc)
   if(target STREQUAL "scenario")
-    target_sources(${exe} PRIVATE ${PROJECT_SOURCE_DIR}/tools/scenario.cpp)
+    if(exe MATCHES "^fuzz_replay_" AND TARGET pathmpc_scenario)
+      target_link_libraries(${exe} PRIVATE pathmpc_scenario)
+    else()
+      target_sources(${exe} PRIVATE ${PROJECT_SOURCE_DIR}/tools/scenario.cpp)
+    endif()
     target_include_directories(${exe} PRIVATE ${PROJECT_SOURCE_DIR}/tools)
     target_link_libraries(${exe} PRIVATE nlohmann_json::nlohmann_json fmt::fmt)
     target_compile_definitions(${exe} PRIVATE
@@ -45,7 +51,7 @@ if(PATHMPC_BUILD_TESTS)
   foreach(_t IN LISTS _fuzz_targets)
     add_executable(fuzz_replay_${_t} ${CMAKE_CURRENT_SOURCE_DIR}/replay_main.cpp)
     pathmpc_fuzz_entry(fuzz_replay_${_t} ${_t})
-    target_link_libraries(fuzz_replay_${_t} PRIVATE pathmpc_warnings)
+    target_link_libraries(fuzz_replay_${_t} PRIVATE pathmpc_instances pathmpc_warnings)
     add_test(NAME fuzz_replay:${_t}
       COMMAND fuzz_replay_${_t} ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${_t}
         ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${_t})

@@ -226,3 +226,9 @@ class ActiveSetSolver {
 }  // namespace pathmpc
 
 #include <pathmpc/qp/detail/active_set_impl.hpp>
+
+#ifdef PATHMPC_EXTERN_TEMPLATES
+// Compiled once, in the file that expands PATHMPC_INSTANTIATE (instantiate.hpp).
+extern template class pathmpc::ActiveSetSolver<double>;
+extern template class pathmpc::ActiveSetSolver<float>;
+#endif
