@@ -313,147 +313,18 @@ class ReferencePath {
     return os.str();
   }
 
+  // Construction (docs/formulation.md §3): validate, fit the arc-length spline (or the exact
+  // straight line), then store the pieces, knots, waypoints and widths.
   void build(const MatrixX<Scalar>& wp, const VectorX<Scalar>* wr, const VectorX<Scalar>* wl,
-             bool closed) {
-    if (wp.cols() != 2) {
-      fail("waypoints must be an N x 2 matrix of (x, y), got " + std::to_string(wp.rows()) + " x " +
-           std::to_string(wp.cols()));
-    }
-    Index n = wp.rows();
-    if (n < 2) fail("need at least 2 waypoints, got " + std::to_string(n));
-    for (Index i = 0; i < n; ++i) {
-      if (!std::isfinite(wp(i, 0)) || !std::isfinite(wp(i, 1))) {
-        fail("waypoint " + std::to_string(i) + " is not finite: (" + num(double(wp(i, 0))) + ", " +
-                 num(double(wp(i, 1))) + ")",
-             i);
-      }
-    }
-    const bool with_widths = wr != nullptr;
-    if (with_widths) {
-      const VectorX<Scalar>* ws[2] = {wr, wl};
-      const char* names[2] = {"width_right", "width_left"};
-      for (int k = 0; k < 2; ++k) {
-        if (ws[k]->size() != n) {
-          fail(std::string(names[k]) + " has " + std::to_string(ws[k]->size()) +
-               " entries but there are " + std::to_string(n) + " waypoints");
-        }
-        for (Index i = 0; i < n; ++i) {
-          const Scalar v = (*ws[k])(i);
-          if (!std::isfinite(v) || v < Scalar(0)) {
-            fail(std::string(names[k]) + "[" + std::to_string(i) + "] = " + num(double(v)) +
-                     " must be finite and >= 0",
-                 i);
-          }
-        }
-      }
-    }
-    // Duplicate test relative to the size of the waypoint cloud.
-    const double extent = std::hypot(double(wp.col(0).maxCoeff()) - double(wp.col(0).minCoeff()),
-                                     double(wp.col(1).maxCoeff()) - double(wp.col(1).minCoeff()));
-    const double dup_tol = 1e-9 * extent;
-    auto dist = [&](Index i, Index j) {
-      return std::hypot(double(wp(j, 0)) - double(wp(i, 0)), double(wp(j, 1)) - double(wp(i, 1)));
-    };
-    for (Index i = 0; i + 1 < n; ++i) {
-      if (!(dist(i, i + 1) > dup_tol)) {
-        fail("waypoints " + std::to_string(i) + " and " + std::to_string(i + 1) +
-                 " are duplicates (distance " + num(dist(i, i + 1)) + " m); remove one",
-             i + 1);
-      }
-    }
-    if (closed) {
-      if (n >= 2 && !(dist(n - 1, 0) > dup_tol)) --n;  // last repeats first: drop it
-      if (n < 3) {
-        fail("a closed path needs at least 3 distinct waypoints, got " + std::to_string(n));
-      }
-    }
-
-    std::vector<double> px(static_cast<std::size_t>(n)), py(static_cast<std::size_t>(n));
-    for (Index i = 0; i < n; ++i) {
-      px[static_cast<std::size_t>(i)] = double(wp(i, 0));
-      py[static_cast<std::size_t>(i)] = double(wp(i, 1));
-    }
-    closed_ = closed;
-    const std::size_t ns = closed ? px.size() : px.size() - 1;
-    std::vector<double> knots(ns + 1, 0.0);
-    segments_.assign(ns, Segment{});
-    map_.clear();
-    arc_length_error_ = 0.0;
-
-    if (!closed && build_straight(px, py, knots)) {
-      fit_iterations_ = 1;
-    } else {
-      const detail::ArcLengthFit fit = detail::fit_arc_length_spline(px, py, closed);
-      if (!(fit.knot_residual <= 1e-9)) {
-        fail("arc-length re-knotting did not converge (residual " + num(fit.knot_residual) +
-             " after " + std::to_string(fit.iterations) + " fits)");
-      }
-      fit_iterations_ = fit.iterations;
-      for (std::size_t i = 0; i < ns; ++i) {
-        const detail::CubicPiece& q = fit.pieces[i];
-        // A cusp (the waypoints turn back on themselves) shows as a near-zero speed |r'(u)|,
-        // whose mean over the piece is 1 after re-knotting.
-        // whose mean over the piece is 1 after re-knotting, or as the tangent reversing between
-        // two samples 1/32 of the piece apart.
-        double vmin = std::numeric_limits<double>::infinity();
-        bool reverses = false;
-        double px1 = 0, py1 = 0;
-        for (int k = 0; k <= 32; ++k) {
-          double x1, y1;
-          q.d1(q.h * k / 32.0, x1, y1);
-          vmin = std::min(vmin, std::hypot(x1, y1));
-          if (k > 0 && !(x1 * px1 + y1 * py1 > 0.0)) reverses = true;
-          px1 = x1;
-          py1 = y1;
-        }
-        if (!(vmin > 0.05) || reverses) {
-          fail("the fitted curve has a cusp between waypoints " + std::to_string(i) + " and " +
-                   std::to_string((i + 1) % px.size()) + " (the waypoints turn back on themselves)",
-               static_cast<Index>(i));
-        }
-        const double L = fit.length[i];
-        double err = 0.0;
-        const auto pieces = detail::arc_length_map(q, L, 1e-11, 128, err);
-        arc_length_error_ = std::max(arc_length_error_, err);
-        Segment& g = segments_[i];
-        g.map_begin = static_cast<std::uint32_t>(map_.size());
-        g.map_count = static_cast<std::uint32_t>(pieces.size());
-        g.map_scale = Scalar(double(pieces.size()) / L);
-        for (const auto& pc : pieces) {
-          map_.push_back(MapPiece{Scalar(pc.sigma0), Scalar(pc.u0), Scalar(pc.m[0]),
-                                  Scalar(pc.m[1]), Scalar(pc.m[2]), Scalar(pc.m[3]),
-                                  Scalar(pc.m[4])});
-        }
-        g.ax = Scalar(q.ax);
-        g.ay = Scalar(q.ay);
-        g.bx = Scalar(q.bx);
-        g.by = Scalar(q.by);
-        g.cx = Scalar(q.cx);
-        g.cy = Scalar(q.cy);
-        g.dx = Scalar(q.dx);
-        g.dy = Scalar(q.dy);
-        knots[i + 1] = knots[i] + L;
-      }
-    }
-    knots_.resize(ns + 1);
-    for (std::size_t i = 0; i <= ns; ++i) knots_[i] = Scalar(knots[i]);
-    for (std::size_t i = 0; i < ns; ++i) segments_[i].length = Scalar(knots[i + 1] - knots[i]);
-    length_ = knots_.back();
-    waypoints_.resize(px.size());
-    for (std::size_t i = 0; i < px.size(); ++i) {
-      waypoints_[i] = Point{Scalar(px[i]), Scalar(py[i])};
-    }
-    has_widths_ = with_widths;
-    if (with_widths) {
-      wr_.resize(ns + 1);
-      wl_.resize(ns + 1);
-      for (std::size_t i = 0; i <= ns; ++i) {
-        const Index j = static_cast<Index>(i % px.size());
-        wr_[i] = (*wr)(j);
-        wl_[i] = (*wl)(j);
-      }
-    }
-  }
+             bool closed);
+  static void check_waypoints(const MatrixX<Scalar>& wp);
+  static void check_widths(const VectorX<Scalar>& wr, const VectorX<Scalar>& wl, Index n);
+  static Index distinct_waypoints(const MatrixX<Scalar>& wp, bool closed);
+  void fit_spline(const std::vector<double>& px, const std::vector<double>& py,
+                  std::vector<double>& knots);
+  static void check_no_cusp(const detail::CubicPiece& q, std::size_t i, std::size_t num_points);
+  void store_piece(const detail::CubicPiece& q, double length, std::size_t i);
+  void store_widths(const VectorX<Scalar>& wr, const VectorX<Scalar>& wl, std::size_t num_points);
 
   /// Open path whose waypoints lie on one line, in order: exact straight pieces. Snaps the
   /// waypoints onto the line (px, py are overwritten) and fills knots; false if not straight.
@@ -514,6 +385,185 @@ class ReferencePath {
   int fit_iterations_{0};
   double arc_length_error_{0};
 };
+
+// ---- construction ----------------------------------------------------------------------------
+
+template <typename Scalar>
+void ReferencePath<Scalar>::build(const MatrixX<Scalar>& wp, const VectorX<Scalar>* wr,
+                                  const VectorX<Scalar>* wl, bool closed) {
+  check_waypoints(wp);
+  if (wr != nullptr) check_widths(*wr, *wl, wp.rows());
+  const Index n = distinct_waypoints(wp, closed);
+  std::vector<double> px(static_cast<std::size_t>(n)), py(static_cast<std::size_t>(n));
+  for (Index i = 0; i < n; ++i) {
+    px[static_cast<std::size_t>(i)] = double(wp(i, 0));
+    py[static_cast<std::size_t>(i)] = double(wp(i, 1));
+  }
+  closed_ = closed;
+  const std::size_t ns = closed ? px.size() : px.size() - 1;
+  std::vector<double> knots(ns + 1, 0.0);
+  segments_.assign(ns, Segment{});
+  map_.clear();
+  arc_length_error_ = 0.0;
+  if (!closed && build_straight(px, py, knots)) {
+    fit_iterations_ = 1;
+  } else {
+    fit_spline(px, py, knots);
+  }
+  knots_.resize(ns + 1);
+  for (std::size_t i = 0; i <= ns; ++i) knots_[i] = Scalar(knots[i]);
+  for (std::size_t i = 0; i < ns; ++i) segments_[i].length = Scalar(knots[i + 1] - knots[i]);
+  length_ = knots_.back();
+  waypoints_.resize(px.size());
+  for (std::size_t i = 0; i < px.size(); ++i) waypoints_[i] = Point{Scalar(px[i]), Scalar(py[i])};
+  has_widths_ = wr != nullptr;
+  if (has_widths_) store_widths(*wr, *wl, px.size());
+}
+
+// An N x 2 matrix of at least 2 finite (x, y).
+template <typename Scalar>
+void ReferencePath<Scalar>::check_waypoints(const MatrixX<Scalar>& wp) {
+  if (wp.cols() != 2) {
+    fail("waypoints must be an N x 2 matrix of (x, y), got " + std::to_string(wp.rows()) + " x " +
+         std::to_string(wp.cols()));
+  }
+  const Index n = wp.rows();
+  if (n < 2) fail("need at least 2 waypoints, got " + std::to_string(n));
+  for (Index i = 0; i < n; ++i) {
+    if (!std::isfinite(wp(i, 0)) || !std::isfinite(wp(i, 1))) {
+      fail("waypoint " + std::to_string(i) + " is not finite: (" + num(double(wp(i, 0))) + ", " +
+               num(double(wp(i, 1))) + ")",
+           i);
+    }
+  }
+}
+
+// One finite width >= 0 per waypoint on each side.
+template <typename Scalar>
+void ReferencePath<Scalar>::check_widths(const VectorX<Scalar>& wr, const VectorX<Scalar>& wl,
+                                         Index n) {
+  const VectorX<Scalar>* ws[2] = {&wr, &wl};
+  const char* names[2] = {"width_right", "width_left"};
+  for (int k = 0; k < 2; ++k) {
+    if (ws[k]->size() != n) {
+      fail(std::string(names[k]) + " has " + std::to_string(ws[k]->size()) +
+           " entries but there are " + std::to_string(n) + " waypoints");
+    }
+    for (Index i = 0; i < n; ++i) {
+      const Scalar v = (*ws[k])(i);
+      if (!std::isfinite(v) || v < Scalar(0)) {
+        fail(std::string(names[k]) + "[" + std::to_string(i) + "] = " + num(double(v)) +
+                 " must be finite and >= 0",
+             i);
+      }
+    }
+  }
+}
+
+// The number of waypoints to fit: consecutive duplicates (relative to the size of the waypoint
+// cloud) are refused; a closed path's last waypoint is dropped when it repeats the first.
+template <typename Scalar>
+Index ReferencePath<Scalar>::distinct_waypoints(const MatrixX<Scalar>& wp, bool closed) {
+  Index n = wp.rows();
+  const double extent = std::hypot(double(wp.col(0).maxCoeff()) - double(wp.col(0).minCoeff()),
+                                   double(wp.col(1).maxCoeff()) - double(wp.col(1).minCoeff()));
+  const double dup_tol = 1e-9 * extent;
+  auto dist = [&](Index i, Index j) {
+    return std::hypot(double(wp(j, 0)) - double(wp(i, 0)), double(wp(j, 1)) - double(wp(i, 1)));
+  };
+  for (Index i = 0; i + 1 < n; ++i) {
+    if (!(dist(i, i + 1) > dup_tol)) {
+      fail("waypoints " + std::to_string(i) + " and " + std::to_string(i + 1) +
+               " are duplicates (distance " + num(dist(i, i + 1)) + " m); remove one",
+           i + 1);
+    }
+  }
+  if (closed) {
+    if (n >= 2 && !(dist(n - 1, 0) > dup_tol)) --n;  // last repeats first: drop it
+    if (n < 3) fail("a closed path needs at least 3 distinct waypoints, got " + std::to_string(n));
+  }
+  return n;
+}
+
+// The arc-length-parametrised cubic spline through the points (docs/formulation.md §3), one
+// piece per segment, each with its arc-length map; fills knots.
+template <typename Scalar>
+void ReferencePath<Scalar>::fit_spline(const std::vector<double>& px, const std::vector<double>& py,
+                                       std::vector<double>& knots) {
+  const detail::ArcLengthFit fit = detail::fit_arc_length_spline(px, py, closed_);
+  if (!(fit.knot_residual <= 1e-9)) {
+    fail("arc-length re-knotting did not converge (residual " + num(fit.knot_residual) + " after " +
+         std::to_string(fit.iterations) + " fits)");
+  }
+  fit_iterations_ = fit.iterations;
+  for (std::size_t i = 0; i < segments_.size(); ++i) {
+    check_no_cusp(fit.pieces[i], i, px.size());
+    store_piece(fit.pieces[i], fit.length[i], i);
+    knots[i + 1] = knots[i] + fit.length[i];
+  }
+}
+
+// A cusp (the waypoints turn back on themselves) shows as a near-zero speed |r'(u)|, whose mean
+// over the piece is 1 after re-knotting, or as the tangent reversing between two samples 1/32 of
+// the piece apart.
+template <typename Scalar>
+void ReferencePath<Scalar>::check_no_cusp(const detail::CubicPiece& q, std::size_t i,
+                                          std::size_t num_points) {
+  double vmin = std::numeric_limits<double>::infinity();
+  bool reverses = false;
+  double px1 = 0, py1 = 0;
+  for (int k = 0; k <= 32; ++k) {
+    double x1, y1;
+    q.d1(q.h * k / 32.0, x1, y1);
+    vmin = std::min(vmin, std::hypot(x1, y1));
+    if (k > 0 && !(x1 * px1 + y1 * py1 > 0.0)) reverses = true;
+    px1 = x1;
+    py1 = y1;
+  }
+  if (!(vmin > 0.05) || reverses) {
+    fail("the fitted curve has a cusp between waypoints " + std::to_string(i) + " and " +
+             std::to_string((i + 1) % num_points) + " (the waypoints turn back on themselves)",
+         static_cast<Index>(i));
+  }
+}
+
+// Segment i's coefficients and its piecewise arc-length map (u as a function of s).
+template <typename Scalar>
+void ReferencePath<Scalar>::store_piece(const detail::CubicPiece& q, double length, std::size_t i) {
+  double err = 0.0;
+  const auto pieces = detail::arc_length_map(q, length, 1e-11, 128, err);
+  arc_length_error_ = std::max(arc_length_error_, err);
+  Segment& g = segments_[i];
+  g.map_begin = static_cast<std::uint32_t>(map_.size());
+  g.map_count = static_cast<std::uint32_t>(pieces.size());
+  g.map_scale = Scalar(double(pieces.size()) / length);
+  for (const auto& pc : pieces) {
+    map_.push_back(MapPiece{Scalar(pc.sigma0), Scalar(pc.u0), Scalar(pc.m[0]), Scalar(pc.m[1]),
+                            Scalar(pc.m[2]), Scalar(pc.m[3]), Scalar(pc.m[4])});
+  }
+  g.ax = Scalar(q.ax);
+  g.ay = Scalar(q.ay);
+  g.bx = Scalar(q.bx);
+  g.by = Scalar(q.by);
+  g.cx = Scalar(q.cx);
+  g.cy = Scalar(q.cy);
+  g.dx = Scalar(q.dx);
+  g.dy = Scalar(q.dy);
+}
+
+// The widths at every knot (a closed path's last knot takes the first waypoint's).
+template <typename Scalar>
+void ReferencePath<Scalar>::store_widths(const VectorX<Scalar>& wr, const VectorX<Scalar>& wl,
+                                         std::size_t num_points) {
+  const std::size_t ns = segments_.size();
+  wr_.resize(ns + 1);
+  wl_.resize(ns + 1);
+  for (std::size_t i = 0; i <= ns; ++i) {
+    const Index j = static_cast<Index>(i % num_points);
+    wr_[i] = wr(j);
+    wl_[i] = wl(j);
+  }
+}
 
 }  // namespace pathmpc
 
