@@ -65,6 +65,78 @@ struct SimulationSettings {
   }
 };
 
+namespace detail {
+
+/// Reserves the rows a run of `target` metres is expected to log (1.5 x the steps it needs, at
+/// most the time limit's), so that logging does not reallocate in the loop.
+template <typename Scalar>
+void reserve_rows(SimulationLog<Scalar>& log, Scalar target,
+                  const SimulationSettings<Scalar>& settings, Scalar ts) {
+  const Scalar steps_needed = target / (settings.speed * ts);
+  const Scalar steps_time = settings.max_time / ts;
+  const Scalar expected = std::min(Scalar(1.5) * steps_needed, steps_time) + Scalar(16);
+  if (std::isfinite(expected) && expected < Scalar(1e7))
+    log.rows.reserve(static_cast<std::size_t>(expected));
+}
+
+/// The change of arc length from `previous` to `s`, taken in (-lap/2, lap/2] on a closed path
+/// (so that crossing the start line continues the count).
+template <typename Scalar>
+Scalar arc_length_change(Scalar s, Scalar previous, Scalar lap, bool closed) {
+  Scalar d = s - previous;
+  if (closed) {
+    if (d > lap / 2) d -= lap;
+    if (d <= -lap / 2) d += lap;
+  }
+  return d;
+}
+
+/// Why an incomplete run ends before stepping at time t (the time limit or the road edges of
+/// step 2 of the file comment), or "" to go on.
+template <typename Scalar>
+std::string stop_reason(const ReferencePath<Scalar>& path,
+                        const SimulationSettings<Scalar>& settings, const FrenetState<Scalar>& f,
+                        Scalar s_unwrapped, Scalar t, Scalar ts) {
+  auto describe = [&](const char* what) {
+    std::ostringstream os;
+    os << what << " (e_y = " << f.e_y << " m at s = " << s_unwrapped << " m)";
+    return os.str();
+  };
+  if (t >= settings.max_time - Scalar(1e-9) * ts) return "max_time reached";
+  const Scalar left = settings.road_left ? *settings.road_left : path.width_left(f.s);
+  const Scalar right = settings.road_right ? *settings.road_right : path.width_right(f.s);
+  if (f.e_y > left) return describe("left the road on the left");
+  if (f.e_y < -right) return describe("left the road on the right");
+  return "";
+}
+
+/// The logged row of one sample: the true state at t, what the controller did, the wheel angle
+/// after the plant's step.
+template <typename Scalar>
+SimulationRow<Scalar> make_row(Scalar t, Scalar s_unwrapped, const Pose2<Scalar>& pose,
+                               const FrenetState<Scalar>& f, const StepResult<Scalar>& res,
+                               Scalar steering_actual) {
+  SimulationRow<Scalar> row;
+  row.t = t;
+  row.s = s_unwrapped;
+  row.x = pose.x;
+  row.y = pose.y;
+  row.yaw = pose.yaw;
+  row.e_y = f.e_y;
+  row.e_psi = f.e_psi;
+  row.e_y_measured = res.frenet.e_y;
+  row.steering_command = res.steering;
+  row.steering_actual = steering_actual;
+  row.status = to_string(res.status);
+  row.qp_iterations = res.qp_iterations;
+  row.solve_time_us = res.time_solve_us;
+  row.step_time_us = res.time_total_us;
+  row.max_slack = res.max_slack;
+  return row;
+}
+
+}  // namespace detail
+
 /// Runs the closed loop (see the file comment) and returns its log.
 /// @param controller  stepped once per sample with the plant's measured pose
 /// @param plant       advanced by the controller's sample time per sample
@@ -87,13 +159,7 @@ SimulationLog<Scalar> run_closed_loop(MpcController<Scalar>& controller, Plant<S
   log.closed_path = closed;
 
   FrenetProjector<Scalar> projector(path, controller.settings().projection);
-  auto describe = [](const char* what, Scalar value, Scalar s) {
-    std::ostringstream os;
-    os << what << " (e_y = " << value << " m at s = " << s << " m)";
-    return os.str();
-  };
-
-  ProjectionResult<Scalar> first = projector.project(plant.true_pose());
+  const ProjectionResult<Scalar> first = projector.project(plant.true_pose());
   if (!usable(first.status)) {
     log.termination = std::string("true pose not on the path: ") + to_string(first.status);
     return log;
@@ -101,13 +167,7 @@ SimulationLog<Scalar> run_closed_loop(MpcController<Scalar>& controller, Plant<S
   const Scalar s_start = first.state.s;
   const Scalar target = settings.distance > 0 ? settings.distance
                                               : (closed ? lap : std::max(Scalar(0), lap - s_start));
-  {
-    const Scalar steps_needed = target / (settings.speed * ts);
-    const Scalar steps_time = settings.max_time / ts;
-    const Scalar expected = std::min(Scalar(1.5) * steps_needed, steps_time) + Scalar(16);
-    if (std::isfinite(expected) && expected < Scalar(1e7))
-      log.rows.reserve(static_cast<std::size_t>(expected));
-  }
+  detail::reserve_rows(log, target, settings, ts);
 
   Scalar s_unwrapped = s_start;
   Scalar s_previous = s_start;
@@ -119,56 +179,19 @@ SimulationLog<Scalar> run_closed_loop(MpcController<Scalar>& controller, Plant<S
       log.termination = std::string("true pose not on the path: ") + to_string(pr.status);
       break;
     }
-    if (k > 0) {
-      Scalar d = pr.state.s - s_previous;
-      if (closed) {
-        if (d > lap / 2) d -= lap;
-        if (d <= -lap / 2) d += lap;
-      }
-      s_unwrapped += d;
-    }
+    if (k > 0) s_unwrapped += detail::arc_length_change(pr.state.s, s_previous, lap, closed);
     s_previous = pr.state.s;
     if (s_unwrapped - s_start >= target) {
       log.completed = true;
       log.termination = "distance travelled";
       break;
     }
-    if (t >= settings.max_time - Scalar(1e-9) * ts) {
-      log.termination = "max_time reached";
-      break;
-    }
-    const Scalar e_y = pr.state.e_y;
-    const Scalar left = settings.road_left ? *settings.road_left : path.width_left(pr.state.s);
-    const Scalar right = settings.road_right ? *settings.road_right : path.width_right(pr.state.s);
-    if (e_y > left) {
-      log.termination = describe("left the road on the left", e_y, s_unwrapped);
-      break;
-    }
-    if (e_y < -right) {
-      log.termination = describe("left the road on the right", e_y, s_unwrapped);
-      break;
-    }
+    log.termination = detail::stop_reason(path, settings, pr.state, s_unwrapped, t, ts);
+    if (!log.termination.empty()) break;
 
     const StepResult<Scalar>& res = controller.step(plant.measured_pose(), settings.speed);
     plant.step(res.steering, settings.speed, ts);
-
-    SimulationRow<Scalar> row;
-    row.t = t;
-    row.s = s_unwrapped;
-    row.x = pose.x;
-    row.y = pose.y;
-    row.yaw = pose.yaw;
-    row.e_y = e_y;
-    row.e_psi = pr.state.e_psi;
-    row.e_y_measured = res.frenet.e_y;
-    row.steering_command = res.steering;
-    row.steering_actual = plant.steering();
-    row.status = to_string(res.status);
-    row.qp_iterations = res.qp_iterations;
-    row.solve_time_us = res.time_solve_us;
-    row.step_time_us = res.time_total_us;
-    row.max_slack = res.max_slack;
-    log.rows.push_back(row);
+    log.rows.push_back(detail::make_row(t, s_unwrapped, pose, pr.state, res, plant.steering()));
     if (settings.progress) settings.progress(log.rows.back());
     if (res.status == ControllerStatus::projection_failed) {
       log.termination = "controller: projection_failed";
