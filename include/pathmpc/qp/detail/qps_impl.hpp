@@ -79,104 +79,19 @@ class QpsParser {
   QpsParser(const std::vector<std::string>& lines, bool fixed, const QpsReadLimits& limits)
       : lines_(lines), fixed_(fixed), limits_(limits) {}
 
+  /// Parses every line, section by section; throws QpsError naming the line of the first fault.
   QpsData parse() {
-    enum class Section { none, rows, columns, rhs, ranges, bounds, quad, objsense, done };
-    Section section = Section::none;
-    bool have_name = false;
     for (std::size_t li = 0; li < lines_.size(); ++li) {
       line_ = li + 1;
       const std::string& raw = lines_[li];
       if (raw.empty() || raw[0] == '*' || qps_trim(raw).empty()) continue;
-      if (section == Section::done) throw error("text after ENDATA");
-      if (!std::isspace(static_cast<unsigned char>(raw[0]))) {
-        // A section header.
-        const std::vector<std::string> tok = qps_split(raw);
-        const std::string head = qps_upper(tok[0]);
-        if (head == "NAME") {
-          if (have_name || section != Section::none) throw error("NAME must come first, once");
-          have_name = true;
-          data_.name = qps_trim(raw.substr(4));
-          continue;
-        }
-        if (head == "ROWS") {
-          expect_order(section == Section::none || section == Section::objsense, "ROWS");
-          section = Section::rows;
-        } else if (head == "COLUMNS") {
-          expect_order(section == Section::rows, "COLUMNS");
-          section = Section::columns;
-        } else if (head == "RHS") {
-          expect_order(section == Section::columns, "RHS");
-          section = Section::rhs;
-        } else if (head == "RANGES") {
-          expect_order(section == Section::columns || section == Section::rhs, "RANGES");
-          section = Section::ranges;
-        } else if (head == "BOUNDS") {
-          expect_order(
-              section == Section::columns || section == Section::rhs || section == Section::ranges,
-              "BOUNDS");
-          section = Section::bounds;
-        } else if (head == "QUADOBJ" || head == "QSECTION" || head == "QMATRIX") {
-          expect_order(section == Section::columns || section == Section::rhs ||
-                           section == Section::ranges || section == Section::bounds,
-                       head);
-          if (head == "QSECTION") {
-            const std::string row = tok.size() > 1 ? tok[1] : std::string();
-            if (row != objective_name_) {
-              throw error("QSECTION for row '" + row +
-                          "': quadratic constraints are not supported (only the objective)");
-            }
-          }
-          if (quad_seen_) throw error("a second quadratic objective section");
-          quad_seen_ = true;
-          quad_full_ = head == "QMATRIX";
-          section = Section::quad;
-        } else if (head == "OBJSENSE") {
-          expect_order(section == Section::none, "OBJSENSE");
-          if (tok.size() > 1) set_sense(tok[1]);
-          section = Section::objsense;
-        } else if (head == "ENDATA") {
-          if (section == Section::none || section == Section::rows ||
-              section == Section::objsense) {
-            throw error("ENDATA before COLUMNS");
-          }
-          section = Section::done;
-        } else {
-          throw error("unknown section '" + tok[0] + "'");
-        }
-        continue;
-      }
-      switch (section) {
-        case Section::none:
-          throw error("data line before ROWS");
-        case Section::objsense: {
-          const std::vector<std::string> tok = qps_split(raw);
-          if (tok.size() != 1) throw error("OBJSENSE expects MIN or MAX");
-          set_sense(tok[0]);
-          break;
-        }
-        case Section::rows:
-          parse_row(raw);
-          break;
-        case Section::columns:
-          parse_column(raw);
-          break;
-        case Section::rhs:
-          parse_rhs_or_range(raw, false);
-          break;
-        case Section::ranges:
-          parse_rhs_or_range(raw, true);
-          break;
-        case Section::bounds:
-          parse_bound(raw);
-          break;
-        case Section::quad:
-          parse_quad(raw);
-          break;
-        case Section::done:
-          break;
-      }
+      if (section_ == Section::done) throw error("text after ENDATA");
+      if (std::isspace(static_cast<unsigned char>(raw[0])))
+        parse_data_line(raw);
+      else
+        parse_header(raw);  // a section header starts in column 1
     }
-    if (section != Section::done) {
+    if (section_ != Section::done) {
       line_ = lines_.size() + 1;
       throw error("missing ENDATA");
     }
@@ -184,6 +99,97 @@ class QpsParser {
   }
 
  private:
+  enum class Section { none, rows, columns, rhs, ranges, bounds, quad, objsense, done };
+
+  /// NAME or a section header: checks the order of the sections and enters the new one.
+  void parse_header(const std::string& raw) {
+    const std::vector<std::string> tok = qps_split(raw);
+    const std::string head = qps_upper(tok[0]);
+    const Section s = section_;
+    const bool after_columns = s == Section::columns || s == Section::rhs;
+    if (head == "NAME") {
+      if (have_name_ || s != Section::none) throw error("NAME must come first, once");
+      have_name_ = true;
+      data_.name = qps_trim(raw.substr(4));
+    } else if (head == "ROWS") {
+      enter(s == Section::none || s == Section::objsense, head, Section::rows);
+    } else if (head == "COLUMNS") {
+      enter(s == Section::rows, head, Section::columns);
+    } else if (head == "RHS") {
+      enter(s == Section::columns, head, Section::rhs);
+    } else if (head == "RANGES") {
+      enter(after_columns, head, Section::ranges);
+    } else if (head == "BOUNDS") {
+      enter(after_columns || s == Section::ranges, head, Section::bounds);
+    } else if (head == "QUADOBJ" || head == "QSECTION" || head == "QMATRIX") {
+      enter(after_columns || s == Section::ranges || s == Section::bounds, head, Section::quad);
+      start_quadratic_section(head, tok);
+    } else if (head == "OBJSENSE") {
+      enter(s == Section::none, head, Section::objsense);
+      if (tok.size() > 1) set_sense(tok[1]);
+    } else if (head == "ENDATA") {
+      if (s == Section::none || s == Section::rows || s == Section::objsense)
+        throw error("ENDATA before COLUMNS");
+      section_ = Section::done;
+    } else {
+      throw error("unknown section '" + tok[0] + "'");
+    }
+  }
+
+  /// Enters section `next` when the order allows it (`ok`).
+  void enter(bool ok, const std::string& head, Section next) {
+    expect_order(ok, head);
+    section_ = next;
+  }
+
+  /// QUADOBJ / QSECTION (one triangle) or QMATRIX (both): the objective's Hessian, once.
+  void start_quadratic_section(const std::string& head, const std::vector<std::string>& tok) {
+    if (head == "QSECTION") {
+      const std::string row = tok.size() > 1 ? tok[1] : std::string();
+      if (row != objective_name_) {
+        throw error("QSECTION for row '" + row +
+                    "': quadratic constraints are not supported (only the objective)");
+      }
+    }
+    if (quad_seen_) throw error("a second quadratic objective section");
+    quad_seen_ = true;
+    quad_full_ = head == "QMATRIX";
+  }
+
+  /// A data line of the current section.
+  void parse_data_line(const std::string& raw) {
+    switch (section_) {
+      case Section::none:
+        throw error("data line before ROWS");
+      case Section::objsense: {
+        const std::vector<std::string> tok = qps_split(raw);
+        if (tok.size() != 1) throw error("OBJSENSE expects MIN or MAX");
+        set_sense(tok[0]);
+        break;
+      }
+      case Section::rows:
+        parse_row(raw);
+        break;
+      case Section::columns:
+        parse_column(raw);
+        break;
+      case Section::rhs:
+        parse_rhs_or_range(raw, false);
+        break;
+      case Section::ranges:
+        parse_rhs_or_range(raw, true);
+        break;
+      case Section::bounds:
+        parse_bound(raw);
+        break;
+      case Section::quad:
+        parse_quad(raw);
+        break;
+      case Section::done:
+        break;
+    }
+  }
+
   struct Row {
     char type;    // 'N', 'E', 'L', 'G'
     Index index;  // row of A, -1 for N rows
@@ -382,50 +388,55 @@ class QpsParser {
   }
   bool first_set_seen(bool range) const { return range ? range_seen_ : rhs_seen_; }
 
-  void parse_bound(const std::string& raw) {
+  /// The fields of a BOUNDS line; value is empty for the types that take none (FR, MI, PL, BV).
+  struct BoundLine {
     std::string type, set, col, value;
+  };
+
+  /// Splits a BOUNDS line into its fields (free format: the set name is optional).
+  BoundLine bound_fields(const std::string& raw) const {
+    BoundLine b;
     if (fixed_) {
       const auto f = qps_fixed_fields(raw);
-      type = qps_upper(f[0]);
-      set = f[1];
-      col = f[2];
-      value = f[3];
+      return {qps_upper(f[0]), f[1], f[2], f[3]};
+    }
+    const auto t = qps_split(raw);
+    if (t.empty()) return b;  // no type: parse_bound() skips the line
+    b.type = qps_upper(t[0]);
+    const bool valueless = b.type == "FR" || b.type == "MI" || b.type == "PL" || b.type == "BV";
+    // A BV line may carry a value (ignored: a binary variable's bounds are [0, 1]).
+    const bool bv_with_value = b.type == "BV" && t.size() == 4;
+    if (valueless && (t.size() == 2 || t.size() == 3 || bv_with_value)) {
+      b.col = t.size() == 2 ? t[1] : t[2];
+      if (t.size() >= 3) b.set = t[1];
+    } else if (valueless) {
+      throw error("BOUNDS " + b.type + " line needs [set] and a column");
+    } else if (t.size() == 3 || t.size() == 4) {
+      b.col = t[t.size() - 2];
+      b.value = t.back();
+      if (t.size() == 4) b.set = t[1];
     } else {
-      const auto t = qps_split(raw);
-      if (t.empty()) return;
-      type = qps_upper(t[0]);
-      const bool valueless = type == "FR" || type == "MI" || type == "PL" || type == "BV";
-      if (valueless) {
-        if (t.size() == 2) {
-          col = t[1];
-        } else if (t.size() == 3) {
-          set = t[1];
-          col = t[2];
-        } else if (t.size() == 4 && type == "BV") {
-          set = t[1];
-          col = t[2];
-        } else {
-          throw error("BOUNDS " + type + " line needs [set] and a column");
-        }
-      } else if (t.size() == 3) {
-        col = t[1];
-        value = t[2];
-      } else if (t.size() == 4) {
-        set = t[1];
-        col = t[2];
-        value = t[3];
-      } else {
-        throw error("BOUNDS " + type + " line needs [set], a column and a value");
-      }
+      throw error("BOUNDS " + b.type + " line needs [set], a column and a value");
     }
+    return b;
+  }
+
+  void parse_bound(const std::string& raw) {
+    const BoundLine b = bound_fields(raw);
+    if (!fixed_ && b.type.empty()) return;
     if (!bound_seen_) {
-      bound_set_ = set;
+      bound_set_ = b.set;
       bound_seen_ = true;
-    } else if (set != bound_set_) {
-      return;
+    } else if (b.set != bound_set_) {
+      return;  // another set: ignored
     }
+    apply_bound(b.type, static_cast<std::size_t>(find_column(b.col)), b.value);
+  }
+
+  /// Sets the bounds of column j as the bound type says (an UP below 0 without a LO makes the
+  /// lower bound -inf, as in the MPS convention).
+  void apply_bound(const std::string& type, std::size_t j, const std::string& value) {
     const double inf = std::numeric_limits<double>::infinity();
-    const std::size_t j = static_cast<std::size_t>(find_column(col));
     if (type == "UP" || type == "UI") {
       const double v = qps_number(value, line_);
       ub_[j] = v;
@@ -436,12 +447,9 @@ class QpsParser {
     } else if (type == "FX") {
       lb_[j] = ub_[j] = qps_number(value, line_);
       lb_set_[j] = true;
-    } else if (type == "FR") {
+    } else if (type == "FR" || type == "MI") {
       lb_[j] = -inf;
-      ub_[j] = inf;
-      lb_set_[j] = true;
-    } else if (type == "MI") {
-      lb_[j] = -inf;
+      if (type == "FR") ub_[j] = inf;
       lb_set_[j] = true;
     } else if (type == "PL") {
       ub_[j] = inf;
@@ -526,6 +534,8 @@ class QpsParser {
   bool fixed_;
   QpsReadLimits limits_;
   std::size_t line_ = 0;
+  Section section_ = Section::none;
+  bool have_name_ = false;
   QpsData data_;
   std::vector<Row> rows_;
   std::unordered_map<std::string, std::size_t> row_ids_;
@@ -590,71 +600,55 @@ inline QpsData read_qps_file(const std::string& path, const QpsReadLimits& limit
   return read_qps(in, limits);
 }
 
-inline void write_qps(std::ostream& out, const QpProblem<double>& qp, const std::string& name) {
-  using detail::qps_format;
-  const Index n = qp.num_variables(), m = qp.num_constraints();
+namespace detail {
+
+/// How write_qps() states one constraint row lo <= a'x <= up in QPS terms.
+struct QpsRowForm {
+  char type{'G'};        ///< 'E', 'G' or 'L'
+  double rhs{0.0};       ///< its RHS entry
+  long double range{0};  ///< its RANGES entry when ranged
+  bool ranged{false};    ///< a G row [lo, lo + range]
+};
+
+/// The RANGES entry R of a G row [lo, up] that the reader turns back into up exactly: up - lo in
+/// long double, printed with enough digits to come back; nudged by a unit in the last place
+/// where the difference itself was rounded.
+/// @throws std::runtime_error when no R within 16 nudges gives back up (row: for the message).
+inline long double qps_exact_range(double lo, double up, Index row) {
   const double inf = std::numeric_limits<double>::infinity();
-  // Row types and right-hand sides; a ranged row must give back both bounds exactly.
-  std::vector<char> type(static_cast<std::size_t>(m));
-  std::vector<double> rhs(static_cast<std::size_t>(m), 0.0);
-  std::vector<long double> range(static_cast<std::size_t>(m));
-  std::vector<bool> ranged(static_cast<std::size_t>(m), false);
-  for (Index i = 0; i < m; ++i) {
-    const std::size_t s = static_cast<std::size_t>(i);
-    const double lo = qp.lbA(i), up = qp.ubA(i);
-    if (lo == up) {
-      type[s] = 'E';
-      rhs[s] = lo;
-    } else if (lo > -inf && up < inf) {
-      // G row [lo, lo + R]: R = up - lo in long double, printed with enough digits to come back
-      // exactly; nudged by a unit in the last place where the difference itself was rounded.
-      long double r = static_cast<long double>(up) - static_cast<long double>(lo);
-      bool found = false;
-      for (int k = 0; k < 16 && !found; ++k) {
-        r = detail::qps_long_number(detail::qps_format_long(r));  // what the reader will see
-        const double back = detail::qps_range_end(lo, r, true);
-        if (back == up) {
-          found = true;
-        } else {
-          r = std::nextafter(r, back < up ? static_cast<long double>(inf) : 0.0L);
-        }
-      }
-      if (!found) {
-        throw std::runtime_error("write_qps: row " + std::to_string(i + 1) +
-                                 " has bounds that a RANGES entry cannot give back exactly");
-      }
-      type[s] = 'G';
-      rhs[s] = lo;
-      range[s] = r;
-      ranged[s] = true;
-    } else if (lo > -inf) {
-      type[s] = 'G';
-      rhs[s] = lo;
-    } else if (up < inf) {
-      type[s] = 'L';
-      rhs[s] = up;
-    } else {
-      type[s] = 'G';  // a free row: G with RHS -inf
-      rhs[s] = -inf;
-    }
+  long double r = static_cast<long double>(up) - static_cast<long double>(lo);
+  for (int k = 0; k < 16; ++k) {
+    r = qps_long_number(qps_format_long(r));  // what the reader will see
+    const double back = qps_range_end(lo, r, true);
+    if (back == up) return r;
+    r = std::nextafter(r, back < up ? static_cast<long double>(inf) : 0.0L);
   }
-  std::string nm = name.empty() ? std::string("QP") : name;
-  for (char& c : nm) {
-    if (std::isspace(static_cast<unsigned char>(c))) c = '_';
-  }
-  out << "NAME          " << nm << "\n";
-  out << "ROWS\n N  OBJ\n";
-  for (Index i = 0; i < m; ++i)
-    out << " " << type[static_cast<std::size_t>(i)] << "  R" << i + 1 << "\n";
-  out << "COLUMNS\n";
-  for (Index j = 0; j < n; ++j) {
+  throw std::runtime_error("write_qps: row " + std::to_string(row + 1) +
+                           " has bounds that a RANGES entry cannot give back exactly");
+}
+
+/// The QPS form of row i with bounds [lo, up]: E for lo = up, a ranged G row for two finite
+/// bounds, G or L for one, and a free row as G with RHS -inf.
+inline QpsRowForm qps_row_form(double lo, double up, Index i) {
+  const double inf = std::numeric_limits<double>::infinity();
+  if (lo == up) return {'E', lo, 0, false};
+  if (lo > -inf && up < inf) return {'G', lo, qps_exact_range(lo, up, i), true};
+  if (lo > -inf) return {'G', lo, 0, false};
+  if (up < inf) return {'L', up, 0, false};
+  return {'G', -inf, 0, false};
+}
+
+/// COLUMNS: each column's objective and constraint coefficients (a column with none gets an
+/// explicit 0 objective entry, so that it is declared).
+inline void write_qps_columns(std::ostream& out, const QpProblem<double>& qp) {
+  for (Index j = 0; j < qp.num_variables(); ++j) {
     const std::string col = "C" + std::to_string(j + 1);
     bool any = false;
     if (qp.g(j) != 0.0) {
       out << "    " << col << "  OBJ  " << qps_format(qp.g(j)) << "\n";
       any = true;
     }
-    for (Index i = 0; i < m; ++i) {
+    for (Index i = 0; i < qp.num_constraints(); ++i) {
       if (qp.A(i, j) != 0.0) {
         out << "    " << col << "  R" << i + 1 << "  " << qps_format(qp.A(i, j)) << "\n";
         any = true;
@@ -662,24 +656,33 @@ inline void write_qps(std::ostream& out, const QpProblem<double>& qp, const std:
     }
     if (!any) out << "    " << col << "  OBJ  0\n";
   }
+}
+
+/// RHS (the objective constant as minus the OBJ entry) and RANGES.
+inline void write_qps_rhs_and_ranges(std::ostream& out, const QpProblem<double>& qp,
+                                     const std::vector<QpsRowForm>& rows) {
   out << "RHS\n";
   if (qp.objective_constant != 0.0) {
     out << "    RHS  OBJ  " << qps_format(-qp.objective_constant) << "\n";
   }
-  for (Index i = 0; i < m; ++i) {
-    const double b = rhs[static_cast<std::size_t>(i)];
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const double b = rows[i].rhs;
     if (b != 0.0 || std::isnan(b)) out << "    RHS  R" << i + 1 << "  " << qps_format(b) << "\n";
   }
   bool any_range = false;
-  for (Index i = 0; i < m; ++i) {
-    if (!ranged[static_cast<std::size_t>(i)]) continue;
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    if (!rows[i].ranged) continue;
     if (!any_range) out << "RANGES\n";
     any_range = true;
-    out << "    RNG  R" << i + 1 << "  "
-        << detail::qps_format_long(range[static_cast<std::size_t>(i)]) << "\n";
+    out << "    RNG  R" << i + 1 << "  " << qps_format_long(rows[i].range) << "\n";
   }
+}
+
+/// BOUNDS: only what differs from the default [0, +inf).
+inline void write_qps_bounds(std::ostream& out, const QpProblem<double>& qp) {
+  const double inf = std::numeric_limits<double>::infinity();
   out << "BOUNDS\n";
-  for (Index j = 0; j < n; ++j) {
+  for (Index j = 0; j < qp.num_variables(); ++j) {
     const std::string col = "C" + std::to_string(j + 1);
     const double lo = qp.lb(j), up = qp.ub(j);
     if (lo == up) {
@@ -697,15 +700,41 @@ inline void write_qps(std::ostream& out, const QpProblem<double>& qp, const std:
     }
     if (up != inf) out << " UP BND  " << col << "  " << qps_format(up) << "\n";
   }
+}
+
+/// QUADOBJ: the lower triangle of H (the reader mirrors it).
+inline void write_qps_quadobj(std::ostream& out, const QpProblem<double>& qp) {
   bool any_quad = false;
-  for (Index j = 0; j < n; ++j) {
-    for (Index i = j; i < n; ++i) {
+  for (Index j = 0; j < qp.num_variables(); ++j) {
+    for (Index i = j; i < qp.num_variables(); ++i) {
       if (qp.H(i, j) == 0.0) continue;
       if (!any_quad) out << "QUADOBJ\n";
       any_quad = true;
       out << "    C" << i + 1 << "  C" << j + 1 << "  " << qps_format(qp.H(i, j)) << "\n";
     }
   }
+}
+
+}  // namespace detail
+
+inline void write_qps(std::ostream& out, const QpProblem<double>& qp, const std::string& name) {
+  // Row forms first: a row whose range cannot be given back throws before anything is written.
+  std::vector<detail::QpsRowForm> rows;
+  for (Index i = 0; i < qp.num_constraints(); ++i)
+    rows.push_back(detail::qps_row_form(qp.lbA(i), qp.ubA(i), i));
+  std::string nm = name.empty() ? std::string("QP") : name;
+  for (char& c : nm) {
+    if (std::isspace(static_cast<unsigned char>(c))) c = '_';
+  }
+  out << "NAME          " << nm << "\n";
+  out << "ROWS\n N  OBJ\n";
+  for (std::size_t i = 0; i < rows.size(); ++i)
+    out << " " << rows[i].type << "  R" << i + 1 << "\n";
+  out << "COLUMNS\n";
+  detail::write_qps_columns(out, qp);
+  detail::write_qps_rhs_and_ranges(out, qp, rows);
+  detail::write_qps_bounds(out, qp);
+  detail::write_qps_quadobj(out, qp);
   out << "ENDATA\n";
 }
 
