@@ -74,6 +74,78 @@ inline std::vector<std::string> csv_split(const std::string& line) {
   return out;
 }
 
+/// The data rows of a path CSV as read so far: every value in double, row by row.
+struct CsvRows {
+  std::vector<double> values;  ///< columns values per row
+  std::vector<int> lines;      ///< each row's 1-based line number
+  std::size_t columns{0};      ///< 2 or 4, set by the first data row (0 before it)
+  int first_data_line{0};      ///< where the first data row is (for the column-count message)
+};
+
+/// Throws the "pathmpc: <source>:<line>: <what>" error of malformed content.
+[[noreturn]] inline void csv_fail(const std::string& source, int line, const std::string& what) {
+  throw std::runtime_error("pathmpc: " + source + ":" + std::to_string(line) + ": " + what);
+}
+
+/// Checks one data row (its column count against the first row's, each value a finite number,
+/// widths >= 0) and appends it to rows.
+inline void csv_add_row(const std::vector<std::string>& fields, int line_no,
+                        const std::string& source, CsvRows& rows) {
+  static const char* const kNames[4] = {"x", "y", "w_right", "w_left"};
+  if (fields.size() != 2 && fields.size() != 4) {
+    csv_fail(source, line_no,
+             "expected 2 columns (x,y) or 4 columns (x,y,w_right,w_left), got " +
+                 std::to_string(fields.size()));
+  }
+  if (rows.columns == 0) {
+    rows.columns = fields.size();
+    rows.first_data_line = line_no;
+  } else if (fields.size() != rows.columns) {
+    csv_fail(source, line_no,
+             "expected " + std::to_string(rows.columns) +
+                 " columns like the first data row (line " + std::to_string(rows.first_data_line) +
+                 "), got " + std::to_string(fields.size()));
+  }
+  for (std::size_t k = 0; k < rows.columns; ++k) {
+    const std::string column = "column " + std::to_string(k + 1) + " (" + kNames[k] + ")";
+    double v = 0;
+    if (!csv_parse_double(fields[k], v))
+      csv_fail(source, line_no, column + " is not a number: '" + fields[k] + "'");
+    if (!std::isfinite(v))
+      csv_fail(source, line_no, column + " is not finite: '" + fields[k] + "'");
+    if (k >= 2 && v < 0.0)
+      csv_fail(source, line_no, column + " is a negative width: '" + fields[k] + "'");
+    rows.values.push_back(v);
+  }
+  rows.lines.push_back(line_no);
+}
+
+/// The rows as waypoints and widths, each value multiplied by scale (in double, then rounded
+/// once to Scalar).
+template <typename Scalar>
+PathCsvData<Scalar> csv_to_data(CsvRows&& rows, Scalar scale) {
+  const Index n = static_cast<Index>(rows.lines.size());
+  PathCsvData<Scalar> out;
+  out.has_widths = rows.columns == 4;
+  out.xy.resize(n, 2);
+  if (out.has_widths) {
+    out.width_right.resize(n);
+    out.width_left.resize(n);
+  }
+  const double sc = double(scale);
+  for (Index i = 0; i < n; ++i) {
+    const double* row = rows.values.data() + static_cast<std::size_t>(i) * rows.columns;
+    out.xy(i, 0) = Scalar(row[0] * sc);
+    out.xy(i, 1) = Scalar(row[1] * sc);
+    if (out.has_widths) {
+      out.width_right(i) = Scalar(row[2] * sc);
+      out.width_left(i) = Scalar(row[3] * sc);
+    }
+  }
+  out.line = std::move(rows.lines);
+  return out;
+}
+
 }  // namespace detail
 
 /// Reads waypoints from a stream. `source` names it in error messages.
@@ -87,14 +159,7 @@ PathCsvData<Scalar> read_path_csv(std::istream& in, Scalar scale = Scalar(1),
     os << "pathmpc: " << source << ": scale = " << scale << " must be finite and > 0";
     throw std::invalid_argument(os.str());
   }
-  auto fail = [&](int line, const std::string& what) {
-    throw std::runtime_error("pathmpc: " + source + ":" + std::to_string(line) + ": " + what);
-  };
-  static const char* const kNames[4] = {"x", "y", "w_right", "w_left"};
-  std::vector<double> values;
-  std::vector<int> lines;
-  std::size_t columns = 0;
-  int first_data_line = 0;
+  detail::CsvRows rows;
   bool header_allowed = true;
   std::string raw;
   int line_no = 0;
@@ -103,66 +168,17 @@ PathCsvData<Scalar> read_path_csv(std::istream& in, Scalar scale = Scalar(1),
     const std::string line = detail::csv_trim(raw);
     if (line.empty() || line[0] == '#') continue;
     const std::vector<std::string> fields = detail::csv_split(line);
-    double v[4] = {0, 0, 0, 0};
-    if (header_allowed && !detail::csv_parse_double(fields[0], v[0])) {  // a header line
-      header_allowed = false;
-      continue;
-    }
+    double first = 0;
+    const bool header = header_allowed && !detail::csv_parse_double(fields[0], first);
     header_allowed = false;
-    if (fields.size() != 2 && fields.size() != 4) {
-      fail(line_no, "expected 2 columns (x,y) or 4 columns (x,y,w_right,w_left), got " +
-                        std::to_string(fields.size()));
-    }
-    if (columns == 0) {
-      columns = fields.size();
-      first_data_line = line_no;
-    } else if (fields.size() != columns) {
-      fail(line_no,
-           "expected " + std::to_string(columns) + " columns like the first data row (line " +
-               std::to_string(first_data_line) + "), got " + std::to_string(fields.size()));
-    }
-    for (std::size_t k = 0; k < columns; ++k) {
-      if (!detail::csv_parse_double(fields[k], v[k])) {
-        fail(line_no, "column " + std::to_string(k + 1) + " (" + kNames[k] +
-                          ") is not a number: '" + fields[k] + "'");
-      }
-      if (!std::isfinite(v[k])) {
-        fail(line_no, "column " + std::to_string(k + 1) + " (" + kNames[k] + ") is not finite: '" +
-                          fields[k] + "'");
-      }
-      if (k >= 2 && v[k] < 0.0) {
-        fail(line_no, "column " + std::to_string(k + 1) + " (" + kNames[k] +
-                          ") is a negative width: '" + fields[k] + "'");
-      }
-      values.push_back(v[k]);
-    }
-    lines.push_back(line_no);
+    if (!header) detail::csv_add_row(fields, line_no, source, rows);
   }
-  if (in.bad()) fail(line_no, "read error");
-  if (columns == 0) {
+  if (in.bad()) detail::csv_fail(source, line_no, "read error");
+  if (rows.columns == 0) {
     throw std::runtime_error("pathmpc: " + source + ": no data rows (" + std::to_string(line_no) +
                              " lines read)");
   }
-  const Index n = static_cast<Index>(lines.size());
-  PathCsvData<Scalar> out;
-  out.has_widths = columns == 4;
-  out.xy.resize(n, 2);
-  if (out.has_widths) {
-    out.width_right.resize(n);
-    out.width_left.resize(n);
-  }
-  const double sc = double(scale);
-  for (Index i = 0; i < n; ++i) {
-    const double* row = values.data() + static_cast<std::size_t>(i) * columns;
-    out.xy(i, 0) = Scalar(row[0] * sc);
-    out.xy(i, 1) = Scalar(row[1] * sc);
-    if (out.has_widths) {
-      out.width_right(i) = Scalar(row[2] * sc);
-      out.width_left(i) = Scalar(row[3] * sc);
-    }
-  }
-  out.line = std::move(lines);
-  return out;
+  return detail::csv_to_data(std::move(rows), scale);
 }
 
 /// Reads waypoints from a file (see read_path_csv).
