@@ -23,6 +23,7 @@
 
 #include <pathmpc/controller.hpp>
 #include <pathmpc/qp/qps.hpp>
+#include <pathmpc/sim/metrics.hpp>
 #include <pathmpc/sim/plant.hpp>
 #include "../tests/controller_fixture.hpp"
 
@@ -195,18 +196,13 @@ std::unique_ptr<LoopBase> make_loop(const Config& c, int steps) {
 
 // ---- statistics --------------------------------------------------------------------------------
 
-// Quantile p in [0, 1] of sorted data, linear interpolation between order statistics.
-double quantile_sorted(const std::vector<double>& x, double p) {
-  if (x.empty()) return 0.0;
-  const double h = (static_cast<double>(x.size()) - 1.0) * p;
-  const auto i = static_cast<std::size_t>(std::floor(h));
-  if (i + 1 >= x.size()) return x.back();
-  return x[i] + (h - static_cast<double>(i)) * (x[i + 1] - x[i]);
-}
+// Quantiles: pathmpc::sim::percentile_sorted, the one definition of median / p90 / p99 that
+// summary.json uses too (linear interpolation between order statistics).
+using pathmpc::sim::percentile_sorted;
 
 double median_of(std::vector<double> x) {
   std::sort(x.begin(), x.end());
-  return quantile_sorted(x, 0.5);
+  return percentile_sorted(x, 0.5);
 }
 
 struct StageStats {
@@ -229,9 +225,9 @@ Stats compute(const Record& rec) {
     StageStats& o = st.stage[static_cast<std::size_t>(s)];
     for (double v : all) o.over_budget += v >= kBudgetUs ? 1 : 0;
     std::sort(all.begin(), all.end());
-    o.median = quantile_sorted(all, 0.5);
-    o.p90 = quantile_sorted(all, 0.9);
-    o.p99 = quantile_sorted(all, 0.99);
+    o.median = percentile_sorted(all, 0.5);
+    o.p90 = percentile_sorted(all, 0.9);
+    o.p99 = percentile_sorted(all, 0.99);
     o.max = all.empty() ? 0.0 : all.back();
     // Robust worst case: the slowest step, each step taken at its median over the repetitions.
     std::vector<double> per(static_cast<std::size_t>(rec.repeats));

@@ -4,7 +4,10 @@
 
 #include "test_helpers.hpp"
 
+#include <algorithm>
+#include <random>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -211,7 +214,8 @@ TEST_CASE("metrics: solver statistics, status counts, slack", "[sim][metrics]") 
   }
   const auto m = compute_metrics(log, {}, {}, kCar, 25, 0.025);
   CHECK(m.solve_time_median_us == Approx(50.5));
-  CHECK(m.solve_time_p99_us == Approx(99.0));  // nearest rank: ceil(0.99 * 100) = 99th value
+  // Linear interpolation: h = 99 * 0.99 = 98.01, between the 99th and 100th values (99, 100).
+  CHECK(m.solve_time_p99_us == Approx(99.01));
   CHECK(m.solve_time_max_us == Approx(100.0));
   CHECK(m.step_time_median_us == Approx(101.0));
   CHECK(m.step_time_max_us == Approx(200.0));
@@ -239,4 +243,53 @@ TEST_CASE("log CSV and metrics JSON are well formed", "[sim][metrics]") {
   CHECK(json.str().find("\"min_clearance_m\": null") != std::string::npos);
   CHECK(json.str().front() == '{');
   CHECK(json.str().back() == '}');
+}
+
+namespace {
+
+// The definition of percentile() written out the other way round: the piecewise-linear function
+// through the points (k / (n - 1), x_(k)) of the sorted values, evaluated at q by finding its
+// piece with a linear scan.
+double brute_force_percentile(std::vector<double> x, double q) {
+  if (x.empty()) return 0.0;
+  std::sort(x.begin(), x.end());
+  if (x.size() == 1) return x[0];
+  const double n1 = static_cast<double>(x.size() - 1);
+  for (std::size_t k = 0; k + 1 < x.size(); ++k) {
+    const double a = static_cast<double>(k) / n1, b = static_cast<double>(k + 1) / n1;
+    if (q >= a && q <= b) return x[k] + (q - a) / (b - a) * (x[k + 1] - x[k]);
+  }
+  return x.back();
+}
+
+}  // namespace
+
+TEST_CASE("percentile: linear interpolation between order statistics", "[sim][metrics]") {
+  using pathmpc::sim::percentile;
+  using pathmpc::sim::percentile_sorted;
+  // Worked by hand: the median of an even count is the mean of the middle two.
+  CHECK(percentile({4, 1, 3, 2}, 0.5) == 2.5);
+  CHECK(percentile({5, 1, 3}, 0.5) == 3.0);
+  CHECK(percentile({4, 1, 3, 2}, 0.0) == 1.0);
+  CHECK(percentile({4, 1, 3, 2}, 1.0) == 4.0);
+  CHECK(percentile({7}, 0.99) == 7.0);
+  CHECK(percentile({}, 0.99) == 0.0);
+  CHECK(percentile({10, 20}, 0.25) == Approx(12.5));
+  CHECK_THROWS_AS(percentile({1, 2}, 1.5), std::invalid_argument);
+  CHECK_THROWS_AS(percentile({1, 2}, -0.1), std::invalid_argument);
+
+  // Random samples of every size from 1 to 60, against the brute-force definition.
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> value(50.0, 20.0);
+  for (std::size_t n = 1; n <= 60; ++n) {
+    std::vector<double> x(n);
+    for (double& v : x) v = value(rng);
+    std::vector<double> sorted = x;
+    std::sort(sorted.begin(), sorted.end());
+    for (const double q : {0.0, 0.01, 0.1, 0.25, 0.5, 0.9, 0.99, 0.999, 1.0}) {
+      const double expected = brute_force_percentile(x, q);
+      CHECK(percentile(x, q) == Approx(expected).epsilon(1e-12).margin(1e-12));
+      CHECK(percentile_sorted(sorted, q) == percentile(x, q));
+    }
+  }
 }

@@ -32,12 +32,14 @@
 ///    and the real (not inflated) obstacle rectangle; when they overlap it is minus the
 ///    separating-axis penetration depth (detail/geometry.hpp). footprint_collisions counts the
 ///    negative ones.
-///  - percentiles: median = the mean of the two middle values for an even count; p99 = the
-///    nearest-rank value, sorted[ceil(0.99 n) - 1].
+///  - median, p99: percentile(values, 0.5) and percentile(values, 0.99), linear interpolation
+///    between order statistics (see percentile()); the median of an even count is therefore the
+///    mean of the two middle values.
 
 #include <pathmpc/bicycle.hpp>
 #include <pathmpc/common.hpp>
 #include <pathmpc/detail/geometry.hpp>
+#include <pathmpc/detail/validate.hpp>
 #include <pathmpc/obstacles.hpp>
 
 #include <algorithm>
@@ -48,6 +50,7 @@
 #include <map>
 #include <optional>
 #include <ostream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -134,14 +137,14 @@ struct Metrics {
   std::optional<Scalar> min_clearance_m;
   /// [m] largest clearance_m over the obstacles; null when there are none or the log is empty
   std::optional<Scalar> max_clearance_m;
-  double solve_time_median_us{0};  ///< [us] median of the rows' solve_time_us
-  double solve_time_p99_us{0};     ///< [us] nearest-rank 99th percentile of solve_time_us
-  double solve_time_max_us{0};     ///< [us] largest solve_time_us
-  double step_time_median_us{0};   ///< [us] median of the rows' step_time_us
-  double step_time_p99_us{0};      ///< [us] nearest-rank 99th percentile of step_time_us
-  double step_time_max_us{0};      ///< [us] largest step_time_us
-  double qp_iterations_median{0};  ///< median of the rows' qp_iterations
-  int qp_iterations_max{0};        ///< largest qp_iterations of a row
+  double solve_time_median_us{0};              ///< [us] median of the rows' solve_time_us
+  double solve_time_p99_us{0};                 ///< [us] percentile(solve_time_us, 0.99)
+  double solve_time_max_us{0};                 ///< [us] largest solve_time_us
+  double step_time_median_us{0};               ///< [us] median of the rows' step_time_us
+  double step_time_p99_us{0};                  ///< [us] percentile(step_time_us, 0.99)
+  double step_time_max_us{0};                  ///< [us] largest step_time_us
+  double qp_iterations_median{0};              ///< median of the rows' qp_iterations
+  int qp_iterations_max{0};                    ///< largest qp_iterations of a row
   std::map<std::string, Index> status_counts;  ///< number of rows per controller status name
   Scalar max_slack{0};                         ///< [m or rad] largest max_slack of a row
 
@@ -190,22 +193,30 @@ struct Metrics {
   }
 };
 
-namespace detail {
-
-/// Median (mean of the middle two for an even count) and nearest-rank p99 of the values; the
-/// vector is sorted in place. 0 for an empty vector.
-inline void median_p99_max(std::vector<double>& v, double& median, double& p99, double& max) {
-  median = p99 = max = 0;
-  if (v.empty()) return;
-  std::sort(v.begin(), v.end());
-  const std::size_t n = v.size();
-  median = n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-  const auto rank = static_cast<std::size_t>(std::ceil(0.99 * static_cast<double>(n)));
-  p99 = v[std::max<std::size_t>(rank, 1) - 1];
-  max = v.back();
+/// The q-quantile of values that are already sorted ascending, by linear interpolation between
+/// order statistics (Hyndman and Fan's definition 7, numpy's and R's default): with h = (n - 1) q
+/// and i = floor(h), x_i + (h - i) (x_(i+1) - x_i), or x_(n-1) when i = n - 1. q = 0 gives the
+/// smallest value, q = 1 the largest, q = 0.5 the median (the mean of the two middle values for
+/// an even count); 0 for no values. The one definition of "median", "p90" and "p99" wherever
+/// pathmpc reports them (summary.json, pathmpc-montecarlo, the benchmarks).
+/// @throws std::invalid_argument when q is not in [0, 1].
+inline double percentile_sorted(const std::vector<double>& sorted, double q) {
+  if (!(q >= 0 && q <= 1))
+    throw std::invalid_argument("percentile: q must be in [0, 1], got " +
+                                pathmpc::detail::format_number(q));
+  if (sorted.empty()) return 0.0;
+  const double h = (static_cast<double>(sorted.size()) - 1.0) * q;
+  const auto i = static_cast<std::size_t>(std::floor(h));
+  if (i + 1 >= sorted.size()) return sorted.back();
+  return sorted[i] + (h - static_cast<double>(i)) * (sorted[i + 1] - sorted[i]);
 }
 
-}  // namespace detail
+/// The q-quantile of values in any order (sorts a copy; definition: percentile_sorted()).
+/// @throws std::invalid_argument when q is not in [0, 1].
+inline double percentile(std::vector<double> values, double q) {
+  std::sort(values.begin(), values.end());
+  return percentile_sorted(values, q);
+}
 
 /// True when arc length s lies in [lo, hi] (modulo lap on a closed path; hi - lo < lap assumed).
 template <typename Scalar>
@@ -215,6 +226,151 @@ bool in_s_range(Scalar s, Scalar lo, Scalar hi, Scalar lap, bool closed) {
   if (rel < 0) rel += lap;
   return rel <= hi - lo;
 }
+
+namespace detail {
+
+/// Per row: 1 when its s lies in the influence zone of a relevant interval (file comment).
+template <typename Scalar>
+std::vector<char> influence_zones(const SimulationLog<Scalar>& log,
+                                  const std::vector<ObstacleInterval<Scalar>>& intervals,
+                                  Scalar lead) {
+  std::vector<char> zone(log.rows.size(), 0);
+  for (std::size_t k = 0; k < zone.size(); ++k)
+    for (const auto& iv : intervals)
+      if (iv.relevant &&
+          in_s_range(log.rows[k].s, iv.s_min - lead, iv.s_max, log.path_length, log.closed_path)) {
+        zone[k] = 1;
+        break;
+      }
+  return zone;
+}
+
+/// The settling distance over the rows before the first zone (file comment); null when never
+/// settled. rows is not empty.
+template <typename Scalar>
+std::optional<Scalar> settling_distance(const std::vector<SimulationRow<Scalar>>& rows,
+                                        const std::vector<char>& zone, Scalar band) {
+  const std::size_t n = rows.size();
+  std::size_t window = 0;
+  while (window < n && !zone[window]) ++window;
+  std::size_t last_out = n;  // n = none
+  for (std::size_t k = 0; k < window; ++k)
+    if (std::abs(rows[k].e_y) > band) last_out = k;
+  if (last_out == n) return Scalar(0);
+  if (last_out + 1 >= window) return std::nullopt;  // still outside the band at the window's end
+  const auto& a = rows[last_out];
+  const auto& b = rows[last_out + 1];
+  const Scalar ea = std::abs(a.e_y), eb = std::abs(b.e_y);
+  const Scalar f = (ea - band) / (ea - eb);  // ea > band >= eb
+  return a.s + f * (b.s - a.s) - rows.front().s;
+}
+
+/// The overshoot: the largest |e_y| of the segments that start at a sign change outside the
+/// zones (file comment).
+template <typename Scalar>
+Scalar overshoot(const std::vector<SimulationRow<Scalar>>& rows, const std::vector<char>& zone) {
+  Scalar result{0};
+  int sign = 0;
+  bool tracking = false;
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    const Scalar e = rows[k].e_y;
+    const int sk = e > 0 ? 1 : (e < 0 ? -1 : 0);
+    const bool change = sk != 0 && sign != 0 && sk != sign;
+    if (sk != 0) sign = sk;
+    if (zone[k]) {
+      tracking = false;
+      continue;
+    }
+    if (change) tracking = true;
+    if (tracking) result = std::max(result, std::abs(e));
+  }
+  return result;
+}
+
+/// Clearance, footprint clearance, closest row and side of one obstacle over the rows.
+template <typename Scalar>
+ObstacleMetrics<Scalar> obstacle_metrics(const std::vector<SimulationRow<Scalar>>& rows,
+                                         const Obstacle<Scalar>& o,
+                                         const ObstacleInterval<Scalar>& interval,
+                                         const VehicleParameters<Scalar>& vehicle) {
+  const pathmpc::detail::OrientedRectangle<Scalar> rect{o.x, o.y, o.length, o.width, o.yaw};
+  const Scalar radius = Scalar(0.5) * vehicle.width;
+  ObstacleMetrics<Scalar> om;
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    const auto& r = rows[k];
+    const Scalar c = pathmpc::detail::point_rounded_rectangle_signed_distance(
+        Vector2<Scalar>(r.x, r.y), rect, radius);
+    if (c < om.clearance_m) {
+      om.clearance_m = c;
+      om.closest_row = static_cast<Index>(k);
+      om.closest_s = r.s;
+    }
+    const auto fp = pathmpc::detail::vehicle_footprint(
+        Pose2<Scalar>{r.x, r.y, r.yaw}, vehicle.length, vehicle.width, vehicle.rear_overhang);
+    om.footprint_clearance_m = std::min(
+        om.footprint_clearance_m, pathmpc::detail::rectangle_rectangle_signed_distance(fp, rect));
+  }
+  // No finite clearance at all (e.g. NaN poses): no closest row, the side stays unknown.
+  if (om.closest_row >= 0) {
+    const auto& closest = rows[static_cast<std::size_t>(om.closest_row)];
+    om.side = closest.e_y - interval.ey_center >= 0 ? "left" : "right";
+  }
+  return om;
+}
+
+/// The obstacles' figures, their collision counts and the clearance extremes into m.
+template <typename Scalar>
+void add_obstacle_metrics(const std::vector<SimulationRow<Scalar>>& rows,
+                          const std::vector<Obstacle<Scalar>>& obstacles,
+                          const std::vector<ObstacleInterval<Scalar>>& intervals,
+                          const VehicleParameters<Scalar>& vehicle, Metrics<Scalar>& m) {
+  for (std::size_t i = 0; i < obstacles.size(); ++i) {
+    const ObstacleMetrics<Scalar>& om = m.obstacles[i] =
+        obstacle_metrics(rows, obstacles[i], intervals[i], vehicle);
+    if (om.clearance_m < 0) ++m.collisions;
+    if (om.footprint_clearance_m < 0) ++m.footprint_collisions;
+    m.min_clearance_m =
+        m.min_clearance_m ? std::min(*m.min_clearance_m, om.clearance_m) : om.clearance_m;
+    m.max_clearance_m =
+        m.max_clearance_m ? std::max(*m.max_clearance_m, om.clearance_m) : om.clearance_m;
+  }
+}
+
+/// Median, p99 and maximum of one column of the rows (percentile()).
+template <typename Scalar, typename Field>
+void column_statistics(const std::vector<SimulationRow<Scalar>>& rows, Field field, double& median,
+                       double& p99, double& max) {
+  std::vector<double> v(rows.size());
+  for (std::size_t k = 0; k < rows.size(); ++k) v[k] = static_cast<double>(field(rows[k]));
+  std::sort(v.begin(), v.end());
+  median = percentile_sorted(v, 0.5);
+  p99 = percentile_sorted(v, 0.99);
+  max = v.empty() ? 0.0 : v.back();
+}
+
+/// The largest |e_y| and slack, the status counts, the timing and iteration statistics into m.
+template <typename Scalar>
+void add_row_statistics(const std::vector<SimulationRow<Scalar>>& rows, Metrics<Scalar>& m) {
+  for (const auto& r : rows) {
+    m.max_abs_e_y_m = std::max(m.max_abs_e_y_m, std::abs(r.e_y));
+    m.max_slack = std::max(m.max_slack, r.max_slack);
+    ++m.status_counts[r.status];
+  }
+  using Row = SimulationRow<Scalar>;
+  column_statistics(
+      rows, [](const Row& r) { return r.solve_time_us; }, m.solve_time_median_us,
+      m.solve_time_p99_us, m.solve_time_max_us);
+  column_statistics(
+      rows, [](const Row& r) { return r.step_time_us; }, m.step_time_median_us, m.step_time_p99_us,
+      m.step_time_max_us);
+  double unused_p99 = 0, max_it = 0;
+  column_statistics(
+      rows, [](const Row& r) { return r.qp_iterations; }, m.qp_iterations_median, unused_p99,
+      max_it);
+  m.qp_iterations_max = static_cast<int>(max_it);
+}
+
+}  // namespace detail
 
 /// Computes the metrics of a run (definitions in the file comment).
 /// @param log        the run; rows in time order
@@ -244,108 +400,18 @@ Metrics<Scalar> compute_metrics(const SimulationLog<Scalar>& log,
 
   Metrics<Scalar> m;
   const auto& rows = log.rows;
-  const std::size_t n = rows.size();
-  m.steps = static_cast<Index>(n);
+  m.steps = static_cast<Index>(rows.size());
   m.completed = log.completed;
   m.termination = log.termination;
   m.obstacles.resize(obstacles.size());
-  if (n == 0) return m;
-  const Scalar s_start = rows.front().s;
-  m.distance_m = rows.back().s - s_start;
-
-  // Influence zones.
-  const Scalar lead = static_cast<Scalar>(horizon) * ds;
-  auto in_zone = [&](Scalar s) {
-    for (const auto& iv : intervals)
-      if (iv.relevant && in_s_range(s, iv.s_min - lead, iv.s_max, log.path_length, log.closed_path))
-        return true;
-    return false;
-  };
-  std::vector<char> zone(n);
-  for (std::size_t k = 0; k < n; ++k) zone[k] = in_zone(rows[k].s) ? 1 : 0;
-
-  // Settling distance over the window before the first zone.
-  std::size_t window = 0;
-  while (window < n && !zone[window]) ++window;
-  const Scalar band = settings.settle_band;
-  std::size_t last_out = n;  // n = none
-  for (std::size_t k = 0; k < window; ++k)
-    if (std::abs(rows[k].e_y) > band) last_out = k;
-  if (last_out == n) {
-    m.settling_distance_m = Scalar(0);
-  } else if (last_out + 1 < window) {
-    const auto& a = rows[last_out];
-    const auto& b = rows[last_out + 1];
-    const Scalar ea = std::abs(a.e_y), eb = std::abs(b.e_y);
-    const Scalar f = (ea - band) / (ea - eb);  // ea > band >= eb
-    m.settling_distance_m = a.s + f * (b.s - a.s) - s_start;
-  }  // else: still outside the band at the window's end: never settled (null)
-
-  // Overshoot: segments that start at a sign change outside the zones.
-  int sign = 0;
-  bool tracking = false;
-  for (std::size_t k = 0; k < n; ++k) {
-    const Scalar e = rows[k].e_y;
-    const int sk = e > 0 ? 1 : (e < 0 ? -1 : 0);
-    const bool change = sk != 0 && sign != 0 && sk != sign;
-    if (sk != 0) sign = sk;
-    if (zone[k]) {
-      tracking = false;
-      continue;
-    }
-    if (change) tracking = true;
-    if (tracking) m.overshoot_m = std::max(m.overshoot_m, std::abs(e));
-  }
-
-  for (const auto& r : rows) {
-    m.max_abs_e_y_m = std::max(m.max_abs_e_y_m, std::abs(r.e_y));
-    m.max_slack = std::max(m.max_slack, r.max_slack);
-    ++m.status_counts[r.status];
-  }
-
-  // Obstacles.
-  const Scalar radius = Scalar(0.5) * vehicle.width;
-  for (std::size_t i = 0; i < obstacles.size(); ++i) {
-    const Obstacle<Scalar>& o = obstacles[i];
-    const pathmpc::detail::OrientedRectangle<Scalar> rect{o.x, o.y, o.length, o.width, o.yaw};
-    ObstacleMetrics<Scalar>& om = m.obstacles[i];
-    for (std::size_t k = 0; k < n; ++k) {
-      const auto& r = rows[k];
-      const Scalar c = pathmpc::detail::point_rounded_rectangle_signed_distance(
-          Vector2<Scalar>(r.x, r.y), rect, radius);
-      if (c < om.clearance_m) {
-        om.clearance_m = c;
-        om.closest_row = static_cast<Index>(k);
-        om.closest_s = r.s;
-      }
-      const auto fp = pathmpc::detail::vehicle_footprint(
-          Pose2<Scalar>{r.x, r.y, r.yaw}, vehicle.length, vehicle.width, vehicle.rear_overhang);
-      om.footprint_clearance_m = std::min(
-          om.footprint_clearance_m, pathmpc::detail::rectangle_rectangle_signed_distance(fp, rect));
-    }
-    // No finite clearance at all (e.g. NaN poses): no closest row, the side stays unknown.
-    if (om.closest_row >= 0) {
-      const auto& closest = rows[static_cast<std::size_t>(om.closest_row)];
-      om.side = closest.e_y - intervals[i].ey_center >= 0 ? "left" : "right";
-    }
-    if (om.clearance_m < 0) ++m.collisions;
-    if (om.footprint_clearance_m < 0) ++m.footprint_collisions;
-    m.min_clearance_m =
-        m.min_clearance_m ? std::min(*m.min_clearance_m, om.clearance_m) : om.clearance_m;
-    m.max_clearance_m =
-        m.max_clearance_m ? std::max(*m.max_clearance_m, om.clearance_m) : om.clearance_m;
-  }
-
-  // Solver statistics.
-  std::vector<double> v(n);
-  for (std::size_t k = 0; k < n; ++k) v[k] = rows[k].solve_time_us;
-  detail::median_p99_max(v, m.solve_time_median_us, m.solve_time_p99_us, m.solve_time_max_us);
-  for (std::size_t k = 0; k < n; ++k) v[k] = rows[k].step_time_us;
-  detail::median_p99_max(v, m.step_time_median_us, m.step_time_p99_us, m.step_time_max_us);
-  for (std::size_t k = 0; k < n; ++k) v[k] = static_cast<double>(rows[k].qp_iterations);
-  double unused_p99 = 0, max_it = 0;
-  detail::median_p99_max(v, m.qp_iterations_median, unused_p99, max_it);
-  m.qp_iterations_max = static_cast<int>(max_it);
+  if (rows.empty()) return m;
+  m.distance_m = rows.back().s - rows.front().s;
+  const std::vector<char> zone =
+      detail::influence_zones(log, intervals, static_cast<Scalar>(horizon) * ds);
+  m.settling_distance_m = detail::settling_distance(rows, zone, settings.settle_band);
+  m.overshoot_m = detail::overshoot(rows, zone);
+  detail::add_obstacle_metrics(rows, obstacles, intervals, vehicle, m);
+  detail::add_row_statistics(rows, m);
   return m;
 }
 
