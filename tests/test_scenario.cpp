@@ -74,13 +74,14 @@ const double kPi = 3.14159265358979323846;
 TEST_CASE("Omitted keys take the thesis scenario's defaults", "[scenario]") {
   const Scenario s = parse_scenario("{}", ".", "dir/thesis.json");
   CHECK(s.name == "thesis");
-  CHECK(s.vehicle.wheelbase_m == 0.32);
-  CHECK(s.vehicle.width_m == 0.20);
-  CHECK(s.vehicle.length_m == 0.45);
-  CHECK(s.vehicle.rear_overhang_m == 0.065);
-  CHECK(s.vehicle.max_steer_deg == 30.0);
-  CHECK(s.vehicle.max_steer_rate_deg_s == 60.0);
-  CHECK(s.vehicle.steer_time_constant_s == 0.0);
+  // The thesis's vehicle, in SI units: the file's degrees become radians.
+  CHECK(s.vehicle.wheelbase == 0.32);
+  CHECK(s.vehicle.width == 0.20);
+  CHECK(s.vehicle.length == 0.45);
+  CHECK(s.vehicle.rear_overhang == 0.065);
+  CHECK(s.vehicle.max_steer == Approx(kPi / 6).epsilon(1e-15));
+  CHECK(s.vehicle.max_steer_rate == Approx(kPi / 3).epsilon(1e-15));
+  CHECK(s.plant.steer_time_constant == 0.0);
   CHECK(s.path.source == PathSpec::Source::waypoints);
   REQUIRE(s.path.waypoints.size() == 2);
   CHECK(s.path.waypoints[0][0] == -1.0);
@@ -97,29 +98,36 @@ TEST_CASE("Omitted keys take the thesis scenario's defaults", "[scenario]") {
   CHECK(s.start.e_psi_deg == 0.0);
   CHECK(s.speed_m_s == 0.5);
   CHECK(s.obstacles.empty());
-  CHECK(s.controller.sample_time_s == 0.05);
+  CHECK(s.controller.sample_time == 0.05);
   CHECK(s.controller.horizon == 25);
   CHECK(s.controller.weights.e_y == 0.8);
   CHECK(s.controller.weights.e_psi == 0.03);
   CHECK(s.controller.weights.steer == 0.0015);
   CHECK(s.controller.weights.steer_rate == 0.1);
-  CHECK(s.controller.weights.slack == 1000.0);
+  CHECK(s.controller.weights.slack_linear == 1000.0);
   CHECK(s.controller.weights.slack_quadratic == 100.0);
-  CHECK(s.controller.max_steer_step_rad == Approx(kPi / 60).epsilon(1e-15));
-  CHECK(s.controller.linearization == Linearisation::fixed);
-  CHECK(s.controller.discretization == Discretisation::euler);
-  CHECK(s.controller.safety_margin_m == 0.0);
+  CHECK(s.controller.max_steer_increment == Approx(kPi / 60).epsilon(1e-15));
+  CHECK(s.controller.linearisation == Linearisation::fixed);
+  CHECK(s.controller.discretisation == Discretisation::euler);
+  CHECK(s.controller.safety_margin == 0.0);
   CHECK(s.controller.delay_steps == 0);
   CHECK(s.controller.steer_reference_from_curvature);
-  CHECK(s.controller.max_qp_iterations == 500);
+  CHECK(s.controller.qp.max_iterations == 500);
+  CHECK(s.controller.min_speed == 0.05);
+  CHECK(s.controller.corridor.turn_weight == 1.0);
+  CHECK(s.controller.corridor.relevance_distance == 5.0);
+  CHECK(s.controller.corridor.center_tolerance == 1e-3);
+  CHECK(s.controller.corridor.boundary_samples == 8);
+  CHECK(s.controller.corridor.match_tolerance == 0.05);
+  CHECK(s.controller.corridor.use_path_widths);
   CHECK(s.simulation.distance_m == 9.0);
   CHECK(s.simulation.max_time_s == 60.0);
-  CHECK(s.simulation.delay_steps == 0);
-  CHECK_FALSE(s.simulation.plant_wheelbase_m.has_value());
-  CHECK(s.plant_wheelbase() == 0.32);
-  CHECK(s.simulation.noise.e_y_m == 0.0);
-  CHECK(s.simulation.noise.yaw_deg == 0.0);
-  CHECK(s.simulation.noise.seed == 1u);
+  CHECK(s.plant.delay_steps == 0);
+  CHECK(s.plant.vehicle.wheelbase == 0.32);  // simulation.plant_wheelbase_m: vehicle's
+  CHECK(s.plant.vehicle.max_steer == s.vehicle.max_steer);
+  CHECK(s.plant.noise_lateral == 0.0);
+  CHECK(s.plant.noise_yaw == 0.0);
+  CHECK(s.plant.seed == 20180601u);
   CHECK(s.run_distance(0.0) == 9.0);
 }
 
@@ -146,9 +154,10 @@ TEST_CASE("The issue's example scenario parses with every key", "[scenario]") {
   REQUIRE(s.obstacles.size() == 1);
   CHECK(s.obstacles[0].x_m == 2.0);
   CHECK(s.obstacles[0].y_m == 0.03);
-  CHECK(s.controller.max_steer_step_rad == 0.05236);
+  CHECK(s.controller.max_steer_increment == 0.05236);
   CHECK(*s.road.left_m == 1.0);
-  CHECK(*s.simulation.plant_wheelbase_m == 0.32);
+  CHECK(s.plant.vehicle.wheelbase == 0.32);
+  CHECK(s.plant.seed == 1u);
 }
 
 TEST_CASE("Every key is read into its field with its unit", "[scenario]") {
@@ -168,20 +177,28 @@ TEST_CASE("Every key is read into its field with its unit", "[scenario]") {
                                "terminal_e_psi": 3},
                    "max_steer_step_rad": 0.0349, "linearization": "moving",
                    "discretization": "exact", "safety_margin_m": 0.02, "delay_steps": 1,
-                   "steer_reference_from_curvature": false, "max_qp_iterations": 50},
+                   "steer_reference_from_curvature": false, "max_qp_iterations": 50,
+                   "min_speed_m_s": 0.2,
+                   "corridor": {"turn_weight": 2.5, "relevance_distance_m": 3.0,
+                                "center_tolerance_m": 0.002, "boundary_samples": 12,
+                                "match_tolerance_m": 0.1, "use_path_widths": false}},
     "simulation": {"distance_m": 0, "max_time_s": 30.0, "delay_steps": 2,
                    "plant_wheelbase_m": 0.352, "noise": {"e_y_m": 0.005, "yaw_deg": 0.5,
                    "seed": 18446744073709551615}}
   })";
   const Scenario s = parse_scenario(text);
   CHECK(s.name == "all-keys");
-  CHECK(s.vehicle.wheelbase_m == 0.3);
-  CHECK(s.vehicle.width_m == 0.25);
-  CHECK(s.vehicle.length_m == 0.5);
-  CHECK(s.vehicle.rear_overhang_m == 0.07);
-  CHECK(s.vehicle.max_steer_deg == 25.0);
-  CHECK(s.vehicle.max_steer_rate_deg_s == 90.0);
-  CHECK(s.vehicle.steer_time_constant_s == 0.05);
+  CHECK(s.vehicle.wheelbase == 0.3);
+  CHECK(s.vehicle.width == 0.25);
+  CHECK(s.vehicle.length == 0.5);
+  CHECK(s.vehicle.rear_overhang == 0.07);
+  CHECK(s.vehicle.max_steer == 25.0 * kPi / 180.0);
+  CHECK(s.vehicle.max_steer_rate == 90.0 * kPi / 180.0);
+  CHECK(s.plant.steer_time_constant == 0.05);
+  // The plant's vehicle is the controller's but for the wheelbase.
+  CHECK(s.plant.vehicle.width == 0.25);
+  CHECK(s.plant.vehicle.max_steer == s.vehicle.max_steer);
+  CHECK(s.plant.vehicle.max_steer_rate == s.vehicle.max_steer_rate);
   REQUIRE(s.path.waypoints.size() == 3);
   CHECK(s.path.waypoints[1][1] == 1.0);
   CHECK(s.reference_path.num_waypoints() == 3);
@@ -200,30 +217,37 @@ TEST_CASE("Every key is read into its field with its unit", "[scenario]") {
   CHECK(s.obstacles[1].width_m == 0.1);
   CHECK(s.obstacles[1].yaw_deg == 45.0);
   const auto& c = s.controller;
-  CHECK(c.sample_time_s == 0.1);
+  CHECK(c.sample_time == 0.1);
   CHECK(c.horizon == 35);
   CHECK(c.weights.e_y == 1.0);
   CHECK(c.weights.e_psi == 0.0);
   CHECK(c.weights.steer == 0.5);
   CHECK(c.weights.steer_rate == 0.2);
-  CHECK(c.weights.slack == 500.0);
+  CHECK(c.weights.slack_linear == 500.0);
   CHECK(c.weights.slack_quadratic == 10.0);
   CHECK(c.weights.terminal_e_y == 2.0);
   CHECK(c.weights.terminal_e_psi == 3.0);
-  CHECK(c.max_steer_step_rad == 0.0349);
-  CHECK(c.linearization == Linearisation::moving);
-  CHECK(c.discretization == Discretisation::exact);
-  CHECK(c.safety_margin_m == 0.02);
+  CHECK(c.max_steer_increment == 0.0349);
+  CHECK(c.linearisation == Linearisation::moving);
+  CHECK(c.discretisation == Discretisation::exact);
+  CHECK(c.safety_margin == 0.02);
   CHECK(c.delay_steps == 1);
   CHECK_FALSE(c.steer_reference_from_curvature);
-  CHECK(c.max_qp_iterations == 50);
+  CHECK(c.qp.max_iterations == 50);
+  CHECK(c.min_speed == 0.2);
+  CHECK(c.corridor.turn_weight == 2.5);
+  CHECK(c.corridor.relevance_distance == 3.0);
+  CHECK(c.corridor.center_tolerance == 0.002);
+  CHECK(c.corridor.boundary_samples == 12);
+  CHECK(c.corridor.match_tolerance == 0.1);
+  CHECK_FALSE(c.corridor.use_path_widths);
   CHECK(s.simulation.distance_m == 0.0);
   CHECK(s.simulation.max_time_s == 30.0);
-  CHECK(s.simulation.delay_steps == 2);
-  CHECK(s.plant_wheelbase() == 0.352);
-  CHECK(s.simulation.noise.e_y_m == 0.005);
-  CHECK(s.simulation.noise.yaw_deg == 0.5);
-  CHECK(s.simulation.noise.seed == 18446744073709551615u);
+  CHECK(s.plant.delay_steps == 2);
+  CHECK(s.plant.vehicle.wheelbase == 0.352);
+  CHECK(s.plant.noise_lateral == 0.005);
+  CHECK(s.plant.noise_yaw == 0.5 * kPi / 180.0);
+  CHECK(s.plant.seed == 18446744073709551615u);
   // distance 0 on an open path: the rest of it from the start
   CHECK(s.run_distance(0.5) == Approx(s.reference_path.length() - 0.5));
 }
@@ -465,10 +489,10 @@ TEST_CASE("Overrides are applied before parsing and validated like the file", "[
       f, {"controller.horizon=35", "controller.linearization=moving",
           "controller.weights.steer=0.3", "name=\"swept\"", "simulation.noise.seed=7"});
   CHECK(s.controller.horizon == 35);
-  CHECK(s.controller.linearization == Linearisation::moving);
+  CHECK(s.controller.linearisation == Linearisation::moving);
   CHECK(s.controller.weights.steer == 0.3);
   CHECK(s.name == "swept");
-  CHECK(s.simulation.noise.seed == 7u);
+  CHECK(s.plant.seed == 7u);
   CHECK_THROWS_WITH(load_scenario(f, {"controller.horizon=0"}),
                     Equals("controller.horizon: must be >= 1, got 0"));
   CHECK_THROWS_WITH(load_scenario(f, {"controller.horizn=3"}),
@@ -485,9 +509,29 @@ TEST_CASE("The resolved scenario round-trips through its JSON", "[scenario]") {
   const Scenario b = parse_scenario(text);
   CHECK(scenario_to_json(b) == text);
   CHECK(b.start.e_y_m == 0.4);
-  CHECK(b.controller.linearization == Linearisation::moving);
+  CHECK(b.controller.linearisation == Linearisation::moving);
   CHECK(*b.road.right_m == 0.7);
   CHECK_FALSE(b.road.left_m.has_value());
+}
+
+// Angles are radians inside and degrees in the file: the writer must pick degrees that the
+// parser turns back into the same radians, bit for bit, and the shortest such decimal.
+TEST_CASE("Angles in degrees round-trip to the same radians", "[scenario]") {
+  for (const double deg : {30.0, 60.0, 0.5, 25.123456789, 89.99999999, 1e-7, 33.3, 45.0}) {
+    INFO(deg);
+    const std::string text =
+        "{\"vehicle\": {\"max_steer_deg\": " + fmt::format("{}", std::min(deg, 89.0)) +
+        ", \"max_steer_rate_deg_s\": " + fmt::format("{}", deg) +
+        "}, \"simulation\": {\"noise\": {\"yaw_deg\": " + fmt::format("{}", deg) + "}}}";
+    const Scenario a = parse_scenario(text);
+    CHECK(a.vehicle.max_steer_rate == deg * kPi / 180.0);
+    const Scenario b = parse_scenario(scenario_to_json(a));
+    CHECK(b.vehicle.max_steer == a.vehicle.max_steer);
+    CHECK(b.vehicle.max_steer_rate == a.vehicle.max_steer_rate);
+    CHECK(b.plant.noise_yaw == a.plant.noise_yaw);
+  }
+  // The library's own default, 30 deg in radians, is written as 30.
+  CHECK_THAT(scenario_to_json(parse_scenario("{}"), -1), Contains("\"max_steer_deg\":30.0"));
 }
 
 TEST_CASE("Every example scenario file parses", "[scenario]") {
@@ -635,19 +679,131 @@ TEST_CASE("A scenario name becomes one safe file-name component", "[scenario][ba
 }
 
 // The scenario layer takes its defaults from the library, so that a scenario file and a program
-// that constructs ControllerSettings itself run the same controller.
-TEST_CASE("Scenario defaults are the library's where the library has one", "[scenario]") {
+// that constructs the library's structs itself run the same controller and plant.
+TEST_CASE("Scenario defaults are the library's", "[scenario]") {
   const Scenario s = parse_scenario("{}");
   const pathmpc::ControllerSettings<double> lib;
-  CHECK(s.controller.max_qp_iterations == lib.qp.max_iterations);
-  CHECK(s.controller.sample_time_s == lib.sample_time);
+  const pathmpc::VehicleParameters<double> car;
+  const pathmpc::sim::PlantSettings<double> plant;
+  CHECK(s.vehicle.wheelbase == car.wheelbase);
+  CHECK(s.vehicle.width == car.width);
+  CHECK(s.vehicle.length == car.length);
+  CHECK(s.vehicle.rear_overhang == car.rear_overhang);
+  CHECK(s.vehicle.max_steer == car.max_steer);
+  CHECK(s.vehicle.max_steer_rate == car.max_steer_rate);
+  CHECK(s.controller.qp.max_iterations == lib.qp.max_iterations);
+  CHECK(s.controller.sample_time == lib.sample_time);
   CHECK(s.controller.horizon == lib.horizon);
-  CHECK(s.controller.max_steer_step_rad == lib.max_steer_increment);
-  CHECK(s.controller.safety_margin_m == lib.safety_margin);
-  CHECK(s.controller.weights.e_y == lib.weights.e_y);
-  CHECK(s.controller.weights.e_psi == lib.weights.e_psi);
-  CHECK(s.controller.weights.steer == lib.weights.steer);
-  CHECK(s.controller.weights.steer_rate == lib.weights.steer_rate);
-  CHECK(s.controller.weights.slack == lib.weights.slack_linear);
-  CHECK(s.controller.weights.slack_quadratic == lib.weights.slack_quadratic);
+  CHECK(s.controller.max_steer_increment == lib.max_steer_increment);
+  CHECK(s.controller.linearisation == lib.linearisation);
+  CHECK(s.controller.discretisation == lib.discretisation);
+  CHECK(s.controller.safety_margin == lib.safety_margin);
+  CHECK(s.controller.delay_steps == lib.delay_steps);
+  CHECK(s.controller.min_speed == lib.min_speed);
+  CHECK(s.controller.steer_reference_from_curvature == lib.steer_reference_from_curvature);
+  CHECK(s.controller.relaxed_threshold == lib.relaxed_threshold);
+  CHECK(s.controller.weights == lib.weights);
+  CHECK(s.controller.corridor.turn_weight == lib.corridor.turn_weight);
+  CHECK(s.controller.corridor.relevance_distance == lib.corridor.relevance_distance);
+  CHECK(s.controller.corridor.center_tolerance == lib.corridor.center_tolerance);
+  CHECK(s.controller.corridor.boundary_samples == lib.corridor.boundary_samples);
+  CHECK(s.controller.corridor.match_tolerance == lib.corridor.match_tolerance);
+  CHECK(s.controller.corridor.use_path_widths == lib.corridor.use_path_widths);
+  CHECK(s.controller.corridor.road_left == lib.corridor.road_left);
+  CHECK(s.controller.corridor.road_right == lib.corridor.road_right);
+  CHECK(s.controller.projection.max_iterations == lib.projection.max_iterations);
+  CHECK(s.controller.projection.global_fallback == lib.projection.global_fallback);
+  CHECK(s.plant.vehicle.wheelbase == plant.vehicle.wheelbase);
+  CHECK(s.plant.internal_step == plant.internal_step);
+  CHECK(s.plant.steer_time_constant == plant.steer_time_constant);
+  CHECK(s.plant.delay_steps == plant.delay_steps);
+  CHECK(s.plant.noise_lateral == plant.noise_lateral);
+  CHECK(s.plant.noise_yaw == plant.noise_yaw);
+  CHECK(s.plant.seed == plant.seed);
+}
+
+// The settings the tool derives are the library's default or more, and are listed with it.
+TEST_CASE("Derived settings: the projection reaches across the road, room for the obstacles",
+          "[scenario]") {
+  const pathmpc::ControllerSettings<double> lib;
+  const Scenario d = parse_scenario("{}");
+  REQUIRE(d.derived.size() == 3);
+  // The default road is 1 m each side: 1.5 m; 0.5 m/s x 0.05 s x 4 = 0.1 m < 2 m; 0 obstacles.
+  CHECK(d.derived[0].name == "projection.max_distance");
+  CHECK(d.controller.projection.max_distance == 1.5);
+  CHECK(d.derived[0].value == 1.5);
+  CHECK(d.derived[0].library_default == lib.projection.max_distance);
+  CHECK(d.controller.projection.search_window == lib.projection.search_window);
+  CHECK(d.derived[1].value == d.derived[1].library_default);
+  CHECK(d.controller.max_obstacles == lib.max_obstacles);
+  // A narrow road keeps the library's 1 m; a fast, coarse run widens the search window.
+  std::string many = "[";
+  for (int i = 0; i < 70; ++i)
+    many += (i ? ", " : "") + fmt::format("{{\"x_m\": {}, \"y_m\": 5}}", i);
+  const Scenario e = parse_scenario(R"({"road": {"left_m": 0.3, "right_m": 0.4}, "speed_m_s": 20,
+      "controller": {"sample_time_s": 0.1}, "obstacles": )" +
+                                    many + "]}");
+  CHECK(e.controller.projection.max_distance == lib.projection.max_distance);
+  CHECK(e.controller.projection.search_window == Approx(8.0));
+  CHECK(e.controller.max_obstacles == 70);
+  CHECK(e.derived[2].value == 70.0);
+  CHECK(e.derived[2].library_default == double(lib.max_obstacles));
+  // Reparsing the written scenario derives the same.
+  const Scenario f = parse_scenario(scenario_to_json(e));
+  CHECK(f.controller.projection.search_window == e.controller.projection.search_window);
+  CHECK(f.controller.max_obstacles == e.controller.max_obstacles);
+}
+
+TEST_CASE("controller.min_speed_m_s: a speed below it is refused, naming speed_m_s",
+          "[scenario][bad-input]") {
+  CHECK(parse_scenario(R"({"speed_m_s": 0.05})").controller.min_speed == 0.05);
+  CHECK(error_of(R"({"speed_m_s": 0.04})") ==
+        "speed_m_s | speed_m_s: must be >= controller.min_speed_m_s (0.05), got 0.04");
+  CHECK(parse_scenario(R"({"speed_m_s": 0.04, "controller": {"min_speed_m_s": 0.02}})")
+            .controller.min_speed == 0.02);
+  CHECK(error_of(R"({"controller": {"min_speed_m_s": 0}})") ==
+        "controller.min_speed_m_s | controller.min_speed_m_s: must be > 0, got 0");
+}
+
+// Each controller.corridor key reaches the settings of the controller built from the scenario.
+TEST_CASE("controller.corridor keys reach the controller's CorridorSettings", "[scenario]") {
+  const Scenario s = parse_scenario(R"({"controller": {"corridor": {"turn_weight": 0.25,
+      "relevance_distance_m": 2.5, "center_tolerance_m": 0.004, "boundary_samples": 3,
+      "match_tolerance_m": 0.02, "use_path_widths": false}}})");
+  const pathmpc::MpcController<double> mpc(s.vehicle, s.reference_path, s.controller);
+  const pathmpc::CorridorSettings<double>& c = mpc.settings().corridor;
+  CHECK(c.turn_weight == 0.25);
+  CHECK(c.relevance_distance == 2.5);
+  CHECK(c.center_tolerance == 0.004);
+  CHECK(c.boundary_samples == 3);
+  CHECK(c.match_tolerance == 0.02);
+  CHECK_FALSE(c.use_path_widths);
+  // The rest of the controller's settings are those of the file's other keys.
+  CHECK(mpc.settings().horizon == 25);
+}
+
+TEST_CASE("A bad controller.corridor value is refused, naming its key", "[scenario][bad-input]") {
+  CHECK(error_of(R"({"controller": {"corridor": {"turn_weight": -1}}})") ==
+        "controller.corridor.turn_weight | controller.corridor.turn_weight: must be >= 0, got -1");
+  CHECK(error_of(R"({"controller": {"corridor": {"relevance_distance_m": 0}}})") ==
+        "controller.corridor.relevance_distance_m | controller.corridor.relevance_distance_m: "
+        "must be > 0, got 0");
+  CHECK(error_of(R"({"controller": {"corridor": {"center_tolerance_m": -0.1}}})") ==
+        "controller.corridor.center_tolerance_m | controller.corridor.center_tolerance_m: must "
+        "be >= 0, got -0.1");
+  CHECK(error_of(R"({"controller": {"corridor": {"boundary_samples": 0}}})") ==
+        "controller.corridor.boundary_samples | controller.corridor.boundary_samples: must be "
+        ">= 1, got 0");
+  CHECK(error_of(R"({"controller": {"corridor": {"boundary_samples": 2.5}}})") ==
+        "controller.corridor.boundary_samples | controller.corridor.boundary_samples: expected "
+        "an integer, got a number 2.5");
+  CHECK(error_of(R"({"controller": {"corridor": {"match_tolerance_m": "x"}}})") ==
+        "controller.corridor.match_tolerance_m | controller.corridor.match_tolerance_m: "
+        "expected a number, got a string \"x\"");
+  CHECK(error_of(R"({"controller": {"corridor": {"use_path_widths": 1}}})") ==
+        "controller.corridor.use_path_widths | controller.corridor.use_path_widths: expected a "
+        "boolean (true or false), got an integer 1");
+  CHECK_THAT(error_of(R"({"controller": {"corridor": {"road_left_m": 1}}})"),
+             StartsWith("controller.corridor.road_left_m | controller.corridor.road_left_m: "
+                        "unknown key (expected one of: turn_weight, relevance_distance_m"));
 }

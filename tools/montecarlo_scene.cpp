@@ -172,17 +172,16 @@ struct ObstacleDraw {
 /// width + 2 safety margin + gap_extra. Returns the passage on that side, or nothing.
 std::optional<Passage> free_passage(const FrenetExtent& e, const GeneratorSettings& g,
                                     double road_left, double road_right) {
-  const VehicleSpec vehicle{};
-  const double required = vehicle.width_m + 2 * g.safety_margin_m + g.gap_extra_m;
+  const VehicleParameters<double> vehicle{};
+  const double required = vehicle.width + 2 * g.safety_margin_m + g.gap_extra_m;
   const double gap_left = road_left - e.e_max;
   const double gap_right = e.e_min + road_right;
   if (std::max(gap_left, gap_right) < required) return std::nullopt;
-  const double clear = vehicle.width_m / 2 + g.safety_margin_m;
+  const double clear = vehicle.width / 2 + g.safety_margin_m;
   Passage p;
   p.s_max = e.s_max;
-  p.middle = gap_left >= gap_right
-                 ? 0.5 * ((e.e_max + clear) + (road_left - vehicle.width_m / 2))
-                 : 0.5 * ((e.e_min - clear) + (-road_right + vehicle.width_m / 2));
+  p.middle = gap_left >= gap_right ? 0.5 * ((e.e_max + clear) + (road_left - vehicle.width / 2))
+                                   : 0.5 * ((e.e_min - clear) + (-road_right + vehicle.width / 2));
   return p;
 }
 
@@ -190,8 +189,8 @@ std::optional<Passage> free_passage(const FrenetExtent& e, const GeneratorSettin
 /// the next there must be room for the body (its length) plus an S-curve of radius
 /// manoeuvre_radius from one passage's middle to the other's: 2 sqrt(R |delta e|).
 double required_spacing(const GeneratorSettings& g, double lateral_change) {
-  const VehicleSpec vehicle{};
-  return vehicle.length_m + 2 * std::sqrt(g.manoeuvre_radius_m * std::abs(lateral_change));
+  const VehicleParameters<double> vehicle{};
+  return vehicle.length + 2 * std::sqrt(g.manoeuvre_radius_m * std::abs(lateral_change));
 }
 
 ObstacleSpec obstacle_at(const ReferencePath<double>& path, double s, double offset, double length,
@@ -243,7 +242,7 @@ std::optional<ObstacleDraw> draw_obstacle(Random& rng, const GeneratorSettings& 
 /// road (a centred, aligned start after kMaxAttempts).
 StartSpec draw_start(Random& rng, const GeneratorSettings& g, const ReferencePath<double>& path,
                      FrenetProjector<double>& projector) {
-  const VehicleSpec v{};
+  const VehicleParameters<double> v{};
   StartSpec st;
   st.s_m = kStartS;
   for (int attempt = 0; attempt < kMaxAttempts; ++attempt) {
@@ -252,7 +251,7 @@ StartSpec draw_start(Random& rng, const GeneratorSettings& g, const ReferencePat
     const Pose2<double> pose =
         frenet_to_pose(path, FrenetState<double>{st.s_m, st.e_y_m, st.e_psi_deg * kDeg});
     const auto body = pathmpc::detail::rectangle_corners(
-        pathmpc::detail::vehicle_footprint(pose, v.length_m, v.width_m, v.rear_overhang_m));
+        pathmpc::detail::vehicle_footprint(pose, v.length, v.width, v.rear_overhang));
     bool inside = true;
     for (const Vector2<double>& c : body) {
       const FrenetState<double> f =
@@ -269,14 +268,14 @@ StartSpec draw_start(Random& rng, const GeneratorSettings& g, const ReferencePat
 /// The longest path a scene can need: the start, the obstacles at their largest spacing and size,
 /// the exit, and a tail so the horizon never runs off the end.
 double path_length_bound(const GeneratorSettings& g) {
-  const VehicleSpec v{};
+  const VehicleParameters<double> v{};
   const double widest_road = 2 * g.road_half_width_m.max;
   const double spacing = std::max(g.obstacle_spacing_m.max, required_spacing(g, widest_road));
   const double obstacle = std::sqrt(2.0) * g.obstacle_size_m.max;
   const double per_obstacle = spacing + obstacle + 0.1;  // + the nudges of draw_obstacle
-  const double tail = g.horizon * g.speed_m_s.max * ControllerSpec{}.sample_time_s + 1.0;
-  return kStartS + g.max_obstacles * per_obstacle +
-         std::max(kMinDistance, v.length_m + kExitLength) + tail;
+  const double tail = g.horizon * g.speed_m_s.max * ControllerSettings<double>{}.sample_time + 1.0;
+  return kStartS + g.max_obstacles * per_obstacle + std::max(kMinDistance, v.length + kExitLength) +
+         tail;
 }
 
 }  // namespace
@@ -385,7 +384,7 @@ std::string scenario_text(const Scene& scene, const GeneratorSettings& g, const 
                           const StartSpec& start, const std::vector<ObstacleSpec>& obstacles) {
   Scenario sc;
   sc.name = fmt::format("mc-{}-{}", to_string(scene.mismatch), scene.seed);
-  sc.vehicle.steer_time_constant_s = scene.steer_time_constant_s;
+  sc.plant.steer_time_constant = scene.steer_time_constant_s;
   sc.path.waypoints = path.waypoints;
   sc.road.left_m = scene.road_left_m;
   sc.road.right_m = scene.road_right_m;
@@ -393,17 +392,17 @@ std::string scenario_text(const Scene& scene, const GeneratorSettings& g, const 
   sc.speed_m_s = scene.speed_m_s;
   sc.obstacles = obstacles;
   sc.controller.horizon = g.horizon;
-  sc.controller.safety_margin_m = g.safety_margin_m;
+  sc.controller.safety_margin = g.safety_margin_m;
   sc.controller.delay_steps = scene.controller_delay_steps;
-  SimulationSpec& sim = sc.simulation;
-  sim.distance_m = scene.distance_m;
+  sc.simulation.distance_m = scene.distance_m;
   // Three times the nominal time: a run that needs longer has stalled.
-  sim.max_time_s = r3(3 * scene.distance_m / scene.speed_m_s + 5.0);
-  sim.delay_steps = scene.plant_delay_steps;
-  sim.plant_wheelbase_m = r6(sc.vehicle.wheelbase_m * (1 + scene.wheelbase_error_pct / 100));
-  sim.noise.e_y_m = scene.noise_e_y_m;
-  sim.noise.yaw_deg = scene.noise_yaw_deg;
-  sim.noise.seed = scene.seed;
+  sc.simulation.max_time_s = r3(3 * scene.distance_m / scene.speed_m_s + 5.0);
+  sim::PlantSettings<double>& plant = sc.plant;
+  plant.delay_steps = scene.plant_delay_steps;
+  plant.vehicle.wheelbase = r6(sc.vehicle.wheelbase * (1 + scene.wheelbase_error_pct / 100));
+  plant.noise_lateral = scene.noise_e_y_m;
+  plant.noise_yaw = radians_from_degrees(scene.noise_yaw_deg);  // as the parser converts it
+  plant.seed = scene.seed;
   return scenario_to_json(sc) + "\n";
 }
 
@@ -436,9 +435,9 @@ Scene generate_scene(const GeneratorSettings& g, MismatchClass mismatch, std::ui
     previous = d->passage;
   }
   scene.obstacles = static_cast<int>(obstacles.size());
-  const VehicleSpec v{};
+  const VehicleParameters<double> v{};
   scene.distance_m =
-      r3(std::max(kMinDistance, previous.s_max - start.s_m + v.length_m + kExitLength));
+      r3(std::max(kMinDistance, previous.s_max - start.s_m + v.length + kExitLength));
   draw_mismatch(scene, g);
   scene.scenario_json = scenario_text(scene, g, path, start, obstacles);
   return scene;
@@ -449,7 +448,7 @@ RoadMargins road_margins(const Scenario& sc, const sim::SimulationLog<double>& l
   ProjectionSettings<double> ps;
   ps.max_distance = std::numeric_limits<double>::infinity();
   FrenetProjector<double> projector(path, ps);
-  const VehicleSpec& v = sc.vehicle;
+  const VehicleParameters<double>& v = sc.vehicle;
   auto margin = [&](const FrenetState<double>& f) {
     return std::min(path.width_left(f.s) - f.e_y, f.e_y + path.width_right(f.s));
   };
@@ -458,7 +457,7 @@ RoadMargins road_margins(const Scenario& sc, const sim::SimulationLog<double>& l
     const double s = path.closed() ? path.wrap_s(r.s) : r.s;
     m.reference_m = std::min(m.reference_m, margin(FrenetState<double>{s, r.e_y, r.e_psi}));
     const auto body = pathmpc::detail::rectangle_corners(pathmpc::detail::vehicle_footprint(
-        Pose2<double>{r.x, r.y, r.yaw}, v.length_m, v.width_m, v.rear_overhang_m));
+        Pose2<double>{r.x, r.y, r.yaw}, v.length, v.width, v.rear_overhang));
     for (const Vector2<double>& c : body) {
       const ProjectionResult<double> p = projector.project(Pose2<double>{c.x(), c.y(), 0.0}, s);
       // A corner that cannot be projected (NaN pose) counts as off the road.

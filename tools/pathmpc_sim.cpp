@@ -182,6 +182,18 @@ std::string plot(const pathmpc::tools::Scenario& sc, const pathmpc::tools::RunRe
   return "";
 }
 
+/// A note on stderr for each setting the tool derived that departs from the library's default
+/// (docs/scenario-format.md "Settings the tool derives"; summary.json lists them all).
+void print_derived_settings(const pathmpc::tools::Scenario& sc) {
+  for (const pathmpc::tools::DerivedSetting& d : sc.derived) {
+    if (d.value == d.library_default) continue;
+    fmt::print(
+        stderr,
+        "pathmpc-sim: {}: note: derived controller setting {} = {} ({}; library default {})\n",
+        sc.name, d.name, d.value, d.rule, d.library_default);
+  }
+}
+
 int main_checked(int argc, char** argv) {
   namespace fs = std::filesystem;
   using namespace pathmpc::tools;
@@ -194,6 +206,7 @@ int main_checked(int argc, char** argv) {
     fmt::print(stderr, "pathmpc-sim: {}: {}\n", args.scenario_file, e.what());
     return 2;
   }
+  if (!args.quiet) print_derived_settings(sc);
   // The name is the scenario's text; as a folder it must stay inside pathmpc-sim-out/.
   const std::string out_dir = args.out_dir.empty()
                                   ? (fs::path("pathmpc-sim-out") / safe_file_name(sc.name)).string()

@@ -136,7 +136,7 @@ inline std::string write_trajectory_plot(const std::string& dir, const std::stri
   const RunResult* first = series.empty() ? nullptr : series.front().run;
   const std::vector<Obstacle<double>> obs = obstacles(sc);
   const double inflation =
-      first ? first->inflation_m : sc.vehicle.width_m / 2 + sc.controller.safety_margin_m;
+      first ? first->inflation_m : sc.vehicle.width / 2 + sc.controller.safety_margin;
   // Detail window: around the first obstacle and those within 3 m of it.
   double ox_lo = 1e300, ox_hi = -1e300, oy_lo = 1e300, oy_hi = -1e300;
   if (!obs.empty()) {

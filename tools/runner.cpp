@@ -30,71 +30,6 @@ json optional_length(const std::optional<double>& v) { return v ? length_json(*v
 
 }  // namespace
 
-VehicleParameters<double> controller_vehicle(const Scenario& sc) {
-  VehicleParameters<double> v;
-  v.wheelbase = sc.vehicle.wheelbase_m;
-  v.width = sc.vehicle.width_m;
-  v.length = sc.vehicle.length_m;
-  v.rear_overhang = sc.vehicle.rear_overhang_m;
-  v.max_steer = deg(sc.vehicle.max_steer_deg);
-  v.max_steer_rate = deg(sc.vehicle.max_steer_rate_deg_s);
-  return v;
-}
-
-VehicleParameters<double> plant_vehicle(const Scenario& sc) {
-  VehicleParameters<double> v = controller_vehicle(sc);
-  v.wheelbase = sc.plant_wheelbase();
-  return v;
-}
-
-ControllerSettings<double> controller_settings(const Scenario& sc) {
-  const ControllerSpec& c = sc.controller;
-  ControllerSettings<double> s;
-  s.sample_time = c.sample_time_s;
-  s.horizon = c.horizon;
-  s.weights.e_y = c.weights.e_y;
-  s.weights.e_psi = c.weights.e_psi;
-  s.weights.steer = c.weights.steer;
-  s.weights.steer_rate = c.weights.steer_rate;
-  s.weights.slack_linear = c.weights.slack;
-  s.weights.slack_quadratic = c.weights.slack_quadratic;
-  s.weights.terminal_e_y = c.weights.terminal_e_y;
-  s.weights.terminal_e_psi = c.weights.terminal_e_psi;
-  s.max_steer_increment = c.max_steer_step_rad;
-  s.linearisation = c.linearization;
-  s.discretisation = c.discretization;
-  s.safety_margin = c.safety_margin_m;
-  s.delay_steps = c.delay_steps;
-  s.steer_reference_from_curvature = c.steer_reference_from_curvature;
-  s.qp.max_iterations = c.max_qp_iterations;
-  // The spatial model divides by the speed: allow slow scenarios.
-  s.min_speed = std::min(s.min_speed, 0.5 * sc.speed_m_s);
-  // The road edges are the path's widths (scenario.cpp builds the path with them). A projection
-  // must reach across the widest road.
-  const ReferencePath<double>& p = sc.reference_path;
-  double widest = 0;
-  for (Index i = 0; i <= p.num_segments(); ++i) {
-    const double si = p.waypoint_s(i);
-    widest = std::max({widest, p.width_left(si), p.width_right(si)});
-  }
-  s.projection.max_distance = std::max(s.projection.max_distance, 1.5 * widest);
-  s.projection.search_window =
-      std::max(s.projection.search_window, 4.0 * sc.speed_m_s * c.sample_time_s);
-  s.max_obstacles = std::max<Index>(s.max_obstacles, Index(sc.obstacles.size()));
-  return s;
-}
-
-sim::PlantSettings<double> plant_settings(const Scenario& sc) {
-  sim::PlantSettings<double> p;
-  p.vehicle = plant_vehicle(sc);
-  p.steer_time_constant = sc.vehicle.steer_time_constant_s;
-  p.delay_steps = sc.simulation.delay_steps;
-  p.noise_lateral = sc.simulation.noise.e_y_m;
-  p.noise_yaw = deg(sc.simulation.noise.yaw_deg);
-  p.seed = sc.simulation.noise.seed;
-  return p;
-}
-
 std::vector<Obstacle<double>> obstacles(const Scenario& sc) {
   std::vector<Obstacle<double>> out;
   for (const ObstacleSpec& o : sc.obstacles)
@@ -110,12 +45,12 @@ Pose2<double> start_pose(const Scenario& sc) {
 
 RunResult run_scenario(const Scenario& sc, const RowCallback& progress) {
   RunResult run;
-  const VehicleParameters<double> vehicle = controller_vehicle(sc);
-  const ControllerSettings<double> settings = controller_settings(sc);
+  const VehicleParameters<double>& vehicle = sc.vehicle;
+  const ControllerSettings<double>& settings = sc.controller;
   MpcController<double> controller(vehicle, sc.reference_path, settings);
   run.obstacles = obstacles(sc);
   controller.set_obstacles(run.obstacles);
-  sim::Plant<double> plant(plant_settings(sc));
+  sim::Plant<double> plant(sc.plant);
   plant.reset(start_pose(sc));
   controller.reset(plant.steering());
 
@@ -131,7 +66,7 @@ RunResult run_scenario(const Scenario& sc, const RowCallback& progress) {
   run.intervals = controller.obstacle_intervals();
   run.inflation_m = vehicle.width / 2 + settings.safety_margin;
   run.half_width_m = vehicle.width / 2;
-  run.metrics = sim::compute_metrics(run.log, run.obstacles, run.intervals, plant_vehicle(sc),
+  run.metrics = sim::compute_metrics(run.log, run.obstacles, run.intervals, sc.plant.vehicle,
                                      settings.horizon, sc.speed_m_s * settings.sample_time);
   return run;
 }
@@ -182,6 +117,10 @@ std::string summary_json(const Scenario& sc, const RunResult& run, const std::st
   j["footprint_collisions"] = m.footprint_collisions;
   j["step_time_us"] = timing(m.step_time_median_us, m.step_time_p99_us, m.step_time_max_us);
   j["wall_time_s"] = round_to(run.wall_time_s, 3);
+  json derived = json::object();
+  for (const DerivedSetting& d : sc.derived)
+    derived[d.name] = d.integer ? json(std::llround(d.value)) : json(d.value);
+  j["derived_settings"] = derived;
   j["plot"] = plot.empty() ? json(nullptr) : json(plot);
   return j.dump(indent, ' ', false, json::error_handler_t::replace);
 }

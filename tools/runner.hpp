@@ -18,13 +18,7 @@
 namespace pathmpc {
 namespace tools {
 
-/// The controller's view of the vehicle.
-VehicleParameters<double> controller_vehicle(const Scenario& sc);
-/// The plant's vehicle: as the controller's but with simulation.plant_wheelbase_m.
-VehicleParameters<double> plant_vehicle(const Scenario& sc);
-/// The controller settings of the scenario (validated by the controller's constructor).
-ControllerSettings<double> controller_settings(const Scenario& sc);
-sim::PlantSettings<double> plant_settings(const Scenario& sc);
+/// The obstacles in the library's form (yaw_deg in radians).
 std::vector<Obstacle<double>> obstacles(const Scenario& sc);
 /// The start pose (start.pose, or the path-frame start mapped to the world).
 Pose2<double> start_pose(const Scenario& sc);

@@ -177,6 +177,27 @@ std::int64_t as_integer(const json& v, const std::string& key, std::int64_t lo, 
   return i;
 }
 
+/// The degrees to write for an angle of `rad` radians: a value that radians_from_degrees() turns
+/// back into exactly `rad` (so that scenario_to_json() reparses to the same bits), the shortest
+/// decimal one where there is one (30, not 30.000000000000004).
+double degrees_for_json(double rad) {
+  if (!std::isfinite(rad)) return rad;
+  const double approx = rad * 180.0 / pi<double>();
+  for (int digits = 15; digits <= 17; ++digits) {
+    const double d = std::strtod(fmt::format("{:.{}g}", approx, digits).c_str(), nullptr);
+    if (radians_from_degrees(d) == rad) return d;
+  }
+  // The conversion rounds twice; a preimage lies within a few units in the last place.
+  double lo = approx, hi = approx;
+  for (int k = 0; k < 64; ++k) {
+    lo = std::nextafter(lo, -std::numeric_limits<double>::infinity());
+    hi = std::nextafter(hi, std::numeric_limits<double>::infinity());
+    if (radians_from_degrees(lo) == rad) return lo;
+    if (radians_from_degrees(hi) == rad) return hi;
+  }
+  return approx;
+}
+
 /// Reads the members of one JSON object; finish() rejects the keys nobody asked for.
 class Object {
  public:
@@ -207,8 +228,13 @@ class Object {
   void optional_number(const char* name, std::optional<double>& out, Range r = any()) {
     if (const json* v = get(name)) out = as_number(*v, key(name), r);
   }
-  void integer(const char* name, int& out, int lo, int hi) {
-    if (const json* v = get(name)) out = static_cast<int>(as_integer(*v, key(name), lo, hi));
+  /// An angle given in degrees (the key's unit, range-checked in degrees), stored in radians.
+  void degrees(const char* name, double& radians, Range r = any()) {
+    if (const json* v = get(name)) radians = radians_from_degrees(as_number(*v, key(name), r));
+  }
+  template <typename Int>
+  void integer(const char* name, Int& out, std::int64_t lo, std::int64_t hi) {
+    if (const json* v = get(name)) out = static_cast<Int>(as_integer(*v, key(name), lo, hi));
   }
   void boolean(const char* name, bool& out) {
     if (const json* v = get(name)) {
@@ -250,19 +276,20 @@ Enum parse_choice(const json& v, const std::string& key, const char* a, Enum ea,
   throw ScenarioError(key, fmt::format("must be \"{}\" or \"{}\", got {}", a, b, show(v)));
 }
 
-void parse_vehicle(Object o, VehicleSpec& v) {
-  o.number("wheelbase_m", v.wheelbase_m, gt(0));
-  o.number("width_m", v.width_m, gt(0));
-  o.number("length_m", v.length_m, gt(0));
-  o.number("rear_overhang_m", v.rear_overhang_m, ge(0));
-  o.number("max_steer_deg", v.max_steer_deg, open(0, 90));
-  o.number("max_steer_rate_deg_s", v.max_steer_rate_deg_s, gt(0));
-  o.number("steer_time_constant_s", v.steer_time_constant_s, ge(0));
+/// vehicle.*: the controller's VehicleParameters and the plant's actuator lag.
+void parse_vehicle(Object o, VehicleParameters<double>& v, sim::PlantSettings<double>& plant) {
+  o.number("wheelbase_m", v.wheelbase, gt(0));
+  o.number("width_m", v.width, gt(0));
+  o.number("length_m", v.length, gt(0));
+  o.number("rear_overhang_m", v.rear_overhang, ge(0));
+  o.degrees("max_steer_deg", v.max_steer, open(0, 90));
+  o.degrees("max_steer_rate_deg_s", v.max_steer_rate, gt(0));
+  o.number("steer_time_constant_s", plant.steer_time_constant, ge(0));
   o.finish();
-  if (!(v.rear_overhang_m < v.length_m))
+  if (!(v.rear_overhang < v.length))
     throw ScenarioError(
         o.key("rear_overhang_m"),
-        fmt::format("must be < vehicle.length_m ({}), got {}", v.length_m, v.rear_overhang_m));
+        fmt::format("must be < vehicle.length_m ({}), got {}", v.length, v.rear_overhang));
 }
 
 void parse_path(Object o, PathSpec& p, const std::string& base_dir) {
@@ -339,51 +366,67 @@ void parse_obstacles(const json& a, std::vector<ObstacleSpec>& out) {
   }
 }
 
-void parse_weights(Object o, WeightsSpec& w) {
+void parse_weights(Object o, CostWeights<double>& w) {
   o.number("e_y", w.e_y, ge(0));
   o.number("e_psi", w.e_psi, ge(0));
   o.number("steer", w.steer, ge(0));
   o.number("steer_rate", w.steer_rate, gt(0));
-  o.number("slack", w.slack, ge(0));
+  o.number("slack", w.slack_linear, ge(0));
   o.number("slack_quadratic", w.slack_quadratic, gt(0));
   o.number("terminal_e_y", w.terminal_e_y, ge(0));
   o.number("terminal_e_psi", w.terminal_e_psi, ge(0));
   o.finish();
 }
 
-void parse_controller(Object o, ControllerSpec& c) {
-  o.number("sample_time_s", c.sample_time_s, gt(0));
-  o.integer("horizon", c.horizon, 1, 1000);
-  if (const json* w = o.get("weights")) parse_weights(Object(*w, o.key("weights")), c.weights);
-  o.number("max_steer_step_rad", c.max_steer_step_rad, gt(0));
-  if (const json* v = o.get("linearization"))
-    c.linearization = parse_choice(*v, o.key("linearization"), "fixed", Linearisation::fixed,
-                                   "moving", Linearisation::moving);
-  if (const json* v = o.get("discretization"))
-    c.discretization = parse_choice(*v, o.key("discretization"), "euler", Discretisation::euler,
-                                    "exact", Discretisation::exact);
-  o.number("safety_margin_m", c.safety_margin_m, ge(0));
-  o.integer("delay_steps", c.delay_steps, 0, 100);
-  o.boolean("steer_reference_from_curvature", c.steer_reference_from_curvature);
-  o.integer("max_qp_iterations", c.max_qp_iterations, 1, 100000);
+/// controller.corridor.*: the corridor planner's CorridorSettings (the road edges come from the
+/// `road` section, as the path's widths).
+void parse_corridor(Object o, CorridorSettings<double>& c) {
+  o.number("turn_weight", c.turn_weight, ge(0));
+  o.number("relevance_distance_m", c.relevance_distance, gt(0));
+  o.number("center_tolerance_m", c.center_tolerance, ge(0));
+  o.integer("boundary_samples", c.boundary_samples, 1, 10000);
+  o.number("match_tolerance_m", c.match_tolerance, ge(0));
+  o.boolean("use_path_widths", c.use_path_widths);
   o.finish();
 }
 
-void parse_simulation(Object o, SimulationSpec& s) {
+void parse_controller(Object o, ControllerSettings<double>& c) {
+  o.number("sample_time_s", c.sample_time, gt(0));
+  o.integer("horizon", c.horizon, 1, 1000);
+  if (const json* w = o.get("weights")) parse_weights(Object(*w, o.key("weights")), c.weights);
+  o.number("max_steer_step_rad", c.max_steer_increment, gt(0));
+  if (const json* v = o.get("linearization"))
+    c.linearisation = parse_choice(*v, o.key("linearization"), "fixed", Linearisation::fixed,
+                                   "moving", Linearisation::moving);
+  if (const json* v = o.get("discretization"))
+    c.discretisation = parse_choice(*v, o.key("discretization"), "euler", Discretisation::euler,
+                                    "exact", Discretisation::exact);
+  o.number("safety_margin_m", c.safety_margin, ge(0));
+  o.integer("delay_steps", c.delay_steps, 0, 100);
+  o.boolean("steer_reference_from_curvature", c.steer_reference_from_curvature);
+  o.integer("max_qp_iterations", c.qp.max_iterations, 1, 100000);
+  o.number("min_speed_m_s", c.min_speed, gt(0));
+  if (const json* v = o.get("corridor")) parse_corridor(Object(*v, o.key("corridor")), c.corridor);
+  o.finish();
+}
+
+/// simulation.*: the run's length, and the plant's delay, wheelbase and measurement noise.
+void parse_simulation(Object o, SimulationSpec& s, sim::PlantSettings<double>& plant,
+                      std::optional<double>& plant_wheelbase) {
   o.number("distance_m", s.distance_m, ge(0));
   o.number("max_time_s", s.max_time_s, gt(0));
-  o.integer("delay_steps", s.delay_steps, 0, 100);
-  o.optional_number("plant_wheelbase_m", s.plant_wheelbase_m, gt(0));
+  o.integer("delay_steps", plant.delay_steps, 0, 100);
+  o.optional_number("plant_wheelbase_m", plant_wheelbase, gt(0));
   if (const json* n = o.get("noise")) {
     Object no(*n, o.key("noise"));
-    no.number("e_y_m", s.noise.e_y_m, ge(0));
-    no.number("yaw_deg", s.noise.yaw_deg, ge(0));
+    no.number("e_y_m", plant.noise_lateral, ge(0));
+    no.degrees("yaw_deg", plant.noise_yaw, ge(0));
     if (const json* seed = no.get("seed")) {
       const std::string k = no.key("seed");
       if (!seed->is_number_integer()) wrong_type(k, "an integer", *seed);
       if (!seed->is_number_unsigned())
         throw ScenarioError(k, fmt::format("must be >= 0, got {}", show(*seed)));
-      s.noise.seed = seed->get<std::uint64_t>();
+      plant.seed = seed->get<std::uint64_t>();
     }
     no.finish();
   }
@@ -456,6 +499,43 @@ void check_consistency(Scenario& sc) {
       !(sc.start.s_m < p.length()))
     throw ScenarioError("simulation.distance_m",
                         "0 means \"to the end of the path\", but the start is at its end");
+  // Below min_speed every step() refuses (invalid_input): say so instead of running a car that
+  // never steers.
+  if (sc.speed_m_s < sc.controller.min_speed)
+    throw ScenarioError("speed_m_s", fmt::format("must be >= controller.min_speed_m_s ({}), got {}",
+                                                 sc.controller.min_speed, sc.speed_m_s));
+}
+
+/// The settings the tool derives from the scenario (docs/scenario-format.md "Settings the tool
+/// derives"), applied to sc.controller and listed in sc.derived. Each is the library's default
+/// or more, never less, so that the scenario's road and speed cannot defeat it.
+void derive_settings(Scenario& sc) {
+  const ControllerSettings<double> lib;
+  ControllerSettings<double>& c = sc.controller;
+  // The road edges are the path's widths (build_path): a projection must reach across the
+  // widest road, or a car still on the road would be "too far from the path".
+  const ReferencePath<double>& p = sc.reference_path;
+  double widest = 0;
+  for (Index i = 0; i <= p.num_segments(); ++i) {
+    const double si = p.waypoint_s(i);
+    widest = std::max({widest, p.width_left(si), p.width_right(si)});
+  }
+  c.projection.max_distance = std::max(lib.projection.max_distance, 1.5 * widest);
+  // The local search must cover what the car travels between two projections, with room.
+  const double travel = sc.speed_m_s * c.sample_time;
+  c.projection.search_window = std::max(lib.projection.search_window, 4.0 * travel);
+  // Room for every obstacle, so that set_obstacles() does not allocate.
+  c.max_obstacles = std::max<Index>(lib.max_obstacles, Index(sc.obstacles.size()));
+  sc.derived = {
+      {"projection.max_distance", c.projection.max_distance, lib.projection.max_distance,
+       fmt::format("max({}, 1.5 x the widest road half-width {} m)", lib.projection.max_distance,
+                   widest)},
+      {"projection.search_window", c.projection.search_window, lib.projection.search_window,
+       fmt::format("max({}, 4 x speed_m_s x sample_time_s = 4 x {} m)",
+                   lib.projection.search_window, travel)},
+      {"max_obstacles", double(c.max_obstacles), double(lib.max_obstacles),
+       fmt::format("max({}, the number of obstacles {})", lib.max_obstacles, sc.obstacles.size()),
+       true}};
 }
 
 /// Where the parser is in the document, as a key path ("obstacles[1].x_m"), so that errors found
@@ -615,7 +695,8 @@ Scenario parse_document(const json& j, const std::string& base_dir, const std::s
                            : replace_invalid_utf8(fs::path(source).stem().string());
   Object top(j, "");
   top.string("name", sc.name);
-  if (const json* v = top.get("vehicle")) parse_vehicle(Object(*v, "vehicle"), sc.vehicle);
+  if (const json* v = top.get("vehicle"))
+    parse_vehicle(Object(*v, "vehicle"), sc.vehicle, sc.plant);
   if (const json* v = top.get("path")) parse_path(Object(*v, "path"), sc.path, base_dir);
   if (const json* v = top.get("road")) parse_road(Object(*v, "road"), sc.road);
   if (const json* v = top.get("start")) parse_start(Object(*v, "start"), sc.start);
@@ -623,15 +704,22 @@ Scenario parse_document(const json& j, const std::string& base_dir, const std::s
   if (const json* v = top.get("obstacles")) parse_obstacles(*v, sc.obstacles);
   if (const json* v = top.get("controller"))
     parse_controller(Object(*v, "controller"), sc.controller);
+  std::optional<double> plant_wheelbase;
   if (const json* v = top.get("simulation"))
-    parse_simulation(Object(*v, "simulation"), sc.simulation);
+    parse_simulation(Object(*v, "simulation"), sc.simulation, sc.plant, plant_wheelbase);
   top.finish();
+  // The plant is the controller's vehicle but for a mismatched wheelbase.
+  sc.plant.vehicle = sc.vehicle;
+  if (plant_wheelbase) sc.plant.vehicle.wheelbase = *plant_wheelbase;
   build_path(sc);
   check_consistency(sc);
+  derive_settings(sc);
   return sc;
 }
 
 }  // namespace
+
+double radians_from_degrees(double degrees) { return degrees * pi<double>() / 180.0; }
 
 std::string safe_file_name(const std::string& name) {
   std::string out;
@@ -667,34 +755,85 @@ Scenario load_scenario(const std::string& file, const std::vector<std::string>& 
   return parse_document(doc, base, file);
 }
 
+namespace {
+
+json vehicle_json(const Scenario& sc) {
+  const VehicleParameters<double>& v = sc.vehicle;
+  return {{"wheelbase_m", v.wheelbase},
+          {"width_m", v.width},
+          {"length_m", v.length},
+          {"rear_overhang_m", v.rear_overhang},
+          {"max_steer_deg", degrees_for_json(v.max_steer)},
+          {"max_steer_rate_deg_s", degrees_for_json(v.max_steer_rate)},
+          {"steer_time_constant_s", sc.plant.steer_time_constant}};
+}
+
+json path_json(const PathSpec& p) {
+  if (p.source == PathSpec::Source::csv)
+    return {{"csv", p.csv_path}, {"closed", p.closed}, {"scale", p.scale}};
+  json pts = json::array();
+  for (const auto& pt : p.waypoints) pts.push_back({pt[0], pt[1]});
+  return {{"waypoints", pts}, {"closed", p.closed}};
+}
+
+json start_json(const StartSpec& s) {
+  if (s.from_pose) return {{"pose", {{"x_m", s.x_m}, {"y_m", s.y_m}, {"yaw_deg", s.yaw_deg}}}};
+  return {{"s_m", s.s_m}, {"e_y_m", s.e_y_m}, {"e_psi_deg", s.e_psi_deg}};
+}
+
+json controller_json(const ControllerSettings<double>& c) {
+  const CostWeights<double>& w = c.weights;
+  const CorridorSettings<double>& k = c.corridor;
+  return {{"sample_time_s", c.sample_time},
+          {"horizon", c.horizon},
+          {"weights",
+           {{"e_y", w.e_y},
+            {"e_psi", w.e_psi},
+            {"steer", w.steer},
+            {"steer_rate", w.steer_rate},
+            {"slack", w.slack_linear},
+            {"slack_quadratic", w.slack_quadratic},
+            {"terminal_e_y", w.terminal_e_y},
+            {"terminal_e_psi", w.terminal_e_psi}}},
+          {"max_steer_step_rad", c.max_steer_increment},
+          {"linearization", to_string(c.linearisation)},
+          {"discretization", to_string(c.discretisation)},
+          {"safety_margin_m", c.safety_margin},
+          {"delay_steps", c.delay_steps},
+          {"steer_reference_from_curvature", c.steer_reference_from_curvature},
+          {"max_qp_iterations", c.qp.max_iterations},
+          {"min_speed_m_s", c.min_speed},
+          {"corridor",
+           {{"turn_weight", k.turn_weight},
+            {"relevance_distance_m", k.relevance_distance},
+            {"center_tolerance_m", k.center_tolerance},
+            {"boundary_samples", k.boundary_samples},
+            {"match_tolerance_m", k.match_tolerance},
+            {"use_path_widths", k.use_path_widths}}}};
+}
+
+json simulation_json(const Scenario& sc) {
+  const sim::PlantSettings<double>& p = sc.plant;
+  return {
+      {"distance_m", sc.simulation.distance_m},
+      {"max_time_s", sc.simulation.max_time_s},
+      {"delay_steps", p.delay_steps},
+      {"plant_wheelbase_m", p.vehicle.wheelbase},
+      {"noise",
+       {{"e_y_m", p.noise_lateral}, {"yaw_deg", degrees_for_json(p.noise_yaw)}, {"seed", p.seed}}}};
+}
+
+}  // namespace
+
 std::string scenario_to_json(const Scenario& sc, int indent) {
   json j;
   j["name"] = sc.name;
-  const VehicleSpec& v = sc.vehicle;
-  j["vehicle"] = {{"wheelbase_m", v.wheelbase_m},
-                  {"width_m", v.width_m},
-                  {"length_m", v.length_m},
-                  {"rear_overhang_m", v.rear_overhang_m},
-                  {"max_steer_deg", v.max_steer_deg},
-                  {"max_steer_rate_deg_s", v.max_steer_rate_deg_s},
-                  {"steer_time_constant_s", v.steer_time_constant_s}};
-  if (sc.path.source == PathSpec::Source::csv) {
-    j["path"] = {{"csv", sc.path.csv_path}, {"closed", sc.path.closed}, {"scale", sc.path.scale}};
-  } else {
-    json pts = json::array();
-    for (const auto& p : sc.path.waypoints) pts.push_back({p[0], p[1]});
-    j["path"] = {{"waypoints", pts}, {"closed", sc.path.closed}};
-  }
+  j["vehicle"] = vehicle_json(sc);
+  j["path"] = path_json(sc.path);
   j["road"] = json::object();
   if (sc.road.left_m) j["road"]["left_m"] = *sc.road.left_m;
   if (sc.road.right_m) j["road"]["right_m"] = *sc.road.right_m;
-  if (sc.start.from_pose) {
-    j["start"] = {
-        {"pose", {{"x_m", sc.start.x_m}, {"y_m", sc.start.y_m}, {"yaw_deg", sc.start.yaw_deg}}}};
-  } else {
-    j["start"] = {
-        {"s_m", sc.start.s_m}, {"e_y_m", sc.start.e_y_m}, {"e_psi_deg", sc.start.e_psi_deg}};
-  }
+  j["start"] = start_json(sc.start);
   j["speed_m_s"] = sc.speed_m_s;
   j["obstacles"] = json::array();
   for (const ObstacleSpec& o : sc.obstacles)
@@ -703,33 +842,8 @@ std::string scenario_to_json(const Scenario& sc, int indent) {
                               {"length_m", o.length_m},
                               {"width_m", o.width_m},
                               {"yaw_deg", o.yaw_deg}});
-  const ControllerSpec& c = sc.controller;
-  const WeightsSpec& w = c.weights;
-  j["controller"] = {{"sample_time_s", c.sample_time_s},
-                     {"horizon", c.horizon},
-                     {"weights",
-                      {{"e_y", w.e_y},
-                       {"e_psi", w.e_psi},
-                       {"steer", w.steer},
-                       {"steer_rate", w.steer_rate},
-                       {"slack", w.slack},
-                       {"slack_quadratic", w.slack_quadratic},
-                       {"terminal_e_y", w.terminal_e_y},
-                       {"terminal_e_psi", w.terminal_e_psi}}},
-                     {"max_steer_step_rad", c.max_steer_step_rad},
-                     {"linearization", to_string(c.linearization)},
-                     {"discretization", to_string(c.discretization)},
-                     {"safety_margin_m", c.safety_margin_m},
-                     {"delay_steps", c.delay_steps},
-                     {"steer_reference_from_curvature", c.steer_reference_from_curvature},
-                     {"max_qp_iterations", c.max_qp_iterations}};
-  const SimulationSpec& s = sc.simulation;
-  j["simulation"] = {
-      {"distance_m", s.distance_m},
-      {"max_time_s", s.max_time_s},
-      {"delay_steps", s.delay_steps},
-      {"plant_wheelbase_m", sc.plant_wheelbase()},
-      {"noise", {{"e_y_m", s.noise.e_y_m}, {"yaw_deg", s.noise.yaw_deg}, {"seed", s.noise.seed}}}};
+  j["controller"] = controller_json(sc.controller);
+  j["simulation"] = simulation_json(sc);
   return j.dump(indent, ' ', false, json::error_handler_t::replace);
 }
 

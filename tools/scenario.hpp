@@ -9,13 +9,15 @@
 /// Parsing is strict: an unknown key, a value of the wrong type, a value out of range, a duplicate
 /// key, a missing or malformed path file all throw ScenarioError, whose key() is the key path
 /// ("controller.horizon", "obstacles[1].x_m") and whose what() reads
-/// "controller.horizon: must be >= 1, got 0". Every omitted key takes its default: the thesis's
-/// reference scenario (the values below).
+/// "controller.horizon: must be >= 1, got 0". Every omitted key takes its default: the library's
+/// (ControllerSettings, VehicleParameters, sim::PlantSettings default-constructed, which are the
+/// thesis's reference scenario) and, for the scenario's own keys, the values below.
 ///
 /// The JSON library (nlohmann) is used only by scenario.cpp; this header needs the core only.
 
-#include <pathmpc/discretise.hpp>
+#include <pathmpc/controller.hpp>
 #include <pathmpc/path.hpp>
+#include <pathmpc/sim/plant.hpp>
 
 #include <array>
 #include <cstdint>
@@ -42,16 +44,6 @@ class ScenarioError : public std::runtime_error {
  private:
   std::string key_;
   std::string message_;
-};
-
-struct VehicleSpec {
-  double wheelbase_m{0.32};           ///< l [m], > 0
-  double width_m{0.20};               ///< [m], > 0
-  double length_m{0.45};              ///< [m], > 0 (footprint metrics only)
-  double rear_overhang_m{0.065};      ///< [m] rear bumper behind the rear axle, >= 0
-  double max_steer_deg{30.0};         ///< [deg], in (0, 90)
-  double max_steer_rate_deg_s{60.0};  ///< [deg/s] the plant's actuator rate limit, > 0
-  double steer_time_constant_s{0.0};  ///< [s] the plant's actuator lag, >= 0
 };
 
 struct PathSpec {
@@ -90,70 +82,63 @@ struct ObstacleSpec {
   double yaw_deg{0.0};    ///< heading [deg]
 };
 
-struct WeightsSpec {
-  double e_y{0.8};                ///< Q1, >= 0
-  double e_psi{0.03};             ///< Q2, >= 0
-  double steer{0.0015};           ///< Q4, >= 0
-  double steer_rate{0.1};         ///< R, > 0
-  double slack{1000.0};           ///< rho, linear exact-penalty weight of each slack, >= 0
-  double slack_quadratic{100.0};  ///< quadratic weight of each slack, > 0 (extra key)
-  double terminal_e_y{0.0};       ///< extra weight on e_y at the last stage, >= 0 (extra key)
-  double terminal_e_psi{0.0};     ///< extra weight on e_psi at the last stage, >= 0 (extra key)
-};
-
-struct ControllerSpec {
-  double sample_time_s{0.05};  ///< Ts [s], > 0
-  int horizon{25};             ///< Np, in [1, 1000]
-  WeightsSpec weights{};
-  double max_steer_step_rad{0.05235987755982988};  ///< du_max [rad] per step (pi/60), > 0
-  Linearisation linearization{Linearisation::fixed};
-  Discretisation discretization{Discretisation::euler};
-  double safety_margin_m{0.0};  ///< [m] added to half the vehicle width around obstacles, >= 0
-  int delay_steps{0};           ///< input delay compensated by prediction [samples], in [0, 100]
-  bool steer_reference_from_curvature{true};  ///< extra key: Q4 penalises u - atan(l kappa)
-  int max_qp_iterations{500};  ///< extra key, in [1, 100000]; ControllerSettings's default
-};
-
-struct NoiseSpec {
-  double e_y_m{0.0};      ///< lateral position noise std-dev [m], >= 0
-  double yaw_deg{0.0};    ///< yaw noise std-dev [deg], >= 0
-  std::uint64_t seed{1};  ///< >= 0
-};
-
+/// The run's length: the keys of `simulation` that are not the plant's (those are in
+/// Scenario::plant). The library's SimulationSettings has no scenario to default to; these are
+/// the thesis scenario's.
 struct SimulationSpec {
   double distance_m{9.0};   ///< [m] along the path; 0 = a lap (closed) / to the end (open), >= 0
   double max_time_s{60.0};  ///< [s], > 0
-  int delay_steps{0};       ///< the plant's command delay [samples], in [0, 100]
-  std::optional<double> plant_wheelbase_m;  ///< [m] > 0; unset = vehicle.wheelbase_m
-  NoiseSpec noise{};
 };
 
-/// A parsed scenario with every default filled in and the path fitted.
+/// A setting that the scenario does not give but the tool derives from it (docs/scenario-format.md
+/// "Settings the tool derives"): reported in summary.json and, where it departs from the
+/// library's default, in a note on stderr.
+struct DerivedSetting {
+  std::string name;           ///< the ControllerSettings field, e.g. "projection.max_distance"
+  double value{0};            ///< what the controller gets
+  double library_default{0};  ///< what a default-constructed ControllerSettings has
+  std::string rule;           ///< how value was derived, in words
+  bool integer{false};        ///< a count (written as an integer)
+};
+
+/// A parsed scenario with every default filled in and the path fitted. The controller, vehicle
+/// and plant sections are the library's own structs in SI units (angles in radians): the file's
+/// keys are converted once, at the JSON boundary, and every omitted key keeps the default of a
+/// default-constructed library struct.
 struct Scenario {
   std::string name;  ///< default: the file's stem ("scenario" for a string)
   std::string file;  ///< the scenario file ("" when parsed from a string)
-  VehicleSpec vehicle{};
+  /// The controller's model of the vehicle (vehicle.*; max_steer_deg, max_steer_rate_deg_s in
+  /// radians).
+  VehicleParameters<double> vehicle{};
   PathSpec path{};
   RoadSpec road{};
   StartSpec start{};
   double speed_m_s{0.5};  ///< [m/s], > 0
   std::vector<ObstacleSpec> obstacles{};
-  ControllerSpec controller{};
+  /// controller.* with the derived settings (`derived`) applied.
+  ControllerSettings<double> controller{};
+  /// The simulated vehicle: plant.vehicle is `vehicle` with simulation.plant_wheelbase_m (when
+  /// given) as its wheelbase; vehicle.steer_time_constant_s, simulation.delay_steps and
+  /// simulation.noise.* (yaw_deg in radians) are its other fields.
+  sim::PlantSettings<double> plant{};
   SimulationSpec simulation{};
+  /// The controller settings the tool derived (applied to `controller`).
+  std::vector<DerivedSetting> derived{};
 
   /// The fitted path (with the road edges as its widths: path.hpp's width_left/right).
   ReferencePath<double> reference_path{};
   /// The CSV had track widths (they bound the corridor where `road` does not override them).
   bool path_has_track_widths{false};
 
-  /// [m] the plant's wheelbase (simulation.plant_wheelbase_m or vehicle.wheelbase_m).
-  double plant_wheelbase() const {
-    return simulation.plant_wheelbase_m ? *simulation.plant_wheelbase_m : vehicle.wheelbase_m;
-  }
   /// [m] how far the run goes along the path from the start's arc length start_s (resolves
   /// distance_m == 0: a lap of a closed path, the rest of an open one).
   double run_distance(double start_s) const;
 };
+
+/// [rad] of an angle in degrees, converted as the parser converts every `_deg` key (d pi / 180),
+/// for code that fills a Scenario itself and writes it with scenario_to_json().
+double radians_from_degrees(double degrees);
 
 /// Parses scenario JSON text. Relative file names are resolved against base_dir; `source` names
 /// the text in messages and gives the default name (its stem).
