@@ -1,5 +1,6 @@
 // Closed-loop tests: MpcController driving sim::Plant, judged by sim::compute_metrics against the
-// thesis's requirements (the specification shared/docs/formulation.md, "Reference scenario"):
+// thesis's requirements (their thresholds: tools/thesis_requirements.hpp, shared with the
+// pathmpc-sim ctests; the specification shared/docs/formulation.md, "Reference scenario"):
 // straight path along x, v = 0.5 m/s, Ts = 0.05 s, l = 0.32 m, width 0.20 m, u_max = 30 deg,
 // du_max = pi/60, Np = 25, Q1 0.8, Q2 0.03, Q4 0.0015, R 0.1 (the ControllerSettings defaults).
 // Every run prints its metrics as one JSON line ("[closed_loop] <label>: {...}") so that the
@@ -7,6 +8,7 @@
 #include <pathmpc/path_csv.hpp>
 #include <pathmpc/sim.hpp>
 
+#include "../tools/thesis_requirements.hpp"
 #include "test_helpers.hpp"
 
 #include <algorithm>
@@ -30,6 +32,7 @@ using pathmpc::sim::Plant;
 using pathmpc::sim::PlantSettings;
 using pathmpc::sim::SimulationLog;
 using pathmpc::sim::SimulationSettings;
+namespace thesis = pathmpc::tools::thesis;
 
 namespace {
 
@@ -128,45 +131,21 @@ Run run(const char* label, const ReferencePath<S>& path, const ControllerSetting
   return r;
 }
 
-// Requirement (1): settling within 2 x 0.4 m, overshoot <= 0.07 m.
-void check_recovery(const Run& r) {
-  const auto& m = r.metrics;
-  CHECK(m.completed);
-  REQUIRE(m.settling_distance_m);
-  CHECK(*m.settling_distance_m <= 0.8);
-  CHECK(m.overshoot_m <= 0.07);
+// One CHECK per requirement, each with its measured value.
+void check_all(const std::vector<thesis::Check>& checks) {
+  for (const auto& c : checks) {
+    INFO(c.requirement << ": " << c.value);
+    CHECK(c.met);
+  }
 }
+
+// Requirement (1): settling within 2 x 0.4 m, overshoot <= 0.07 m.
+void check_recovery(const Run& r) { check_all(thesis::recovery_checks(r.metrics)); }
 
 // Requirement (2): no collision, clearance in [0, 0.07] m for each obstacle, overshoot <= 0.07.
 void check_obstacles(const Run& r) {
-  const auto& m = r.metrics;
-  CHECK(m.completed);
-  CHECK(m.collisions == 0);
-  REQUIRE(m.obstacles.size() == 3);
-  for (std::size_t i = 0; i < m.obstacles.size(); ++i) {
-    INFO("obstacle " << i);
-    CHECK(m.obstacles[i].clearance_m >= 0.0);
-    CHECK(m.obstacles[i].clearance_m <= 0.07);
-  }
-  CHECK(m.overshoot_m <= 0.07);
-}
-
-// Which of the thesis's requirements a run meets (recovery or obstacle scenario).
-int requirements_met(const Run& r, bool with_obstacles) {
-  const auto& m = r.metrics;
-  int met = 0;
-  met += m.completed ? 1 : 0;
-  met += m.overshoot_m <= 0.07 ? 2 : 0;
-  if (with_obstacles) {
-    met += m.collisions == 0 ? 4 : 0;
-    bool in_range = true;
-    for (const auto& o : m.obstacles)
-      in_range = in_range && o.clearance_m >= 0 && o.clearance_m <= 0.07;
-    met += in_range ? 8 : 0;
-  } else {
-    met += (m.settling_distance_m && *m.settling_distance_m <= 0.8) ? 4 : 0;
-  }
-  return met;
+  REQUIRE(r.metrics.obstacles.size() == 3);
+  check_all(thesis::obstacle_checks(r.metrics));
 }
 
 }  // namespace
@@ -246,15 +225,14 @@ TEST_CASE("closed loop (4): fixed and moving linearisation", "[sim][closed_loop]
                                 Pose2<double>{0, ey0, 0}, {}, 0.5, 8.0);
       const Run m = run<double>(("(4) pi/30 moving" + tag).c_str(), path, moving, ps,
                                 Pose2<double>{0, ey0, 0}, {}, 0.5, 8.0);
-      const int rf = requirements_met(f, false), rm = requirements_met(m, false);
-      CHECK((rf & rm) == rf);
+      CHECK(
+          thesis::no_worse(thesis::recovery_checks(f.metrics), thesis::recovery_checks(m.metrics)));
     }
     const Run f = run<double>("(4) pi/30 fixed, obstacles", path, fixed, ps, Pose2<double>{},
                               thesis_obstacles<double>(), 0.5, 8.0);
     const Run m = run<double>("(4) pi/30 moving, obstacles", path, moving, ps, Pose2<double>{},
                               thesis_obstacles<double>(), 0.5, 8.0);
-    const int rf = requirements_met(f, true), rm = requirements_met(m, true);
-    CHECK((rf & rm) == rf);
+    CHECK(thesis::no_worse(thesis::obstacle_checks(f.metrics), thesis::obstacle_checks(m.metrics)));
     CHECK(m.metrics.collisions <= f.metrics.collisions);
   }
 }
@@ -277,7 +255,7 @@ TEST_CASE("closed loop (5): a lap of a closed oval at 1 m/s with road edges and 
   CHECK(r.metrics.collisions == 0);
   CHECK(r.metrics.max_abs_e_y_m < 0.5 - 0.1);  // stays inside the road minus half the width
   CHECK(r.metrics.max_abs_e_y_m < 0.25);
-  for (const auto& o : r.metrics.obstacles) CHECK(o.clearance_m <= 0.07);
+  for (const auto& o : r.metrics.obstacles) CHECK(o.clearance_m <= thesis::kMaxClearance_m);
 }
 
 TEST_CASE("closed loop (5): a lap of Norisring scaled 0.1 at 1 m/s with obstacles",
@@ -301,7 +279,7 @@ TEST_CASE("closed loop (5): a lap of Norisring scaled 0.1 at 1 m/s with obstacle
   CHECK(r.metrics.max_abs_e_y_m < 0.25);
   for (const auto& o : r.metrics.obstacles) {
     CHECK(o.side == "right");
-    CHECK(o.clearance_m <= 0.07);
+    CHECK(o.clearance_m <= thesis::kMaxClearance_m);
   }
 }
 

@@ -20,6 +20,14 @@ add_executable(pathmpc-sim pathmpc_sim.cpp)
 target_link_libraries(pathmpc-sim PRIVATE pathmpc_runner pathmpc_warnings)
 install(TARGETS pathmpc-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
+# Checks pathmpc-sim's output against the thesis's requirements (thesis_requirements.hpp); used
+# by the ctests below, not installed.
+if(PATHMPC_BUILD_TESTS)
+  add_executable(pathmpc-thesis-check thesis_check.cpp)
+  target_link_libraries(pathmpc-thesis-check PRIVATE pathmpc::pathmpc fmt::fmt
+                                                     nlohmann_json::nlohmann_json pathmpc_warnings)
+endif()
+
 # ---- tests: pathmpc-sim on the example scenarios and on bad input ------------------------------
 if(PATHMPC_BUILD_TESTS)
   find_program(PATHMPC_GNUPLOT gnuplot)
@@ -53,27 +61,88 @@ if(PATHMPC_BUILD_TESTS)
     set_tests_properties(pathmpc_sim:${T_NAME} PROPERTIES LABELS tool TIMEOUT 300)
   endfunction()
 
-  set(_obstacle_checks
-    "completed==true|collisions==0|min_clearance_m>=0|max_clearance_m<=0.07|overshoot_m<=0.07")
-  pathmpc_sim_test(RUN NAME thesis_obstacles RC 0 ARGS ${_scenarios}/thesis_obstacles.json
-    CHECKS "name==thesis-obstacles|steps>300|${_obstacle_checks}|obstacles.0.side==right|obstacles.1.side==left|plot==trajectory.png")
+  # The thesis's requirements on the scenario runs (thresholds: thesis_requirements.hpp, shared
+  # with tests/test_closed_loop.cpp). pathmpc_thesis_check(NAME <name> RUNS <run..> ARGS <a..>):
+  # pathmpc-thesis-check ARGS followed by the output folders of the pathmpc_sim:<run> tests, which
+  # run first (ctest fixtures, so that -R on the check alone runs them too).
+  function(pathmpc_thesis_check)
+    cmake_parse_arguments(T "" "NAME" "RUNS;ARGS" ${ARGN})
+    set(_dirs "")
+    set(_fixtures "")
+    foreach(_run IN LISTS T_RUNS)
+      list(APPEND _dirs ${_work}/${_run})
+      list(APPEND _fixtures sim_${_run})
+      set_tests_properties(pathmpc_sim:${_run} PROPERTIES FIXTURES_SETUP sim_${_run})
+    endforeach()
+    add_test(NAME pathmpc_sim:${T_NAME}:thesis
+      COMMAND pathmpc-thesis-check ${T_ARGS} ${_dirs})
+    set_tests_properties(pathmpc_sim:${T_NAME}:thesis PROPERTIES
+      FIXTURES_REQUIRED "${_fixtures}" LABELS tool TIMEOUT 60)
+  endfunction()
+  # --set values: pi/90, pi/80 and pi/30 [rad] per step.
+  set(_pi90 0.03490658503988659)
+  set(_pi80 0.039269908169872414)
+  set(_pi30 0.10471975511965977)
+
+  # Recovery from +-0.4 m (thesis Fig. 7): requirement (1).
   pathmpc_sim_test(RUN NAME thesis_track_plus RC 0 ARGS ${_scenarios}/thesis_track_0.4.json
-    CHECKS "completed==true|collisions==0|settling_distance_m<=0.8|overshoot_m<=0.07|max_abs_e_y_m<=0.4001|min_clearance_m==null|max_clearance_m==null")
+    CHECKS "collisions==0|max_abs_e_y_m<=0.4001|min_clearance_m==null|max_clearance_m==null")
   pathmpc_sim_test(RUN NAME thesis_track_minus RC 0 ARGS ${_scenarios}/thesis_track_-0.4.json
-    CHECKS "completed==true|settling_distance_m<=0.8|overshoot_m<=0.07|max_clearance_m==null")
-  pathmpc_sim_test(RUN NAME thesis_fig9_obstacles RC 0
-    ARGS ${_scenarios}/thesis_fig9_obstacles.json CHECKS "${_obstacle_checks}")
-  pathmpc_sim_test(RUN NAME thesis_obstacles_robust RC 0
-    ARGS ${_scenarios}/thesis_obstacles_robust.json
-    CHECKS "completed==true|collisions==0|min_clearance_m>=0")
-  pathmpc_sim_test(RUN NAME thesis_linearisation_fixed RC 0
-    ARGS ${_scenarios}/thesis_linearisation_fixed.json CHECKS "${_obstacle_checks}")
-  pathmpc_sim_test(RUN NAME thesis_linearisation_moving RC 0
-    ARGS ${_scenarios}/thesis_linearisation_moving.json CHECKS "${_obstacle_checks}")
+    CHECKS "max_clearance_m==null")
+  pathmpc_thesis_check(NAME thesis_track_plus RUNS thesis_track_plus ARGS recovery)
+  pathmpc_thesis_check(NAME thesis_track_minus RUNS thesis_track_minus ARGS recovery)
+
+  # The steering weight Q4 (thesis Fig. 6): 0 oscillates, 0.5 settles slowly, against 0.1.
   pathmpc_sim_test(RUN NAME thesis_fig6_sweep RC 0 ARGS ${_scenarios}/thesis_fig6_sweep.json
     CHECKS "completed==true|collisions==0")
+  pathmpc_sim_test(RUN NAME thesis_fig6_q4_0 RC 0
+    ARGS "${_scenarios}/thesis_fig6_sweep.json|--set|controller.weights.steer=0")
+  pathmpc_sim_test(RUN NAME thesis_fig6_q4_0.5 RC 0
+    ARGS "${_scenarios}/thesis_fig6_sweep.json|--set|controller.weights.steer=0.5")
+  pathmpc_thesis_check(NAME thesis_fig6 ARGS steering-weight
+    RUNS thesis_fig6_q4_0 thesis_fig6_sweep thesis_fig6_q4_0.5)
+
+  # Three obstacles (thesis Figs. 9, 10): requirement (2) with the tuned weights (the demo) and
+  # with the thesis's obstacle weights at Np 35, du_max pi/60 and pi/90.
+  pathmpc_sim_test(RUN NAME thesis_obstacles RC 0 ARGS ${_scenarios}/thesis_obstacles.json
+    CHECKS "name==thesis-obstacles|steps>300|obstacles.0.side==right|obstacles.1.side==left|plot==trajectory.png")
+  pathmpc_sim_test(RUN NAME thesis_fig9_obstacles RC 0
+    ARGS ${_scenarios}/thesis_fig9_obstacles.json CHECKS "name==thesis-fig9-obstacles")
+  pathmpc_sim_test(RUN NAME thesis_fig9_obstacles_pi90 RC 0
+    ARGS "${_scenarios}/thesis_fig9_obstacles.json|--set|controller.max_steer_step_rad=${_pi90}")
+  pathmpc_thesis_check(NAME thesis_obstacles RUNS thesis_obstacles ARGS obstacles)
+  pathmpc_thesis_check(NAME thesis_fig9_obstacles RUNS thesis_fig9_obstacles ARGS obstacles)
+  pathmpc_thesis_check(NAME thesis_fig9_obstacles_pi90 RUNS thesis_fig9_obstacles_pi90
+    ARGS obstacles)
+  # Model mismatch, delay and noise: no collision only (pathmpc-sim's exit status 0).
+  pathmpc_sim_test(RUN NAME thesis_obstacles_robust RC 0
+    ARGS ${_scenarios}/thesis_obstacles_robust.json CHECKS "completed==true|collisions==0")
+
+  # Fixed vs moving linearisation (thesis Fig. 11): both meet requirement (2) at pi/60; at
+  # pi/80 and pi/30 the moving one meets every requirement that the fixed one meets.
+  pathmpc_sim_test(RUN NAME thesis_linearisation_fixed RC 0
+    ARGS ${_scenarios}/thesis_linearisation_fixed.json CHECKS "name==thesis-linearisation-fixed")
+  pathmpc_sim_test(RUN NAME thesis_linearisation_moving RC 0
+    ARGS ${_scenarios}/thesis_linearisation_moving.json CHECKS "name==thesis-linearisation-moving")
+  pathmpc_thesis_check(NAME thesis_linearisation_fixed RUNS thesis_linearisation_fixed
+    ARGS obstacles)
+  pathmpc_thesis_check(NAME thesis_linearisation_moving RUNS thesis_linearisation_moving
+    ARGS obstacles)
+  foreach(_du pi80 pi30)
+    foreach(_lin fixed moving)
+      pathmpc_sim_test(RUN NAME thesis_linearisation_${_lin}_${_du} RC 0
+        ARGS "${_scenarios}/thesis_linearisation_${_lin}.json|--set|controller.max_steer_step_rad=${_${_du}}")
+    endforeach()
+    pathmpc_thesis_check(NAME thesis_linearisation_${_du} ARGS no-worse obstacles
+      RUNS thesis_linearisation_fixed_${_du} thesis_linearisation_moving_${_du})
+  endforeach()
+
+  # The only lap of Monza in the test suite (1:10, five obstacles, the track edges bounding the
+  # corridor): completed, no collision of the car or its body, the body between the track edges,
+  # the median step within the 50 ms sample.
   pathmpc_sim_test(RUN NAME race_monza RC 0 ARGS ${_scenarios}/race_monza.json
-    CHECKS "completed==true|collisions==0|steps>11000|min_clearance_m>=0|max_abs_e_y_m<0.3")
+    CHECKS "steps>11000|max_abs_e_y_m<0.3")
+  pathmpc_thesis_check(NAME race_monza RUNS race_monza ARGS race ${_scenarios}/race_monza.json)
   # --set sweeps a key without another file.
   pathmpc_sim_test(RUN NAME set_override RC 0
     ARGS "${_scenarios}/thesis_track_0.4.json|--set|controller.weights.steer=0.1|--set|name=\"swept\""
