@@ -1,19 +1,18 @@
-# Numbered examples, each adding one feature; all are built, and run by ctest when tests are on.
-# They print with fmt and read the scenario files in scenarios/ through tools/ (pathmpc_runner:
-# scenario parser, closed-loop runner, gnuplot figure); each returns non-zero when a metric it
-# prints violates its documented requirement, so ctest checks the metrics.
-find_package(fmt REQUIRED)
+# Numbered examples, each showing one feature of the API in a short program that constructs
+# MpcController itself (ruckig's numbered examples are the model). They need the library only and
+# print with <cstdio>; each returns non-zero when the property it demonstrates does not hold, and
+# ctest runs them (label "example"). The scenario files in scenarios/ are pathmpc-sim's examples,
+# run and checked by the ctests in tools/CMakeLists.txt.
 file(GLOB _pathmpc_examples CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/[0-9][0-9]_*.cpp)
 foreach(_src IN LISTS _pathmpc_examples)
   get_filename_component(_name ${_src} NAME_WE)
   add_executable(example_${_name} ${_src})
-  target_link_libraries(example_${_name} PRIVATE pathmpc::pathmpc pathmpc_runner fmt::fmt
-                                                 pathmpc_warnings)
+  target_link_libraries(example_${_name} PRIVATE pathmpc::pathmpc pathmpc_warnings)
+  # The race-track centre lines, for the CSV example.
   target_compile_definitions(example_${_name} PRIVATE
-    PATHMPC_SCENARIO_DIR="${CMAKE_CURRENT_SOURCE_DIR}/scenarios")
+    PATHMPC_TRACK_DIR="${PROJECT_SOURCE_DIR}/tests/data/tracks")
   if(PATHMPC_BUILD_TESTS)
-    add_test(NAME example_${_name}
-      COMMAND example_${_name} ${CMAKE_CURRENT_BINARY_DIR}/${_name}_out)
+    add_test(NAME example_${_name} COMMAND example_${_name})
     set_tests_properties(example_${_name} PROPERTIES LABELS example TIMEOUT 300)
   endif()
 endforeach()
