@@ -1,4 +1,5 @@
-# Installs pathmpc into a temporary prefix, then configures, builds and runs a consumer against it.
+# Installs pathmpc into a temporary prefix, then configures, builds and runs a consumer and the
+# README's example (examples/00_readme.cpp) against it.
 file(REMOVE_RECURSE ${WORK_DIR})
 set(_prefix ${WORK_DIR}/prefix)
 execute_process(COMMAND ${CMAKE_COMMAND} --install ${PATHMPC_BINARY_DIR} --prefix ${_prefix}
@@ -25,4 +26,10 @@ endif()
 execute_process(COMMAND ${WORK_DIR}/build/consumer RESULT_VARIABLE rc)
 if(rc)
   message(FATAL_ERROR "consumer run failed: ${rc}")
+endif()
+# examples/00_readme.cpp returns 0 when the car is back on the path.
+execute_process(COMMAND ${WORK_DIR}/build/readme_example RESULT_VARIABLE rc OUTPUT_VARIABLE out)
+message(STATUS "readme_example:\n${out}")
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "examples/00_readme.cpp built against the installed package exited ${rc}")
 endif()
