@@ -116,7 +116,9 @@ struct Scenario {
   StartSpec start{};
   double speed_m_s{0.5};  ///< [m/s], > 0
   std::vector<ObstacleSpec> obstacles{};
-  /// controller.* with the derived settings (`derived`) applied.
+  /// controller.* with the derived settings (`derived`) applied by the parser; a Scenario filled
+  /// in code keeps the library's values until it goes through scenario_to_json() and the parser
+  /// (as pathmpc-montecarlo's scenes do).
   ControllerSettings<double> controller{};
   /// The simulated vehicle: plant.vehicle is `vehicle` with simulation.plant_wheelbase_m (when
   /// given) as its wheelbase; vehicle.steer_time_constant_s, simulation.delay_steps and
