@@ -6,8 +6,9 @@
 //  - a pose farther than projection.max_distance -> projection_failed (steering held)
 //  - a QP that runs out of iterations          -> fallback_shifted (the last plan, shifted), and
 //    with no plan left                         -> fallback_hold (towards the steady-state angle)
-// The QP is starved on purpose (qp.max_iterations = 1): enough on a free straight road, too
-// little when an obstacle appears in front of the car.
+// The QP is starved on purpose (qp.max_iterations = 1): too little for the first, cold solve;
+// then enough on a free straight road, because a starved solve keeps the working set it reached
+// and the next step continues from it; too little again when an obstacle appears ahead.
 // Exit status 0 when each status appears where expected and every command is within the limits.
 #include <pathmpc/pathmpc.hpp>
 
@@ -43,7 +44,7 @@ int main() {
   const KinematicBicycle<double> car;
   const double v = 0.5;
   Pose2<double> pose{0.0, 0.0, 0.0};
-  bool limits_ok = true, shifted = false, hold = false;
+  bool limits_ok = true, shifted = false, hold = false;  // over every step driven
   auto drive = [&](int steps) {
     for (int k = 0; k < steps; ++k) {
       const StepResult<double>& r = mpc.step(pose, v);
@@ -57,8 +58,13 @@ int main() {
                 mpc.result().qp_iterations);
   };
 
-  drive(20);  // on the path, nothing in the way: one iteration is enough
-  expect(usable(mpc.result().status), "free road: the starved QP still solves");
+  drive(1);
+  expect(mpc.result().status == ControllerStatus::fallback_hold,
+         "first step, cold QP out of iterations, no plan yet: fallback_hold");
+  hold = false;
+  drive(19);  // on the path, nothing in the way
+  expect(usable(mpc.result().status) && !shifted && !hold,
+         "free road, warm-started: the starved QP solves every step");
 
   const double before = mpc.result().steering;
   expect(mpc.step(pose, 0.0).status == ControllerStatus::invalid_input &&
@@ -76,7 +82,7 @@ int main() {
   expect(shifted, "obstacle ahead: fallback_shifted (the last good plan, shifted)");
   mpc.reset(mpc.result().steering);  // forgets the plan: nothing left to shift
   drive(1);
-  expect(hold && mpc.result().status == ControllerStatus::fallback_hold,
+  expect(mpc.result().status == ControllerStatus::fallback_hold,
          "after reset(), no plan: fallback_hold");
   expect(limits_ok, "every command finite and within the steering and rate limits");
   return failures == 0 ? 0 : 1;
