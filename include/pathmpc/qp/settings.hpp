@@ -9,6 +9,7 @@
 #include <pathmpc/detail/validate.hpp>
 
 #include <cmath>
+#include <cstddef>
 #include <stdexcept>
 #include <string>
 #include <type_traits>
@@ -28,6 +29,29 @@ struct QpDefaultTolerances<double> {
   static constexpr double prox_eps = 1e-6;       ///< first proximal weight, relative to max |H_ii|
   static constexpr double prox_eps_min = 1e-10;  ///< smallest proximal weight, relative
   static constexpr double nonconvex = 1e-5;      ///< eigenvalue bound, relative to |H|_inf
+  /// Gram–Schmidt is repeated when the remainder keeps less than this part of a unit normal.
+  static constexpr double reorthogonalise = 0.7071067811865476;
+  /// Rounding level of a'x, in units of eps_mach |a|_1 |x|_inf, added to the violation tolerance.
+  static constexpr double rounding = 16.0;
+  /// H counts as ill-conditioned (refinement from the start) when its condition estimate exceeds
+  /// refine_condition / sqrt(eps_mach).
+  static constexpr double refine_condition = 0.01;
+  /// A dependent constraint violated by less than noise x its tolerance is taken as rounding.
+  static constexpr double noise = 1000.0;
+  /// H positive definite but the solution's relative stationarity error above
+  /// prox_switch x dual_tol: H is treated as semidefinite (proximal iterations).
+  static constexpr double prox_switch = 1000.0;
+  /// Repeated working sets seen among the last cycle_history additions count as cycling.
+  static constexpr std::size_t cycle_history = 32;
+  /// Refinement steps per primal iterate once the working sets cycle with refinement on.
+  static constexpr int cycle_refine_steps = 2;
+  /// Factor by which a cycle widens the violation tolerance [-].
+  static constexpr double cycle_widen = 10.0;
+  /// Largest widening of the violation tolerance by the cycle guard [-].
+  static constexpr double cycle_widen_max = 1000.0;
+  /// Still cycling at cycle_widen_max: the iterate is optimal when no constraint is violated by
+  /// more than cycle_accept x the tolerance; otherwise the status is QpStatus::cycling [-].
+  static constexpr double cycle_accept = 10000.0;
 };
 
 /// Defaults for single precision (looser: float has about 7 significant digits).
@@ -39,6 +63,26 @@ struct QpDefaultTolerances<float> {
   static constexpr float prox_eps = 1e-3f;      ///< first proximal weight, relative to max |H_ii|
   static constexpr float prox_eps_min = 1e-5f;  ///< smallest proximal weight, relative
   static constexpr float nonconvex = 1e-3f;     ///< eigenvalue bound, relative to |H|_inf
+  /// As QpDefaultTolerances<double>::reorthogonalise (1/sqrt(2)).
+  static constexpr float reorthogonalise = static_cast<float>(0.7071067811865476);
+  /// As QpDefaultTolerances<double>::rounding.
+  static constexpr float rounding = 16.0f;
+  /// As QpDefaultTolerances<double>::refine_condition.
+  static constexpr float refine_condition = static_cast<float>(0.01);
+  /// As QpDefaultTolerances<double>::noise.
+  static constexpr float noise = 1000.0f;
+  /// As QpDefaultTolerances<double>::prox_switch.
+  static constexpr float prox_switch = 1000.0f;
+  /// As QpDefaultTolerances<double>::cycle_history.
+  static constexpr std::size_t cycle_history = 32;
+  /// As QpDefaultTolerances<double>::cycle_refine_steps.
+  static constexpr int cycle_refine_steps = 2;
+  /// As QpDefaultTolerances<double>::cycle_widen.
+  static constexpr float cycle_widen = 10.0f;
+  /// As QpDefaultTolerances<double>::cycle_widen_max.
+  static constexpr float cycle_widen_max = 1000.0f;
+  /// As QpDefaultTolerances<double>::cycle_accept.
+  static constexpr float cycle_accept = 10000.0f;
 };
 
 /// Settings of ActiveSetSolver<Scalar>. All tolerances are dimensionless (relative).
@@ -74,6 +118,17 @@ struct QpSettings {
   /// smaller negative eigenvalues are taken as rounding errors of a semidefinite H (data given to
   /// 8 digits, say) and are absorbed by the proximal weight [-].
   Scalar nonconvex_tol = QpDefaultTolerances<Scalar>::nonconvex;
+  /// When H + eps I is not positive definite, eps is multiplied by prox_eps_raise (up to the
+  /// nonconvexity bound) until it is [-], > 1.
+  Scalar prox_eps_raise = Scalar(10);
+  /// Slow proximal convergence: a step counts as slow when |x_k+1 - x_k|_inf exceeds
+  /// prox_slow_ratio times the previous one [-], in (0, 1).
+  Scalar prox_slow_ratio = Scalar(0.5);
+  /// After prox_slow_steps slow steps in a row eps is multiplied by prox_eps_shrink (not below
+  /// prox_eps_min) and H + eps I refactorised, >= 1.
+  int prox_slow_steps = 3;
+  /// Factor on eps after slow convergence [-], in (0, 1).
+  Scalar prox_eps_shrink = Scalar(0.01);
 
   /// Throws std::invalid_argument naming the first bad field and its value.
   void validate() const {
@@ -93,6 +148,13 @@ struct QpSettings {
     require_positive(owner, "nonconvex_tol", double(nonconvex_tol));
     require(max_prox_iterations >= 1, owner, "max_prox_iterations", double(max_prox_iterations),
             ">= 1");
+    require(prox_eps_raise > Scalar(1) && std::isfinite(prox_eps_raise), owner, "prox_eps_raise",
+            double(prox_eps_raise), "finite and > 1");
+    require(prox_slow_ratio > Scalar(0) && prox_slow_ratio < Scalar(1), owner, "prox_slow_ratio",
+            double(prox_slow_ratio), "in (0, 1)");
+    require(prox_slow_steps >= 1, owner, "prox_slow_steps", double(prox_slow_steps), ">= 1");
+    require(prox_eps_shrink > Scalar(0) && prox_eps_shrink < Scalar(1), owner, "prox_eps_shrink",
+            double(prox_eps_shrink), "in (0, 1)");
   }
 };
 

@@ -1,0 +1,174 @@
+// pathmpc — Model Predictive Control for car-like vehicles. MIT licence.
+#pragma once
+
+/// @file qp/detail/working_set_factorization.hpp
+/// WorkingSetFactorization: the factors C_W = Q R of the working set's transformed normals and
+/// their updates (docs/formulation.md §14, "Factorisation updates"). The factorisation part of
+/// ActiveSetSolver, after qpmad's factorization / active set / givens split: the solver decides
+/// which constraint joins or leaves, this class keeps Q and R and solves with them.
+
+#include <pathmpc/common.hpp>
+#include <pathmpc/qp/settings.hpp>
+
+#include <cmath>
+
+namespace pathmpc {
+namespace detail {
+
+/// Q (n x q, orthonormal columns) and R (q x q, upper triangular) with C_W = Q R, where the
+/// columns of C_W are the normals c_j of the working set in the order they joined; q <= n.
+///
+/// A candidate normal c is first projected (project()): h = Q'c, z = c - Q h and rho = |z|. Then
+/// append() makes it the last column of C_W (Q gains z / rho, R gains [h; rho]), in O(n q).
+/// remove() deletes a column and restores R with Givens rotations, rotating Q and h alike, in
+/// O(n q); after it the direction that left the span is Q's column q, and
+/// restore_removed_direction() gives the candidate's component along it back to z. Nothing is
+/// refactorised. All storage is sized by reserve(); no member function allocates after it.
+template <typename Scalar>
+class WorkingSetFactorization {
+ public:
+  using Vector = VectorX<Scalar>;  ///< dynamic column vector of Scalar
+  using Matrix = MatrixX<Scalar>;  ///< dynamic column-major matrix of Scalar
+
+  WorkingSetFactorization() = default;
+  /// Storage for normals of dimension n (at most n columns).
+  explicit WorkingSetFactorization(Index n) { reserve(n); }
+
+  /// Allocates storage for normals of dimension n and empties the factorisation.
+  void reserve(Index n) {
+    Q_.setZero(n, n);
+    R_.setZero(n, n);
+    h_.setZero(n);
+    z_.setZero(n);
+    reorth_.setZero(n);
+    column_.setZero(n);
+    q_ = 0;
+  }
+
+  /// Empties the factorisation (q = 0); the storage stays.
+  void clear() { q_ = 0; }
+  /// q, the number of columns of C_W.
+  Index size() const { return q_; }
+  /// n, the dimension of the normals.
+  Index dimension() const { return Q_.rows(); }
+  /// True when q = n: every further normal is dependent.
+  bool full() const { return q_ >= Q_.rows(); }
+
+  /// Q, n x n; its first size() columns are the factor.
+  const Matrix& Q() const { return Q_; }
+  /// R, n x n; its upper-left size() x size() triangle is the factor.
+  const Matrix& R() const { return R_; }
+  /// h = Q'c of the last projected candidate, rotated by the removals since (first size() entries).
+  const Vector& coefficients() const { return h_; }
+  /// z = c - Q Q'c of the last projected candidate: its component outside the span (n entries).
+  const Vector& remainder() const { return z_; }
+
+  /// Projects the candidate normal c onto the span of Q: h = Q'c, z = c - Q h; returns rho = |z|.
+  /// Classical Gram–Schmidt, repeated once when rho has lost more than
+  /// QpDefaultTolerances::reorthogonalise of |c| = 1 ("twice is enough", §14).
+  Scalar project(const Vector& c) {
+    const Index q = q_;
+    z_ = c;
+    if (q == 0) return z_.norm();
+    auto Qq = Q_.leftCols(q);
+    h_.head(q).noalias() = Qq.transpose() * c;
+    z_.noalias() -= Qq * h_.head(q);
+    Scalar rho = z_.norm();
+    if (rho < Scalar(QpDefaultTolerances<Scalar>::reorthogonalise)) {
+      reorth_.head(q).noalias() = Qq.transpose() * z_;
+      z_.noalias() -= Qq * reorth_.head(q);
+      h_.head(q) += reorth_.head(q);
+      rho = z_.norm();
+    }
+    return rho;
+  }
+
+  /// The projected candidate joins as the last column: Q gains z / rho, R gains [h; rho].
+  /// Needs rho = |z| > 0 from project() (or restore_removed_direction()) and size() < n.
+  void append(Scalar rho) {
+    const Index q = q_;
+    Q_.col(q) = z_ / rho;
+    R_.col(q).head(q) = h_.head(q);
+    R_(q, q) = rho;
+    ++q_;
+  }
+
+  /// Removes column k of C_W. The columns after it shift left, which leaves R upper Hessenberg
+  /// from column k on; Givens rotations of rows j, j + 1 (j = k .. q - 2) restore the triangle and
+  /// rotate Q's columns and h alike, so that Q R = C_W still holds and Q's column q - 1 (after
+  /// the removal: column size()) is the direction that left the span.
+  void remove(Index k) {
+    const Index q = q_;
+    for (Index c = k; c + 1 < q; ++c) R_.col(c).head(c + 2) = R_.col(c + 1).head(c + 2);
+    for (Index j = k; j + 1 < q; ++j) {
+      const Scalar a = R_(j, j), b = R_(j + 1, j);
+      if (b == Scalar(0)) continue;
+      const Scalar rr = std::sqrt(a * a + b * b);
+      rotate(j, a / rr, b / rr, rr);
+    }
+    --q_;
+  }
+
+  /// After remove() during a candidate's addition: the candidate's component along the direction
+  /// that left the span (Q's column size(), coefficient h(size())) joins z, O(n) instead of
+  /// projecting afresh; returns the new rho = |z|.
+  Scalar restore_removed_direction() {
+    z_.noalias() += h_(q_) * Q_.col(q_);
+    return z_.norm();
+  }
+
+  /// x.head(q) := R^-1 x.head(q) (back substitution).
+  void solve_r(Vector& x) const {
+    R_.topLeftCorner(q_, q_).template triangularView<Eigen::Upper>().solveInPlace(x.head(q_));
+  }
+  /// x.head(q) := R^-T x.head(q) (forward substitution).
+  void solve_rt(Vector& x) const {
+    R_.topLeftCorner(q_, q_).template triangularView<Eigen::Upper>().transpose().solveInPlace(
+        x.head(q_));
+  }
+  /// The last entry of y = R^-T e when the first q - 1 entries of y are those of the factor
+  /// without its last column (the last step of the forward substitution, O(q)); e_last is e's.
+  Scalar solve_rt_last(const Vector& y, Scalar e_last) const {
+    const Index l = q_ - 1;
+    return (e_last - R_.col(l).head(l).dot(y.head(l))) / R_(l, l);
+  }
+  /// out = Q y (y: first q entries); out = 0 when q = 0.
+  void multiply_q(const Vector& y, Vector& out) const {
+    if (q_ > 0) {
+      out.noalias() = Q_.leftCols(q_) * y.head(q_);
+    } else {
+      out.setZero();
+    }
+  }
+
+ private:
+  // Rotation of rows j, j + 1 of R (cs, sn zero R(j + 1, j); rr = the new R(j, j)) and of
+  // columns j, j + 1 of Q and entries j, j + 1 of h.
+  void rotate(Index j, Scalar cs, Scalar sn, Scalar rr) {
+    const Index q = q_;
+    R_(j, j) = rr;
+    R_(j + 1, j) = Scalar(0);
+    for (Index l = j + 1; l + 1 < q; ++l) {
+      const Scalar t1 = R_(j, l), t2 = R_(j + 1, l);
+      R_(j, l) = cs * t1 + sn * t2;
+      R_(j + 1, l) = cs * t2 - sn * t1;
+    }
+    column_ = Q_.col(j);
+    Q_.col(j) = cs * column_ + sn * Q_.col(j + 1);
+    Q_.col(j + 1) = cs * Q_.col(j + 1) - sn * column_;
+    const Scalar h1 = h_(j), h2 = h_(j + 1);
+    h_(j) = cs * h1 + sn * h2;
+    h_(j + 1) = cs * h2 - sn * h1;
+  }
+
+  Matrix Q_;       // n x n, first q_ columns used
+  Matrix R_;       // n x n, upper-left q_ x q_ triangle used
+  Vector h_;       // n: Q'c of the candidate (rotated with Q)
+  Vector z_;       // n: c - Q Q'c of the candidate
+  Vector reorth_;  // n: Q'z of the reorthogonalisation pass
+  Vector column_;  // n: a column of Q during a rotation
+  Index q_ = 0;
+};
+
+}  // namespace detail
+}  // namespace pathmpc

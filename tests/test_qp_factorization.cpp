@@ -1,0 +1,197 @@
+// detail::WorkingSetFactorization on its own (docs/formulation.md §14, "Factorisation updates"):
+// after random appends and removals Q keeps orthonormal columns, Q R equals the stacked normals,
+// the solves with R agree with dense references (Eigen's HouseholderQR, a direct LU solve), and a
+// linearly dependent normal leaves a zero remainder. Float and double.
+#include "test_helpers.hpp"
+
+#include <pathmpc/qp/detail/working_set_factorization.hpp>
+
+#include <Eigen/Dense>
+
+#include <random>
+#include <vector>
+
+using pathmpc::Index;
+
+namespace {
+
+template <typename Scalar>
+using Vec = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>;
+template <typename Scalar>
+using Mat = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>;
+
+/// A random unit vector (the solver's normals are normalised).
+template <typename Scalar>
+Vec<Scalar> random_unit(std::mt19937_64& g, Index n) {
+  std::normal_distribution<double> d(0.0, 1.0);
+  Vec<Scalar> c(n);
+  for (Index i = 0; i < n; ++i) c(i) = Scalar(d(g));
+  return c / c.norm();
+}
+
+/// Reference model: the normals in the order they joined.
+template <typename Scalar>
+struct Stacked {
+  std::vector<Vec<Scalar>> cols;
+  Mat<Scalar> matrix(Index n) const {
+    Mat<Scalar> C(n, static_cast<Index>(cols.size()));
+    for (std::size_t k = 0; k < cols.size(); ++k) C.col(static_cast<Index>(k)) = cols[k];
+    return C;
+  }
+};
+
+/// Q orthonormal, R upper triangular, Q R = C.
+template <typename Scalar>
+void check_factors(const pathmpc::detail::WorkingSetFactorization<Scalar>& f,
+                   const Stacked<Scalar>& ref, double tol) {
+  const Index n = f.dimension(), q = f.size();
+  REQUIRE(q == static_cast<Index>(ref.cols.size()));
+  if (q == 0) return;
+  const Mat<Scalar> Qq = f.Q().leftCols(q);
+  const Mat<Scalar> Rq = f.R().topLeftCorner(q, q).template triangularView<Eigen::Upper>();
+  const Mat<Scalar> I = Mat<Scalar>::Identity(q, q);
+  CHECK(double((Qq.transpose() * Qq - I).cwiseAbs().maxCoeff()) <= tol);
+  CHECK(double((Qq * Rq - ref.matrix(n)).cwiseAbs().maxCoeff()) <= tol);
+  for (Index i = 0; i < q; ++i) CHECK(f.R()(i, i) > Scalar(0));  // Gram–Schmidt: rho > 0
+}
+
+template <typename Scalar>
+void random_updates(std::uint64_t salt, double tol) {
+  auto g = pathmpc_test::rng(salt);
+  for (int trial = 0; trial < 20; ++trial) {
+    const Index n = std::uniform_int_distribution<Index>(1, 30)(g);
+    pathmpc::detail::WorkingSetFactorization<Scalar> f(n);
+    Stacked<Scalar> ref;
+    for (int step = 0; step < 4 * n; ++step) {
+      const bool add = f.size() == 0 || (!f.full() && std::bernoulli_distribution(0.6)(g));
+      if (add) {
+        const Vec<Scalar> c = random_unit<Scalar>(g, n);
+        const Scalar rho = f.project(c);
+        // h and z split c into its parts inside and outside the span.
+        const Index q = f.size();
+        const Vec<Scalar> back = f.Q().leftCols(q) * f.coefficients().head(q) + f.remainder();
+        CHECK(double((back - c).cwiseAbs().maxCoeff()) <= tol);
+        CHECK(double(std::abs(rho - f.remainder().norm())) <= tol);
+        if (!(rho > Scalar(10) * Scalar(tol))) continue;  // (nearly) dependent: not appended
+        f.append(rho);
+        ref.cols.push_back(c);
+      } else {
+        const Index k = std::uniform_int_distribution<Index>(0, f.size() - 1)(g);
+        f.remove(k);
+        ref.cols.erase(ref.cols.begin() + static_cast<std::ptrdiff_t>(k));
+      }
+      check_factors(f, ref, tol);
+    }
+  }
+}
+
+}  // namespace
+
+TEMPLATE_TEST_CASE("working-set factorisation: random appends and removals keep Q R = C", "[qp]",
+                   float, double) {
+  using Scalar = TestType;
+  random_updates<Scalar>(1501, sizeof(Scalar) == 4 ? 2e-5 : 1e-13);
+}
+
+TEMPLATE_TEST_CASE("working-set factorisation: solves match dense references", "[qp]", float,
+                   double) {
+  using Scalar = TestType;
+  const double tol = sizeof(Scalar) == 4 ? 1e-3 : 1e-10;
+  auto g = pathmpc_test::rng(1502);
+  std::normal_distribution<double> d(0.0, 1.0);
+  const Index n = 12;
+  pathmpc::detail::WorkingSetFactorization<Scalar> f(n);
+  Stacked<Scalar> ref;
+  // Eight appends, two removals, three more appends: q = 9.
+  for (int i = 0; i < 8; ++i) {
+    ref.cols.push_back(random_unit<Scalar>(g, n));
+    f.append(f.project(ref.cols.back()));
+  }
+  for (Index k : {Index(2), Index(5)}) {
+    f.remove(k);
+    ref.cols.erase(ref.cols.begin() + k);
+  }
+  for (int i = 0; i < 3; ++i) {
+    ref.cols.push_back(random_unit<Scalar>(g, n));
+    f.append(f.project(ref.cols.back()));
+  }
+  const Index q = f.size();
+  REQUIRE(q == 9);
+  const Mat<Scalar> C = ref.matrix(n);
+  const Mat<Scalar> Rd = f.R().topLeftCorner(q, q).template triangularView<Eigen::Upper>();
+  Vec<Scalar> b(n), e(q);
+  for (Index i = 0; i < n; ++i) b(i) = Scalar(d(g));
+  for (Index i = 0; i < q; ++i) e(i) = Scalar(d(g));
+  auto scale = [](const Vec<Scalar>& v) { return 1.0 + double(v.cwiseAbs().maxCoeff()); };
+
+  // Least squares min |C a - b|: a = R^-1 Q'b, against Eigen's HouseholderQR of C.
+  Vec<Scalar> a = Vec<Scalar>::Zero(n);
+  a.head(q) = f.Q().leftCols(q).transpose() * b;
+  f.solve_r(a);
+  const Vec<Scalar> a_ref = C.householderQr().solve(b);
+  CHECK(double((a.head(q) - a_ref).cwiseAbs().maxCoeff()) <= tol * scale(a_ref));
+
+  // R^-1 and R^-T against a direct (LU) solve of the dense R.
+  Vec<Scalar> x = Vec<Scalar>::Zero(n), y = Vec<Scalar>::Zero(n);
+  x.head(q) = e;
+  y.head(q) = e;
+  f.solve_r(x);
+  f.solve_rt(y);
+  const Vec<Scalar> x_ref = Rd.partialPivLu().solve(e);
+  const Vec<Scalar> y_ref = Rd.transpose().partialPivLu().solve(e);
+  CHECK(double((x.head(q) - x_ref).cwiseAbs().maxCoeff()) <= tol * scale(x_ref));
+  CHECK(double((y.head(q) - y_ref).cwiseAbs().maxCoeff()) <= tol * scale(y_ref));
+
+  // v = Q R^-T e is the least-norm solution of C' v = e (the solver's v on the working set).
+  Vec<Scalar> v(n);
+  f.multiply_q(y, v);
+  CHECK(double((C.transpose() * v - e).cwiseAbs().maxCoeff()) <= tol * scale(e));
+
+  // The last forward-substitution step equals the full solve's last entry.
+  CHECK(double(std::abs(f.solve_rt_last(y, e(q - 1)) - y(q - 1))) <= tol * scale(y_ref));
+
+  // An empty factorisation: Q y = 0.
+  pathmpc::detail::WorkingSetFactorization<Scalar> empty(n);
+  Vec<Scalar> w = Vec<Scalar>::Ones(n);
+  empty.multiply_q(y, w);
+  CHECK(w.isZero(0));
+}
+
+TEMPLATE_TEST_CASE("working-set factorisation: a dependent normal has a zero remainder", "[qp]",
+                   float, double) {
+  using Scalar = TestType;
+  const Scalar zero_tol = pathmpc::QpDefaultTolerances<Scalar>::zero;
+  auto g = pathmpc_test::rng(1503);
+  std::normal_distribution<double> d(0.0, 1.0);
+  const Index n = 10;
+  pathmpc::detail::WorkingSetFactorization<Scalar> f(n);
+  Stacked<Scalar> ref;
+  for (int i = 0; i < 4; ++i) {
+    ref.cols.push_back(random_unit<Scalar>(g, n));
+    const Scalar rho = f.project(ref.cols.back());
+    REQUIRE(rho > zero_tol);
+    f.append(rho);
+  }
+  // A combination of the active normals: rho below the solver's dependence threshold zero_tol.
+  Vec<Scalar> c =
+      Scalar(d(g)) * ref.cols[0] + Scalar(d(g)) * ref.cols[1] + Scalar(d(g)) * ref.cols[3];
+  c /= c.norm();
+  CHECK_FALSE(f.project(c) > zero_tol);
+  // Its coefficients h = Q'c reproduce it: c = Q h.
+  const Vec<Scalar> back = f.Q().leftCols(4) * f.coefficients().head(4);
+  CHECK(double((back - c).cwiseAbs().maxCoeff()) <= 10.0 * double(zero_tol));
+  // After the first normal is removed, the same c is independent again, and the removed
+  // direction gives the remainder back (restore_removed_direction after remove, as in an
+  // addition with a partial step).
+  f.remove(0);
+  const Scalar rho = f.restore_removed_direction();
+  CHECK(rho > zero_tol);
+  CHECK(double(std::abs(rho - f.project(c))) <= 10.0 * double(zero_tol));
+  // A full factorisation (q = n) reports full().
+  pathmpc::detail::WorkingSetFactorization<Scalar> sq(3);
+  for (int i = 0; i < 3; ++i) sq.append(sq.project(random_unit<Scalar>(g, 3)));
+  CHECK(sq.full());
+  CHECK_FALSE(sq.project(random_unit<Scalar>(g, 3)) > zero_tol);
+  sq.clear();
+  CHECK(sq.size() == 0);
+}
