@@ -124,9 +124,10 @@ TEST_CASE("qp status strings and usable()", "[qp]") {
   CHECK(std::string(pathmpc::to_string(QpStatus::infeasible)) == "infeasible");
   CHECK(std::string(pathmpc::to_string(QpStatus::nonconvex)) == "nonconvex");
   CHECK(std::string(pathmpc::to_string(QpStatus::invalid_input)) == "invalid_input");
+  CHECK(std::string(pathmpc::to_string(QpStatus::cycling)) == "cycling");
   CHECK(pathmpc::usable(QpStatus::optimal));
   for (QpStatus s : {QpStatus::iteration_limit, QpStatus::time_limit, QpStatus::infeasible,
-                     QpStatus::nonconvex, QpStatus::invalid_input}) {
+                     QpStatus::nonconvex, QpStatus::invalid_input, QpStatus::cycling}) {
     CHECK_FALSE(pathmpc::usable(s));
   }
 }
@@ -170,6 +171,18 @@ TEST_CASE("qp settings validate() names the bad field and value", "[qp]") {
   s = {};
   s.nonconvex_tol = kInf;
   expect_throw(s, "nonconvex_tol", "inf");
+  s = {};
+  s.prox_eps_raise = 1.0;
+  expect_throw(s, "prox_eps_raise", "1");
+  s = {};
+  s.prox_slow_ratio = 1.5;
+  expect_throw(s, "prox_slow_ratio", "1.5");
+  s = {};
+  s.prox_slow_steps = 0;
+  expect_throw(s, "prox_slow_steps", "0");
+  s = {};
+  s.prox_eps_shrink = std::nan("");
+  expect_throw(s, "prox_eps_shrink", "nan");
   // The solver checks its settings too.
   s = {};
   s.primal_tol = 0.0;
@@ -267,32 +280,45 @@ TEST_CASE("qp KKT conditions on many seeded random QPs", "[qp][random]") {
     const KnownQp k = random_known_qp(g, o);
     ActiveSetSolver<double> solver(o.n, o.m);
     const auto& r = solver.solve(k.qp);
-    INFO(describe(i, o) << " status " << pathmpc::to_string(r.status) << " iterations "
-                        << r.iterations);
-    REQUIRE(r.status == QpStatus::optimal);
     const KktErrors e = kkt_errors(k.qp, r.x, r.y_rows, r.y_bounds);
-    INFO("primal " << e.primal << " (" << e.where << ") stationarity " << e.stationarity << " sign "
-                   << e.sign << " complementarity " << e.complementarity);
     // Looser for the badly conditioned ones (x itself is only known to ~eps * cond) and for the
     // semidefinite ones (the proximal outer loop stops at a stationarity error of
     // dual_tol * (1 + |g|_inf), relative to |g| rather than to each component).
     const double tol = 1e-9 * std::max(1.0, std::sqrt(o.cond)) + (o.rank_deficit ? 1e-7 : 0.0);
+    // Value against the constructed optimum.
+    const double f = objective(k.qp, r.x);
+    const double obj_err = std::abs(f - k.f_star) / (1.0 + std::abs(k.f_star));
+    const bool x_checked = o.rank_deficit == 0 && o.cond <= 1e4;
+    const double x_err = (r.x - k.x_star).cwiseAbs().maxCoeff();
+    const bool pass = r.status == QpStatus::optimal && e.primal <= tol && e.stationarity <= tol &&
+                      e.sign <= tol && e.complementarity <= tol && obj_err <= 10 * tol &&
+                      std::abs(r.objective - f) <= 1e-9 * (1.0 + std::abs(f)) &&
+                      (!x_checked || x_err <= 1e-6 * (1.0 + k.x_star.norm())) &&
+                      std::abs(r.primal_residual - e.primal_abs) <= 1e-12 * (1.0 + e.magnitude) &&
+                      std::abs(r.dual_residual - e.stationarity_abs) <= 1e-12 * (1.0 + e.magnitude);
+    // A failing QP is written out so that it can be replayed outside the test (issue 12, item 8).
+    const std::string replay =
+        pass ? std::string()
+             : write_failing_qp(k.qp, "qp_random_kkt_seed" + std::to_string(Catch::rngSeed()) +
+                                          "_case" + std::to_string(i));
+    INFO(describe(i, o) << " status " << pathmpc::to_string(r.status) << " iterations "
+                        << r.iterations << "\n"
+                        << replay);
+    REQUIRE(r.status == QpStatus::optimal);
+    INFO("primal " << e.primal << " (" << e.where << ") stationarity " << e.stationarity << " sign "
+                   << e.sign << " complementarity " << e.complementarity);
     REQUIRE(e.primal <= tol);
     REQUIRE(e.stationarity <= tol);
     REQUIRE(e.sign <= tol);
     REQUIRE(e.complementarity <= tol);
-    // Value against the constructed optimum.
-    const double f = objective(k.qp, r.x);
-    const double obj_err = std::abs(f - k.f_star) / (1.0 + std::abs(k.f_star));
     INFO("objective " << f << " known optimum " << k.f_star);
     REQUIRE(obj_err <= 10 * tol);
     REQUIRE(std::abs(r.objective - f) <= 1e-9 * (1.0 + std::abs(f)));
-    if (o.rank_deficit == 0 && o.cond <= 1e4) {
-      REQUIRE((r.x - k.x_star).cwiseAbs().maxCoeff() <= 1e-6 * (1.0 + k.x_star.norm()));
-    }
+    if (x_checked) REQUIRE(x_err <= 1e-6 * (1.0 + k.x_star.norm()));
     // The reported residuals are those of the returned point.
     REQUIRE(std::abs(r.primal_residual - e.primal_abs) <= 1e-12 * (1.0 + e.magnitude));
     REQUIRE(std::abs(r.dual_residual - e.stationarity_abs) <= 1e-12 * (1.0 + e.magnitude));
+    REQUIRE(pass);
     worst_kkt = std::max(worst_kkt, e.worst() / tol);
     worst_obj = std::max(worst_obj, obj_err / tol);
     semidefinite += o.rank_deficit > 0;
@@ -862,6 +888,112 @@ TEST_CASE("qp update mask: the kept factorisation gives the same result as a new
   }
 }
 
+TEST_CASE("qp update mask: a partial mask gives the result of a full one on the same QP", "[qp]") {
+  // Each mask bit is meaningful (qp/problem.hpp, docs/formulation.md §14): without Hessian the
+  // Cholesky factor is kept, without Constraints (and Hessian) the normals, without Gradient
+  // (and Hessian, H positive definite) w = L^-1 g, without Bounds (normals kept) the bounds and
+  // their classification. On an unchanged QP, leaving out Gradient and Bounds skips work whose
+  // result would be the same: bit-for-bit the solve with those bits set. Leaving out Hessian and
+  // Constraints keeps the factorisation of the working set: the same optimum to rounding.
+  auto g = rng(812);
+  for (int i = 0; i < 60; ++i) {
+    KnownQpOptions o;
+    o.n = uniform_int(g, 1, 30);
+    o.m = uniform_int(g, 0, 50);
+    o.cond = std::pow(10.0, uniform(g, 0.0, 3.0));
+    o.rank_deficit = coin(g, 0.2) && o.n > 1 ? uniform_int(g, 1, o.n / 2 + 1) : 0;
+    o.p_equality = i % 2 == 0 ? 0.0 : 0.2;
+    const KnownQp k = random_known_qp(g, o);
+    INFO(describe(i, o));
+    ActiveSetSolver<double> first(o.n, o.m);
+    REQUIRE(first.solve(k.qp).status == QpStatus::optimal);
+    ActiveSetSolver<double> full = first, gb = first, none = first;
+    const auto& rf = full.solve(k.qp, pathmpc::kQpUpdateAll);
+    const auto& rgb = gb.solve(k.qp, pathmpc::kQpUpdateGradient | pathmpc::kQpUpdateBounds);
+    const auto& rn = none.solve(k.qp, pathmpc::kQpUpdateNone);
+    REQUIRE(rf.status == QpStatus::optimal);
+    REQUIRE(rgb.status == QpStatus::optimal);
+    REQUIRE(rn.status == QpStatus::optimal);
+    CHECK(rn.iterations == rgb.iterations);
+    CHECK(rn.prox_iterations == rgb.prox_iterations);
+    CHECK(rn.x == rgb.x);
+    CHECK(rn.y_rows == rgb.y_rows);
+    CHECK(rn.y_bounds == rgb.y_bounds);
+    CHECK(none.working_set() == gb.working_set());
+    const double tol = o.rank_deficit ? 1e-6 : 1e-9 * std::max(1.0, o.cond);
+    CHECK((rn.x - rf.x).cwiseAbs().maxCoeff() <= tol * (1.0 + rf.x.norm()));
+  }
+  // An MPC-like sequence: the exact mask of each step (Gradient | Bounds, or nothing when the
+  // step repeats the QP) against kQpUpdateAll.
+  MpcLikeQp p(20);
+  ActiveSetSolver<double> exact(22, 80), all(22, 80);
+  Eigen::Vector3d x0(0.3, -0.1, 0.05);
+  for (int step = 0; step < 40; ++step) {
+    const bool repeat = step % 4 == 3;
+    if (!repeat) {
+      Eigen::VectorXd lo(20), hi(20);
+      for (int j = 0; j < 20; ++j) {
+        lo(j) = 0.2 * std::sin(0.1 * (step + j)) - 0.1;
+        hi(j) = lo(j) + 0.2;
+      }
+      p.update(x0, lo, hi);
+    }
+    const std::uint32_t mask = step == 0 ? pathmpc::kQpUpdateAll
+                               : repeat  ? pathmpc::kQpUpdateNone
+                                         : pathmpc::kQpUpdateGradient | pathmpc::kQpUpdateBounds;
+    const auto& re = exact.solve(p.qp, mask);
+    const auto& ra = all.solve(p.qp, pathmpc::kQpUpdateAll);
+    REQUIRE(re.status == QpStatus::optimal);
+    REQUIRE(ra.status == QpStatus::optimal);
+    CHECK((re.x - ra.x).cwiseAbs().maxCoeff() <= 1e-9 * (1.0 + ra.x.norm()));
+    if (!repeat) x0 = MpcLikeQp::step(x0, re.x(0));
+  }
+}
+
+TEST_CASE("qp cycling is reported as QpStatus::cycling, not as an iteration limit", "[qp]") {
+  // A float QP found by the throwaway check of issue 12, item 4: case 867 of 1000 random QPs
+  // (generator of the random KKT test, std::mt19937_64 seeded 202), re-solved warm after a
+  // perturbation of g. Its working sets keep repeating in the proximal iterations however x is
+  // refined; the solver used to report iteration_limit long before max_iterations. Rounding
+  // decides whether a vertex cycles, so other compilers or -march flags may solve it: then it
+  // must be optimal.
+  std::mt19937_64 g(202);
+  QpProblem<float> qp, qp2;
+  for (int i = 0; i <= 867; ++i) {
+    KnownQpOptions o;
+    random_size(g, o.n, o.m);
+    const double kind = uniform(g, 0.0, 1.0);
+    o.cond =
+        kind < 0.3 ? std::pow(10.0, uniform(g, 0.0, 8.0)) : std::pow(10.0, uniform(g, 0.0, 2.0));
+    o.hscale = std::pow(10.0, uniform(g, -2.0, 2.0));
+    if (kind > 0.85 && o.n > 1) o.rank_deficit = uniform_int(g, 1, std::max(1, o.n / 2));
+    o.p_equality = uniform(g, 0.0, 0.3);
+    o.p_active = uniform(g, 0.1, 0.8);
+    o.p_degenerate = uniform(g, 0.0, 0.5);
+    const KnownQp k = random_known_qp(g, o);
+    qp = cast_qp<float>(k.qp);
+    qp2 = qp;
+    for (int j = 0; j < o.n; ++j) qp2.g(j) += float(0.01 * normal(g));
+  }
+  ActiveSetSolver<float> s(qp.num_variables(), qp.num_constraints());
+  REQUIRE(s.solve(qp).status == QpStatus::optimal);
+  const auto& r = s.solve(qp2);
+  INFO("status " << pathmpc::to_string(r.status) << " iterations " << r.iterations << " prox "
+                 << r.prox_iterations);
+  CHECK((r.status == QpStatus::cycling || r.status == QpStatus::optimal));
+  if (r.status == QpStatus::cycling) {
+    CHECK(r.iterations < s.settings().max_iterations);
+    CHECK(r.prox_iterations < s.settings().max_prox_iterations);
+    CHECK_FALSE(pathmpc::usable(r.status));
+    // The last iterate and its true residuals, as after iteration_limit.
+    CHECK(r.x.allFinite());
+    CHECK(std::isfinite(r.primal_residual));
+    CHECK(std::isfinite(r.dual_residual));
+  }
+  std::printf("cycling case: status %s, %d iterations, %d proximal steps\n",
+              pathmpc::to_string(r.status), r.iterations, r.prox_iterations);
+}
+
 TEST_CASE("qp iteration and time limits return a finite last iterate", "[qp]") {
   auto g = rng(909);
   KnownQpOptions o;
@@ -913,6 +1045,17 @@ TEMPLATE_TEST_CASE("qp random QPs in float and double", "[qp][random]", float, d
     const QpProblem<Scalar> qp = cast_qp<Scalar>(k.qp);
     ActiveSetSolver<Scalar> s(o.n, o.m);
     const auto& r = s.solve(qp);
+    const bool pass =
+        r.status == QpStatus::optimal && kkt_errors(qp, r.x, r.y_rows, r.y_bounds).worst() <= tol;
+    // The QP as solved (the cast data, exact in double), for replay (issue 12, item 8).
+    const std::string replay =
+        pass ? std::string()
+             : write_failing_qp(cast_qp<double>(qp),
+                                std::string("qp_random_") +
+                                    (std::is_same<Scalar, float>::value ? "float" : "double") +
+                                    "_seed" + std::to_string(Catch::rngSeed()) + "_case" +
+                                    std::to_string(i));
+    INFO(replay);
     worst = std::max(worst, require_optimal_kkt(qp, r, describe(i, o), tol));
     // The double problem's optimum, evaluated on the cast data.
     const double f = objective(qp, r.x);

@@ -7,6 +7,7 @@
 #include "test_qp_mpc_like.hpp"
 
 #include <pathmpc/qp/problem.hpp>
+#include <pathmpc/qp/qps.hpp>
 
 #include <Eigen/Dense>
 
@@ -14,6 +15,9 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
+#include <exception>
+#include <filesystem>
+#include <fstream>
 #include <limits>
 #include <random>
 #include <string>
@@ -277,17 +281,34 @@ double objective(const pathmpc::QpProblem<Scalar>& qp,
   return double(f);
 }
 
-/// Converts a double QP to another scalar type.
-template <typename Scalar>
-pathmpc::QpProblem<Scalar> cast_qp(const pathmpc::QpProblem<double>& q) {
+/// Writes a QP that failed a test to `<name>.qps` in the working directory (pathmpc::write_qps,
+/// exact round trip) and returns a line for the failure message that names the file and the
+/// command that replays it (benchmarks/qp_solve.cpp). Never throws: a file that cannot be written
+/// is reported in the returned line instead.
+inline std::string write_failing_qp(const pathmpc::QpProblem<double>& qp, const std::string& name) {
+  const std::filesystem::path path = std::filesystem::absolute(name + ".qps");
+  try {
+    std::ofstream out(path);
+    pathmpc::write_qps(out, qp, name);
+    out.close();
+    if (!out) return "could not write " + path.string();
+  } catch (const std::exception& e) {
+    return "could not write " + path.string() + ": " + e.what();
+  }
+  return "failing QP written to " + path.string() + " (replay: qp_solve " + path.string() + ")";
+}
+
+/// Converts a QP to another scalar type.
+template <typename Scalar, typename From>
+pathmpc::QpProblem<Scalar> cast_qp(const pathmpc::QpProblem<From>& q) {
   pathmpc::QpProblem<Scalar> r(q.num_variables(), q.num_constraints());
-  r.H = q.H.cast<Scalar>();
-  r.g = q.g.cast<Scalar>();
-  r.A = q.A.cast<Scalar>();
-  r.lbA = q.lbA.cast<Scalar>();
-  r.ubA = q.ubA.cast<Scalar>();
-  r.lb = q.lb.cast<Scalar>();
-  r.ub = q.ub.cast<Scalar>();
+  r.H = q.H.template cast<Scalar>();
+  r.g = q.g.template cast<Scalar>();
+  r.A = q.A.template cast<Scalar>();
+  r.lbA = q.lbA.template cast<Scalar>();
+  r.ubA = q.ubA.template cast<Scalar>();
+  r.lb = q.lb.template cast<Scalar>();
+  r.ub = q.ub.template cast<Scalar>();
   r.objective_constant = Scalar(q.objective_constant);
   return r;
 }

@@ -125,6 +125,10 @@ TEMPLATE_TEST_CASE("qp solve() does not allocate", "[qp][alloc]", float, double)
       CHECK(solve_without_allocation(solver, qp2, pathmpc::kQpUpdateGradient, news) ==
             QpStatus::optimal);
       CHECK(news == 0);
+      // The same QP again with nothing marked as changed (w = L^-1 g and the bounds' kinds kept).
+      CHECK(solve_without_allocation(solver, qp2, pathmpc::kQpUpdateNone, news) ==
+            QpStatus::optimal);
+      CHECK(news == 0);
     }
   }
   SECTION("failures: infeasible, nonconvex, invalid input, limits") {

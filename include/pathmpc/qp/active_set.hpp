@@ -15,8 +15,9 @@
 /// c_j = +-L^-1 a_j (a_j = e_j for a bound), kept normalised as the rows of an (n+m) x n matrix
 /// that is recomputed only when H or A change (a blocked triangular solve). The working set's
 /// normals are factorised as C_W = Q R (Q: n x q with orthonormal columns, R: q x q upper
-/// triangular); adding a constraint costs O(n q) (classical Gram–Schmidt, reorthogonalised when
-/// needed), removing one O(n q) Givens rotations; nothing is refactorised in the iteration. Each
+/// triangular; kept by detail::WorkingSetFactorization, qp/detail/working_set_factorization.hpp);
+/// adding a constraint costs O(n q) (classical Gram–Schmidt, reorthogonalised when needed),
+/// removing one O(n q) Givens rotations; nothing is refactorised in the iteration. Each
 /// iteration adds the most violated constraint (violation scaled by |L^-1 a_j|), removing blocking
 /// constraints on the way (dual ascent: the dual objective rises strictly at every addition, so
 /// working sets do not repeat). A constraint whose normal is linearly dependent on the active ones
@@ -38,9 +39,12 @@
 /// H is badly conditioned (estimate above 0.01 / sqrt(eps_mach)) or semidefinite, every primal
 /// iterate gets one step of iterative refinement in the original space. In exact arithmetic no
 /// working set repeats; should one repeat (rounding at a degenerate vertex), the solver turns on
-/// refinement and then widens the violation tolerance tenfold, at most 1000-fold, for the rest of
-/// that solve (the result still reports the true residuals). A dependent constraint is declared
-/// infeasible only after refinement has confirmed its violation.
+/// refinement, then refines twice, then widens the violation tolerance tenfold, at most 1000-fold,
+/// for the rest of that solve (the result still reports the true residuals); if it still cycles,
+/// the status is QpStatus::cycling (after a switch to proximal iterations when H was positive
+/// definite). A dependent constraint is declared infeasible only after refinement has confirmed
+/// its violation. The numbers are the named members of QpDefaultTolerances (docs/formulation.md
+/// §14, "Accuracy").
 ///
 /// Iterations (QpResult::iterations) count working-set changes: additions plus removals, the
 /// removals that make a warm-start working set dual feasible included; factorising a warm-start
@@ -52,12 +56,14 @@
 /// factor and O(n^2 (n + m)) for the transformed normals, a new A (H kept) O(n^2 m).
 
 #include <pathmpc/common.hpp>
+#include <pathmpc/qp/detail/working_set_factorization.hpp>
 #include <pathmpc/qp/problem.hpp>
 #include <pathmpc/qp/result.hpp>
 #include <pathmpc/qp/settings.hpp>
 
 #include <array>
 #include <chrono>
+#include <cstddef>
 #include <cstdint>
 
 namespace pathmpc {
@@ -94,11 +100,14 @@ class ActiveSetSolver {
 
   /// Solves qp (sizes must be those of reserve(), otherwise the status is invalid_input).
   /// update_mask (QpUpdate bits) says what changed since the previous solve: without
-  /// kQpUpdateHessian the Cholesky factor of H is kept, without kQpUpdateConstraints (and H kept)
-  /// the transformed constraint normals are kept too. g and the bounds are read (and checked) at
-  /// every solve, whatever kQpUpdateGradient / kQpUpdateBounds say. The first solve after
-  /// reserve() always factorises. A mask that claims H or A unchanged when they did change gives
-  /// wrong results.
+  /// kQpUpdateHessian the Cholesky factor of H is kept; without kQpUpdateConstraints (and H kept)
+  /// the transformed constraint normals are kept too; without kQpUpdateGradient (H kept and
+  /// positive definite) w = L^-1 g is kept; without kQpUpdateBounds (normals kept) the bounds and
+  /// their classification are kept. g and the bounds are checked for NaN/Inf at every solve. The
+  /// first solve after reserve() and a solve after a failure recompute what they need. On an
+  /// unchanged QP a mask without kQpUpdateGradient / kQpUpdateBounds gives bit-for-bit the result
+  /// with them; a mask that claims data unchanged when they did change gives wrong results
+  /// (docs/formulation.md §14, "Update mask").
   /// Never throws, never allocates; returns result() (valid until the next solve).
   const QpResult<Scalar>& solve(const QpProblem<Scalar>& qp,
                                 std::uint32_t update_mask = kQpUpdateAll);
@@ -121,7 +130,7 @@ class ActiveSetSolver {
   /// m (general rows), as given to the constructor or reserve().
   Index num_constraints() const { return m_; }
   /// Number of constraints in the working set (after a solve: the active set).
-  Index num_active() const { return q_; }
+  Index num_active() const { return fact_.size(); }
   /// The proximal weight eps of the last solve (0 when H was positive definite).
   Scalar prox_weight() const { return psd_ ? eps_ : Scalar(0); }
 
@@ -129,57 +138,98 @@ class ActiveSetSolver {
   using Clock = std::chrono::steady_clock;
   using IndexVector = Eigen::Matrix<Index, Eigen::Dynamic, 1>;
   using ByteVector = Eigen::Matrix<std::uint8_t, Eigen::Dynamic, 1>;
+  using Side = std::int8_t;  // kAtLower or kAtUpper (the WorkingSet convention)
+  using Tol = QpDefaultTolerances<Scalar>;
 
   enum : std::uint8_t { kHasLower = 1, kHasUpper = 2, kEquality = 4 };
+  enum class AddResult { added, infeasible, retry };
+  enum class CycleCheck { none, escalated, accepted, cycling };
+  // The most violated constraint outside the working set (select_violated).
+  struct Violated {
+    Index index = -1;       // -1: none
+    Side side = kInactive;  // the violated side
+    Scalar slack{0};        // a'x - lo (lower) or up - a'x (upper), scaled by 1 / nu: < 0
+    Scalar noise{0};        // noise x its violation tolerance, scaled like slack
+  };
 
+  // solve() and its input
+  void start_solve();
+  bool sizes_match(const QpProblem<Scalar>& qp) const;
   QpStatus check_input(const QpProblem<Scalar>& qp, std::uint32_t mask) const;
+  QpStatus prepare(const QpProblem<Scalar>& qp, std::uint32_t mask);
+  QpStatus run(const QpProblem<Scalar>& qp, std::uint32_t mask);
+  // factorisation of H and the transformed normals
   QpStatus factorize(const MatrixX<Scalar>& H);
   bool cholesky(const MatrixX<Scalar>& H, Scalar shift, Scalar min_pivot);
   void compute_normals(const MatrixX<Scalar>& A);
+  void transform_normals(const MatrixX<Scalar>& A);
+  void normalise_normals(const MatrixX<Scalar>& A);
+  bool estimate_ill_conditioned() const;
   QpStatus classify_constraints();
+  // working set
   void load_working_set();
-  bool append_if_independent(Index j, int sigma);
+  bool sanitise_requested(Index& n_drop, Index& n_add);
+  void update_working_set();
+  void refactorise_working_set();
+  void set_normal(Index j, Side side);
+  bool append_if_independent(Index j, Side side);
+  void push_working(Index j, Side side, Scalar rho, Scalar lambda, Scalar e);
+  void drop(Index k);
+  // iterations
   QpStatus solve_prox(const QpProblem<Scalar>& qp);
+  void shrink_prox_weight(const QpProblem<Scalar>& qp, Scalar& eps_floor);
   QpStatus solve_inner(const QpProblem<Scalar>& qp);
+  void restart_iterate();
+  CycleCheck check_cycle(const QpProblem<Scalar>& qp, std::size_t& hist_pos);
   void set_gradient(const VectorX<Scalar>& g);
-  Scalar rhs_of(Index j, int sigma) const;
+  Scalar rhs_of(Index j, Side side) const;
   bool restore_dual_feasibility(bool y_current = false);
   void compute_primal(const QpProblem<Scalar>& qp);
-  Index select_violated(int& sigma, Scalar& scaled_slack, Scalar& scaled_noise);
-  enum class AddResult { added, infeasible, retry };
-  AddResult add_constraint(Index p, int sigma, Scalar scaled_slack);
-  Scalar project(Index p, int sigma);
-  void drop(Index k);
-  void finish(const QpProblem<Scalar>& qp, QpStatus status);
-  Scalar stationarity_error(const QpProblem<Scalar>& qp);
+  void refine_primal(const QpProblem<Scalar>& qp);
+  void update_rounding_level();
+  Violated select_violated() const;
+  Violated select_violated_vectorised() const;
+  Violated select_violated_with_equalities() const;
+  Violated describe_violated(Index p, Side side) const;
+  template <typename Shortfall, typename Tolerance, typename Norm1>
+  static auto beyond_tolerance(const Shortfall& shortfall, const Tolerance& tol,
+                               const Norm1& anorm1, Scalar boost, Scalar round);
+  AddResult add_constraint(const Violated& p);
+  Index blocking_constraint(Scalar& t1);
+  void take_full_step(const Violated& p, Scalar rho, Scalar lambda, bool dropped);
   QpStatus switch_to_prox(const QpProblem<Scalar>& qp);
   bool out_of_time() const;
+  // result
+  void finish(const QpProblem<Scalar>& qp, QpStatus status);
+  void report_failure(QpStatus status);
+  Scalar stationarity_error(const QpProblem<Scalar>& qp);
 
   QpSettings<Scalar> settings_{};
   QpResult<Scalar> result_{};
   Index n_ = 0;
   Index m_ = 0;
 
-  // Factorisation of H + eps I and the transformed constraint normals.
+  // Factorisation of H + eps I and the transformed constraint normals (§14 "Method").
   Matrix L_;           // n x n, lower triangle: Cholesky factor of H + eps I
   Matrix Kt_;          // (n+m) x n: row j = (L^-1 a_j / nu_j)', the normal c_j
   Vector inv_nu_;      // n+m: 1 / |L^-1 a_j| (0 for a zero row)
   Vector anorm1_;      // n+m: |a_j|_1 (1 for a bound)
+  Vector lrow_;        // n: a row segment of L (transform_normals)
   Scalar eps_{0};      // proximal weight in L_
   Scalar h_scale_{0};  // max(max_i H_ii, 1)
   bool psd_ = false;   // H only semidefinite: proximal outer loop
   bool factor_valid_ = false;
   bool normals_valid_ = false;
+  bool classified_ = false;      // lo_, up_, kind_, tolerances are those of the last bounds seen
+  bool plain_gradient_ = false;  // w_ = L^-1 g of the last g seen (no proximal term)
 
   // Working set and its factorisation C_W = Q R.
-  Matrix Q_;  // n x n, first q_ columns used
-  Matrix R_;  // n x n, upper-left q_ x q_ used
-  Index q_ = 0;
+  detail::WorkingSetFactorization<Scalar> fact_;
   IndexVector widx_;  // n: constraint index of each working-set position
-  Eigen::Matrix<std::int8_t, Eigen::Dynamic, 1> wsig_;  // n: +1 lower side, -1 upper side
-  Vector lam_;      // n: scaled multipliers (>= 0 for inequalities)
+  Eigen::Matrix<Side, Eigen::Dynamic, 1> wside_;  // n: side of each position (kAtLower/kAtUpper)
+  Vector lam_;                                    // n: scaled multipliers (>= 0 for inequalities)
   Vector ew_;       // n: scaled right-hand sides e_j of the working set
-  WorkingSet act_;  // n+m: the working set that Q, R represent
+  WorkingSet act_;  // n+m: the working set that fact_ represents
   WorkingSet ws_;   // n+m: the caller's view (start of the next solve)
 
   // Constraint data, bounds first then rows.
@@ -189,32 +239,31 @@ class ActiveSetSolver {
   Vector val_;                   // n+m: x, then A x
   Vector tol_lo_, tol_up_;       // n+m: primal_tol (1 + |bound|) (inf for an absent bound)
   Vector cand_;                  // n+m: 1 for a bounded constraint outside the working set, else 0
-  Vector score_;                 // n+m: scaled violations (select_violated)
+  mutable Vector score_;         // n+m: scaled violations (select_violated_vectorised)
   bool has_equalities_ = false;  // some lower bound equals its upper bound
-  bool stalled_ = false;         // solve_inner gave up cycling (iteration_limit before the limit)
 
-  // Iteration vectors.
-  Vector v_;     // transformed primal iterate
-  Vector w_;     // L^-1 (g - eps x_c)
-  Vector geff_;  // g - eps x_c
-  Vector xc_;    // proximal centre
-  Vector y_;     // R^-T e_W
-  Vector h_;     // Q' c
-  Vector z_;     // c - Q Q' c
-  Vector r_;     // R^-1 h
-  Vector c_;     // current normal
-  Vector tmp_;
-  Vector hx_;
-  Vector ymul_;  // m: row coefficients of the refinement
+  // Iteration vectors, one meaning each.
+  Vector v_;         // n: transformed primal iterate
+  Vector w_;         // n: L^-1 (g - eps x_c)
+  Vector geff_;      // n: g - eps x_c
+  Vector xc_;        // n: proximal centre
+  Vector y_;         // n: R^-T e_W (first q entries)
+  Vector dual_dir_;  // n: r = R^-1 Q'c, the dual step direction of an addition
+  Vector normal_;    // n: the normal +-c_p of the constraint being added
+  // Iterative refinement of x (refine_primal) and the KKT residual (stationarity_error).
+  Vector refine_res_;   // n: L^-1 ((H + eps I) x + g - N lam)
+  Vector refine_rhs_;   // n: R^-T (N' w' - r2) (first q entries)
+  Vector refine_step_;  // n: the correction of x
+  Vector row_coef_;     // m: coefficients of the active rows in N lam
+  Vector hx_;           // n: H x
+  Vector aty_;          // n: A' y_rows over the active rows
+  Vector kkt_res_;      // n: H x + g + A' y_rows + y_bounds
 
   int iterations_ = 0;
-  Scalar noise_slack_{0};  // scaled slack of the constraint being added that counts as noise
-  Scalar round_{0};
-  Scalar tol_boost_{1};
+  Scalar round_{0};           // rounding level of a'x per unit |a|_1: rounding eps_mach |x|_inf
+  Scalar tol_boost_{1};       // factor on the violation tolerance (cycle guard), reset per solve
   std::uint64_t wshash_ = 0;  // hash of the working set (XOR of keys)
-  std::array<std::uint64_t, 32>
-      hist_{};  // hashes after the last additions  // factor on the violation tolerance (stall
-                // guard), reset per solve  // rounding level of a'x per unit |a|_1: 16 eps |x|_inf
+  std::array<std::uint64_t, Tol::cycle_history> hist_{};  // hashes after the last additions
   bool have_solution_ = false;
   bool residuals_current_ = false;  // result_ x, multipliers, hx_ are those of the iterate
   int refine_steps_ = 1;            // refinement steps per primal iterate

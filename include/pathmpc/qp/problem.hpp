@@ -17,15 +17,16 @@
 
 namespace pathmpc {
 
-/// Which parts of a QpProblem changed since the solver last saw it. A solver keeps its Hessian
-/// factorisation (and constraint products) when Hessian / Constraints are not set.
+/// Which parts of a QpProblem changed since the solver last saw it; each bit lets
+/// ActiveSetSolver::solve() keep what it computed from that part (docs/formulation.md §14,
+/// "Update mask"). A bit left out for data that did change gives wrong results.
 enum QpUpdate : std::uint32_t {
-  kQpUpdateNone = 0u,
-  kQpUpdateHessian = 1u << 0,      ///< H changed
-  kQpUpdateGradient = 1u << 1,     ///< g changed
-  kQpUpdateConstraints = 1u << 2,  ///< A changed
-  kQpUpdateBounds = 1u << 3,       ///< lb, ub, lbA or ubA changed
-  kQpUpdateAll = 0xFu,
+  kQpUpdateNone = 0u,              ///< nothing changed: everything is kept
+  kQpUpdateHessian = 1u << 0,      ///< H changed: refactorise H (and recompute the normals)
+  kQpUpdateGradient = 1u << 1,     ///< g changed: recompute w = L^-1 g
+  kQpUpdateConstraints = 1u << 2,  ///< A changed: recompute the transformed normals
+  kQpUpdateBounds = 1u << 3,       ///< lb, ub, lbA or ubA changed: reread and reclassify them
+  kQpUpdateAll = 0xFu,             ///< everything changed (the default)
 };
 
 /// Storage of one dense QP. Sized once by resize(); the solvers never resize it.

@@ -18,9 +18,14 @@ enum class QpStatus : int {
   infeasible = -3,  ///< the constraints contradict each other (primal infeasible)
   nonconvex = -4,   ///< H has a negative eigenvalue (Cholesky of H + eps I failed)
   invalid_input = -5,  ///< NaN/Inf in H, g, A or a finite bound; lb > ub; lbA > ubA; wrong sizes
+  /// Working sets kept repeating (rounding at a degenerate vertex) although x was refined and the
+  /// violation tolerance widened to its limit; x is the last iterate, as after iteration_limit
+  /// (DAQP's cycling exit; docs/formulation.md §14, "Accuracy")
+  cycling = -6,
 };
 
-/// "optimal", "iteration_limit", "time_limit", "infeasible", "nonconvex" or "invalid_input".
+/// "optimal", "iteration_limit", "time_limit", "infeasible", "nonconvex", "invalid_input" or
+/// "cycling".
 constexpr const char* to_string(QpStatus status) {
   switch (status) {
     case QpStatus::optimal:
@@ -35,12 +40,15 @@ constexpr const char* to_string(QpStatus status) {
       return "nonconvex";
     case QpStatus::invalid_input:
       return "invalid_input";
+    case QpStatus::cycling:
+      return "cycling";
   }
   return "unknown";
 }
 
-/// True when the result may be applied (the solution is optimal). After iteration_limit or
-/// time_limit the iterate of a dual method is in general not primal feasible, so it is not usable.
+/// True when the result may be applied (the solution is optimal). After iteration_limit,
+/// time_limit or cycling the iterate of a dual method is in general not primal feasible, so it is
+/// not usable.
 constexpr bool usable(QpStatus status) { return static_cast<int>(status) > 0; }
 
 /// Result of ActiveSetSolver<Scalar>::solve(). Sized once by the solver; the vectors keep their

@@ -2,7 +2,9 @@
 #pragma once
 
 /// @file qp/detail/active_set_impl.hpp
-/// Bodies of ActiveSetSolver (see qp/active_set.hpp for the method and the API).
+/// Bodies of ActiveSetSolver (see qp/active_set.hpp for the method and the API, and
+/// docs/formulation.md §14). The factorisation of the working set is
+/// detail::WorkingSetFactorization (qp/detail/working_set_factorization.hpp).
 
 #include <pathmpc/qp/active_set.hpp>
 
@@ -15,11 +17,18 @@ namespace pathmpc {
 namespace detail {
 
 /// A pseudo-random 64-bit key of (constraint, side) for hashing working sets (splitmix64).
-inline std::uint64_t working_set_key(Index j, int sigma) {
-  std::uint64_t z = static_cast<std::uint64_t>(2 * j + (sigma > 0 ? 1 : 0)) + 0x9e3779b97f4a7c15ull;
+inline std::uint64_t working_set_key(Index j, bool lower) {
+  std::uint64_t z = static_cast<std::uint64_t>(2 * j + (lower ? 1 : 0)) + 0x9e3779b97f4a7c15ull;
   z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
   z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
   return z ^ (z >> 31);
+}
+
+/// The orientation of a side's half-space in the transformed space: a lower bound a'x >= lo has
+/// normal +c, an upper bound a'x <= up normal -c (§14 "Method").
+template <typename Scalar>
+Scalar orientation(std::int8_t side) {
+  return side < 0 ? Scalar(1) : Scalar(-1);  // ActiveSetSolver::kAtLower = -1
 }
 
 }  // namespace detail
@@ -46,11 +55,10 @@ void ActiveSetSolver<Scalar>::reserve(Index n, Index m) {
   Kt_.setZero(nc, n);
   inv_nu_.setZero(nc);
   anorm1_.setZero(nc);
-  ymul_.setZero(m);
-  Q_.setZero(n, n);
-  R_.setZero(n, n);
+  row_coef_.setZero(m);
+  fact_.reserve(n);
   widx_.setZero(n);
-  wsig_.setZero(n);
+  wside_.setZero(n);
   lam_.setZero(n);
   ew_.setZero(n);
   act_.setZero(nc);
@@ -63,19 +71,21 @@ void ActiveSetSolver<Scalar>::reserve(Index n, Index m) {
   tol_up_.setZero(nc);
   cand_.setZero(nc);
   score_.setZero(nc);
-  for (Vector* vec : {&v_, &w_, &geff_, &xc_, &y_, &h_, &z_, &r_, &c_, &tmp_, &hx_}) {
+  for (Vector* vec : {&lrow_, &v_, &w_, &geff_, &xc_, &y_, &dual_dir_, &normal_, &refine_res_,
+                      &refine_rhs_, &refine_step_, &hx_, &aty_, &kkt_res_}) {
     vec->setZero(n);
   }
   result_ = QpResult<Scalar>{};
   result_.x.setZero(n);
   result_.y_rows.setZero(m);
   result_.y_bounds.setZero(n);
-  q_ = 0;
   eps_ = Scalar(0);
   h_scale_ = Scalar(1);
   psd_ = false;
   factor_valid_ = false;
   normals_valid_ = false;
+  classified_ = false;
+  plain_gradient_ = false;
   have_solution_ = false;
 }
 
@@ -100,72 +110,56 @@ void ActiveSetSolver<Scalar>::clear_working_set() {
 template <typename Scalar>
 const QpResult<Scalar>& ActiveSetSolver<Scalar>::solve(const QpProblem<Scalar>& qp,
                                                        std::uint32_t update_mask) {
-  t_start_ = Clock::now();
-  iterations_ = 0;
-  stalled_ = false;
-  residuals_current_ = false;
-  tol_boost_ = Scalar(1);
-  refine_steps_ = 1;
-  result_.prox_iterations = 0;
-  const Index n = n_, m = m_;
-  if (qp.H.rows() != n || qp.H.cols() != n || qp.g.size() != n || qp.A.rows() != m ||
-      qp.A.cols() != n || qp.lbA.size() != m || qp.ubA.size() != m || qp.lb.size() != n ||
-      qp.ub.size() != n) {
+  start_solve();
+  if (!sizes_match(qp)) {
     finish(qp, QpStatus::invalid_input);
     return result_;
   }
+  // What the solver does not hold for this QP counts as changed, whatever the mask says.
   std::uint32_t mask = update_mask;
   if (!factor_valid_) mask |= kQpUpdateHessian;
   if (!normals_valid_) mask |= kQpUpdateConstraints;
+  if (!classified_) mask |= kQpUpdateBounds;
+  if (!plain_gradient_) mask |= kQpUpdateGradient;
   QpStatus status = check_input(qp, mask);
   if (status != QpStatus::optimal) {
     if (mask & kQpUpdateHessian) factor_valid_ = normals_valid_ = false;
     if (mask & kQpUpdateConstraints) normals_valid_ = false;
+    if (mask & kQpUpdateBounds) classified_ = false;
+    if (mask & kQpUpdateGradient) plain_gradient_ = false;
     finish(qp, status);
     return result_;
   }
-  lo_.head(n) = qp.lb;
-  lo_.tail(m) = qp.lbA;
-  up_.head(n) = qp.ub;
-  up_.tail(m) = qp.ubA;
-
-  if (mask & kQpUpdateHessian) {
-    normals_valid_ = false;
-    status = factorize(qp.H);
-  }
-  if (status == QpStatus::optimal && (!normals_valid_ || (mask & kQpUpdateConstraints))) {
-    compute_normals(qp.A);
-  }
-  if (status == QpStatus::optimal) status = classify_constraints();
-  if (status == QpStatus::optimal) {
-    load_working_set();
-    refine_ = psd_ || ill_conditioned_;
-    if (psd_) {
-      status = solve_prox(qp);
-    } else {
-      geff_ = qp.g;
-      set_gradient(geff_);
-      status = solve_inner(qp);
-      if ((status == QpStatus::optimal &&
-           stationarity_error(qp) > Scalar(1000) * settings_.dual_tol) ||
-          (status == QpStatus::iteration_limit && stalled_)) {
-        // The Cholesky factor passed, but H is so close to singular that the solution does not
-        // satisfy H x + g + A'y + z = 0, or the iteration cycles however x is refined: treat H as
-        // semidefinite (proximal iterations) from the present working set on.
-        if (stalled_) result_.x = val_.head(n);  // the proximal centre: the last iterate
-        status = switch_to_prox(qp);
-      }
-    }
-  }
+  status = prepare(qp, mask);
+  if (status == QpStatus::optimal) status = run(qp, mask);
   finish(qp, status);
   return result_;
+}
+
+template <typename Scalar>
+void ActiveSetSolver<Scalar>::start_solve() {
+  t_start_ = Clock::now();
+  iterations_ = 0;
+  residuals_current_ = false;
+  tol_boost_ = Scalar(1);
+  refine_steps_ = 1;
+  result_.prox_iterations = 0;
+}
+
+template <typename Scalar>
+bool ActiveSetSolver<Scalar>::sizes_match(const QpProblem<Scalar>& qp) const {
+  const Index n = n_, m = m_;
+  return qp.H.rows() == n && qp.H.cols() == n && qp.g.size() == n && qp.A.rows() == m &&
+         qp.A.cols() == n && qp.lbA.size() == m && qp.ubA.size() == m && qp.lb.size() == n &&
+         qp.ub.size() == n;
 }
 
 template <typename Scalar>
 QpStatus ActiveSetSolver<Scalar>::check_input(const QpProblem<Scalar>& qp,
                                               std::uint32_t mask) const {
   // 0 * v is 0 for every finite v and NaN for +-inf and NaN: one vectorised pass (Eigen's
-  // allFinite() compares entry by entry).
+  // allFinite() compares entry by entry). g and the bounds are cheap to check and are checked at
+  // every solve; H and A only when they are read.
   auto finite = [](const auto& M) { return (M.array() * Scalar(0)).sum() == Scalar(0); };
   if ((mask & kQpUpdateHessian) && !finite(qp.H)) return QpStatus::invalid_input;
   if ((mask & kQpUpdateConstraints) && !finite(qp.A)) return QpStatus::invalid_input;
@@ -184,11 +178,52 @@ QpStatus ActiveSetSolver<Scalar>::check_input(const QpProblem<Scalar>& qp,
   return QpStatus::optimal;
 }
 
+template <typename Scalar>
+QpStatus ActiveSetSolver<Scalar>::prepare(const QpProblem<Scalar>& qp, std::uint32_t mask) {
+  // The update mask (qp/problem.hpp): each part is recomputed only when it changed or depends on
+  // a part that changed (normals on H and A, the constraint kinds on the bounds and the normals).
+  if (mask & kQpUpdateHessian) {
+    normals_valid_ = false;
+    const QpStatus status = factorize(qp.H);
+    if (status != QpStatus::optimal) return status;
+  }
+  if (!normals_valid_ || (mask & kQpUpdateConstraints)) compute_normals(qp.A);
+  if (classified_ && !(mask & kQpUpdateBounds)) return QpStatus::optimal;
+  const Index n = n_, m = m_;
+  lo_.head(n) = qp.lb;
+  lo_.tail(m) = qp.lbA;
+  up_.head(n) = qp.ub;
+  up_.tail(m) = qp.ubA;
+  return classify_constraints();
+}
+
+template <typename Scalar>
+QpStatus ActiveSetSolver<Scalar>::run(const QpProblem<Scalar>& qp, std::uint32_t mask) {
+  load_working_set();
+  refine_ = psd_ || ill_conditioned_;
+  if (psd_) return solve_prox(qp);
+  if ((mask & kQpUpdateGradient) || !plain_gradient_) {
+    geff_ = qp.g;
+    set_gradient(geff_);
+    plain_gradient_ = true;  // w = L^-1 g: kept while neither g nor L changes
+  }
+  const QpStatus status = solve_inner(qp);
+  const bool inaccurate = status == QpStatus::optimal &&
+                          stationarity_error(qp) > Scalar(Tol::prox_switch) * settings_.dual_tol;
+  if (!inaccurate && status != QpStatus::cycling) return status;
+  // The Cholesky factor passed, but H is so close to singular that the solution does not satisfy
+  // H x + g + A'y + z = 0, or the iteration cycles however x is refined: treat H as semidefinite
+  // (proximal iterations) from the present working set on.
+  if (status == QpStatus::cycling) result_.x = val_.head(n_);  // the proximal centre
+  return switch_to_prox(qp);
+}
+
 // ---- factorisation of H and the transformed normals -----------------------------------------
 
 template <typename Scalar>
 bool ActiveSetSolver<Scalar>::cholesky(const MatrixX<Scalar>& H, Scalar shift, Scalar min_pivot) {
   const Index n = n_;
+  plain_gradient_ = false;  // w_ belongs to the old factor
   L_.template triangularView<Eigen::Lower>() = H;
   if (shift != Scalar(0)) L_.diagonal().array() += shift;
   for (Index j = 0; j < n; ++j) {
@@ -217,7 +252,7 @@ QpStatus ActiveSetSolver<Scalar>::factorize(const MatrixX<Scalar>& H) {
     eps_ = Scalar(0);
   } else {
     // Semidefinite (or indefinite by rounding): proximal weight, raised until H + eps I is
-    // positive definite, up to the nonconvexity bound.
+    // positive definite, up to the nonconvexity bound (§14 "Semidefinite H").
     Scalar hnorm(1);
     for (Index i = 0; i < n_; ++i) hnorm = std::max(hnorm, H.row(i).cwiseAbs().sum());
     const Scalar eps_max = settings_.nonconvex_tol * hnorm;
@@ -225,7 +260,7 @@ QpStatus ActiveSetSolver<Scalar>::factorize(const MatrixX<Scalar>& H) {
     eps_ = std::min(settings_.prox_eps * h_scale_, eps_max);
     while (!cholesky(H, eps_, ztol * eps_)) {
       if (eps_ >= eps_max) return QpStatus::nonconvex;
-      eps_ = std::min(eps_ * Scalar(10), eps_max);
+      eps_ = std::min(eps_ * settings_.prox_eps_raise, eps_max);
     }
   }
   factor_valid_ = true;
@@ -251,14 +286,28 @@ QpStatus ActiveSetSolver<Scalar>::switch_to_prox(const QpProblem<Scalar>& qp) {
 
 template <typename Scalar>
 void ActiveSetSolver<Scalar>::compute_normals(const MatrixX<Scalar>& A) {
-  const Index n = n_, m = m_, nc = n + m;
+  transform_normals(A);
+  normalise_normals(A);
+  ill_conditioned_ = estimate_ill_conditioned();
+  normals_valid_ = true;
+  classified_ = false;  // the kinds depend on which normals are zero
+  // The factorisation of the working set refers to the old normals.
+  fact_.clear();
+  wshash_ = 0;
+  act_.setZero();
+}
+
+template <typename Scalar>
+void ActiveSetSolver<Scalar>::transform_normals(const MatrixX<Scalar>& A) {
+  const Index n = n_, m = m_;
   // Row j of Kt_ is c_j' = (L^-1 a_j)', so Kt_ L' = [I; A]: a triangular solve from the right,
   // left-looking in blocks of kBlock columns. Each block first subtracts the contribution of all
   // columns before it with one matrix-matrix product (in row panels small enough that Eigen's
   // packing buffers stay on the stack: no heap allocation), then solves its own columns one by one.
   // This streams Kt_ once per block instead of once per column (one triangular solve per
   // constraint was 80 % of a moving-linearisation step at Np = 100). The bounds' block is L^-T,
-  // upper triangular, so only its rows 0..j enter column j.
+  // upper triangular, so only its rows 0..j enter column j. kBlock and the panel size are cache
+  // blocking, not numerics: they change no result.
   constexpr Index kBlock = 8;
   const Index panel =
       std::max<Index>(8, std::min<Index>(256, (8192 / std::max<Index>(n, 1)) / 8 * 8));
@@ -281,17 +330,22 @@ void ActiveSetSolver<Scalar>::compute_normals(const MatrixX<Scalar>& A) {
     for (Index j = j0; j < j0 + bs; ++j) {
       const Index jj = j - j0;
       const Scalar inv_d = Scalar(1) / L_(j, j);
-      tmp_.head(jj) = L_.row(j).segment(j0, jj).transpose();
+      lrow_.head(jj) = L_.row(j).segment(j0, jj).transpose();
       auto col = Kt_.col(j);
-      if (jj > 0) col.head(j).noalias() -= Kt_.block(0, j0, j, jj) * tmp_.head(jj);
+      if (jj > 0) col.head(j).noalias() -= Kt_.block(0, j0, j, jj) * lrow_.head(jj);
       col.head(j + 1) *= inv_d;
       if (m > 0) {
         auto rows = col.tail(m);
-        if (jj > 0) rows.noalias() -= Kt_.block(n, j0, m, jj) * tmp_.head(jj);
+        if (jj > 0) rows.noalias() -= Kt_.block(n, j0, m, jj) * lrow_.head(jj);
         rows *= inv_d;
       }
     }
   }
+}
+
+template <typename Scalar>
+void ActiveSetSolver<Scalar>::normalise_normals(const MatrixX<Scalar>& A) {
+  const Index n = n_, m = m_, nc = n + m;
   anorm1_.head(n).setOnes();
   anorm1_.tail(m).setZero();
   inv_nu_.setZero();
@@ -307,19 +361,19 @@ void ActiveSetSolver<Scalar>::compute_normals(const MatrixX<Scalar>& A) {
   for (Index j = 0; j < nc; ++j) {
     if (inv_nu_(j) == Scalar(0)) Kt_.row(j).setZero();  // a zero (or overflowing) row: no normal
   }
+}
+
+template <typename Scalar>
+bool ActiveSetSolver<Scalar>::estimate_ill_conditioned() const {
   // Condition estimate max_i (H + eps I)_ii * max_i (H + eps I)^-1_ii: beyond about
-  // 1 / sqrt(machine eps), x = L^-T (v - w) loses digits and is refined.
+  // 1 / sqrt(machine eps), x = L^-T (v - w) loses digits and is refined (§14 "Accuracy").
   Scalar dmax(0), dinv(0);
-  for (Index i = 0; i < n; ++i) {
+  for (Index i = 0; i < n_; ++i) {
     dmax = std::max(dmax, L_.row(i).head(i + 1).squaredNorm());
     if (inv_nu_(i) > Scalar(0)) dinv = std::max(dinv, Scalar(1) / (inv_nu_(i) * inv_nu_(i)));
   }
-  ill_conditioned_ = dmax * dinv > Scalar(0.01) / std::sqrt(std::numeric_limits<Scalar>::epsilon());
-  normals_valid_ = true;
-  // The factorisation of the working set refers to the old normals.
-  q_ = 0;
-  wshash_ = 0;
-  act_.setZero();
+  return dmax * dinv >
+         Scalar(Tol::refine_condition) / std::sqrt(std::numeric_limits<Scalar>::epsilon());
 }
 
 template <typename Scalar>
@@ -327,6 +381,7 @@ QpStatus ActiveSetSolver<Scalar>::classify_constraints() {
   const Scalar inf = infinity<Scalar>();
   const Scalar ptol = settings_.primal_tol;
   has_equalities_ = false;
+  classified_ = false;
   // Violation tolerances (infinite for an absent bound, whose violation is -inf anyway).
   tol_lo_.array() = ptol * (Scalar(1) + lo_.array().abs());
   tol_up_.array() = ptol * (Scalar(1) + up_.array().abs());
@@ -338,110 +393,96 @@ QpStatus ActiveSetSolver<Scalar>::classify_constraints() {
     if (k == (kHasLower | kHasUpper) && lo == up) k |= kEquality;
     if (inv_nu_(j) == Scalar(0)) {
       // A zero row: 0 must lie within its bounds.
-      if (lo > ptol * (Scalar(1) + std::abs(lo)) || up < -ptol * (Scalar(1) + std::abs(up))) {
-        return QpStatus::infeasible;
-      }
+      if (lo > tol_lo_(j) || up < -tol_up_(j)) return QpStatus::infeasible;
       k = 0;
     }
     kind_(j) = k;
     has_equalities_ = has_equalities_ || (k & kEquality);
     // Candidates for addition: constraints with a bound outside the factorised working set (kept
-    // up to date by append, add and drop).
+    // up to date by push_working, drop and refactorise_working_set).
     cand_(j) = k != 0 && act_(j) == kInactive ? Scalar(1) : Scalar(0);
   }
+  classified_ = true;
   return QpStatus::optimal;
 }
 
 // ---- working set ----------------------------------------------------------------------------
 
 template <typename Scalar>
-Scalar ActiveSetSolver<Scalar>::project(Index p, int sigma) {
-  const Index q = q_;
-  if (sigma > 0) {
-    c_ = Kt_.row(p).transpose();
+void ActiveSetSolver<Scalar>::set_normal(Index j, Side side) {
+  if (side == kAtLower) {
+    normal_ = Kt_.row(j).transpose();
   } else {
-    c_ = -Kt_.row(p).transpose();
+    normal_ = -Kt_.row(j).transpose();
   }
-  z_ = c_;
-  if (q == 0) return z_.norm();
-  auto Qq = Q_.leftCols(q);
-  h_.head(q).noalias() = Qq.transpose() * c_;
-  z_.noalias() -= Qq * h_.head(q);
-  Scalar rho = z_.norm();
-  // Reorthogonalise once when much of c was cancelled ("twice is enough").
-  if (rho < Scalar(0.7071067811865476)) {
-    tmp_.head(q).noalias() = Qq.transpose() * z_;
-    z_.noalias() -= Qq * tmp_.head(q);
-    h_.head(q) += tmp_.head(q);
-    rho = z_.norm();
-  }
-  return rho;
 }
 
 template <typename Scalar>
-bool ActiveSetSolver<Scalar>::append_if_independent(Index j, int sigma) {
-  if (q_ >= n_) return false;
-  const Scalar rho = project(j, sigma);
-  if (!(rho > settings_.zero_tol)) return false;
-  const Index q = q_;
-  Q_.col(q) = z_ / rho;
-  R_.col(q).head(q) = h_.head(q);
-  R_(q, q) = rho;
+void ActiveSetSolver<Scalar>::push_working(Index j, Side side, Scalar rho, Scalar lambda,
+                                           Scalar e) {
+  // The one place where a constraint joins: the factors gain its projected normal (§14
+  // "Factorisation updates") and the bookkeeping follows.
+  fact_.append(rho);
+  const Index q = fact_.size() - 1;
   widx_(q) = j;
-  wsig_(q) = static_cast<std::int8_t>(sigma);
-  lam_(q) = Scalar(0);
-  ew_(q) = Scalar(0);
-  act_(j) = sigma > 0 ? kAtLower : kAtUpper;
+  wside_(q) = side;
+  lam_(q) = lambda;
+  ew_(q) = e;
+  act_(j) = side;
   cand_(j) = Scalar(0);
-  wshash_ ^= detail::working_set_key(j, sigma);
-  ++q_;
+  wshash_ ^= detail::working_set_key(j, side == kAtLower);
+}
+
+template <typename Scalar>
+bool ActiveSetSolver<Scalar>::append_if_independent(Index j, Side side) {
+  if (fact_.full()) return false;
+  set_normal(j, side);
+  const Scalar rho = fact_.project(normal_);
+  if (!(rho > settings_.zero_tol)) return false;
+  push_working(j, side, rho, Scalar(0), Scalar(0));
   return true;
 }
 
 template <typename Scalar>
 void ActiveSetSolver<Scalar>::drop(Index k) {
-  const Index q = q_;
-  // Remove column k of R: the trailing part becomes upper Hessenberg.
-  for (Index c = k; c + 1 < q; ++c) R_.col(c).head(c + 2) = R_.col(c + 1).head(c + 2);
-  for (Index j = k; j + 1 < q; ++j) {
-    const Scalar a = R_(j, j), b = R_(j + 1, j);
-    if (b == Scalar(0)) continue;
-    const Scalar rr = std::sqrt(a * a + b * b);
-    const Scalar cs = a / rr, sn = b / rr;
-    R_(j, j) = rr;
-    R_(j + 1, j) = Scalar(0);
-    for (Index l = j + 1; l + 1 < q; ++l) {
-      const Scalar t1 = R_(j, l), t2 = R_(j + 1, l);
-      R_(j, l) = cs * t1 + sn * t2;
-      R_(j + 1, l) = cs * t2 - sn * t1;
-    }
-    tmp_ = Q_.col(j);
-    Q_.col(j) = cs * tmp_ + sn * Q_.col(j + 1);
-    Q_.col(j + 1) = cs * Q_.col(j + 1) - sn * tmp_;
-    // h = Q' c of the constraint being added (add_constraint) rotates with Q's columns; column
-    // q - 1 ends up as the direction that left the span.
-    const Scalar h1 = h_(j), h2 = h_(j + 1);
-    h_(j) = cs * h1 + sn * h2;
-    h_(j + 1) = cs * h2 - sn * h1;
-  }
-  act_(widx_(k)) = kInactive;
-  cand_(widx_(k)) = kind_(widx_(k)) != 0 ? Scalar(1) : Scalar(0);
-  wshash_ ^= detail::working_set_key(widx_(k), wsig_(k));
+  const Index q = fact_.size();
+  fact_.remove(k);
+  const Index j = widx_(k);
+  act_(j) = kInactive;
+  cand_(j) = kind_(j) != 0 ? Scalar(1) : Scalar(0);
+  wshash_ ^= detail::working_set_key(j, wside_(k) == kAtLower);
   for (Index i = k; i + 1 < q; ++i) {
     widx_(i) = widx_(i + 1);
-    wsig_(i) = wsig_(i + 1);
+    wside_(i) = wside_(i + 1);
     lam_(i) = lam_(i + 1);
     ew_(i) = ew_(i + 1);
   }
-  --q_;
 }
 
 template <typename Scalar>
 void ActiveSetSolver<Scalar>::load_working_set() {
-  const Index nc = n_ + m_;
   Index n_drop = 0, n_add = 0;  // entries to leave / to join the factorised working set
-  for (Index j = 0; j < nc; ++j) {
-    std::int8_t s = ws_(j);
+  bool same = sanitise_requested(n_drop, n_add);
+  const Index q = fact_.size();
+  if (!same && !has_equalities_ && q > 0) {
+    // The factorised working set (act_, normals unchanged) and the requested one often differ in
+    // a few entries only (a block of active rows shifted by one stage differs at its two ends):
+    // then drop and append those, O(n q) each, instead of factorising all q afresh (O(n q^2)).
+    const Index q_new = q - n_drop + n_add;
+    if ((n_drop + 2 * n_add) * q < q_new * q_new) {
+      update_working_set();
+      same = true;
+    }
+  }
+  if (!same) refactorise_working_set();
+}
+
+template <typename Scalar>
+bool ActiveSetSolver<Scalar>::sanitise_requested(Index& n_drop, Index& n_add) {
+  // Entries that are not kAtLower / kAtUpper or point at an absent bound become inactive; an
+  // active equality keeps the side it is factorised with.
+  for (Index j = 0; j < n_ + m_; ++j) {
+    Side s = ws_(j);
     const std::uint8_t k = kind_(j);
     if ((s == kAtLower && !(k & kHasLower)) || (s == kAtUpper && !(k & kHasUpper)) ||
         (s != kAtLower && s != kAtUpper)) {
@@ -454,35 +495,33 @@ void ActiveSetSolver<Scalar>::load_working_set() {
       n_add += s != kInactive;
     }
   }
-  bool same = n_drop == 0 && n_add == 0;
-  if (!same && !has_equalities_ && q_ > 0) {
-    // The factorised working set (act_, normals unchanged) and the requested one often differ in
-    // a few entries only (a block of active rows shifted by one stage differs at its two ends):
-    // then drop and append those, O(n q) each, instead of factorising all q afresh (O(n q^2)).
-    const Index q_new = q_ - n_drop + n_add;
-    if ((n_drop + 2 * n_add) * q_ < q_new * q_new) {
-      for (Index i = q_ - 1; i >= 0; --i) {
-        if (ws_(widx_(i)) != act_(widx_(i))) drop(i);
-      }
-      for (Index j = 0; j < nc; ++j) {
-        if (ws_(j) == kInactive || act_(j) != kInactive) continue;
-        if (!append_if_independent(j, ws_(j) == kAtLower ? 1 : -1)) ws_(j) = kInactive;
-      }
-      same = true;
-    }
+  return n_drop == 0 && n_add == 0;
+}
+
+template <typename Scalar>
+void ActiveSetSolver<Scalar>::update_working_set() {
+  for (Index i = fact_.size() - 1; i >= 0; --i) {
+    if (ws_(widx_(i)) != act_(widx_(i))) drop(i);
   }
-  if (!same) {
-    // Factorise the requested working set: equalities first, dependent entries are left out.
-    q_ = 0;
-    wshash_ = 0;
-    act_.setZero();
-    for (Index j = 0; j < nc; ++j) cand_(j) = kind_(j) != 0 ? Scalar(1) : Scalar(0);
-    for (int pass = 0; pass < 2; ++pass) {
-      for (Index j = 0; j < nc; ++j) {
-        const std::int8_t s = ws_(j);
-        if (s == kInactive || ((kind_(j) & kEquality) != 0) != (pass == 0)) continue;
-        if (!append_if_independent(j, s == kAtLower ? 1 : -1)) ws_(j) = kInactive;
-      }
+  for (Index j = 0; j < n_ + m_; ++j) {
+    if (ws_(j) == kInactive || act_(j) != kInactive) continue;
+    if (!append_if_independent(j, ws_(j))) ws_(j) = kInactive;
+  }
+}
+
+template <typename Scalar>
+void ActiveSetSolver<Scalar>::refactorise_working_set() {
+  // Factorise the requested working set: equalities first, dependent entries are left out.
+  const Index nc = n_ + m_;
+  fact_.clear();
+  wshash_ = 0;
+  act_.setZero();
+  for (Index j = 0; j < nc; ++j) cand_(j) = kind_(j) != 0 ? Scalar(1) : Scalar(0);
+  for (int pass = 0; pass < 2; ++pass) {
+    for (Index j = 0; j < nc; ++j) {
+      const Side s = ws_(j);
+      if (s == kInactive || ((kind_(j) & kEquality) != 0) != (pass == 0)) continue;
+      if (!append_if_independent(j, s)) ws_(j) = kInactive;
     }
   }
 }
@@ -493,28 +532,29 @@ template <typename Scalar>
 void ActiveSetSolver<Scalar>::set_gradient(const VectorX<Scalar>& g) {
   w_ = g;
   L_.template triangularView<Eigen::Lower>().solveInPlace(w_);
+  plain_gradient_ = false;  // the caller says whether g was the QP's own
 }
 
 template <typename Scalar>
-Scalar ActiveSetSolver<Scalar>::rhs_of(Index j, int sigma) const {
-  const Scalar b = sigma > 0 ? lo_(j) : up_(j);
+Scalar ActiveSetSolver<Scalar>::rhs_of(Index j, Side side) const {
+  const bool lower = side == kAtLower;
+  const Scalar b = lower ? lo_(j) : up_(j);
   const Scalar e = b * inv_nu_(j) + Kt_.row(j).dot(w_.transpose());
-  return sigma > 0 ? e : -e;
+  return lower ? e : -e;
 }
 
 template <typename Scalar>
 bool ActiveSetSolver<Scalar>::restore_dual_feasibility(bool y_current) {
   bool dropped = false;
   for (;; y_current = false) {
-    const Index q = q_;
+    const Index q = fact_.size();
     if (q == 0) return dropped;
-    auto Rq = R_.topLeftCorner(q, q);
     if (!y_current) {
       y_.head(q) = ew_.head(q);
-      Rq.template triangularView<Eigen::Upper>().transpose().solveInPlace(y_.head(q));
+      fact_.solve_rt(y_);
     }
     lam_.head(q) = y_.head(q);
-    Rq.template triangularView<Eigen::Upper>().solveInPlace(lam_.head(q));
+    fact_.solve_r(lam_);
     const Scalar tol = settings_.dual_tol * std::max(Scalar(1), lam_.head(q).cwiseAbs().maxCoeff());
     Index worst = -1;
     Scalar worst_val = -tol;
@@ -538,164 +578,194 @@ bool ActiveSetSolver<Scalar>::restore_dual_feasibility(bool y_current) {
 }
 
 template <typename Scalar>
+void ActiveSetSolver<Scalar>::update_rounding_level() {
+  const Index n = n_;
+  round_ = Scalar(Tol::rounding) * std::numeric_limits<Scalar>::epsilon() *
+           (n > 0 ? val_.head(n).cwiseAbs().maxCoeff() : Scalar(0));
+}
+
+template <typename Scalar>
 void ActiveSetSolver<Scalar>::compute_primal(const QpProblem<Scalar>& qp) {
   const Index n = n_, m = m_;
   auto x = val_.head(n);
   x = v_ - w_;
   L_.template triangularView<Eigen::Lower>().transpose().solveInPlace(x);
   if (m > 0) val_.tail(m).noalias() = qp.A * x;
-  round_ = Scalar(16) * std::numeric_limits<Scalar>::epsilon() *
-           (n > 0 ? x.cwiseAbs().maxCoeff() : Scalar(0));
+  update_rounding_level();
   if (!refine_ || n == 0) return;
-  for (int step = 0; step < refine_steps_; ++step) {
-    // One step of iterative refinement of x for the working set in the original space: with a small
-    // proximal weight x = L^-T (v - w) cancels large terms. r1 = (H + eps I) x + g - N lam,
-    // r2 = N' x - b (scaled), correction from the same factorisation.
-    const Index q = q_;
-    tmp_.noalias() = qp.H * x;
-    tmp_ += eps_ * x + geff_;
-    // - N lam: bounds directly, rows through one product A' c (rows of A are strided).
-    Index rows = 0;
-    for (Index i = 0; i < q; ++i) rows += widx_(i) >= n;
-    if (rows > 0) ymul_.setZero();
-    for (Index i = 0; i < q; ++i) {
-      const Index j = widx_(i);
-      const Scalar coef = lam_(i) * Scalar(wsig_(i)) * inv_nu_(j);
-      if (j < n) {
-        tmp_(j) -= coef;
-      } else {
-        ymul_(j - n) = coef;
-      }
-    }
-    if (rows > 0) tmp_.noalias() -= qp.A.transpose() * ymul_;
-    L_.template triangularView<Eigen::Lower>().solveInPlace(tmp_);  // w' = L^-1 r1
-    for (Index i = 0; i < q; ++i) {
-      const Index j = widx_(i);
-      const int sg = wsig_(i);
-      const Scalar b = sg > 0 ? lo_(j) : up_(j);
-      const Scalar r2 = Scalar(sg) * (val_(j) - b) * inv_nu_(j);
-      r_(i) = -r2 + Scalar(sg) * Kt_.row(j).dot(tmp_.transpose());
-    }
-    if (q > 0) {
-      auto Rq = R_.topLeftCorner(q, q);
-      Rq.template triangularView<Eigen::Upper>().transpose().solveInPlace(r_.head(q));
-      z_.noalias() = Q_.leftCols(q) * r_.head(q);
-      z_ -= tmp_;
-    } else {
-      z_ = -tmp_;
-    }
-    L_.template triangularView<Eigen::Lower>().transpose().solveInPlace(z_);
-    x += z_;
-    if (m > 0) val_.tail(m).noalias() = qp.A * x;
-  }
-  round_ = Scalar(16) * std::numeric_limits<Scalar>::epsilon() * x.cwiseAbs().maxCoeff();
+  for (int step = 0; step < refine_steps_; ++step) refine_primal(qp);
+  update_rounding_level();
 }
 
 template <typename Scalar>
-Index ActiveSetSolver<Scalar>::select_violated(int& sigma, Scalar& scaled_slack,
-                                               Scalar& scaled_noise) {
-  const Scalar ptol = settings_.primal_tol;
-  const Scalar boost = tol_boost_;
-  if (!has_equalities_) {
-    // Vectorised: violation beyond the tolerance, scaled by 1 / |L^-1 a_j|, over the candidates
-    // (an infinite bound gives -inf, which the max with 0 removes). The most violated one wins.
-    const Scalar rnd = round_;
-    score_.array() =
-        (((lo_ - val_).array() - boost * (tol_lo_.array() + rnd * anorm1_.array()))
-             .cwiseMax((val_ - up_).array() - boost * (tol_up_.array() + rnd * anorm1_.array()))
-             .cwiseMax(Scalar(0)) *
-         inv_nu_.array() * cand_.array());
-    const Scalar best = n_ + m_ > 0 ? score_.maxCoeff() : Scalar(0);
-    if (!(best > Scalar(0))) return -1;
-    Index p = 0;
-    while (score_(p) != best) ++p;
-    const bool lower = (lo_(p) - val_(p)) - boost * (tol_lo_(p) + rnd * anorm1_(p)) > Scalar(0);
-    sigma = lower ? 1 : -1;
-    scaled_slack = (lower ? val_(p) - lo_(p) : up_(p) - val_(p)) * inv_nu_(p);
-    scaled_noise =
-        Scalar(1000) * boost * ((lower ? tol_lo_(p) : tol_up_(p)) + rnd * anorm1_(p)) * inv_nu_(p);
-    return p;
+void ActiveSetSolver<Scalar>::refine_primal(const QpProblem<Scalar>& qp) {
+  // One step of iterative refinement of x for the working set in the original space (§14
+  // "Accuracy"): with a small proximal weight x = L^-T (v - w) cancels large terms.
+  // r1 = (H + eps I) x + g - N lam, r2 = N' x - b (scaled), correction from the same factors.
+  const Index n = n_, m = m_, q = fact_.size();
+  auto x = val_.head(n);
+  refine_res_.noalias() = qp.H * x;
+  refine_res_ += eps_ * x + geff_;
+  // - N lam: bounds directly, rows through one product A' c (rows of A are strided).
+  Index rows = 0;
+  for (Index i = 0; i < q; ++i) rows += widx_(i) >= n;
+  if (rows > 0) row_coef_.setZero();
+  for (Index i = 0; i < q; ++i) {
+    const Index j = widx_(i);
+    const Scalar coef = lam_(i) * detail::orientation<Scalar>(wside_(i)) * inv_nu_(j);
+    if (j < n) {
+      refine_res_(j) -= coef;
+    } else {
+      row_coef_(j - n) = coef;
+    }
   }
+  if (rows > 0) refine_res_.noalias() -= qp.A.transpose() * row_coef_;
+  L_.template triangularView<Eigen::Lower>().solveInPlace(refine_res_);  // w' = L^-1 r1
+  for (Index i = 0; i < q; ++i) {
+    const Index j = widx_(i);
+    const Scalar o = detail::orientation<Scalar>(wside_(i));
+    const Scalar b = wside_(i) == kAtLower ? lo_(j) : up_(j);
+    const Scalar r2 = o * (val_(j) - b) * inv_nu_(j);
+    refine_rhs_(i) = -r2 + o * Kt_.row(j).dot(refine_res_.transpose());
+  }
+  if (q > 0) {
+    fact_.solve_rt(refine_rhs_);
+    fact_.multiply_q(refine_rhs_, refine_step_);
+    refine_step_ -= refine_res_;
+  } else {
+    refine_step_ = -refine_res_;
+  }
+  L_.template triangularView<Eigen::Lower>().transpose().solveInPlace(refine_step_);
+  x += refine_step_;
+  if (m > 0) val_.tail(m).noalias() = qp.A * x;
+}
+
+template <typename Scalar>
+template <typename Shortfall, typename Tolerance, typename Norm1>
+auto ActiveSetSolver<Scalar>::beyond_tolerance(const Shortfall& shortfall, const Tolerance& tol,
+                                               const Norm1& anorm1, Scalar boost, Scalar round) {
+  // The violation test, written once for a single constraint and for all (Eigen arrays): how far
+  // the shortfall (lo - a'x or a'x - up) exceeds boost (primal_tol (1 + |bound|) + round |a|_1);
+  // > 0 means violated (§14 "Accuracy").
+  return shortfall - boost * (tol + round * anorm1);
+}
+
+template <typename Scalar>
+typename ActiveSetSolver<Scalar>::Violated ActiveSetSolver<Scalar>::select_violated() const {
+  return has_equalities_ ? select_violated_with_equalities() : select_violated_vectorised();
+}
+
+template <typename Scalar>
+typename ActiveSetSolver<Scalar>::Violated ActiveSetSolver<Scalar>::describe_violated(
+    Index p, Side side) const {
+  const bool lower = side == kAtLower;
+  Violated v;
+  v.index = p;
+  v.side = side;
+  v.slack = (lower ? val_(p) - lo_(p) : up_(p) - val_(p)) * inv_nu_(p);
+  // noise x the violation tolerance of p, scaled like the slack.
+  v.noise = Scalar(Tol::noise) * tol_boost_ *
+            ((lower ? tol_lo_(p) : tol_up_(p)) + round_ * anorm1_(p)) * inv_nu_(p);
+  return v;
+}
+
+template <typename Scalar>
+typename ActiveSetSolver<Scalar>::Violated ActiveSetSolver<Scalar>::select_violated_vectorised()
+    const {
+  // Violation beyond the tolerance, scaled by 1 / |L^-1 a_j|, over the candidates (an infinite
+  // bound gives -inf, which the max with 0 removes). The most violated one wins.
+  const Scalar boost = tol_boost_, rnd = round_;
+  score_.array() =
+      (beyond_tolerance((lo_ - val_).array(), tol_lo_.array(), anorm1_.array(), boost, rnd)
+           .cwiseMax(
+               beyond_tolerance((val_ - up_).array(), tol_up_.array(), anorm1_.array(), boost, rnd))
+           .cwiseMax(Scalar(0)) *
+       inv_nu_.array() * cand_.array());
+  const Scalar best = n_ + m_ > 0 ? score_.maxCoeff() : Scalar(0);
+  if (!(best > Scalar(0))) return Violated{};
+  Index p = 0;
+  while (score_(p) != best) ++p;
+  const bool lower =
+      beyond_tolerance(lo_(p) - val_(p), tol_lo_(p), anorm1_(p), boost, rnd) > Scalar(0);
+  return describe_violated(p, lower ? kAtLower : kAtUpper);
+}
+
+template <typename Scalar>
+typename ActiveSetSolver<Scalar>::Violated
+ActiveSetSolver<Scalar>::select_violated_with_equalities() const {
+  // Equalities first (§14, step 2): the most violated equality, else the most violated
+  // inequality. The score here is the scaled violation itself, not its excess over the tolerance
+  // as in select_violated_vectorised(); both pick among the same violated constraints.
   Index best = -1, best_eq = -1;
-  Scalar score = Scalar(0), score_eq = Scalar(0);
-  int sig = 0, sig_eq = 0;
-  Scalar slack = Scalar(0), slack_eq = Scalar(0);
+  Scalar score(0), score_eq(0);
+  Side side = kInactive, side_eq = kInactive;
   for (Index j = 0; j < n_ + m_; ++j) {
     const std::uint8_t k = kind_(j);
     if (k == 0 || act_(j) != kInactive) continue;
-    const Scalar vj = val_(j);
-    if (k & kHasLower) {
-      const Scalar lo = lo_(j);
-      const Scalar s = vj - lo;
-      if (s < -boost * (ptol * (Scalar(1) + std::abs(lo)) + round_ * anorm1_(j))) {
-        const Scalar sc = -s * inv_nu_(j);
-        if (k & kEquality) {
-          if (sc > score_eq) score_eq = sc, best_eq = j, sig_eq = 1, slack_eq = s * inv_nu_(j);
-        } else if (sc > score) {
-          score = sc, best = j, sig = 1, slack = s * inv_nu_(j);
-        }
-        continue;
-      }
+    const Scalar short_lo = lo_(j) - val_(j), short_up = val_(j) - up_(j);
+    Side s = kInactive;
+    Scalar sc(0);
+    if ((k & kHasLower) &&
+        beyond_tolerance(short_lo, tol_lo_(j), anorm1_(j), tol_boost_, round_) > Scalar(0)) {
+      s = kAtLower;
+      sc = short_lo * inv_nu_(j);
+    } else if ((k & kHasUpper) &&
+               beyond_tolerance(short_up, tol_up_(j), anorm1_(j), tol_boost_, round_) > Scalar(0)) {
+      s = kAtUpper;
+      sc = short_up * inv_nu_(j);
+    } else {
+      continue;
     }
-    if (k & kHasUpper) {
-      const Scalar up = up_(j);
-      const Scalar s = up - vj;
-      if (s < -boost * (ptol * (Scalar(1) + std::abs(up)) + round_ * anorm1_(j))) {
-        const Scalar sc = -s * inv_nu_(j);
-        if (k & kEquality) {
-          if (sc > score_eq) score_eq = sc, best_eq = j, sig_eq = -1, slack_eq = s * inv_nu_(j);
-        } else if (sc > score) {
-          score = sc, best = j, sig = -1, slack = s * inv_nu_(j);
-        }
-      }
+    if (k & kEquality) {
+      if (sc > score_eq) score_eq = sc, best_eq = j, side_eq = s;
+    } else if (sc > score) {
+      score = sc, best = j, side = s;
     }
   }
-  const Index p = best_eq >= 0 ? best_eq : best;
-  if (best_eq >= 0) {
-    sigma = sig_eq;
-    scaled_slack = slack_eq;
-  } else {
-    sigma = sig;
-    scaled_slack = slack;
-  }
-  if (p >= 0) {
-    // 1000 x the violation tolerance of p, scaled like scaled_slack.
-    const Scalar b = sigma > 0 ? lo_(p) : up_(p);
-    scaled_noise = Scalar(1000) * boost * (ptol * (Scalar(1) + std::abs(b)) + round_ * anorm1_(p)) *
-                   inv_nu_(p);
-  }
-  return p;
+  if (best_eq >= 0) return describe_violated(best_eq, side_eq);
+  if (best >= 0) return describe_violated(best, side);
+  return Violated{};
 }
 
 template <typename Scalar>
-typename ActiveSetSolver<Scalar>::AddResult ActiveSetSolver<Scalar>::add_constraint(Index p,
-                                                                                    int sigma,
-                                                                                    Scalar slack) {
+Index ActiveSetSolver<Scalar>::blocking_constraint(Scalar& t1) {
+  // Dual direction r = R^-1 Q'c of the constraint being added, and the first active inequality
+  // whose multiplier reaches zero along it (-1: none) with its step t1 (§14, step 3).
+  const Index q = fact_.size();
+  const Scalar ztol = settings_.zero_tol;
+  dual_dir_.head(q) = fact_.coefficients().head(q);
+  fact_.solve_r(dual_dir_);
+  t1 = infinity<Scalar>();
+  Index k = -1;
+  for (Index i = 0; i < q; ++i) {
+    if (dual_dir_(i) > ztol && !(kind_(widx_(i)) & kEquality)) {
+      const Scalar t = lam_(i) / dual_dir_(i);
+      if (t < t1) t1 = t, k = i;
+    }
+  }
+  return k;
+}
+
+template <typename Scalar>
+typename ActiveSetSolver<Scalar>::AddResult ActiveSetSolver<Scalar>::add_constraint(
+    const Violated& p) {
   const Scalar ztol = settings_.zero_tol;
   const Scalar inf = infinity<Scalar>();
   Scalar lam_p(0);
-  Scalar rho = project(p, sigma);
+  Scalar slack = p.slack;
+  set_normal(p.index, p.side);
+  Scalar rho = fact_.project(normal_);
   bool dropped = false;
   for (;;) {
-    const Index q = q_;
-    r_.head(q) = h_.head(q);
-    R_.topLeftCorner(q, q).template triangularView<Eigen::Upper>().solveInPlace(r_.head(q));
-    // Dual step: the first active inequality whose multiplier reaches zero.
-    Scalar t1 = inf;
-    Index k = -1;
-    for (Index i = 0; i < q; ++i) {
-      if (r_(i) > ztol && !(kind_(widx_(i)) & kEquality)) {
-        const Scalar t = lam_(i) / r_(i);
-        if (t < t1) t1 = t, k = i;
-      }
-    }
-    const bool dependent = !(rho > ztol) || q >= n_;
+    Scalar t1(0);
+    const Index k = blocking_constraint(t1);
+    const bool dependent = !(rho > ztol) || fact_.full();
     if (dependent && k < 0) {
       // p is a combination of active constraints and no active constraint can leave: the QP is
       // infeasible, unless the violation is a rounding error of x; refine x first to tell.
       return refine_ ? AddResult::infeasible : AddResult::retry;
     }
-    if (dependent && !refine_ && -slack < noise_slack_) {
+    if (dependent && !refine_ && -slack < p.noise) {
       // A dependent constraint violated by little more than the tolerance: at a degenerate vertex
       // this is typically a rounding error of x, and exchanging constraints over it can cycle.
       // Refine x from here on and look again.
@@ -703,48 +773,43 @@ typename ActiveSetSolver<Scalar>::AddResult ActiveSetSolver<Scalar>::add_constra
     }
     const Scalar t2 = dependent ? inf : -slack / (rho * rho);
     if (!dependent && t2 <= t1) {
-      // Full step: p joins the working set.
-      Q_.col(q) = z_ / rho;
-      R_.col(q).head(q) = h_.head(q);
-      R_(q, q) = rho;
-      widx_(q) = p;
-      wsig_(q) = static_cast<std::int8_t>(sigma);
-      lam_(q) = lam_p + t2;
-      ew_(q) = rhs_of(p, sigma);
-      act_(p) = sigma > 0 ? kAtLower : kAtUpper;
-      cand_(p) = Scalar(0);
-      wshash_ ^= detail::working_set_key(p, sigma);
-      ++q_;
-      ++iterations_;
-      if (!dropped) {
-        // R gained a last column and nothing else changed: y = R^-T e gains its last entry (the
-        // last step of the forward substitution) and v = Q y one term, O(n + q) instead of O(n q).
-        y_(q) = (ew_(q) - R_.col(q).head(q).dot(y_.head(q))) / rho;
-        if (!restore_dual_feasibility(true)) {
-          v_.noalias() += y_(q) * Q_.col(q);
-          return AddResult::added;
-        }
-      } else {
-        restore_dual_feasibility(false);
-      }
-      v_.noalias() = Q_.leftCols(q_) * y_.head(q_);
+      take_full_step(p, rho, lam_p + t2, dropped);
       return AddResult::added;
     }
     // Partial step: constraint k leaves, p stays violated (less so).
-    lam_.head(q) -= t1 * r_.head(q);
+    const Index q = fact_.size();
+    lam_.head(q) -= t1 * dual_dir_.head(q);
     lam_p += t1;
     if (!dependent) {
-      v_ += t1 * z_;
+      v_ += t1 * fact_.remainder();
       slack += t1 * rho * rho;
     }
     drop(k);
     dropped = true;
     ++iterations_;
-    // The span lost one direction, now Q_.col(q_) (drop rotated h_ with Q): c's component along
-    // it joins z, O(n) instead of projecting c afresh.
-    z_.noalias() += h_(q_) * Q_.col(q_);
-    rho = z_.norm();
+    rho = fact_.restore_removed_direction();
   }
+}
+
+template <typename Scalar>
+void ActiveSetSolver<Scalar>::take_full_step(const Violated& p, Scalar rho, Scalar lambda,
+                                             bool dropped) {
+  // Full step: p joins the working set with multiplier lambda.
+  const Index q = fact_.size();
+  push_working(p.index, p.side, rho, lambda, rhs_of(p.index, p.side));
+  ++iterations_;
+  if (!dropped) {
+    // R gained a last column and nothing else changed: y = R^-T e gains its last entry (the
+    // last step of the forward substitution) and v = Q y one term, O(n + q) instead of O(n q).
+    y_(q) = fact_.solve_rt_last(y_, ew_(q));
+    if (!restore_dual_feasibility(true)) {
+      v_.noalias() += y_(q) * fact_.Q().col(q);
+      return;
+    }
+  } else {
+    restore_dual_feasibility(false);
+  }
+  fact_.multiply_q(y_, v_);
 }
 
 template <typename Scalar>
@@ -755,71 +820,70 @@ bool ActiveSetSolver<Scalar>::out_of_time() const {
 }
 
 template <typename Scalar>
-QpStatus ActiveSetSolver<Scalar>::solve_inner(const QpProblem<Scalar>& qp) {
-  for (Index i = 0; i < q_; ++i) ew_(i) = rhs_of(widx_(i), wsig_(i));
+void ActiveSetSolver<Scalar>::restart_iterate() {
+  // The minimiser on the present working set: multipliers made dual feasible, v = Q R^-T e.
   restore_dual_feasibility();
-  if (q_ > 0) {
-    v_.noalias() = Q_.leftCols(q_) * y_.head(q_);
-  } else {
-    v_.setZero();
-  }
-  // Cycle guard: in exact arithmetic the dual objective rises at every addition, so no working
-  // set comes back. When one does (hash of the working set seen among the last additions),
-  // rounding errors of x drive the iteration round: refine x, then widen the violation tolerance
-  // tenfold (at most 1000-fold) for the rest of this solve.
+  fact_.multiply_q(y_, v_);
+}
+
+template <typename Scalar>
+QpStatus ActiveSetSolver<Scalar>::solve_inner(const QpProblem<Scalar>& qp) {
+  for (Index i = 0; i < fact_.size(); ++i) ew_(i) = rhs_of(widx_(i), wside_(i));
+  restart_iterate();
   hist_.fill(0);
   std::size_t hist_pos = 0;
   for (;;) {
     compute_primal(qp);
-    int sigma = 0;
-    Scalar slack(0);
-    const Index p = select_violated(sigma, slack, noise_slack_);
-    if (p < 0) return QpStatus::optimal;
+    const Violated p = select_violated();
+    if (p.index < 0) return QpStatus::optimal;
     if (iterations_ >= settings_.max_iterations) return QpStatus::iteration_limit;
     if (out_of_time()) return QpStatus::time_limit;
-    const AddResult a = add_constraint(p, sigma, slack);
+    const AddResult a = add_constraint(p);
     if (a == AddResult::infeasible) return QpStatus::infeasible;
     if (a == AddResult::added) {
-      bool seen = false;
-      for (const std::uint64_t h : hist_) seen = seen || h == wshash_;
-      hist_[hist_pos] = wshash_;
-      hist_pos = (hist_pos + 1) % hist_.size();
-      if (seen) {
-        hist_.fill(0);
-        if (!refine_) {
-          refine_ = true;
-        } else if (refine_steps_ < 2) {
-          refine_steps_ = 2;
-        } else if (tol_boost_ < Scalar(1000)) {
-          tol_boost_ *= Scalar(10);
-        } else {
-          // Still cycling: the iterate is as accurate as this problem allows. It counts as
-          // optimal when no constraint is violated by more than 10^4 x the tolerance.
-          tol_boost_ = Scalar(10000);
-          compute_primal(qp);
-          int sg = 0;
-          Scalar sl(0), ns(0);
-          if (select_violated(sg, sl, ns) < 0) return QpStatus::optimal;
-          stalled_ = true;
-          return QpStatus::iteration_limit;
-        }
-      }
-    }
-    if (a == AddResult::retry) {
+      const CycleCheck c = check_cycle(qp, hist_pos);
+      if (c == CycleCheck::accepted) return QpStatus::optimal;
+      if (c == CycleCheck::cycling) return QpStatus::cycling;
+    } else {
       // Start again from the present working set with refined primal iterates.
       refine_ = true;
-      restore_dual_feasibility();
-      if (q_ > 0) {
-        v_.noalias() = Q_.leftCols(q_) * y_.head(q_);
-      } else {
-        v_.setZero();
-      }
+      restart_iterate();
     }
   }
 }
 
 template <typename Scalar>
+typename ActiveSetSolver<Scalar>::CycleCheck ActiveSetSolver<Scalar>::check_cycle(
+    const QpProblem<Scalar>& qp, std::size_t& hist_pos) {
+  // Cycle guard (§14 "Accuracy"): in exact arithmetic the dual objective rises at every addition,
+  // so no working set comes back. When one does (its hash among the last additions), rounding
+  // errors of x drive the iteration round: refine x, then refine twice, then widen the violation
+  // tolerance tenfold at a time up to cycle_widen_max for the rest of this solve.
+  bool seen = false;
+  for (const std::uint64_t h : hist_) seen = seen || h == wshash_;
+  hist_[hist_pos] = wshash_;
+  hist_pos = (hist_pos + 1) % hist_.size();
+  if (!seen) return CycleCheck::none;
+  hist_.fill(0);
+  if (!refine_) {
+    refine_ = true;
+  } else if (refine_steps_ < Tol::cycle_refine_steps) {
+    refine_steps_ = Tol::cycle_refine_steps;
+  } else if (tol_boost_ < Scalar(Tol::cycle_widen_max)) {
+    tol_boost_ *= Scalar(Tol::cycle_widen);
+  } else {
+    // Still cycling: the iterate is as accurate as this problem allows. It counts as optimal
+    // when no constraint is violated by more than cycle_accept x the tolerance.
+    tol_boost_ = Scalar(Tol::cycle_accept);
+    compute_primal(qp);
+    return select_violated().index < 0 ? CycleCheck::accepted : CycleCheck::cycling;
+  }
+  return CycleCheck::escalated;
+}
+
+template <typename Scalar>
 QpStatus ActiveSetSolver<Scalar>::solve_prox(const QpProblem<Scalar>& qp) {
+  // Proximal-point outer iterations (§14 "Semidefinite H").
   const Index n = n_;
   if (have_solution_ && result_.x.allFinite()) {
     xc_ = result_.x;
@@ -842,22 +906,10 @@ QpStatus ActiveSetSolver<Scalar>::solve_prox(const QpProblem<Scalar>& qp) {
     if (eps_ * dx <= stop) return QpStatus::optimal;
     xc_ = x;
     // Slow linear convergence: a smaller weight (refactorise, keep the working set).
-    slow = dx > Scalar(0.5) * dx_prev ? slow + 1 : 0;
+    slow = dx > settings_.prox_slow_ratio * dx_prev ? slow + 1 : 0;
     dx_prev = dx;
-    if (slow >= 3 && eps_ > eps_floor) {
-      // Refactorise with the smaller weight and refactorise the same working set. Should H + eps I
-      // not be positive definite for the smaller weight, keep the present one from now on.
-      const Scalar eps_old = eps_;
-      const Scalar eps_new = std::max(eps_floor, eps_ * Scalar(0.01));
-      ws_ = act_;
-      if (cholesky(qp.H, eps_new, settings_.zero_tol * eps_new)) {
-        eps_ = eps_new;
-      } else {
-        cholesky(qp.H, eps_old, settings_.zero_tol * eps_old);
-        eps_floor = eps_old;
-      }
-      compute_normals(qp.A);
-      load_working_set();
+    if (slow >= settings_.prox_slow_steps && eps_ > eps_floor) {
+      shrink_prox_weight(qp, eps_floor);
       slow = 0;
       dx_prev = infinity<Scalar>();
     }
@@ -865,18 +917,36 @@ QpStatus ActiveSetSolver<Scalar>::solve_prox(const QpProblem<Scalar>& qp) {
   return QpStatus::iteration_limit;
 }
 
+template <typename Scalar>
+void ActiveSetSolver<Scalar>::shrink_prox_weight(const QpProblem<Scalar>& qp, Scalar& eps_floor) {
+  // Refactorise with the smaller weight and refactorise the same working set. Should H + eps I
+  // not be positive definite for the smaller weight, keep the present one from now on.
+  const Scalar eps_old = eps_;
+  const Scalar eps_new = std::max(eps_floor, eps_ * settings_.prox_eps_shrink);
+  ws_ = act_;
+  if (cholesky(qp.H, eps_new, settings_.zero_tol * eps_new)) {
+    eps_ = eps_new;
+  } else {
+    cholesky(qp.H, eps_old, settings_.zero_tol * eps_old);
+    eps_floor = eps_old;
+  }
+  compute_normals(qp.A);
+  load_working_set();
+}
+
 // ---- result ---------------------------------------------------------------------------------
 
 template <typename Scalar>
 Scalar ActiveSetSolver<Scalar>::stationarity_error(const QpProblem<Scalar>& qp) {
   QpResult<Scalar>& res = result_;
-  const Index n = n_;
+  const Index n = n_, q = fact_.size();
   res.x = val_.head(n);
   res.y_rows.setZero();
   res.y_bounds.setZero();
-  for (Index i = 0; i < q_; ++i) {
+  for (Index i = 0; i < q; ++i) {
+    // Multiplier convention of QpResult: <= 0 at a lower bound, >= 0 at an upper bound.
     const Index j = widx_(i);
-    const Scalar y = -Scalar(wsig_(i)) * lam_(i) * inv_nu_(j);
+    const Scalar y = -detail::orientation<Scalar>(wside_(i)) * lam_(i) * inv_nu_(j);
     if (j < n) {
       res.y_bounds(j) = y;
     } else {
@@ -884,22 +954,36 @@ Scalar ActiveSetSolver<Scalar>::stationarity_error(const QpProblem<Scalar>& qp) 
     }
   }
   hx_.noalias() = qp.H * res.x;
-  z_.setZero();  // A' y_rows, over the active rows only
-  for (Index i = 0; i < q_; ++i) {
+  aty_.setZero();  // A' y_rows, over the active rows only
+  for (Index i = 0; i < q; ++i) {
     const Index j = widx_(i);
-    if (j >= n) z_ += res.y_rows(j - n) * qp.A.row(j - n).transpose();
+    if (j >= n) aty_ += res.y_rows(j - n) * qp.A.row(j - n).transpose();
   }
-  tmp_ = hx_ + qp.g + res.y_bounds + z_;
+  kkt_res_ = hx_ + qp.g + res.y_bounds + aty_;
   residuals_current_ = true;
   if (n == 0) {
     res.dual_residual = Scalar(0);
     return Scalar(0);
   }
-  res.dual_residual = tmp_.cwiseAbs().maxCoeff();
+  res.dual_residual = kkt_res_.cwiseAbs().maxCoeff();
   const Scalar scale =
-      Scalar(1) + std::max(std::max(hx_.cwiseAbs().maxCoeff(), qp.g.cwiseAbs().maxCoeff()),
-                           std::max(z_.cwiseAbs().maxCoeff(), res.y_bounds.cwiseAbs().maxCoeff()));
+      Scalar(1) +
+      std::max(std::max(hx_.cwiseAbs().maxCoeff(), qp.g.cwiseAbs().maxCoeff()),
+               std::max(aty_.cwiseAbs().maxCoeff(), res.y_bounds.cwiseAbs().maxCoeff()));
   return res.dual_residual / scale;
+}
+
+template <typename Scalar>
+void ActiveSetSolver<Scalar>::report_failure(QpStatus status) {
+  QpResult<Scalar>& res = result_;
+  res.status = status;
+  res.x.setZero();
+  res.y_rows.setZero();
+  res.y_bounds.setZero();
+  res.objective = Scalar(0);
+  res.primal_residual = infinity<Scalar>();
+  res.dual_residual = infinity<Scalar>();
+  have_solution_ = false;
 }
 
 template <typename Scalar>
@@ -910,14 +994,7 @@ void ActiveSetSolver<Scalar>::finish(const QpProblem<Scalar>& qp, QpStatus statu
   const bool sizes_ok = qp.g.size() == n && qp.H.rows() == n && qp.H.cols() == n &&
                         qp.A.rows() == m && qp.A.cols() == n;
   if (status == QpStatus::invalid_input || status == QpStatus::nonconvex || !sizes_ok) {
-    res.status = sizes_ok ? status : QpStatus::invalid_input;
-    res.x.setZero();
-    res.y_rows.setZero();
-    res.y_bounds.setZero();
-    res.objective = Scalar(0);
-    res.primal_residual = infinity<Scalar>();
-    res.dual_residual = infinity<Scalar>();
-    have_solution_ = false;
+    report_failure(sizes_ok ? status : QpStatus::invalid_input);
   } else {
     if (status != QpStatus::optimal) {
       compute_primal(qp);
