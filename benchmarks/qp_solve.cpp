@@ -16,6 +16,7 @@
 // Exit codes: 0 every solve optimal, 1 some solve not optimal (JSON still printed), 2 bad usage or
 // an unreadable / malformed file (message on stderr, naming the line).
 #include <pathmpc/qp.hpp>
+#include <pathmpc/sim/metrics.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -54,12 +55,10 @@ std::string json_number(double v) {
   return buf;
 }
 
-/// q-quantile (0..1) of a sample, nearest rank.
-double quantile(std::vector<double> v, double q) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const std::size_t k = static_cast<std::size_t>(std::ceil(q * static_cast<double>(v.size())));
-  return v[std::min(v.size() - 1, k > 0 ? k - 1 : 0)];
+/// q-quantile (0..1) of a sample: the one definition of pathmpc's reports (sim::percentile,
+/// linear interpolation between order statistics); 0 for an empty sample.
+double quantile(const std::vector<double>& v, double q) {
+  return v.empty() ? 0.0 : pathmpc::sim::percentile(v, q);
 }
 
 int usage() {

@@ -7,7 +7,7 @@ file(GLOB _pathmpc_examples CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/[0-9][
 foreach(_src IN LISTS _pathmpc_examples)
   get_filename_component(_name ${_src} NAME_WE)
   add_executable(example_${_name} ${_src})
-  target_link_libraries(example_${_name} PRIVATE pathmpc::pathmpc pathmpc_warnings)
+  target_link_libraries(example_${_name} PRIVATE pathmpc::pathmpc pathmpc_instances pathmpc_warnings)
   # The race-track centre lines, for the CSV example.
   target_compile_definitions(example_${_name} PRIVATE
     PATHMPC_TRACK_DIR="${PROJECT_SOURCE_DIR}/tests/data/tracks")

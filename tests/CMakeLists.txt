@@ -46,6 +46,11 @@ if(TARGET test_scenario)
     PATHMPC_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
 endif()
 
+# The thesis's acceptance thresholds: one header, shared with the pathmpc-sim checks.
+if(TARGET test_closed_loop)
+  target_include_directories(test_closed_loop PRIVATE ${PROJECT_SOURCE_DIR}/tools)
+endif()
+
 # README shows exactly the example that is built and run.
 add_test(NAME readme_example_in_sync
   COMMAND ${CMAKE_COMMAND} -DREADME=${PROJECT_SOURCE_DIR}/README.md

@@ -8,7 +8,7 @@
 #include <pathmpc/path_csv.hpp>
 #include <pathmpc/sim.hpp>
 
-#include "../tools/thesis_requirements.hpp"
+#include "thesis_requirements.hpp"
 #include "test_helpers.hpp"
 
 #include <algorithm>

@@ -1,12 +1,15 @@
 // detail::WorkingSetFactorization on its own (docs/formulation.md §14, "Factorisation updates"):
 // after random appends and removals Q keeps orthonormal columns, Q R equals the stacked normals,
-// the solves with R agree with dense references (Eigen's HouseholderQR, a direct LU solve), and a
-// linearly dependent normal leaves a zero remainder. Float and double.
+// the solves with R agree with dense references (normal equations, Eigen's triangular solves),
+// and a linearly dependent normal leaves a zero remainder. Float and double; the references are
+// computed in double with coefficient-wise products (lazyProduct: no matrix-product kernels to
+// compile for a few 30 x 30 checks).
 #include "test_helpers.hpp"
 
 #include <pathmpc/qp/detail/working_set_factorization.hpp>
 
-#include <Eigen/Dense>
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
 
 #include <random>
 #include <vector>
@@ -19,6 +22,8 @@ template <typename Scalar>
 using Vec = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>;
 template <typename Scalar>
 using Mat = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>;
+using VecD = Vec<double>;
+using MatD = Mat<double>;
 
 /// A random unit vector (the solver's normals are normalised).
 template <typename Scalar>
@@ -47,11 +52,11 @@ void check_factors(const pathmpc::detail::WorkingSetFactorization<Scalar>& f,
   const Index n = f.dimension(), q = f.size();
   REQUIRE(q == static_cast<Index>(ref.cols.size()));
   if (q == 0) return;
-  const Mat<Scalar> Qq = f.Q().leftCols(q);
-  const Mat<Scalar> Rq = f.R().topLeftCorner(q, q).template triangularView<Eigen::Upper>();
-  const Mat<Scalar> I = Mat<Scalar>::Identity(q, q);
-  CHECK(double((Qq.transpose() * Qq - I).cwiseAbs().maxCoeff()) <= tol);
-  CHECK(double((Qq * Rq - ref.matrix(n)).cwiseAbs().maxCoeff()) <= tol);
+  const MatD Qq = f.Q().leftCols(q).template cast<double>();
+  const MatD Rq = f.R().topLeftCorner(q, q).template cast<double>().template triangularView<Eigen::Upper>();
+  const MatD I = MatD::Identity(q, q);
+  CHECK((Qq.transpose().lazyProduct(Qq) - I).cwiseAbs().maxCoeff() <= tol);
+  CHECK((Qq.lazyProduct(Rq) - ref.matrix(n).template cast<double>()).cwiseAbs().maxCoeff() <= tol);
   for (Index i = 0; i < q; ++i) CHECK(f.R()(i, i) > Scalar(0));  // Gram–Schmidt: rho > 0
 }
 
@@ -69,8 +74,10 @@ void random_updates(std::uint64_t salt, double tol) {
         const Scalar rho = f.project(c);
         // h and z split c into its parts inside and outside the span.
         const Index q = f.size();
-        const Vec<Scalar> back = f.Q().leftCols(q) * f.coefficients().head(q) + f.remainder();
-        CHECK(double((back - c).cwiseAbs().maxCoeff()) <= tol);
+        const VecD back = f.Q().leftCols(q).template cast<double>().lazyProduct(
+                              f.coefficients().head(q).template cast<double>()) +
+                          f.remainder().template cast<double>();
+        CHECK((back - c.template cast<double>()).cwiseAbs().maxCoeff() <= tol);
         CHECK(double(std::abs(rho - f.remainder().norm())) <= tol);
         if (!(rho > Scalar(10) * Scalar(tol))) continue;  // (nearly) dependent: not appended
         f.append(rho);
@@ -117,35 +124,40 @@ TEMPLATE_TEST_CASE("working-set factorisation: solves match dense references", "
   }
   const Index q = f.size();
   REQUIRE(q == 9);
-  const Mat<Scalar> C = ref.matrix(n);
-  const Mat<Scalar> Rd = f.R().topLeftCorner(q, q).template triangularView<Eigen::Upper>();
+  const MatD C = ref.matrix(n).template cast<double>();
+  const MatD Rd = f.R().topLeftCorner(q, q).template cast<double>();
   Vec<Scalar> b(n), e(q);
   for (Index i = 0; i < n; ++i) b(i) = Scalar(d(g));
   for (Index i = 0; i < q; ++i) e(i) = Scalar(d(g));
-  auto scale = [](const Vec<Scalar>& v) { return 1.0 + double(v.cwiseAbs().maxCoeff()); };
+  const VecD bd = b.template cast<double>(), ed = e.template cast<double>();
+  auto scale = [](const VecD& v) { return 1.0 + v.cwiseAbs().maxCoeff(); };
+  auto err = [](const auto& u, const VecD& ref) {
+    return (u.template cast<double>() - ref).cwiseAbs().maxCoeff();
+  };
 
-  // Least squares min |C a - b|: a = R^-1 Q'b, against Eigen's HouseholderQR of C.
+  // Least squares min |C a - b|: a = R^-1 Q'b, against the normal equations C'C a = C'b.
   Vec<Scalar> a = Vec<Scalar>::Zero(n);
-  a.head(q) = f.Q().leftCols(q).transpose() * b;
+  a.head(q) = f.Q().leftCols(q).transpose().lazyProduct(b);
   f.solve_r(a);
-  const Vec<Scalar> a_ref = C.householderQr().solve(b);
-  CHECK(double((a.head(q) - a_ref).cwiseAbs().maxCoeff()) <= tol * scale(a_ref));
+  const VecD a_ref = C.transpose().lazyProduct(C).eval().llt().solve(C.transpose().lazyProduct(bd));
+  CHECK(err(a.head(q), a_ref) <= tol * scale(a_ref));
 
-  // R^-1 and R^-T against a direct (LU) solve of the dense R.
+  // R^-1 and R^-T against Eigen's triangular solves of the dense R.
   Vec<Scalar> x = Vec<Scalar>::Zero(n), y = Vec<Scalar>::Zero(n);
   x.head(q) = e;
   y.head(q) = e;
   f.solve_r(x);
   f.solve_rt(y);
-  const Vec<Scalar> x_ref = Rd.partialPivLu().solve(e);
-  const Vec<Scalar> y_ref = Rd.transpose().partialPivLu().solve(e);
-  CHECK(double((x.head(q) - x_ref).cwiseAbs().maxCoeff()) <= tol * scale(x_ref));
-  CHECK(double((y.head(q) - y_ref).cwiseAbs().maxCoeff()) <= tol * scale(y_ref));
+  const VecD x_ref = Rd.template triangularView<Eigen::Upper>().solve(ed);
+  const VecD y_ref = Rd.transpose().template triangularView<Eigen::Lower>().solve(ed);
+  CHECK(err(x.head(q), x_ref) <= tol * scale(x_ref));
+  CHECK(err(y.head(q), y_ref) <= tol * scale(y_ref));
 
   // v = Q R^-T e is the least-norm solution of C' v = e (the solver's v on the working set).
   Vec<Scalar> v(n);
   f.multiply_q(y, v);
-  CHECK(double((C.transpose() * v - e).cwiseAbs().maxCoeff()) <= tol * scale(e));
+  CHECK((C.transpose().lazyProduct(v.template cast<double>()) - ed).cwiseAbs().maxCoeff() <=
+        tol * scale(ed));
 
   // The last forward-substitution step equals the full solve's last entry.
   CHECK(double(std::abs(f.solve_rt_last(y, e(q - 1)) - y(q - 1))) <= tol * scale(y_ref));
@@ -178,7 +190,7 @@ TEMPLATE_TEST_CASE("working-set factorisation: a dependent normal has a zero rem
   c /= c.norm();
   CHECK_FALSE(f.project(c) > zero_tol);
   // Its coefficients h = Q'c reproduce it: c = Q h.
-  const Vec<Scalar> back = f.Q().leftCols(4) * f.coefficients().head(4);
+  const Vec<Scalar> back = f.Q().leftCols(4).lazyProduct(f.coefficients().head(4));
   CHECK(double((back - c).cwiseAbs().maxCoeff()) <= 10.0 * double(zero_tol));
   // After the first normal is removed, the same c is independent again, and the removed
   // direction gives the remainder back (restore_removed_direction after remove, as in an

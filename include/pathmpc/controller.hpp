@@ -84,11 +84,11 @@ struct ControllerSettings {
 
 /// How step() obtained its command. Values > 0 are solutions of this step's QP.
 enum class ControllerStatus : int {
-  optimal = 1,             ///< the QP was solved; no soft constraint was relaxed
-  relaxed = 2,             ///< solved (optimal), but a slack exceeds relaxed_threshold: a soft
-                           ///< limit (corridor or steering) was relaxed
-  suboptimal = 3,          ///< iteration/time limit, but the last iterate's primal residual is
-                           ///< <= relaxed_threshold: it is used
+  optimal = 1,     ///< the QP was solved; no soft constraint was relaxed
+  relaxed = 2,     ///< solved (optimal), but a slack exceeds relaxed_threshold: a soft
+                   ///< limit (corridor or steering) was relaxed
+  suboptimal = 3,  ///< iteration/time limit or cycling, but the last iterate's primal residual is
+                   ///< <= relaxed_threshold: it is used
   fallback_shifted = -1,   ///< QP failed: the previous plan, shifted by one step, is applied
   fallback_hold = -2,      ///< QP failed and no plan is left (none yet, or used up after N - 1
                            ///< shifts): steering moved toward stage 0's steering reference
@@ -448,8 +448,11 @@ const StepResult<Scalar>& MpcController<Scalar>::use_solution(const QpResult<Sca
   ControllerStatus status;
   if (qr.status == QpStatus::optimal && finite) {
     status = ControllerStatus::optimal;
-  } else if ((qr.status == QpStatus::iteration_limit || qr.status == QpStatus::time_limit) &&
+  } else if ((qr.status == QpStatus::iteration_limit || qr.status == QpStatus::time_limit ||
+              qr.status == QpStatus::cycling) &&
              finite && qr.primal_residual <= settings_.relaxed_threshold) {
+    // A stopped solve's last iterate (cycling is reported apart since issue 12, but is the same
+    // kind of iterate): used when it is feasible to within relaxed_threshold.
     status = ControllerStatus::suboptimal;
   } else if (have_plan_ && plan_age_ + 1 < n) {
     // Fallback 2: the previous plan, shifted; re-predicted with this step's model. The solver
