@@ -13,10 +13,8 @@ target_compile_definitions(pathmpc_test_main PUBLIC
 # One precompiled header (Catch2, Eigen, the core) shared by every test file: parsing them is most
 # of what a small test file costs. Built in a target of its own, since main.cpp must see Catch2
 # with CATCH_CONFIG_RUNNER.
-add_library(pathmpc_test_pch OBJECT pch.cpp)
-target_link_libraries(pathmpc_test_pch PRIVATE pathmpc_test_main)
-target_precompile_headers(pathmpc_test_pch PRIVATE
-  <catch2/catch.hpp> <Eigen/Dense> <pathmpc/pathmpc.hpp>)
+pathmpc_add_pch(pathmpc_test_pch DEPS pathmpc_test_main
+  HEADERS <catch2/catch.hpp> <Eigen/Dense> <pathmpc/pathmpc.hpp>)
 
 # Every tests/test_<module>.cpp is its own executable; every TEST_CASE its own ctest test.
 file(GLOB _pathmpc_test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
@@ -27,7 +25,7 @@ foreach(_src IN LISTS _pathmpc_test_sources)
   # Files that configure Eigen before including it (EIGEN_RUNTIME_NO_MALLOC) parse it themselves.
   file(STRINGS ${_src} _defines_first REGEX "^#define EIGEN_")
   if(NOT _defines_first)
-    target_precompile_headers(${_name} REUSE_FROM pathmpc_test_pch)
+    pathmpc_use_pch(pathmpc_test_pch ${_name})
   endif()
   catch_discover_tests(${_name} TEST_PREFIX "${_name}:" PROPERTIES LABELS unit)
 endforeach()
