@@ -565,8 +565,10 @@ TEST_CASE("qp nonconvex H is reported as nonconvex", "[qp]") {
     MatrixXd H = random_hessian(g, n, 100.0, 1.0);
     const MatrixXd U = random_orthogonal(g, n);
     H -= uniform(g, 1e-3, 1.0) * U.col(0) * U.col(0).transpose() * 2.0;  // one eigenvalue < 0
-    Eigen::SelfAdjointEigenSolver<MatrixXd> es(H);
-    if (es.eigenvalues().minCoeff() > -1e-3) continue;
+    // d'Hd < 0 for d = U.col(0) certifies an eigenvalue below d'Hd (Rayleigh quotient).
+    const VectorXd d = U.col(0);
+    const double curvature = d.dot(H * d);
+    if (curvature > -1e-3) continue;
     QpProblem<double> q(n, 1);
     q.H = H;
     q.A.setOnes();
@@ -574,7 +576,7 @@ TEST_CASE("qp nonconvex H is reported as nonconvex", "[qp]") {
     q.ubA << 1;
     ActiveSetSolver<double> sn(n, 1);
     const auto& r = sn.solve(q);
-    INFO("case " << i << " min eigenvalue " << es.eigenvalues().minCoeff());
+    INFO("case " << i << " curvature d'Hd " << curvature);
     CHECK(r.status == QpStatus::nonconvex);
     CHECK(r.x.allFinite());
   }

@@ -29,7 +29,7 @@ pathmpc_use_pch(pathmpc_tools_pch pathmpc_scenario pathmpc_runner pathmpc-sim)
 # by the ctests below, not installed.
 if(PATHMPC_BUILD_TESTS)
   add_executable(pathmpc-thesis-check thesis_check.cpp)
-  target_link_libraries(pathmpc-thesis-check PRIVATE pathmpc::pathmpc fmt::fmt
+  target_link_libraries(pathmpc-thesis-check PRIVATE pathmpc::pathmpc pathmpc_instances fmt::fmt
                                                      nlohmann_json::nlohmann_json pathmpc_warnings)
   pathmpc_use_pch(pathmpc_tools_pch pathmpc-thesis-check)
 endif()
