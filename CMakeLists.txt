@@ -67,8 +67,8 @@ if(PATHMPC_EXTERN_TEMPLATES)
   target_link_libraries(pathmpc_instances INTERFACE pathmpc_instances_objects)
 endif()
 
-# A precompiled header for the project's own files of one kind (tests, tools, examples,
-# benchmarks): the headers that each of them parses anyway, built once with the usage requirements
+# A precompiled header for the project's own files of one kind (tests; examples and benchmarks;
+# not the tools, whose cost is nlohmann-json's instantiations, not parsing): the headers that each of them parses anyway, built once with the usage requirements
 # of DEPS; the files take it with pathmpc_use_pch. Parsing Eigen, Catch2, nlohmann-json and the
 # core is most of what a small file costs.
 function(pathmpc_add_pch name)

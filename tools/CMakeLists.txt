@@ -2,10 +2,6 @@
 # nlohmann_json and fmt are used only here, by the examples and by the tests; never by the core.
 find_package(nlohmann_json 3 REQUIRED)
 find_package(fmt REQUIRED)
-pathmpc_add_pch(pathmpc_tools_pch
-  DEPS pathmpc pathmpc_instances fmt::fmt nlohmann_json::nlohmann_json pathmpc_warnings
-  HEADERS <nlohmann/json.hpp> <fmt/format.h> <Eigen/Dense> <pathmpc/pathmpc.hpp>
-          <pathmpc/sim.hpp>)
 
 # Scenario files (JSON) -> pathmpc::tools::Scenario.
 add_library(pathmpc_scenario STATIC scenario.cpp)
@@ -23,7 +19,6 @@ target_link_libraries(pathmpc_runner
 add_executable(pathmpc-sim pathmpc_sim.cpp)
 target_link_libraries(pathmpc-sim PRIVATE pathmpc_runner pathmpc_warnings)
 install(TARGETS pathmpc-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-pathmpc_use_pch(pathmpc_tools_pch pathmpc_scenario pathmpc_runner pathmpc-sim)
 
 # Checks pathmpc-sim's output against the thesis's requirements (thesis_requirements.hpp); used
 # by the ctests below, not installed.
@@ -31,7 +26,6 @@ if(PATHMPC_BUILD_TESTS)
   add_executable(pathmpc-thesis-check thesis_check.cpp)
   target_link_libraries(pathmpc-thesis-check PRIVATE pathmpc::pathmpc pathmpc_instances fmt::fmt
                                                      nlohmann_json::nlohmann_json pathmpc_warnings)
-  pathmpc_use_pch(pathmpc_tools_pch pathmpc-thesis-check)
 endif()
 
 # ---- tests: pathmpc-sim on the example scenarios and on bad input ------------------------------
@@ -222,7 +216,6 @@ target_link_libraries(pathmpc_montecarlo
 add_executable(pathmpc-montecarlo montecarlo.cpp)
 target_link_libraries(pathmpc-montecarlo PRIVATE pathmpc_montecarlo pathmpc_warnings)
 install(TARGETS pathmpc-montecarlo RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-pathmpc_use_pch(pathmpc_tools_pch pathmpc_montecarlo pathmpc-montecarlo)
 
 if(PATHMPC_BUILD_TESTS)
   set(_mc_work ${CMAKE_CURRENT_BINARY_DIR}/montecarlo_tests)
