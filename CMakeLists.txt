@@ -67,24 +67,6 @@ if(PATHMPC_EXTERN_TEMPLATES)
   target_link_libraries(pathmpc_instances INTERFACE pathmpc_instances_objects)
 endif()
 
-# A precompiled header for the project's own files of one kind (tests; examples and benchmarks;
-# not the tools, whose cost is nlohmann-json's instantiations, not parsing): the headers that each of them parses anyway, built once with the usage requirements
-# of DEPS; the files take it with pathmpc_use_pch. Parsing Eigen, Catch2, nlohmann-json and the
-# core is most of what a small file costs.
-function(pathmpc_add_pch name)
-  cmake_parse_arguments(PCH "" "" "DEPS;HEADERS" ${ARGN})
-  set(_src ${CMAKE_CURRENT_BINARY_DIR}/${name}.cpp)
-  file(CONFIGURE OUTPUT ${_src} CONTENT "// Generated: builds the precompiled header ${name}.\n")
-  add_library(${name} OBJECT ${_src})
-  target_link_libraries(${name} PRIVATE ${PCH_DEPS})
-  target_precompile_headers(${name} PRIVATE ${PCH_HEADERS})
-endfunction()
-function(pathmpc_use_pch name)
-  foreach(_target IN LISTS ARGN)
-    target_precompile_headers(${_target} REUSE_FROM ${name})
-  endforeach()
-endfunction()
-
 # ---- install: headers, CMake package, pkg-config ---------------------------------------------
 install(DIRECTORY include/pathmpc DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(TARGETS pathmpc EXPORT pathmpcTargets)
@@ -103,10 +85,6 @@ install(FILES ${PROJECT_BINARY_DIR}/pathmpc.pc DESTINATION ${CMAKE_INSTALL_DATAD
 
 if(PATHMPC_BUILD_TESTS)
   enable_testing()
-endif()
-if(PATHMPC_BUILD_EXAMPLES OR PATHMPC_BUILD_BENCHMARKS)
-  pathmpc_add_pch(pathmpc_core_pch DEPS pathmpc pathmpc_instances pathmpc_warnings
-    HEADERS <Eigen/Dense> <pathmpc/pathmpc.hpp> <pathmpc/sim.hpp>)
 endif()
 # Tools first: the tests link their scenario parser (pathmpc_scenario) when it is built.
 if(PATHMPC_BUILD_EXAMPLES)

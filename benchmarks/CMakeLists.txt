@@ -100,6 +100,3 @@ message(STATUS "${last}")
     PROPERTIES LABELS tool)
 endif()
 # ---- end of the QP solver section ----------------------------------------------------------------
-
-# The headers every benchmark parses, precompiled once (CMakeLists.txt, pathmpc_add_pch).
-pathmpc_use_pch(pathmpc_core_pch bench_closed_loop bench_micro qp_solve bench_qp)

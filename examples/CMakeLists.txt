@@ -8,7 +8,6 @@ foreach(_src IN LISTS _pathmpc_examples)
   get_filename_component(_name ${_src} NAME_WE)
   add_executable(example_${_name} ${_src})
   target_link_libraries(example_${_name} PRIVATE pathmpc::pathmpc pathmpc_instances pathmpc_warnings)
-  pathmpc_use_pch(pathmpc_core_pch example_${_name})
   # The race-track centre lines, for the CSV example.
   target_compile_definitions(example_${_name} PRIVATE
     PATHMPC_TRACK_DIR="${PROJECT_SOURCE_DIR}/tests/data/tracks")

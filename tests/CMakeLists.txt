@@ -10,25 +10,31 @@ target_include_directories(pathmpc_test_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(pathmpc_test_main PUBLIC
   PATHMPC_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 
-# One precompiled header (Catch2, Eigen, the core) shared by every test file: parsing them is most
-# of what a small test file costs. Built in a target of its own, since main.cpp must see Catch2
-# with CATCH_CONFIG_RUNNER.
-pathmpc_add_pch(pathmpc_test_pch DEPS pathmpc_test_main
-  HEADERS <catch2/catch.hpp> <Eigen/Dense> <pathmpc/pathmpc.hpp>)
-
-# Every tests/test_<module>.cpp is its own executable; every TEST_CASE its own ctest test.
+# Every TEST_CASE is its own ctest test. The test files that need nothing of their own form one
+# executable, pathmpc_tests, compiled five files per translation unit (CMake's unity build): each
+# file would otherwise compile Catch2's and Eigen's instantiations again, which was most of the
+# test build. So their file-local helpers must not collide: shared ones live in test_helpers.hpp.
+# Files that configure Eigen before including it (EIGEN_RUNTIME_NO_MALLOC) or compile in the
+# tools' parser are executables of their own, named after the file.
 file(GLOB _pathmpc_test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+set(_pathmpc_unity_sources)
 foreach(_src IN LISTS _pathmpc_test_sources)
   get_filename_component(_name ${_src} NAME_WE)
-  add_executable(${_name} ${_src})
-  target_link_libraries(${_name} PRIVATE pathmpc_test_main)
-  # Files that configure Eigen before including it (EIGEN_RUNTIME_NO_MALLOC) parse it themselves.
   file(STRINGS ${_src} _defines_first REGEX "^#define EIGEN_")
-  if(NOT _defines_first)
-    pathmpc_use_pch(pathmpc_test_pch ${_name})
+  if(_defines_first OR _name STREQUAL "test_scenario")
+    add_executable(${_name} ${_src})
+    target_link_libraries(${_name} PRIVATE pathmpc_test_main)
+    catch_discover_tests(${_name} TEST_PREFIX "${_name}:" PROPERTIES LABELS unit)
+  else()
+    list(APPEND _pathmpc_unity_sources ${_src})
   endif()
-  catch_discover_tests(${_name} TEST_PREFIX "${_name}:" PROPERTIES LABELS unit)
 endforeach()
+add_executable(pathmpc_tests ${_pathmpc_unity_sources})
+target_link_libraries(pathmpc_tests PRIVATE pathmpc_test_main)
+# The thesis's acceptance thresholds: one header, shared with the pathmpc-sim checks.
+target_include_directories(pathmpc_tests PRIVATE ${PROJECT_SOURCE_DIR}/tools)
+set_target_properties(pathmpc_tests PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 5)
+catch_discover_tests(pathmpc_tests TEST_PREFIX "unit:" PROPERTIES LABELS unit)
 
 # The installed package works for a downstream project (find_package + link + run).
 add_test(NAME consumer_find_package
@@ -55,11 +61,6 @@ if(TARGET test_scenario)
   target_link_libraries(test_scenario PRIVATE nlohmann_json::nlohmann_json fmt::fmt)
   target_compile_definitions(test_scenario PRIVATE
     PATHMPC_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
-endif()
-
-# The thesis's acceptance thresholds: one header, shared with the pathmpc-sim checks.
-if(TARGET test_closed_loop)
-  target_include_directories(test_closed_loop PRIVATE ${PROJECT_SOURCE_DIR}/tools)
 endif()
 
 # README shows exactly the example that is built and run.

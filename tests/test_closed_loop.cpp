@@ -9,6 +9,7 @@
 #include <pathmpc/sim.hpp>
 
 #include "thesis_requirements.hpp"
+#include "controller_fixture.hpp"
 #include "test_helpers.hpp"
 
 #include <algorithm>
@@ -43,12 +44,7 @@ ReferencePath<S> straight_path() {
   return ReferencePath<S>(wp);
 }
 
-template <typename S>
-std::vector<Obstacle<S>> thesis_obstacles() {
-  return {{S(2.0), S(0.03), S(0.14), S(0.14), S(0)},
-          {S(4.0), S(-0.03), S(0.14), S(0.14), S(0)},
-          {S(6.0), S(0.0), S(0.14), S(0.14), S(0)}};
-}
+using pathmpc_test::thesis_obstacles;  // the thesis's three obstacles (controller_fixture.hpp)
 
 // A closed oval: straights of length L along y = -R and y = +R, joined by semicircles of radius R
 // centred at (0, 0) and (L, 0); driven counter-clockwise, road half-width w on both sides.

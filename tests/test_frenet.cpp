@@ -60,12 +60,8 @@ using pathmpc::ReferencePath;
 
 namespace {
 
-template <typename T>
-double tol(double d, double f) {
-  return std::is_same<T, float>::value ? f : d;
-}
-
-const double kPi = 3.14159265358979323846;
+using pathmpc_test::kPi;
+using pathmpc_test::tol;
 
 template <typename T>
 ReferencePath<T> sinusoid(double A = 1.0, double lambda = 2.0, double X = 20.0, double dx = 0.25) {

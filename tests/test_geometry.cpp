@@ -16,7 +16,7 @@ using pathmpc::detail::rectangle_rectangle_signed_distance;
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using pathmpc_test::kPi;
 
 OrientedRectangle<double> rect(double x, double y, double length, double width, double yaw) {
   OrientedRectangle<double> r;

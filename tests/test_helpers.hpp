@@ -6,6 +6,8 @@
 #include <Eigen/Dense>
 
 #include <cstdint>
+#include <limits>
+#include <type_traits>
 #include <random>
 
 namespace pathmpc_test {
@@ -31,6 +33,16 @@ inline std::mt19937_64 rng(std::uint64_t salt = 0) {
 
 inline double uniform(std::mt19937_64& g, double lo, double hi) {
   return std::uniform_real_distribution<double>(lo, hi)(g);
+}
+
+/// pi and infinity in double, for test data.
+inline constexpr double kPi = 3.14159265358979323846;
+inline constexpr double kInf = std::numeric_limits<double>::infinity();
+
+/// A tolerance that suits the scalar type: d for double, f for float.
+template <typename T>
+double tol(double d, double f) {
+  return std::is_same<T, float>::value ? f : d;
 }
 
 }  // namespace pathmpc_test

@@ -19,13 +19,8 @@ using pathmpc::VectorX;
 
 namespace {
 
-/// A tolerance that suits the scalar type: d for double, f for float.
-template <typename T>
-double tol(double d, double f) {
-  return std::is_same<T, float>::value ? f : d;
-}
-
-const double kPi = 3.14159265358979323846;
+using pathmpc_test::kPi;
+using pathmpc_test::tol;
 
 /// N points on a circle of radius R about (cx, cy), from angle a0 over the angle span (closed:
 /// span = 2 pi, the end point is not repeated; open: N points including both ends).

@@ -18,7 +18,7 @@ using namespace pathmpc_test;
 
 namespace {
 
-const double kInf = std::numeric_limits<double>::infinity();
+using pathmpc_test::kInf;
 
 /// Skewed size distribution: mostly small, up to n = 100, m = 200.
 void random_size(std::mt19937_64& g, int& n, int& m) {

@@ -13,7 +13,7 @@ using namespace pathmpc_test;
 
 namespace {
 
-const double kInf = std::numeric_limits<double>::infinity();
+using pathmpc_test::kInf;
 
 QpsData read_string(const std::string& text) {
   std::istringstream in(text);

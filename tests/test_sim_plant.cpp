@@ -13,7 +13,7 @@ using pathmpc::sim::Plant;
 using pathmpc::sim::PlantSettings;
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
+using pathmpc_test::kPi;
 }
 
 TEMPLATE_TEST_CASE("plant without lag, delay or noise drives the exact circle", "[sim][plant]",
