@@ -55,12 +55,6 @@ std::string json_number(double v) {
   return buf;
 }
 
-/// q-quantile (0..1) of a sample: the one definition of pathmpc's reports (sim::percentile,
-/// linear interpolation between order statistics); 0 for an empty sample.
-double quantile(const std::vector<double>& v, double q) {
-  return v.empty() ? 0.0 : pathmpc::sim::percentile(v, q);
-}
-
 int usage() {
   std::fprintf(stderr,
                "usage: qp_solve FILE.qps [--repeat N] [--max-dense-gb X]\n"
@@ -89,14 +83,14 @@ int solve_one(const std::string& path, int repeat) {
   const char* status = pathmpc::to_string(res.status);
   std::printf("%s: n %ld, m %ld, %s, objective %.10g, %d iterations, %.1f us\n", data.name.c_str(),
               static_cast<long>(qp.num_variables()), static_cast<long>(qp.num_constraints()),
-              status, res.objective, res.iterations, quantile(times, 0.5));
+              status, res.objective, res.iterations, pathmpc::sim::percentile(times, 0.5));
   std::printf(
       "{\"name\":%s,\"status\":\"%s\",\"objective\":%s,\"iterations\":%d,\"n\":%ld,\"m\":%ld,"
       "\"solve_time_us\":%s,\"primal_residual\":%s,\"dual_residual\":%s}\n",
       json_string(data.name).c_str(), status, json_number(res.objective).c_str(), res.iterations,
       static_cast<long>(qp.num_variables()), static_cast<long>(qp.num_constraints()),
-      json_number(quantile(times, 0.5)).c_str(), json_number(res.primal_residual).c_str(),
-      json_number(res.dual_residual).c_str());
+      json_number(pathmpc::sim::percentile(times, 0.5)).c_str(),
+      json_number(res.primal_residual).c_str(), json_number(res.dual_residual).c_str());
   return res.status == pathmpc::QpStatus::optimal ? 0 : 1;
 }
 
@@ -165,29 +159,32 @@ int solve_sequence(const std::string& dir, int repeat) {
     all_iterations.insert(all_iterations.end(), iterations[k].begin(), iterations[k].end());
     not_optimal += status[k] != pathmpc::QpStatus::optimal;
     const std::string name = fs::path(files[k]).stem().string();
-    per_qp += std::string(k ? "," : "") + "{\"name\":" + json_string(name) + ",\"status\":\"" +
-              pathmpc::to_string(status[k]) + "\",\"objective\":" + json_number(objective[k]) +
-              ",\"iterations_median\":" + json_number(quantile(iterations[k], 0.5)) +
-              ",\"iterations_p90\":" + json_number(quantile(iterations[k], 0.9)) +
-              ",\"iterations_max\":" + json_number(quantile(iterations[k], 1.0)) +
-              ",\"solve_time_us_median\":" + json_number(quantile(times[k], 0.5)) +
-              ",\"solve_time_us_p90\":" + json_number(quantile(times[k], 0.9)) +
-              ",\"solve_time_us_max\":" + json_number(quantile(times[k], 1.0)) + "}";
+    per_qp +=
+        std::string(k ? "," : "") + "{\"name\":" + json_string(name) + ",\"status\":\"" +
+        pathmpc::to_string(status[k]) + "\",\"objective\":" + json_number(objective[k]) +
+        ",\"iterations_median\":" + json_number(pathmpc::sim::percentile(iterations[k], 0.5)) +
+        ",\"iterations_p90\":" + json_number(pathmpc::sim::percentile(iterations[k], 0.9)) +
+        ",\"iterations_max\":" + json_number(pathmpc::sim::percentile(iterations[k], 1.0)) +
+        ",\"solve_time_us_median\":" + json_number(pathmpc::sim::percentile(times[k], 0.5)) +
+        ",\"solve_time_us_p90\":" + json_number(pathmpc::sim::percentile(times[k], 0.9)) +
+        ",\"solve_time_us_max\":" + json_number(pathmpc::sim::percentile(times[k], 1.0)) + "}";
   }
   std::printf(
       "%zu QPs x %d: median %.2f us, p90 %.2f us, max %.2f us, median %.0f iterations, "
       "%d not optimal\n",
-      count, repeat, quantile(all_times, 0.5), quantile(all_times, 0.9), quantile(all_times, 1.0),
-      quantile(all_iterations, 0.5), not_optimal);
+      count, repeat, pathmpc::sim::percentile(all_times, 0.5),
+      pathmpc::sim::percentile(all_times, 0.9), pathmpc::sim::percentile(all_times, 1.0),
+      pathmpc::sim::percentile(all_iterations, 0.5), not_optimal);
   std::printf(
       "{\"sequence\":%s,\"count\":%zu,\"repeat\":%d,\"not_optimal\":%d,"
       "\"median_solve_time_us\":%s,\"p90_solve_time_us\":%s,\"max_solve_time_us\":%s,"
       "\"median_iterations\":%s,\"max_iterations\":%s,\"qps\":[%s]}\n",
       json_string(dir).c_str(), count, repeat, not_optimal,
-      json_number(quantile(all_times, 0.5)).c_str(), json_number(quantile(all_times, 0.9)).c_str(),
-      json_number(quantile(all_times, 1.0)).c_str(),
-      json_number(quantile(all_iterations, 0.5)).c_str(),
-      json_number(quantile(all_iterations, 1.0)).c_str(), per_qp.c_str());
+      json_number(pathmpc::sim::percentile(all_times, 0.5)).c_str(),
+      json_number(pathmpc::sim::percentile(all_times, 0.9)).c_str(),
+      json_number(pathmpc::sim::percentile(all_times, 1.0)).c_str(),
+      json_number(pathmpc::sim::percentile(all_iterations, 0.5)).c_str(),
+      json_number(pathmpc::sim::percentile(all_iterations, 1.0)).c_str(), per_qp.c_str());
   return not_optimal == 0 ? 0 : 1;
 }
 

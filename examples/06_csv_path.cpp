@@ -2,8 +2,8 @@
 //
 // read_path_csv_file() (pathmpc/path_csv.hpp) reads `x,y` or `x,y,w_right,w_left` rows [m],
 // optionally scaled; with widths, ReferencePath bounds the corridor by the road edges (less half
-// the car's width), so the car stays on the road without settings.road_left / road_right. Here:
-// the first 40 m of the Spielberg circuit's centre line (TUMFTM racetrack-database, LGPL-3.0,
+// the car's width), so the car stays on the road without settings.corridor.road_left / road_right.
+// Here: the first 40 m of the Spielberg circuit's centre line (TUMFTM racetrack-database, LGPL-3.0,
 // tests/data/tracks/SOURCE.md) at 1:10, driven at 1 m/s, with a 0.5 m wide board across the
 // right half of the track at s = 20 m: the car has to swerve to the left, up to the left edge.
 // Exit status 0 when the car passes the board on its left and covers the 40 m with its body

@@ -8,9 +8,9 @@
 #include <pathmpc/path_csv.hpp>
 #include <pathmpc/sim.hpp>
 
-#include "thesis_requirements.hpp"
 #include "controller_fixture.hpp"
 #include "test_helpers.hpp"
+#include "thesis_requirements.hpp"
 
 #include <algorithm>
 #include <cstdio>

@@ -7,8 +7,8 @@
 
 #include <cstdint>
 #include <limits>
-#include <type_traits>
 #include <random>
+#include <type_traits>
 
 namespace pathmpc_test {
 

@@ -53,7 +53,8 @@ void check_factors(const pathmpc::detail::WorkingSetFactorization<Scalar>& f,
   REQUIRE(q == static_cast<Index>(ref.cols.size()));
   if (q == 0) return;
   const MatD Qq = f.Q().leftCols(q).template cast<double>();
-  const MatD Rq = f.R().topLeftCorner(q, q).template cast<double>().template triangularView<Eigen::Upper>();
+  const MatD Rq =
+      f.R().topLeftCorner(q, q).template cast<double>().template triangularView<Eigen::Upper>();
   const MatD I = MatD::Identity(q, q);
   CHECK((Qq.transpose().lazyProduct(Qq) - I).cwiseAbs().maxCoeff() <= tol);
   CHECK((Qq.lazyProduct(Rq) - ref.matrix(n).template cast<double>()).cwiseAbs().maxCoeff() <= tol);

@@ -64,8 +64,9 @@ RunResult run_scenario(const Scenario& sc, const RowCallback& progress) {
   run.log = sim::run_closed_loop(controller, plant, controller.path(), ss);
   run.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   run.intervals = controller.obstacle_intervals();
-  run.inflation_m = vehicle.width / 2 + settings.safety_margin;
-  run.half_width_m = vehicle.width / 2;
+  // What the controller's corridor planner used (derived once, in MpcController).
+  run.inflation_m = controller.corridor().inflation().obstacle;
+  run.half_width_m = controller.corridor().inflation().road_edge;
   run.metrics = sim::compute_metrics(run.log, run.obstacles, run.intervals, sc.plant.vehicle,
                                      settings.horizon, sc.speed_m_s * settings.sample_time);
   return run;

@@ -159,7 +159,7 @@ class Condenser {
     Vector3 x = free_.col(0);
     for (Index k = 0; k < n_; ++k) {
       const auto i = static_cast<std::size_t>(k);
-      x = (aa_[i] * x + ba_[i] * z(k) + ca_[i]).eval();
+      x = (aa_[i] * x + ba_[i] * z(layout_.increment(k)) + ca_[i]).eval();
       states.col(k) = x;
     }
   }
