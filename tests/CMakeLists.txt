@@ -11,11 +11,14 @@ target_compile_definitions(pathmpc_test_main PUBLIC
   PATHMPC_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 
 # Every TEST_CASE is its own ctest test. The test files that need nothing of their own form one
-# executable, pathmpc_tests, compiled five files per translation unit (CMake's unity build): each
+# executable, pathmpc_tests, compiled as a few translation units (CMake's unity build): each
 # file would otherwise compile Catch2's and Eigen's instantiations again, which was most of the
 # test build. So their file-local helpers must not collide: shared ones live in test_helpers.hpp.
-# Files that configure Eigen before including it (EIGEN_RUNTIME_NO_MALLOC) or compile in the
-# tools' parser are executables of their own, named after the file.
+# Files that configure Eigen before including it (#define EIGEN_...) or compile in the tools'
+# parser are executables of their own, named after the file.
+# The test code is compiled at -O1: the code under test comes from pathmpc_instances at the
+# build's own level, and -O1 compiles the tests in two thirds of the time of -O2 (measured).
+set(_pathmpc_test_opt $<$<NOT:$<CONFIG:Debug>>:-O1>)
 file(GLOB _pathmpc_test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 set(_pathmpc_unity_sources)
 foreach(_src IN LISTS _pathmpc_test_sources)
@@ -24,16 +27,21 @@ foreach(_src IN LISTS _pathmpc_test_sources)
   if(_defines_first OR _name STREQUAL "test_scenario")
     add_executable(${_name} ${_src})
     target_link_libraries(${_name} PRIVATE pathmpc_test_main)
+    target_compile_options(${_name} PRIVATE ${_pathmpc_test_opt})
     catch_discover_tests(${_name} TEST_PREFIX "${_name}:" PROPERTIES LABELS unit)
   else()
     list(APPEND _pathmpc_unity_sources ${_src})
   endif()
 endforeach()
-add_executable(pathmpc_tests ${_pathmpc_unity_sources})
+# heap_counter.cpp replaces malloc and its kin (the no-allocation proofs): outside the unity
+# files, so that no other code is compiled next to those definitions.
+add_executable(pathmpc_tests ${_pathmpc_unity_sources} heap_counter.cpp)
+set_source_files_properties(heap_counter.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 target_link_libraries(pathmpc_tests PRIVATE pathmpc_test_main)
+target_compile_options(pathmpc_tests PRIVATE ${_pathmpc_test_opt})
 # The thesis's acceptance thresholds: one header, shared with the pathmpc-sim checks.
 target_include_directories(pathmpc_tests PRIVATE ${PROJECT_SOURCE_DIR}/tools)
-set_target_properties(pathmpc_tests PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 5)
+set_target_properties(pathmpc_tests PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 9)
 catch_discover_tests(pathmpc_tests TEST_PREFIX "unit:" PROPERTIES LABELS unit)
 
 # The installed package works for a downstream project (find_package + link + run).

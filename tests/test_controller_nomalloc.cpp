@@ -1,36 +1,8 @@
-// Proves that MpcController::step() allocates no heap memory after construction: Eigen's own
-// allocation check (EIGEN_RUNTIME_NO_MALLOC, with an eigen_assert that throws) and a count of
-// every global operator new in this executable.
-#define EIGEN_RUNTIME_NO_MALLOC
-// The counting operator new/delete below pair malloc with free; GCC cannot see that.
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-#include <stdexcept>
-#define eigen_assert(x) \
-  if (!(x)) throw std::runtime_error("Eigen assertion failed: " #x)
-
-#include <atomic>
-#include <cstdlib>
-#include <new>
-
-namespace {
-std::atomic<long> g_allocations{0};
-}
-// Under AddressSanitizer the sanitizer owns operator new/delete (replacing them mixes its
-// allocator with free()), so there only Eigen's check is armed; the count is checked elsewhere.
-#ifndef __SANITIZE_ADDRESS__
-void* operator new(std::size_t n) {
-  ++g_allocations;
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) { return operator new(n); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-#endif
-
+// Proves that MpcController::step() allocates no heap memory after construction: every heap
+// allocation of the process is counted (heap_counter.hpp), including those of Eigen (std::malloc)
+// and of the controller's precompiled instances.
 #include "controller_fixture.hpp"
+#include "heap_counter.hpp"
 #include "test_helpers.hpp"
 
 using namespace pathmpc;
@@ -61,26 +33,23 @@ TEMPLATE_TEST_CASE("step() allocates nothing after construction", "[controller][
     c.set_obstacles(thesis_obstacles<S>());
     SimpleLoop<S> loop(Pose2<S>{S(0), S(-0.4), S(0)});
     for (int i = 0; i < cs.steps; ++i) {
-      const long before = g_allocations.load();
-      Eigen::internal::set_is_malloc_allowed(false);
-      const StepResult<S>* r = nullptr;
-      REQUIRE_NOTHROW(r = &c.step(loop.pose, loop.speed));
-      Eigen::internal::set_is_malloc_allowed(true);
+      const long before = heap_allocations();
+      const StepResult<S>* r = &c.step(loop.pose, loop.speed);
+      const long allocations = heap_allocations() - before;
       // (No CAPTURE/INFO in this loop: Catch allocates for them at every assertion.)
-      if (g_allocations.load() != before)
-        FAIL("operator new in step() at horizon " << cs.horizon << ", linearisation "
-                                                  << static_cast<int>(lin) << ", step " << i);
+      if (allocations != 0)
+        FAIL(allocations << " heap allocations in step() at horizon " << cs.horizon
+                         << ", linearisation " << static_cast<int>(lin) << ", step " << i);
       REQUIRE(usable(r->status));
       loop.advance(r->steering, s.sample_time);
     }
     // The failure paths too.
-    Eigen::internal::set_is_malloc_allowed(false);
-    const long before = g_allocations.load();
+    const long before = heap_allocations();
     c.step(Pose2<S>{std::numeric_limits<S>::quiet_NaN(), S(0), S(0)}, S(0.5));
     c.step(Pose2<S>{S(3), S(9), S(0)}, S(0.5));
     c.step(loop.pose, S(0));
-    Eigen::internal::set_is_malloc_allowed(true);
-    CHECK(g_allocations.load() == before);
+    const long allocations = heap_allocations() - before;
+    CHECK(allocations == 0);
   }
 }
 
@@ -101,12 +70,9 @@ TEMPLATE_TEST_CASE("step() allocates nothing with more obstacles than max_obstac
   SimpleLoop<S> loop(Pose2<S>{S(0), S(0), S(0)});
   long grew = 0;
   for (int i = 0; i < 120; ++i) {
-    const long before = g_allocations.load();
-    Eigen::internal::set_is_malloc_allowed(false);
-    const StepResult<S>* r = nullptr;
-    REQUIRE_NOTHROW(r = &c.step(loop.pose, loop.speed));
-    Eigen::internal::set_is_malloc_allowed(true);
-    grew += g_allocations.load() - before;
+    const long before = heap_allocations();
+    const StepResult<S>* r = &c.step(loop.pose, loop.speed);
+    grew += heap_allocations() - before;
     loop.advance(r->steering, s.sample_time);
   }
   CHECK(grew == 0);

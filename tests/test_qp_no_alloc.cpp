@@ -1,45 +1,7 @@
-// ActiveSetSolver::solve() allocates nothing: Eigen's run-time malloc check (an eigen_assert that
-// throws) and a count of global operator new calls, both around solve() only.
-#define EIGEN_RUNTIME_NO_MALLOC
-#include <stdexcept>
-#define eigen_assert(x)                                             \
-  do {                                                              \
-    if (!(x)) throw std::runtime_error("eigen_assert failed: " #x); \
-  } while (false)
-
-#include <atomic>
-#include <cstdlib>
-#include <new>
-
-namespace {
-std::atomic<long> g_news{0};
-}  // namespace
-
-// AddressSanitizer brings its own operator new / delete (and reports a mismatch against these
-// replacements), so under ASan only Eigen's malloc check runs; the count runs in the plain build.
-#if defined(__SANITIZE_ADDRESS__)
-#define PATHMPC_COUNT_NEW 0
-#else
-#define PATHMPC_COUNT_NEW 1
-namespace {
-// Out of line, so that the compiler does not pair the std::malloc / std::free inside with the
-// new / delete expressions of the standard library (-Wmismatched-new-delete).
-[[gnu::noinline]] void* counted_allocate(std::size_t size) {
-  ++g_news;
-  if (void* p = std::malloc(size ? size : 1)) return p;
-  throw std::bad_alloc();
-}
-[[gnu::noinline]] void counted_release(void* p) noexcept { std::free(p); }
-}  // namespace
-
-// Counting replacements of the global allocation functions (this executable only).
-void* operator new(std::size_t size) { return counted_allocate(size); }
-void* operator new[](std::size_t size) { return counted_allocate(size); }
-void operator delete(void* p) noexcept { counted_release(p); }
-void operator delete[](void* p) noexcept { counted_release(p); }
-void operator delete(void* p, std::size_t) noexcept { counted_release(p); }
-void operator delete[](void* p, std::size_t) noexcept { counted_release(p); }
-#endif
+// ActiveSetSolver::solve() allocates nothing: every heap allocation of the process is counted
+// (heap_counter.hpp: malloc and its kin, so Eigen's allocations and operator new alike), around
+// solve() only.
+#include "heap_counter.hpp"
 
 #include "test_qp_common.hpp"
 
@@ -51,49 +13,46 @@ using pathmpc::QpStatus;
 
 namespace {
 
-/// Solves with heap allocation forbidden (Eigen) and counts operator new calls.
+/// Solves and counts the heap allocations made inside solve().
 template <typename Scalar>
 QpStatus solve_without_allocation(ActiveSetSolver<Scalar>& solver,
                                   const pathmpc::QpProblem<Scalar>& qp, std::uint32_t mask,
-                                  long& news) {
-  const long before = g_news.load();
-  Eigen::internal::set_is_malloc_allowed(false);
-  QpStatus status = QpStatus::invalid_input;
-  try {
-    status = solver.solve(qp, mask).status;
-  } catch (...) {
-    Eigen::internal::set_is_malloc_allowed(true);
-    throw;
-  }
-  Eigen::internal::set_is_malloc_allowed(true);
-  news = g_news.load() - before;
+                                  long& allocations) {
+  const long before = heap_allocations();
+  const QpStatus status = solver.solve(qp, mask).status;
+  allocations = heap_allocations() - before;
   return status;
 }
 
 }  // namespace
 
-TEST_CASE("qp no-allocation check is armed", "[qp][alloc]") {
-  // Guard against a test that cannot fail: an Eigen heap allocation must throw here ...
-  Eigen::internal::set_is_malloc_allowed(false);
-  bool threw = false;
-  try {
-    Eigen::VectorXd v(1000);
-    v.setZero();
-  } catch (const std::runtime_error&) {
-    threw = true;
-  }
-  Eigen::internal::set_is_malloc_allowed(true);
-  CHECK(threw);
-  // ... and operator new must be counted.
-#if PATHMPC_COUNT_NEW
-  const long before = g_news.load();
+TEST_CASE("the heap counter sees every kind of allocation", "[qp][alloc]") {
+  // Guards against a no-allocation test that cannot fail. Each count is taken before the
+  // assertion that checks it (Catch may allocate).
+  REQUIRE(heap_counting_available());
+  long before = heap_allocations();
   static int* volatile sink = nullptr;  // keeps the allocation from being optimised away
   sink = new int(3);
   delete sink;
-  CHECK(g_news.load() - before == 1);
-#else
-  WARN("operator new is not counted under AddressSanitizer (Eigen's malloc check still runs)");
-#endif
+  const long by_new = heap_allocations() - before;
+  CHECK(by_new == 1);
+  // Eigen allocates with std::malloc, not operator new.
+  before = heap_allocations();
+  double sum = -1.0;
+  {
+    Eigen::VectorXd v(1000);
+    v.setZero();
+    sum = v.sum();
+  }
+  const long by_eigen = heap_allocations() - before;
+  CHECK(sum == 0.0);
+  CHECK(by_eigen == 1);
+  // Code compiled in another file (the shared instances of the solver) is counted too.
+  before = heap_allocations();
+  ActiveSetSolver<double> solver;
+  solver.reserve(10, 10);
+  const long by_reserve = heap_allocations() - before;
+  CHECK(by_reserve > 0);
 }
 
 TEMPLATE_TEST_CASE("qp solve() does not allocate", "[qp][alloc]", float, double) {
@@ -110,25 +69,25 @@ TEMPLATE_TEST_CASE("qp solve() does not allocate", "[qp][alloc]", float, double)
       const KnownQp k = random_known_qp(g, o);
       const auto qp = cast_qp<Scalar>(k.qp);
       ActiveSetSolver<Scalar> solver(o.n, o.m);
-      long news = -1;
+      long allocations = -1;
       INFO("case " << i << " n " << o.n << " m " << o.m);
-      REQUIRE(solve_without_allocation(solver, qp, pathmpc::kQpUpdateAll, news) ==
+      REQUIRE(solve_without_allocation(solver, qp, pathmpc::kQpUpdateAll, allocations) ==
               QpStatus::optimal);
-      CHECK(news == 0);
+      CHECK(allocations == 0);
       // Warm start on a changed gradient, a set working set, a cleared one.
       auto qp2 = qp;
       qp2.g *= Scalar(1.1);
-      CHECK(solve_without_allocation(solver, qp2, pathmpc::kQpUpdateGradient, news) ==
+      CHECK(solve_without_allocation(solver, qp2, pathmpc::kQpUpdateGradient, allocations) ==
             QpStatus::optimal);
-      CHECK(news == 0);
+      CHECK(allocations == 0);
       solver.clear_working_set();
-      CHECK(solve_without_allocation(solver, qp2, pathmpc::kQpUpdateGradient, news) ==
+      CHECK(solve_without_allocation(solver, qp2, pathmpc::kQpUpdateGradient, allocations) ==
             QpStatus::optimal);
-      CHECK(news == 0);
+      CHECK(allocations == 0);
       // The same QP again with nothing marked as changed (w = L^-1 g and the bounds' kinds kept).
-      CHECK(solve_without_allocation(solver, qp2, pathmpc::kQpUpdateNone, news) ==
+      CHECK(solve_without_allocation(solver, qp2, pathmpc::kQpUpdateNone, allocations) ==
             QpStatus::optimal);
-      CHECK(news == 0);
+      CHECK(allocations == 0);
     }
   }
   SECTION("failures: infeasible, nonconvex, invalid input, limits") {
@@ -138,21 +97,22 @@ TEMPLATE_TEST_CASE("qp solve() does not allocate", "[qp][alloc]", float, double)
     qp.lbA << 1, -pathmpc::infinity<Scalar>();
     qp.ubA << pathmpc::infinity<Scalar>(), 0;
     ActiveSetSolver<Scalar> solver(3, 2);
-    long news = -1;
-    CHECK(solve_without_allocation(solver, qp, pathmpc::kQpUpdateAll, news) ==
+    long allocations = -1;
+    CHECK(solve_without_allocation(solver, qp, pathmpc::kQpUpdateAll, allocations) ==
           QpStatus::infeasible);
-    CHECK(news == 0);
+    CHECK(allocations == 0);
     qp.H(2, 2) = -1;
-    CHECK(solve_without_allocation(solver, qp, pathmpc::kQpUpdateAll, news) == QpStatus::nonconvex);
-    CHECK(news == 0);
+    CHECK(solve_without_allocation(solver, qp, pathmpc::kQpUpdateAll, allocations) ==
+          QpStatus::nonconvex);
+    CHECK(allocations == 0);
     qp.H(2, 2) = std::numeric_limits<Scalar>::quiet_NaN();
-    CHECK(solve_without_allocation(solver, qp, pathmpc::kQpUpdateAll, news) ==
+    CHECK(solve_without_allocation(solver, qp, pathmpc::kQpUpdateAll, allocations) ==
           QpStatus::invalid_input);
-    CHECK(news == 0);
+    CHECK(allocations == 0);
     pathmpc::QpProblem<Scalar> wrong(4, 2);
-    CHECK(solve_without_allocation(solver, wrong, pathmpc::kQpUpdateAll, news) ==
+    CHECK(solve_without_allocation(solver, wrong, pathmpc::kQpUpdateAll, allocations) ==
           QpStatus::invalid_input);
-    CHECK(news == 0);
+    CHECK(allocations == 0);
     pathmpc::QpSettings<Scalar> st;
     st.max_iterations = 1;
     st.time_limit = 10.0;
@@ -162,9 +122,9 @@ TEMPLATE_TEST_CASE("qp solve() does not allocate", "[qp][alloc]", float, double)
     qp.lbA << -1, -1;
     qp.ubA << 1, 1;
     qp.lb.setConstant(-0.1);
-    CHECK(solve_without_allocation(limited, qp, pathmpc::kQpUpdateAll, news) ==
+    CHECK(solve_without_allocation(limited, qp, pathmpc::kQpUpdateAll, allocations) ==
           QpStatus::iteration_limit);
-    CHECK(news == 0);
+    CHECK(allocations == 0);
   }
   SECTION("Maros-Meszaros problems: proximal weight lowered (QSCAGR7) and raised (VALUES)") {
     for (const char* name : {"QSCAGR7", "VALUES", "QAFIRO"}) {
@@ -172,11 +132,11 @@ TEMPLATE_TEST_CASE("qp solve() does not allocate", "[qp][alloc]", float, double)
                                                "/maros_meszaros/" + name + ".SIF");
       const auto qp = cast_qp<Scalar>(data.problem);
       ActiveSetSolver<Scalar> solver(qp.num_variables(), qp.num_constraints());
-      long news = -1;
+      long allocations = -1;
       INFO(name);
-      const QpStatus st = solve_without_allocation(solver, qp, pathmpc::kQpUpdateAll, news);
+      const QpStatus st = solve_without_allocation(solver, qp, pathmpc::kQpUpdateAll, allocations);
       if (std::is_same<Scalar, double>::value) CHECK(st == QpStatus::optimal);
-      CHECK(news == 0);
+      CHECK(allocations == 0);
     }
   }
   SECTION("MPC-like sequence with shifted working sets") {
@@ -192,11 +152,11 @@ TEMPLATE_TEST_CASE("qp solve() does not allocate", "[qp][alloc]", float, double)
         shifted = mpc.shifted(solver.working_set());
         solver.set_working_set(shifted);
       }
-      long news = -1;
+      long allocations = -1;
       const std::uint32_t mask =
           step == 0 ? pathmpc::kQpUpdateAll : pathmpc::kQpUpdateGradient | pathmpc::kQpUpdateBounds;
-      REQUIRE(solve_without_allocation(solver, qp, mask, news) == QpStatus::optimal);
-      CHECK(news == 0);
+      REQUIRE(solve_without_allocation(solver, qp, mask, allocations) == QpStatus::optimal);
+      CHECK(allocations == 0);
       x0 = MpcLikeQp::step(x0, double(solver.result().x(0)));
     }
   }
