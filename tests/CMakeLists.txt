@@ -14,8 +14,8 @@ target_compile_definitions(pathmpc_test_main PUBLIC
 # executable, pathmpc_tests, compiled as a few translation units (CMake's unity build): each
 # file would otherwise compile Catch2's and Eigen's instantiations again, which was most of the
 # test build. So their file-local helpers must not collide: shared ones live in test_helpers.hpp.
-# Files that configure Eigen before including it (#define EIGEN_...) or compile in the tools'
-# parser are executables of their own, named after the file.
+# Files that configure Eigen before including it (#define EIGEN_...) would be executables of
+# their own, named after the file.
 # The test code is compiled at -O1: the code under test comes from pathmpc_instances at the
 # build's own level, and -O1 compiles the tests in two thirds of the time of -O2 (measured).
 set(_pathmpc_test_opt $<$<NOT:$<CONFIG:Debug>>:-O1>)
@@ -24,7 +24,7 @@ set(_pathmpc_unity_sources)
 foreach(_src IN LISTS _pathmpc_test_sources)
   get_filename_component(_name ${_src} NAME_WE)
   file(STRINGS ${_src} _defines_first REGEX "^#define EIGEN_")
-  if(_defines_first OR _name STREQUAL "test_scenario")
+  if(_defines_first)
     add_executable(${_name} ${_src})
     target_link_libraries(${_name} PRIVATE pathmpc_test_main)
     target_compile_options(${_name} PRIVATE ${_pathmpc_test_opt})
@@ -51,25 +51,25 @@ add_test(NAME consumer_find_package
     -DCONSUMER_SOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
     -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer_work
     -DCMAKE_CXX_COMPILER=${CMAKE_CXX_COMPILER}
+    "-DCONSUMER_GENERATOR=${CMAKE_GENERATOR}"
     -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
 set_tests_properties(consumer_find_package PROPERTIES LABELS "install")
 
-# Scenario-file parser tests: link the tool's parser, or compile it in when the tools are not built
-# (nlohmann_json and fmt are tool-only dependencies, never the core's), so they run with or
-# without PATHMPC_BUILD_EXAMPLES.
-if(TARGET test_scenario)
-  find_package(nlohmann_json 3 REQUIRED)
-  find_package(fmt REQUIRED)
-  if(TARGET pathmpc_scenario)
-    target_link_libraries(test_scenario PRIVATE pathmpc_scenario)
-  else()
-    target_sources(test_scenario PRIVATE ${PROJECT_SOURCE_DIR}/tools/scenario.cpp)
-  endif()
-  target_include_directories(test_scenario PRIVATE ${PROJECT_SOURCE_DIR}/tools)
-  target_link_libraries(test_scenario PRIVATE nlohmann_json::nlohmann_json fmt::fmt)
-  target_compile_definitions(test_scenario PRIVATE
-    PATHMPC_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
+# The scenario-file parser tests (test_scenario.cpp) link the tool's parser, or compile it in
+# when the tools are not built (nlohmann_json and fmt are tool-only dependencies, never the
+# core's), so they run with or without PATHMPC_BUILD_EXAMPLES.
+find_package(nlohmann_json 3 REQUIRED)
+find_package(fmt REQUIRED)
+if(TARGET pathmpc_scenario)
+  target_link_libraries(pathmpc_tests PRIVATE pathmpc_scenario)
+else()
+  target_sources(pathmpc_tests PRIVATE ${PROJECT_SOURCE_DIR}/tools/scenario.cpp)
+  set_source_files_properties(${PROJECT_SOURCE_DIR}/tools/scenario.cpp
+    PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 endif()
+target_link_libraries(pathmpc_tests PRIVATE nlohmann_json::nlohmann_json fmt::fmt)
+target_compile_definitions(pathmpc_tests PRIVATE
+  PATHMPC_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")
 
 # README shows exactly the example that is built and run.
 add_test(NAME readme_example_in_sync

@@ -28,6 +28,7 @@ using pathmpc::tools::PathSpec;
 using pathmpc::tools::Scenario;
 using pathmpc::tools::scenario_to_json;
 using pathmpc::tools::ScenarioError;
+using pathmpc_test::kPi;
 
 namespace fs = std::filesystem;
 
@@ -66,8 +67,6 @@ std::string error_of(const std::string& text, const std::string& base = ".") {
   }
   return "(no error)";
 }
-
-const double kPi = 3.14159265358979323846;
 
 }  // namespace
 

@@ -13,8 +13,9 @@ foreach(_f share/pathmpc/cmake/pathmpcConfig.cmake share/pathmpc/cmake/pathmpcCo
     message(FATAL_ERROR "missing installed file ${_f}")
   endif()
 endforeach()
+# The consumer is configured with the generator of the build that runs this test.
 execute_process(COMMAND ${CMAKE_COMMAND} -S ${CONSUMER_SOURCE_DIR} -B ${WORK_DIR}/build
-  -DCMAKE_PREFIX_PATH=${_prefix} -DCMAKE_CXX_COMPILER=${CMAKE_CXX_COMPILER}
+  -G ${CONSUMER_GENERATOR} -DCMAKE_PREFIX_PATH=${_prefix} -DCMAKE_CXX_COMPILER=${CMAKE_CXX_COMPILER}
   -DCMAKE_BUILD_TYPE=Release RESULT_VARIABLE rc)
 if(rc)
   message(FATAL_ERROR "consumer configure failed: ${rc}")

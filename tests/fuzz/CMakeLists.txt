@@ -48,8 +48,12 @@ if(PATHMPC_BUILD_FUZZERS)
 endif()
 
 if(PATHMPC_BUILD_TESTS)
+  # The replay's main() is the same for every target: compiled once.
+  add_library(pathmpc_fuzz_replay_main OBJECT ${CMAKE_CURRENT_SOURCE_DIR}/replay_main.cpp)
+  target_link_libraries(pathmpc_fuzz_replay_main PRIVATE pathmpc_warnings)
+  target_compile_features(pathmpc_fuzz_replay_main PRIVATE cxx_std_17)
   foreach(_t IN LISTS _fuzz_targets)
-    add_executable(fuzz_replay_${_t} ${CMAKE_CURRENT_SOURCE_DIR}/replay_main.cpp)
+    add_executable(fuzz_replay_${_t} $<TARGET_OBJECTS:pathmpc_fuzz_replay_main>)
     pathmpc_fuzz_entry(fuzz_replay_${_t} ${_t})
     target_link_libraries(fuzz_replay_${_t} PRIVATE pathmpc_instances pathmpc_warnings)
     add_test(NAME fuzz_replay:${_t}
