@@ -15,7 +15,9 @@ project(pathmpc
 
 option(PATHMPC_BUILD_TESTS "Build the pathmpc unit tests" ${PROJECT_IS_TOP_LEVEL})
 option(PATHMPC_BUILD_EXAMPLES "Build the pathmpc examples and tools" ${PROJECT_IS_TOP_LEVEL})
-option(PATHMPC_BUILD_BENCHMARKS "Build the pathmpc benchmarks" ${PROJECT_IS_TOP_LEVEL})
+option(PATHMPC_BUILD_BENCHMARKS
+  "Build the Google Benchmark suites (bench_micro, bench_qp) besides bench_closed_loop and qp_solve"
+  ${PROJECT_IS_TOP_LEVEL})
 option(PATHMPC_NATIVE "Compile tests, examples and benchmarks with -march=native" OFF)
 option(PATHMPC_BUILD_FUZZERS "Build the libFuzzer targets in tests/fuzz (needs clang)" OFF)
 option(PATHMPC_EXTERN_TEMPLATES
@@ -98,7 +100,8 @@ endif()
 if(PATHMPC_BUILD_TESTS OR PATHMPC_BUILD_FUZZERS)
   add_subdirectory(tests/fuzz)
 endif()
-if(PATHMPC_BUILD_BENCHMARKS)
+# bench_closed_loop and qp_solve build with the tests too (their ctests): benchmarks/CMakeLists.txt.
+if(PATHMPC_BUILD_BENCHMARKS OR PATHMPC_BUILD_TESTS)
   add_subdirectory(benchmarks)
 endif()
 

@@ -1,4 +1,9 @@
-find_package(benchmark REQUIRED)
+# bench_closed_loop (its --budget run is a ctest) and qp_solve (a tool with ctests) build with the
+# tests or the benchmarks; the Google Benchmark suites bench_micro and bench_qp only with
+# PATHMPC_BUILD_BENCHMARKS (the bench preset): the test build never runs them.
+if(PATHMPC_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+endif()
 
 # ---- benchmark suite (issue 6): closed loop, micro-benchmarks, 50 ms budget check ---------------
 string(TOUPPER "${CMAKE_BUILD_TYPE}" _pathmpc_bench_config)
@@ -24,9 +29,12 @@ target_compile_definitions(bench_closed_loop PRIVATE
   PATHMPC_BENCH_BUILD_TYPE="${CMAKE_BUILD_TYPE}"
   PATHMPC_BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
-add_executable(bench_micro bench_micro.cpp)
-target_link_libraries(bench_micro PRIVATE pathmpc::pathmpc pathmpc_instances pathmpc_warnings benchmark::benchmark)
-target_compile_options(bench_micro PRIVATE ${_pathmpc_bench_options})
+if(PATHMPC_BUILD_BENCHMARKS)
+  add_executable(bench_micro bench_micro.cpp)
+  target_link_libraries(bench_micro PRIVATE pathmpc::pathmpc pathmpc_instances pathmpc_warnings
+                                            benchmark::benchmark)
+  target_compile_options(bench_micro PRIVATE ${_pathmpc_bench_options})
+endif()
 
 # The only benchmark ctest runs: the closed loop at Np = 20, 25, 35 (fixed/moving, double/float),
 # every step under 50 ms and usable. Three orders of magnitude of margin; no tighter wall clock.
@@ -46,9 +54,12 @@ endif()
 add_executable(qp_solve qp_solve.cpp)
 target_link_libraries(qp_solve PRIVATE pathmpc::pathmpc pathmpc_instances pathmpc_warnings)
 target_compile_options(qp_solve PRIVATE ${_pathmpc_qp_bench_options})
-add_executable(bench_qp bench_qp.cpp)
-target_link_libraries(bench_qp PRIVATE pathmpc::pathmpc pathmpc_instances pathmpc_warnings benchmark::benchmark)
-target_compile_options(bench_qp PRIVATE ${_pathmpc_qp_bench_options})
+if(PATHMPC_BUILD_BENCHMARKS)
+  add_executable(bench_qp bench_qp.cpp)
+  target_link_libraries(bench_qp PRIVATE pathmpc::pathmpc pathmpc_instances pathmpc_warnings
+                                         benchmark::benchmark)
+  target_compile_options(bench_qp PRIVATE ${_pathmpc_qp_bench_options})
+endif()
 
 if(PATHMPC_BUILD_TESTS)
   # Runs TOOL with ARGS; checks the exit code, the last line of stdout and stderr (regexes).
