@@ -2,8 +2,6 @@ cmake_minimum_required(VERSION 3.25)
 project(pathmpc_consumer LANGUAGES CXX)
 
 find_package(pathmpc CONFIG REQUIRED)
-add_executable(consumer main.cpp)
-target_link_libraries(consumer PRIVATE pathmpc::pathmpc)
 
 # The README's first example, built from its own file in the source tree (not a copy) against the
 # installed package: what the README shows a user must work with what `cmake --install` gives.

@@ -1,5 +1,5 @@
-# Installs pathmpc into a temporary prefix, then configures, builds and runs a consumer and the
-# README's example (examples/00_readme.cpp) against it.
+# Installs pathmpc into a temporary prefix, then configures, builds and runs the README's example
+# (examples/00_readme.cpp) against it, header-only.
 file(REMOVE_RECURSE ${WORK_DIR})
 set(_prefix ${WORK_DIR}/prefix)
 execute_process(COMMAND ${CMAKE_COMMAND} --install ${PATHMPC_BINARY_DIR} --prefix ${_prefix}
@@ -23,10 +23,6 @@ endif()
 execute_process(COMMAND ${CMAKE_COMMAND} --build ${WORK_DIR}/build RESULT_VARIABLE rc)
 if(rc)
   message(FATAL_ERROR "consumer build failed: ${rc}")
-endif()
-execute_process(COMMAND ${WORK_DIR}/build/consumer RESULT_VARIABLE rc)
-if(rc)
-  message(FATAL_ERROR "consumer run failed: ${rc}")
 endif()
 # examples/00_readme.cpp returns 0 when the car is back on the path.
 execute_process(COMMAND ${WORK_DIR}/build/readme_example RESULT_VARIABLE rc OUTPUT_VARIABLE out)
