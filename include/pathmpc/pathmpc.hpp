@@ -15,6 +15,7 @@
 #include <pathmpc/path.hpp>
 #include <pathmpc/path_csv.hpp>
 #include <pathmpc/frenet.hpp>
+#include <pathmpc/footprint.hpp>
 #include <pathmpc/spatial_model.hpp>
 #include <pathmpc/discretise.hpp>
 #include <pathmpc/obstacles.hpp>

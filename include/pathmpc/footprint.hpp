@@ -1,0 +1,145 @@
+// pathmpc — Model Predictive Control for car-like vehicles. MIT licence.
+#pragma once
+
+/// @file footprint.hpp
+/// The vehicle's body in road-aligned coordinates: where a point of the body rectangle (a corner)
+/// lies in the path frame for a Frenet state of the rear-axle centre, exactly on a path of
+/// constant curvature, and that lateral offset linearised in (e_y, e_psi) for corner constraints
+/// (docs/formulation.md §12, "Body points in the path frame"). The thesis constrains the
+/// reference point only (its Eq. (19)); the body is this library's extension.
+
+#include <pathmpc/bicycle.hpp>
+#include <pathmpc/common.hpp>
+#include <pathmpc/frenet.hpp>
+#include <pathmpc/path.hpp>
+
+#include <array>
+#include <cmath>
+
+namespace pathmpc {
+
+/// A point fixed to the body, relative to the rear-axle centre, in the body frame.
+template <typename Scalar>
+struct BodyPoint {
+  Scalar ahead{0};  ///< [m] along the vehicle's heading (negative: behind the rear axle)
+  Scalar left{0};   ///< [m] across it, positive to the vehicle's left
+};
+
+/// The four corners of the body of a vehicle, counter-clockwise from the rear right one
+/// (VehicleParameters: length, width, rear_overhang): the rectangle reaches length - rear_overhang
+/// ahead of the rear axle and rear_overhang behind.
+/// @throws std::invalid_argument when params.validate() does.
+template <typename Scalar>
+std::array<BodyPoint<Scalar>, 4> body_corners(const VehicleParameters<Scalar>& params) {
+  params.validate();
+  const Scalar front = params.length - params.rear_overhang;
+  const Scalar rear = -params.rear_overhang;
+  const Scalar half = Scalar(0.5) * params.width;
+  return {BodyPoint<Scalar>{rear, -half}, BodyPoint<Scalar>{front, -half},
+          BodyPoint<Scalar>{front, half}, BodyPoint<Scalar>{rear, half}};
+}
+
+/// Path-frame coordinates of a body point.
+template <typename Scalar>
+struct BodyPointOffset {
+  Scalar s{0};    ///< [m] arc length of the point's foot on the path
+  Scalar e_y{0};  ///< [m] its lateral offset, positive left
+};
+
+/// The lateral offset of a body point and its derivatives, for a linearised constraint
+///   e_y,point ~ value + d_e_y (e_y - e_y0) + d_e_psi (e_psi - e_psi0).
+template <typename Scalar>
+struct LinearisedBodyOffset {
+  Scalar s{0};        ///< [m] arc length of the point's foot (at the linearisation point)
+  Scalar value{0};    ///< [m] lateral offset at the linearisation point
+  Scalar d_e_y{0};    ///< d value / d e_y
+  Scalar d_e_psi{0};  ///< d value / d e_psi [m/rad]
+};
+
+namespace detail {
+
+/// The body point in the path's tangent frame at the foot s of the rear axle: X along the
+/// tangent, Y along the left normal (Y includes e_y), and their derivatives in e_psi.
+template <typename Scalar>
+struct TangentFramePoint {
+  Scalar X, Y, dX_dpsi, dY_dpsi;
+};
+
+template <typename Scalar>
+TangentFramePoint<Scalar> tangent_frame_point(const FrenetState<Scalar>& x,
+                                              const BodyPoint<Scalar>& b) {
+  const Scalar c = std::cos(x.e_psi), sn = std::sin(x.e_psi);
+  return {b.ahead * c - b.left * sn, x.e_y + b.ahead * sn + b.left * c, -b.ahead * sn - b.left * c,
+          b.ahead * c - b.left * sn};
+}
+
+}  // namespace detail
+
+/// Where a body point lies in the path frame when the rear axle is at x, on a path of curvature
+/// kappa around x.s (the osculating circle: exact for constant curvature, an approximation of
+/// error O(kappa' a^2) otherwise). With q = (1 - kappa Y)^2 + (kappa X)^2 (formulation §12):
+///   s_point = s + atan2(kappa X, 1 - kappa Y) / kappa        (s + X when kappa = 0),
+///   e_point = (2 Y - kappa (X^2 + Y^2)) / (1 + sqrt(q))       (= (1 - sqrt q) / kappa, Y at 0),
+/// the second written without cancellation for small kappa. Valid while 1 - kappa e_point > 0:
+/// the point is on the path's side of the centre of curvature.
+template <typename Scalar>
+BodyPointOffset<Scalar> body_point_offset(const FrenetState<Scalar>& x, const BodyPoint<Scalar>& b,
+                                          Scalar kappa) {
+  const auto p = detail::tangent_frame_point(x, b);
+  const Scalar q =
+      (Scalar(1) - kappa * p.Y) * (Scalar(1) - kappa * p.Y) + kappa * kappa * p.X * p.X;
+  BodyPointOffset<Scalar> out;
+  out.s = kappa == Scalar(0) ? x.s + p.X
+                             : x.s + std::atan2(kappa * p.X, Scalar(1) - kappa * p.Y) / kappa;
+  out.e_y = (Scalar(2) * p.Y - kappa * (p.X * p.X + p.Y * p.Y)) / (Scalar(1) + std::sqrt(q));
+  return out;
+}
+
+/// body_point_offset() at x and the derivatives of its lateral offset in e_y and e_psi (at fixed
+/// s and kappa): with rho = sqrt(q), d e_point / dX = -kappa X / rho and
+/// d e_point / dY = (1 - kappa Y) / rho, and dX/de_y = 0, dY/de_y = 1.
+template <typename Scalar>
+LinearisedBodyOffset<Scalar> linearise_body_offset(const FrenetState<Scalar>& x,
+                                                   const BodyPoint<Scalar>& b, Scalar kappa) {
+  const auto p = detail::tangent_frame_point(x, b);
+  const Scalar rho =
+      std::sqrt((Scalar(1) - kappa * p.Y) * (Scalar(1) - kappa * p.Y) + kappa * kappa * p.X * p.X);
+  const Scalar de_dX = -kappa * p.X / rho;
+  const Scalar de_dY = (Scalar(1) - kappa * p.Y) / rho;
+  const BodyPointOffset<Scalar> at = body_point_offset(x, b, kappa);
+  LinearisedBodyOffset<Scalar> out;
+  out.s = at.s;
+  out.value = at.e_y;
+  out.d_e_y = de_dY;
+  out.d_e_psi = de_dX * p.dX_dpsi + de_dY * p.dY_dpsi;
+  return out;
+}
+
+/// The curvature to use for a body point: the path's at the middle of the point's reach along the
+/// tangent, x.s + X / 2. This second-order choice keeps the osculating-circle error small where
+/// the curvature varies (on an ellipse of semi-axes 6 and 3 m, about a quarter of the error of
+/// the curvature at x.s; tests/test_footprint.cpp).
+template <typename Scalar>
+Scalar body_point_curvature(const ReferencePath<Scalar>& path, const FrenetState<Scalar>& x,
+                            const BodyPoint<Scalar>& b) {
+  const Scalar X = detail::tangent_frame_point(x, b).X;
+  return path.evaluate(x.s + Scalar(0.5) * X).curvature;
+}
+
+/// body_point_offset() with the curvature of body_point_curvature().
+template <typename Scalar>
+BodyPointOffset<Scalar> body_point_offset(const ReferencePath<Scalar>& path,
+                                          const FrenetState<Scalar>& x,
+                                          const BodyPoint<Scalar>& b) {
+  return body_point_offset(x, b, body_point_curvature(path, x, b));
+}
+
+/// linearise_body_offset() with the curvature of body_point_curvature() (held fixed).
+template <typename Scalar>
+LinearisedBodyOffset<Scalar> linearise_body_offset(const ReferencePath<Scalar>& path,
+                                                   const FrenetState<Scalar>& x,
+                                                   const BodyPoint<Scalar>& b) {
+  return linearise_body_offset(x, b, body_point_curvature(path, x, b));
+}
+
+}  // namespace pathmpc
