@@ -29,11 +29,14 @@ target_compile_definitions(bench_closed_loop PRIVATE
   PATHMPC_BENCH_BUILD_TYPE="${CMAKE_BUILD_TYPE}"
   PATHMPC_BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
+# The Google Benchmark suites: micro-benchmarks of the pipeline's stages, and the QP solver.
 if(PATHMPC_BUILD_BENCHMARKS)
-  add_executable(bench_micro bench_micro.cpp)
-  target_link_libraries(bench_micro PRIVATE pathmpc::pathmpc pathmpc_instances pathmpc_warnings
+  foreach(_suite bench_micro bench_qp)
+    add_executable(${_suite} ${_suite}.cpp)
+    target_link_libraries(${_suite} PRIVATE pathmpc::pathmpc pathmpc_instances pathmpc_warnings
                                             benchmark::benchmark)
-  target_compile_options(bench_micro PRIVATE ${_pathmpc_bench_options})
+    target_compile_options(${_suite} PRIVATE ${_pathmpc_bench_options})
+  endforeach()
 endif()
 
 # The only benchmark ctest runs: the closed loop at Np = 20, 25, 35 (fixed/moving, double/float),
@@ -44,22 +47,10 @@ if(PATHMPC_BUILD_TESTS)
 endif()
 # ---- end of the benchmark suite -----------------------------------------------------------------
 
-# ---- QP solver (issue 3): qp_solve tool, bench_qp, tool tests ------------------------------------
-set(_pathmpc_qp_bench_options)
-if(PATHMPC_NATIVE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU"
-   AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
-  # GCC 12 AVX-512 headers vs -Werror=(maybe-)uninitialized (GCC PR 105593), as above.
-  list(APPEND _pathmpc_qp_bench_options -Wno-uninitialized -Wno-maybe-uninitialized)
-endif()
+# ---- QP solver (issue 3): qp_solve tool and its tests (bench_qp: above) -------------------------
 add_executable(qp_solve qp_solve.cpp)
 target_link_libraries(qp_solve PRIVATE pathmpc::pathmpc pathmpc_instances pathmpc_warnings)
-target_compile_options(qp_solve PRIVATE ${_pathmpc_qp_bench_options})
-if(PATHMPC_BUILD_BENCHMARKS)
-  add_executable(bench_qp bench_qp.cpp)
-  target_link_libraries(bench_qp PRIVATE pathmpc::pathmpc pathmpc_instances pathmpc_warnings
-                                         benchmark::benchmark)
-  target_compile_options(bench_qp PRIVATE ${_pathmpc_qp_bench_options})
-endif()
+target_compile_options(qp_solve PRIVATE ${_pathmpc_bench_options})
 
 if(PATHMPC_BUILD_TESTS)
   # Runs TOOL with ARGS; checks the exit code, the last line of stdout and stderr (regexes).
