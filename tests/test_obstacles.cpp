@@ -203,6 +203,57 @@ TEST_CASE("road edges force the side and a blocked road gives closed, soft stage
   }
 }
 
+/// Checks the corridor of a short obstacle passed on its right (upper bound lowered) for the
+/// stage points s_k = s0 + (k + 1) ds: every stretch between consecutive points (s0 included)
+/// that the obstacle's interval reaches has both its end stages narrowed, and a stage is
+/// narrowed only when a stretch next to it is reached.
+void check_between_stages(const ReferencePath<double>& path, double obstacle_x, double obstacle_y,
+                          double s0, double ds) {
+  CorridorPlanner<double> planner(path, thesis_corridor(), CorridorInflation<double>{0.0, 0.0});
+  planner.set_obstacles({{obstacle_x, obstacle_y, 0.02, 0.2, 0.0}});
+  const Index n = 30;
+  VectorX<double> lo(n), hi(n);
+  planner.update(s0, ds, 0.0, lo, hi);
+  REQUIRE(planner.side(0) == PassSide::right);
+  const auto& iv = planner.intervals()[0];
+  REQUIRE(iv.s_max - iv.s_min < 0.5 * ds);  // shorter than a stage interval
+  // Which stretches (s_{k-1}, s_k] the obstacle reaches, by a fine scan of its interval.
+  std::vector<bool> reached(std::size_t(n + 1), false);  // stretch j ends at stage j
+  for (int i = 0; i <= 200; ++i) {
+    const double s = iv.s_min + (iv.s_max - iv.s_min) * i / 200.0;
+    double rel = s - s0;
+    if (path.closed()) rel -= path.length() * std::floor(rel / path.length());
+    const auto j = std::size_t(std::floor(rel / ds));
+    if (j < reached.size()) reached[j] = true;
+  }
+  int narrowed = 0;
+  for (Index k = 0; k < n; ++k) {
+    const bool near = reached[std::size_t(k)] || reached[std::size_t(k + 1)];
+    INFO("stage " << k);
+    if (near) CHECK(hi(k) == Approx(iv.ey_min).margin(1e-12));
+    if (!near) CHECK(hi(k) == Approx(1.0).margin(1e-12));
+    narrowed += hi(k) < 1.0 ? 1 : 0;
+  }
+  CHECK(narrowed == 2);  // a short obstacle strictly between two stage points
+}
+
+TEST_CASE("an obstacle between two stage points bounds the stages on both sides", "[obstacles]") {
+  // Straight path (s = x + 1), ds = 0.1 m against a 0.02 m obstacle at s in (3.04, 3.06): the
+  // stages at 3.0 and 3.1 (k = 19 and 20 from s0 = 1) both narrowed; with the stage points alone,
+  // none was.
+  check_between_stages(straight_path(), 2.05, 0.3, 1.0, 0.1);
+  check_between_stages(straight_path(), 2.05, 0.3, 1.87, 0.1);
+  // A closed path, the obstacle just after s = 0 and the horizon across the seam.
+  MatrixX<double> w(360, 2);
+  for (int i = 0; i < 360; ++i) {
+    const double t = 2.0 * pathmpc_test::kPi * i / 360;
+    w(i, 0) = 3.0 * std::sin(t);
+    w(i, 1) = 3.0 * (1.0 - std::cos(t));
+  }
+  const ReferencePath<double> circle(w, true);
+  check_between_stages(circle, 0.05, 0.3, circle.length() - 0.33, 0.1);
+}
+
 TEST_CASE("bad obstacles and corridor settings are rejected by name", "[obstacles]") {
   const ReferencePath<double> path = straight_path();
   CorridorPlanner<double> planner(path, thesis_corridor(), kHalfWidth);

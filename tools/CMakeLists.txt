@@ -142,6 +142,10 @@ if(PATHMPC_BUILD_TESTS)
   # the median step within the 50 ms sample.
   pathmpc_sim_test(RUN NAME race_monza RC 0 ARGS ${_scenarios}/race_monza.json
     CHECKS "steps>11000|max_abs_e_y_m<0.3")
+  # ds = 0.4 m exceeds each inflated obstacle (0.24 m): they lie between stage points.
+  pathmpc_sim_test(RUN NAME high_speed_short_obstacles RC 0
+    ARGS ${_scenarios}/high_speed_short_obstacles.json
+    CHECKS "completed==true|collisions==0|footprint_collisions==0|min_clearance_m>0")
   pathmpc_thesis_check(NAME race_monza RUNS race_monza ARGS race ${_scenarios}/race_monza.json)
   # --set sweeps a key without another file.
   pathmpc_sim_test(RUN NAME set_override RC 0

@@ -250,9 +250,12 @@ class CorridorPlanner {
   const CorridorInflation<Scalar>& inflation() const { return inflation_; }
 
   /// Fills lower(k), upper(k) (k = 0..N-1, N = lower.size()) with the corridor of e_y at
-  /// s_0 + (k + 1) ds, deciding the sides of obstacles ahead. e_y0 is the vehicle's current offset.
-  /// Returns the number of closed stages (lower > upper). Allocation-free after set_obstacles().
-  /// See docs/formulation.md §12, "Bounds"; the bounds of the obstacle rows of thesis Eq. (19).
+  /// s_k = s_0 + (k + 1) ds, deciding the sides of obstacles ahead. e_y0 is the vehicle's current
+  /// offset. An obstacle narrows stage k when its interval meets [s_k - ds, s_k + ds], the two
+  /// stage intervals next to s_k, so that one lying between two stage points (ds longer than the
+  /// obstacle) bounds both and the path between them too. Returns the number of closed stages
+  /// (lower > upper). Allocation-free after set_obstacles(). See docs/formulation.md §12,
+  /// "Bounds"; the bounds of the obstacle rows of thesis Eq. (19).
   /// @pre upper.size() == lower.size().
   Index update(Scalar s0, Scalar ds, Scalar e_y0, VectorX<Scalar>& lower, VectorX<Scalar>& upper) {
     const Index n = lower.size();
@@ -263,7 +266,7 @@ class CorridorPlanner {
       Scalar lo = -edge_right(s), hi = edge_left(s);
       for (const Index i : order_) {
         const auto& iv = intervals_[std::size_t(i)];
-        if (!covers(iv, s)) continue;
+        if (!meets(iv, s - ds, s + ds)) continue;
         const PassSide side = sides_[std::size_t(i)];
         if (side == PassSide::right) hi = std::min(hi, iv.ey_min);
         if (side == PassSide::left) lo = std::max(lo, iv.ey_max);
@@ -297,6 +300,12 @@ class CorridorPlanner {
     if (!path_->closed()) return s >= iv.s_min && s <= iv.s_max;
     const Scalar rel = path_->wrap_s(s - iv.s_min);
     return rel <= iv.s_max - iv.s_min;
+  }
+  /// True when the interval meets [s_from, s_to] (s_from <= s_to; modulo the length of a closed
+  /// path): one of them contains the other's start.
+  bool meets(const ObstacleInterval<Scalar>& iv, Scalar s_from, Scalar s_to) const {
+    if (!path_->closed()) return s_to >= iv.s_min && s_from <= iv.s_max;
+    return covers(iv, s_from) || path_->wrap_s(iv.s_min - s_from) <= s_to - s_from;
   }
 
  private:
