@@ -254,6 +254,34 @@ TEST_CASE("an obstacle between two stage points bounds the stages on both sides"
   check_between_stages(circle, 0.05, 0.3, circle.length() - 0.33, 0.1);
 }
 
+TEST_CASE("bounds_at: the corridor at any arc length with the sides decided so far",
+          "[obstacles]") {
+  // Straight path (s = x + 1), road 1 m each side shrunk by 0.1 m; the first thesis obstacle
+  // (centre x = 2, y = 0.03, 0.14 m square) grown by 0.1 m covers s in [2.83, 3.17] and
+  // e_y in [-0.14, 0.20]; it is passed on its right.
+  const ReferencePath<double> path = straight_path();
+  CorridorPlanner<double> planner(path, thesis_corridor(), kHalfWidth);
+  planner.set_obstacles(thesis_obstacles());
+  auto before = planner.bounds_at(3.0, 0.0);  // undecided: the road alone
+  CHECK(before.lower == Approx(-0.9));
+  CHECK(before.upper == Approx(0.9));
+  VectorX<double> lo(35), hi(35);
+  planner.update(1.0, 0.05, 0.0, lo, hi);
+  REQUIRE(planner.side(0) == PassSide::right);
+  const auto at = planner.bounds_at(3.0, 0.0);
+  CHECK(at.lower == Approx(-0.9));
+  CHECK(at.upper == Approx(-0.14).margin(1e-9));
+  CHECK(planner.bounds_at(3.25, 0.0).upper == Approx(0.9));                 // past s_max = 3.17
+  CHECK(planner.bounds_at(3.25, 0.1).upper == Approx(-0.14).margin(1e-9));  // reach 0.1 meets it
+  CHECK(planner.bounds_at(2.80, 0.0).upper == Approx(0.9));                 // before s_min = 2.83
+  // The stage bounds of update() are bounds_at the stage points with reach ds.
+  for (Index k = 0; k < 35; ++k) {
+    const auto b = planner.bounds_at(1.0 + 0.05 * double(k + 1), 0.05);
+    CHECK(lo(k) == b.lower);
+    CHECK(hi(k) == b.upper);
+  }
+}
+
 TEST_CASE("bad obstacles and corridor settings are rejected by name", "[obstacles]") {
   const ReferencePath<double> path = straight_path();
   CorridorPlanner<double> planner(path, thesis_corridor(), kHalfWidth);

@@ -91,6 +91,13 @@ inline const char* to_string(PassSide s) {
   return s == PassSide::left ? "left" : (s == PassSide::right ? "right" : "undecided");
 }
 
+/// The corridor of e_y at one arc length: lower > upper means closed (no room).
+template <typename Scalar>
+struct CorridorBounds {
+  Scalar lower{-infinity<Scalar>()};  ///< [m] smallest allowed e_y
+  Scalar upper{infinity<Scalar>()};   ///< [m] largest allowed e_y
+};
+
 /// How far the corridor planner grows obstacles and shrinks the road. Not a tuning setting:
 /// MpcController derives it from the vehicle width and ControllerSettings::safety_margin.
 template <typename Scalar>
@@ -262,20 +269,28 @@ class CorridorPlanner {
     decide_sides(s0, ds * Scalar(n), e_y0);
     Index closed = 0;
     for (Index k = 0; k < n; ++k) {
-      const Scalar s = s0 + Scalar(k + 1) * ds;
-      Scalar lo = -edge_right(s), hi = edge_left(s);
-      for (const Index i : order_) {
-        const auto& iv = intervals_[std::size_t(i)];
-        if (!meets(iv, s - ds, s + ds)) continue;
-        const PassSide side = sides_[std::size_t(i)];
-        if (side == PassSide::right) hi = std::min(hi, iv.ey_min);
-        if (side == PassSide::left) lo = std::max(lo, iv.ey_max);
-      }
-      lower(k) = lo;
-      upper(k) = hi;
-      if (lo > hi) ++closed;
+      const CorridorBounds<Scalar> b = bounds_at(s0 + Scalar(k + 1) * ds, ds);
+      lower(k) = b.lower;
+      upper(k) = b.upper;
+      if (b.lower > b.upper) ++closed;
     }
     return closed;
+  }
+
+  /// The corridor of e_y at arc length s with the sides decided so far (it decides none): the
+  /// road edges there, narrowed by every obstacle with a side whose interval meets
+  /// [s - reach, s + reach] (reach >= 0; update() uses ds). Allocation-free; for bounds at points
+  /// other than the stage points (e.g. where a body corner is).
+  CorridorBounds<Scalar> bounds_at(Scalar s, Scalar reach) const {
+    CorridorBounds<Scalar> b{-edge_right(s), edge_left(s)};
+    for (const Index i : order_) {
+      const auto& iv = intervals_[std::size_t(i)];
+      if (!meets(iv, s - reach, s + reach)) continue;
+      const PassSide side = sides_[std::size_t(i)];
+      if (side == PassSide::right) b.upper = std::min(b.upper, iv.ey_min);
+      if (side == PassSide::left) b.lower = std::max(b.lower, iv.ey_max);
+    }
+    return b;
   }
 
   /// Distance [m] from the centre line to the left edge of the corridor at arc length s from the
