@@ -1,48 +1,31 @@
 find_package(Catch2 2 REQUIRED)
 include(Catch)
 
-# One Catch2 main, compiled once and shared by every test executable.
-add_library(pathmpc_test_main STATIC main.cpp)
-# Catch2's runner is not what the tests measure: -O0 halves its compile time (the largest file).
-set_source_files_properties(main.cpp PROPERTIES COMPILE_OPTIONS -O0)
-target_link_libraries(pathmpc_test_main PUBLIC Catch2::Catch2 pathmpc::pathmpc pathmpc_instances pathmpc_warnings)
-target_include_directories(pathmpc_test_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-# CATCH_CONFIG_FAST_COMPILE: an exception escaping a CHECK's expression fails its test case
-# instead of only that assertion; the test files compile about 8 % faster (measured).
-target_compile_definitions(pathmpc_test_main PUBLIC CATCH_CONFIG_FAST_COMPILE
-  PATHMPC_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
-
-# Every TEST_CASE is its own ctest test. The test files that need nothing of their own form one
-# executable, pathmpc_tests, compiled as a few translation units (CMake's unity build): each
-# file would otherwise compile Catch2's and Eigen's instantiations again, which was most of the
-# test build. So their file-local helpers must not collide: shared ones live in test_helpers.hpp.
-# Files that configure Eigen before including it (#define EIGEN_...) would be executables of
-# their own, named after the file.
+# Every TEST_CASE is its own ctest test. The test files form one executable, pathmpc_tests,
+# compiled as a few translation units (CMake's unity build): each file would otherwise compile
+# Catch2's and Eigen's instantiations again, which was most of the test build. So their
+# file-local helpers must not collide: shared ones live in test_helpers.hpp, and no file may
+# configure Eigen before including it (the others would see it).
 # The test code is compiled at -O1: the code under test comes from pathmpc_instances at the
 # build's own level, and -O1 compiles the tests in two thirds of the time of -O2 (measured).
 set(_pathmpc_test_opt $<$<NOT:$<CONFIG:Debug>>:-O1>)
 file(GLOB _pathmpc_test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
-set(_pathmpc_unity_sources)
-foreach(_src IN LISTS _pathmpc_test_sources)
-  get_filename_component(_name ${_src} NAME_WE)
-  file(STRINGS ${_src} _defines_first REGEX "^#define EIGEN_")
-  if(_defines_first)
-    add_executable(${_name} ${_src})
-    target_link_libraries(${_name} PRIVATE pathmpc_test_main)
-    target_compile_options(${_name} PRIVATE ${_pathmpc_test_opt})
-    catch_discover_tests(${_name} TEST_PREFIX "${_name}:" PROPERTIES LABELS unit)
-  else()
-    list(APPEND _pathmpc_unity_sources ${_src})
-  endif()
-endforeach()
-# heap_counter.cpp replaces malloc and its kin (the no-allocation proofs): outside the unity
-# files, so that no other code is compiled next to those definitions.
-add_executable(pathmpc_tests ${_pathmpc_unity_sources} heap_counter.cpp)
-set_source_files_properties(heap_counter.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
-target_link_libraries(pathmpc_tests PRIVATE pathmpc_test_main)
+# Outside the unity files: main.cpp (Catch2's runner, at -O0: it is not what the tests measure,
+# and -O0 halves the compile time of the largest file) and heap_counter.cpp, which replaces
+# malloc and its kin for the no-allocation proofs, so that no other code is compiled next to
+# those definitions.
+add_executable(pathmpc_tests main.cpp ${_pathmpc_test_sources} heap_counter.cpp)
+set_source_files_properties(main.cpp heap_counter.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
+target_link_libraries(pathmpc_tests PRIVATE Catch2::Catch2 pathmpc::pathmpc pathmpc_instances
+                                            pathmpc_warnings)
 target_compile_options(pathmpc_tests PRIVATE ${_pathmpc_test_opt})
+set_source_files_properties(main.cpp PROPERTIES COMPILE_OPTIONS -O0)
+# CATCH_CONFIG_FAST_COMPILE: an exception escaping a CHECK's expression fails its test case
+# instead of only that assertion; the test files compile about 8 % faster (measured).
+target_compile_definitions(pathmpc_tests PRIVATE CATCH_CONFIG_FAST_COMPILE
+  PATHMPC_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 # The thesis's acceptance thresholds: one header, shared with the pathmpc-sim checks.
-target_include_directories(pathmpc_tests PRIVATE ${PROJECT_SOURCE_DIR}/tools)
+target_include_directories(pathmpc_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/tools)
 set_target_properties(pathmpc_tests PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 9)
 catch_discover_tests(pathmpc_tests TEST_PREFIX "unit:" PROPERTIES LABELS unit)
 

@@ -1,4 +1,4 @@
-// Catch2 main for every pathmpc test executable: prints the library version and the random seed
+// Catch2 main of pathmpc_tests: prints the library version and the random seed
 // (fixed by default so runs are deterministic; override with --rng-seed N).
 #define CATCH_CONFIG_RUNNER
 #include <catch2/catch.hpp>

@@ -73,6 +73,25 @@ TangentFramePoint<Scalar> tangent_frame_point(const FrenetState<Scalar>& x,
           b.ahead * c - b.left * sn};
 }
 
+/// sqrt(q), q = (1 - kappa Y)^2 + (kappa X)^2: kappa times the point's distance from the centre
+/// of curvature (1 on a straight path).
+template <typename Scalar>
+Scalar scaled_radius(const TangentFramePoint<Scalar>& p, Scalar kappa) {
+  return std::sqrt((Scalar(1) - kappa * p.Y) * (Scalar(1) - kappa * p.Y) +
+                   kappa * kappa * p.X * p.X);
+}
+
+/// The path-frame coordinates of p (tangent frame at arc length s), root = scaled_radius(p, kappa).
+template <typename Scalar>
+BodyPointOffset<Scalar> path_frame_offset(Scalar s, const TangentFramePoint<Scalar>& p,
+                                          Scalar kappa, Scalar root) {
+  BodyPointOffset<Scalar> out;
+  out.s =
+      kappa == Scalar(0) ? s + p.X : s + std::atan2(kappa * p.X, Scalar(1) - kappa * p.Y) / kappa;
+  out.e_y = (Scalar(2) * p.Y - kappa * (p.X * p.X + p.Y * p.Y)) / (Scalar(1) + root);
+  return out;
+}
+
 }  // namespace detail
 
 /// Where a body point lies in the path frame when the rear axle is at x, on a path of curvature
@@ -86,13 +105,7 @@ template <typename Scalar>
 BodyPointOffset<Scalar> body_point_offset(const FrenetState<Scalar>& x, const BodyPoint<Scalar>& b,
                                           Scalar kappa) {
   const auto p = detail::tangent_frame_point(x, b);
-  const Scalar q =
-      (Scalar(1) - kappa * p.Y) * (Scalar(1) - kappa * p.Y) + kappa * kappa * p.X * p.X;
-  BodyPointOffset<Scalar> out;
-  out.s = kappa == Scalar(0) ? x.s + p.X
-                             : x.s + std::atan2(kappa * p.X, Scalar(1) - kappa * p.Y) / kappa;
-  out.e_y = (Scalar(2) * p.Y - kappa * (p.X * p.X + p.Y * p.Y)) / (Scalar(1) + std::sqrt(q));
-  return out;
+  return detail::path_frame_offset(x.s, p, kappa, detail::scaled_radius(p, kappa));
 }
 
 /// body_point_offset() at x and the derivatives of its lateral offset in e_y and e_psi (at fixed
@@ -102,11 +115,10 @@ template <typename Scalar>
 LinearisedBodyOffset<Scalar> linearise_body_offset(const FrenetState<Scalar>& x,
                                                    const BodyPoint<Scalar>& b, Scalar kappa) {
   const auto p = detail::tangent_frame_point(x, b);
-  const Scalar rho =
-      std::sqrt((Scalar(1) - kappa * p.Y) * (Scalar(1) - kappa * p.Y) + kappa * kappa * p.X * p.X);
+  const Scalar rho = detail::scaled_radius(p, kappa);
+  const BodyPointOffset<Scalar> at = detail::path_frame_offset(x.s, p, kappa, rho);
   const Scalar de_dX = -kappa * p.X / rho;
   const Scalar de_dY = (Scalar(1) - kappa * p.Y) / rho;
-  const BodyPointOffset<Scalar> at = body_point_offset(x, b, kappa);
   LinearisedBodyOffset<Scalar> out;
   out.s = at.s;
   out.value = at.e_y;

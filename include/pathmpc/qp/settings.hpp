@@ -16,73 +16,60 @@
 
 namespace pathmpc {
 
-/// Default tolerances of the QP solver for one scalar type.
+/// The solver's heuristic factors that do not depend on the precision (scale-free: they multiply
+/// a tolerance, a count or eps_mach), the same for float and double (docs/formulation.md §14).
+template <typename Scalar>
+struct QpScaleFreeDefaults {
+  /// Gram–Schmidt is repeated when the remainder keeps less than this part of a unit normal.
+  static constexpr Scalar reorthogonalise = Scalar(0.7071067811865476);
+  /// Rounding level of a'x, in units of eps_mach |a|_1 |x|_inf, added to the violation tolerance.
+  static constexpr Scalar rounding = Scalar(16);
+  /// H counts as ill-conditioned (refinement from the start) when its condition estimate exceeds
+  /// refine_condition / sqrt(eps_mach).
+  static constexpr Scalar refine_condition = Scalar(0.01);
+  /// A dependent constraint violated by less than noise x its tolerance is taken as rounding.
+  static constexpr Scalar noise = Scalar(1000);
+  /// H positive definite but the solution's relative stationarity error above
+  /// prox_switch x dual_tol: H is treated as semidefinite (proximal iterations).
+  static constexpr Scalar prox_switch = Scalar(1000);
+  /// Repeated working sets seen among the last cycle_history additions count as cycling.
+  static constexpr std::size_t cycle_history = 32;
+  /// Refinement steps per primal iterate once the working sets cycle with refinement on.
+  static constexpr int cycle_refine_steps = 2;
+  /// Factor by which a cycle widens the violation tolerance [-].
+  static constexpr Scalar cycle_widen = Scalar(10);
+  /// Largest widening of the violation tolerance by the cycle guard [-].
+  static constexpr Scalar cycle_widen_max = Scalar(1000);
+  /// Still cycling at cycle_widen_max: the iterate is optimal when no constraint is violated by
+  /// more than cycle_accept x the tolerance; otherwise the status is QpStatus::cycling [-].
+  static constexpr Scalar cycle_accept = Scalar(10000);
+};
+
+/// Default tolerances of the QP solver for one scalar type (and, inherited, the scale-free
+/// factors of QpScaleFreeDefaults).
 template <typename Scalar>
 struct QpDefaultTolerances;
 
 /// Defaults for double precision.
 template <>
-struct QpDefaultTolerances<double> {
+struct QpDefaultTolerances<double> : QpScaleFreeDefaults<double> {
   static constexpr double primal = 1e-9;         ///< relative constraint violation
   static constexpr double dual = 1e-9;           ///< relative multiplier sign / stationarity
   static constexpr double zero = 1e-10;          ///< linear dependence and pivot threshold
   static constexpr double prox_eps = 1e-6;       ///< first proximal weight, relative to max |H_ii|
   static constexpr double prox_eps_min = 1e-10;  ///< smallest proximal weight, relative
   static constexpr double nonconvex = 1e-5;      ///< eigenvalue bound, relative to |H|_inf
-  /// Gram–Schmidt is repeated when the remainder keeps less than this part of a unit normal.
-  static constexpr double reorthogonalise = 0.7071067811865476;
-  /// Rounding level of a'x, in units of eps_mach |a|_1 |x|_inf, added to the violation tolerance.
-  static constexpr double rounding = 16.0;
-  /// H counts as ill-conditioned (refinement from the start) when its condition estimate exceeds
-  /// refine_condition / sqrt(eps_mach).
-  static constexpr double refine_condition = 0.01;
-  /// A dependent constraint violated by less than noise x its tolerance is taken as rounding.
-  static constexpr double noise = 1000.0;
-  /// H positive definite but the solution's relative stationarity error above
-  /// prox_switch x dual_tol: H is treated as semidefinite (proximal iterations).
-  static constexpr double prox_switch = 1000.0;
-  /// Repeated working sets seen among the last cycle_history additions count as cycling.
-  static constexpr std::size_t cycle_history = 32;
-  /// Refinement steps per primal iterate once the working sets cycle with refinement on.
-  static constexpr int cycle_refine_steps = 2;
-  /// Factor by which a cycle widens the violation tolerance [-].
-  static constexpr double cycle_widen = 10.0;
-  /// Largest widening of the violation tolerance by the cycle guard [-].
-  static constexpr double cycle_widen_max = 1000.0;
-  /// Still cycling at cycle_widen_max: the iterate is optimal when no constraint is violated by
-  /// more than cycle_accept x the tolerance; otherwise the status is QpStatus::cycling [-].
-  static constexpr double cycle_accept = 10000.0;
 };
 
 /// Defaults for single precision (looser: float has about 7 significant digits).
 template <>
-struct QpDefaultTolerances<float> {
+struct QpDefaultTolerances<float> : QpScaleFreeDefaults<float> {
   static constexpr float primal = 1e-5f;        ///< relative constraint violation
   static constexpr float dual = 1e-5f;          ///< relative multiplier sign / stationarity
   static constexpr float zero = 1e-5f;          ///< linear dependence and pivot threshold
   static constexpr float prox_eps = 1e-3f;      ///< first proximal weight, relative to max |H_ii|
   static constexpr float prox_eps_min = 1e-5f;  ///< smallest proximal weight, relative
   static constexpr float nonconvex = 1e-3f;     ///< eigenvalue bound, relative to |H|_inf
-  /// As QpDefaultTolerances<double>::reorthogonalise (1/sqrt(2)).
-  static constexpr float reorthogonalise = static_cast<float>(0.7071067811865476);
-  /// As QpDefaultTolerances<double>::rounding.
-  static constexpr float rounding = 16.0f;
-  /// As QpDefaultTolerances<double>::refine_condition.
-  static constexpr float refine_condition = static_cast<float>(0.01);
-  /// As QpDefaultTolerances<double>::noise.
-  static constexpr float noise = 1000.0f;
-  /// As QpDefaultTolerances<double>::prox_switch.
-  static constexpr float prox_switch = 1000.0f;
-  /// As QpDefaultTolerances<double>::cycle_history.
-  static constexpr std::size_t cycle_history = 32;
-  /// As QpDefaultTolerances<double>::cycle_refine_steps.
-  static constexpr int cycle_refine_steps = 2;
-  /// As QpDefaultTolerances<double>::cycle_widen.
-  static constexpr float cycle_widen = 10.0f;
-  /// As QpDefaultTolerances<double>::cycle_widen_max.
-  static constexpr float cycle_widen_max = 1000.0f;
-  /// As QpDefaultTolerances<double>::cycle_accept.
-  static constexpr float cycle_accept = 10000.0f;
 };
 
 /// Settings of ActiveSetSolver<Scalar>. All tolerances are dimensionless (relative).
