@@ -149,9 +149,8 @@ void BM_Condense(benchmark::State& state) {
   pathmpc::linearise_fixed(model, pathmpc::VectorX<double>::Zero(np).eval(), 0.025,
                            pathmpc::Discretisation::euler, seq);
   pathmpc::StageData<double> data(np);
-  data.corridor_lower.setConstant(-0.9);
-  data.corridor_upper.setConstant(0.9);
-  for (Index k = np / 3; k < np / 3 + 6 && k < np; ++k) data.corridor_upper(k) = -0.19;
+  for (Index k = 0; k < np; ++k) data.set_corridor(k, -0.9, 0.9);
+  for (Index k = np / 3; k < np / 3 + 6 && k < np; ++k) data.set_corridor(k, -0.9, -0.19);
   const pathmpc::CostWeights<double> w{};
   const pathmpc::OcpLayout layout(np);
   pathmpc::QpProblem<double> qp(layout.num_variables(), layout.num_constraints());

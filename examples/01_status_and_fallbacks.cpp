@@ -58,11 +58,13 @@ int main() {
                 mpc.result().qp_iterations);
   };
 
-  drive(1);
+  // The cold solve adds the bound eps >= 0 of each of the three slacks, one working-set change
+  // per step here: the first two steps run out of iterations with no plan yet.
+  drive(2);
   expect(mpc.result().status == ControllerStatus::fallback_hold,
-         "first step, cold QP out of iterations, no plan yet: fallback_hold");
+         "first steps, cold QP out of iterations, no plan yet: fallback_hold");
   hold = false;
-  drive(19);  // on the path, nothing in the way
+  drive(18);  // on the path, nothing in the way
   expect(usable(mpc.result().status) && !shifted && !hold,
          "free road, warm-started: the starved QP solves every step");
 

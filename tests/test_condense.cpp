@@ -21,7 +21,7 @@ struct RandomProblem {
   CostWeights<double> weights;
 };
 
-RandomProblem random_problem(std::mt19937_64& g, Index n) {
+RandomProblem random_problem(std::mt19937_64& g, Index n, Index per_side = 2) {
   RandomProblem p;
   const SpatialBicycle<double> bike(0.32);
   VectorX<double> kappa(n), db(n);
@@ -35,11 +35,17 @@ RandomProblem random_problem(std::mt19937_64& g, Index n) {
   linearise_moving(bike, kappa, xb, db, 0.025, Discretisation::exact, p.model);
   p.xa0 << pathmpc_test::uniform(g, -0.4, 0.4), pathmpc_test::uniform(g, -0.3, 0.3),
       pathmpc_test::uniform(g, -0.3, 0.3);
-  p.data.resize(n);
+  p.data.resize(n, per_side);
   for (Index k = 0; k < n; ++k) {
-    p.data.corridor_lower(k) = pathmpc_test::uniform(g, -1.0, -0.1);
-    p.data.corridor_upper(k) =
-        (k % 3 == 0) ? infinity<double>() : pathmpc_test::uniform(g, 0.1, 1.0);
+    for (Index q = 0; q < 2 * per_side; ++q) {
+      const bool left = q >= per_side;
+      p.data.body_bound(q, k) =
+          left ? ((k % 3 == 0) ? infinity<double>() : pathmpc_test::uniform(g, 0.1, 1.0))
+               : pathmpc_test::uniform(g, -1.0, -0.1);
+      p.data.body_constant(q, k) = pathmpc_test::uniform(g, -0.2, 0.2);
+      p.data.body_gain_e_y(q, k) = pathmpc_test::uniform(g, 0.8, 1.2);
+      p.data.body_gain_e_psi(q, k) = pathmpc_test::uniform(g, -0.5, 0.5);
+    }
     p.data.steer_reference(k) = pathmpc_test::uniform(g, -0.1, 0.1);
   }
   p.weights.e_y = pathmpc_test::uniform(g, 0.1, 2);
@@ -75,7 +81,7 @@ double state_space_cost(const RandomProblem& p, const VectorX<double>& z) {
          w.steer_rate * z(k - 1) * z(k - 1);
   }
   j += w.terminal_e_y * x(0, n) * x(0, n) + w.terminal_e_psi * x(1, n) * x(1, n);
-  for (Index s = n; s < n + 2; ++s) j += w.slack_linear * z(s) + w.slack_quadratic * z(s) * z(s);
+  for (Index s = n; s < n + 3; ++s) j += w.slack_linear * z(s) + w.slack_quadratic * z(s) * z(s);
   return j;
 }
 
@@ -90,8 +96,8 @@ TEST_CASE("condensed objective equals the state-space objective", "[condense]") 
     c.condense(p.model, p.xa0, p.data, p.weights, qp);
     CHECK((qp.H - qp.H.transpose()).norm() == 0.0);
     for (int trial = 0; trial < 20; ++trial) {
-      VectorX<double> z = VectorX<double>::Random(n + 2) * 0.1;
-      z.tail(2) = z.tail(2).cwiseAbs();
+      VectorX<double> z = VectorX<double>::Random(n + 3) * 0.1;
+      z.tail(3) = z.tail(3).cwiseAbs();
       const double condensed = 0.5 * z.dot(qp.H * z) + qp.g.dot(z) + qp.objective_constant;
       const double direct = state_space_cost(p, z);
       INFO("N = " << n);
@@ -149,91 +155,118 @@ TEST_CASE("the layout's indices are distinct and shifting moves every stage entr
   // Brute force: label every working-set entry by what it is (kind, stage) from the layout's
   // own index functions, check the labels cover 0..n+m-1 exactly once, then check that the shift
   // gives each stage k the entry of stage k+1 of the same kind and leaves the rest alone.
-  for (Index n : {1, 2, 7, 25}) {
-    const OcpLayout L(n);
-    REQUIRE(L.num_variables() == n + 2);
-    REQUIRE(L.num_constraints() == 4 * n);
-    const Index size = L.working_set_size();
-    std::vector<int> kind(std::size_t(size), -1), stage(std::size_t(size), -1);
-    auto label = [&](Index i, int k, Index s) {
-      REQUIRE(i >= 0);
-      REQUIRE(i < size);
-      CHECK(kind[std::size_t(i)] == -1);  // no index used twice
-      kind[std::size_t(i)] = k;
-      stage[std::size_t(i)] = int(s);
-    };
-    for (Index k = 0; k < n; ++k) {
-      label(L.increment(k), 0, k);
-      for (Index g = 0; g < OcpLayout::kRowGroups; ++g)
-        label(L.working_set_row(L.row(RowGroup(g), k)), int(g) + 1, k);
+  for (const Index per_side : {1, 2, 3})
+    for (Index n : {1, 2, 7, 25}) {
+      const OcpLayout L(n, per_side);
+      REQUIRE(L.num_variables() == n + 3);
+      REQUIRE(L.num_constraints() == (2 + 2 * per_side) * n);
+      const Index size = L.working_set_size();
+      std::vector<int> kind(std::size_t(size), -1), stage(std::size_t(size), -1);
+      auto label = [&](Index i, int k, Index s) {
+        REQUIRE(i >= 0);
+        REQUIRE(i < size);
+        CHECK(kind[std::size_t(i)] == -1);  // no index used twice
+        kind[std::size_t(i)] = k;
+        stage[std::size_t(i)] = int(s);
+      };
+      for (Index k = 0; k < n; ++k) {
+        label(L.increment(k), 0, k);
+        label(L.working_set_row(L.row(RowGroup::steer_upper, k)), 1, k);
+        label(L.working_set_row(L.row(RowGroup::steer_lower, k)), 2, k);
+        for (Index q = 0; q < L.body_points(); ++q)
+          label(L.working_set_row(L.body_row(q, k)), 20 + int(q), k);
+      }
+      label(L.steer_slack(), 10, -1);
+      label(L.near_corridor_slack(), 11, -1);
+      label(L.corridor_slack(), 12, -1);
+      for (Index i = 0; i < size; ++i) CHECK(kind[std::size_t(i)] != -1);  // every index used
+      // Entries: a value per index, so that the shift's source can be read back.
+      Eigen::Matrix<std::int8_t, Eigen::Dynamic, 1> ws(size), out(size);
+      for (Index i = 0; i < size; ++i) ws(i) = std::int8_t(i % 100);
+      L.shift_working_set(ws, out);
+      for (Index i = 0; i < size; ++i) {
+        const int k = kind[std::size_t(i)], s = stage[std::size_t(i)];
+        Index source = i;  // slacks and the last stage keep their own entries
+        if (s >= 0 && s + 1 < n)
+          for (Index j = 0; j < size; ++j)
+            if (kind[std::size_t(j)] == k && stage[std::size_t(j)] == s + 1) source = j;
+        CHECK(out(i) == ws(source));
+      }
     }
-    label(L.steer_slack(), 10, -1);
-    label(L.corridor_slack(), 11, -1);
-    for (Index i = 0; i < size; ++i) CHECK(kind[std::size_t(i)] != -1);  // every index used
-    // Entries: a value per index, so that the shift's source can be read back.
-    Eigen::Matrix<std::int8_t, Eigen::Dynamic, 1> ws(size), out(size);
-    for (Index i = 0; i < size; ++i) ws(i) = std::int8_t(i % 100);
-    L.shift_working_set(ws, out);
-    for (Index i = 0; i < size; ++i) {
-      const int k = kind[std::size_t(i)], s = stage[std::size_t(i)];
-      Index source = i;  // slacks and the last stage keep their own entries
-      if (s >= 0 && s + 1 < n)
-        for (Index j = 0; j < size; ++j)
-          if (kind[std::size_t(j)] == k && stage[std::size_t(j)] == s + 1) source = j;
-      CHECK(out(i) == ws(source));
-    }
-  }
   CHECK_THROWS_WITH(OcpLayout(0),
                     Catch::Matchers::Contains("OcpLayout: horizon must be >= 1, got 0"));
+  CHECK_THROWS_WITH(OcpLayout(3, 0),
+                    Catch::Matchers::Contains("OcpLayout: points_per_side must be >= 1, got 0"));
 }
 
-TEST_CASE("constraint rows reproduce the predicted e_y and steering", "[condense]") {
+TEST_CASE("constraint rows reproduce the predicted body-point offsets and steering", "[condense]") {
   auto g = pathmpc_test::rng(12);
-  const Index n = 15;
-  const RandomProblem p = random_problem(g, n);
-  Condenser<double> c(n);
+  const Index n = 15, per_side = 3;
+  const RandomProblem p = random_problem(g, n, per_side);
+  Condenser<double> c(n, per_side);
   QpProblem<double> qp(c.num_variables(), c.num_constraints());
   c.condense(p.model, p.xa0, p.data, p.weights, qp);
   const States free_response = simulate(p, VectorX<double>::Zero(n));
-  VectorX<double> z = VectorX<double>::Random(n + 2) * 0.05;
-  z.tail(2).setZero();
+  VectorX<double> z = VectorX<double>::Random(n + 3) * 0.05;
+  z.tail(3).setZero();
   const States x = simulate(p, z.head(n));
   const VectorX<double> az = qp.A * z;
   States predicted(3, n);
   c.predict(z, predicted);
   const OcpLayout& L = c.layout();
   using G = RowGroup;
+  // The body points' offsets computed here from the states: e_p = const + gain_e_y e_y +
+  // gain_e_psi e_psi, the definition in StageData.
+  auto point_offset = [&](const States& xs, Index q, Index k) {
+    return p.data.body_constant(q, k) + p.data.body_gain_e_y(q, k) * xs(0, k + 1) +
+           p.data.body_gain_e_psi(q, k) * xs(1, k + 1);
+  };
   for (Index k = 0; k < n; ++k) {
     const double tol = 1e-12;
     // Slacks loosen their own group's rows only: -1 on the upper rows, +1 on the lower rows.
     CHECK(qp.A(L.row(G::steer_upper, k), L.steer_slack()) == -1.0);
     CHECK(qp.A(L.row(G::steer_lower, k), L.steer_slack()) == 1.0);
-    CHECK(qp.A(L.row(G::corridor_upper, k), L.steer_slack()) == 0.0);
-    CHECK(qp.A(L.row(G::corridor_upper, k), L.corridor_slack()) == -1.0);
-    CHECK(qp.A(L.row(G::corridor_lower, k), L.corridor_slack()) == 1.0);
     CHECK(qp.A(L.row(G::steer_lower, k), L.corridor_slack()) == 0.0);
-    CHECK(std::abs(az(L.row(G::corridor_upper, k)) - (x(0, k + 1) - free_response(0, k + 1))) <=
-          tol);
-    CHECK(std::abs(az(L.row(G::corridor_lower, k)) - (x(0, k + 1) - free_response(0, k + 1))) <=
-          tol);
     CHECK(std::abs(az(L.row(G::steer_upper, k)) - (x(2, k + 1) - free_response(2, k + 1))) <= tol);
     CHECK(std::abs(az(L.row(G::steer_lower, k)) - (x(2, k + 1) - free_response(2, k + 1))) <= tol);
-    // Bounds are the limits minus the free response, so the rows bound the true states.
     CHECK(std::abs(qp.ubA(L.row(G::steer_upper, k)) -
                    (p.data.max_steer - free_response(2, k + 1))) <= tol);
-    CHECK(std::abs(qp.lbA(L.row(G::corridor_lower, k)) -
-                   (p.data.corridor_lower(k) - free_response(0, k + 1))) <= tol);
-    if (std::isinf(p.data.corridor_upper(k)))
-      CHECK(std::isinf(qp.ubA(L.row(G::corridor_upper, k))));
+    double violation = std::max(std::abs(x(2, k + 1)) - p.data.max_steer, 0.0);
+    for (Index c = 0; c < 2 * per_side; ++c) {
+      const Index r = L.body_row(c, k);
+      const bool left = c >= per_side;  // the right side's points first
+      CHECK(qp.A(r, L.steer_slack()) == 0.0);
+      // Each stage's rows have their stage's corridor slack, near or far, and not the other.
+      const Index own = k < OcpLayout::kNearStages ? L.near_corridor_slack() : L.corridor_slack();
+      const Index other = own == L.corridor_slack() ? L.near_corridor_slack() : L.corridor_slack();
+      CHECK(L.corridor_slack(k) == own);
+      CHECK(qp.A(r, own) == (left ? -1.0 : 1.0));
+      CHECK(qp.A(r, other) == 0.0);
+      // The row's value is the point's change from the free response; its bound is the
+      // corridor minus the point's free response, so the row bounds the true point offset.
+      CHECK(std::abs(az(r) - (point_offset(x, c, k) - point_offset(free_response, c, k))) <= tol);
+      if (left) {
+        CHECK(std::isinf(qp.lbA(r)));
+        if (std::isinf(p.data.body_bound(c, k)))
+          CHECK(std::isinf(qp.ubA(r)));
+        else
+          CHECK(std::abs(qp.ubA(r) -
+                         (p.data.body_bound(c, k) - point_offset(free_response, c, k))) <= tol);
+        violation = std::max(violation, point_offset(x, c, k) - p.data.body_bound(c, k));
+      } else {
+        CHECK(std::isinf(qp.ubA(r)));
+        CHECK(std::abs(qp.lbA(r) - (p.data.body_bound(c, k) - point_offset(free_response, c, k))) <=
+              tol);
+        violation = std::max(violation, p.data.body_bound(c, k) - point_offset(x, c, k));
+      }
+    }
     CHECK((predicted.col(k) - x.col(k + 1)).norm() <= tol);
     CHECK(Condenser<double>::stage_violation(predicted, p.data, k) ==
-          Approx(std::max({std::abs(x(2, k + 1)) - p.data.max_steer,
-                           x(0, k + 1) - p.data.corridor_upper(k),
-                           p.data.corridor_lower(k) - x(0, k + 1), 0.0}))
-              .margin(1e-12));
+          Approx(violation).margin(1e-12));
   }
   CHECK(qp.lb(L.steer_slack()) == 0.0);
   CHECK(qp.lb(L.corridor_slack()) == 0.0);
+  CHECK(qp.lb(L.near_corridor_slack()) == 0.0);
   CHECK(qp.ub(L.increment(0)) == p.data.max_steer_increment);
   CHECK(qp.lb(L.increment(n - 1)) == -p.data.max_steer_increment);
 }
@@ -248,17 +281,17 @@ TEMPLATE_TEST_CASE("time-invariant reuse gives bit-for-bit the QP of a full rebu
   StageData<S> data(n);
   CostWeights<S> w;
   Condenser<S> reused(n);
-  QpProblem<S> qp1(n + 2, 4 * n);
+  QpProblem<S> qp1(n + 3, 6 * n);  // 2 points per side: (2 + 4) N rows
   const Eigen::Matrix<S, 3, 1> x0(S(0.4), S(0.0), S(0.0));
   CHECK(reused.condense(model, x0, data, w, qp1) == kQpUpdateAll);
   // A later step: new state and corridor, same model and weights -> only g and bounds refreshed.
   const Eigen::Matrix<S, 3, 1> x1(S(0.35), S(-0.05), S(-0.02));
-  data.corridor_upper(7) = S(0.1);
-  data.corridor_lower(9) = S(-0.3);
+  data.set_corridor(7, -infinity<S>(), S(0.1));
+  data.set_corridor(9, S(-0.3), infinity<S>());
   const std::uint32_t mask = reused.condense(model, x1, data, w, qp1);
   CHECK(mask == (kQpUpdateGradient | kQpUpdateBounds));
   Condenser<S> fresh(n);
-  QpProblem<S> qp2(n + 2, 4 * n);
+  QpProblem<S> qp2(n + 3, 6 * n);
   CHECK(fresh.condense(model, x1, data, w, qp2) == kQpUpdateAll);
   CHECK(qp1.H == qp2.H);
   CHECK(qp1.A == qp2.A);
@@ -268,7 +301,15 @@ TEMPLATE_TEST_CASE("time-invariant reuse gives bit-for-bit the QP of a full rebu
   CHECK(qp1.lbA == qp2.lbA);
   CHECK(qp1.ubA == qp2.ubA);
   CHECK(qp1.objective_constant == qp2.objective_constant);
-  // Changing a weight forces the rebuild.
+  // A corner's constant moves its bound only; its gains are rows of A and force the rebuild, as
+  // does a weight.
+  data.body_constant(2, 4) = S(0.3);
+  CHECK(reused.condense(model, x1, data, w, qp1) == (kQpUpdateGradient | kQpUpdateBounds));
+  data.body_gain_e_psi(2, 4) = S(0.3);
+  CHECK(reused.condense(model, x1, data, w, qp1) == kQpUpdateAll);
+  CHECK(fresh.condense(model, x1, data, w, qp2) == kQpUpdateAll);
+  CHECK(qp1.A == qp2.A);
+  CHECK(qp1.ubA == qp2.ubA);
   w.steer_rate = S(0.2);
   CHECK(reused.condense(model, x1, data, w, qp1) == kQpUpdateAll);
 }

@@ -58,8 +58,8 @@ TEST_CASE("controller settings are validated by name", "[controller]") {
 
 TEST_CASE("the corridor settings nested in ControllerSettings reach the corridor planner",
           "[controller]") {
-  // The road edge comes from settings.corridor alone: the corridor's upper bound is the road's
-  // left edge less half the vehicle width, the lower bound the right edge less half the width.
+  // The road edge comes from settings.corridor alone: the corridor bounds the body's corners, so
+  // on the straight path its upper bound is the road's left edge, its lower bound the right one.
   const VehicleParameters<double> car;  // width 0.2 m
   ControllerSettings<double> s = thesis_settings<double>();
   s.corridor.road_left = 0.4;
@@ -67,15 +67,16 @@ TEST_CASE("the corridor settings nested in ControllerSettings reach the corridor
   s.corridor.relevance_distance = 0.5;
   MpcController<double> mpc(car, thesis_path<double>(), s);
   CHECK(mpc.corridor().settings().relevance_distance == 0.5);
-  CHECK(mpc.corridor().inflation().obstacle == Approx(car.width / 2 + s.safety_margin));
-  CHECK(mpc.corridor().inflation().road_edge == Approx(car.width / 2));
+  CHECK(mpc.corridor().inflation().obstacle == s.safety_margin);
+  CHECK(mpc.corridor().inflation().road_edge == 0.0);
+  CHECK(mpc.corridor().inflation().gap_width == car.width);
   // An obstacle 0.8 m beside the path is farther than relevance_distance: it must not bound.
   mpc.set_obstacles({{1.0, -0.8, 0.1, 0.1, 0.0}});
   const StepResult<double>& r = mpc.step(Pose2<double>{0.0, 0.0, 0.0}, 0.5);
   REQUIRE(usable(r.status));
   for (Index k = 0; k < s.horizon; ++k) {
-    CHECK(r.corridor_upper(k) == Approx(0.4 - car.width / 2));
-    CHECK(r.corridor_lower(k) == Approx(-(0.3 - car.width / 2)));
+    CHECK(r.corridor_upper(k) == Approx(0.4));
+    CHECK(r.corridor_lower(k) == Approx(-0.3));
   }
 }
 
@@ -149,8 +150,10 @@ TEMPLATE_TEST_CASE("commands respect the steering and rate limits from any start
   }
 }
 
-TEST_CASE("prediction is consistent: world = frenet_to_pose(frenet), corridor respected",
+TEST_CASE("prediction is consistent: world = frenet_to_pose(frenet), body in the corridor",
           "[controller]") {
+  // The corners of the predicted body, by exact geometry (body_point_offset), stay inside the
+  // corridor of their stage: the linearised corner rows are conservative on the straight path.
   MpcController<double> c(VehicleParameters<double>{}, thesis_path<double>(),
                           thesis_settings<double>());
   c.set_obstacles(thesis_obstacles<double>());
@@ -165,8 +168,17 @@ TEST_CASE("prediction is consistent: world = frenet_to_pose(frenet), corridor re
       CHECK(std::abs(p.x - r.predicted_world(0, k)) <= 1e-12);
       CHECK(std::abs(p.y - r.predicted_world(1, k)) <= 1e-12);
       if (r.status == ControllerStatus::optimal) {
-        CHECK(r.predicted_frenet(0, k) <= r.corridor_upper(k) + 1e-6);
-        CHECK(r.predicted_frenet(0, k) >= r.corridor_lower(k) - 1e-6);
+        const FrenetState<double> x{r.predicted_s(k), r.predicted_frenet(0, k),
+                                    r.predicted_frenet(1, k)};
+        const auto points = body_side_points(c.vehicle(), c.settings().body_points_per_side);
+        for (std::size_t q = 0; q < points.size(); ++q) {
+          const double e = body_point_offset(c.path(), x, points[q]).e_y;
+          const double bound = r.body_bound(Index(q), k);
+          if (points[q].left > 0) CHECK(e <= bound + 1e-6);
+          if (points[q].left < 0) CHECK(e >= bound - 1e-6);
+          if (points[q].left > 0) CHECK(bound >= r.corridor_upper(k));
+          if (points[q].left < 0) CHECK(bound <= r.corridor_lower(k));
+        }
         CHECK(std::abs(r.predicted_frenet(2, k)) <= c.vehicle().max_steer + 1e-6);
       }
     }

@@ -8,7 +8,8 @@
 ///
 /// Call step() at every sample (e.g. 20 Hz) with the measured rear-axle pose and speed; it
 /// projects the pose onto the path, compensates an input delay, linearises and discretises the
-/// spatial bicycle over the horizon, maps obstacles to corridor bounds, condenses, warm-starts the
+/// spatial bicycle over the horizon, maps obstacles to corridor bounds on points of the body,
+/// condenses, warm-starts the
 /// active-set QP from the previous working set shifted by one stage, and returns a steering
 /// command that is always finite and within the steering and rate limits, with a status that says
 /// how it was obtained. step() never throws and never allocates after construction.
@@ -16,11 +17,13 @@
 #include <pathmpc/condense.hpp>
 #include <pathmpc/detail/validate.hpp>
 #include <pathmpc/discretise.hpp>
+#include <pathmpc/footprint.hpp>
 #include <pathmpc/frenet.hpp>
 #include <pathmpc/obstacles.hpp>
 #include <pathmpc/path.hpp>
 #include <pathmpc/qp/active_set.hpp>
 
+#include <array>
 #include <chrono>
 #include <cstdint>
 #include <stdexcept>
@@ -43,9 +46,14 @@ struct ControllerSettings {
   /// How each stage is discretised over ds; exact also takes a stage's curvature at its middle
   /// (s + ds/2) instead of its start.
   Discretisation discretisation{Discretisation::euler};
-  Scalar safety_margin{Scalar(0)};  ///< [m] added to half the vehicle width around obstacles
-  Index delay_steps{0};             ///< input delay [samples] compensated by prediction, >= 0
-  Scalar min_speed{Scalar(0.05)};   ///< [m/s] below this step() refuses (ds = v Ts -> 0), > 0
+  Scalar safety_margin{Scalar(0)};  ///< [m] the body's distance to keep from every obstacle
+  /// Points constrained along each long side of the body (>= 2; 2: the corners only). An obstacle
+  /// bounds the points next to the part of the side beside it, so with spacing h = length / (P -
+  /// 1) the corridor is conservative by up to h |sin e_psi| (docs/formulation.md §12, "Body
+  /// constraints"); each point adds 2 N rows to the QP.
+  Index body_points_per_side{3};
+  Index delay_steps{0};            ///< input delay [samples] compensated by prediction, >= 0
+  Scalar min_speed{Scalar(0.05)};  ///< [m/s] below this step() refuses (ds = v Ts -> 0), > 0
   bool steer_reference_from_curvature{true};  ///< Q4 penalises u - atan(l kappa), not u
   Scalar relaxed_threshold{Scalar(1e-4)};     ///< [m or rad] a slack above this marks "relaxed"
   Index max_obstacles{64};                    ///< obstacles storable without reallocation
@@ -72,6 +80,8 @@ struct ControllerSettings {
     detail::require_positive(owner, "max_steer_increment", double(max_steer_increment));
     detail::require_non_negative(owner, "safety_margin", double(safety_margin));
     require(delay_steps >= 0, owner, "delay_steps", double(delay_steps), ">= 0");
+    require(body_points_per_side >= 2, owner, "body_points_per_side", double(body_points_per_side),
+            ">= 2");
     detail::require_positive(owner, "min_speed", double(min_speed));
     require(relaxed_threshold >= 0, owner, "relaxed_threshold", double(relaxed_threshold), ">= 0");
     require(max_obstacles >= 0, owner, "max_obstacles", double(max_obstacles), ">= 0");
@@ -139,7 +149,7 @@ struct StepResult {
   Scalar max_slack{0};      ///< largest slack of the solution [m or rad]
   Index relaxed_stages{0};  ///< stages whose stage_violation exceeds relaxed_threshold
   Index first_relaxed_stage{-1};  ///< index k of the first of them, -1 when there is none
-  Index closed_stages{0};         ///< stages whose corridor bounds cross (lb > ub)
+  Index closed_stages{0};  ///< stages whose corridor is narrower than the body (ub - lb < width)
   /// Status of the projection of the measured pose; invalid_input also when the pose or the
   /// speed was rejected before projecting
   ProjectionStatus projection_status{ProjectionStatus::invalid_input};
@@ -149,8 +159,13 @@ struct StepResult {
   VectorX<Scalar> predicted_s;            ///< N: s_0 + (k+1) ds
   Eigen::Matrix<Scalar, 3, Eigen::Dynamic> predicted_frenet;  ///< 3 x N: (e_y, e_psi, u_k)
   Eigen::Matrix<Scalar, 3, Eigen::Dynamic> predicted_world;   ///< 3 x N: (x, y, yaw)
-  VectorX<Scalar> corridor_lower;       ///< N: lb_k [m] of e_y at predicted_s(k)
-  VectorX<Scalar> corridor_upper;       ///< N: ub_k [m]
+  /// N: lb_k [m], the largest lower bound of the body's right side at stage k (the body then
+  /// covers about predicted_s(k) - rear_overhang .. predicted_s(k) + length - rear_overhang)
+  VectorX<Scalar> corridor_lower;
+  VectorX<Scalar> corridor_upper;  ///< N: ub_k [m], the smallest upper bound of its left side
+  /// 2P x N [m]: the bound of each body point (body_side_points() order: the right side's lower
+  /// bounds, then the left side's upper bounds) at each stage
+  MatrixX<Scalar> body_bound;
   VectorX<Scalar> stage_violation;      ///< N: violation of the hard limits [m or rad], >= 0
   double time_project_linearise_us{0};  ///< projection, delay compensation, linearisation
   double time_condense_us{0};           ///< corridor and condensing
@@ -175,14 +190,18 @@ class MpcController {
         settings_(validated(settings)),
         path_(path),
         model_(vehicle.wheelbase),
+        body_points_(body_side_points(vehicle_, settings_.body_points_per_side)),
         projector_(path_, settings.projection),
         planner_(path_, settings.corridor, corridor_inflation(), settings.max_obstacles),
-        condenser_(settings.horizon),
+        condenser_(settings.horizon, settings.body_points_per_side),
         solver_(condenser_.num_variables(), condenser_.num_constraints(), settings.qp) {
     if (path.length() <= Scalar(0)) throw std::invalid_argument("MpcController: the path is empty");
     const Index n = settings_.horizon;
     sequence_.resize(n);
-    stage_.resize(n);
+    stage_.resize(n, settings_.body_points_per_side);
+    side_s_lo_.setZero(settings_.body_points_per_side);
+    side_s_hi_.setZero(settings_.body_points_per_side);
+    side_kappa_.setZero(settings_.body_points_per_side);
     stage_.max_steer = vehicle_.max_steer;
     stage_.max_steer_increment = settings_.max_steer_increment;
     const OcpLayout& layout = condenser_.layout();
@@ -199,6 +218,7 @@ class MpcController {
     result_.predicted_world.setZero(3, n);
     result_.corridor_lower.setZero(n);
     result_.corridor_upper.setZero(n);
+    result_.body_bound.setZero(2 * settings_.body_points_per_side, n);
     result_.stage_violation.setZero(n);
     reset();
   }
@@ -282,10 +302,11 @@ class MpcController {
     return t;
   }
 
-  // Obstacles grow by half the width plus the margin, the road shrinks by half the width, so
-  // that the rear-axle point's corridor keeps the body's side clear (docs/formulation.md §12).
+  // The corridor bounds points along the body's sides (docs/formulation.md §12, "Body
+  // constraints"): obstacles grow by the safety margin only, the road edges stay where they are,
+  // and the side selection needs room for the vehicle's width.
   CorridorInflation<Scalar> corridor_inflation() const {
-    return {vehicle_.width / 2 + settings_.safety_margin, vehicle_.width / 2};
+    return {settings_.safety_margin, Scalar(0), vehicle_.width};
   }
 
   static double micros(Clock::duration d) {
@@ -296,6 +317,9 @@ class MpcController {
   void begin_step();
   bool predict_start(const FrenetState<Scalar>& measured, Scalar speed);
   void linearise(Scalar ds);
+  void constrain_body(Scalar ds);
+  void linearise_body_points(Index k, const FrenetState<Scalar>& x);
+  Index bound_body_points(Index k, Scalar ds);
   std::uint32_t build_qp(Scalar ds);
   const StepResult<Scalar>& use_solution(const QpResult<Scalar>& qr, Clock::time_point t0);
   void shift_working_set();
@@ -311,6 +335,7 @@ class MpcController {
   ControllerSettings<Scalar> settings_;
   ReferencePath<Scalar> path_;
   SpatialBicycle<Scalar> model_;
+  std::vector<BodyPoint<Scalar>> body_points_;  // body_side_points(): OcpLayout's order
   FrenetProjector<Scalar> projector_;
   CorridorPlanner<Scalar> planner_;
   Condenser<Scalar> condenser_;
@@ -319,6 +344,7 @@ class MpcController {
   StageData<Scalar> stage_;
   QpProblem<Scalar> qp_;
   VectorX<Scalar> kappa_, u_bar_, plan_z_, delay_buffer_;
+  VectorX<Scalar> side_s_lo_, side_s_hi_, side_kappa_;  // per point of a side, one stage
   Eigen::Matrix<Scalar, 2, Eigen::Dynamic> x_bar_;
   Eigen::Matrix<Scalar, 3, Eigen::Dynamic> plan_states_;
   Eigen::Matrix<std::int8_t, Eigen::Dynamic, 1> shifted_ws_;
@@ -420,14 +446,84 @@ void MpcController<Scalar>::linearise(Scalar ds) {
   }
 }
 
+// The body-point rows and their corridor (docs/formulation.md §12, "Body constraints"): every
+// point's path-frame offset linearised about the stage's linearisation point (the previous plan
+// when moving, else the path), then the corridor over the arc lengths next to each point.
+template <typename Scalar>
+void MpcController<Scalar>::constrain_body(Scalar ds) {
+  const Index n = settings_.horizon;
+  const FrenetState<Scalar>& start = result_.predicted_start;
+  planner_.decide_sides(start.s, ds * Scalar(n), start.e_y);
+  const bool about_plan = settings_.linearisation == Linearisation::moving && have_plan_;
+  Index closed = 0;
+  for (Index k = 0; k < n; ++k) {
+    const Index j = std::min(k + 1, n - 1);  // the plan's column at s_0 + (k + 1) ds
+    linearise_body_points(k, FrenetState<Scalar>{start.s + Scalar(k + 1) * ds,
+                                                 about_plan ? plan_states_(0, j) : Scalar(0),
+                                                 about_plan ? plan_states_(1, j) : Scalar(0)});
+    if (bound_body_points(k, ds) > 0) ++closed;
+  }
+  result_.closed_stages = closed;
+}
+
+// Stage k's rows: each point's linearised offset about x, with the curvature at the middle of the
+// point's reach (body_point_curvature() at heading 0, shared by the two sides), and the arc
+// lengths each position along the side covers.
+template <typename Scalar>
+void MpcController<Scalar>::linearise_body_points(Index k, const FrenetState<Scalar>& x) {
+  const Index per_side = settings_.body_points_per_side;
+  for (Index i = 0; i < per_side; ++i) {
+    side_kappa_(i) = path_.curvature(x.s + Scalar(0.5) * body_points_[std::size_t(i)].ahead);
+    side_s_lo_(i) = infinity<Scalar>();
+    side_s_hi_(i) = -infinity<Scalar>();
+  }
+  for (Index p = 0; p < 2 * per_side; ++p) {
+    const Index i = p % per_side;
+    const LinearisedBodyOffset<Scalar> lin =
+        linearise_body_offset(x, body_points_[std::size_t(p)], side_kappa_(i));
+    stage_.body_gain_e_y(p, k) = lin.d_e_y;
+    stage_.body_gain_e_psi(p, k) = lin.d_e_psi;
+    stage_.body_constant(p, k) = lin.value - lin.d_e_y * x.e_y - lin.d_e_psi * x.e_psi;
+    side_s_lo_(i) = std::min(side_s_lo_(i), lin.s);
+    side_s_hi_(i) = std::max(side_s_hi_(i), lin.s);
+  }
+}
+
+// Stage k's bounds: position i along the sides takes the corridor over the arc lengths from its
+// rear neighbour to its front neighbour, widened by ds (what the body sweeps over the two stage
+// intervals next to the stage), so that an obstacle beside the side between two points bounds
+// both; tightened by the bulge of the straight piece of side between neighbours on a curve.
+// Returns the number of positions where the corridor is narrower than the body.
+template <typename Scalar>
+Index MpcController<Scalar>::bound_body_points(Index k, Scalar ds) {
+  const Index per_side = settings_.body_points_per_side;
+  const Scalar spacing = vehicle_.length / Scalar(per_side - 1);
+  Index closed = 0;
+  for (Index i = 0; i < per_side; ++i) {
+    const Index rear = std::max<Index>(i - 1, 0), front = std::min<Index>(i + 1, per_side - 1);
+    const CorridorBounds<Scalar> b =
+        planner_.bounds_over(side_s_lo_(rear) - ds, side_s_hi_(front) + ds);
+    Scalar kappa_left = 0, kappa_right = 0;
+    for (Index q = rear; q <= front; ++q) {
+      kappa_left = std::max(kappa_left, side_kappa_(q));
+      kappa_right = std::max(kappa_right, -side_kappa_(q));
+    }
+    const Scalar lower = b.lower + side_bulge(spacing, kappa_right, -b.lower);
+    const Scalar upper = b.upper - side_bulge(spacing, kappa_left, b.upper);
+    stage_.body_bound(i, k) = lower;
+    stage_.body_bound(per_side + i, k) = upper;
+    if (upper - lower < vehicle_.width) ++closed;
+  }
+  return closed;
+}
+
 // The corridor (docs/formulation.md §12), the steering reference, the condensed QP (§10, §13)
 // and the warm start (§14). Returns the QpUpdate mask of what changed since the last QP.
 template <typename Scalar>
 std::uint32_t MpcController<Scalar>::build_qp(Scalar ds) {
   const Index n = settings_.horizon;
   const FrenetState<Scalar>& start = result_.predicted_start;
-  result_.closed_stages =
-      planner_.update(start.s, ds, start.e_y, stage_.corridor_lower, stage_.corridor_upper);
+  constrain_body(ds);
   for (Index k = 0; k < n; ++k)
     stage_.steer_reference(k) = settings_.steer_reference_from_curvature
                                     ? model_.steady_state_steering(kappa_(k))
@@ -489,7 +585,7 @@ const StepResult<Scalar>& MpcController<Scalar>::apply(const VectorX<Scalar>& z,
   StepResult<Scalar>& r = result_;
   const OcpLayout& layout = condenser_.layout();
   condenser_.predict(z, plan_states_);
-  r.max_slack = std::max(z(layout.steer_slack()), z(layout.corridor_slack()));
+  r.max_slack = z.tail(OcpLayout::kSlacks).maxCoeff();
   for (Index k = 0; k < settings_.horizon; ++k) {
     const Scalar v = Condenser<Scalar>::stage_violation(plan_states_, stage_, k);
     r.stage_violation(k) = v;
@@ -518,8 +614,10 @@ void MpcController<Scalar>::fill_prediction() {
         frenet_to_pose(path_, FrenetState<Scalar>{s, plan_states_(0, k), plan_states_(1, k)});
     r.predicted_world.col(k) << p.x, p.y, p.yaw;
   }
-  r.corridor_lower = stage_.corridor_lower;
-  r.corridor_upper = stage_.corridor_upper;
+  r.body_bound = stage_.body_bound;
+  const Index p = settings_.body_points_per_side;
+  r.corridor_lower = stage_.body_bound.topRows(p).colwise().maxCoeff().transpose();
+  r.corridor_upper = stage_.body_bound.bottomRows(p).colwise().minCoeff().transpose();
 }
 
 // Saturates u_prev + du to the rate and steering limits; never lets a NaN through

@@ -15,6 +15,9 @@
 
 #include <array>
 #include <cmath>
+#include <stdexcept>
+#include <string>
+#include <vector>
 
 namespace pathmpc {
 
@@ -37,6 +40,26 @@ std::array<BodyPoint<Scalar>, 4> body_corners(const VehicleParameters<Scalar>& p
   const Scalar half = Scalar(0.5) * params.width;
   return {BodyPoint<Scalar>{rear, -half}, BodyPoint<Scalar>{front, -half},
           BodyPoint<Scalar>{front, half}, BodyPoint<Scalar>{rear, half}};
+}
+
+/// P = points_per_side points evenly spaced along each long side of the body, rear to front, the
+/// right side first, then the left (OcpLayout's order of the body points, ocp_layout.hpp): point
+/// i of a side is i length / (P - 1) ahead of the rear bumper. P = 2 gives the corners.
+/// @throws std::invalid_argument when params.validate() does or points_per_side < 2.
+template <typename Scalar>
+std::vector<BodyPoint<Scalar>> body_side_points(const VehicleParameters<Scalar>& params,
+                                                Index points_per_side) {
+  params.validate();
+  if (points_per_side < 2)
+    throw std::invalid_argument("body_side_points: points_per_side must be >= 2, got " +
+                                std::to_string(points_per_side));
+  std::vector<BodyPoint<Scalar>> points;
+  points.reserve(std::size_t(2 * points_per_side));
+  for (const Scalar left : {Scalar(-0.5) * params.width, Scalar(0.5) * params.width})
+    for (Index i = 0; i < points_per_side; ++i)
+      points.push_back(
+          {-params.rear_overhang + params.length * Scalar(i) / Scalar(points_per_side - 1), left});
+  return points;
 }
 
 /// Path-frame coordinates of a body point.
@@ -152,6 +175,29 @@ LinearisedBodyOffset<Scalar> linearise_body_offset(const ReferencePath<Scalar>& 
                                                    const FrenetState<Scalar>& x,
                                                    const BodyPoint<Scalar>& b) {
   return linearise_body_offset(x, b, body_point_curvature(path, x, b));
+}
+
+/// How far a straight side of the body (its length: the vehicle's length) reaches beyond its
+/// corners toward the centre of curvature, in the path frame, when the corners are at the lateral
+/// offset `bound` on a path of curvature kappa (docs/formulation.md §12, "Body constraints"). On
+/// a circle the lateral offset is the radius minus the distance from the centre, and a straight
+/// chord comes closer to the centre than its ends: with g = 1 - kappa_toward bound_toward
+/// (kappa_toward times the ends' distance from the centre), the sagitta
+///     bulge = (length^2 / 4) kappa_toward / (g + sqrt(g^2 - (kappa_toward length / 2)^2)),
+/// written without cancellation as kappa -> 0 (where it tends to length^2 kappa / 8).
+/// kappa_toward >= 0 is the curvature toward the bound's side (kappa for an upper bound on the
+/// left, -kappa for a lower bound on the right; 0 when the path bends away: the side then bulges
+/// away from the bound and the corners are the extremes) and bound_toward the bound's offset
+/// toward the centre (ub, or -lb). Where the side cannot fit (g < kappa_toward length / 2, the
+/// ends within half a length of the centre) the result is length / 2, the formula's value there.
+template <typename Scalar>
+Scalar side_bulge(Scalar length, Scalar kappa_toward, Scalar bound_toward) {
+  if (!(kappa_toward > Scalar(0))) return Scalar(0);
+  const Scalar g = Scalar(1) - kappa_toward * bound_toward;
+  const Scalar half_chord = Scalar(0.5) * kappa_toward * length;
+  if (!(g >= half_chord)) return Scalar(0.5) * length;
+  return Scalar(0.25) * length * length * kappa_toward /
+         (g + std::sqrt((g - half_chord) * (g + half_chord)));
 }
 
 }  // namespace pathmpc

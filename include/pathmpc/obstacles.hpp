@@ -98,17 +98,24 @@ struct CorridorBounds {
   Scalar upper{infinity<Scalar>()};   ///< [m] largest allowed e_y
 };
 
-/// How far the corridor planner grows obstacles and shrinks the road. Not a tuning setting:
-/// MpcController derives it from the vehicle width and ControllerSettings::safety_margin.
+/// How far the corridor planner grows obstacles and shrinks the road, and how wide a gap the
+/// side selection must leave. Not a tuning setting: MpcController derives it from
+/// ControllerSettings::safety_margin and the vehicle width. A corridor for a point (the thesis's
+/// rear-axle constraint) grows obstacles by half the width plus the margin and shrinks the road by
+/// half the width, with gap_width 0; a corridor for the body's corners (what the controller uses,
+/// docs/formulation.md §12, "Body constraints") grows obstacles by the margin only, keeps the road
+/// edges and needs gap_width = the vehicle's width.
 template <typename Scalar>
 struct CorridorInflation {
-  Scalar obstacle{Scalar(0.1)};   ///< r = half vehicle width + safety margin [m], >= 0
-  Scalar road_edge{Scalar(0.1)};  ///< what road edges are shrunk by (half width) [m], >= 0
+  Scalar obstacle{Scalar(0.1)};   ///< [m] what obstacles grow by on every side, >= 0
+  Scalar road_edge{Scalar(0.1)};  ///< [m] what road edges are shrunk by, >= 0
+  Scalar gap_width{Scalar(0)};    ///< [m] width the vehicle needs between two bounds, >= 0
 
   /// @throws std::invalid_argument naming the first field that is out of range and its value.
   void validate() const {
     detail::require_non_negative("CorridorInflation", "obstacle", double(obstacle));
     detail::require_non_negative("CorridorInflation", "road_edge", double(road_edge));
+    detail::require_non_negative("CorridorInflation", "gap_width", double(gap_width));
   }
 };
 
@@ -282,15 +289,19 @@ class CorridorPlanner {
   /// [s - reach, s + reach] (reach >= 0; update() uses ds). Allocation-free; for bounds at points
   /// other than the stage points (e.g. where a body corner is).
   CorridorBounds<Scalar> bounds_at(Scalar s, Scalar reach) const {
-    CorridorBounds<Scalar> b{-edge_right(s), edge_left(s)};
-    for (const Index i : order_) {
-      const auto& iv = intervals_[std::size_t(i)];
-      if (!meets(iv, s - reach, s + reach)) continue;
-      const PassSide side = sides_[std::size_t(i)];
-      if (side == PassSide::right) b.upper = std::min(b.upper, iv.ey_min);
-      if (side == PassSide::left) b.lower = std::max(b.lower, iv.ey_max);
-    }
-    return b;
+    return narrowed({-edge_right(s), edge_left(s)}, s - reach, s + reach);
+  }
+
+  /// The corridor over the arc lengths [s_from, s_to] (s_from <= s_to) with the sides decided so
+  /// far: the narrowest road there (the edges at both ends and the middle: the path's widths are
+  /// linear between waypoints, so this is exact while at most one waypoint lies inside) and every
+  /// obstacle with a side whose interval meets the span. For a body that covers the span
+  /// (docs/formulation.md §12, "Body constraints"). Allocation-free.
+  CorridorBounds<Scalar> bounds_over(Scalar s_from, Scalar s_to) const {
+    const Scalar mid = Scalar(0.5) * (s_from + s_to);
+    const Scalar left = std::min({edge_left(s_from), edge_left(mid), edge_left(s_to)});
+    const Scalar right = std::min({edge_right(s_from), edge_right(mid), edge_right(s_to)});
+    return narrowed({-right, left}, s_from, s_to);
   }
 
   /// Distance [m] from the centre line to the left edge of the corridor at arc length s from the
@@ -374,18 +385,34 @@ class CorridorPlanner {
     return iv;
   }
 
-  // e_y the pass on a side needs: the obstacle's edge, or 0 when it leaves the path free.
-  static Scalar offset(const ObstacleInterval<Scalar>& iv, int side) {
-    return side == 1 ? std::max(iv.ey_max, Scalar(0)) : std::min(iv.ey_min, Scalar(0));
+  // b narrowed by every obstacle with a side whose interval meets [s_from, s_to].
+  CorridorBounds<Scalar> narrowed(CorridorBounds<Scalar> b, Scalar s_from, Scalar s_to) const {
+    for (const Index i : order_) {
+      const auto& iv = intervals_[std::size_t(i)];
+      if (!meets(iv, s_from, s_to)) continue;
+      const PassSide side = sides_[std::size_t(i)];
+      if (side == PassSide::right) b.upper = std::min(b.upper, iv.ey_min);
+      if (side == PassSide::left) b.lower = std::max(b.lower, iv.ey_max);
+    }
+    return b;
+  }
+
+  // e_y the vehicle's centre line needs to pass on a side: the obstacle's edge plus half the gap
+  // width, or 0 when that leaves the path free.
+  Scalar offset(const ObstacleInterval<Scalar>& iv, int side) const {
+    const Scalar half = Scalar(0.5) * inflation_.gap_width;
+    return side == 1 ? std::max(iv.ey_max + half, Scalar(0))
+                     : std::min(iv.ey_min - half, Scalar(0));
   }
 
   Scalar side_cost(const ObstacleInterval<Scalar>& iv, int side) const {
     Scalar c = std::abs(offset(iv, side));
     if (iv.ey_center > settings_.center_tolerance && side == 1) c += Scalar(100);
     if (iv.ey_center < -settings_.center_tolerance && side == -1) c += Scalar(100);
-    // No room between the obstacle and the road edge on that side.
-    if (side == 1 && iv.ey_max > edge_left(iv.s_center)) c += Scalar(1000);
-    if (side == -1 && iv.ey_min < -edge_right(iv.s_center)) c += Scalar(1000);
+    // No room for the gap width between the obstacle and the road edge on that side.
+    const Scalar gap = inflation_.gap_width;
+    if (side == 1 && iv.ey_max + gap > edge_left(iv.s_center)) c += Scalar(1000);
+    if (side == -1 && iv.ey_min - gap < -edge_right(iv.s_center)) c += Scalar(1000);
     return c;
   }
 
@@ -404,14 +431,18 @@ class CorridorPlanner {
     if (gap < 0 && sp != sq) {
       // Overlapping in s on opposite sides: the corridor between them must stay open.
       const Scalar lo = sq == 1 ? q.ey_max : p.ey_max, hi = sq == 1 ? p.ey_min : q.ey_min;
-      if (lo > hi) c += Scalar(1e4);
+      if (lo + inflation_.gap_width > hi) c += Scalar(1e4);
     }
     return c;
   }
 
-  // Dynamic programme over the obstacles not yet passed, nearest first; frozen ones keep their
-  // side. Allocation-free: the work vectors were reserved for the obstacle count.
-  // docs/formulation.md §12, "Side selection"; generalises the thesis's rule (§IV).
+ public:
+  /// Decides the sides of the obstacles ahead of s0 within horizon_length (what update() does
+  /// first), for callers that take their bounds from bounds_at() or bounds_over(); e_y0 is the
+  /// vehicle's current offset. A dynamic programme over the obstacles not yet passed, nearest
+  /// first; frozen ones keep their side. Allocation-free after set_obstacles(): the work vectors
+  /// were reserved for the obstacle count. docs/formulation.md §12, "Side selection"; generalises
+  /// the thesis's rule (§IV).
   void decide_sides(Scalar s0, Scalar horizon_length, Scalar e_y0) {
     ahead_.clear();
     for (const Index i : order_)
@@ -460,6 +491,7 @@ class CorridorPlanner {
     }
   }
 
+ private:
   const ReferencePath<Scalar>* path_;
   CorridorSettings<Scalar> settings_;
   CorridorInflation<Scalar> inflation_;

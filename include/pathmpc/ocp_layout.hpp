@@ -8,13 +8,17 @@
 /// controller reads the solution and shifts the warm start through it, so a change of the state
 /// or input sizes (actuator, longitudinal) changes this file and the condenser only.
 ///
-///     z = (du_0 .. du_{N-1}, eps_steer, eps_corridor)                n = N + 2
-///     rows, in groups of N, stage k at group * N + k:                 m = 4 N
-///         steer_upper     u_k - eps_steer <= u_max
-///         steer_lower     u_k + eps_steer >= -u_max
-///         corridor_upper  e_y,k+1 - eps_corr <= ub_k
-///         corridor_lower  e_y,k+1 + eps_corr >= lb_k
+///     z = (du_0 .. du_{N-1}, eps_steer, eps_near, eps_corridor)      n = N + 3
+///     rows, in groups of N, stage k at group * N + k:                 m = (2 + 2P) N
+///         steer_upper      u_k - eps_steer <= u_max
+///         steer_lower      u_k + eps_steer >= -u_max
+///         body point p     right side (p < P):  e_p,k+1 + eps_c(k) >= lb_p,k
+///                          left side (p >= P):  e_p,k+1 - eps_c(k) <= ub_p,k
+///     eps_c(k) = eps_near for the first kNearStages stages, eps_corridor after them.
 ///     working set: n entries for the bounds of z, then m for the rows (ActiveSetSolver's order).
+/// The body points are P per side along the body's sides, rear to front, the right side first
+/// (body_side_points(), footprint.hpp; P = 2: the corners); e_p is a point's linearised path-frame
+/// lateral offset (docs/formulation.md §12, "Body constraints").
 
 #include <pathmpc/common.hpp>
 
@@ -23,36 +27,54 @@
 
 namespace pathmpc {
 
-/// A group of N general rows, one row per stage; the value is the group's position.
+/// The steering row groups: N general rows each, one per stage; the value is the group's
+/// position. The body-point groups follow them (OcpLayout::body_row).
 enum class RowGroup : Index {
-  steer_upper = 0,     ///< u_k - eps_steer <= u_max (soft)
-  steer_lower = 1,     ///< u_k + eps_steer >= -u_max (soft)
-  corridor_upper = 2,  ///< e_y,k+1 - eps_corridor <= ub_k (soft)
-  corridor_lower = 3,  ///< e_y,k+1 + eps_corridor >= lb_k (soft)
+  steer_upper = 0,  ///< u_k - eps_steer <= u_max (soft)
+  steer_lower = 1,  ///< u_k + eps_steer >= -u_max (soft)
 };
 
-/// Index arithmetic of the condensed QP for a horizon of N stages. A plain value type: no
-/// storage beyond N, every function O(1) except shift_working_set (O(n + m)).
+/// Index arithmetic of the condensed QP for a horizon of N stages and P body points per side. A
+/// plain value type: no storage, every function O(1) except shift_working_set (O(n + m)).
 class OcpLayout {
  public:
   static constexpr Index kInputsPerStage = 1;  ///< du_k: the steering increment
-  static constexpr Index kSlacks = 2;          ///< eps_steer, eps_corridor
-  static constexpr Index kRowGroups = 4;       ///< the RowGroup values
+  static constexpr Index kSlacks = 3;          ///< eps_steer, eps_near, eps_corridor
+  /// Stages whose body rows have a slack of their own, eps_near. A violation there is mostly
+  /// unavoidable (the start state, model error since the last step: the first increments barely
+  /// move the body); sharing the later stages' slack would make the same violation free at every
+  /// stage, and the plan would use it (docs/formulation.md §11).
+  static constexpr Index kNearStages = 2;
+  static constexpr Index kSteerGroups = 2;  ///< the RowGroup values
 
   OcpLayout() = default;
-  /// The layout for N = horizon >= 1 stages. @throws std::invalid_argument when horizon < 1.
-  explicit OcpLayout(Index horizon) : n_(horizon) {
+  /// The layout for N = horizon >= 1 stages and P = points_per_side >= 1 body points per side.
+  /// @throws std::invalid_argument when horizon < 1 or points_per_side < 1.
+  explicit OcpLayout(Index horizon, Index points_per_side = 2)
+      : n_(horizon), points_per_side_(points_per_side) {
     if (horizon < 1)
       throw std::invalid_argument("OcpLayout: horizon must be >= 1, got " +
                                   std::to_string(horizon));
+    if (points_per_side < 1)
+      throw std::invalid_argument("OcpLayout: points_per_side must be >= 1, got " +
+                                  std::to_string(points_per_side));
   }
 
   /// N, the number of stages (0 for a default-constructed layout).
   Index horizon() const { return n_; }
+  /// P, the body points per side.
+  Index points_per_side() const { return points_per_side_; }
+  /// 2P, the body points constrained at every stage.
+  Index body_points() const { return 2 * points_per_side_; }
+  /// The row groups: the two steering groups, then one per body point.
+  Index row_groups() const { return kSteerGroups + body_points(); }
+  /// True for the left side's points (p >= P), whose rows bound e_y from above; the right side's
+  /// are bounded from below. For |e_psi| < pi/2 a left point is left of its right counterpart.
+  bool body_point_is_left(Index p) const { return p >= points_per_side_; }
   /// n: the inputs of all stages, then the slacks.
   Index num_variables() const { return kInputsPerStage * n_ + kSlacks; }
-  /// m: kRowGroups groups of N rows.
-  Index num_constraints() const { return kRowGroups * n_; }
+  /// m: row_groups() groups of N rows.
+  Index num_constraints() const { return row_groups() * n_; }
   /// n + m: bounds of z first, then the rows (the solver's WorkingSet size).
   Index working_set_size() const { return num_variables() + num_constraints(); }
 
@@ -60,12 +82,20 @@ class OcpLayout {
   Index increment(Index k) const { return k; }
   /// Index of eps_steer in z.
   Index steer_slack() const { return kInputsPerStage * n_; }
-  /// Index of eps_corridor in z.
-  Index corridor_slack() const { return kInputsPerStage * n_ + 1; }
-  /// Row of stage k (0 <= k < N) in group g.
-  Index row(RowGroup g, Index k) const { return static_cast<Index>(g) * n_ + k; }
-  /// First row of group g (its N rows are contiguous).
-  Index first_row(RowGroup g) const { return row(g, 0); }
+  /// Index of eps_near in z: the slack of the body rows of stages k < kNearStages.
+  Index near_corridor_slack() const { return kInputsPerStage * n_ + 1; }
+  /// Index of eps_corridor in z: the slack of the body rows of stages k >= kNearStages.
+  Index corridor_slack() const { return kInputsPerStage * n_ + 2; }
+  /// Index of the slack of stage k's body rows.
+  Index corridor_slack(Index k) const {
+    return k < kNearStages ? near_corridor_slack() : corridor_slack();
+  }
+  /// Row of stage k (0 <= k < N) in steering group g.
+  Index row(RowGroup g, Index k) const { return group_row(static_cast<Index>(g), k); }
+  /// Row of stage k of body point p (0 <= p < body_points()).
+  Index body_row(Index p, Index k) const { return group_row(kSteerGroups + p, k); }
+  /// Row of stage k in group g (0 <= g < row_groups(): the steering groups, then the points').
+  Index group_row(Index g, Index k) const { return g * n_ + k; }
   /// Working-set entry of row r (0 <= r < m).
   Index working_set_row(Index r) const { return num_variables() + r; }
 
@@ -78,15 +108,14 @@ class OcpLayout {
     eigen_assert(ws.size() == working_set_size() && &ws != &out);
     out = ws;
     for (Index k = 0; k + 1 < n_; ++k) out(increment(k)) = ws(increment(k + 1));
-    for (Index g = 0; g < kRowGroups; ++g) {
-      const RowGroup group = static_cast<RowGroup>(g);
+    for (Index g = 0; g < row_groups(); ++g)
       for (Index k = 0; k + 1 < n_; ++k)
-        out(working_set_row(row(group, k))) = ws(working_set_row(row(group, k + 1)));
-    }
+        out(working_set_row(group_row(g, k))) = ws(working_set_row(group_row(g, k + 1)));
   }
 
  private:
   Index n_{0};
+  Index points_per_side_{2};
 };
 
 }  // namespace pathmpc
