@@ -14,6 +14,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <type_traits>
@@ -112,16 +113,21 @@ Run run(const char* label, const ReferencePath<S>& path, const ControllerSetting
   d.overshoot_m = double(m.overshoot_m);
   d.max_abs_e_y_m = double(m.max_abs_e_y_m);
   d.collisions = m.collisions;
-  d.footprint_collisions = m.footprint_collisions;
+  d.reference_point_collisions = m.reference_point_collisions;
   for (const auto& o : m.obstacles) {
     pathmpc::sim::ObstacleMetrics<double> od;
     od.clearance_m = double(o.clearance_m);
-    od.footprint_clearance_m = double(o.footprint_clearance_m);
+    od.reference_point_clearance_m = double(o.reference_point_clearance_m);
     od.side = o.side;
     d.obstacles.push_back(od);
   }
-  if (m.min_clearance_m) d.min_clearance_m = double(*m.min_clearance_m);
-  if (m.max_clearance_m) d.max_clearance_m = double(*m.max_clearance_m);
+  auto to_double = [](const std::optional<S>& v) {
+    return v ? std::optional<double>(double(*v)) : std::nullopt;
+  };
+  d.min_clearance_m = to_double(m.min_clearance_m);
+  d.max_clearance_m = to_double(m.max_clearance_m);
+  d.reference_point_min_clearance_m = to_double(m.reference_point_min_clearance_m);
+  d.reference_point_max_clearance_m = to_double(m.reference_point_max_clearance_m);
   d.max_slack = double(m.max_slack);
   d.status_counts = m.status_counts;
   return r;

@@ -5,6 +5,7 @@
 #include "test_helpers.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <random>
 #include <sstream>
 #include <stdexcept>
@@ -145,40 +146,47 @@ TEST_CASE("metrics: zones on a closed path wrap modulo the lap", "[sim][metrics]
   CHECK(m.overshoot_m == Approx(0.04));
 }
 
-TEST_CASE("metrics: clearance, side and footprint of a pass at a known distance",
+TEST_CASE("metrics: body and reference-point clearance of a pass at a known distance",
           "[sim][metrics]") {
-  // Drive along y = -0.3 from x = 0 to 4 past a 0.14 m square at (2, 0): the reference point
-  // comes within 0.3 - 0.07 = 0.23 of its edge; minus half the width 0.1: clearance 0.13. The
-  // footprint's left side is at y = -0.2: 0.13 from the obstacle's lower edge too.
+  // Drive along y = -0.3 from x = 0 to 4 past a 0.14 m square at (2, 0). The body's left side is
+  // at y = -0.2: 0.2 - 0.07 = 0.13 from the obstacle's lower edge while the body (x0 - 0.065 to
+  // x0 + 0.385 for the rear axle at x0) spans some of the square's x in [1.93, 2.07], i.e. for
+  // x0 in [1.545, 2.135]. The reference point comes within 0.3 - 0.07 = 0.23 of the edge; minus
+  // half the width 0.1: 0.13 too.
   std::vector<double> e_y(401, -0.3);
   const auto log = straight_log(e_y, 0.0, 0.01);
   const Obstacle<double> obs{2.0, 0.0, 0.14, 0.14, 0.0};
   const auto m = compute_metrics(log, {obs}, {interval(1.83, 2.17, -0.17, 0.17)}, kCar, 25, 0.025);
   REQUIRE(m.obstacles.size() == 1);
   CHECK(m.obstacles[0].clearance_m == Approx(0.13));
-  CHECK(m.obstacles[0].footprint_clearance_m == Approx(0.13));
+  CHECK(m.obstacles[0].reference_point_clearance_m == Approx(0.13));
   CHECK(m.obstacles[0].side == "right");
-  CHECK(m.obstacles[0].closest_s >= 1.93 - 1e-9);
-  CHECK(m.obstacles[0].closest_s <= 2.07 + 1e-9);
+  CHECK(m.obstacles[0].closest_s >= 1.545 - 1e-9);
+  CHECK(m.obstacles[0].closest_s <= 2.135 + 1e-9);
   CHECK(m.collisions == 0);
-  CHECK(m.footprint_collisions == 0);
+  CHECK(m.reference_point_collisions == 0);
   REQUIRE(m.min_clearance_m);
   CHECK(*m.min_clearance_m == Approx(0.13));
+  REQUIRE(m.reference_point_min_clearance_m);
+  CHECK(*m.reference_point_min_clearance_m == Approx(0.13));
 
   // Past a rounded corner: a single row at (2.07 + 0.09, 0.07 + 0.12) is 0.15 from the corner,
-  // 0.05 from the rounded rectangle; it is left of the obstacle's centre.
+  // 0.05 from the rounded rectangle; it is left of the obstacle's centre. The body's rear right
+  // corner (2.16 - 0.065, 0.19 - 0.1) = (2.095, 0.09) is (0.025, 0.02) from that corner.
   auto corner = straight_log({0.07 + 0.12});
   corner.rows[0].x = 2.07 + 0.09;
   const auto mc =
       compute_metrics(corner, {obs}, {interval(1.83, 2.17, -0.17, 0.17)}, kCar, 25, 0.025);
-  CHECK(mc.obstacles[0].clearance_m == Approx(0.05));
+  CHECK(mc.obstacles[0].reference_point_clearance_m == Approx(0.05));
+  CHECK(mc.obstacles[0].clearance_m == Approx(std::hypot(0.025, 0.02)));
   CHECK(mc.obstacles[0].side == "left");
 }
 
 TEST_CASE("metrics: a collision is counted, per obstacle", "[sim][metrics]") {
-  // y = -0.1 past the square at (2, 0): 0.03 from its edge, -0.07 from the rounded rectangle.
-  // The second square at (3, -0.5) is 0.33 below the path: clearance 0.33 - 0.1 = 0.23 (its top
-  // edge at -0.43; the reference point at -0.1).
+  // y = -0.1 past the square at (2, 0): the body (y in [-0.2, 0]) overlaps it by 0.07 across;
+  // the separating-axis depth is min(0.07, 0.235 along x at its deepest) = 0.07. The reference
+  // point is 0.03 from its edge, -0.07 from the rounded rectangle. The second square at
+  // (3, -0.5) has its top edge at -0.43: 0.23 below the body, 0.33 - 0.1 from the point.
   std::vector<double> e_y(401, -0.1);
   const auto log = straight_log(e_y, 0.0, 0.01);
   const std::vector<Obstacle<double>> obs = {{2.0, 0.0, 0.14, 0.14, 0.0},
@@ -195,12 +203,122 @@ TEST_CASE("metrics: a collision is counted, per obstacle", "[sim][metrics]") {
   REQUIRE(m.max_clearance_m);
   CHECK(*m.min_clearance_m == Approx(-0.07));
   CHECK(*m.max_clearance_m == Approx(0.23));
-  // Footprint (y in [-0.2, 0]) overlaps the first square by 0.07 across; the separating-axis
-  // depth is min(0.07, 0.235 along x at its deepest) = 0.07.
-  CHECK(m.obstacles[0].footprint_clearance_m == Approx(-0.07));
-  CHECK(m.obstacles[1].footprint_clearance_m == Approx(0.23));
-  CHECK(m.footprint_collisions == 1);
+  CHECK(m.obstacles[0].reference_point_clearance_m == Approx(-0.07));
+  CHECK(m.obstacles[1].reference_point_clearance_m == Approx(0.23));
+  CHECK(m.reference_point_collisions == 1);
+  REQUIRE(m.reference_point_min_clearance_m);
+  REQUIRE(m.reference_point_max_clearance_m);
+  CHECK(*m.reference_point_min_clearance_m == Approx(-0.07));
+  CHECK(*m.reference_point_max_clearance_m == Approx(0.23));
   CHECK_THROWS_AS(compute_metrics(log, obs, {ivs[0]}, kCar, 25, 0.025), std::invalid_argument);
+}
+
+namespace {
+
+// A log of single rows at the given rear-axle poses (s = x, e_y = y, e_psi = yaw: the x axis).
+SimulationLog<double> metrics_pose_log(const std::vector<pathmpc::Pose2<double>>& poses) {
+  SimulationLog<double> log;
+  log.path_length = 100;
+  for (const auto& p : poses) {
+    SimulationRow<double> r;
+    r.s = r.x = p.x;
+    r.e_y = r.y = p.y;
+    r.e_psi = r.yaw = p.yaw;
+    r.status = "optimal";
+    log.rows.push_back(r);
+  }
+  log.completed = true;
+  return log;
+}
+
+}  // namespace
+
+TEST_CASE("metrics: body clearance at a diagonal gap and rotated", "[sim][metrics]") {
+  const Obstacle<double> box{2.0, 0.0, 0.14, 0.14, 0.0};  // x in [1.93, 2.07], y in [-0.07, 0.07]
+  const auto iv = interval(1.83, 2.17, -0.17, 0.17);
+  SECTION("axis-aligned, corner to corner") {
+    // Rear axle at (2.165, 0.21): the body spans x in [2.10, 2.55], y in [0.11, 0.31]; its rear
+    // right corner (2.10, 0.11) is (0.03, 0.04) from the box's corner (2.07, 0.07): 0.05. The
+    // reference point is (0.095, 0.14) from that corner, minus half the width.
+    const auto m =
+        compute_metrics(metrics_pose_log({{2.165, 0.21, 0.0}}), {box}, {iv}, kCar, 25, 0.025);
+    CHECK(m.obstacles[0].clearance_m == Approx(0.05).margin(1e-12));
+    CHECK(m.obstacles[0].reference_point_clearance_m ==
+          Approx(std::hypot(0.095, 0.14) - 0.1).margin(1e-12));
+    CHECK(m.obstacles[0].side == "left");
+  }
+  SECTION("the car turned 30 deg, its front left corner 0.05 below the box") {
+    // For 0 < yaw < 90 deg the front left corner (0.385 ahead, 0.1 left) is the body's highest
+    // point; placed at (2.0, -0.12), under the box's lower edge, it is the closest point: 0.05.
+    const double yaw = 30.0 * pathmpc_test::kPi / 180.0;
+    const double x0 = 2.0 - (0.385 * std::cos(yaw) - 0.1 * std::sin(yaw));
+    const double y0 = -0.12 - (0.385 * std::sin(yaw) + 0.1 * std::cos(yaw));
+    const auto m = compute_metrics(metrics_pose_log({{x0, y0, yaw}}), {box}, {iv}, kCar, 25, 0.025);
+    CHECK(m.obstacles[0].clearance_m == Approx(0.05).margin(1e-12));
+    // The rear axle is below and left of the box: its lower left corner (1.93, -0.07) is closest.
+    CHECK(m.obstacles[0].reference_point_clearance_m ==
+          Approx(std::hypot(1.93 - x0, -0.07 - y0) - 0.1).margin(1e-12));
+    CHECK(m.obstacles[0].side == "right");
+  }
+  SECTION("the box turned 45 deg above an aligned car") {
+    // The diamond's lowest vertex is (2, -d), d = 0.07 sqrt 2; the body's upper side at y = -0.2
+    // spans x in [1.835, 2.285] (rear axle at (1.9, -0.3)): 0.2 - d. The reference point's
+    // nearest point of the diamond is that vertex too (its foot on the lower left edge would lie
+    // 0.2 / sqrt 2 > 0.07 along the edge from the edge's middle, beyond the vertex).
+    const double d = 0.07 * std::sqrt(2.0);
+    const Obstacle<double> diamond{2.0, 0.0, 0.14, 0.14, pathmpc_test::kPi / 4};
+    const auto m =
+        compute_metrics(metrics_pose_log({{1.9, -0.3, 0.0}}), {diamond}, {iv}, kCar, 25, 0.025);
+    CHECK(m.obstacles[0].clearance_m == Approx(0.2 - d).margin(1e-12));
+    CHECK(m.obstacles[0].reference_point_clearance_m ==
+          Approx(std::hypot(0.1, 0.3 - d) - 0.1).margin(1e-12));
+  }
+}
+
+TEST_CASE("metrics: a collision is the body's, not the reference point's", "[sim][metrics]") {
+  const auto iv = interval(0.0, 3.0, -0.17, 0.17);
+  // The rear axle at (2, 0), heading +x: the body spans x in [1.935, 2.385], y in [-0.1, 0.1].
+  const auto log = metrics_pose_log({{2.0, 0.0, 0.0}});
+  SECTION("the front bumper 0.02 into a box that the reference point clears") {
+    // Box x in [2.365, 2.505]: overlap 0.02 along x (0.17 across): depth 0.02. The reference
+    // point is 0.365 from it, 0.265 from the inflated box.
+    const Obstacle<double> ahead{2.435, 0.0, 0.14, 0.14, 0.0};
+    const auto m = compute_metrics(log, {ahead}, {iv}, kCar, 25, 0.025);
+    CHECK(m.obstacles[0].clearance_m == Approx(-0.02).margin(1e-12));
+    CHECK(m.obstacles[0].reference_point_clearance_m == Approx(0.265).margin(1e-12));
+    CHECK(m.collisions == 1);
+    CHECK(m.reference_point_collisions == 0);
+  }
+  SECTION("a box 0.01 behind the rear bumper, inside the reference point's inflation") {
+    // Box x in [1.785, 1.925]: 0.01 behind the body; 0.075 from the rear axle, so -0.025 from
+    // the box inflated by half the width.
+    const Obstacle<double> behind{1.855, 0.0, 0.14, 0.14, 0.0};
+    const auto m = compute_metrics(log, {behind}, {iv}, kCar, 25, 0.025);
+    CHECK(m.obstacles[0].clearance_m == Approx(0.01).margin(1e-12));
+    CHECK(m.obstacles[0].reference_point_clearance_m == Approx(-0.025).margin(1e-12));
+    CHECK(m.collisions == 0);
+    CHECK(m.reference_point_collisions == 1);
+  }
+}
+
+TEST_CASE("metrics: side and closest row follow the body's closest approach", "[sim][metrics]") {
+  // Row 0 passes left of the box (rear axle at (2, 0.3)): body and reference point 0.13 from it.
+  // Row 1 passes right (rear axle 0.33 below and 0.34 behind, turned 0.3 rad left): the
+  // reference point is farther than 0.13 from the inflated box, but the front left corner, the
+  // body's highest point, is 0.33 - 0.385 sin 0.3 - 0.1 cos 0.3 - 0.07 below the box's lower
+  // edge, right under it.
+  const double yaw = 0.3;
+  const double x1 = 2.0 - (0.385 * std::cos(yaw) - 0.1 * std::sin(yaw));
+  const double gap = 0.33 - 0.385 * std::sin(yaw) - 0.1 * std::cos(yaw) - 0.07;
+  REQUIRE(gap < 0.13);
+  const auto log = metrics_pose_log({{2.0, 0.3, 0.0}, {x1, -0.33, yaw}});
+  const Obstacle<double> box{2.0, 0.0, 0.14, 0.14, 0.0};
+  const auto m = compute_metrics(log, {box}, {interval(1.83, 2.17, -0.17, 0.17)}, kCar, 25, 0.025);
+  CHECK(m.obstacles[0].clearance_m == Approx(gap).margin(1e-12));
+  CHECK(m.obstacles[0].reference_point_clearance_m == Approx(0.13).margin(1e-12));
+  CHECK(m.obstacles[0].closest_row == 1);
+  CHECK(m.obstacles[0].closest_s == x1);
+  CHECK(m.obstacles[0].side == "right");
 }
 
 TEST_CASE("metrics: solver statistics, status counts, slack", "[sim][metrics]") {
@@ -241,6 +359,17 @@ TEST_CASE("log CSV and metrics JSON are well formed", "[sim][metrics]") {
   compute_metrics(log, {}, {}, kCar, 25, 0.025).write_json(json);
   CHECK(json.str().find("\"settling_distance_m\": null") != std::string::npos);
   CHECK(json.str().find("\"min_clearance_m\": null") != std::string::npos);
+  CHECK(json.str().find("\"collisions\": 0, \"reference_point_collisions\": 0") !=
+        std::string::npos);
+  // Non-finite numbers are written as null (an obstacle of an empty log has no clearance).
+  std::ostringstream empty;
+  const Obstacle<double> obs{2.0, 0.0, 0.14, 0.14, 0.0};
+  compute_metrics(SimulationLog<double>{}, {obs}, {interval(1.83, 2.17, -0.17, 0.17)}, kCar, 25,
+                  0.025)
+      .write_json(empty);
+  CHECK(empty.str().find("{\"clearance_m\": null, \"reference_point_clearance_m\": null") !=
+        std::string::npos);
+  CHECK(empty.str().find("inf") == std::string::npos);
   CHECK(json.str().front() == '{');
   CHECK(json.str().back() == '}');
 }

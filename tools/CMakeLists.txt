@@ -114,9 +114,10 @@ if(PATHMPC_BUILD_TESTS)
   pathmpc_thesis_check(NAME thesis_fig9_obstacles RUNS thesis_fig9_obstacles ARGS obstacles)
   pathmpc_thesis_check(NAME thesis_fig9_obstacles_pi90 RUNS thesis_fig9_obstacles_pi90
     ARGS obstacles)
-  # Model mismatch, delay and noise: no collision only (pathmpc-sim's exit status 0).
+  # Model mismatch, delay and noise: no collision (of the body or the reference point) only.
   pathmpc_sim_test(RUN NAME thesis_obstacles_robust RC 0
-    ARGS ${_scenarios}/thesis_obstacles_robust.json CHECKS "completed==true|collisions==0")
+    ARGS ${_scenarios}/thesis_obstacles_robust.json
+    CHECKS "completed==true|collisions==0|reference_point_collisions==0")
 
   # Fixed vs moving linearisation (thesis Fig. 11): both meet requirement (2) at pi/60; at
   # pi/80 and pi/30 the moving one meets every requirement that the fixed one meets.
@@ -138,14 +139,14 @@ if(PATHMPC_BUILD_TESTS)
   endforeach()
 
   # The only lap of Monza in the test suite (1:10, five obstacles, the track edges bounding the
-  # corridor): completed, no collision of the car or its body, the body between the track edges,
-  # the median step within the 50 ms sample.
+  # corridor): completed, no collision of the body or of the reference point, the body between
+  # the track edges, the median step within the 50 ms sample.
   pathmpc_sim_test(RUN NAME race_monza RC 0 ARGS ${_scenarios}/race_monza.json
     CHECKS "steps>11000|max_abs_e_y_m<0.3")
   # ds = 0.4 m exceeds each inflated obstacle (0.24 m): they lie between stage points.
   pathmpc_sim_test(RUN NAME high_speed_short_obstacles RC 0
     ARGS ${_scenarios}/high_speed_short_obstacles.json
-    CHECKS "completed==true|collisions==0|footprint_collisions==0|min_clearance_m>0")
+    CHECKS "completed==true|collisions==0|min_clearance_m>0|reference_point_collisions==0|reference_point_min_clearance_m>0")
   pathmpc_thesis_check(NAME race_monza RUNS race_monza ARGS race ${_scenarios}/race_monza.json)
   # --set sweeps a key without another file.
   pathmpc_sim_test(RUN NAME set_override RC 0
@@ -157,7 +158,13 @@ if(PATHMPC_BUILD_TESTS)
     CHECKS "completed==false|termination==max_time reached")
   pathmpc_sim_test(RUN NAME collision RC 1
     ARGS "${_scenarios}/thesis_obstacles.json|--set|controller.horizon=25|--set|controller.max_steer_step_rad=0.0349"
-    CHECKS "completed==true|collisions>0|min_clearance_m<0")
+    CHECKS "completed==true|collisions>0|min_clearance_m<0|reference_point_collisions>0|reference_point_min_clearance_m<0")
+  # Exit 1 from the body alone: its front left corner starts 0.015 m into an obstacle (along x;
+  # 0.02 across) that the rear-axle centre, 0.28 m from the obstacle inflated by w/2, never
+  # reaches: a collision by the body, none by the reference point.
+  pathmpc_sim_test(RUN NAME body_collision_at_start RC 1
+    ARGS ${_scenarios}/body_collision_at_start.json
+    CHECKS "collisions>=1|obstacles.0.clearance_m<-0.01|reference_point_collisions==0")
 
   # Exit 2: bad scenario files and bad arguments, each with its message.
   pathmpc_sim_test(NAME bad_unknown_key RC 2 ARGS ${_data}/unknown_key.json

@@ -119,10 +119,10 @@ struct SceneOutcome {
   Scene scene;
   bool completed{false};
   std::string termination;
-  Index body_collisions{0};                     ///< metrics.footprint_collisions
-  Index reference_collisions{0};                ///< metrics.collisions (reference point)
-  std::optional<double> body_clearance_m;       ///< min footprint_clearance_m; none w/o obstacles
-  std::optional<double> reference_clearance_m;  ///< min clearance_m; none w/o obstacles
+  Index body_collisions{0};                     ///< metrics.collisions (the body)
+  Index reference_collisions{0};                ///< metrics.reference_point_collisions
+  std::optional<double> body_clearance_m;       ///< metrics.min_clearance_m; none w/o obstacles
+  std::optional<double> reference_clearance_m;  ///< metrics.reference_point_min_clearance_m
   RoadMargins road{};
   bool body_road_departure{false};       ///< road.body_m < 0
   bool reference_road_departure{false};  ///< road.reference_m < 0 or the run left the road

@@ -480,12 +480,10 @@ void evaluate(const Scenario& sc, const RunResult& run, SceneOutcome& out) {
   const sim::Metrics<double>& m = run.metrics;
   out.completed = m.completed;
   out.termination = m.termination;
-  out.body_collisions = m.footprint_collisions;
-  out.reference_collisions = m.collisions;
-  for (const sim::ObstacleMetrics<double>& o : m.obstacles)
-    out.body_clearance_m =
-        std::min(out.body_clearance_m.value_or(o.footprint_clearance_m), o.footprint_clearance_m);
-  out.reference_clearance_m = m.min_clearance_m;
+  out.body_collisions = m.collisions;
+  out.reference_collisions = m.reference_point_collisions;
+  out.body_clearance_m = m.min_clearance_m;
+  out.reference_clearance_m = m.reference_point_min_clearance_m;
   out.road = road_margins(sc, run.log);
   out.body_road_departure = out.road.body_m < 0;
   // The closed loop ends before logging a row with the rear-axle centre off the road; its

@@ -90,7 +90,7 @@ std::string summary_json(const Scenario& sc, const RunResult& run, const std::st
     e["index"] = i;
     e["side"] = o.side;
     e["clearance_m"] = length_json(o.clearance_m);
-    e["footprint_clearance_m"] = length_json(o.footprint_clearance_m);
+    e["reference_point_clearance_m"] = length_json(o.reference_point_clearance_m);
     obs.push_back(e);
   }
   j["obstacles"] = obs;
@@ -115,7 +115,9 @@ std::string summary_json(const Scenario& sc, const RunResult& run, const std::st
   // Beyond the required keys:
   j["termination"] = m.termination;
   j["distance_m"] = length_json(m.distance_m);
-  j["footprint_collisions"] = m.footprint_collisions;
+  j["reference_point_collisions"] = m.reference_point_collisions;
+  j["reference_point_min_clearance_m"] = optional_length(m.reference_point_min_clearance_m);
+  j["reference_point_max_clearance_m"] = optional_length(m.reference_point_max_clearance_m);
   j["step_time_us"] = timing(m.step_time_median_us, m.step_time_p99_us, m.step_time_max_us);
   j["wall_time_s"] = round_to(run.wall_time_s, 3);
   json derived = json::object();
@@ -127,6 +129,7 @@ std::string summary_json(const Scenario& sc, const RunResult& run, const std::st
 }
 
 int exit_code(const RunResult& run) {
+  // collisions are the body's (the reference point's figures are reported, not judged).
   return run.metrics.completed && run.metrics.collisions == 0 ? 0 : 1;
 }
 

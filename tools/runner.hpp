@@ -30,7 +30,7 @@ struct RunResult {
   std::vector<Obstacle<double>> obstacles;
   std::vector<ObstacleInterval<double>> intervals;  ///< as the controller mapped them
   double inflation_m{0};   ///< what the controller inflated obstacles by (w/2 + margin)
-  double half_width_m{0};  ///< what the clearance metric inflates by (w/2)
+  double half_width_m{0};  ///< what the reference-point clearance inflates by (w/2)
   double wall_time_s{0};   ///< of the closed loop
 };
 
@@ -46,7 +46,8 @@ RunResult run_scenario(const Scenario& sc, const RowCallback& progress = {});
 std::string summary_json(const Scenario& sc, const RunResult& run, const std::string& plot = "",
                          int indent = 2);
 
-/// 0 = completed without collision, 1 = collided or not completed.
+/// 0 = completed without collision (the body overlapping an obstacle), 1 = collided or not
+/// completed.
 int exit_code(const RunResult& run);
 
 /// Creates DIR and writes DIR/log.csv. Returns false with `error` set on failure.

@@ -54,7 +54,7 @@ Metrics<double> read_summary(const std::string& dir) {
   m.completed = j.at("completed").get<bool>();
   m.termination = j.at("termination").get<std::string>();
   m.collisions = j.at("collisions").get<pathmpc::Index>();
-  m.footprint_collisions = j.at("footprint_collisions").get<pathmpc::Index>();
+  m.reference_point_collisions = j.at("reference_point_collisions").get<pathmpc::Index>();
   m.settling_distance_m = optional_number(j, "settling_distance_m");
   m.overshoot_m = j.at("overshoot_m").get<double>();
   m.max_abs_e_y_m = j.at("max_abs_e_y_m").get<double>();
@@ -152,7 +152,7 @@ double body_margin_to_track_edges(const Track& track, const std::string& dir) {
   return margin;
 }
 
-// A lap of a race track: completed, no collision of the reference point or of the body, the body
+// A lap of a race track: completed, no collision of the body or of the reference point, the body
 // between the track edges at every sample, the median step within the thesis's sample time.
 bool check_race(const std::string& scenario_file, const std::string& dir) {
   const Track track = read_track(scenario_file);
@@ -161,8 +161,9 @@ bool check_race(const std::string& scenario_file, const std::string& dir) {
   const double margin = body_margin_to_track_edges(track, dir);
   return report(track.name,
                 {{"completed", m.completed, m.completed ? 1.0 : 0.0},
-                 {"no collision", m.collisions == 0, double(m.collisions)},
-                 {"no body collision", m.footprint_collisions == 0, double(m.footprint_collisions)},
+                 {"no body collision", m.collisions == 0, double(m.collisions)},
+                 {"no reference-point collision", m.reference_point_collisions == 0,
+                  double(m.reference_point_collisions)},
                  {"body between the track edges [m]", margin >= 0, margin},
                  {"median step within the 50 ms sample [us]",
                   m.step_time_median_us <= thesis::kStepTimeBudget_us, m.step_time_median_us}});

@@ -4,7 +4,8 @@
 /// @file sim/metrics.hpp
 /// The log of a closed-loop run (filled by run_closed_loop(), sim/closed_loop.hpp, or by hand)
 /// and the figures of merit computed from it: the thesis's requirements (its §I-A: settling
-/// distance, overshoot, obstacle clearance; no equation) plus solver statistics.
+/// distance, overshoot, obstacle clearance; no equation), collisions of the vehicle's body (and
+/// of the rear-axle reference point the thesis measures), plus solver statistics.
 ///
 /// Definitions (s is the log's unwrapped arc length; "distance from the start" is s - s of the
 /// first row; e_y is the true lateral offset of the rear-axle centre, positive left):
@@ -20,18 +21,23 @@
 ///    opposite, non-zero sign; a zero keeps the previous sign) whose later row lies outside every
 ///    influence zone, up to the next sign change or the next row inside a zone. 0 when there is
 ///    no such sign change.
-///  - clearance_m of an obstacle: the minimum over the rows of the signed distance from the
-///    rear-axle centre (the plant's true pose) to the obstacle rectangle inflated by half the
-///    vehicle width only (not the safety margin), taken exactly as the rounded rectangle
-///    (Minkowski sum with a disc of radius width/2); negative inside. collisions = the number of
-///    obstacles with negative clearance.
+///  - the body: the vehicle's rectangle (VehicleParameters length x width, reaching
+///    rear_overhang behind the rear axle) at a row's true pose (x, y, yaw of the rear-axle
+///    centre); the reference point: the rear-axle centre itself.
+///  - clearance_m of an obstacle: the minimum over the rows of the signed distance between the
+///    body and the real (not inflated) obstacle rectangle; when they overlap it is minus the
+///    separating-axis penetration depth (detail/geometry.hpp). collisions = the number of
+///    obstacles with negative clearance_m: a collision is the body overlapping an obstacle.
+///    min_clearance_m / max_clearance_m: the smallest / largest clearance_m over the obstacles.
+///  - reference_point_clearance_m: the minimum over the rows of the signed distance from the
+///    reference point to the obstacle rectangle inflated by half the vehicle width only (not the
+///    safety margin), taken exactly as the rounded rectangle (Minkowski sum with a disc of radius
+///    width/2); negative inside. This is the thesis's measure (the controller keeps this point
+///    out of the inflated obstacle). reference_point_collisions counts the negative ones;
+///    reference_point_min/max_clearance_m are its extremes over the obstacles.
 ///  - side: "left" / "right" of the obstacle, relative to the path direction: the sign of e_y -
-///    ey_center of its interval at the row of closest approach (the row of minimum clearance).
-///  - footprint_clearance_m: the minimum over the rows of the signed distance between the
-///    vehicle's rectangle (length x width, rear_overhang behind the rear axle, at the true pose)
-///    and the real (not inflated) obstacle rectangle; when they overlap it is minus the
-///    separating-axis penetration depth (detail/geometry.hpp). footprint_collisions counts the
-///    negative ones.
+///    ey_center of its interval at the row of the body's closest approach (the row of minimum
+///    clearance_m, closest_row).
 ///  - median, p99: percentile(values, 0.5) and percentile(values, 0.99), linear interpolation
 ///    between order statistics (see percentile()); the median of an even count is therefore the
 ///    mean of the two middle values.
@@ -103,14 +109,15 @@ struct SimulationLog {
   }
 };
 
-/// Figures for one obstacle.
+/// Figures for one obstacle (definitions in the file comment).
 template <typename Scalar>
 struct ObstacleMetrics {
-  Scalar clearance_m{infinity<Scalar>()};            ///< reference point to the rounded rectangle
-  Scalar footprint_clearance_m{infinity<Scalar>()};  ///< vehicle rectangle to the real rectangle
-  std::string side{"none"};                          ///< "left" / "right"; "none" for an empty log
-  Index closest_row{-1};                             ///< row of minimum clearance
-  Scalar closest_s{0};                               ///< [m] its s
+  Scalar clearance_m{infinity<Scalar>()};  ///< [m] body to the real rectangle; < 0: collision
+  /// [m] reference point to the rectangle inflated by half the vehicle width (rounded corners)
+  Scalar reference_point_clearance_m{infinity<Scalar>()};
+  std::string side{"none"};  ///< "left" / "right" at closest_row; "none" for an empty log
+  Index closest_row{-1};     ///< row of minimum clearance_m (the body's closest approach)
+  Scalar closest_s{0};       ///< [m] its s
 };
 
 /// Options of compute_metrics().
@@ -131,12 +138,16 @@ struct Metrics {
   Scalar overshoot_m{0};    ///< [m] largest |e_y| after a sign change outside the zones, or 0
   Scalar max_abs_e_y_m{0};  ///< [m] largest |e_y| over all rows
   std::vector<ObstacleMetrics<Scalar>> obstacles;  ///< in the order of the obstacle list
-  Index collisions{0};                             ///< obstacles with clearance_m < 0
-  Index footprint_collisions{0};                   ///< obstacles with footprint_clearance_m < 0
+  Index collisions{0};                  ///< obstacles the body overlaps (clearance_m < 0)
+  Index reference_point_collisions{0};  ///< obstacles with reference_point_clearance_m < 0
   /// [m] smallest clearance_m over the obstacles; null when there are none or the log is empty
   std::optional<Scalar> min_clearance_m;
   /// [m] largest clearance_m over the obstacles; null when there are none or the log is empty
   std::optional<Scalar> max_clearance_m;
+  /// [m] smallest reference_point_clearance_m over the obstacles; null as min_clearance_m
+  std::optional<Scalar> reference_point_min_clearance_m;
+  /// [m] largest reference_point_clearance_m over the obstacles; null as max_clearance_m
+  std::optional<Scalar> reference_point_max_clearance_m;
   double solve_time_median_us{0};              ///< [us] median of the rows' solve_time_us
   double solve_time_p99_us{0};                 ///< [us] percentile(solve_time_us, 0.99)
   double solve_time_max_us{0};                 ///< [us] largest solve_time_us
@@ -148,33 +159,47 @@ struct Metrics {
   std::map<std::string, Index> status_counts;  ///< number of rows per controller status name
   Scalar max_slack{0};                         ///< [m or rad] largest max_slack of a row
 
-  /// One JSON object on one line (null for empty optionals).
+  /// One JSON object on one line (null for empty optionals and non-finite numbers).
   void write_json(std::ostream& os) const {
     const auto flags = os.flags();
     const auto precision = os.precision();
     os << std::setprecision(6);
-    auto opt = [&os](const std::optional<Scalar>& v) {
+    auto num = [&os](Scalar v) {
+      if (std::isfinite(v))
+        os << static_cast<double>(v);
+      else
+        os << "null";
+    };
+    auto opt = [&num, &os](const std::optional<Scalar>& v) {
       if (v)
-        os << static_cast<double>(*v);
+        num(*v);
       else
         os << "null";
     };
     os << "{\"steps\": " << steps << ", \"completed\": " << (completed ? "true" : "false")
-       << ", \"termination\": \"" << termination << "\", \"distance_m\": " << distance_m
-       << ", \"settling_distance_m\": ";
+       << ", \"termination\": \"" << termination << "\", \"distance_m\": ";
+    num(distance_m);
+    os << ", \"settling_distance_m\": ";
     opt(settling_distance_m);
     os << ", \"overshoot_m\": " << overshoot_m << ", \"max_abs_e_y_m\": " << max_abs_e_y_m
        << ", \"collisions\": " << collisions
-       << ", \"footprint_collisions\": " << footprint_collisions << ", \"min_clearance_m\": ";
+       << ", \"reference_point_collisions\": " << reference_point_collisions
+       << ", \"min_clearance_m\": ";
     opt(min_clearance_m);
     os << ", \"max_clearance_m\": ";
     opt(max_clearance_m);
+    os << ", \"reference_point_min_clearance_m\": ";
+    opt(reference_point_min_clearance_m);
+    os << ", \"reference_point_max_clearance_m\": ";
+    opt(reference_point_max_clearance_m);
     os << ", \"obstacles\": [";
     for (std::size_t i = 0; i < obstacles.size(); ++i) {
       const auto& o = obstacles[i];
-      os << (i ? ", " : "") << "{\"clearance_m\": " << o.clearance_m
-         << ", \"footprint_clearance_m\": " << o.footprint_clearance_m << ", \"side\": \"" << o.side
-         << "\", \"closest_s\": " << o.closest_s << "}";
+      os << (i ? ", " : "") << "{\"clearance_m\": ";
+      num(o.clearance_m);
+      os << ", \"reference_point_clearance_m\": ";
+      num(o.reference_point_clearance_m);
+      os << ", \"side\": \"" << o.side << "\", \"closest_s\": " << o.closest_s << "}";
     }
     os << "], \"solve_time_us\": {\"median\": " << solve_time_median_us
        << ", \"p99\": " << solve_time_p99_us << ", \"max\": " << solve_time_max_us
@@ -287,28 +312,39 @@ Scalar overshoot(const std::vector<SimulationRow<Scalar>>& rows, const std::vect
   return result;
 }
 
-/// Clearance, footprint clearance, closest row and side of one obstacle over the rows.
+/// The body rectangle at every row's true pose (file comment).
 template <typename Scalar>
-ObstacleMetrics<Scalar> obstacle_metrics(const std::vector<SimulationRow<Scalar>>& rows,
-                                         const Obstacle<Scalar>& o,
-                                         const ObstacleInterval<Scalar>& interval,
-                                         const VehicleParameters<Scalar>& vehicle) {
+std::vector<pathmpc::detail::OrientedRectangle<Scalar>> body_rectangles(
+    const std::vector<SimulationRow<Scalar>>& rows, const VehicleParameters<Scalar>& vehicle) {
+  std::vector<pathmpc::detail::OrientedRectangle<Scalar>> bodies(rows.size());
+  for (std::size_t k = 0; k < rows.size(); ++k)
+    bodies[k] =
+        pathmpc::detail::vehicle_footprint(Pose2<Scalar>{rows[k].x, rows[k].y, rows[k].yaw},
+                                           vehicle.length, vehicle.width, vehicle.rear_overhang);
+  return bodies;
+}
+
+/// Body and reference-point clearance, the body's closest row and the side of one obstacle.
+template <typename Scalar>
+ObstacleMetrics<Scalar> obstacle_metrics(
+    const std::vector<SimulationRow<Scalar>>& rows,
+    const std::vector<pathmpc::detail::OrientedRectangle<Scalar>>& bodies,
+    const Obstacle<Scalar>& o, const ObstacleInterval<Scalar>& interval,
+    const VehicleParameters<Scalar>& vehicle) {
   const pathmpc::detail::OrientedRectangle<Scalar> rect{o.x, o.y, o.length, o.width, o.yaw};
   const Scalar radius = Scalar(0.5) * vehicle.width;
   ObstacleMetrics<Scalar> om;
   for (std::size_t k = 0; k < rows.size(); ++k) {
     const auto& r = rows[k];
-    const Scalar c = pathmpc::detail::point_rounded_rectangle_signed_distance(
-        Vector2<Scalar>(r.x, r.y), rect, radius);
+    const Scalar c = pathmpc::detail::rectangle_rectangle_signed_distance(bodies[k], rect);
     if (c < om.clearance_m) {
       om.clearance_m = c;
       om.closest_row = static_cast<Index>(k);
       om.closest_s = r.s;
     }
-    const auto fp = pathmpc::detail::vehicle_footprint(
-        Pose2<Scalar>{r.x, r.y, r.yaw}, vehicle.length, vehicle.width, vehicle.rear_overhang);
-    om.footprint_clearance_m = std::min(
-        om.footprint_clearance_m, pathmpc::detail::rectangle_rectangle_signed_distance(fp, rect));
+    om.reference_point_clearance_m = std::min(
+        om.reference_point_clearance_m, pathmpc::detail::point_rounded_rectangle_signed_distance(
+                                            Vector2<Scalar>(r.x, r.y), rect, radius));
   }
   // No finite clearance at all (e.g. NaN poses): no closest row, the side stays unknown.
   if (om.closest_row >= 0) {
@@ -318,21 +354,32 @@ ObstacleMetrics<Scalar> obstacle_metrics(const std::vector<SimulationRow<Scalar>
   return om;
 }
 
+/// Sets v to x when it is unset, else to min(*v, x) (keep_min) or max(*v, x) (keep_max).
+template <typename Scalar>
+void keep_min(std::optional<Scalar>& v, Scalar x) {
+  v = v ? std::min(*v, x) : x;
+}
+template <typename Scalar>
+void keep_max(std::optional<Scalar>& v, Scalar x) {
+  v = v ? std::max(*v, x) : x;
+}
+
 /// The obstacles' figures, their collision counts and the clearance extremes into m.
 template <typename Scalar>
 void add_obstacle_metrics(const std::vector<SimulationRow<Scalar>>& rows,
+                          const std::vector<pathmpc::detail::OrientedRectangle<Scalar>>& bodies,
                           const std::vector<Obstacle<Scalar>>& obstacles,
                           const std::vector<ObstacleInterval<Scalar>>& intervals,
                           const VehicleParameters<Scalar>& vehicle, Metrics<Scalar>& m) {
   for (std::size_t i = 0; i < obstacles.size(); ++i) {
     const ObstacleMetrics<Scalar>& om = m.obstacles[i] =
-        obstacle_metrics(rows, obstacles[i], intervals[i], vehicle);
+        obstacle_metrics(rows, bodies, obstacles[i], intervals[i], vehicle);
     if (om.clearance_m < 0) ++m.collisions;
-    if (om.footprint_clearance_m < 0) ++m.footprint_collisions;
-    m.min_clearance_m =
-        m.min_clearance_m ? std::min(*m.min_clearance_m, om.clearance_m) : om.clearance_m;
-    m.max_clearance_m =
-        m.max_clearance_m ? std::max(*m.max_clearance_m, om.clearance_m) : om.clearance_m;
+    if (om.reference_point_clearance_m < 0) ++m.reference_point_collisions;
+    keep_min(m.min_clearance_m, om.clearance_m);
+    keep_max(m.max_clearance_m, om.clearance_m);
+    keep_min(m.reference_point_min_clearance_m, om.reference_point_clearance_m);
+    keep_max(m.reference_point_max_clearance_m, om.reference_point_clearance_m);
   }
 }
 
@@ -377,12 +424,12 @@ void add_row_statistics(const std::vector<SimulationRow<Scalar>>& rows, Metrics<
 /// @param obstacles  the real obstacles of the run (global frame)
 /// @param intervals  their inflated path-frame intervals as the controller used them
 ///                   (MpcController::obstacle_intervals(); same order and size as obstacles)
-/// @param vehicle    the plant's true vehicle (width for the inflation, the footprint)
+/// @param vehicle    the plant's true vehicle (its body; width for the reference point's inflation)
 /// @param horizon    Np of the controller
 /// @param ds         sampling distance v Ts [m] of the controller
 /// @param settings   options (the settling band)
 /// @throws std::invalid_argument when intervals and obstacles differ in size, ds/horizon < 0,
-///   or settings.settle_band is not > 0.
+///   settings.settle_band is not > 0, or vehicle.validate() fails.
 template <typename Scalar>
 Metrics<Scalar> compute_metrics(const SimulationLog<Scalar>& log,
                                 const std::vector<Obstacle<Scalar>>& obstacles,
@@ -397,6 +444,7 @@ Metrics<Scalar> compute_metrics(const SimulationLog<Scalar>& log,
     throw std::invalid_argument("compute_metrics: ds and horizon must be >= 0");
   if (!(settings.settle_band > 0))
     throw std::invalid_argument("compute_metrics: MetricsSettings.settle_band must be > 0");
+  vehicle.validate();
 
   Metrics<Scalar> m;
   const auto& rows = log.rows;
@@ -410,7 +458,8 @@ Metrics<Scalar> compute_metrics(const SimulationLog<Scalar>& log,
       detail::influence_zones(log, intervals, static_cast<Scalar>(horizon) * ds);
   m.settling_distance_m = detail::settling_distance(rows, zone, settings.settle_band);
   m.overshoot_m = detail::overshoot(rows, zone);
-  detail::add_obstacle_metrics(rows, obstacles, intervals, vehicle, m);
+  const auto bodies = detail::body_rectangles(rows, vehicle);
+  detail::add_obstacle_metrics(rows, bodies, obstacles, intervals, vehicle, m);
   detail::add_row_statistics(rows, m);
   return m;
 }
