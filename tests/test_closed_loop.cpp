@@ -94,8 +94,9 @@ Run run(const char* label, const ReferencePath<S>& path, const ControllerSetting
   ss.distance = distance;
   ss.max_time = S(1000);
   const SimulationLog<S> log = pathmpc::sim::run_closed_loop(controller, plant, path, ss);
-  const Metrics<S> m = pathmpc::sim::compute_metrics(
-      log, obs, controller.obstacle_intervals(), ps.vehicle, cs.horizon, speed * cs.sample_time);
+  const Metrics<S> m =
+      pathmpc::sim::compute_metrics(log, path, obs, controller.obstacle_intervals(), ps.vehicle,
+                                    cs.horizon, speed * cs.sample_time);
   std::ostringstream os;
   m.write_json(os);
   std::printf("[closed_loop] %s%s: %s\n", label, std::is_same<S, float>::value ? " (float)" : "",
@@ -128,6 +129,10 @@ Run run(const char* label, const ReferencePath<S>& path, const ControllerSetting
   d.max_clearance_m = to_double(m.max_clearance_m);
   d.reference_point_min_clearance_m = to_double(m.reference_point_min_clearance_m);
   d.reference_point_max_clearance_m = to_double(m.reference_point_max_clearance_m);
+  d.road_departure = m.road_departure;
+  d.min_road_margin_m = to_double(m.min_road_margin_m);
+  d.reference_point_road_departure = m.reference_point_road_departure;
+  d.reference_point_min_road_margin_m = to_double(m.reference_point_min_road_margin_m);
   d.max_slack = double(m.max_slack);
   d.status_counts = m.status_counts;
   return r;
@@ -255,6 +260,7 @@ TEST_CASE("closed loop (5): a lap of a closed oval at 1 m/s with road edges and 
   const Run r = run<double>("(5) oval, three obstacles", path, {}, {}, start, obs, 1.0, 0.0);
   CHECK(r.metrics.completed);
   CHECK(r.metrics.collisions == 0);
+  CHECK_FALSE(r.metrics.road_departure);       // every body corner inside the 0.5 m road
   CHECK(r.metrics.max_abs_e_y_m < 0.5 - 0.1);  // stays inside the road minus half the width
   CHECK(r.metrics.max_abs_e_y_m < 0.25);
   for (const auto& o : r.metrics.obstacles) CHECK(o.clearance_m <= thesis::kMaxClearance_m);
@@ -337,6 +343,16 @@ TEST_CASE("run_closed_loop: laps, time limit, leaving the road, progress, CSV",
     CHECK_THAT(log.termination, Catch::StartsWith("left the road on the right"));
     REQUIRE_FALSE(log.rows.empty());
     CHECK(log.rows.back().e_y >= -0.05);
+    // The body's right corners (0.1 m right of the rear axle) are beyond the 0.05 m edge from the
+    // first row; the rear-axle centre of every logged row is inside.
+    pathmpc::sim::MetricsSettings<double> ms;
+    ms.road_right = 0.05;
+    const auto m = pathmpc::sim::compute_metrics(log, straight, {}, {}, vehicle, cs.horizon,
+                                                 ss.speed * cs.sample_time, ms);
+    CHECK(m.road_departure);
+    REQUIRE(m.min_road_margin_m);
+    CHECK(*m.min_road_margin_m < -0.05);
+    CHECK_FALSE(m.reference_point_road_departure);
   }
   SECTION("settings are validated") {
     MpcController<double> c(vehicle, path, cs);

@@ -6,14 +6,18 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 #include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+using pathmpc::MatrixX;
 using pathmpc::Obstacle;
 using pathmpc::ObstacleInterval;
+using pathmpc::ReferencePath;
+using pathmpc::VectorX;
 using pathmpc::VehicleParameters;
 using pathmpc::sim::compute_metrics;
 using pathmpc::sim::SimulationLog;
@@ -55,6 +59,14 @@ ObstacleInterval<double> interval(double s_min, double s_max, double ey_min, dou
 
 const VehicleParameters<double> kCar{};  // width 0.2, length 0.45, rear overhang 0.065
 
+// The x axis from (-1, 0) without road widths: no road, so no road metrics (the logs above are
+// not measured against it).
+const ReferencePath<double> kMetricsNoRoad = [] {
+  MatrixX<double> w(2, 2);
+  w << -1.0, 0.0, 110.0, 0.0;
+  return ReferencePath<double>(w);
+}();
+
 }  // namespace
 
 TEST_CASE("metrics: settling distance and overshoot without obstacles", "[sim][metrics]") {
@@ -64,7 +76,7 @@ TEST_CASE("metrics: settling distance and overshoot without obstacles", "[sim][m
   // (k = 6); the zero at k = 8 keeps the sign.
   const auto log =
       straight_log({0.4, 0.3, 0.2, 0.15, 0.05, -0.02, -0.05, -0.03, 0.0, 0.01, 0.02, -0.01}, 1.0);
-  const auto m = compute_metrics(log, {}, {}, kCar, 25, 0.025);
+  const auto m = compute_metrics(log, kMetricsNoRoad, {}, {}, kCar, 25, 0.025);
   REQUIRE(m.settling_distance_m);
   CHECK(*m.settling_distance_m == Approx(0.35));
   CHECK(m.overshoot_m == Approx(0.05));
@@ -79,19 +91,22 @@ TEST_CASE("metrics: settling distance and overshoot without obstacles", "[sim][m
 }
 
 TEST_CASE("metrics: settled from the start, never settled, no sign change", "[sim][metrics]") {
-  const auto inside = compute_metrics(straight_log({0.05, 0.04, 0.02}), {}, {}, kCar, 25, 0.025);
+  const auto inside =
+      compute_metrics(straight_log({0.05, 0.04, 0.02}), kMetricsNoRoad, {}, {}, kCar, 25, 0.025);
   REQUIRE(inside.settling_distance_m);
   CHECK(*inside.settling_distance_m == 0.0);
   CHECK(inside.overshoot_m == 0.0);  // no sign change
-  const auto never = compute_metrics(straight_log({0.4, 0.3, 0.2}), {}, {}, kCar, 25, 0.025);
+  const auto never =
+      compute_metrics(straight_log({0.4, 0.3, 0.2}), kMetricsNoRoad, {}, {}, kCar, 25, 0.025);
   CHECK_FALSE(never.settling_distance_m);
   // Leaves the band again later: the last exit counts (0.3 -> 0.0 between s = 0.3 and 0.4:
   // crossing 0.1 at 2/3 of the way).
-  const auto again =
-      compute_metrics(straight_log({0.05, 0.2, 0.05, 0.3, 0.0, 0.0}), {}, {}, kCar, 25, 0.025);
+  const auto again = compute_metrics(straight_log({0.05, 0.2, 0.05, 0.3, 0.0, 0.0}), kMetricsNoRoad,
+                                     {}, {}, kCar, 25, 0.025);
   REQUIRE(again.settling_distance_m);
   CHECK(*again.settling_distance_m == Approx(0.3 + 0.1 * (0.2 / 0.3)));
-  const auto empty = compute_metrics(SimulationLog<double>{}, {}, {}, kCar, 25, 0.025);
+  const auto empty =
+      compute_metrics(SimulationLog<double>{}, kMetricsNoRoad, {}, {}, kCar, 25, 0.025);
   CHECK(empty.steps == 0);
   CHECK_FALSE(empty.settling_distance_m);
 }
@@ -108,7 +123,7 @@ TEST_CASE("metrics: influence zones bound settling and hide overshoot", "[sim][m
   const auto log = straight_log(e_y);
   const Obstacle<double> obs{1.2, 0.0, 0.14, 0.14, 0.0};
   const auto iv = interval(1.0, 1.4, -0.17, 0.17);
-  const auto m = compute_metrics(log, {obs}, {iv}, kCar, 4, 0.1);
+  const auto m = compute_metrics(log, kMetricsNoRoad, {obs}, {iv}, kCar, 4, 0.1);
   REQUIRE(m.settling_distance_m);
   CHECK(*m.settling_distance_m == Approx(0.1 + 0.1 * (0.1 / 0.15)));
   // Before the zone: change at s = 0.3 (|0.04|) and 0.5 (|0.01|); after: 0.06.
@@ -118,13 +133,13 @@ TEST_CASE("metrics: influence zones bound settling and hide overshoot", "[sim][m
   // The same log with the zone ignored (relevant = false): the sign changes inside count too.
   auto ignored = iv;
   ignored.relevant = false;
-  const auto m2 = compute_metrics(log, {obs}, {ignored}, kCar, 4, 0.1);
+  const auto m2 = compute_metrics(log, kMetricsNoRoad, {obs}, {ignored}, kCar, 4, 0.1);
   CHECK(m2.overshoot_m == Approx(0.25));
 
   // Still outside the band at the last row before the zone: never settled.
   auto late = log;
   late.rows[5].e_y = 0.2;
-  CHECK_FALSE(compute_metrics(late, {obs}, {iv}, kCar, 4, 0.1).settling_distance_m);
+  CHECK_FALSE(compute_metrics(late, kMetricsNoRoad, {obs}, {iv}, kCar, 4, 0.1).settling_distance_m);
 }
 
 TEST_CASE("metrics: zones on a closed path wrap modulo the lap", "[sim][metrics]") {
@@ -140,7 +155,8 @@ TEST_CASE("metrics: zones on a closed path wrap modulo the lap", "[sim][metrics]
   log.closed_path = true;
   log.path_length = 10.0;
   const Obstacle<double> obs{0.35, 0.0, 0.14, 0.14, 0.0};
-  const auto m = compute_metrics(log, {obs}, {interval(0.2, 0.55, -0.17, 0.17)}, kCar, 5, 0.1);
+  const auto m =
+      compute_metrics(log, kMetricsNoRoad, {obs}, {interval(0.2, 0.55, -0.17, 0.17)}, kCar, 5, 0.1);
   REQUIRE(m.settling_distance_m);
   CHECK(*m.settling_distance_m == 0.0);
   CHECK(m.overshoot_m == Approx(0.04));
@@ -156,7 +172,8 @@ TEST_CASE("metrics: body and reference-point clearance of a pass at a known dist
   std::vector<double> e_y(401, -0.3);
   const auto log = straight_log(e_y, 0.0, 0.01);
   const Obstacle<double> obs{2.0, 0.0, 0.14, 0.14, 0.0};
-  const auto m = compute_metrics(log, {obs}, {interval(1.83, 2.17, -0.17, 0.17)}, kCar, 25, 0.025);
+  const auto m = compute_metrics(log, kMetricsNoRoad, {obs}, {interval(1.83, 2.17, -0.17, 0.17)},
+                                 kCar, 25, 0.025);
   REQUIRE(m.obstacles.size() == 1);
   CHECK(m.obstacles[0].clearance_m == Approx(0.13));
   CHECK(m.obstacles[0].reference_point_clearance_m == Approx(0.13));
@@ -175,8 +192,8 @@ TEST_CASE("metrics: body and reference-point clearance of a pass at a known dist
   // corner (2.16 - 0.065, 0.19 - 0.1) = (2.095, 0.09) is (0.025, 0.02) from that corner.
   auto corner = straight_log({0.07 + 0.12});
   corner.rows[0].x = 2.07 + 0.09;
-  const auto mc =
-      compute_metrics(corner, {obs}, {interval(1.83, 2.17, -0.17, 0.17)}, kCar, 25, 0.025);
+  const auto mc = compute_metrics(corner, kMetricsNoRoad, {obs},
+                                  {interval(1.83, 2.17, -0.17, 0.17)}, kCar, 25, 0.025);
   CHECK(mc.obstacles[0].reference_point_clearance_m == Approx(0.05));
   CHECK(mc.obstacles[0].clearance_m == Approx(std::hypot(0.025, 0.02)));
   CHECK(mc.obstacles[0].side == "left");
@@ -193,7 +210,7 @@ TEST_CASE("metrics: a collision is counted, per obstacle", "[sim][metrics]") {
                                              {3.0, -0.5, 0.14, 0.14, 0.0}};
   const std::vector<ObstacleInterval<double>> ivs = {interval(1.83, 2.17, -0.17, 0.17),
                                                      interval(2.83, 3.17, -0.67, -0.33)};
-  const auto m = compute_metrics(log, obs, ivs, kCar, 25, 0.025);
+  const auto m = compute_metrics(log, kMetricsNoRoad, obs, ivs, kCar, 25, 0.025);
   CHECK(m.obstacles[0].clearance_m == Approx(-0.07));
   CHECK(m.obstacles[1].clearance_m == Approx(0.23));
   CHECK(m.obstacles[0].side == "right");
@@ -210,7 +227,8 @@ TEST_CASE("metrics: a collision is counted, per obstacle", "[sim][metrics]") {
   REQUIRE(m.reference_point_max_clearance_m);
   CHECK(*m.reference_point_min_clearance_m == Approx(-0.07));
   CHECK(*m.reference_point_max_clearance_m == Approx(0.23));
-  CHECK_THROWS_AS(compute_metrics(log, obs, {ivs[0]}, kCar, 25, 0.025), std::invalid_argument);
+  CHECK_THROWS_AS(compute_metrics(log, kMetricsNoRoad, obs, {ivs[0]}, kCar, 25, 0.025),
+                  std::invalid_argument);
 }
 
 namespace {
@@ -240,8 +258,8 @@ TEST_CASE("metrics: body clearance at a diagonal gap and rotated", "[sim][metric
     // Rear axle at (2.165, 0.21): the body spans x in [2.10, 2.55], y in [0.11, 0.31]; its rear
     // right corner (2.10, 0.11) is (0.03, 0.04) from the box's corner (2.07, 0.07): 0.05. The
     // reference point is (0.095, 0.14) from that corner, minus half the width.
-    const auto m =
-        compute_metrics(metrics_pose_log({{2.165, 0.21, 0.0}}), {box}, {iv}, kCar, 25, 0.025);
+    const auto m = compute_metrics(metrics_pose_log({{2.165, 0.21, 0.0}}), kMetricsNoRoad, {box},
+                                   {iv}, kCar, 25, 0.025);
     CHECK(m.obstacles[0].clearance_m == Approx(0.05).margin(1e-12));
     CHECK(m.obstacles[0].reference_point_clearance_m ==
           Approx(std::hypot(0.095, 0.14) - 0.1).margin(1e-12));
@@ -253,7 +271,8 @@ TEST_CASE("metrics: body clearance at a diagonal gap and rotated", "[sim][metric
     const double yaw = 30.0 * pathmpc_test::kPi / 180.0;
     const double x0 = 2.0 - (0.385 * std::cos(yaw) - 0.1 * std::sin(yaw));
     const double y0 = -0.12 - (0.385 * std::sin(yaw) + 0.1 * std::cos(yaw));
-    const auto m = compute_metrics(metrics_pose_log({{x0, y0, yaw}}), {box}, {iv}, kCar, 25, 0.025);
+    const auto m = compute_metrics(metrics_pose_log({{x0, y0, yaw}}), kMetricsNoRoad, {box}, {iv},
+                                   kCar, 25, 0.025);
     CHECK(m.obstacles[0].clearance_m == Approx(0.05).margin(1e-12));
     // The rear axle is below and left of the box: its lower left corner (1.93, -0.07) is closest.
     CHECK(m.obstacles[0].reference_point_clearance_m ==
@@ -267,8 +286,8 @@ TEST_CASE("metrics: body clearance at a diagonal gap and rotated", "[sim][metric
     // 0.2 / sqrt 2 > 0.07 along the edge from the edge's middle, beyond the vertex).
     const double d = 0.07 * std::sqrt(2.0);
     const Obstacle<double> diamond{2.0, 0.0, 0.14, 0.14, pathmpc_test::kPi / 4};
-    const auto m =
-        compute_metrics(metrics_pose_log({{1.9, -0.3, 0.0}}), {diamond}, {iv}, kCar, 25, 0.025);
+    const auto m = compute_metrics(metrics_pose_log({{1.9, -0.3, 0.0}}), kMetricsNoRoad, {diamond},
+                                   {iv}, kCar, 25, 0.025);
     CHECK(m.obstacles[0].clearance_m == Approx(0.2 - d).margin(1e-12));
     CHECK(m.obstacles[0].reference_point_clearance_m ==
           Approx(std::hypot(0.1, 0.3 - d) - 0.1).margin(1e-12));
@@ -283,7 +302,7 @@ TEST_CASE("metrics: a collision is the body's, not the reference point's", "[sim
     // Box x in [2.365, 2.505]: overlap 0.02 along x (0.17 across): depth 0.02. The reference
     // point is 0.365 from it, 0.265 from the inflated box.
     const Obstacle<double> ahead{2.435, 0.0, 0.14, 0.14, 0.0};
-    const auto m = compute_metrics(log, {ahead}, {iv}, kCar, 25, 0.025);
+    const auto m = compute_metrics(log, kMetricsNoRoad, {ahead}, {iv}, kCar, 25, 0.025);
     CHECK(m.obstacles[0].clearance_m == Approx(-0.02).margin(1e-12));
     CHECK(m.obstacles[0].reference_point_clearance_m == Approx(0.265).margin(1e-12));
     CHECK(m.collisions == 1);
@@ -293,7 +312,7 @@ TEST_CASE("metrics: a collision is the body's, not the reference point's", "[sim
     // Box x in [1.785, 1.925]: 0.01 behind the body; 0.075 from the rear axle, so -0.025 from
     // the box inflated by half the width.
     const Obstacle<double> behind{1.855, 0.0, 0.14, 0.14, 0.0};
-    const auto m = compute_metrics(log, {behind}, {iv}, kCar, 25, 0.025);
+    const auto m = compute_metrics(log, kMetricsNoRoad, {behind}, {iv}, kCar, 25, 0.025);
     CHECK(m.obstacles[0].clearance_m == Approx(0.01).margin(1e-12));
     CHECK(m.obstacles[0].reference_point_clearance_m == Approx(-0.025).margin(1e-12));
     CHECK(m.collisions == 0);
@@ -313,12 +332,200 @@ TEST_CASE("metrics: side and closest row follow the body's closest approach", "[
   REQUIRE(gap < 0.13);
   const auto log = metrics_pose_log({{2.0, 0.3, 0.0}, {x1, -0.33, yaw}});
   const Obstacle<double> box{2.0, 0.0, 0.14, 0.14, 0.0};
-  const auto m = compute_metrics(log, {box}, {interval(1.83, 2.17, -0.17, 0.17)}, kCar, 25, 0.025);
+  const auto m = compute_metrics(log, kMetricsNoRoad, {box}, {interval(1.83, 2.17, -0.17, 0.17)},
+                                 kCar, 25, 0.025);
   CHECK(m.obstacles[0].clearance_m == Approx(gap).margin(1e-12));
   CHECK(m.obstacles[0].reference_point_clearance_m == Approx(0.13).margin(1e-12));
   CHECK(m.obstacles[0].closest_row == 1);
   CHECK(m.obstacles[0].closest_s == x1);
   CHECK(m.obstacles[0].side == "right");
+}
+
+namespace {
+
+// The x axis from (0, 0) to (10, 0) (s = x) with road edges `left` and `right`.
+ReferencePath<double> metrics_straight_road(double left, double right) {
+  MatrixX<double> w(2, 2);
+  w << 0.0, 0.0, 10.0, 0.0;
+  return ReferencePath<double>(w, VectorX<double>::Constant(2, right),
+                               VectorX<double>::Constant(2, left));
+}
+
+}  // namespace
+
+TEST_CASE("metrics: a body corner beyond the road edge is leaving the road", "[sim][metrics]") {
+  // Rear axle at s = 2, e_y = 0.15, heading 0.2 rad left of the path, road 0.3 m either side.
+  // Lateral offsets of the corners: e_y + ahead sin(yaw) + left cos(yaw); the front left one
+  // (0.385, 0.1) is the leftmost, the rear right one (-0.065, -0.1) the rightmost.
+  const double yaw = 0.2;
+  const double front_left = 0.15 + 0.385 * std::sin(yaw) + 0.1 * std::cos(yaw);
+  const double rear_right = 0.15 - 0.065 * std::sin(yaw) - 0.1 * std::cos(yaw);
+  const auto log = metrics_pose_log({{2.0, 0.15, yaw}});
+  const auto road = metrics_straight_road(0.3, 0.3);
+  const auto m = compute_metrics(log, road, {}, {}, kCar, 25, 0.025);
+  REQUIRE(m.min_road_margin_m);
+  CHECK(*m.min_road_margin_m == Approx(0.3 - front_left).margin(1e-12));
+  CHECK(*m.min_road_margin_m < 0);
+  CHECK(m.road_departure);
+  REQUIRE(m.reference_point_min_road_margin_m);
+  CHECK(*m.reference_point_min_road_margin_m == Approx(0.15).margin(1e-12));
+  CHECK_FALSE(m.reference_point_road_departure);
+
+  // MetricsSettings' edges override the path's widths: with the left edge at 0.5 m the front
+  // left corner is 0.5 - front_left inside, closer than the rear right one to the right edge.
+  pathmpc::sim::MetricsSettings<double> wide;
+  wide.road_left = 0.5;
+  REQUIRE(0.5 - front_left < rear_right + 0.3);
+  const auto mw = compute_metrics(log, road, {}, {}, kCar, 25, 0.025, wide);
+  REQUIRE(mw.min_road_margin_m);
+  CHECK(*mw.min_road_margin_m == Approx(0.5 - front_left).margin(1e-12));
+  CHECK_FALSE(mw.road_departure);
+  CHECK(*mw.reference_point_min_road_margin_m == Approx(0.5 - 0.15).margin(1e-12));
+
+  // No road (no widths, no edges set) and no rows: not measured.
+  const auto none = compute_metrics(log, kMetricsNoRoad, {}, {}, kCar, 25, 0.025);
+  CHECK_FALSE(none.min_road_margin_m);
+  CHECK_FALSE(none.reference_point_min_road_margin_m);
+  CHECK_FALSE(none.road_departure);
+  const auto empty = compute_metrics(SimulationLog<double>{}, road, {}, {}, kCar, 25, 0.025);
+  CHECK_FALSE(empty.min_road_margin_m);
+  CHECK_FALSE(empty.road_departure);
+
+  // A pose that is not finite cannot be on the road; a road edge must be > 0.
+  auto nan_log = log;
+  nan_log.rows[0].yaw = std::numeric_limits<double>::quiet_NaN();
+  CHECK(compute_metrics(nan_log, road, {}, {}, kCar, 25, 0.025).road_departure);
+  pathmpc::sim::MetricsSettings<double> bad;
+  bad.road_right = 0.0;
+  CHECK_THROWS_AS(compute_metrics(log, road, {}, {}, kCar, 25, 0.025, bad), std::invalid_argument);
+}
+
+namespace {
+
+// A circle of radius r through (0, 0), heading +x there, turning left (counter-clockwise): an
+// open arc of `turn` rad or the closed circle. The left width grows linearly from 0.25 to 0.4 m
+// over the waypoints (so that the edge at a corner's own arc length matters), the right one is
+// 0.3 m.
+ReferencePath<double> metrics_circle_road(double r, double turn, bool closed) {
+  const int n = 200;
+  MatrixX<double> w(n, 2);
+  VectorX<double> left(n), right = VectorX<double>::Constant(n, 0.3);
+  for (int i = 0; i < n; ++i) {
+    const double t = turn * i / (closed ? n : n - 1);
+    w(i, 0) = r * std::sin(t);
+    w(i, 1) = r * (1.0 - std::cos(t));
+    left(i) = 0.25 + 0.15 * i / (n - 1);
+  }
+  return ReferencePath<double>(w, right, left, closed);
+}
+
+// The road margin of world point p by brute force: the closest of the path's points sampled
+// every 1 mm, refined by ternary search on the squared distance within 1 mm of it (unimodal
+// there); e_y along the left normal at that point. A closed path is searched across the seam.
+double metrics_brute_force_margin(const ReferencePath<double>& path, double px, double py) {
+  auto d2 = [&](double s) {
+    const auto q = path.evaluate(s);
+    return (px - q.x) * (px - q.x) + (py - q.y) * (py - q.y);
+  };
+  double coarse = 0.0, best = d2(0.0);
+  for (double s = 1e-3; s <= path.length(); s += 1e-3)
+    if (d2(s) < best) {
+      best = d2(s);
+      coarse = s;
+    }
+  double lo = coarse - 1e-3, hi = coarse + 1e-3;
+  if (!path.closed()) {
+    lo = std::max(lo, 0.0);
+    hi = std::min(hi, path.length());
+  }
+  for (int it = 0; it < 200 && hi - lo > 1e-13; ++it) {
+    const double a = lo + (hi - lo) / 3, b = hi - (hi - lo) / 3;
+    if (d2(a) < d2(b))
+      hi = b;
+    else
+      lo = a;
+  }
+  const double s = 0.5 * (lo + hi);
+  const auto q = path.evaluate(s);
+  const double e = -(px - q.x) * std::sin(q.heading) + (py - q.y) * std::cos(q.heading);
+  return std::min(path.width_left(s) - e, e + path.width_right(s));
+}
+
+// The smallest brute-force margin of the body corners (computed from the pose here, not by the
+// metrics' footprint) over the rows.
+double metrics_brute_force_body_margin(const ReferencePath<double>& path,
+                                       const SimulationLog<double>& log) {
+  const double ahead[4] = {-0.065, 0.385, 0.385, -0.065}, left[4] = {-0.1, -0.1, 0.1, 0.1};
+  double worst = pathmpc_test::kInf;
+  for (const auto& r : log.rows)
+    for (int c = 0; c < 4; ++c) {
+      const double cx = r.x + ahead[c] * std::cos(r.yaw) - left[c] * std::sin(r.yaw);
+      const double cy = r.y + ahead[c] * std::sin(r.yaw) + left[c] * std::cos(r.yaw);
+      worst = std::min(worst, metrics_brute_force_margin(path, cx, cy));
+    }
+  return worst;
+}
+
+// Rows along the path at the given (s, e_y, e_psi), their poses mapped to the world; s is kept
+// as given (unwrapped on a closed path).
+SimulationLog<double> metrics_frenet_log(const ReferencePath<double>& path,
+                                         const std::vector<pathmpc::FrenetState<double>>& states) {
+  SimulationLog<double> log;
+  log.path_length = path.length();
+  log.closed_path = path.closed();
+  for (const auto& f : states) {
+    const auto pose = pathmpc::frenet_to_pose(path, f);
+    SimulationRow<double> r;
+    r.s = f.s;
+    r.e_y = f.e_y;
+    r.e_psi = f.e_psi;
+    r.x = pose.x;
+    r.y = pose.y;
+    r.yaw = pose.yaw;
+    log.rows.push_back(r);
+  }
+  return log;
+}
+
+}  // namespace
+
+TEST_CASE("metrics: road margin on a curved path against a brute-force projection",
+          "[sim][metrics]") {
+  SECTION("an open arc of radius 2 m turning left, the inner edge 0.25 to 0.4 m away") {
+    const auto path = metrics_circle_road(2.0, 1.5 * pathmpc_test::kPi, false);
+    // Towards the inner (left) edge and heading into it: the front left corners cross it.
+    std::vector<pathmpc::FrenetState<double>> states;
+    for (int k = 0; k < 12; ++k) states.push_back({0.5 + 0.3 * k, 0.02 * k - 0.1, 0.05 * k - 0.25});
+    const auto log = metrics_frenet_log(path, states);
+    const auto m = compute_metrics(log, path, {}, {}, kCar, 25, 0.025);
+    const double expected = metrics_brute_force_body_margin(path, log);
+    REQUIRE(expected < 0);
+    REQUIRE(m.min_road_margin_m);
+    CHECK(*m.min_road_margin_m == Approx(expected).margin(1e-8));
+    CHECK(m.road_departure);
+    double point = pathmpc_test::kInf;
+    for (const auto& f : states)
+      point = std::min({point, path.width_left(f.s) - f.e_y, f.e_y + path.width_right(f.s)});
+    REQUIRE(m.reference_point_min_road_margin_m);
+    CHECK(*m.reference_point_min_road_margin_m == Approx(point).margin(1e-12));
+    CHECK(m.reference_point_road_departure == (point < 0));
+  }
+  SECTION("the closed circle on its second lap, s unwrapped across the seam") {
+    const auto path = metrics_circle_road(2.0, 2 * pathmpc_test::kPi, true);
+    const double lap = path.length();
+    // Left of the path, turned towards the inner edge, around the seam on the second lap: the
+    // left width falls from 0.4 back to 0.25 m over the closing segment, so the margin depends
+    // on the corners' arc lengths being wrapped correctly.
+    std::vector<pathmpc::FrenetState<double>> states;
+    for (int k = 0; k < 8; ++k) states.push_back({lap + 0.1 * k - 0.35, 0.1, 0.2});
+    REQUIRE(states.back().s > lap);
+    const auto log = metrics_frenet_log(path, states);
+    const auto m = compute_metrics(log, path, {}, {}, kCar, 25, 0.025);
+    const double expected = metrics_brute_force_body_margin(path, log);
+    REQUIRE(m.min_road_margin_m);
+    CHECK(*m.min_road_margin_m == Approx(expected).margin(1e-8));
+    CHECK(m.road_departure == (expected < 0));
+  }
 }
 
 TEST_CASE("metrics: solver statistics, status counts, slack", "[sim][metrics]") {
@@ -330,7 +537,7 @@ TEST_CASE("metrics: solver statistics, status counts, slack", "[sim][metrics]") 
     log.rows[k].max_slack = k == 40 ? 0.003 : 0.0;
     if (k % 10 == 0) log.rows[k].status = "relaxed";
   }
-  const auto m = compute_metrics(log, {}, {}, kCar, 25, 0.025);
+  const auto m = compute_metrics(log, kMetricsNoRoad, {}, {}, kCar, 25, 0.025);
   CHECK(m.solve_time_median_us == Approx(50.5));
   // Linear interpolation: h = 99 * 0.99 = 98.01, between the 99th and 100th values (99, 100).
   CHECK(m.solve_time_p99_us == Approx(99.01));
@@ -356,16 +563,18 @@ TEST_CASE("log CSV and metrics JSON are well formed", "[sim][metrics]") {
   CHECK(std::count(text.begin(), text.end(), '\n') == 3);
   CHECK(text.find(",optimal,") != std::string::npos);
   std::ostringstream json;
-  compute_metrics(log, {}, {}, kCar, 25, 0.025).write_json(json);
+  compute_metrics(log, kMetricsNoRoad, {}, {}, kCar, 25, 0.025).write_json(json);
   CHECK(json.str().find("\"settling_distance_m\": null") != std::string::npos);
   CHECK(json.str().find("\"min_clearance_m\": null") != std::string::npos);
   CHECK(json.str().find("\"collisions\": 0, \"reference_point_collisions\": 0") !=
         std::string::npos);
+  CHECK(json.str().find("\"road_departure\": false, \"min_road_margin_m\": null") !=
+        std::string::npos);
   // Non-finite numbers are written as null (an obstacle of an empty log has no clearance).
   std::ostringstream empty;
   const Obstacle<double> obs{2.0, 0.0, 0.14, 0.14, 0.0};
-  compute_metrics(SimulationLog<double>{}, {obs}, {interval(1.83, 2.17, -0.17, 0.17)}, kCar, 25,
-                  0.025)
+  compute_metrics(SimulationLog<double>{}, kMetricsNoRoad, {obs},
+                  {interval(1.83, 2.17, -0.17, 0.17)}, kCar, 25, 0.025)
       .write_json(empty);
   CHECK(empty.str().find("{\"clearance_m\": null, \"reference_point_clearance_m\": null") !=
         std::string::npos);

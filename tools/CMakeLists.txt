@@ -86,7 +86,7 @@ if(PATHMPC_BUILD_TESTS)
 
   # Recovery from +-0.4 m (thesis Fig. 7): requirement (1).
   pathmpc_sim_test(RUN NAME thesis_track_plus RC 0 ARGS ${_scenarios}/thesis_track_0.4.json
-    CHECKS "collisions==0|max_abs_e_y_m<=0.4001|min_clearance_m==null|max_clearance_m==null")
+    CHECKS "collisions==0|max_abs_e_y_m<=0.4001|min_clearance_m==null|max_clearance_m==null|road_departure==false|min_road_margin_m>0")
   pathmpc_sim_test(RUN NAME thesis_track_minus RC 0 ARGS ${_scenarios}/thesis_track_-0.4.json
     CHECKS "max_clearance_m==null")
   pathmpc_thesis_check(NAME thesis_track_plus RUNS thesis_track_plus ARGS recovery)
@@ -117,7 +117,7 @@ if(PATHMPC_BUILD_TESTS)
   # Model mismatch, delay and noise: no collision (of the body or the reference point) only.
   pathmpc_sim_test(RUN NAME thesis_obstacles_robust RC 0
     ARGS ${_scenarios}/thesis_obstacles_robust.json
-    CHECKS "completed==true|collisions==0|reference_point_collisions==0")
+    CHECKS "completed==true|collisions==0|reference_point_collisions==0|road_departure==false")
 
   # Fixed vs moving linearisation (thesis Fig. 11): both meet requirement (2) at pi/60; at
   # pi/80 and pi/30 the moving one meets every requirement that the fixed one meets.
@@ -139,15 +139,15 @@ if(PATHMPC_BUILD_TESTS)
   endforeach()
 
   # The only lap of Monza in the test suite (1:10, five obstacles, the track edges bounding the
-  # corridor): completed, no collision of the body or of the reference point, the body between
-  # the track edges, the median step within the 50 ms sample.
+  # corridor): completed, no collision of the body or of the reference point, every body corner
+  # between the track edges, the median step within the 50 ms sample.
   pathmpc_sim_test(RUN NAME race_monza RC 0 ARGS ${_scenarios}/race_monza.json
-    CHECKS "steps>11000|max_abs_e_y_m<0.3")
+    CHECKS "steps>11000|max_abs_e_y_m<0.3|road_departure==false")
   # ds = 0.4 m exceeds each inflated obstacle (0.24 m): they lie between stage points.
   pathmpc_sim_test(RUN NAME high_speed_short_obstacles RC 0
     ARGS ${_scenarios}/high_speed_short_obstacles.json
-    CHECKS "completed==true|collisions==0|min_clearance_m>0|reference_point_collisions==0|reference_point_min_clearance_m>0")
-  pathmpc_thesis_check(NAME race_monza RUNS race_monza ARGS race ${_scenarios}/race_monza.json)
+    CHECKS "completed==true|collisions==0|min_clearance_m>0|reference_point_collisions==0|reference_point_min_clearance_m>0|road_departure==false")
+  pathmpc_thesis_check(NAME race_monza RUNS race_monza ARGS race)
   # --set sweeps a key without another file.
   pathmpc_sim_test(RUN NAME set_override RC 0
     ARGS "${_scenarios}/thesis_track_0.4.json|--set|controller.weights.steer=0.1|--set|name=\"swept\""
@@ -165,6 +165,11 @@ if(PATHMPC_BUILD_TESTS)
   pathmpc_sim_test(RUN NAME body_collision_at_start RC 1
     ARGS ${_scenarios}/body_collision_at_start.json
     CHECKS "collisions>=1|obstacles.0.clearance_m<-0.01|reference_point_collisions==0")
+  # Exit 1 from the body leaving the road: the left edge at 0.45 m, the start at e_y 0.4 puts the
+  # left corners 0.05 m beyond it while the rear-axle centre stays inside (the run completes).
+  pathmpc_sim_test(RUN NAME body_road_departure RC 1
+    ARGS "${_scenarios}/thesis_track_0.4.json|--set|road.left_m=0.45"
+    CHECKS "completed==true|collisions==0|road_departure==true|min_road_margin_m<-0.049|reference_point_road_departure==false")
 
   # Exit 2: bad scenario files and bad arguments, each with its message.
   pathmpc_sim_test(NAME bad_unknown_key RC 2 ARGS ${_data}/unknown_key.json

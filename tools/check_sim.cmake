@@ -25,10 +25,11 @@ if(DEFINED CHECKS)
     string(APPEND _failed "stdout is not a JSON object: ${_jerr}\n${out}\n")
   else()
     foreach(_key name completed collisions steps settling_distance_m overshoot_m max_abs_e_y_m
-            obstacles min_clearance_m max_clearance_m solve_time_us.median solve_time_us.p99
-            solve_time_us.max qp_iterations.median qp_iterations.max status_counts max_slack
-            reference_point_collisions reference_point_min_clearance_m
-            reference_point_max_clearance_m)
+            obstacles min_clearance_m max_clearance_m road_departure min_road_margin_m
+            solve_time_us.median solve_time_us.p99 solve_time_us.max qp_iterations.median
+            qp_iterations.max status_counts max_slack reference_point_collisions
+            reference_point_min_clearance_m reference_point_max_clearance_m
+            reference_point_road_departure reference_point_min_road_margin_m)
       string(REPLACE "." ";" _path "${_key}")
       string(JSON _t ERROR_VARIABLE _kerr TYPE "${out}" ${_path})
       if(_kerr)

@@ -104,15 +104,12 @@ struct Scene {
 /// @throws std::invalid_argument when settings.validate() does.
 Scene generate_scene(const GeneratorSettings& settings, MismatchClass mismatch, std::uint64_t seed);
 
-/// The worst margin of a point set to the road edges over a run (negative = outside).
+/// The worst margin to the road edges over a run (negative = outside): sim::Metrics'
+/// min_road_margin_m and reference_point_min_road_margin_m (definitions: sim/metrics.hpp).
 struct RoadMargins {
   double body_m{0};       ///< the body rectangle's corners
   double reference_m{0};  ///< the rear-axle centre
 };
-
-/// Road margins of the logged poses of a run of `sc`: for every row, min over the points of
-/// min(width_left(s) - e_y, e_y + width_right(s)), each point projected onto the path.
-RoadMargins road_margins(const Scenario& sc, const sim::SimulationLog<double>& log);
 
 /// What one scene gave.
 struct SceneOutcome {
@@ -124,7 +121,7 @@ struct SceneOutcome {
   std::optional<double> body_clearance_m;       ///< metrics.min_clearance_m; none w/o obstacles
   std::optional<double> reference_clearance_m;  ///< metrics.reference_point_min_clearance_m
   RoadMargins road{};
-  bool body_road_departure{false};       ///< road.body_m < 0
+  bool body_road_departure{false};       ///< metrics.road_departure (road.body_m < 0)
   bool reference_road_departure{false};  ///< road.reference_m < 0 or the run left the road
   bool nan{false};                       ///< a non-finite command or pose was logged
   Index steps{0};

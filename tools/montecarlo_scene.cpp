@@ -443,32 +443,6 @@ Scene generate_scene(const GeneratorSettings& g, MismatchClass mismatch, std::ui
   return scene;
 }
 
-RoadMargins road_margins(const Scenario& sc, const sim::SimulationLog<double>& log) {
-  const ReferencePath<double>& path = sc.reference_path;
-  ProjectionSettings<double> ps;
-  ps.max_distance = std::numeric_limits<double>::infinity();
-  FrenetProjector<double> projector(path, ps);
-  const VehicleParameters<double>& v = sc.vehicle;
-  auto margin = [&](const FrenetState<double>& f) {
-    return std::min(path.width_left(f.s) - f.e_y, f.e_y + path.width_right(f.s));
-  };
-  RoadMargins m{std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
-  for (const sim::SimulationRow<double>& r : log.rows) {
-    const double s = path.closed() ? path.wrap_s(r.s) : r.s;
-    m.reference_m = std::min(m.reference_m, margin(FrenetState<double>{s, r.e_y, r.e_psi}));
-    const auto body = pathmpc::detail::rectangle_corners(pathmpc::detail::vehicle_footprint(
-        Pose2<double>{r.x, r.y, r.yaw}, v.length, v.width, v.rear_overhang));
-    for (const Vector2<double>& c : body) {
-      const ProjectionResult<double> p = projector.project(Pose2<double>{c.x(), c.y(), 0.0}, s);
-      // A corner that cannot be projected (NaN pose) counts as off the road.
-      const double cm =
-          p.status == ProjectionStatus::invalid_input ? -infinity<double>() : margin(p.state);
-      m.body_m = std::min(m.body_m, cm);
-    }
-  }
-  return m;
-}
-
 namespace {
 
 bool finite_row(const sim::SimulationRow<double>& r) {
@@ -476,7 +450,7 @@ bool finite_row(const sim::SimulationRow<double>& r) {
          std::isfinite(r.x) && std::isfinite(r.y) && std::isfinite(r.yaw);
 }
 
-void evaluate(const Scenario& sc, const RunResult& run, SceneOutcome& out) {
+void evaluate(const RunResult& run, SceneOutcome& out) {
   const sim::Metrics<double>& m = run.metrics;
   out.completed = m.completed;
   out.termination = m.termination;
@@ -484,12 +458,15 @@ void evaluate(const Scenario& sc, const RunResult& run, SceneOutcome& out) {
   out.reference_collisions = m.reference_point_collisions;
   out.body_clearance_m = m.min_clearance_m;
   out.reference_clearance_m = m.reference_point_min_clearance_m;
-  out.road = road_margins(sc, run.log);
-  out.body_road_departure = out.road.body_m < 0;
+  // Every scene has a road (road_left_m / road_right_m): the margins are set unless the run
+  // logged no row, which then counts as on the road.
+  out.road.body_m = m.min_road_margin_m.value_or(infinity<double>());
+  out.road.reference_m = m.reference_point_min_road_margin_m.value_or(infinity<double>());
+  out.body_road_departure = m.road_departure;
   // The closed loop ends before logging a row with the rear-axle centre off the road; its
   // termination says so.
   out.reference_road_departure =
-      out.road.reference_m < 0 || m.termination.rfind("left the road", 0) == 0;
+      m.reference_point_road_departure || m.termination.rfind("left the road", 0) == 0;
   out.nan = false;
   for (const sim::SimulationRow<double>& r : run.log.rows) out.nan = out.nan || !finite_row(r);
   out.steps = m.steps;
@@ -511,7 +488,7 @@ SceneOutcome run_scene(const Scene& scene) {
     const Scenario sc = parse_scenario(
         scene.scenario_json, ".", fmt::format("mc-{}-{}", to_string(scene.mismatch), scene.seed));
     const RunResult run = run_scenario(sc);
-    evaluate(sc, run, out);
+    evaluate(run, out);
   } catch (const std::exception& e) {
     out.error = e.what();
     out.termination = "error: " + out.error;

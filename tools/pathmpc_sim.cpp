@@ -6,7 +6,8 @@
 //
 // Writes DIR/log.csv (one row per step), DIR/summary.json and DIR/trajectory.png (with
 // gnuplot; its script and data are written either way), prints the summary JSON on stdout and
-// exits with 0 when the run completed without collision, 1 when it collided or did not complete,
+// exits with 0 when the run completed with the vehicle's body never overlapping an obstacle nor
+// crossing a road edge, 1 when the body collided or left the road or the run did not complete,
 // 2 for a bad scenario file or bad arguments. See docs/scenario-format.md.
 #include "plot.hpp"
 #include "runner.hpp"
@@ -40,8 +41,9 @@ constexpr const char* kUsage =
     "  --no-plot        do not write or draw the figure\n"
     "  --help, --version\n"
     "\n"
-    "Exit status: 0 completed without collision, 1 collided or not completed,\n"
-    "2 bad scenario file or arguments. Keys and defaults: docs/scenario-format.md.\n";
+    "Exit status: 0 completed without collision or leaving the road (the vehicle's body),\n"
+    "1 collided, left the road or not completed, 2 bad scenario file or arguments.\n"
+    "Keys and defaults: docs/scenario-format.md.\n";
 
 int bad_usage(const std::string& message) {
   fmt::print(stderr, "pathmpc-sim: {}\n{}", message, kUsage);

@@ -67,8 +67,10 @@ RunResult run_scenario(const Scenario& sc, const RowCallback& progress) {
   // What the controller's corridor planner used (derived once, in MpcController).
   run.inflation_m = controller.corridor().inflation().obstacle;
   run.half_width_m = controller.corridor().inflation().road_edge;
-  run.metrics = sim::compute_metrics(run.log, run.obstacles, run.intervals, sc.plant.vehicle,
-                                     settings.horizon, sc.speed_m_s * settings.sample_time);
+  // The road is the scenario's: build_path made its edges the path's widths.
+  run.metrics =
+      sim::compute_metrics(run.log, controller.path(), run.obstacles, run.intervals,
+                           sc.plant.vehicle, settings.horizon, sc.speed_m_s * settings.sample_time);
   return run;
 }
 
@@ -96,6 +98,8 @@ std::string summary_json(const Scenario& sc, const RunResult& run, const std::st
   j["obstacles"] = obs;
   j["min_clearance_m"] = optional_length(m.min_clearance_m);
   j["max_clearance_m"] = optional_length(m.max_clearance_m);
+  j["road_departure"] = m.road_departure;
+  j["min_road_margin_m"] = optional_length(m.min_road_margin_m);
   auto timing = [](double median, double p99, double max) {
     json t;
     t["median"] = round_to(median, 2);
@@ -118,6 +122,8 @@ std::string summary_json(const Scenario& sc, const RunResult& run, const std::st
   j["reference_point_collisions"] = m.reference_point_collisions;
   j["reference_point_min_clearance_m"] = optional_length(m.reference_point_min_clearance_m);
   j["reference_point_max_clearance_m"] = optional_length(m.reference_point_max_clearance_m);
+  j["reference_point_road_departure"] = m.reference_point_road_departure;
+  j["reference_point_min_road_margin_m"] = optional_length(m.reference_point_min_road_margin_m);
   j["step_time_us"] = timing(m.step_time_median_us, m.step_time_p99_us, m.step_time_max_us);
   j["wall_time_s"] = round_to(run.wall_time_s, 3);
   json derived = json::object();
@@ -129,8 +135,10 @@ std::string summary_json(const Scenario& sc, const RunResult& run, const std::st
 }
 
 int exit_code(const RunResult& run) {
-  // collisions are the body's (the reference point's figures are reported, not judged).
-  return run.metrics.completed && run.metrics.collisions == 0 ? 0 : 1;
+  // The body counts: a collision is the body overlapping an obstacle, leaving the road a body
+  // corner crossing an edge (the reference point's figures are reported, not judged).
+  const sim::Metrics<double>& m = run.metrics;
+  return m.completed && m.collisions == 0 && !m.road_departure ? 0 : 1;
 }
 
 bool write_log(const std::string& dir, const RunResult& run, std::string& error) {

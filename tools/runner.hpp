@@ -46,8 +46,8 @@ RunResult run_scenario(const Scenario& sc, const RowCallback& progress = {});
 std::string summary_json(const Scenario& sc, const RunResult& run, const std::string& plot = "",
                          int indent = 2);
 
-/// 0 = completed without collision (the body overlapping an obstacle), 1 = collided or not
-/// completed.
+/// 0 = completed, the body never overlapping an obstacle nor crossing a road edge; 1 = the body
+/// collided or left the road, or the run did not complete.
 int exit_code(const RunResult& run);
 
 /// Creates DIR and writes DIR/log.csv. Returns false with `error` set on failure.

@@ -8,23 +8,18 @@
 //   pathmpc-thesis-check obstacles DIR                    requirement (2)
 //   pathmpc-thesis-check no-worse obstacles|recovery REFERENCE_DIR CANDIDATE_DIR
 //   pathmpc-thesis-check steering-weight DIR_Q4_0 DIR_Q4_0.1 DIR_Q4_0.5   (thesis Fig. 6)
-//   pathmpc-thesis-check race SCENARIO DIR                a lap with obstacles and track edges
+//   pathmpc-thesis-check race DIR                         a lap with obstacles and track edges
 //
 // Prints one line per check; exit status 0 when every check holds, 1 when one does not, 2 for
 // bad arguments or unreadable files.
 #include "thesis_requirements.hpp"
 
-#include <pathmpc/path_csv.hpp>
-
 #include <fmt/format.h>
 
 #include <nlohmann/json.hpp>
 
-#include <algorithm>
-#include <filesystem>
 #include <fstream>
 #include <optional>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -60,6 +55,8 @@ Metrics<double> read_summary(const std::string& dir) {
   m.max_abs_e_y_m = j.at("max_abs_e_y_m").get<double>();
   m.min_clearance_m = optional_number(j, "min_clearance_m");
   m.max_clearance_m = optional_number(j, "max_clearance_m");
+  m.road_departure = j.at("road_departure").get<bool>();
+  m.min_road_margin_m = optional_number(j, "min_road_margin_m");
   m.step_time_median_us = j.at("step_time_us").at("median").get<double>();
   return m;
 }
@@ -106,65 +103,19 @@ bool check_steering_weight(const std::string& q0, const std::string& q01, const 
         m05.settling_distance_m.value_or(never) - m01.settling_distance_m.value_or(never)}});
 }
 
-// The track of a race scenario: its path from the CSV file with the track widths. Read from the
-// file's documented keys (docs/scenario-format.md), not through the scenario parser, so that this
-// checker needs neither the controller nor the parser's structs.
-struct Track {
-  std::string name;
-  pathmpc::ReferencePath<double> path;
-  double vehicle_width_m;
-};
-
-Track read_track(const std::string& scenario_file) {
-  const json j = read_json(scenario_file);
-  const json& p = j.at("path");
-  const auto csv =
-      std::filesystem::path(scenario_file).parent_path() / p.at("csv").get<std::string>();
-  const double width = j.contains("vehicle") && j.at("vehicle").contains("width_m")
-                           ? j.at("vehicle").at("width_m").get<double>()
-                           : pathmpc::VehicleParameters<double>{}.width;
-  return {
-      j.value("name", scenario_file),
-      pathmpc::load_path_csv<double>(csv.string(), p.value("closed", false), p.value("scale", 1.0)),
-      width};
-}
-
-// The smallest distance [m] of the car's body (half its width either side of the rear-axle
-// centre) to the track edges over the rows of DIR/log.csv; negative when it left the track.
-double body_margin_to_track_edges(const Track& track, const std::string& dir) {
-  std::ifstream in(dir + "/log.csv");
-  if (!in) throw std::runtime_error("cannot open '" + dir + "/log.csv'");
-  std::string line;
-  std::getline(in, line);  // header: t,s,x,y,yaw,e_y,...
-  if (line.rfind("t,s,x,y,yaw,e_y,", 0) != 0) throw std::runtime_error("unexpected log.csv header");
-  const double half = track.vehicle_width_m / 2;
-  double margin = 1e9;
-  while (std::getline(in, line)) {
-    std::istringstream row(line);
-    std::string field;
-    std::vector<double> v;
-    for (int i = 0; i < 6 && std::getline(row, field, ','); ++i) v.push_back(std::stod(field));
-    if (v.size() < 6) throw std::runtime_error("short log.csv row: " + line);
-    const double s = v[1], e_y = v[5];
-    margin = std::min({margin, track.path.width_left(s) - (e_y + half),
-                       track.path.width_right(s) - (half - e_y)});
-  }
-  return margin;
-}
-
-// A lap of a race track: completed, no collision of the body or of the reference point, the body
-// between the track edges at every sample, the median step within the thesis's sample time.
-bool check_race(const std::string& scenario_file, const std::string& dir) {
-  const Track track = read_track(scenario_file);
-  if (!track.path.has_widths()) throw std::runtime_error(scenario_file + ": no track widths");
+// A lap of a race track: completed, no collision of the body or of the reference point, every
+// body corner between the track edges at every sample (pathmpc-sim's road: the scenario's track
+// widths; null without them, which fails), the median step within the thesis's sample time.
+bool check_race(const std::string& dir) {
   const Metrics<double> m = read_summary(dir);
-  const double margin = body_margin_to_track_edges(track, dir);
-  return report(track.name,
+  const bool measured = m.min_road_margin_m.has_value();
+  return report(dir,
                 {{"completed", m.completed, m.completed ? 1.0 : 0.0},
                  {"no body collision", m.collisions == 0, double(m.collisions)},
                  {"no reference-point collision", m.reference_point_collisions == 0,
                   double(m.reference_point_collisions)},
-                 {"body between the track edges [m]", margin >= 0, margin},
+                 {"body corners between the track edges [m]", measured && !m.road_departure,
+                  measured ? *m.min_road_margin_m : -1.0},
                  {"median step within the 50 ms sample [us]",
                   m.step_time_median_us <= thesis::kStepTimeBudget_us, m.step_time_median_us}});
 }
@@ -175,10 +126,10 @@ bool run(const std::vector<std::string>& a) {
     return report(a[1], requirement_checks(mode, read_summary(a[1])));
   if (mode == "no-worse" && a.size() == 4) return check_no_worse(a[1], a[2], a[3]);
   if (mode == "steering-weight" && a.size() == 4) return check_steering_weight(a[1], a[2], a[3]);
-  if (mode == "race" && a.size() == 3) return check_race(a[1], a[2]);
+  if (mode == "race" && a.size() == 2) return check_race(a[1]);
   throw std::invalid_argument(
       "usage: pathmpc-thesis-check recovery|obstacles DIR | no-worse "
-      "KIND REF CAND | steering-weight Q0 Q01 Q05 | race SCENARIO DIR");
+      "KIND REF CAND | steering-weight Q0 Q01 Q05 | race DIR");
 }
 
 }  // namespace

@@ -4,8 +4,9 @@
 /// @file sim/metrics.hpp
 /// The log of a closed-loop run (filled by run_closed_loop(), sim/closed_loop.hpp, or by hand)
 /// and the figures of merit computed from it: the thesis's requirements (its §I-A: settling
-/// distance, overshoot, obstacle clearance; no equation), collisions of the vehicle's body (and
-/// of the rear-axle reference point the thesis measures), plus solver statistics.
+/// distance, overshoot, obstacle clearance; no equation), collisions and road departures of the
+/// vehicle's body (and of the rear-axle reference point the thesis measures), plus solver
+/// statistics.
 ///
 /// Definitions (s is the log's unwrapped arc length; "distance from the start" is s - s of the
 /// first row; e_y is the true lateral offset of the rear-axle centre, positive left):
@@ -38,6 +39,20 @@
 ///  - side: "left" / "right" of the obstacle, relative to the path direction: the sign of e_y -
 ///    ey_center of its interval at the row of the body's closest approach (the row of minimum
 ///    clearance_m, closest_row).
+///  - road margin of a point: min(left(s) - e_y, e_y + right(s)) of its path-frame coordinates
+///    (s, e_y), where left / right are the road edges: MetricsSettings::road_left / road_right
+///    when set, else the path's width_left(s) / width_right(s) (as run_closed_loop() bounds the
+///    run); positive inside the road, negative outside. A body corner's (s, e_y) is the exact
+///    projection of the world corner onto the path (FrenetProjector, warm-started at the row's
+///    s); a corner that cannot be projected (non-finite pose) has margin -inf.
+///  - min_road_margin_m: the smallest road margin of the four body corners over the rows;
+///    road_departure = min_road_margin_m < 0: leaving the road is a body corner crossing a road
+///    edge. reference_point_min_road_margin_m / reference_point_road_departure: the same for the
+///    reference point, from the row's logged (s, e_y). run_closed_loop() ends a run before
+///    logging a row whose reference point is off the road, so that departure shows in the log's
+///    termination rather than here; the body's is measured on the rows it did log. Both margins
+///    are null (departure false) for an empty log, or when there is no road: the path has no
+///    widths and neither edge is set.
 ///  - median, p99: percentile(values, 0.5) and percentile(values, 0.99), linear interpolation
 ///    between order statistics (see percentile()); the median of an even count is therefore the
 ///    mean of the two middle values.
@@ -46,7 +61,9 @@
 #include <pathmpc/common.hpp>
 #include <pathmpc/detail/geometry.hpp>
 #include <pathmpc/detail/validate.hpp>
+#include <pathmpc/frenet.hpp>
 #include <pathmpc/obstacles.hpp>
+#include <pathmpc/path.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -124,6 +141,12 @@ struct ObstacleMetrics {
 template <typename Scalar>
 struct MetricsSettings {
   Scalar settle_band{Scalar(0.1)};  ///< [m] |e_y| band of the settling distance, > 0
+  /// [m] the road's left edge from the centre line, > 0 when set; unset: the path's
+  /// width_left(s) (+inf without widths). As SimulationSettings::road_left, so that the metrics
+  /// measure the road that run_closed_loop() was given.
+  std::optional<Scalar> road_left{};
+  /// [m] the right edge, as road_left (SimulationSettings::road_right).
+  std::optional<Scalar> road_right{};
 };
 
 /// Everything compute_metrics() measures (null = std::nullopt; see the file comment).
@@ -148,6 +171,12 @@ struct Metrics {
   std::optional<Scalar> reference_point_min_clearance_m;
   /// [m] largest reference_point_clearance_m over the obstacles; null as max_clearance_m
   std::optional<Scalar> reference_point_max_clearance_m;
+  bool road_departure{false};  ///< a body corner crossed a road edge (min_road_margin_m < 0)
+  /// [m] smallest road margin of a body corner, negative outside; null without a road or rows
+  std::optional<Scalar> min_road_margin_m;
+  bool reference_point_road_departure{false};  ///< a logged reference point was off the road
+  /// [m] smallest road margin of the reference point; null as min_road_margin_m
+  std::optional<Scalar> reference_point_min_road_margin_m;
   double solve_time_median_us{0};              ///< [us] median of the rows' solve_time_us
   double solve_time_p99_us{0};                 ///< [us] percentile(solve_time_us, 0.99)
   double solve_time_max_us{0};                 ///< [us] largest solve_time_us
@@ -176,7 +205,8 @@ struct Metrics {
       else
         os << "null";
     };
-    os << "{\"steps\": " << steps << ", \"completed\": " << (completed ? "true" : "false")
+    auto flag = [](bool b) { return b ? "true" : "false"; };
+    os << "{\"steps\": " << steps << ", \"completed\": " << flag(completed)
        << ", \"termination\": \"" << termination << "\", \"distance_m\": ";
     num(distance_m);
     os << ", \"settling_distance_m\": ";
@@ -192,6 +222,11 @@ struct Metrics {
     opt(reference_point_min_clearance_m);
     os << ", \"reference_point_max_clearance_m\": ";
     opt(reference_point_max_clearance_m);
+    os << ", \"road_departure\": " << flag(road_departure) << ", \"min_road_margin_m\": ";
+    opt(min_road_margin_m);
+    os << ", \"reference_point_road_departure\": " << flag(reference_point_road_departure)
+       << ", \"reference_point_min_road_margin_m\": ";
+    opt(reference_point_min_road_margin_m);
     os << ", \"obstacles\": [";
     for (std::size_t i = 0; i < obstacles.size(); ++i) {
       const auto& o = obstacles[i];
@@ -383,6 +418,43 @@ void add_obstacle_metrics(const std::vector<SimulationRow<Scalar>>& rows,
   }
 }
 
+/// The road margin of a point at path-frame (s, e_y) (file comment); -inf when e_y is not finite.
+template <typename Scalar>
+Scalar road_margin(const ReferencePath<Scalar>& path, const MetricsSettings<Scalar>& settings,
+                   Scalar s, Scalar e_y) {
+  if (!std::isfinite(e_y)) return -infinity<Scalar>();
+  const Scalar left = settings.road_left ? *settings.road_left : path.width_left(s);
+  const Scalar right = settings.road_right ? *settings.road_right : path.width_right(s);
+  return std::min(left - e_y, e_y + right);
+}
+
+/// The road margins of the body corners and of the reference point over the rows, and whether
+/// they left the road, into m (file comment). rows is not empty and there is a road.
+template <typename Scalar>
+void add_road_metrics(const std::vector<SimulationRow<Scalar>>& rows,
+                      const std::vector<pathmpc::detail::OrientedRectangle<Scalar>>& bodies,
+                      const ReferencePath<Scalar>& path, const MetricsSettings<Scalar>& settings,
+                      Metrics<Scalar>& m) {
+  ProjectionSettings<Scalar> ps;
+  ps.max_distance = infinity<Scalar>();  // a corner far off the road is measured, not rejected
+  FrenetProjector<Scalar> projector(path, ps);
+  Scalar body = infinity<Scalar>(), point = infinity<Scalar>();
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    const auto& r = rows[k];
+    point = std::min(point, road_margin(path, settings, r.s, r.e_y));
+    for (const Vector2<Scalar>& c : pathmpc::detail::rectangle_corners(bodies[k])) {
+      const ProjectionResult<Scalar> p = projector.project(Pose2<Scalar>{c.x(), c.y(), 0}, r.s);
+      body = std::min(body, p.status == ProjectionStatus::invalid_input
+                                ? -infinity<Scalar>()
+                                : road_margin(path, settings, p.state.s, p.state.e_y));
+    }
+  }
+  m.min_road_margin_m = body;
+  m.road_departure = body < 0;
+  m.reference_point_min_road_margin_m = point;
+  m.reference_point_road_departure = point < 0;
+}
+
 /// Median, p99 and maximum of one column of the rows (percentile()).
 template <typename Scalar, typename Field>
 void column_statistics(const std::vector<SimulationRow<Scalar>>& rows, Field field, double& median,
@@ -421,17 +493,21 @@ void add_row_statistics(const std::vector<SimulationRow<Scalar>>& rows, Metrics<
 
 /// Computes the metrics of a run (definitions in the file comment).
 /// @param log        the run; rows in time order
+/// @param path       the path the run was driven along (run_closed_loop()'s): the frame of the
+///                   rows' s and e_y, and, through its widths, the road edges unless
+///                   settings.road_left / road_right set them
 /// @param obstacles  the real obstacles of the run (global frame)
 /// @param intervals  their inflated path-frame intervals as the controller used them
 ///                   (MpcController::obstacle_intervals(); same order and size as obstacles)
 /// @param vehicle    the plant's true vehicle (its body; width for the reference point's inflation)
 /// @param horizon    Np of the controller
 /// @param ds         sampling distance v Ts [m] of the controller
-/// @param settings   options (the settling band)
+/// @param settings   options (the settling band, road edges that override the path's widths)
 /// @throws std::invalid_argument when intervals and obstacles differ in size, ds/horizon < 0,
-///   settings.settle_band is not > 0, or vehicle.validate() fails.
+///   settings.settle_band is not > 0, a set road edge is not > 0, vehicle.validate() fails, or
+///   there is a road and rows to measure but the path is empty.
 template <typename Scalar>
-Metrics<Scalar> compute_metrics(const SimulationLog<Scalar>& log,
+Metrics<Scalar> compute_metrics(const SimulationLog<Scalar>& log, const ReferencePath<Scalar>& path,
                                 const std::vector<Obstacle<Scalar>>& obstacles,
                                 const std::vector<ObstacleInterval<Scalar>>& intervals,
                                 const VehicleParameters<Scalar>& vehicle, Index horizon, Scalar ds,
@@ -444,6 +520,9 @@ Metrics<Scalar> compute_metrics(const SimulationLog<Scalar>& log,
     throw std::invalid_argument("compute_metrics: ds and horizon must be >= 0");
   if (!(settings.settle_band > 0))
     throw std::invalid_argument("compute_metrics: MetricsSettings.settle_band must be > 0");
+  if ((settings.road_left && !(*settings.road_left > 0)) ||
+      (settings.road_right && !(*settings.road_right > 0)))
+    throw std::invalid_argument("compute_metrics: MetricsSettings.road_left/right must be > 0");
   vehicle.validate();
 
   Metrics<Scalar> m;
@@ -460,6 +539,8 @@ Metrics<Scalar> compute_metrics(const SimulationLog<Scalar>& log,
   m.overshoot_m = detail::overshoot(rows, zone);
   const auto bodies = detail::body_rectangles(rows, vehicle);
   detail::add_obstacle_metrics(rows, bodies, obstacles, intervals, vehicle, m);
+  if (path.has_widths() || settings.road_left || settings.road_right)
+    detail::add_road_metrics(rows, bodies, path, settings, m);
   detail::add_row_statistics(rows, m);
   return m;
 }
