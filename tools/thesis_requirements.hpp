@@ -54,7 +54,8 @@ inline std::vector<Check> recovery_checks(const sim::Metrics<double>& m) {
 
 /// Requirement (2), passing obstacles: completed, no collision, every clearance in
 /// [kMinClearance_m, kMaxClearance_m] (a run without obstacles does not meet it), overshoot <=
-/// kMaxOvershoot_m.
+/// kMaxOvershoot_m. Collision and clearance are the vehicle's body's (Metrics::collisions,
+/// min/max_clearance_m; docs/conventions.md), not the rear-axle centre's.
 inline std::vector<Check> obstacle_checks(const sim::Metrics<double>& m) {
   const bool measured = m.min_clearance_m.has_value() && m.max_clearance_m.has_value();
   return {
