@@ -67,8 +67,10 @@ RunResult run_scenario(const Scenario& sc, const RowCallback& progress) {
   // What the controller's corridor planner used (derived once, in MpcController).
   run.inflation_m = controller.corridor().inflation().obstacle;
   run.half_width_m = controller.corridor().inflation().road_edge;
-  run.metrics = sim::compute_metrics(run.log, run.obstacles, run.intervals, sc.plant.vehicle,
-                                     settings.horizon, sc.speed_m_s * settings.sample_time);
+  // The road is the scenario's: build_path made its edges the path's widths.
+  run.metrics =
+      sim::compute_metrics(run.log, controller.path(), run.obstacles, run.intervals,
+                           sc.plant.vehicle, settings.horizon, sc.speed_m_s * settings.sample_time);
   return run;
 }
 
@@ -90,12 +92,14 @@ std::string summary_json(const Scenario& sc, const RunResult& run, const std::st
     e["index"] = i;
     e["side"] = o.side;
     e["clearance_m"] = length_json(o.clearance_m);
-    e["footprint_clearance_m"] = length_json(o.footprint_clearance_m);
+    e["reference_point_clearance_m"] = length_json(o.reference_point_clearance_m);
     obs.push_back(e);
   }
   j["obstacles"] = obs;
   j["min_clearance_m"] = optional_length(m.min_clearance_m);
   j["max_clearance_m"] = optional_length(m.max_clearance_m);
+  j["road_departure"] = m.road_departure;
+  j["min_road_margin_m"] = optional_length(m.min_road_margin_m);
   auto timing = [](double median, double p99, double max) {
     json t;
     t["median"] = round_to(median, 2);
@@ -115,7 +119,11 @@ std::string summary_json(const Scenario& sc, const RunResult& run, const std::st
   // Beyond the required keys:
   j["termination"] = m.termination;
   j["distance_m"] = length_json(m.distance_m);
-  j["footprint_collisions"] = m.footprint_collisions;
+  j["reference_point_collisions"] = m.reference_point_collisions;
+  j["reference_point_min_clearance_m"] = optional_length(m.reference_point_min_clearance_m);
+  j["reference_point_max_clearance_m"] = optional_length(m.reference_point_max_clearance_m);
+  j["reference_point_road_departure"] = m.reference_point_road_departure;
+  j["reference_point_min_road_margin_m"] = optional_length(m.reference_point_min_road_margin_m);
   j["step_time_us"] = timing(m.step_time_median_us, m.step_time_p99_us, m.step_time_max_us);
   j["wall_time_s"] = round_to(run.wall_time_s, 3);
   json derived = json::object();
@@ -127,7 +135,10 @@ std::string summary_json(const Scenario& sc, const RunResult& run, const std::st
 }
 
 int exit_code(const RunResult& run) {
-  return run.metrics.completed && run.metrics.collisions == 0 ? 0 : 1;
+  // The body counts: a collision is the body overlapping an obstacle, leaving the road a body
+  // corner crossing an edge (the reference point's figures are reported, not judged).
+  const sim::Metrics<double>& m = run.metrics;
+  return m.completed && m.collisions == 0 && !m.road_departure ? 0 : 1;
 }
 
 bool write_log(const std::string& dir, const RunResult& run, std::string& error) {

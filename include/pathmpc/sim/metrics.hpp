@@ -4,7 +4,9 @@
 /// @file sim/metrics.hpp
 /// The log of a closed-loop run (filled by run_closed_loop(), sim/closed_loop.hpp, or by hand)
 /// and the figures of merit computed from it: the thesis's requirements (its §I-A: settling
-/// distance, overshoot, obstacle clearance; no equation) plus solver statistics.
+/// distance, overshoot, obstacle clearance; no equation), collisions and road departures of the
+/// vehicle's body (and of the rear-axle reference point the thesis measures), plus solver
+/// statistics.
 ///
 /// Definitions (s is the log's unwrapped arc length; "distance from the start" is s - s of the
 /// first row; e_y is the true lateral offset of the rear-axle centre, positive left):
@@ -20,18 +22,37 @@
 ///    opposite, non-zero sign; a zero keeps the previous sign) whose later row lies outside every
 ///    influence zone, up to the next sign change or the next row inside a zone. 0 when there is
 ///    no such sign change.
-///  - clearance_m of an obstacle: the minimum over the rows of the signed distance from the
-///    rear-axle centre (the plant's true pose) to the obstacle rectangle inflated by half the
-///    vehicle width only (not the safety margin), taken exactly as the rounded rectangle
-///    (Minkowski sum with a disc of radius width/2); negative inside. collisions = the number of
-///    obstacles with negative clearance.
+///  - the body: the vehicle's rectangle (VehicleParameters length x width, reaching
+///    rear_overhang behind the rear axle) at a row's true pose (x, y, yaw of the rear-axle
+///    centre); the reference point: the rear-axle centre itself.
+///  - clearance_m of an obstacle: the minimum over the rows of the signed distance between the
+///    body and the real (not inflated) obstacle rectangle; when they overlap it is minus the
+///    separating-axis penetration depth (detail/geometry.hpp). collisions = the number of
+///    obstacles with negative clearance_m: a collision is the body overlapping an obstacle.
+///    min_clearance_m / max_clearance_m: the smallest / largest clearance_m over the obstacles.
+///  - reference_point_clearance_m: the minimum over the rows of the signed distance from the
+///    reference point to the obstacle rectangle inflated by half the vehicle width only (not the
+///    safety margin), taken exactly as the rounded rectangle (Minkowski sum with a disc of radius
+///    width/2); negative inside. This is the thesis's measure (the controller keeps this point
+///    out of the inflated obstacle). reference_point_collisions counts the negative ones;
+///    reference_point_min/max_clearance_m are its extremes over the obstacles.
 ///  - side: "left" / "right" of the obstacle, relative to the path direction: the sign of e_y -
-///    ey_center of its interval at the row of closest approach (the row of minimum clearance).
-///  - footprint_clearance_m: the minimum over the rows of the signed distance between the
-///    vehicle's rectangle (length x width, rear_overhang behind the rear axle, at the true pose)
-///    and the real (not inflated) obstacle rectangle; when they overlap it is minus the
-///    separating-axis penetration depth (detail/geometry.hpp). footprint_collisions counts the
-///    negative ones.
+///    ey_center of its interval at the row of the body's closest approach (the row of minimum
+///    clearance_m, closest_row).
+///  - road margin of a point: min(left(s) - e_y, e_y + right(s)) of its path-frame coordinates
+///    (s, e_y), where left / right are the road edges: MetricsSettings::road_left / road_right
+///    when set, else the path's width_left(s) / width_right(s) (as run_closed_loop() bounds the
+///    run); positive inside the road, negative outside. A body corner's (s, e_y) is the exact
+///    projection of the world corner onto the path (FrenetProjector, warm-started at the row's
+///    s); a corner that cannot be projected (non-finite pose) has margin -inf.
+///  - min_road_margin_m: the smallest road margin of the four body corners over the rows;
+///    road_departure = min_road_margin_m < 0: leaving the road is a body corner crossing a road
+///    edge. reference_point_min_road_margin_m / reference_point_road_departure: the same for the
+///    reference point, from the row's logged (s, e_y). run_closed_loop() ends a run before
+///    logging a row whose reference point is off the road, so that departure shows in the log's
+///    termination rather than here; the body's is measured on the rows it did log. Both margins
+///    are null (departure false) for an empty log, or when there is no road: the path has no
+///    widths and neither edge is set.
 ///  - median, p99: percentile(values, 0.5) and percentile(values, 0.99), linear interpolation
 ///    between order statistics (see percentile()); the median of an even count is therefore the
 ///    mean of the two middle values.
@@ -40,7 +61,9 @@
 #include <pathmpc/common.hpp>
 #include <pathmpc/detail/geometry.hpp>
 #include <pathmpc/detail/validate.hpp>
+#include <pathmpc/frenet.hpp>
 #include <pathmpc/obstacles.hpp>
+#include <pathmpc/path.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -103,20 +126,27 @@ struct SimulationLog {
   }
 };
 
-/// Figures for one obstacle.
+/// Figures for one obstacle (definitions in the file comment).
 template <typename Scalar>
 struct ObstacleMetrics {
-  Scalar clearance_m{infinity<Scalar>()};            ///< reference point to the rounded rectangle
-  Scalar footprint_clearance_m{infinity<Scalar>()};  ///< vehicle rectangle to the real rectangle
-  std::string side{"none"};                          ///< "left" / "right"; "none" for an empty log
-  Index closest_row{-1};                             ///< row of minimum clearance
-  Scalar closest_s{0};                               ///< [m] its s
+  Scalar clearance_m{infinity<Scalar>()};  ///< [m] body to the real rectangle; < 0: collision
+  /// [m] reference point to the rectangle inflated by half the vehicle width (rounded corners)
+  Scalar reference_point_clearance_m{infinity<Scalar>()};
+  std::string side{"none"};  ///< "left" / "right" at closest_row; "none" for an empty log
+  Index closest_row{-1};     ///< row of minimum clearance_m (the body's closest approach)
+  Scalar closest_s{0};       ///< [m] its s
 };
 
 /// Options of compute_metrics().
 template <typename Scalar>
 struct MetricsSettings {
   Scalar settle_band{Scalar(0.1)};  ///< [m] |e_y| band of the settling distance, > 0
+  /// [m] the road's left edge from the centre line, > 0 when set; unset: the path's
+  /// width_left(s) (+inf without widths). As SimulationSettings::road_left, so that the metrics
+  /// measure the road that run_closed_loop() was given.
+  std::optional<Scalar> road_left{};
+  /// [m] the right edge, as road_left (SimulationSettings::road_right).
+  std::optional<Scalar> road_right{};
 };
 
 /// Everything compute_metrics() measures (null = std::nullopt; see the file comment).
@@ -131,12 +161,22 @@ struct Metrics {
   Scalar overshoot_m{0};    ///< [m] largest |e_y| after a sign change outside the zones, or 0
   Scalar max_abs_e_y_m{0};  ///< [m] largest |e_y| over all rows
   std::vector<ObstacleMetrics<Scalar>> obstacles;  ///< in the order of the obstacle list
-  Index collisions{0};                             ///< obstacles with clearance_m < 0
-  Index footprint_collisions{0};                   ///< obstacles with footprint_clearance_m < 0
+  Index collisions{0};                  ///< obstacles the body overlaps (clearance_m < 0)
+  Index reference_point_collisions{0};  ///< obstacles with reference_point_clearance_m < 0
   /// [m] smallest clearance_m over the obstacles; null when there are none or the log is empty
   std::optional<Scalar> min_clearance_m;
   /// [m] largest clearance_m over the obstacles; null when there are none or the log is empty
   std::optional<Scalar> max_clearance_m;
+  /// [m] smallest reference_point_clearance_m over the obstacles; null as min_clearance_m
+  std::optional<Scalar> reference_point_min_clearance_m;
+  /// [m] largest reference_point_clearance_m over the obstacles; null as max_clearance_m
+  std::optional<Scalar> reference_point_max_clearance_m;
+  bool road_departure{false};  ///< a body corner crossed a road edge (min_road_margin_m < 0)
+  /// [m] smallest road margin of a body corner, negative outside; null without a road or rows
+  std::optional<Scalar> min_road_margin_m;
+  bool reference_point_road_departure{false};  ///< a logged reference point was off the road
+  /// [m] smallest road margin of the reference point; null as min_road_margin_m
+  std::optional<Scalar> reference_point_min_road_margin_m;
   double solve_time_median_us{0};              ///< [us] median of the rows' solve_time_us
   double solve_time_p99_us{0};                 ///< [us] percentile(solve_time_us, 0.99)
   double solve_time_max_us{0};                 ///< [us] largest solve_time_us
@@ -148,33 +188,53 @@ struct Metrics {
   std::map<std::string, Index> status_counts;  ///< number of rows per controller status name
   Scalar max_slack{0};                         ///< [m or rad] largest max_slack of a row
 
-  /// One JSON object on one line (null for empty optionals).
+  /// One JSON object on one line (null for empty optionals and non-finite numbers).
   void write_json(std::ostream& os) const {
     const auto flags = os.flags();
     const auto precision = os.precision();
     os << std::setprecision(6);
-    auto opt = [&os](const std::optional<Scalar>& v) {
-      if (v)
-        os << static_cast<double>(*v);
+    auto num = [&os](Scalar v) {
+      if (std::isfinite(v))
+        os << static_cast<double>(v);
       else
         os << "null";
     };
-    os << "{\"steps\": " << steps << ", \"completed\": " << (completed ? "true" : "false")
-       << ", \"termination\": \"" << termination << "\", \"distance_m\": " << distance_m
-       << ", \"settling_distance_m\": ";
+    auto opt = [&num, &os](const std::optional<Scalar>& v) {
+      if (v)
+        num(*v);
+      else
+        os << "null";
+    };
+    auto flag = [](bool b) { return b ? "true" : "false"; };
+    os << "{\"steps\": " << steps << ", \"completed\": " << flag(completed)
+       << ", \"termination\": \"" << termination << "\", \"distance_m\": ";
+    num(distance_m);
+    os << ", \"settling_distance_m\": ";
     opt(settling_distance_m);
     os << ", \"overshoot_m\": " << overshoot_m << ", \"max_abs_e_y_m\": " << max_abs_e_y_m
        << ", \"collisions\": " << collisions
-       << ", \"footprint_collisions\": " << footprint_collisions << ", \"min_clearance_m\": ";
+       << ", \"reference_point_collisions\": " << reference_point_collisions
+       << ", \"min_clearance_m\": ";
     opt(min_clearance_m);
     os << ", \"max_clearance_m\": ";
     opt(max_clearance_m);
+    os << ", \"reference_point_min_clearance_m\": ";
+    opt(reference_point_min_clearance_m);
+    os << ", \"reference_point_max_clearance_m\": ";
+    opt(reference_point_max_clearance_m);
+    os << ", \"road_departure\": " << flag(road_departure) << ", \"min_road_margin_m\": ";
+    opt(min_road_margin_m);
+    os << ", \"reference_point_road_departure\": " << flag(reference_point_road_departure)
+       << ", \"reference_point_min_road_margin_m\": ";
+    opt(reference_point_min_road_margin_m);
     os << ", \"obstacles\": [";
     for (std::size_t i = 0; i < obstacles.size(); ++i) {
       const auto& o = obstacles[i];
-      os << (i ? ", " : "") << "{\"clearance_m\": " << o.clearance_m
-         << ", \"footprint_clearance_m\": " << o.footprint_clearance_m << ", \"side\": \"" << o.side
-         << "\", \"closest_s\": " << o.closest_s << "}";
+      os << (i ? ", " : "") << "{\"clearance_m\": ";
+      num(o.clearance_m);
+      os << ", \"reference_point_clearance_m\": ";
+      num(o.reference_point_clearance_m);
+      os << ", \"side\": \"" << o.side << "\", \"closest_s\": " << o.closest_s << "}";
     }
     os << "], \"solve_time_us\": {\"median\": " << solve_time_median_us
        << ", \"p99\": " << solve_time_p99_us << ", \"max\": " << solve_time_max_us
@@ -287,28 +347,39 @@ Scalar overshoot(const std::vector<SimulationRow<Scalar>>& rows, const std::vect
   return result;
 }
 
-/// Clearance, footprint clearance, closest row and side of one obstacle over the rows.
+/// The body rectangle at every row's true pose (file comment).
 template <typename Scalar>
-ObstacleMetrics<Scalar> obstacle_metrics(const std::vector<SimulationRow<Scalar>>& rows,
-                                         const Obstacle<Scalar>& o,
-                                         const ObstacleInterval<Scalar>& interval,
-                                         const VehicleParameters<Scalar>& vehicle) {
+std::vector<pathmpc::detail::OrientedRectangle<Scalar>> body_rectangles(
+    const std::vector<SimulationRow<Scalar>>& rows, const VehicleParameters<Scalar>& vehicle) {
+  std::vector<pathmpc::detail::OrientedRectangle<Scalar>> bodies(rows.size());
+  for (std::size_t k = 0; k < rows.size(); ++k)
+    bodies[k] =
+        pathmpc::detail::vehicle_footprint(Pose2<Scalar>{rows[k].x, rows[k].y, rows[k].yaw},
+                                           vehicle.length, vehicle.width, vehicle.rear_overhang);
+  return bodies;
+}
+
+/// Body and reference-point clearance, the body's closest row and the side of one obstacle.
+template <typename Scalar>
+ObstacleMetrics<Scalar> obstacle_metrics(
+    const std::vector<SimulationRow<Scalar>>& rows,
+    const std::vector<pathmpc::detail::OrientedRectangle<Scalar>>& bodies,
+    const Obstacle<Scalar>& o, const ObstacleInterval<Scalar>& interval,
+    const VehicleParameters<Scalar>& vehicle) {
   const pathmpc::detail::OrientedRectangle<Scalar> rect{o.x, o.y, o.length, o.width, o.yaw};
   const Scalar radius = Scalar(0.5) * vehicle.width;
   ObstacleMetrics<Scalar> om;
   for (std::size_t k = 0; k < rows.size(); ++k) {
     const auto& r = rows[k];
-    const Scalar c = pathmpc::detail::point_rounded_rectangle_signed_distance(
-        Vector2<Scalar>(r.x, r.y), rect, radius);
+    const Scalar c = pathmpc::detail::rectangle_rectangle_signed_distance(bodies[k], rect);
     if (c < om.clearance_m) {
       om.clearance_m = c;
       om.closest_row = static_cast<Index>(k);
       om.closest_s = r.s;
     }
-    const auto fp = pathmpc::detail::vehicle_footprint(
-        Pose2<Scalar>{r.x, r.y, r.yaw}, vehicle.length, vehicle.width, vehicle.rear_overhang);
-    om.footprint_clearance_m = std::min(
-        om.footprint_clearance_m, pathmpc::detail::rectangle_rectangle_signed_distance(fp, rect));
+    om.reference_point_clearance_m = std::min(
+        om.reference_point_clearance_m, pathmpc::detail::point_rounded_rectangle_signed_distance(
+                                            Vector2<Scalar>(r.x, r.y), rect, radius));
   }
   // No finite clearance at all (e.g. NaN poses): no closest row, the side stays unknown.
   if (om.closest_row >= 0) {
@@ -318,22 +389,70 @@ ObstacleMetrics<Scalar> obstacle_metrics(const std::vector<SimulationRow<Scalar>
   return om;
 }
 
+/// Sets v to x when it is unset, else to min(*v, x) (keep_min) or max(*v, x) (keep_max).
+template <typename Scalar>
+void keep_min(std::optional<Scalar>& v, Scalar x) {
+  v = v ? std::min(*v, x) : x;
+}
+template <typename Scalar>
+void keep_max(std::optional<Scalar>& v, Scalar x) {
+  v = v ? std::max(*v, x) : x;
+}
+
 /// The obstacles' figures, their collision counts and the clearance extremes into m.
 template <typename Scalar>
 void add_obstacle_metrics(const std::vector<SimulationRow<Scalar>>& rows,
+                          const std::vector<pathmpc::detail::OrientedRectangle<Scalar>>& bodies,
                           const std::vector<Obstacle<Scalar>>& obstacles,
                           const std::vector<ObstacleInterval<Scalar>>& intervals,
                           const VehicleParameters<Scalar>& vehicle, Metrics<Scalar>& m) {
   for (std::size_t i = 0; i < obstacles.size(); ++i) {
     const ObstacleMetrics<Scalar>& om = m.obstacles[i] =
-        obstacle_metrics(rows, obstacles[i], intervals[i], vehicle);
+        obstacle_metrics(rows, bodies, obstacles[i], intervals[i], vehicle);
     if (om.clearance_m < 0) ++m.collisions;
-    if (om.footprint_clearance_m < 0) ++m.footprint_collisions;
-    m.min_clearance_m =
-        m.min_clearance_m ? std::min(*m.min_clearance_m, om.clearance_m) : om.clearance_m;
-    m.max_clearance_m =
-        m.max_clearance_m ? std::max(*m.max_clearance_m, om.clearance_m) : om.clearance_m;
+    if (om.reference_point_clearance_m < 0) ++m.reference_point_collisions;
+    keep_min(m.min_clearance_m, om.clearance_m);
+    keep_max(m.max_clearance_m, om.clearance_m);
+    keep_min(m.reference_point_min_clearance_m, om.reference_point_clearance_m);
+    keep_max(m.reference_point_max_clearance_m, om.reference_point_clearance_m);
   }
+}
+
+/// The road margin of a point at path-frame (s, e_y) (file comment); -inf when e_y is not finite.
+template <typename Scalar>
+Scalar road_margin(const ReferencePath<Scalar>& path, const MetricsSettings<Scalar>& settings,
+                   Scalar s, Scalar e_y) {
+  if (!std::isfinite(e_y)) return -infinity<Scalar>();
+  const Scalar left = settings.road_left ? *settings.road_left : path.width_left(s);
+  const Scalar right = settings.road_right ? *settings.road_right : path.width_right(s);
+  return std::min(left - e_y, e_y + right);
+}
+
+/// The road margins of the body corners and of the reference point over the rows, and whether
+/// they left the road, into m (file comment). rows is not empty and there is a road.
+template <typename Scalar>
+void add_road_metrics(const std::vector<SimulationRow<Scalar>>& rows,
+                      const std::vector<pathmpc::detail::OrientedRectangle<Scalar>>& bodies,
+                      const ReferencePath<Scalar>& path, const MetricsSettings<Scalar>& settings,
+                      Metrics<Scalar>& m) {
+  ProjectionSettings<Scalar> ps;
+  ps.max_distance = infinity<Scalar>();  // a corner far off the road is measured, not rejected
+  FrenetProjector<Scalar> projector(path, ps);
+  Scalar body = infinity<Scalar>(), point = infinity<Scalar>();
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    const auto& r = rows[k];
+    point = std::min(point, road_margin(path, settings, r.s, r.e_y));
+    for (const Vector2<Scalar>& c : pathmpc::detail::rectangle_corners(bodies[k])) {
+      const ProjectionResult<Scalar> p = projector.project(Pose2<Scalar>{c.x(), c.y(), 0}, r.s);
+      body = std::min(body, p.status == ProjectionStatus::invalid_input
+                                ? -infinity<Scalar>()
+                                : road_margin(path, settings, p.state.s, p.state.e_y));
+    }
+  }
+  m.min_road_margin_m = body;
+  m.road_departure = body < 0;
+  m.reference_point_min_road_margin_m = point;
+  m.reference_point_road_departure = point < 0;
 }
 
 /// Median, p99 and maximum of one column of the rows (percentile()).
@@ -374,17 +493,21 @@ void add_row_statistics(const std::vector<SimulationRow<Scalar>>& rows, Metrics<
 
 /// Computes the metrics of a run (definitions in the file comment).
 /// @param log        the run; rows in time order
+/// @param path       the path the run was driven along (run_closed_loop()'s): the frame of the
+///                   rows' s and e_y, and, through its widths, the road edges unless
+///                   settings.road_left / road_right set them
 /// @param obstacles  the real obstacles of the run (global frame)
 /// @param intervals  their inflated path-frame intervals as the controller used them
 ///                   (MpcController::obstacle_intervals(); same order and size as obstacles)
-/// @param vehicle    the plant's true vehicle (width for the inflation, the footprint)
+/// @param vehicle    the plant's true vehicle (its body; width for the reference point's inflation)
 /// @param horizon    Np of the controller
 /// @param ds         sampling distance v Ts [m] of the controller
-/// @param settings   options (the settling band)
+/// @param settings   options (the settling band, road edges that override the path's widths)
 /// @throws std::invalid_argument when intervals and obstacles differ in size, ds/horizon < 0,
-///   or settings.settle_band is not > 0.
+///   settings.settle_band is not > 0, a set road edge is not > 0, vehicle.validate() fails, or
+///   there is a road and rows to measure but the path is empty.
 template <typename Scalar>
-Metrics<Scalar> compute_metrics(const SimulationLog<Scalar>& log,
+Metrics<Scalar> compute_metrics(const SimulationLog<Scalar>& log, const ReferencePath<Scalar>& path,
                                 const std::vector<Obstacle<Scalar>>& obstacles,
                                 const std::vector<ObstacleInterval<Scalar>>& intervals,
                                 const VehicleParameters<Scalar>& vehicle, Index horizon, Scalar ds,
@@ -397,6 +520,10 @@ Metrics<Scalar> compute_metrics(const SimulationLog<Scalar>& log,
     throw std::invalid_argument("compute_metrics: ds and horizon must be >= 0");
   if (!(settings.settle_band > 0))
     throw std::invalid_argument("compute_metrics: MetricsSettings.settle_band must be > 0");
+  if ((settings.road_left && !(*settings.road_left > 0)) ||
+      (settings.road_right && !(*settings.road_right > 0)))
+    throw std::invalid_argument("compute_metrics: MetricsSettings.road_left/right must be > 0");
+  vehicle.validate();
 
   Metrics<Scalar> m;
   const auto& rows = log.rows;
@@ -410,7 +537,10 @@ Metrics<Scalar> compute_metrics(const SimulationLog<Scalar>& log,
       detail::influence_zones(log, intervals, static_cast<Scalar>(horizon) * ds);
   m.settling_distance_m = detail::settling_distance(rows, zone, settings.settle_band);
   m.overshoot_m = detail::overshoot(rows, zone);
-  detail::add_obstacle_metrics(rows, obstacles, intervals, vehicle, m);
+  const auto bodies = detail::body_rectangles(rows, vehicle);
+  detail::add_obstacle_metrics(rows, bodies, obstacles, intervals, vehicle, m);
+  if (path.has_widths() || settings.road_left || settings.road_right)
+    detail::add_road_metrics(rows, bodies, path, settings, m);
   detail::add_row_statistics(rows, m);
   return m;
 }
