@@ -138,6 +138,18 @@ Run run(const char* label, const ReferencePath<S>& path, const ControllerSetting
   return r;
 }
 
+// The controller settings of the obstacle runs: the thesis's defaults with the documented safety
+// margin of 0.01 m (docs/tuning.md, "Safety margin"). The body is bounded exactly in the
+// controller's model; the margin absorbs the prediction's error (Euler steps, the linearisation),
+// without which the body would graze obstacles by tenths of a millimetre.
+template <typename S>
+ControllerSettings<S> obstacle_settings(Linearisation lin = Linearisation::fixed) {
+  ControllerSettings<S> cs;
+  cs.safety_margin = S(0.01);
+  cs.linearisation = lin;
+  return cs;
+}
+
 // One CHECK per requirement, each with its measured value.
 void check_all(const std::vector<thesis::Check>& checks) {
   for (const auto& c : checks) {
@@ -172,8 +184,8 @@ TEMPLATE_TEST_CASE("closed loop (1): recovery from an initial offset of +-0.4 m"
 TEMPLATE_TEST_CASE("closed loop (2): three 0.14 m obstacles passed within 0.07 m",
                    "[sim][closed_loop]", float, double) {
   using S = TestType;
-  const Run r = run<S>("(2) three obstacles", straight_path<S>(), {}, {}, Pose2<S>{},
-                       thesis_obstacles<S>(), S(0.5), S(8));
+  const Run r = run<S>("(2) three obstacles", straight_path<S>(), obstacle_settings<S>(), {},
+                       Pose2<S>{}, thesis_obstacles<S>(), S(0.5), S(8));
   check_obstacles(r);
   // The thesis's side rule: left obstacle passed on the right, right one on the left.
   CHECK(r.metrics.obstacles[0].side == "right");
@@ -210,10 +222,8 @@ TEST_CASE("closed loop (3): model mismatch, delay and noise, several seeds", "[s
 
 TEST_CASE("closed loop (4): fixed and moving linearisation", "[sim][closed_loop]") {
   const auto path = straight_path<double>();
-  ControllerSettings<double> fixed;
-  fixed.linearisation = Linearisation::fixed;
-  ControllerSettings<double> moving;
-  moving.linearisation = Linearisation::moving;
+  ControllerSettings<double> fixed = obstacle_settings<double>(Linearisation::fixed);
+  ControllerSettings<double> moving = obstacle_settings<double>(Linearisation::moving);
   SECTION("du_max = pi/60: both meet requirement (2)") {
     check_obstacles(run<double>("(4) pi/60 fixed, obstacles", path, fixed, {}, Pose2<double>{},
                                 thesis_obstacles<double>(), 0.5, 8.0));
@@ -257,7 +267,10 @@ TEST_CASE("closed loop (5): a lap of a closed oval at 1 m/s with road edges and 
   // straight (rotated): passed inside the corridor.
   const std::vector<Obstacle<double>> obs = {
       {2.0, -2.05, 0.14, 0.14, 0.0}, {6.05, 0.0, 0.14, 0.14, 0.0}, {1.0, 2.1, 0.14, 0.14, 0.3}};
-  const Run r = run<double>("(5) oval, three obstacles", path, {}, {}, start, obs, 1.0, 0.0);
+  // The bend is where the body matters: the rear-axle point clears obstacle 2 by 0.01 m while a
+  // corridor on that point alone let the body overlap it by 0.007 m (issue 13).
+  const Run r = run<double>("(5) oval, three obstacles", path, obstacle_settings<double>(), {},
+                            start, obs, 1.0, 0.0);
   CHECK(r.metrics.completed);
   CHECK(r.metrics.collisions == 0);
   CHECK_FALSE(r.metrics.road_departure);       // every body corner inside the 0.5 m road
@@ -279,8 +292,8 @@ TEST_CASE("closed loop (5): a lap of Norisring scaled 0.1 at 1 m/s with obstacle
     obs.push_back({p.x - 0.05 * std::sin(p.heading), p.y + 0.05 * std::cos(p.heading), 0.14, 0.14,
                    p.heading});
   }
-  const Run r =
-      run<double>("(5) Norisring x0.1, four obstacles", path, {}, {}, start, obs, 1.0, 0.0);
+  const Run r = run<double>("(5) Norisring x0.1, four obstacles", path, obstacle_settings<double>(),
+                            {}, start, obs, 1.0, 0.0);
   CHECK(r.metrics.completed);
   CHECK(r.metrics.distance_m == Approx(path.length()).margin(0.06));
   CHECK(r.metrics.collisions == 0);

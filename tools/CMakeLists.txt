@@ -129,10 +129,15 @@ if(PATHMPC_BUILD_TESTS)
     ARGS obstacles)
   pathmpc_thesis_check(NAME thesis_linearisation_moving RUNS thesis_linearisation_moving
     ARGS obstacles)
+  # At pi/30 per 0.05 s the plant's servo must allow 120 deg/s, as in the unit test
+  # (test_closed_loop.cpp (4)): with the scenario's 60 deg/s it lags the commands the controller's
+  # model assumes, and the body, bounded tightly, grazes obstacles by millimetres (issue 14).
+  set(_servo_pi80 60)
+  set(_servo_pi30 120)
   foreach(_du pi80 pi30)
     foreach(_lin fixed moving)
       pathmpc_sim_test(RUN NAME thesis_linearisation_${_lin}_${_du} RC 0
-        ARGS "${_scenarios}/thesis_linearisation_${_lin}.json|--set|controller.max_steer_step_rad=${_${_du}}")
+        ARGS "${_scenarios}/thesis_linearisation_${_lin}.json|--set|controller.max_steer_step_rad=${_${_du}}|--set|vehicle.max_steer_rate_deg_s=${_servo_${_du}}")
     endforeach()
     pathmpc_thesis_check(NAME thesis_linearisation_${_du} ARGS no-worse obstacles
       RUNS thesis_linearisation_fixed_${_du} thesis_linearisation_moving_${_du})
@@ -152,12 +157,14 @@ if(PATHMPC_BUILD_TESTS)
   pathmpc_sim_test(RUN NAME set_override RC 0
     ARGS "${_scenarios}/thesis_track_0.4.json|--set|controller.weights.steer=0.1|--set|name=\"swept\""
     CHECKS "name==swept|completed==true")
-  # Exit 1: did not complete (time limit) / collided (the thesis's Np 25, pi/90 with these weights).
+  # Exit 1: did not complete (time limit) / collided (Np 10 at 1 degree per step: the obstacle is
+  # seen too late to steer around; the thesis's Np 25 at pi/90 now avoids all three with the body
+  # constraints).
   pathmpc_sim_test(RUN NAME not_completed RC 1
     ARGS "${_scenarios}/thesis_track_0.4.json|--set|simulation.max_time_s=1"
     CHECKS "completed==false|termination==max_time reached")
   pathmpc_sim_test(RUN NAME collision RC 1
-    ARGS "${_scenarios}/thesis_obstacles.json|--set|controller.horizon=25|--set|controller.max_steer_step_rad=0.0349"
+    ARGS "${_scenarios}/thesis_obstacles.json|--set|controller.horizon=10|--set|controller.max_steer_step_rad=0.0175"
     CHECKS "completed==true|collisions>0|min_clearance_m<0|reference_point_collisions>0|reference_point_min_clearance_m<0")
   # Exit 1 from the body alone: its front left corner starts 0.015 m into an obstacle (along x;
   # 0.02 across) that the rear-axle centre, 0.28 m from the obstacle inflated by w/2, never
@@ -259,9 +266,10 @@ if(PATHMPC_BUILD_TESTS)
   pathmpc_mc_test(deterministic deterministic
     ARGS "--scenes|6|--classes|ideal,delay,noise|--seed|100")
   pathmpc_mc_test(replay replay ARGS "--write-scenario|7")
-  # --fail-on fails the run: 2.5 m/s with a 3-stage horizon cannot avoid six obstacles.
+  # --fail-on fails the run: 2.5 m/s with a 1-stage horizon cannot avoid six obstacles (with 3
+  # stages the body constraints, which see the obstacle from the front bumper, avoid most).
   pathmpc_mc_test(fail_on_shows run RC 1 STDERR "--fail-on body_collision: 3 scene"
-    ARGS "--scenes|3|--classes|ideal|--quiet|--obstacles|6,6|--speed|2.5,2.5|--horizon|3|--fail-on|body_collision")
+    ARGS "--scenes|3|--classes|ideal|--quiet|--obstacles|6,6|--speed|2.5,2.5|--horizon|1|--fail-on|body_collision")
   pathmpc_mc_test(bad_option run RC 2 STDERR "--fast: unknown option" ARGS "--fast")
   pathmpc_mc_test(bad_range run RC 2 STDERR "--speed: expected MIN,MAX, got '0.5'"
     ARGS "--speed|0.5")
