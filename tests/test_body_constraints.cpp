@@ -197,3 +197,36 @@ TEST_CASE("thesis scenario with shifted obstacles: the body clears each at the 0
     CHECK(loop.usable_steps == loop.steps);
   }
 }
+
+TEST_CASE("preview_offset ramps each obstacle ahead in over the preview distance", "[body]") {
+  MatrixX<double> wp(2, 2);
+  wp << 0.0, 0.0, 20.0, 0.0;
+  const ReferencePath<double> path(wp);
+  CorridorSettings<double> cs;
+  // No inflation, a 0.2 m wide body: passing on the right of an obstacle whose lower edge is at
+  // e = 0.05 needs the centre line at 0.05 - 0.1 = -0.05.
+  CorridorPlanner<double> planner(path, cs, CorridorInflation<double>{0.0, 0.0, 0.2});
+  planner.set_obstacles({{5.1, 0.15, 0.2, 0.2, 0.0}});  // s in [5.0, 5.2], e in [0.05, 0.25]
+  planner.decide_sides(0.0, 20.0, 0.0);
+  REQUIRE(planner.side(0) == PassSide::right);
+  const double far = planner.intervals()[0].s_min;
+  REQUIRE(far == Approx(5.0));
+  // Beside the body: full effect. Ahead of the body's front (s_to) by a quarter of the preview:
+  // three quarters of it. Beyond the preview: none. Behind the body: none.
+  CHECK(planner.preview_offset(4.5, 5.1, 1.0, 9.0) == Approx(-0.05));
+  CHECK(planner.preview_offset(4.0, 4.75, 1.0, 9.0) == Approx(0.75 * -0.05));
+  CHECK(planner.preview_offset(3.0, 3.99, 1.0, 9.0) == 0.0);
+  CHECK(planner.preview_offset(5.3, 5.8, 1.0, 9.0) == 0.0);
+  // Without preview only what is beside the body counts.
+  CHECK(planner.preview_offset(4.0, 4.75, 0.0, 9.0) == 0.0);
+  // An obstacle that leaves the path free needs nothing.
+  planner.set_obstacles({{5.1, 0.35, 0.2, 0.2, 0.0}});  // lower edge 0.25: centre line at 0.15
+  planner.decide_sides(0.0, 20.0, 0.0);
+  CHECK(planner.preview_offset(4.5, 5.1, 1.0, 9.0) == 0.0);
+  // Two obstacles pulling apart (one passed left, one right, both in the window): the fallback.
+  planner.set_obstacles({{5.1, 0.15, 0.2, 0.2, 0.0}, {5.6, -0.15, 0.2, 0.2, 0.0}});
+  planner.decide_sides(0.0, 20.0, 0.0);
+  REQUIRE(planner.side(0) == PassSide::right);
+  REQUIRE(planner.side(1) == PassSide::left);
+  CHECK(planner.preview_offset(4.5, 5.1, 1.0, 9.0) == 9.0);
+}

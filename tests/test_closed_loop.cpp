@@ -30,6 +30,7 @@ using pathmpc::ReferencePath;
 using pathmpc::VectorX;
 using pathmpc::VehicleParameters;
 using pathmpc::sim::Metrics;
+using pathmpc::sim::MetricsSettings;
 using pathmpc::sim::Plant;
 using pathmpc::sim::PlantSettings;
 using pathmpc::sim::SimulationLog;
@@ -94,9 +95,12 @@ Run run(const char* label, const ReferencePath<S>& path, const ControllerSetting
   ss.distance = distance;
   ss.max_time = S(1000);
   const SimulationLog<S> log = pathmpc::sim::run_closed_loop(controller, plant, path, ss);
+  MetricsSettings<S> ms;
+  ms.lookahead_m = pathmpc::sim::controller_lookahead(controller_vehicle, speed * cs.sample_time,
+                                                      cs.corridor.preview_distance);
   const Metrics<S> m =
       pathmpc::sim::compute_metrics(log, path, obs, controller.obstacle_intervals(), ps.vehicle,
-                                    cs.horizon, speed * cs.sample_time);
+                                    cs.horizon, speed * cs.sample_time, ms);
   std::ostringstream os;
   m.write_json(os);
   std::printf("[closed_loop] %s%s: %s\n", label, std::is_same<S, float>::value ? " (float)" : "",

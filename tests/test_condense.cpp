@@ -47,6 +47,7 @@ RandomProblem random_problem(std::mt19937_64& g, Index n, Index per_side = 2) {
       p.data.body_gain_e_psi(q, k) = pathmpc_test::uniform(g, -0.5, 0.5);
     }
     p.data.steer_reference(k) = pathmpc_test::uniform(g, -0.1, 0.1);
+    p.data.e_y_reference(k) = (k % 2 == 0) ? 0.0 : pathmpc_test::uniform(g, -0.2, 0.2);
   }
   p.weights.e_y = pathmpc_test::uniform(g, 0.1, 2);
   p.weights.e_psi = pathmpc_test::uniform(g, 0, 1);
@@ -76,11 +77,13 @@ double state_space_cost(const RandomProblem& p, const VectorX<double>& z) {
   const CostWeights<double>& w = p.weights;
   double j = 0;
   for (Index k = 1; k <= n; ++k) {
-    const double ey = x(0, k), epsi = x(1, k), u = x(2, k) - p.data.steer_reference(k - 1);
+    const double ey = x(0, k) - p.data.e_y_reference(k - 1), epsi = x(1, k);
+    const double u = x(2, k) - p.data.steer_reference(k - 1);
     j += w.e_y * ey * ey + w.e_psi * epsi * epsi + w.steer * u * u +
          w.steer_rate * z(k - 1) * z(k - 1);
   }
-  j += w.terminal_e_y * x(0, n) * x(0, n) + w.terminal_e_psi * x(1, n) * x(1, n);
+  const double ey_n = x(0, n) - p.data.e_y_reference(n - 1);
+  j += w.terminal_e_y * ey_n * ey_n + w.terminal_e_psi * x(1, n) * x(1, n);
   for (Index s = n; s < n + 3; ++s) j += w.slack_linear * z(s) + w.slack_quadratic * z(s) * z(s);
   return j;
 }
@@ -126,6 +129,7 @@ TEST_CASE("condensed minimiser equals the sparse equality-constrained KKT soluti
       q(2, 2) = p.weights.steer;
       W.block<3, 3>(3 * (k - 1), 3 * (k - 1)) = q;
       lin(3 * (k - 1) + 2) = -q(2, 2) * p.data.steer_reference(k - 1);  // from (u - uref)^2
+      lin(3 * (k - 1)) = -q(0, 0) * p.data.e_y_reference(k - 1);        // (e_y - eref)^2
     }
     for (Index k = 0; k < n; ++k) W(nx + k, nx + k) = p.weights.steer_rate;
     MatrixX<double> C = MatrixX<double>::Zero(nx, ny);

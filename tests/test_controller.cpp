@@ -174,8 +174,8 @@ TEST_CASE("prediction is consistent: world = frenet_to_pose(frenet), body in the
         for (std::size_t q = 0; q < points.size(); ++q) {
           const double e = body_point_offset(c.path(), x, points[q]).e_y;
           const double bound = r.body_bound(Index(q), k);
-          if (points[q].left > 0) CHECK(e <= bound + 1e-6);
-          if (points[q].left < 0) CHECK(e >= bound - 1e-6);
+          if (points[q].left > 0) CHECK(e <= bound + 1e-5);  // the QP's primal tolerance
+          if (points[q].left < 0) CHECK(e >= bound - 1e-5);
           if (points[q].left > 0) CHECK(bound >= r.corridor_upper(k));
           if (points[q].left < 0) CHECK(bound <= r.corridor_lower(k));
         }

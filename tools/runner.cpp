@@ -68,9 +68,12 @@ RunResult run_scenario(const Scenario& sc, const RowCallback& progress) {
   run.inflation_m = controller.corridor().inflation().obstacle;
   run.half_width_m = controller.corridor().inflation().road_edge;
   // The road is the scenario's: build_path made its edges the path's widths.
-  run.metrics =
-      sim::compute_metrics(run.log, controller.path(), run.obstacles, run.intervals,
-                           sc.plant.vehicle, settings.horizon, sc.speed_m_s * settings.sample_time);
+  const double ds = sc.speed_m_s * settings.sample_time;
+  sim::MetricsSettings<double> ms;
+  ms.lookahead_m =
+      sim::controller_lookahead(controller.vehicle(), ds, settings.corridor.preview_distance);
+  run.metrics = sim::compute_metrics(run.log, controller.path(), run.obstacles, run.intervals,
+                                     sc.plant.vehicle, settings.horizon, ds, ms);
   return run;
 }
 

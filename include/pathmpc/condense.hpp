@@ -10,8 +10,10 @@
 /// Decision vector z = (du_0 .. du_{N-1}, eps_steer, eps_near, eps_corridor), n = N + 3.
 /// Augmented state xa_k = (e_y, e_psi, u_{k-1}); xa_{k+1} = Aa_k xa_k + Ba_k du_k + ca_k.
 /// Cost (docs/formulation.md §10; thesis Eq. (10a), generalised):
-///     sum_{k=1..N} Q1 e_y,k^2 + Q2 e_psi,k^2 + Q4 (u_{k-1} - uref_{k-1})^2 + R du_{k-1}^2
-///     + terminal (Qt1 e_y,N^2 + Qt2 e_psi,N^2) + sum_groups (rho eps + q_eps eps^2),
+///     sum_{k=1..N} Q1 (e_y,k - eref_{k-1})^2 + Q2 e_psi,k^2 + Q4 (u_{k-1} - uref_{k-1})^2
+///     + R du_{k-1}^2
+///     + terminal (Qt1 (e_y,N - eref_{N-1})^2 + Qt2 e_psi,N^2) + sum_groups (rho eps + q_eps
+///     eps^2),
 /// so that 1/2 z'Hz + g'z + objective_constant equals it exactly.
 /// General rows (m = (2 + 2P) N for P body points per side), grouped so that a working set
 /// shifts by one stage within each group (the indices of z, of the rows and of the working set
@@ -96,6 +98,9 @@ struct StageData {
   MatrixX<Scalar> body_gain_e_psi;  ///< [m/rad] 2P x N: d e_p / d e_psi
   VectorX<Scalar>
       steer_reference;  ///< uref_k [rad] that Q4 measures u_k against (0 or atan(l kappa))
+  /// eref_k [m] that Q1 (and the terminal weight) measures e_y,k+1 against: 0 (the path), or
+  /// where an obstacle ahead will need the vehicle (the controller's preview, formulation §12)
+  VectorX<Scalar> e_y_reference;
   Scalar max_steer{Scalar(30) * pi<Scalar>() / Scalar(180)};  ///< u_max [rad], soft
   Scalar max_steer_increment{pi<Scalar>() / Scalar(60)};      ///< du_max [rad] per step, hard
 
@@ -116,6 +121,7 @@ struct StageData {
     body_gain_e_y.setOnes(p, n);
     body_gain_e_psi.setZero(p, n);
     steer_reference.setZero(n);
+    e_y_reference.setZero(n);
   }
 
   /// P, the body points per side.
@@ -362,6 +368,7 @@ void Condenser<Scalar>::build_vectors(const Vector3& xa0, const StageData<Scalar
   Scalar constant = 0;
   for (Index m = n; m >= 1; --m) {
     Vector3 d = free_.col(m);
+    d(0) -= data.e_y_reference(m - 1);
     d(2) -= data.steer_reference(m - 1);
     const Vector3 qd = stage_weight(m) * d;
     constant += d.dot(qd);

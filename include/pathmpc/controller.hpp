@@ -320,6 +320,7 @@ class MpcController {
   void constrain_body(Scalar ds);
   void linearise_body_points(Index k, const FrenetState<Scalar>& x);
   Index bound_body_points(Index k, Scalar ds);
+  Scalar preview_offset(Index k, Scalar ds) const;
   std::uint32_t build_qp(Scalar ds);
   const StepResult<Scalar>& use_solution(const QpResult<Scalar>& qr, Clock::time_point t0);
   void shift_working_set();
@@ -462,8 +463,26 @@ void MpcController<Scalar>::constrain_body(Scalar ds) {
                                                  about_plan ? plan_states_(0, j) : Scalar(0),
                                                  about_plan ? plan_states_(1, j) : Scalar(0)});
     if (bound_body_points(k, ds) > 0) ++closed;
+    stage_.e_y_reference(k) = preview_offset(k, ds);
   }
   result_.closed_stages = closed;
+}
+
+// Stage k's e_y reference (docs/formulation.md §12, "Preview"): the offset nearest the path at
+// which the body passes the obstacles beside it and those up to preview_distance beyond its front
+// (ramped in over that distance), 0 where none is in the way. The horizon, v Ts N long, can be
+// shorter than what a swing around the next obstacle needs; without the preview the plan steers
+// back to the path between two obstacles and meets the second too late. Where two obstacles pull
+// apart, the middle of the stage's own corridor.
+template <typename Scalar>
+Scalar MpcController<Scalar>::preview_offset(Index k, Scalar ds) const {
+  const Index per_side = settings_.body_points_per_side;
+  const Scalar lower = stage_.body_bound.col(k).head(per_side).maxCoeff();
+  const Scalar upper = stage_.body_bound.col(k).tail(per_side).minCoeff();
+  const Scalar middle =
+      std::isfinite(lower) && std::isfinite(upper) ? Scalar(0.5) * (lower + upper) : Scalar(0);
+  return planner_.preview_offset(side_s_lo_(0) - ds, side_s_hi_(per_side - 1) + ds,
+                                 settings_.corridor.preview_distance, middle);
 }
 
 // Stage k's rows: each point's linearised offset about x, with the curvature at the middle of the

@@ -133,6 +133,11 @@ struct CorridorSettings {
   Scalar relevance_distance{Scalar(5)};   ///< obstacles farther from the path are ignored [m]
   Index boundary_samples{8};              ///< samples per rectangle edge, >= 1
   Scalar match_tolerance{Scalar(0.05)};   ///< [m] an obstacle re-sent within this keeps its side
+  /// [m] how far beyond the body's front the controller previews obstacles: a stage's e_y
+  /// reference becomes the offset nearest the path that passes those obstacles on their sides
+  /// (formulation §12, "Preview"), so that the plan does not steer back to the path just before
+  /// an obstacle the horizon cannot see yet; 0 turns the preview off
+  Scalar preview_distance{Scalar(1)};
 
   /// @throws std::invalid_argument naming the first field that is out of range and its value.
   void validate() const {
@@ -145,6 +150,7 @@ struct CorridorSettings {
     require(relevance_distance > 0, owner, "relevance_distance", double(relevance_distance), "> 0");
     require(boundary_samples >= 1, owner, "boundary_samples", double(boundary_samples), ">= 1");
     require(match_tolerance >= 0, owner, "match_tolerance", double(match_tolerance), ">= 0");
+    detail::require_non_negative(owner, "preview_distance", double(preview_distance));
   }
 };
 
@@ -319,6 +325,30 @@ class CorridorPlanner {
     Scalar w = settings_.road_right;
     if (settings_.use_path_widths && path_->has_widths()) w = std::min(w, path_->width_right(s));
     return w - inflation_.road_edge;
+  }
+
+  /// The lateral offset nearest the path at which a body gap_width wide (its centre line) passes
+  /// every decided obstacle ahead on its side, for a body covering [s_from, s_to] that previews
+  /// `preview` metres beyond its front (docs/formulation.md §12, "Preview"). An obstacle meeting
+  /// [s_from, s_to] counts fully; one starting in (s_to, s_to + preview] by the fraction of the
+  /// preview it has entered, falling linearly to 0 at s_to + preview, so that the offset changes
+  /// continuously as the body advances. 0 when no obstacle is in the way; when obstacles on both
+  /// sides pull apart (no single offset passes both), `fallback`. Allocation-free.
+  Scalar preview_offset(Scalar s_from, Scalar s_to, Scalar preview, Scalar fallback) const {
+    const Scalar half = Scalar(0.5) * inflation_.gap_width;
+    Scalar lo = 0, hi = 0;  // the offsets the left passes need (>= 0), the right passes (<= 0)
+    for (const Index i : order_) {
+      const auto& iv = intervals_[std::size_t(i)];
+      const PassSide side = sides_[std::size_t(i)];
+      if (side == PassSide::undecided || !meets(iv, s_from, s_to + preview)) continue;
+      const Scalar into = s_to - (s_from + relative(iv.s_min, s_from));  // < 0: in the preview
+      const Scalar weight =
+          into >= 0 || !(preview > 0) ? Scalar(1) : std::max(Scalar(0), Scalar(1) + into / preview);
+      if (side == PassSide::left) lo = std::max(lo, weight * (iv.ey_max + half));
+      if (side == PassSide::right) hi = std::min(hi, weight * (iv.ey_min - half));
+    }
+    if (lo > 0 && hi < 0) return fallback;
+    return lo > 0 ? lo : hi;
   }
 
   /// True when arc length s lies inside the interval (modulo the length of a closed path).

@@ -10,9 +10,10 @@
 ///
 /// Definitions (s is the log's unwrapped arc length; "distance from the start" is s - s of the
 /// first row; e_y is the true lateral offset of the rear-axle centre, positive left):
-///  - influence zone of obstacle i: s in [s_min,i - Np ds, s_max,i] of its inflated interval
-///    (Np = horizon, ds = v Ts); on a closed path modulo the lap length. Intervals the controller
-///    ignores (relevant = false) have no zone.
+///  - influence zone of obstacle i: s in [s_min,i - Np ds - lookahead, s_max,i] of its inflated
+///    interval (Np = horizon, ds = v Ts, lookahead = MetricsSettings::lookahead_m: how far beyond
+///    its horizon the controller already reacts, controller_lookahead()); on a closed path modulo
+///    the lap length. Intervals the controller ignores (relevant = false) have no zone.
 ///  - settling_distance_m: the distance from the start to the point after which |e_y| <=
 ///    settle_band (0.1 m) holds until the first row inside an influence zone (or the end of the
 ///    run). The point is interpolated linearly (in s) between the last row outside the band and
@@ -147,7 +148,20 @@ struct MetricsSettings {
   std::optional<Scalar> road_left{};
   /// [m] the right edge, as road_left (SimulationSettings::road_right).
   std::optional<Scalar> road_right{};
+  /// [m] how far beyond its horizon (Np ds) the controller reacts to an obstacle, >= 0: an
+  /// influence zone starts this much earlier. 0: at the horizon (a controller that bounds its
+  /// reference point only); MpcController: controller_lookahead().
+  Scalar lookahead_m{0};
 };
+
+/// How far beyond its horizon an MpcController reacts to an obstacle (docs/formulation.md §12):
+/// the body's front, length - rear_overhang ahead of the rear axle, the stage window ds and the
+/// preview distance (CorridorSettings::preview_distance).
+template <typename Scalar>
+Scalar controller_lookahead(const VehicleParameters<Scalar>& vehicle, Scalar ds,
+                            Scalar preview_distance) {
+  return vehicle.length - vehicle.rear_overhang + ds + preview_distance;
+}
 
 /// Everything compute_metrics() measures (null = std::nullopt; see the file comment).
 template <typename Scalar>
@@ -520,6 +534,8 @@ Metrics<Scalar> compute_metrics(const SimulationLog<Scalar>& log, const Referenc
     throw std::invalid_argument("compute_metrics: ds and horizon must be >= 0");
   if (!(settings.settle_band > 0))
     throw std::invalid_argument("compute_metrics: MetricsSettings.settle_band must be > 0");
+  if (!(settings.lookahead_m >= 0) || !std::isfinite(settings.lookahead_m))
+    throw std::invalid_argument("compute_metrics: MetricsSettings.lookahead_m must be >= 0");
   if ((settings.road_left && !(*settings.road_left > 0)) ||
       (settings.road_right && !(*settings.road_right > 0)))
     throw std::invalid_argument("compute_metrics: MetricsSettings.road_left/right must be > 0");
@@ -533,8 +549,8 @@ Metrics<Scalar> compute_metrics(const SimulationLog<Scalar>& log, const Referenc
   m.obstacles.resize(obstacles.size());
   if (rows.empty()) return m;
   m.distance_m = rows.back().s - rows.front().s;
-  const std::vector<char> zone =
-      detail::influence_zones(log, intervals, static_cast<Scalar>(horizon) * ds);
+  const std::vector<char> zone = detail::influence_zones(
+      log, intervals, static_cast<Scalar>(horizon) * ds + settings.lookahead_m);
   m.settling_distance_m = detail::settling_distance(rows, zone, settings.settle_band);
   m.overshoot_m = detail::overshoot(rows, zone);
   const auto bodies = detail::body_rectangles(rows, vehicle);
