@@ -270,11 +270,10 @@ if(PATHMPC_BUILD_TESTS)
     set_tests_properties(pathmpc_montecarlo:${name} PROPERTIES LABELS tool TIMEOUT 300)
   endfunction()
 
-  # What holds today in the ideal class. Not asserted: body collisions and body road departures
-  # (the controller does not model the footprint yet) and reference-point collisions (ideal:22
-  # has one: the obstacle enters the short horizon of a slow run late). docs/montecarlo.md.
+  # What holds in the ideal class (issue 13): no body collision and no body corner off the road in
+  # 200 seeded scenes (2,000 in docs/reliability.md), nor anything else. docs/montecarlo.md.
   pathmpc_mc_test(ideal_sample run RC 0
-    ARGS "--scenes|50|--classes|ideal|--seed|1|--jobs|1|--quiet|--fail-on|reference_road_departure,nan,incomplete,error")
+    ARGS "--scenes|200|--classes|ideal|--seed|1|--jobs|2|--quiet|--fail-on|body_collision,reference_collision,road_departure,reference_road_departure,nan,incomplete,error")
   pathmpc_mc_test(deterministic deterministic
     ARGS "--scenes|6|--classes|ideal,delay,noise|--seed|100")
   pathmpc_mc_test(replay replay ARGS "--write-scenario|7")

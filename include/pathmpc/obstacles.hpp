@@ -2,14 +2,16 @@
 #pragma once
 
 /// @file obstacles.hpp
-/// Known static obstacles mapped to per-stage corridor bounds on e_y (docs/formulation.md §12;
-/// thesis §IV and the obstacle rows of Eq. (19)).
+/// Known static obstacles mapped to corridor bounds on e_y (docs/formulation.md §12; thesis §IV
+/// and the obstacle rows of Eq. (19)): per stage for a point (update()), or over any arc-length
+/// span for points of the body (bounds_over(), what the controller uses), plus the preview offset.
 ///
-/// Each obstacle is an oriented rectangle in global coordinates, inflated by r = half the vehicle
-/// width + a safety margin (so that the vehicle's reference point must stay out of it), and
-/// mapped into the path frame as the box [s_min, s_max] x [ey_min, ey_max] that contains the
-/// inflated rectangle: its boundary is sampled densely and every sample is projected onto the
-/// path, which is correct on curved paths (not just the centre's projection).
+/// Each obstacle is an oriented rectangle in global coordinates, inflated by
+/// CorridorInflation::obstacle (the safety margin for the body's points; half the vehicle width
+/// more for a point standing in for the body), and mapped into the path frame as the box
+/// [s_min, s_max] x [ey_min, ey_max] that contains the inflated rectangle: its boundary is sampled
+/// densely and every sample is projected onto the path, which is correct on curved paths (not just
+/// the centre's projection).
 ///
 /// Side selection generalises the thesis's rule: an obstacle centred left of the path is passed on
 /// the right and vice versa; one centred on the path takes the side that minimises the lateral
@@ -18,11 +20,11 @@
 ///     sum_i |offset_i| + w_turn |offset_i - offset_{i-1}| + (100 if against the centre rule)
 ///           + (1e3 if the road leaves no room on that side) + (1e4 if two overlapping obstacles
 ///           would close the corridor),
-/// where offset_i is the e_y the pass needs (ey_max for left, ey_min for right, 0 when the
-/// obstacle does not cover the path). A choice is frozen once the obstacle enters the horizon, so
-/// it never flips from step to step. Road edges bound the corridor on both sides. A stage whose
-/// bounds cross (lb > ub) is "closed": the bounds stay soft in the QP (never infeasible) and the
-/// planner reports it.
+/// where offset_i is the e_y the pass needs (ey_max + gap/2 for left, ey_min - gap/2 for right, 0
+/// when the obstacle does not cover the path; gap = CorridorInflation::gap_width). A choice is
+/// frozen once the obstacle enters the horizon, so it never flips from step to step. Road edges
+/// bound the corridor on both sides. A stage whose bounds cross (lb > ub) is "closed": the bounds
+/// stay soft in the QP (never infeasible) and the planner reports it.
 
 #include <pathmpc/detail/validate.hpp>
 #include <pathmpc/frenet.hpp>
@@ -102,7 +104,7 @@ struct CorridorBounds {
 /// side selection must leave. Not a tuning setting: MpcController derives it from
 /// ControllerSettings::safety_margin and the vehicle width. A corridor for a point (the thesis's
 /// rear-axle constraint) grows obstacles by half the width plus the margin and shrinks the road by
-/// half the width, with gap_width 0; a corridor for the body's corners (what the controller uses,
+/// half the width, with gap_width 0; a corridor for points of the body (what the controller uses,
 /// docs/formulation.md §12, "Body constraints") grows obstacles by the margin only, keeps the road
 /// edges and needs gap_width = the vehicle's width.
 template <typename Scalar>
