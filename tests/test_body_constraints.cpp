@@ -133,11 +133,13 @@ TEST_CASE("a heading toward an obstacle: only a front body point's row binds, an
   // left, into the obstacle: a front body point's row binds while the rear-axle point is still
   // well inside its old bound (ey_min - width/2: the thesis's inflated rear-axle corridor),
   // which would have let the front of the body into the obstacle. The simulated rectangle must
-  // stay clear.
+  // stay clear. No preview clearance: its reference would keep the body 0.02 m off the bound,
+  // and this case is about the rows.
   const VehicleParameters<double> v;
   ControllerSettings<double> s = pathmpc_test::thesis_settings<double>();
   s.safety_margin = 0.01;
   s.horizon = 35;
+  s.corridor.preview_clearance = 0;
   MatrixX<double> wp(2, 2);
   wp << -1.0, 0.0, 10.0, 0.0;
   MpcController<double> mpc(v, ReferencePath<double>(wp), s);
@@ -203,8 +205,9 @@ TEST_CASE("preview_offset ramps each obstacle ahead in over the preview distance
   wp << 0.0, 0.0, 20.0, 0.0;
   const ReferencePath<double> path(wp);
   CorridorSettings<double> cs;
-  // No inflation, a 0.2 m wide body: passing on the right of an obstacle whose lower edge is at
-  // e = 0.05 needs the centre line at 0.05 - 0.1 = -0.05.
+  cs.preview_clearance = 0.01;
+  // No inflation, a 0.2 m wide body, 0.01 m to spare: passing on the right of an obstacle whose
+  // lower edge is at e = 0.05 needs the centre line at 0.05 - 0.1 - 0.01 = -0.06.
   CorridorPlanner<double> planner(path, cs, CorridorInflation<double>{0.0, 0.0, 0.2});
   planner.set_obstacles({{5.1, 0.15, 0.2, 0.2, 0.0}});  // s in [5.0, 5.2], e in [0.05, 0.25]
   planner.decide_sides(0.0, 20.0, 0.0);
@@ -213,14 +216,14 @@ TEST_CASE("preview_offset ramps each obstacle ahead in over the preview distance
   REQUIRE(far == Approx(5.0));
   // Beside the body: full effect. Ahead of the body's front (s_to) by a quarter of the preview:
   // three quarters of it. Beyond the preview: none. Behind the body: none.
-  CHECK(planner.preview_offset(4.5, 5.1, 1.0, 9.0) == Approx(-0.05));
-  CHECK(planner.preview_offset(4.0, 4.75, 1.0, 9.0) == Approx(0.75 * -0.05));
+  CHECK(planner.preview_offset(4.5, 5.1, 1.0, 9.0) == Approx(-0.06));
+  CHECK(planner.preview_offset(4.0, 4.75, 1.0, 9.0) == Approx(0.75 * -0.06));
   CHECK(planner.preview_offset(3.0, 3.99, 1.0, 9.0) == 0.0);
   CHECK(planner.preview_offset(5.3, 5.8, 1.0, 9.0) == 0.0);
   // Without preview only what is beside the body counts.
   CHECK(planner.preview_offset(4.0, 4.75, 0.0, 9.0) == 0.0);
   // An obstacle that leaves the path free needs nothing.
-  planner.set_obstacles({{5.1, 0.35, 0.2, 0.2, 0.0}});  // lower edge 0.25: centre line at 0.15
+  planner.set_obstacles({{5.1, 0.35, 0.2, 0.2, 0.0}});  // lower edge 0.25: centre line 0.14
   planner.decide_sides(0.0, 20.0, 0.0);
   CHECK(planner.preview_offset(4.5, 5.1, 1.0, 9.0) == 0.0);
   // Two obstacles pulling apart (one passed left, one right, both in the window): the fallback.

@@ -152,15 +152,15 @@ if(PATHMPC_BUILD_TESTS)
   # Monte Carlo regressions (ideal class, seeds 22 and 1735; docs/reliability.md): between two
   # obstacles the plan steered back to the path and met the second too late (the horizon is
   # 0.67 m at 0.38 m/s), and the body left the road by 0.044 / 0.013 m. The preview
-  # (docs/formulation.md §12) keeps the car on the passing side; without it the defect returns.
+  # (docs/formulation.md §12) keeps the car on the passing side; without it seed 22's returns.
   foreach(_seed 22 1735)
     pathmpc_sim_test(RUN NAME montecarlo_ideal_${_seed} RC 0
       ARGS ${_scenarios}/montecarlo_ideal_${_seed}.json
       CHECKS "completed==true|collisions==0|road_departure==false")
-    pathmpc_sim_test(RUN NAME montecarlo_ideal_${_seed}_no_preview RC 1
-      ARGS "${_scenarios}/montecarlo_ideal_${_seed}.json|--set|controller.corridor.preview_distance_m=0"
-      CHECKS "road_departure==true")
   endforeach()
+  pathmpc_sim_test(RUN NAME montecarlo_ideal_22_no_preview RC 1
+    ARGS "${_scenarios}/montecarlo_ideal_22.json|--set|controller.corridor.preview_distance_m=0"
+    CHECKS "road_departure==true")
   pathmpc_sim_test(RUN NAME high_speed_short_obstacles RC 0
     ARGS ${_scenarios}/high_speed_short_obstacles.json
     CHECKS "completed==true|collisions==0|min_clearance_m>0|reference_point_collisions==0|reference_point_min_clearance_m>0|road_departure==false")

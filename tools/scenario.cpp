@@ -384,6 +384,7 @@ void parse_corridor(Object o, CorridorSettings<double>& c) {
   o.number("turn_weight", c.turn_weight, ge(0));
   o.number("relevance_distance_m", c.relevance_distance, gt(0));
   o.number("preview_distance_m", c.preview_distance, ge(0));
+  o.number("preview_clearance_m", c.preview_clearance, ge(0));
   o.number("center_tolerance_m", c.center_tolerance, ge(0));
   o.integer("boundary_samples", c.boundary_samples, 1, 10000);
   o.number("match_tolerance_m", c.match_tolerance, ge(0));
@@ -808,6 +809,7 @@ json controller_json(const ControllerSettings<double>& c) {
            {{"turn_weight", k.turn_weight},
             {"relevance_distance_m", k.relevance_distance},
             {"preview_distance_m", k.preview_distance},
+            {"preview_clearance_m", k.preview_clearance},
             {"center_tolerance_m", k.center_tolerance},
             {"boundary_samples", k.boundary_samples},
             {"match_tolerance_m", k.match_tolerance},

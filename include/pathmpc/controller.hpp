@@ -26,6 +26,7 @@
 #include <array>
 #include <chrono>
 #include <cstdint>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -201,7 +202,7 @@ class MpcController {
     stage_.resize(n, settings_.body_points_per_side);
     side_s_lo_.setZero(settings_.body_points_per_side);
     side_s_hi_.setZero(settings_.body_points_per_side);
-    side_kappa_.setZero(settings_.body_points_per_side);
+    body_lin_.resize(std::size_t(2 * settings_.body_points_per_side));
     stage_.max_steer = vehicle_.max_steer;
     stage_.max_steer_increment = settings_.max_steer_increment;
     const OcpLayout& layout = condenser_.layout();
@@ -318,7 +319,7 @@ class MpcController {
   bool predict_start(const FrenetState<Scalar>& measured, Scalar speed);
   void linearise(Scalar ds);
   void constrain_body(Scalar ds);
-  void linearise_body_points(Index k, const FrenetState<Scalar>& x);
+  void linearise_body_points(Index k, const FrenetState<Scalar>& x, Scalar ds);
   Index bound_body_points(Index k, Scalar ds);
   Scalar preview_offset(Index k, Scalar ds) const;
   std::uint32_t build_qp(Scalar ds);
@@ -345,7 +346,11 @@ class MpcController {
   StageData<Scalar> stage_;
   QpProblem<Scalar> qp_;
   VectorX<Scalar> kappa_, u_bar_, plan_z_, delay_buffer_;
-  VectorX<Scalar> side_s_lo_, side_s_hi_, side_kappa_;  // per point of a side, one stage
+  VectorX<Scalar> side_s_lo_, side_s_hi_;               // per point of a side, one stage
+  std::vector<LinearisedBodyOffset<Scalar>> body_lin_;  // the last rows computed, s relative
+  Scalar body_kappa_{0};                                // the curvature of this stage's body rows
+  Scalar body_cache_kappa_{
+      std::numeric_limits<Scalar>::quiet_NaN()};  // body_lin_ is about the path at this curvature
   Eigen::Matrix<Scalar, 2, Eigen::Dynamic> x_bar_;
   Eigen::Matrix<Scalar, 3, Eigen::Dynamic> plan_states_;
   Eigen::Matrix<std::int8_t, Eigen::Dynamic, 1> shifted_ws_;
@@ -459,9 +464,11 @@ void MpcController<Scalar>::constrain_body(Scalar ds) {
   Index closed = 0;
   for (Index k = 0; k < n; ++k) {
     const Index j = std::min(k + 1, n - 1);  // the plan's column at s_0 + (k + 1) ds
-    linearise_body_points(k, FrenetState<Scalar>{start.s + Scalar(k + 1) * ds,
-                                                 about_plan ? plan_states_(0, j) : Scalar(0),
-                                                 about_plan ? plan_states_(1, j) : Scalar(0)});
+    linearise_body_points(k,
+                          FrenetState<Scalar>{start.s + Scalar(k + 1) * ds,
+                                              about_plan ? plan_states_(0, j) : Scalar(0),
+                                              about_plan ? plan_states_(1, j) : Scalar(0)},
+                          ds);
     if (bound_body_points(k, ds) > 0) ++closed;
     stage_.e_y_reference(k) = preview_offset(k, ds);
   }
@@ -485,27 +492,40 @@ Scalar MpcController<Scalar>::preview_offset(Index k, Scalar ds) const {
                                  settings_.corridor.preview_distance, middle);
 }
 
-// Stage k's rows: each point's linearised offset about x, with the curvature at the middle of the
-// point's reach (body_point_curvature() at heading 0, shared by the two sides), and the arc
-// lengths each position along the side covers.
+// Stage k's rows: each point's linearised offset about x, and the arc lengths each position along
+// the side covers. One curvature for the whole body: the stage grid's (kappa_) nearest to the
+// middle of the points' reaches (body_point_curvature() averaged over the points at heading 0),
+// which costs no path evaluation. About the path (x = (s, 0, 0): the fixed linearisation) the rows
+// depend on that curvature alone, so an unchanged curvature (a straight or circular stretch)
+// reuses the last ones: these rows are otherwise the largest cost of the corridor.
 template <typename Scalar>
-void MpcController<Scalar>::linearise_body_points(Index k, const FrenetState<Scalar>& x) {
-  const Index per_side = settings_.body_points_per_side;
-  for (Index i = 0; i < per_side; ++i) {
-    side_kappa_(i) = path_.curvature(x.s + Scalar(0.5) * body_points_[std::size_t(i)].ahead);
-    side_s_lo_(i) = infinity<Scalar>();
-    side_s_hi_(i) = -infinity<Scalar>();
-  }
+void MpcController<Scalar>::linearise_body_points(Index k, const FrenetState<Scalar>& x,
+                                                  Scalar ds) {
+  const Index n = settings_.horizon, per_side = settings_.body_points_per_side;
+  const Scalar reach = Scalar(0.25) * (body_points_.front().ahead + body_points_.back().ahead);
+  const Scalar grid = settings_.discretisation == Discretisation::exact ? Scalar(0.5) : Scalar(0);
+  const Scalar j = std::round(Scalar(k + 1) + reach / ds - grid);
+  body_kappa_ = kappa_(std::max<Index>(0, std::min<Index>(n - 1, static_cast<Index>(j))));
+  const bool about_path = x.e_y == Scalar(0) && x.e_psi == Scalar(0);
+  const bool cached = about_path && body_kappa_ == body_cache_kappa_;
+  const Scalar c = std::cos(x.e_psi), sn = std::sin(x.e_psi);
+  side_s_lo_.setConstant(infinity<Scalar>());
+  side_s_hi_.setConstant(-infinity<Scalar>());
   for (Index p = 0; p < 2 * per_side; ++p) {
-    const Index i = p % per_side;
-    const LinearisedBodyOffset<Scalar> lin =
-        linearise_body_offset(x, body_points_[std::size_t(p)], side_kappa_(i));
+    LinearisedBodyOffset<Scalar>& lin = body_lin_[std::size_t(p)];
+    if (!cached)
+      lin = detail::linearise_body_offset(
+          detail::tangent_frame_point(x, body_points_[std::size_t(p)], c, sn), x.s, body_kappa_);
+    const Scalar s_point = cached ? x.s + lin.s : lin.s;  // the cache holds s relative to x.s
     stage_.body_gain_e_y(p, k) = lin.d_e_y;
     stage_.body_gain_e_psi(p, k) = lin.d_e_psi;
     stage_.body_constant(p, k) = lin.value - lin.d_e_y * x.e_y - lin.d_e_psi * x.e_psi;
-    side_s_lo_(i) = std::min(side_s_lo_(i), lin.s);
-    side_s_hi_(i) = std::max(side_s_hi_(i), lin.s);
+    const Index i = p % per_side;
+    side_s_lo_(i) = std::min(side_s_lo_(i), s_point);
+    side_s_hi_(i) = std::max(side_s_hi_(i), s_point);
+    if (!cached) lin.s -= x.s;
   }
+  body_cache_kappa_ = about_path ? body_kappa_ : std::numeric_limits<Scalar>::quiet_NaN();
 }
 
 // Stage k's bounds: position i along the sides takes the corridor over the arc lengths from its
@@ -522,13 +542,8 @@ Index MpcController<Scalar>::bound_body_points(Index k, Scalar ds) {
     const Index rear = std::max<Index>(i - 1, 0), front = std::min<Index>(i + 1, per_side - 1);
     const CorridorBounds<Scalar> b =
         planner_.bounds_over(side_s_lo_(rear) - ds, side_s_hi_(front) + ds);
-    Scalar kappa_left = 0, kappa_right = 0;
-    for (Index q = rear; q <= front; ++q) {
-      kappa_left = std::max(kappa_left, side_kappa_(q));
-      kappa_right = std::max(kappa_right, -side_kappa_(q));
-    }
-    const Scalar lower = b.lower + side_bulge(spacing, kappa_right, -b.lower);
-    const Scalar upper = b.upper - side_bulge(spacing, kappa_left, b.upper);
+    const Scalar lower = b.lower + side_bulge(spacing, -body_kappa_, -b.lower);
+    const Scalar upper = b.upper - side_bulge(spacing, body_kappa_, b.upper);
     stage_.body_bound(i, k) = lower;
     stage_.body_bound(per_side + i, k) = upper;
     if (upper - lower < vehicle_.width) ++closed;

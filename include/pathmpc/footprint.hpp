@@ -88,12 +88,18 @@ struct TangentFramePoint {
   Scalar X, Y, dX_dpsi, dY_dpsi;
 };
 
+/// With c = cos(x.e_psi), sn = sin(x.e_psi) given (one pair for every point of a body).
+template <typename Scalar>
+TangentFramePoint<Scalar> tangent_frame_point(const FrenetState<Scalar>& x,
+                                              const BodyPoint<Scalar>& b, Scalar c, Scalar sn) {
+  return {b.ahead * c - b.left * sn, x.e_y + b.ahead * sn + b.left * c, -b.ahead * sn - b.left * c,
+          b.ahead * c - b.left * sn};
+}
+
 template <typename Scalar>
 TangentFramePoint<Scalar> tangent_frame_point(const FrenetState<Scalar>& x,
                                               const BodyPoint<Scalar>& b) {
-  const Scalar c = std::cos(x.e_psi), sn = std::sin(x.e_psi);
-  return {b.ahead * c - b.left * sn, x.e_y + b.ahead * sn + b.left * c, -b.ahead * sn - b.left * c,
-          b.ahead * c - b.left * sn};
+  return tangent_frame_point(x, b, std::cos(x.e_psi), std::sin(x.e_psi));
 }
 
 /// sqrt(q), q = (1 - kappa Y)^2 + (kappa X)^2: kappa times the point's distance from the centre
@@ -131,15 +137,14 @@ BodyPointOffset<Scalar> body_point_offset(const FrenetState<Scalar>& x, const Bo
   return detail::path_frame_offset(x.s, p, kappa, detail::scaled_radius(p, kappa));
 }
 
-/// body_point_offset() at x and the derivatives of its lateral offset in e_y and e_psi (at fixed
-/// s and kappa): with rho = sqrt(q), d e_point / dX = -kappa X / rho and
-/// d e_point / dY = (1 - kappa Y) / rho, and dX/de_y = 0, dY/de_y = 1.
+namespace detail {
+
+/// linearise_body_offset() of the point p in the tangent frame at arc length s.
 template <typename Scalar>
-LinearisedBodyOffset<Scalar> linearise_body_offset(const FrenetState<Scalar>& x,
-                                                   const BodyPoint<Scalar>& b, Scalar kappa) {
-  const auto p = detail::tangent_frame_point(x, b);
+LinearisedBodyOffset<Scalar> linearise_body_offset(const TangentFramePoint<Scalar>& p, Scalar s,
+                                                   Scalar kappa) {
   const Scalar rho = detail::scaled_radius(p, kappa);
-  const BodyPointOffset<Scalar> at = detail::path_frame_offset(x.s, p, kappa, rho);
+  const BodyPointOffset<Scalar> at = detail::path_frame_offset(s, p, kappa, rho);
   const Scalar de_dX = -kappa * p.X / rho;
   const Scalar de_dY = (Scalar(1) - kappa * p.Y) / rho;
   LinearisedBodyOffset<Scalar> out;
@@ -148,6 +153,17 @@ LinearisedBodyOffset<Scalar> linearise_body_offset(const FrenetState<Scalar>& x,
   out.d_e_y = de_dY;
   out.d_e_psi = de_dX * p.dX_dpsi + de_dY * p.dY_dpsi;
   return out;
+}
+
+}  // namespace detail
+
+/// body_point_offset() at x and the derivatives of its lateral offset in e_y and e_psi (at fixed
+/// s and kappa): with rho = sqrt(q), d e_point / dX = -kappa X / rho and
+/// d e_point / dY = (1 - kappa Y) / rho, and dX/de_y = 0, dY/de_y = 1.
+template <typename Scalar>
+LinearisedBodyOffset<Scalar> linearise_body_offset(const FrenetState<Scalar>& x,
+                                                   const BodyPoint<Scalar>& b, Scalar kappa) {
+  return detail::linearise_body_offset(detail::tangent_frame_point(x, b), x.s, kappa);
 }
 
 /// The curvature to use for a body point: the path's at the middle of the point's reach along the

@@ -140,6 +140,10 @@ struct CorridorSettings {
   /// (formulation §12, "Preview"), so that the plan does not steer back to the path just before
   /// an obstacle the horizon cannot see yet; 0 turns the preview off
   Scalar preview_distance{Scalar(1)};
+  /// [m] how far inside its side's bound the preview offset lies, >= 0: a reference exactly at the
+  /// bound leaves the QP degenerate (its unconstrained optimum on the constraint), so that the
+  /// active set changes at every step (in the thesis scenario, 3x the solver's iterations)
+  Scalar preview_clearance{Scalar(0.02)};
 
   /// @throws std::invalid_argument naming the first field that is out of range and its value.
   void validate() const {
@@ -153,6 +157,7 @@ struct CorridorSettings {
     require(boundary_samples >= 1, owner, "boundary_samples", double(boundary_samples), ">= 1");
     require(match_tolerance >= 0, owner, "match_tolerance", double(match_tolerance), ">= 0");
     detail::require_non_negative(owner, "preview_distance", double(preview_distance));
+    detail::require_non_negative(owner, "preview_clearance", double(preview_clearance));
   }
 };
 
@@ -330,14 +335,15 @@ class CorridorPlanner {
   }
 
   /// The lateral offset nearest the path at which a body gap_width wide (its centre line) passes
-  /// every decided obstacle ahead on its side, for a body covering [s_from, s_to] that previews
-  /// `preview` metres beyond its front (docs/formulation.md §12, "Preview"). An obstacle meeting
-  /// [s_from, s_to] counts fully; one starting in (s_to, s_to + preview] by the fraction of the
-  /// preview it has entered, falling linearly to 0 at s_to + preview, so that the offset changes
-  /// continuously as the body advances. 0 when no obstacle is in the way; when obstacles on both
-  /// sides pull apart (no single offset passes both), `fallback`. Allocation-free.
+  /// every decided obstacle ahead on its side with CorridorSettings::preview_clearance to spare,
+  /// for a body covering [s_from, s_to] that previews `preview` metres beyond its front
+  /// (docs/formulation.md §12, "Preview"). An obstacle meeting [s_from, s_to] counts fully; one
+  /// starting in (s_to, s_to + preview] by the fraction of the preview it has entered, falling
+  /// linearly to 0 at s_to + preview, so that the offset changes continuously as the body advances.
+  /// 0 when no obstacle is in the way; when obstacles on both sides pull apart (no single offset
+  /// passes both), `fallback`. Allocation-free.
   Scalar preview_offset(Scalar s_from, Scalar s_to, Scalar preview, Scalar fallback) const {
-    const Scalar half = Scalar(0.5) * inflation_.gap_width;
+    const Scalar half = Scalar(0.5) * inflation_.gap_width + settings_.preview_clearance;
     Scalar lo = 0, hi = 0;  // the offsets the left passes need (>= 0), the right passes (<= 0)
     for (const Index i : order_) {
       const auto& iv = intervals_[std::size_t(i)];
