@@ -142,7 +142,8 @@ struct CorridorSettings {
   Scalar preview_distance{Scalar(1)};
   /// [m] how far inside its side's bound the preview offset lies, >= 0: a reference exactly at the
   /// bound leaves the QP degenerate (its unconstrained optimum on the constraint), so that the
-  /// active set changes at every step (in the thesis scenario, 3x the solver's iterations)
+  /// active set changes at every step (over the thesis scenario 1636 working-set changes, 160 with
+  /// 0.02)
   Scalar preview_clearance{Scalar(0.02)};
 
   /// @throws std::invalid_argument naming the first field that is out of range and its value.

@@ -403,11 +403,12 @@ ObstacleMetrics<Scalar> obstacle_metrics(
   return om;
 }
 
-/// Sets v to x when it is unset, else to min(*v, x) (keep_min) or max(*v, x) (keep_max).
+/// Sets v to x when it is unset, else to min(*v, x).
 template <typename Scalar>
 void keep_min(std::optional<Scalar>& v, Scalar x) {
   v = v ? std::min(*v, x) : x;
 }
+/// Sets v to x when it is unset, else to max(*v, x).
 template <typename Scalar>
 void keep_max(std::optional<Scalar>& v, Scalar x) {
   v = v ? std::max(*v, x) : x;
