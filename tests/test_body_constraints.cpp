@@ -233,3 +233,74 @@ TEST_CASE("preview_offset ramps each obstacle ahead in over the preview distance
   REQUIRE(planner.side(1) == PassSide::left);
   CHECK(planner.preview_offset(4.5, 5.1, 1.0, 9.0) == 9.0);
 }
+
+TEST_CASE("reused body rows give bit for bit the QP of rows computed afresh", "[body]") {
+  // The controller reuses the last body rows about the path at an unchanged curvature (a straight
+  // or circular stretch). A controller that has stepped before and one that steps for the first
+  // time at the same pose, with the same previous steering, must build the same QP: with the fixed
+  // linearisation nothing else carries over into the QP's data (the warm start is not part of
+  // it). H and A are compared bit for bit; g and the bounds to 1e-12, since the projection's warm
+  // start can move the measured arc length in its last bits.
+  const VehicleParameters<double> v;
+  ControllerSettings<double> s = pathmpc_test::thesis_settings<double>();
+  s.safety_margin = 0.01;
+  s.horizon = 20;
+  MatrixX<double> line(2, 2);
+  line << -1.0, 0.0, 10.0, 0.0;
+  const int n_arc = 60;
+  MatrixX<double> arc(n_arc, 2);  // a circle of radius 3 m, anticlockwise from (3, 0)
+  for (int i = 0; i < n_arc; ++i)
+    arc.row(i) << 3 * std::cos(2 * pathmpc::pi<double>() * i / n_arc),
+        3 * std::sin(2 * pathmpc::pi<double>() * i / n_arc);
+  const std::vector<ReferencePath<double>> paths = {ReferencePath<double>(line),
+                                                    ReferencePath<double>(arc, true)};
+  for (const auto& path : paths) {
+    const auto at = [&](double s_along, double e_y) {
+      return frenet_to_pose(path, FrenetState<double>{s_along, e_y, 0.05});
+    };
+    const Pose2<double> o = at(2.0, 0.3);
+    const std::vector<Obstacle<double>> obs = {{o.x, o.y, 0.14, 0.14, o.yaw}};
+    MpcController<double> stepped(v, path, s), fresh(v, path, s);
+    stepped.set_obstacles(obs);
+    fresh.set_obstacles(obs);
+    for (int i = 0; i < 5; ++i) stepped.step(at(1.0 + 0.02 * i, 0.02), 0.5);
+    fresh.reset(stepped.result().steering);
+    const Pose2<double> p = at(1.1, 0.02);
+    stepped.step(p, 0.5);
+    fresh.step(p, 0.5);
+    const QpProblem<double>& a = stepped.last_qp();
+    const QpProblem<double>& b = fresh.last_qp();
+    CHECK(a.H == b.H);
+    CHECK(a.A == b.A);
+    const auto same = [](const VectorX<double>& x, const VectorX<double>& y) {
+      for (Index i = 0; i < x.size(); ++i)
+        if (std::isinf(x(i)) ? x(i) != y(i) : !(std::abs(x(i) - y(i)) <= 1e-12)) return false;
+      return x.size() == y.size();
+    };
+    CHECK(same(a.g, b.g));
+    CHECK(same(a.lbA, b.lbA));
+    CHECK(same(a.ubA, b.ubA));
+    // The points' bounds depend on their arc lengths (the windows), which the reuse keeps too.
+    const MatrixX<double>& ba = stepped.result().body_bound;
+    const MatrixX<double>& bb = fresh.result().body_bound;
+    CHECK(same(Eigen::Map<const VectorX<double>>(ba.data(), ba.size()),
+               Eigen::Map<const VectorX<double>>(bb.data(), bb.size())));
+    CHECK((ba.array() < 1.0).any());  // the obstacle bounds some point: the windows matter
+    if (path.closed()) continue;
+    // On the straight path, independently: point i of stage k lies at s_k + a_i, its window
+    // reaches its neighbours' arc lengths +- ds, and its upper bound is the obstacle's lower edge
+    // (inflated by the margin) where the obstacle's interval meets the window, else the road.
+    const auto points = body_side_points(v, s.body_points_per_side);
+    const Index per_side = s.body_points_per_side;
+    const ObstacleInterval<double>& iv = fresh.obstacle_intervals()[0];
+    const double ds = fresh.result().ds;
+    for (Index k = 0; k < s.horizon; ++k)
+      for (Index i = 0; i < per_side; ++i) {
+        const double sk = fresh.result().predicted_s(k);
+        const double from = sk + points[std::size_t(std::max<Index>(i - 1, 0))].ahead - ds;
+        const double to = sk + points[std::size_t(std::min<Index>(i + 1, per_side - 1))].ahead + ds;
+        const bool meets = to >= iv.s_min && from <= iv.s_max;
+        CHECK(bb(per_side + i, k) == Approx(meets ? iv.ey_min : 1.0).margin(1e-12));
+      }
+  }
+}
