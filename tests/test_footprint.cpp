@@ -9,10 +9,11 @@
 
 #include "test_helpers.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <random>
+#include <vector>
 
-using pathmpc::body_corners;
 using pathmpc::body_point_offset;
 using pathmpc::BodyPoint;
 using pathmpc::FrenetProjector;
@@ -79,7 +80,7 @@ struct FootprintErrors {
 FootprintErrors footprint_errors(const ReferencePath<double>& path, int draws, std::uint64_t salt) {
   auto g = pathmpc_test::rng(salt);
   FrenetProjector<double> projector(path);
-  const auto corners = body_corners(VehicleParameters<double>{});
+  const auto corners = pathmpc::body_side_points(VehicleParameters<double>{}, 2);
   FootprintErrors worst;
   for (int i = 0; i < draws; ++i) {
     const FrenetState<double> x{uniform(g, 1.0, path.length() - 1.0), uniform(g, -0.4, 0.4),
@@ -112,18 +113,21 @@ TEST_CASE("body corners are the footprint rectangle's corners", "[footprint]") {
     const Pose2<double> pose{uniform(g, -5, 5), uniform(g, -5, 5), uniform(g, -kPi, kPi)};
     const auto rect = pathmpc::detail::vehicle_footprint(pose, v.length, v.width, v.rear_overhang);
     const auto expected = pathmpc::detail::rectangle_corners(rect);
-    const auto corners = body_corners(v);
+    const auto corners = pathmpc::body_side_points(v, 2);
+    REQUIRE(corners.size() == 4);
     const double c = std::cos(pose.yaw), s = std::sin(pose.yaw);
-    for (int k = 0; k < 4; ++k) {
-      const auto& b = corners[std::size_t(k)];
-      CHECK(pose.x + c * b.ahead - s * b.left ==
-            Approx(expected[std::size_t(k)].x()).margin(1e-12));
-      CHECK(pose.y + s * b.ahead + c * b.left ==
-            Approx(expected[std::size_t(k)].y()).margin(1e-12));
+    // Each corner in the world is one of the rectangle's, and no two are the same one.
+    std::vector<int> matched;
+    for (const BodyPoint<double>& b : corners) {
+      const Eigen::Vector2d w(pose.x + c * b.ahead - s * b.left, pose.y + s * b.ahead + c * b.left);
+      for (int k = 0; k < 4; ++k)
+        if ((w - expected[std::size_t(k)]).norm() < 1e-12) matched.push_back(k);
     }
+    std::sort(matched.begin(), matched.end());
+    CHECK(matched == std::vector<int>{0, 1, 2, 3});
   }
   v.rear_overhang = v.length;
-  CHECK_THROWS_WITH(body_corners(v), Catch::Contains("rear_overhang"));
+  CHECK_THROWS_WITH(pathmpc::body_side_points(v, 2), Catch::Contains("rear_overhang"));
 }
 
 TEST_CASE("body point offsets match the projection of the world corner", "[footprint]") {
@@ -166,7 +170,7 @@ TEST_CASE("small curvature: no cancellation, continuous at kappa = 0", "[footpri
 
 TEST_CASE("linearised body offset: derivatives match central differences", "[footprint]") {
   auto g = pathmpc_test::rng(1302);
-  const auto corners = body_corners(VehicleParameters<double>{});
+  const auto corners = pathmpc::body_side_points(VehicleParameters<double>{}, 2);
   for (int i = 0; i < 200; ++i) {
     const FrenetState<double> x{uniform(g, 0.0, 10.0), uniform(g, -0.5, 0.5),
                                 uniform(g, -1.2, 1.2)};

@@ -9,10 +9,10 @@
 /// Call step() at every sample (e.g. 20 Hz) with the measured rear-axle pose and speed; it
 /// projects the pose onto the path, compensates an input delay, linearises and discretises the
 /// spatial bicycle over the horizon, maps obstacles to corridor bounds on points of the body,
-/// condenses, warm-starts the
-/// active-set QP from the previous working set shifted by one stage, and returns a steering
-/// command that is always finite and within the steering and rate limits, with a status that says
-/// how it was obtained. step() never throws and never allocates after construction.
+/// condenses, warm-starts the active-set QP from the previous working set shifted by one stage,
+/// and returns a steering command that is always finite and within the steering and rate limits,
+/// with a status that says how it was obtained. step() never throws and never allocates after
+/// construction.
 
 #include <pathmpc/condense.hpp>
 #include <pathmpc/detail/validate.hpp>
@@ -23,7 +23,6 @@
 #include <pathmpc/path.hpp>
 #include <pathmpc/qp/active_set.hpp>
 
-#include <array>
 #include <chrono>
 #include <cstdint>
 #include <limits>

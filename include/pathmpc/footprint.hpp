@@ -13,7 +13,6 @@
 #include <pathmpc/frenet.hpp>
 #include <pathmpc/path.hpp>
 
-#include <array>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -28,23 +27,11 @@ struct BodyPoint {
   Scalar left{0};   ///< [m] across it, positive to the vehicle's left
 };
 
-/// The four corners of the body of a vehicle, counter-clockwise from the rear right one
-/// (VehicleParameters: length, width, rear_overhang): the rectangle reaches length - rear_overhang
-/// ahead of the rear axle and rear_overhang behind.
-/// @throws std::invalid_argument when params.validate() does.
-template <typename Scalar>
-std::array<BodyPoint<Scalar>, 4> body_corners(const VehicleParameters<Scalar>& params) {
-  params.validate();
-  const Scalar front = params.length - params.rear_overhang;
-  const Scalar rear = -params.rear_overhang;
-  const Scalar half = Scalar(0.5) * params.width;
-  return {BodyPoint<Scalar>{rear, -half}, BodyPoint<Scalar>{front, -half},
-          BodyPoint<Scalar>{front, half}, BodyPoint<Scalar>{rear, half}};
-}
-
 /// P = points_per_side points evenly spaced along each long side of the body, rear to front, the
 /// right side first, then the left (OcpLayout's order of the body points, ocp_layout.hpp): point
-/// i of a side is i length / (P - 1) ahead of the rear bumper. P = 2 gives the corners.
+/// i of a side is i length / (P - 1) ahead of the rear bumper (the rectangle reaches
+/// length - rear_overhang ahead of the rear axle and rear_overhang behind). P = 2 gives the
+/// corners.
 /// @throws std::invalid_argument when params.validate() does or points_per_side < 2.
 template <typename Scalar>
 std::vector<BodyPoint<Scalar>> body_side_points(const VehicleParameters<Scalar>& params,
