@@ -180,12 +180,13 @@ LinearisedBodyOffset<Scalar> linearise_body_offset(const ReferencePath<Scalar>& 
   return linearise_body_offset(x, b, body_point_curvature(path, x, b));
 }
 
-/// How far a straight side of the body (its length: the vehicle's length) reaches beyond its
-/// corners toward the centre of curvature, in the path frame, when the corners are at the lateral
-/// offset `bound` on a path of curvature kappa (docs/formulation.md §12, "Body constraints"). On
-/// a circle the lateral offset is the radius minus the distance from the centre, and a straight
-/// chord comes closer to the centre than its ends: with g = 1 - kappa_toward bound_toward
-/// (kappa_toward times the ends' distance from the centre), the sagitta
+/// How far a straight piece of the body's side, `length` long (the controller: the spacing of
+/// neighbouring side points), reaches beyond its ends toward the centre of curvature, in the path
+/// frame, when the ends are at the lateral offset `bound` on a path of curvature kappa
+/// (docs/formulation.md §12, "Body constraints"). On a circle the lateral offset is the radius
+/// minus the distance from the centre, and a straight chord comes closer to the centre than its
+/// ends: with g = 1 - kappa_toward bound_toward (kappa_toward times the ends' distance from the
+/// centre), the sagitta
 ///     bulge = (length^2 / 4) kappa_toward / (g + sqrt(g^2 - (kappa_toward length / 2)^2)),
 /// written without cancellation as kappa -> 0 (where it tends to length^2 kappa / 8).
 /// kappa_toward >= 0 is the curvature toward the bound's side (kappa for an upper bound on the
