@@ -99,19 +99,18 @@ void BM_Linearise(benchmark::State& state) {
   const Index np = state.range(0);
   const pathmpc::SpatialBicycle<double> model(0.32);
   pathmpc::VectorX<double> kappa = pathmpc::VectorX<double>::Zero(np);
-  Eigen::Matrix<double, 2, Eigen::Dynamic> x_bar(2, np);
-  pathmpc::VectorX<double> u_bar(np);
+  pathmpc::MatrixX<double> x_bar(2, np), u_bar(1, np);
   for (Index k = 0; k < np; ++k) {
     x_bar.col(k) << 0.2 * std::cos(0.1 * double(k)), 0.05 * std::sin(0.1 * double(k));
-    u_bar(k) = 0.04 * std::sin(0.07 * double(k));
+    u_bar(0, k) = 0.04 * std::sin(0.07 * double(k));
   }
   pathmpc::LinearModelSequence<double> out(np);
   const double ds = 0.025;
   for (auto _ : state) {
     if (L == Linearisation::fixed)
-      pathmpc::linearise_fixed(model, kappa, ds, D, out);
+      pathmpc::linearise_fixed(model, kappa, ds, 0.5, D, out);
     else
-      pathmpc::linearise_moving(model, kappa, x_bar, u_bar, ds, D, out);
+      pathmpc::linearise_moving(model, kappa, x_bar, u_bar, ds, 0.5, D, out);
     benchmark::DoNotOptimize(out.A.data());
     benchmark::ClobberMemory();
   }
@@ -146,7 +145,7 @@ void BM_Condense(benchmark::State& state) {
   const Index np = state.range(0);
   const pathmpc::SpatialBicycle<double> model(0.32);
   pathmpc::LinearModelSequence<double> seq(np);
-  pathmpc::linearise_fixed(model, pathmpc::VectorX<double>::Zero(np).eval(), 0.025,
+  pathmpc::linearise_fixed(model, pathmpc::VectorX<double>::Zero(np).eval(), 0.025, 0.5,
                            pathmpc::Discretisation::euler, seq);
   pathmpc::StageData<double> data(np);
   for (Index k = 0; k < np; ++k) data.set_corridor(k, -0.9, 0.9);
@@ -155,7 +154,8 @@ void BM_Condense(benchmark::State& state) {
   const pathmpc::OcpLayout layout(np);
   pathmpc::QpProblem<double> qp(layout.num_variables(), layout.num_constraints());
   pathmpc::Condenser<double> cond(np);
-  Eigen::Vector3d xa0(-0.3, 0.1, 0.02);
+  pathmpc::Condenser<double>::AugmentedVector xa0(3);
+  xa0 << -0.3, 0.1, 0.02;
   cond.condense(seq, xa0, data, w, qp);
   for (auto _ : state) {
     if (Rebuild) cond.invalidate();

@@ -11,30 +11,33 @@ using namespace pathmpc;
 
 namespace {
 
-using Vec3 = Eigen::Vector3d;
-using States = Eigen::Matrix<double, 3, Eigen::Dynamic>;
+using States = MatrixX<double>;
 
 struct RandomProblem {
   LinearModelSequence<double> model;
-  Vec3 xa0;
+  Condenser<double>::AugmentedVector xa0;
   StageData<double> data;
   CostWeights<double> weights;
+  Index nx{2};  // the model's states: 2, or 3 with the actuator's lag; xa has nx + 1
 };
 
-RandomProblem random_problem(std::mt19937_64& g, Index n, Index per_side = 2) {
+// A random LTV problem of the bicycle, without (nx = 2) or with (nx = 3) the actuator lag.
+RandomProblem random_problem(std::mt19937_64& g, Index n, Index per_side = 2, Index nx = 2) {
   RandomProblem p;
-  const SpatialBicycle<double> bike(0.32);
-  VectorX<double> kappa(n), db(n);
-  Eigen::Matrix<double, 2, Eigen::Dynamic> xb(2, n);
+  p.nx = nx;
+  const SpatialBicycle<double> bike(0.32, nx == 3 ? 0.06 : 0.0);
+  VectorX<double> kappa(n);
+  MatrixX<double> xb(nx, n), ub(1, n);
   for (Index k = 0; k < n; ++k) {
     kappa(k) = pathmpc_test::uniform(g, -0.5, 0.5);
-    db(k) = pathmpc_test::uniform(g, -0.3, 0.3);
-    xb.col(k) << pathmpc_test::uniform(g, -0.3, 0.3), pathmpc_test::uniform(g, -0.3, 0.3);
+    ub(0, k) = pathmpc_test::uniform(g, -0.3, 0.3);
+    for (Index i = 0; i < nx; ++i) xb(i, k) = pathmpc_test::uniform(g, -0.3, 0.3);
   }
-  p.model.resize(n);
-  linearise_moving(bike, kappa, xb, db, 0.025, Discretisation::exact, p.model);
-  p.xa0 << pathmpc_test::uniform(g, -0.4, 0.4), pathmpc_test::uniform(g, -0.3, 0.3),
-      pathmpc_test::uniform(g, -0.3, 0.3);
+  p.model.resize(n, nx, 1);
+  linearise_moving(bike, kappa, xb, ub, 0.025, 0.5, Discretisation::exact, p.model);
+  p.xa0.resize(nx + 1);
+  p.xa0(0) = pathmpc_test::uniform(g, -0.4, 0.4);
+  for (Index i = 1; i <= nx; ++i) p.xa0(i) = pathmpc_test::uniform(g, -0.3, 0.3);
   p.data.resize(n, per_side);
   for (Index k = 0; k < n; ++k) {
     for (Index q = 0; q < 2 * per_side; ++q) {
@@ -61,7 +64,7 @@ RandomProblem random_problem(std::mt19937_64& g, Index n, Index per_side = 2) {
 // Independent forward simulation of the augmented model for increments du.
 States simulate(const RandomProblem& p, const VectorX<double>& du) {
   const Index n = p.model.size();
-  States x(3, n + 1);
+  States x(p.nx + 1, n + 1);
   x.col(0) = p.xa0;
   for (Index k = 0; k < n; ++k) {
     const AugmentedStage<double> s = p.model.augmented(k);
@@ -78,7 +81,7 @@ double state_space_cost(const RandomProblem& p, const VectorX<double>& z) {
   double j = 0;
   for (Index k = 1; k <= n; ++k) {
     const double ey = x(0, k) - p.data.e_y_reference(k - 1), epsi = x(1, k);
-    const double u = x(2, k) - p.data.steer_reference(k - 1);
+    const double u = x(p.nx, k) - p.data.steer_reference(k - 1);  // the command
     j += w.e_y * ey * ey + w.e_psi * epsi * epsi + w.steer * u * u +
          w.steer_rate * z(k - 1) * z(k - 1);
   }
@@ -92,66 +95,70 @@ double state_space_cost(const RandomProblem& p, const VectorX<double>& z) {
 
 TEST_CASE("condensed objective equals the state-space objective", "[condense]") {
   auto g = pathmpc_test::rng(10);
-  for (Index n : {1, 2, 5, 20, 37}) {
-    const RandomProblem p = random_problem(g, n);
-    Condenser<double> c(n);
-    QpProblem<double> qp(c.num_variables(), c.num_constraints());
-    c.condense(p.model, p.xa0, p.data, p.weights, qp);
-    CHECK((qp.H - qp.H.transpose()).norm() == 0.0);
-    for (int trial = 0; trial < 20; ++trial) {
-      VectorX<double> z = VectorX<double>::Random(n + 3) * 0.1;
-      z.tail(3) = z.tail(3).cwiseAbs();
-      const double condensed = 0.5 * z.dot(qp.H * z) + qp.g.dot(z) + qp.objective_constant;
-      const double direct = state_space_cost(p, z);
-      INFO("N = " << n);
-      CHECK(std::abs(condensed - direct) <= 1e-10 * std::max(1.0, std::abs(direct)));
+  for (Index nx : {2, 3})
+    for (Index n : {1, 2, 5, 20, 37}) {
+      const RandomProblem p = random_problem(g, n, 2, nx);
+      Condenser<double> c(n, 2, nx);
+      QpProblem<double> qp(c.num_variables(), c.num_constraints());
+      c.condense(p.model, p.xa0, p.data, p.weights, qp);
+      CHECK((qp.H - qp.H.transpose()).norm() == 0.0);
+      for (int trial = 0; trial < 20; ++trial) {
+        VectorX<double> z = VectorX<double>::Random(n + 3) * 0.1;
+        z.tail(3) = z.tail(3).cwiseAbs();
+        const double condensed = 0.5 * z.dot(qp.H * z) + qp.g.dot(z) + qp.objective_constant;
+        const double direct = state_space_cost(p, z);
+        INFO("N = " << n << ", nx = " << nx);
+        CHECK(std::abs(condensed - direct) <= 1e-10 * std::max(1.0, std::abs(direct)));
+      }
     }
-  }
 }
 
 TEST_CASE("condensed minimiser equals the sparse equality-constrained KKT solution", "[condense]") {
   auto g = pathmpc_test::rng(11);
-  for (Index n : {1, 3, 10, 25}) {
-    const RandomProblem p = random_problem(g, n);
-    Condenser<double> c(n);
-    QpProblem<double> qp(c.num_variables(), c.num_constraints());
-    c.condense(p.model, p.xa0, p.data, p.weights, qp);
-    const VectorX<double> du_condensed = qp.H.topLeftCorner(n, n).ldlt().solve(-qp.g.head(n));
+  for (Index nxm : {2, 3})
+    for (Index n : {1, 3, 10, 25}) {
+      const RandomProblem p = random_problem(g, n, 2, nxm);
+      Condenser<double> c(n, 2, nxm);
+      QpProblem<double> qp(c.num_variables(), c.num_constraints());
+      c.condense(p.model, p.xa0, p.data, p.weights, qp);
+      const VectorX<double> du_condensed = qp.H.topLeftCorner(n, n).ldlt().solve(-qp.g.head(n));
 
-    // Sparse form: variables y = (xa_1..xa_N, du_0..du_{N-1}); equality rows are the dynamics.
-    const Index nx = 3 * n, ny = nx + n;
-    MatrixX<double> W = MatrixX<double>::Zero(ny, ny);
-    VectorX<double> lin = VectorX<double>::Zero(ny);
-    for (Index k = 1; k <= n; ++k) {
-      Eigen::Matrix3d q = Eigen::Matrix3d::Zero();
-      q(0, 0) = p.weights.e_y + (k == n ? p.weights.terminal_e_y : 0.0);
-      q(1, 1) = p.weights.e_psi + (k == n ? p.weights.terminal_e_psi : 0.0);
-      q(2, 2) = p.weights.steer;
-      W.block<3, 3>(3 * (k - 1), 3 * (k - 1)) = q;
-      lin(3 * (k - 1) + 2) = -q(2, 2) * p.data.steer_reference(k - 1);  // from (u - uref)^2
-      lin(3 * (k - 1)) = -q(0, 0) * p.data.e_y_reference(k - 1);        // (e_y - eref)^2
+      // Sparse form: variables y = (xa_1..xa_N, du_0..du_{N-1}); equality rows are the dynamics.
+      const Index na = nxm + 1, nx = na * n, ny = nx + n;
+      MatrixX<double> W = MatrixX<double>::Zero(ny, ny);
+      VectorX<double> lin = VectorX<double>::Zero(ny);
+      for (Index k = 1; k <= n; ++k) {
+        MatrixX<double> q = MatrixX<double>::Zero(na, na);
+        q(0, 0) = p.weights.e_y + (k == n ? p.weights.terminal_e_y : 0.0);
+        q(1, 1) = p.weights.e_psi + (k == n ? p.weights.terminal_e_psi : 0.0);
+        q(nxm, nxm) = p.weights.steer;  // the command; the wheel angle (nx = 3) has no weight
+        W.block(na * (k - 1), na * (k - 1), na, na) = q;
+        lin(na * (k - 1) + nxm) = -q(nxm, nxm) * p.data.steer_reference(k - 1);  // (u - uref)^2
+        lin(na * (k - 1)) = -q(0, 0) * p.data.e_y_reference(k - 1);              // (e_y - eref)^2
+      }
+      for (Index k = 0; k < n; ++k) W(nx + k, nx + k) = p.weights.steer_rate;
+      MatrixX<double> C = MatrixX<double>::Zero(nx, ny);
+      VectorX<double> b = VectorX<double>::Zero(nx);
+      for (Index k = 0; k < n; ++k) {
+        const AugmentedStage<double> s = p.model.augmented(k);
+        C.block(na * k, na * k, na, na).setIdentity();
+        if (k > 0) C.block(na * k, na * (k - 1), na, na) = -s.A;
+        C.block(na * k, nx + k, na, 1) = -s.B;
+        const VectorX<double> start = s.A * VectorX<double>(p.xa0);
+        b.segment(na * k, na) = s.c + (k == 0 ? start : VectorX<double>::Zero(na));
+      }
+      // min y'Wy + 2 lin'y  s.t. C y = b  ->  [2W C'; C 0] [y; nu] = [-2 lin; b].
+      MatrixX<double> K = MatrixX<double>::Zero(ny + nx, ny + nx);
+      K.topLeftCorner(ny, ny) = 2 * W;
+      K.topRightCorner(ny, nx) = C.transpose();
+      K.bottomLeftCorner(nx, ny) = C;
+      VectorX<double> rhs(ny + nx);
+      rhs << -2 * lin, b;
+      const VectorX<double> sol = K.fullPivLu().solve(rhs);
+      INFO("N = " << n << ", nx = " << nxm);
+      CHECK((sol.segment(nx, n) - du_condensed).norm() <=
+            1e-9 * std::max(1.0, du_condensed.norm()));
     }
-    for (Index k = 0; k < n; ++k) W(nx + k, nx + k) = p.weights.steer_rate;
-    MatrixX<double> C = MatrixX<double>::Zero(nx, ny);
-    VectorX<double> b = VectorX<double>::Zero(nx);
-    for (Index k = 0; k < n; ++k) {
-      const AugmentedStage<double> s = p.model.augmented(k);
-      C.block<3, 3>(3 * k, 3 * k) = Eigen::Matrix3d::Identity();
-      if (k > 0) C.block<3, 3>(3 * k, 3 * (k - 1)) = -s.A;
-      C.block<3, 1>(3 * k, nx + k) = -s.B;
-      b.segment<3>(3 * k) = s.c + (k == 0 ? Vec3(s.A * p.xa0) : Vec3::Zero());
-    }
-    // min y'Wy + 2 lin'y  s.t. C y = b  ->  [2W C'; C 0] [y; nu] = [-2 lin; b].
-    MatrixX<double> K = MatrixX<double>::Zero(ny + nx, ny + nx);
-    K.topLeftCorner(ny, ny) = 2 * W;
-    K.topRightCorner(ny, nx) = C.transpose();
-    K.bottomLeftCorner(nx, ny) = C;
-    VectorX<double> rhs(ny + nx);
-    rhs << -2 * lin, b;
-    const VectorX<double> sol = K.fullPivLu().solve(rhs);
-    INFO("N = " << n);
-    CHECK((sol.segment(nx, n) - du_condensed).norm() <= 1e-9 * std::max(1.0, du_condensed.norm()));
-  }
 }
 
 TEST_CASE("the layout's indices are distinct and shifting moves every stage entry by one",
@@ -206,8 +213,11 @@ TEST_CASE("the layout's indices are distinct and shifting moves every stage entr
 TEST_CASE("constraint rows reproduce the predicted body-point offsets and steering", "[condense]") {
   auto g = pathmpc_test::rng(12);
   const Index n = 15, per_side = 3;
-  const RandomProblem p = random_problem(g, n, per_side);
-  Condenser<double> c(n, per_side);
+  const Index nx = GENERATE(2, 3);  // without and with the actuator's lag
+  const RandomProblem p = random_problem(g, n, per_side, nx);
+  Condenser<double> c(n, per_side, nx);
+  const Index u_row = nx;  // the command's row of the augmented state
+  INFO("nx = " << nx);
   QpProblem<double> qp(c.num_variables(), c.num_constraints());
   c.condense(p.model, p.xa0, p.data, p.weights, qp);
   const States free_response = simulate(p, VectorX<double>::Zero(n));
@@ -215,7 +225,7 @@ TEST_CASE("constraint rows reproduce the predicted body-point offsets and steeri
   z.tail(3).setZero();
   const States x = simulate(p, z.head(n));
   const VectorX<double> az = qp.A * z;
-  States predicted(3, n);
+  States predicted(nx + 1, n);
   c.predict(z, predicted);
   const OcpLayout& L = c.layout();
   using G = RowGroup;
@@ -231,11 +241,12 @@ TEST_CASE("constraint rows reproduce the predicted body-point offsets and steeri
     CHECK(qp.A(L.row(G::steer_upper, k), L.steer_slack()) == -1.0);
     CHECK(qp.A(L.row(G::steer_lower, k), L.steer_slack()) == 1.0);
     CHECK(qp.A(L.row(G::steer_lower, k), L.corridor_slack()) == 0.0);
-    CHECK(std::abs(az(L.row(G::steer_upper, k)) - (x(2, k + 1) - free_response(2, k + 1))) <= tol);
-    CHECK(std::abs(az(L.row(G::steer_lower, k)) - (x(2, k + 1) - free_response(2, k + 1))) <= tol);
+    const double du_k = x(u_row, k + 1) - free_response(u_row, k + 1);
+    CHECK(std::abs(az(L.row(G::steer_upper, k)) - du_k) <= tol);
+    CHECK(std::abs(az(L.row(G::steer_lower, k)) - du_k) <= tol);
     CHECK(std::abs(qp.ubA(L.row(G::steer_upper, k)) -
-                   (p.data.max_steer - free_response(2, k + 1))) <= tol);
-    double violation = std::max(std::abs(x(2, k + 1)) - p.data.max_steer, 0.0);
+                   (p.data.max_steer - free_response(u_row, k + 1))) <= tol);
+    double violation = std::max(std::abs(x(u_row, k + 1)) - p.data.max_steer, 0.0);
     for (Index c = 0; c < 2 * per_side; ++c) {
       const Index r = L.body_row(c, k);
       const bool left = c >= per_side;  // the right side's points first
@@ -265,8 +276,7 @@ TEST_CASE("constraint rows reproduce the predicted body-point offsets and steeri
       }
     }
     CHECK((predicted.col(k) - x.col(k + 1)).norm() <= tol);
-    CHECK(Condenser<double>::stage_violation(predicted, p.data, k) ==
-          Approx(violation).margin(1e-12));
+    CHECK(c.stage_violation(predicted, p.data, k) == Approx(violation).margin(1e-12));
   }
   CHECK(qp.lb(L.steer_slack()) == 0.0);
   CHECK(qp.lb(L.corridor_slack()) == 0.0);
@@ -281,15 +291,17 @@ TEMPLATE_TEST_CASE("time-invariant reuse gives bit-for-bit the QP of a full rebu
   const Index n = 20;
   const SpatialBicycle<S> bike(S(0.32));
   LinearModelSequence<S> model(n);
-  linearise_fixed(bike, VectorX<S>::Zero(n).eval(), S(0.025), Discretisation::euler, model);
+  linearise_fixed(bike, VectorX<S>::Zero(n).eval(), S(0.025), S(0.5), Discretisation::euler, model);
   StageData<S> data(n);
   CostWeights<S> w;
   Condenser<S> reused(n);
   QpProblem<S> qp1(n + 3, 6 * n);  // 2 points per side: (2 + 4) N rows
-  const Eigen::Matrix<S, 3, 1> x0(S(0.4), S(0.0), S(0.0));
+  typename Condenser<S>::AugmentedVector x0(3);
+  x0 << S(0.4), S(0.0), S(0.0);
   CHECK(reused.condense(model, x0, data, w, qp1) == kQpUpdateAll);
   // A later step: new state and corridor, same model and weights -> only g and bounds refreshed.
-  const Eigen::Matrix<S, 3, 1> x1(S(0.35), S(-0.05), S(-0.02));
+  typename Condenser<S>::AugmentedVector x1(3);
+  x1 << S(0.35), S(-0.05), S(-0.02);
   data.set_corridor(7, -infinity<S>(), S(0.1));
   data.set_corridor(9, S(-0.3), infinity<S>());
   const std::uint32_t mask = reused.condense(model, x1, data, w, qp1);
@@ -330,4 +342,5 @@ TEST_CASE("cost weights are validated", "[condense]") {
   w.slack_linear = std::numeric_limits<double>::infinity();
   CHECK_THROWS_WITH(w.validate(), Contains("slack_linear"));
   CHECK_THROWS_WITH(Condenser<double>(0), Contains("horizon"));
+  CHECK_THROWS_WITH(Condenser<double>(5, 2, 4), Contains("4 states"));
 }

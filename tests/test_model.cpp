@@ -8,13 +8,32 @@
 using namespace pathmpc;
 using pathmpc_test::Tol;
 
+namespace {
+
+// discretise_stage() of the two-state model (no actuator lag) on fixed-size matrices.
+void stage2(const SpatialBicycle<double>& model, const SpatialState<double>& xb, double db,
+            double kappa, double ds, Discretisation method, Matrix2<double>& A, Vector2<double>& B,
+            Vector2<double>& c) {
+  ModelMatrix<double> a;
+  ModelInputMatrix<double> b;
+  ModelVector<double> cc;
+  discretise_stage(model, ModelVector<double>(xb),
+                   InputVector<double>(InputVector<double>::Constant(1, db)), kappa, ds, 0.5,
+                   method, a, b, cc);
+  A = a;
+  B = b;
+  c = cc;
+}
+
+}  // namespace
+
 TEMPLATE_TEST_CASE("thesis eq. 12: straight path, fixed point, Euler", "[model][discretise]", float,
                    double) {
   using S = TestType;
   const SpatialBicycle<S> model(S(0.32));
   const S ds = S(0.5) * S(0.05);
   LinearModelSequence<S> seq(5);
-  linearise_fixed(model, VectorX<S>::Zero(5).eval(), ds, Discretisation::euler, seq);
+  linearise_fixed(model, VectorX<S>::Zero(5).eval(), ds, S(0.5), Discretisation::euler, seq);
   for (Index k = 0; k < 5; ++k) {
     const auto i = static_cast<std::size_t>(k);
     // Exactly [[1, ds], [0, 1]], [0, ds/l], 0: no rounding is involved in these entries.
@@ -247,7 +266,7 @@ TEST_CASE("ZOH is exact for the linear model and agrees with Euler as ds -> 0", 
     const double ds = pathmpc_test::uniform(g, 0.01, 0.3);
     Matrix2<double> A, Ae, jx;
     Vector2<double> B, c, Be, ce, ju;
-    discretise_stage(model, xb, db, kappa, ds, Discretisation::exact, A, B, c);
+    stage2(model, xb, db, kappa, ds, Discretisation::exact, A, B, c);
     // Independent: integrate the affine ODE x' = Jx x + Ju u + w with a fine RK4.
     const Vector2<double> f = model.derivative(xb, db, kappa, &jx, &ju);
     const Vector2<double> w = f - jx * xb - ju * db;
@@ -268,8 +287,8 @@ TEST_CASE("ZOH is exact for the linear model and agrees with Euler as ds -> 0", 
     double prev = 0;
     for (int level = 0; level < 4; ++level) {
       const double d = ds / double(1 << level);
-      discretise_stage(model, xb, db, kappa, d, Discretisation::exact, A, B, c);
-      discretise_stage(model, xb, db, kappa, d, Discretisation::euler, Ae, Be, ce);
+      stage2(model, xb, db, kappa, d, Discretisation::exact, A, B, c);
+      stage2(model, xb, db, kappa, d, Discretisation::euler, Ae, Be, ce);
       const double err = (A - Ae).norm() + (B - Be).norm() + (c - ce).norm();
       CHECK(err <= 2.0 * d * d * (jx.norm() + 1) * (jx.norm() + ju.norm() + w.norm() + 1));
       if (level > 0 && prev > 1e-12) CHECK(err / prev == Approx(0.25).margin(0.05));
@@ -284,7 +303,7 @@ TEMPLATE_TEST_CASE("linearisation is exact at the operating point", "[discretise
   const SpatialBicycle<S> model(S(0.32));
   const Index n = 8;
   VectorX<S> kappa(n), db(n);
-  Eigen::Matrix<S, 2, Eigen::Dynamic> xb(2, n);
+  MatrixX<S> xb(2, n);
   for (Index k = 0; k < n; ++k) {
     kappa(k) = S(pathmpc_test::uniform(g, -0.8, 0.8));
     db(k) = S(pathmpc_test::uniform(g, -0.4, 0.4));
@@ -292,27 +311,30 @@ TEMPLATE_TEST_CASE("linearisation is exact at the operating point", "[discretise
   }
   const S ds = S(0.04);
   LinearModelSequence<S> seq(n), fixed(n), moving_eq(n);
-  linearise_moving(model, kappa, xb, db, ds, Discretisation::euler, seq);
+  linearise_moving(model, kappa, xb, MatrixX<S>(db.transpose()), ds, S(1), Discretisation::euler,
+                   seq);
   for (Index k = 0; k < n; ++k) {
     const auto i = static_cast<std::size_t>(k);
     const SpatialState<S> x = xb.col(k);
     // Euler of the nonlinear model at the operating point itself.
     const SpatialState<S> expected = x + ds * model.derivative(x, db(k), kappa(k));
-    CHECK((seq.A[i] * x + seq.B[i] * db(k) + seq.c[i] - expected).norm() <= Tol<S>::tight * 10);
+    const Vector2<S> predicted = seq.A[i] * x + seq.B[i] * db(k) + seq.c[i];
+    CHECK((predicted - expected).norm() <= Tol<S>::tight * 10);
   }
   // Moving linearisation about the path's steady state equals the fixed one.
   VectorX<S> steady(n);
   for (Index k = 0; k < n; ++k) steady(k) = model.steady_state_steering(kappa(k));
   for (auto method : {Discretisation::euler, Discretisation::exact}) {
-    linearise_fixed(model, kappa, ds, method, fixed);
-    linearise_moving(model, kappa, Eigen::Matrix<S, 2, Eigen::Dynamic>::Zero(2, n).eval(), steady,
-                     ds, method, moving_eq);
+    linearise_fixed(model, kappa, ds, S(1), method, fixed);
+    linearise_moving(model, kappa, MatrixX<S>(MatrixX<S>::Zero(2, n)),
+                     MatrixX<S>(steady.transpose()), ds, S(1), method, moving_eq);
     for (std::size_t i = 0; i < std::size_t(n); ++i) {
       CHECK(fixed.A[i] == moving_eq.A[i]);
       CHECK(fixed.B[i] == moving_eq.B[i]);
       CHECK(fixed.c[i] == moving_eq.c[i]);
       // The steady state is an equilibrium: x = 0 with delta_bar stays at 0.
-      CHECK((fixed.B[i] * steady(Index(i)) + fixed.c[i]).norm() <= Tol<S>::tight * 10);
+      const Vector2<S> next = fixed.B[i] * steady(Index(i)) + fixed.c[i];
+      CHECK(next.norm() <= Tol<S>::tight * 10);
     }
   }
 }

@@ -80,7 +80,7 @@ TEST_CASE("Omitted keys take the thesis scenario's defaults", "[scenario]") {
   CHECK(s.vehicle.rear_overhang == 0.065);
   CHECK(s.vehicle.max_steer == Approx(kPi / 6).epsilon(1e-15));
   CHECK(s.vehicle.max_steer_rate == Approx(kPi / 3).epsilon(1e-15));
-  CHECK(s.plant.steer_time_constant == 0.0);
+  CHECK(s.plant.vehicle.steer_time_constant == 0.0);
   CHECK(s.path.source == PathSpec::Source::waypoints);
   REQUIRE(s.path.waypoints.size() == 2);
   CHECK(s.path.waypoints[0][0] == -1.0);
@@ -193,7 +193,7 @@ TEST_CASE("Every key is read into its field with its unit", "[scenario]") {
   CHECK(s.vehicle.rear_overhang == 0.07);
   CHECK(s.vehicle.max_steer == 25.0 * kPi / 180.0);
   CHECK(s.vehicle.max_steer_rate == 90.0 * kPi / 180.0);
-  CHECK(s.plant.steer_time_constant == 0.05);
+  CHECK(s.plant.vehicle.steer_time_constant == 0.05);
   // The plant's vehicle is the controller's but for the wheelbase.
   CHECK(s.plant.vehicle.width == 0.25);
   CHECK(s.plant.vehicle.max_steer == s.vehicle.max_steer);
@@ -714,7 +714,7 @@ TEST_CASE("Scenario defaults are the library's", "[scenario]") {
   CHECK(s.controller.projection.global_fallback == lib.projection.global_fallback);
   CHECK(s.plant.vehicle.wheelbase == plant.vehicle.wheelbase);
   CHECK(s.plant.internal_step == plant.internal_step);
-  CHECK(s.plant.steer_time_constant == plant.steer_time_constant);
+  CHECK(s.plant.vehicle.steer_time_constant == plant.vehicle.steer_time_constant);
   CHECK(s.plant.delay_steps == plant.delay_steps);
   CHECK(s.plant.noise_lateral == plant.noise_lateral);
   CHECK(s.plant.noise_yaw == plant.noise_yaw);

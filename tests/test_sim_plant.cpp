@@ -92,7 +92,7 @@ TEMPLATE_TEST_CASE("plant lag: first-order response with the set time constant",
                    float, double) {
   using S = TestType;
   PlantSettings<S> ps;
-  ps.steer_time_constant = S(0.1);
+  ps.vehicle.steer_time_constant = S(0.1);
   ps.vehicle.max_steer_rate = S(100);  // rate limit inactive
   Plant<S> plant(ps);
   const S start = S(-0.1), target = S(0.3);
@@ -113,7 +113,7 @@ TEMPLATE_TEST_CASE("plant lag: first-order response with the set time constant",
 
 TEST_CASE("plant lag with rate limit: the slew never exceeds the rate", "[sim][plant]") {
   PlantSettings<double> ps;
-  ps.steer_time_constant = 0.02;  // fast lag: the rate limit dominates early
+  ps.vehicle.steer_time_constant = 0.02;  // fast lag: the rate limit dominates early
   ps.vehicle.max_steer_rate = 1.0;
   Plant<double> plant(ps);
   plant.reset(Pose2<double>{}, 0.0);
@@ -226,8 +226,8 @@ TEST_CASE("plant settings validation names the field and the value", "[sim][plan
   CHECK_THAT(message(ps),
              Catch::Contains("PlantSettings.internal_step") && Catch::Contains("-0.01"));
   ps = {};
-  ps.steer_time_constant = std::nan("");
-  CHECK_THAT(message(ps), Catch::Contains("PlantSettings.steer_time_constant"));
+  ps.vehicle.steer_time_constant = std::nan("");
+  CHECK_THAT(message(ps), Catch::Contains("VehicleParameters.steer_time_constant"));
   ps = {};
   ps.noise_lateral = -1;
   CHECK_THAT(message(ps), Catch::Contains("PlantSettings.noise_lateral"));

@@ -40,7 +40,8 @@ constexpr const char* kUsage =
     "Run:\n"
     "  --scenes N              scenes per class (default 100)\n"
     "  --seed BASE             seed of the first scene (default 1)\n"
-    "  --classes LIST          comma-separated: ideal,wheelbase,lag,delay,noise (default all)\n"
+    "  --classes LIST          comma-separated: ideal,wheelbase,lag,delay,noise,\n"
+    "                          lag_unmodelled (default all)\n"
     "  --jobs J                worker threads (default 2)\n"
     "  --out DIR               output folder (default pathmpc-montecarlo-out)\n"
     "  --fail-on LIST          exit 1 when any scene shows one of: body_collision,\n"
@@ -67,7 +68,7 @@ constexpr const char* kUsage =
     "  --start-offset M            [m] |start e_y| <= M (default 0.25)\n"
     "  --start-heading DEG         [deg] |start e_psi| <= DEG (default 15)\n"
     "  --wheelbase-error PCT       [%] wheelbase class: plant error in +-PCT (default 10)\n"
-    "  --lag MIN,MAX               [s] lag class: steering time constant (default 0.03,0.10)\n"
+    "  --lag MIN,MAX               [s] lag classes: steering time constant (default 0.03,0.10)\n"
     "  --max-delay N               [steps] lag and delay classes: 0..N (default 2)\n"
     "  --noise-e-y MIN,MAX         [m] noise class: lateral std-dev (default 0,0.01)\n"
     "  --noise-yaw MIN,MAX         [deg] noise class: yaw std-dev (default 0,1)\n"
@@ -152,7 +153,8 @@ std::map<std::string, Handler> run_options() {
          for (const std::string& name : split(v)) {
            const auto c = mc::parse_class(name);
            if (!c)
-             bad(o, fmt::format("unknown class '{}' (expected ideal, wheelbase, lag, delay, noise)",
+             bad(o, fmt::format("unknown class '{}' (expected ideal, wheelbase, lag, delay, "
+                                "noise, lag_unmodelled)",
                                 name));
            x.batch.classes.push_back(*c);
          }

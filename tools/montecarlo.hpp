@@ -32,16 +32,17 @@ namespace montecarlo {
 
 /// How the simulated plant differs from the controller's model.
 enum class MismatchClass {
-  ideal,      ///< ideal actuator, no mismatch
-  wheelbase,  ///< the plant's wheelbase is off by a random percentage
-  lag,        ///< first-order steering lag (unknown to the controller) + a declared delay
-  delay,      ///< a plant command delay, declared to the controller or not
-  noise,      ///< measurement noise on the lateral position and the yaw
+  ideal,           ///< ideal actuator, no mismatch
+  wheelbase,       ///< the plant's wheelbase is off by a random percentage
+  lag,             ///< first-order steering lag + a delay, both declared to the controller
+  delay,           ///< a plant command delay, declared to the controller or not
+  noise,           ///< measurement noise on the lateral position and the yaw
+  lag_unmodelled,  ///< as lag, but the controller's model has no lag (the delay is declared)
 };
 
 /// All classes, in the documented order.
 const std::vector<MismatchClass>& all_classes();
-/// "ideal", "wheelbase", "lag", "delay", "noise".
+/// "ideal", "wheelbase", "lag", "delay", "noise", "lag_unmodelled".
 const char* to_string(MismatchClass c);
 /// The class named `name`, or nothing.
 std::optional<MismatchClass> parse_class(const std::string& name);
@@ -70,8 +71,8 @@ struct GeneratorSettings {
   double start_heading_deg{15.0};  ///< |start e_psi| <= this
   // Mismatch classes.
   double wheelbase_error_pct{10.0};  ///< wheelbase: plant = l (1 + u), |u| <= this %
-  Range lag_s{0.03, 0.10};           ///< lag: vehicle.steer_time_constant_s
-  int max_delay_steps{2};            ///< lag and delay: 0..this steps
+  Range lag_s{0.03, 0.10};           ///< lag, lag_unmodelled: the plant's steering time constant
+  int max_delay_steps{2};            ///< lag, lag_unmodelled and delay: 0..this steps
   Range noise_e_y_m{0.0, 0.01};      ///< noise: simulation.noise.e_y_m
   Range noise_yaw_deg{0.0, 1.0};     ///< noise: simulation.noise.yaw_deg
   // Controller.
@@ -93,6 +94,7 @@ struct Scene {
   double distance_m{0};             ///< run distance along the path
   double wheelbase_error_pct{0};    ///< plant wheelbase error [%]
   double steer_time_constant_s{0};  ///< plant lag [s]
+  bool lag_declared{false};         ///< the controller's model has the plant's lag
   int plant_delay_steps{0};
   int controller_delay_steps{0};  ///< the delay declared to (compensated by) the controller
   double noise_e_y_m{0};

@@ -37,17 +37,17 @@ std::string csv_row(const SceneOutcome& o, bool timings) {
     return it == o.status_counts.end() ? Index(0) : it->second;
   };
   return fmt::format(
-      "{},{},{:.3f},{:.3f},{:.3f},{},{:.3f},{:.6f},{:.6f},{},{},{},{:.6f},{:.6f},{},{},{},{},{},{},"
-      "{},{},{},{},{},{},{},{},{},{},{}\n",
+      "{},{},{:.3f},{:.3f},{:.3f},{},{:.3f},{:.6f},{:.6f},{},{},{},{},{:.6f},{:.6f},{},{},{},{},{},"
+      "{},{},{},{},{},{},{},{},{},{},{},{}\n",
       to_string(s.mismatch), s.seed, s.speed_m_s, s.road_left_m, s.road_right_m, s.obstacles,
-      s.distance_m, s.wheelbase_error_pct, s.steer_time_constant_s, s.plant_delay_steps,
-      s.controller_delay_steps, bool_text(s.controller_delay_steps == s.plant_delay_steps),
-      s.noise_e_y_m, s.noise_yaw_deg, bool_text(o.completed), quoted(o.termination),
-      o.body_collisions, o.reference_collisions, optional_text(o.body_clearance_m),
-      optional_text(o.reference_clearance_m), bool_text(o.body_road_departure),
-      length_text(o.road.body_m), bool_text(o.reference_road_departure),
-      length_text(o.road.reference_m), bool_text(o.nan), o.steps, count("optimal"),
-      count("relaxed"), count("suboptimal"), o.unusable_steps,
+      s.distance_m, s.wheelbase_error_pct, s.steer_time_constant_s, bool_text(s.lag_declared),
+      s.plant_delay_steps, s.controller_delay_steps,
+      bool_text(s.controller_delay_steps == s.plant_delay_steps), s.noise_e_y_m, s.noise_yaw_deg,
+      bool_text(o.completed), quoted(o.termination), o.body_collisions, o.reference_collisions,
+      optional_text(o.body_clearance_m), optional_text(o.reference_clearance_m),
+      bool_text(o.body_road_departure), length_text(o.road.body_m),
+      bool_text(o.reference_road_departure), length_text(o.road.reference_m), bool_text(o.nan),
+      o.steps, count("optimal"), count("relaxed"), count("suboptimal"), o.unusable_steps,
       timings ? fmt::format("{:.2f}", o.solve_time_max_us) : std::string());
 }
 
@@ -114,7 +114,8 @@ json group_json(const std::vector<const SceneOutcome*>& group, bool timings) {
 std::string scenes_csv(const std::vector<SceneOutcome>& outcomes, bool timings) {
   std::string csv =
       "class,seed,speed_m_s,road_left_m,road_right_m,obstacles,distance_m,wheelbase_error_pct,"
-      "steer_time_constant_s,plant_delay_steps,controller_delay_steps,delay_declared,noise_e_y_m,"
+      "steer_time_constant_s,lag_declared,plant_delay_steps,controller_delay_steps,delay_declared,"
+      "noise_e_y_m,"
       "noise_yaw_deg,completed,termination,body_collisions,reference_collisions,"
       "body_clearance_min_m,reference_clearance_min_m,body_road_departure,body_road_margin_min_m,"
       "reference_road_departure,reference_road_margin_min_m,nan,steps,steps_optimal,"

@@ -281,9 +281,9 @@ double path_length_bound(const GeneratorSettings& g) {
 }  // namespace
 
 const std::vector<MismatchClass>& all_classes() {
-  static const std::vector<MismatchClass> classes{MismatchClass::ideal, MismatchClass::wheelbase,
-                                                  MismatchClass::lag, MismatchClass::delay,
-                                                  MismatchClass::noise};
+  static const std::vector<MismatchClass> classes{
+      MismatchClass::ideal, MismatchClass::wheelbase, MismatchClass::lag,
+      MismatchClass::delay, MismatchClass::noise,     MismatchClass::lag_unmodelled};
   return classes;
 }
 
@@ -299,6 +299,8 @@ const char* to_string(MismatchClass c) {
       return "delay";
     case MismatchClass::noise:
       return "noise";
+    case MismatchClass::lag_unmodelled:
+      return "lag_unmodelled";
   }
   return "unknown";
 }
@@ -363,9 +365,11 @@ void draw_mismatch(Scene& scene, const GeneratorSettings& g) {
       scene.wheelbase_error_pct = r6(rng.symmetric(g.wheelbase_error_pct));
       break;
     case MismatchClass::lag:
+    case MismatchClass::lag_unmodelled:
       scene.steer_time_constant_s = r6(rng.uniform(g.lag_s));
       scene.plant_delay_steps = rng.integer(0, g.max_delay_steps);
       scene.controller_delay_steps = scene.plant_delay_steps;  // declared
+      scene.lag_declared = scene.mismatch == MismatchClass::lag;
       break;
     case MismatchClass::delay:
       scene.plant_delay_steps = rng.integer(0, g.max_delay_steps);
@@ -384,7 +388,7 @@ std::string scenario_text(const Scene& scene, const GeneratorSettings& g, const 
                           const StartSpec& start, const std::vector<ObstacleSpec>& obstacles) {
   Scenario sc;
   sc.name = fmt::format("mc-{}-{}", to_string(scene.mismatch), scene.seed);
-  sc.plant.steer_time_constant = scene.steer_time_constant_s;
+
   sc.path.waypoints = path.waypoints;
   sc.road.left_m = scene.road_left_m;
   sc.road.right_m = scene.road_right_m;
@@ -399,6 +403,8 @@ std::string scenario_text(const Scene& scene, const GeneratorSettings& g, const 
   sc.simulation.max_time_s = r3(3 * scene.distance_m / scene.speed_m_s + 5.0);
   sim::PlantSettings<double>& plant = sc.plant;
   plant.delay_steps = scene.plant_delay_steps;
+  plant.vehicle.steer_time_constant = scene.steer_time_constant_s;
+  if (scene.lag_declared) sc.vehicle.steer_time_constant = scene.steer_time_constant_s;
   plant.vehicle.wheelbase = r6(sc.vehicle.wheelbase * (1 + scene.wheelbase_error_pct / 100));
   plant.noise_lateral = scene.noise_e_y_m;
   plant.noise_yaw = radians_from_degrees(scene.noise_yaw_deg);  // as the parser converts it

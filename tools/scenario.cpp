@@ -276,15 +276,16 @@ Enum parse_choice(const json& v, const std::string& key, const char* a, Enum ea,
   throw ScenarioError(key, fmt::format("must be \"{}\" or \"{}\", got {}", a, b, show(v)));
 }
 
-/// vehicle.*: the controller's VehicleParameters and the plant's actuator lag.
-void parse_vehicle(Object o, VehicleParameters<double>& v, sim::PlantSettings<double>& plant) {
+/// vehicle.*: the VehicleParameters of the controller and (unless simulation.* overrides them)
+/// of the plant.
+void parse_vehicle(Object o, VehicleParameters<double>& v) {
   o.number("wheelbase_m", v.wheelbase, gt(0));
   o.number("width_m", v.width, gt(0));
   o.number("length_m", v.length, gt(0));
   o.number("rear_overhang_m", v.rear_overhang, ge(0));
   o.degrees("max_steer_deg", v.max_steer, open(0, 90));
   o.degrees("max_steer_rate_deg_s", v.max_steer_rate, gt(0));
-  o.number("steer_time_constant_s", plant.steer_time_constant, ge(0));
+  o.number("steer_time_constant_s", v.steer_time_constant, ge(0));
   o.finish();
   if (!(v.rear_overhang < v.length))
     throw ScenarioError(
@@ -412,13 +413,21 @@ void parse_controller(Object o, ControllerSettings<double>& c) {
   o.finish();
 }
 
-/// simulation.*: the run's length, and the plant's delay, wheelbase and measurement noise.
+/// The plant's own values where simulation.* sets them (else the vehicle's).
+struct PlantOverrides {
+  std::optional<double> wheelbase;            ///< simulation.plant_wheelbase_m
+  std::optional<double> steer_time_constant;  ///< simulation.plant_steer_time_constant_s
+};
+
+/// simulation.*: the run's length, and the plant's delay, wheelbase, steering lag and
+/// measurement noise.
 void parse_simulation(Object o, SimulationSpec& s, sim::PlantSettings<double>& plant,
-                      std::optional<double>& plant_wheelbase) {
+                      PlantOverrides& overrides) {
   o.number("distance_m", s.distance_m, ge(0));
   o.number("max_time_s", s.max_time_s, gt(0));
   o.integer("delay_steps", plant.delay_steps, 0, 100);
-  o.optional_number("plant_wheelbase_m", plant_wheelbase, gt(0));
+  o.optional_number("plant_wheelbase_m", overrides.wheelbase, gt(0));
+  o.optional_number("plant_steer_time_constant_s", overrides.steer_time_constant, ge(0));
   if (const json* n = o.get("noise")) {
     Object no(*n, o.key("noise"));
     no.number("e_y_m", plant.noise_lateral, ge(0));
@@ -697,8 +706,7 @@ Scenario parse_document(const json& j, const std::string& base_dir, const std::s
                            : replace_invalid_utf8(fs::path(source).stem().string());
   Object top(j, "");
   top.string("name", sc.name);
-  if (const json* v = top.get("vehicle"))
-    parse_vehicle(Object(*v, "vehicle"), sc.vehicle, sc.plant);
+  if (const json* v = top.get("vehicle")) parse_vehicle(Object(*v, "vehicle"), sc.vehicle);
   if (const json* v = top.get("path")) parse_path(Object(*v, "path"), sc.path, base_dir);
   if (const json* v = top.get("road")) parse_road(Object(*v, "road"), sc.road);
   if (const json* v = top.get("start")) parse_start(Object(*v, "start"), sc.start);
@@ -706,13 +714,15 @@ Scenario parse_document(const json& j, const std::string& base_dir, const std::s
   if (const json* v = top.get("obstacles")) parse_obstacles(*v, sc.obstacles);
   if (const json* v = top.get("controller"))
     parse_controller(Object(*v, "controller"), sc.controller);
-  std::optional<double> plant_wheelbase;
+  PlantOverrides plant_overrides;
   if (const json* v = top.get("simulation"))
-    parse_simulation(Object(*v, "simulation"), sc.simulation, sc.plant, plant_wheelbase);
+    parse_simulation(Object(*v, "simulation"), sc.simulation, sc.plant, plant_overrides);
   top.finish();
-  // The plant is the controller's vehicle but for a mismatched wheelbase.
+  // The plant is the controller's vehicle but for a mismatched wheelbase or steering lag.
   sc.plant.vehicle = sc.vehicle;
-  if (plant_wheelbase) sc.plant.vehicle.wheelbase = *plant_wheelbase;
+  if (plant_overrides.wheelbase) sc.plant.vehicle.wheelbase = *plant_overrides.wheelbase;
+  if (plant_overrides.steer_time_constant)
+    sc.plant.vehicle.steer_time_constant = *plant_overrides.steer_time_constant;
   build_path(sc);
   check_consistency(sc);
   derive_settings(sc);
@@ -767,7 +777,7 @@ json vehicle_json(const Scenario& sc) {
           {"rear_overhang_m", v.rear_overhang},
           {"max_steer_deg", degrees_for_json(v.max_steer)},
           {"max_steer_rate_deg_s", degrees_for_json(v.max_steer_rate)},
-          {"steer_time_constant_s", sc.plant.steer_time_constant}};
+          {"steer_time_constant_s", v.steer_time_constant}};
 }
 
 json path_json(const PathSpec& p) {
@@ -823,6 +833,7 @@ json simulation_json(const Scenario& sc) {
       {"max_time_s", sc.simulation.max_time_s},
       {"delay_steps", p.delay_steps},
       {"plant_wheelbase_m", p.vehicle.wheelbase},
+      {"plant_steer_time_constant_s", p.vehicle.steer_time_constant},
       {"noise",
        {{"e_y_m", p.noise_lateral}, {"yaw_deg", degrees_for_json(p.noise_yaw)}, {"seed", p.seed}}}};
 }

@@ -120,9 +120,9 @@ struct Scenario {
   /// in code keeps the library's values until it goes through scenario_to_json() and the parser
   /// (as pathmpc-montecarlo's scenes do).
   ControllerSettings<double> controller{};
-  /// The simulated vehicle: plant.vehicle is `vehicle` with simulation.plant_wheelbase_m (when
-  /// given) as its wheelbase; vehicle.steer_time_constant_s, simulation.delay_steps and
-  /// simulation.noise.* (yaw_deg in radians) are its other fields.
+  /// The simulated vehicle: plant.vehicle is `vehicle` with simulation.plant_wheelbase_m and
+  /// simulation.plant_steer_time_constant_s (when given) as its wheelbase and steering lag;
+  /// simulation.delay_steps and simulation.noise.* (yaw_deg in radians) are its other fields.
   sim::PlantSettings<double> plant{};
   SimulationSpec simulation{};
   /// The controller settings the tool derived (applied to `controller`).

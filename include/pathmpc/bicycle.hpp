@@ -22,6 +22,10 @@ struct VehicleParameters {
   Scalar rear_overhang{Scalar(0.065)};  ///< [m] rear bumper behind the rear axle, >= 0
   Scalar max_steer{Scalar(30) * pi<Scalar>() / Scalar(180)};       ///< [rad], in (0, pi/2)
   Scalar max_steer_rate{Scalar(60) * pi<Scalar>() / Scalar(180)};  ///< [rad/s] actuator, > 0
+  /// tau [s] of the steering actuator's first-order lag, d delta/dt = (u - delta) / tau, >= 0;
+  /// 0: the wheels follow the command at once (the thesis's model). With tau > 0 the controller
+  /// predicts the wheel angle as a state (docs/formulation.md §9, "Steering actuator").
+  Scalar steer_time_constant{Scalar(0)};
 
   /// Throws std::invalid_argument naming the first field that is out of range.
   void validate() const {
@@ -35,8 +39,22 @@ struct VehicleParameters {
     require(max_steer > 0 && max_steer < pi<Scalar>() / 2, owner, "max_steer", double(max_steer),
             "in (0, pi/2)");
     detail::require_positive(owner, "max_steer_rate", double(max_steer_rate));
+    detail::require_non_negative(owner, "steer_time_constant", double(steer_time_constant));
   }
 };
+
+/// The steering actuator over h [s] with the command held: the wheel angle `wheel` [rad] moves
+/// towards `command` through the first-order lag of time constant tau [s] (exactly, by its
+/// exponential), by at most max_rate h; with tau = 0 it jumps to the command within that rate
+/// limit. Returns the new wheel angle. The simulated plant and the controller's own actuator
+/// estimate both use it (docs/formulation.md §9, "Steering actuator"; §15, step 3).
+template <typename Scalar>
+Scalar steer_actuator_step(Scalar wheel, Scalar command, Scalar tau, Scalar max_rate, Scalar h) {
+  const Scalar limit = max_rate * h;
+  const Scalar target =
+      tau > Scalar(0) ? command + (wheel - command) * std::exp(-h / tau) : command;
+  return wheel + std::min(limit, std::max(-limit, target - wheel));
+}
 
 /// State of the global-frame model: (X [m], Y [m], psi [rad]) of the rear-axle centre.
 template <typename Scalar>

@@ -31,14 +31,17 @@
 /// matrices (A_k, B_k) and the weights are bit-for-bit those of the previous call, H and A are
 /// kept and only g, the bounds and the constant are refreshed; the returned update mask says so.
 
+#include <pathmpc/detail/condensed_stages.hpp>
 #include <pathmpc/detail/validate.hpp>
 #include <pathmpc/discretise.hpp>
 #include <pathmpc/ocp_layout.hpp>
 #include <pathmpc/qp/problem.hpp>
+#include <pathmpc/stage_data.hpp>
 
 #include <stdexcept>
 #include <string>
-#include <vector>
+#include <type_traits>
+#include <variant>
 
 namespace pathmpc {
 
@@ -80,104 +83,43 @@ struct CostWeights {
   bool operator!=(const CostWeights& o) const { return !(*this == o); }
 };
 
-/// Per-stage data of one MPC problem; every vector has N entries, entry k refers to the state
-/// xa_{k+1} (arc length s_0 + (k+1) ds) or to the input u_k. The corridor bounds points of the
-/// body (OcpLayout's order: P per side, the right side first): point p has the linearised lateral
-/// offset
-///     e_p,k+1 = body_constant(p, k) + body_gain_e_y(p, k) e_y,k+1
-///               + body_gain_e_psi(p, k) e_psi,k+1
-/// and stays above body_bound(p, k) (right side, p < P) or below it (left side),
-/// docs/formulation.md §12, "Body constraints". With the defaults of resize() every point is the
-/// reference point itself, and with set_corridor() the rows are the thesis's bounds on e_y (its
-/// Eq. (19)).
-template <typename Scalar>
-struct StageData {
-  MatrixX<Scalar> body_bound;       ///< [m] 2P x N: lb (right side) or ub (left side), may be inf
-  MatrixX<Scalar> body_constant;    ///< [m] 2P x N: offset of point p at e_y = e_psi = 0
-  MatrixX<Scalar> body_gain_e_y;    ///< 2P x N: d e_p / d e_y
-  MatrixX<Scalar> body_gain_e_psi;  ///< [m/rad] 2P x N: d e_p / d e_psi
-  VectorX<Scalar>
-      steer_reference;  ///< uref_k [rad] that Q4 measures u_k against (0 or atan(l kappa))
-  /// eref_k [m] that Q1 (and the terminal weight) measures e_y,k+1 against: 0 (the path), or
-  /// where an obstacle ahead will need the vehicle (the controller's preview, formulation §12)
-  VectorX<Scalar> e_y_reference;
-  Scalar max_steer{Scalar(30) * pi<Scalar>() / Scalar(180)};  ///< u_max [rad], soft
-  Scalar max_steer_increment{pi<Scalar>() / Scalar(60)};      ///< du_max [rad] per step, hard
-
-  StageData() = default;
-  /// Data for n stages and points_per_side points per side, initialised as by resize().
-  explicit StageData(Index n, Index points_per_side = 2) { resize(n, points_per_side); }
-  /// Sizes everything to n stages and 2 points_per_side body points (allocates): no corridor
-  /// bounds (-inf / +inf), every point at the reference point (constant 0, gains 1 and 0) and
-  /// steering reference 0; max_steer and max_steer_increment are kept.
-  /// @pre n >= 0, points_per_side >= 1.
-  void resize(Index n, Index points_per_side = 2) {
-    points_per_side_ = points_per_side;
-    const Index p = 2 * points_per_side;
-    body_bound.resize(p, n);
-    body_bound.topRows(points_per_side).setConstant(-infinity<Scalar>());
-    body_bound.bottomRows(points_per_side).setConstant(infinity<Scalar>());
-    body_constant.setZero(p, n);
-    body_gain_e_y.setOnes(p, n);
-    body_gain_e_psi.setZero(p, n);
-    steer_reference.setZero(n);
-    e_y_reference.setZero(n);
-  }
-
-  /// P, the body points per side.
-  Index points_per_side() const { return points_per_side_; }
-  /// Sets the bounds of stage k: `lower` for every right-side point, `upper` for every left one.
-  void set_corridor(Index k, Scalar lower, Scalar upper) {
-    body_bound.col(k).head(points_per_side_).setConstant(lower);
-    body_bound.col(k).tail(points_per_side_).setConstant(upper);
-  }
-  /// The linearised offset [m] of body point p at stage k for the state (e_y, e_psi).
-  Scalar body_offset(Index p, Index k, Scalar e_y, Scalar e_psi) const {
-    return body_constant(p, k) + body_gain_e_y(p, k) * e_y + body_gain_e_psi(p, k) * e_psi;
-  }
-  /// How far [m] body point p at stage k is beyond its bound for the state (e_y, e_psi); <= 0
-  /// when the bound is met.
-  Scalar body_violation(Index p, Index k, Scalar e_y, Scalar e_psi) const {
-    const Scalar e = body_offset(p, k, e_y, e_psi);
-    return p >= points_per_side_ ? e - body_bound(p, k) : body_bound(p, k) - e;
-  }
-
- private:
-  Index points_per_side_{2};
-};
-
-/// Builds the condensed QP of one MPC step into preallocated storage.
+/// Builds the condensed QP of one MPC step into preallocated storage, for a model of nx = 2 or 3
+/// states (e_y, e_psi[, the wheel angle]) and nu = 1 input (the steering command); the
+/// augmented state is xa = (x, u_prev), nx + nu entries.
 template <typename Scalar>
 class Condenser {
  public:
-  /// 3 x 1 augmented state xa = (e_y [m], e_psi [rad], u_prev [rad]).
-  using Vector3 = Eigen::Matrix<Scalar, 3, 1>;
-  /// 3 x 3 augmented stage matrix.
-  using Matrix3 = Eigen::Matrix<Scalar, 3, 3>;
+  /// An augmented state xa = (x, u_prev): e_y [m], e_psi [rad], [wheel angle [rad],] u_prev [rad].
+  using AugmentedVector =
+      Eigen::Matrix<Scalar, Eigen::Dynamic, 1, Eigen::ColMajor, kMaxAugmentedStates, 1>;
 
   Condenser() = default;
-  /// Allocates everything for a horizon of N >= 1 stages and P = points_per_side >= 1 body points
-  /// per side. @throws std::invalid_argument.
-  explicit Condenser(Index horizon, Index points_per_side = 2) {
-    reserve(horizon, points_per_side);
+  /// Allocates everything for a horizon of N >= 1 stages, P = points_per_side >= 1 body points
+  /// per side and a model of `states` states and `inputs` inputs. @throws std::invalid_argument.
+  explicit Condenser(Index horizon, Index points_per_side = 2, Index states = 2, Index inputs = 1) {
+    reserve(horizon, points_per_side, states, inputs);
   }
 
-  /// Allocates everything for a horizon of N = horizon stages and P = points_per_side body points
-  /// per side, and forgets the cached H and A.
-  /// @throws std::invalid_argument when horizon < 1 or points_per_side < 1.
-  void reserve(Index horizon, Index points_per_side = 2) {
+  /// Allocates everything for a horizon of N = horizon stages, P = points_per_side body points
+  /// per side and a model of `states` states and `inputs` inputs, and forgets the cached H and A.
+  /// @throws std::invalid_argument when horizon < 1, points_per_side < 1, or the sizes are not
+  ///   those of a supported model (2 or 3 states, 1 input).
+  void reserve(Index horizon, Index points_per_side = 2, Index states = 2, Index inputs = 1) {
     if (horizon < 1)
       throw std::invalid_argument("Condenser: horizon must be >= 1, got " +
                                   std::to_string(horizon));
-    layout_ = OcpLayout(horizon, points_per_side);
+    if (inputs == 1 && states == 2)
+      stages_.template emplace<detail::CondensedStages<Scalar, 2, 1>>(horizon);
+    else if (inputs == 1 && states == 3)
+      stages_.template emplace<detail::CondensedStages<Scalar, 3, 1>>(horizon);
+    else
+      throw std::invalid_argument("Condenser: no model has " + std::to_string(states) +
+                                  " states and " + std::to_string(inputs) +
+                                  " inputs (2 or 3 states, 1 input)");
+    layout_ = OcpLayout(horizon, points_per_side, inputs);
     n_ = horizon;
-    gamma_t_.setZero(n_, 3 * n_);
-    aa_.assign(static_cast<std::size_t>(n_), Matrix3::Zero());
-    ba_.assign(static_cast<std::size_t>(n_), Vector3::Zero());
-    ca_.assign(static_cast<std::size_t>(n_), Vector3::Zero());
-    p_.assign(static_cast<std::size_t>(n_ + 1), Matrix3::Zero());
-    free_.setZero(3, n_ + 1);
-    lambda_.setZero(3, n_ + 1);
+    states_ = states;
+    inputs_ = inputs;
     gain_e_y_.setZero(layout_.body_points(), n_);
     gain_e_psi_.setZero(layout_.body_points(), n_);
     have_structure_ = false;
@@ -187,47 +129,70 @@ class Condenser {
   Index horizon() const { return n_; }
   /// Where the variables and rows of the QP sit (the one owner of these indices).
   const OcpLayout& layout() const { return layout_; }
-  /// n = N + 3: the N steering increments and the three slacks.
+  /// n = nu N + 3: the increments and the three slacks.
   Index num_variables() const { return layout_.num_variables(); }
   /// m = (2 + 2P) N general rows.
   Index num_constraints() const { return layout_.num_constraints(); }
+  /// nx, the model's states.
+  Index num_states() const { return states_; }
+  /// nx + nu, the entries of an augmented state (the rows of predict()'s states).
+  Index augmented_size() const { return states_ + inputs_; }
+  /// Index of the steering command's u_prev in an augmented state (after the model's states).
+  Index steering_index() const { return states_; }
 
   /// Forgets the cached H and A so that the next condense() rebuilds them.
   void invalidate() { have_structure_ = false; }
 
-  /// Writes the QP for the stage models `model` (N stages), the initial augmented state
-  /// xa0 = (e_y, e_psi, u_prev), the stage data and the weights into `qp` (which must have been
-  /// resized to num_variables() x num_constraints(); `data` sized for N stages and P points per
-  /// side). Returns the QpUpdate mask of what changed: H and A are rebuilt unless the stage
-  /// matrices, the body points' gains and the weights are
-  /// bit-for-bit those of the previous call. Allocation-free. See docs/formulation.md §13; the
-  /// dense counterpart of thesis Eq. (14)-(19).
-  std::uint32_t condense(const LinearModelSequence<Scalar>& model, const Vector3& xa0,
+  /// Writes the QP for the stage models `model` (N stages of the reserved sizes), the initial
+  /// augmented state xa0 = (x_0, u_prev), the stage data and the weights into `qp` (which must
+  /// have been resized to num_variables() x num_constraints(); `data` sized for N stages and P
+  /// points per side). Returns the QpUpdate mask of what changed: H and A are rebuilt unless the
+  /// stage matrices, the body points' gains and the weights are bit-for-bit those of the previous
+  /// call. Allocation-free. See docs/formulation.md §13; the dense counterpart of thesis Eq.
+  /// (14)-(19).
+  std::uint32_t condense(const LinearModelSequence<Scalar>& model, const AugmentedVector& xa0,
                          const StageData<Scalar>& data, const CostWeights<Scalar>& w,
-                         QpProblem<Scalar>& qp);
+                         QpProblem<Scalar>& qp) {
+    eigen_assert(model.size() == n_ && qp.num_variables() == num_variables() &&
+                 qp.num_constraints() == num_constraints() && xa0.size() == augmented_size());
+    eigen_assert(data.body_gain_e_y.rows() == layout_.body_points() &&
+                 data.body_gain_e_y.cols() == n_ && data.body_gain_e_psi.cols() == n_);
+    std::uint32_t mask = kQpUpdateGradient | kQpUpdateBounds;
+    visit([&](auto& st) {
+      using Stages = std::decay_t<decltype(st)>;
+      const bool same_stages = st.load(model);
+      const bool same = have_structure_ && w == weights_ && data.body_gain_e_y == gain_e_y_ &&
+                        data.body_gain_e_psi == gain_e_psi_ && same_stages;
+      const auto cw = condensing_weights<Stages::NA, 1>(w);
+      if (!same) {
+        weights_ = w;
+        gain_e_y_ = data.body_gain_e_y;
+        gain_e_psi_ = data.body_gain_e_psi;
+        st.build_structure(cw, gain_e_y_, gain_e_psi_, layout_, qp);
+        have_structure_ = true;
+        mask |= kQpUpdateHessian | kQpUpdateConstraints;
+      }
+      st.build_vectors(xa0, data, cw, layout_, qp);
+    });
+    return mask;
+  }
 
-  /// Predicted augmented states xa_1..xa_N (3 x N) for the decision vector z, by the same
-  /// linear model the QP was built from: X = Gamma dU + free response (docs/formulation.md §13,
-  /// "Prediction"; the condensed form of thesis Eq. (16)).
-  void predict(const VectorX<Scalar>& z, Eigen::Matrix<Scalar, 3, Eigen::Dynamic>& states) const {
-    eigen_assert(states.cols() == n_ && z.size() >= n_);
-    // The forward recursion xa_{k+1} = Aa_k xa_k + Ba_k du_k + ca_k: O(N), the same model as
-    // Gamma dU + free response (which would cost O(N^2)).
-    Vector3 x = free_.col(0);
-    for (Index k = 0; k < n_; ++k) {
-      const auto i = static_cast<std::size_t>(k);
-      x = (aa_[i] * x + ba_[i] * z(layout_.increment(k)) + ca_[i]).eval();
-      states.col(k) = x;
-    }
+  /// Predicted augmented states xa_1..xa_N ((nx + nu) x N) for the decision vector z, by the
+  /// same linear model the QP was built from: X = Gamma dU + free response (docs/formulation.md
+  /// §13, "Prediction"; the condensed form of thesis Eq. (16)), from the last condense()'s xa0.
+  void predict(const VectorX<Scalar>& z, MatrixX<Scalar>& states) const {
+    eigen_assert(states.cols() == n_ && states.rows() == augmented_size() &&
+                 z.size() >= layout_.num_variables());
+    visit([&](const auto& st) { st.predict(z, layout_, states); });
   }
 
   /// Largest violation [m or rad] of the hard (un-slacked) steering and corridor limits of stage k
-  /// for the predicted states (3 x N): the steering limit and every body point's bound, by the
-  /// linearised offsets the QP was built from — positive where the solution used the slack
-  /// (docs/formulation.md §11).
-  static Scalar stage_violation(const Eigen::Matrix<Scalar, 3, Eigen::Dynamic>& states,
-                                const StageData<Scalar>& data, Index k) {
-    const Scalar ey = states(0, k), epsi = states(1, k), u = states(2, k);
+  /// for the predicted states ((nx + nu) x N): the steering command's limit and every body
+  /// point's bound, by the linearised offsets the QP was built from — positive where the solution
+  /// used the slack (docs/formulation.md §11).
+  Scalar stage_violation(const MatrixX<Scalar>& states, const StageData<Scalar>& data,
+                         Index k) const {
+    const Scalar ey = states(0, k), epsi = states(1, k), u = states(steering_index(), k);
     Scalar v = std::max(std::abs(u) - data.max_steer, Scalar(0));
     for (Index p = 0; p < data.body_bound.rows(); ++p)
       v = std::max(v, data.body_violation(p, k, ey, epsi));
@@ -235,174 +200,47 @@ class Condenser {
   }
 
  private:
-  // H and A: O(N^2) via Gamma columns (forward) and P_m = Q_m + Aa_m' P_{m+1} Aa_m (backward).
-  // docs/formulation.md §13, "Hessian"; replaces the stacked matrices of thesis Eq. (16).
-  void build_structure(QpProblem<Scalar>& qp);
+  // Runs f on the kernel of the reserved sizes (no-op before reserve()).
+  template <typename F>
+  void visit(F&& f) {
+    if (auto* a = std::get_if<detail::CondensedStages<Scalar, 2, 1>>(&stages_)) f(*a);
+    if (auto* b = std::get_if<detail::CondensedStages<Scalar, 3, 1>>(&stages_)) f(*b);
+  }
+  template <typename F>
+  void visit(F&& f) const {
+    if (const auto* a = std::get_if<detail::CondensedStages<Scalar, 2, 1>>(&stages_)) f(*a);
+    if (const auto* b = std::get_if<detail::CondensedStages<Scalar, 3, 1>>(&stages_)) f(*b);
+  }
 
-  // g, bounds and the constant: O(N) via the free response and lambda_m = Q_m d_m + Aa_m'
-  // lambda_{m+1} (docs/formulation.md §13, "Gradient and constant").
-  void build_vectors(const Vector3& xa0, const StageData<Scalar>& data, QpProblem<Scalar>& qp);
-
-  // diag(Q1, Q2, Q4) of state xa_m, plus the terminal weights at m = N.
-  Matrix3 stage_weight(Index m) const {
-    Matrix3 q = Matrix3::Zero();
-    q(0, 0) = weights_.e_y + (m == n_ ? weights_.terminal_e_y : Scalar(0));
-    q(1, 1) = weights_.e_psi + (m == n_ ? weights_.terminal_e_psi : Scalar(0));
-    q(2, 2) = weights_.steer;
-    return q;
+  // The cost of docs/formulation.md §10 on the augmented state: Q1 on e_y, Q2 on e_psi, nothing
+  // on the wheel angle, Q4 on the steering command; the terminal weights add to e_y and e_psi.
+  template <int NA, int NU>
+  detail::CondensingWeights<Scalar, NA, NU> condensing_weights(const CostWeights<Scalar>& w) const {
+    detail::CondensingWeights<Scalar, NA, NU> c;
+    c.state.setZero();
+    c.state(0) = w.e_y + Scalar(0);
+    c.state(1) = w.e_psi + Scalar(0);
+    c.state(NA - NU) = w.steer;
+    c.terminal = c.state;
+    c.terminal(0) = w.e_y + w.terminal_e_y;
+    c.terminal(1) = w.e_psi + w.terminal_e_psi;
+    c.increment.setConstant(w.steer_rate);
+    c.slack_linear = w.slack_linear;
+    c.slack_quadratic = w.slack_quadratic;
+    return c;
   }
 
   Index n_{0};
+  Index states_{2};
+  Index inputs_{1};
   OcpLayout layout_{};
   CostWeights<Scalar> weights_{};
   bool have_structure_{false};
-  MatrixX<Scalar> gamma_t_;      // N x 3N: block (j, k) = (d xa_{k+1} / d du_j)'
-  std::vector<Matrix3> aa_, p_;  // augmented stage matrices; backward sums P_m
-  std::vector<Vector3> ba_, ca_;
-  Eigen::Matrix<Scalar, 3, Eigen::Dynamic> free_;    // free response xa_0..xa_N (dU = 0)
-  Eigen::Matrix<Scalar, 3, Eigen::Dynamic> lambda_;  // backward gradient sums
-  MatrixX<Scalar> gain_e_y_, gain_e_psi_;            // the body points' rows in A (2P x N)
+  std::variant<std::monostate, detail::CondensedStages<Scalar, 2, 1>,
+               detail::CondensedStages<Scalar, 3, 1>>
+      stages_;
+  MatrixX<Scalar> gain_e_y_, gain_e_psi_;  // the body points' rows in A (2P x N)
 };
-
-template <typename Scalar>
-std::uint32_t Condenser<Scalar>::condense(const LinearModelSequence<Scalar>& model,
-                                          const Vector3& xa0, const StageData<Scalar>& data,
-                                          const CostWeights<Scalar>& w, QpProblem<Scalar>& qp) {
-  eigen_assert(model.size() == n_ && qp.num_variables() == num_variables() &&
-               qp.num_constraints() == num_constraints());
-  eigen_assert(data.body_gain_e_y.rows() == layout_.body_points() &&
-               data.body_gain_e_y.cols() == n_ && data.body_gain_e_psi.cols() == n_);
-  bool same = have_structure_ && w == weights_ && data.body_gain_e_y == gain_e_y_ &&
-              data.body_gain_e_psi == gain_e_psi_;
-  for (Index k = 0; k < n_; ++k) {
-    const auto i = static_cast<std::size_t>(k);
-    const AugmentedStage<Scalar> st = model.augmented(k);
-    same = same && st.A == aa_[i] && st.B == ba_[i];
-    aa_[i] = st.A;
-    ba_[i] = st.B;
-    ca_[i] = st.c;
-  }
-  std::uint32_t mask = kQpUpdateGradient | kQpUpdateBounds;
-  if (!same) {
-    weights_ = w;
-    gain_e_y_ = data.body_gain_e_y;
-    gain_e_psi_ = data.body_gain_e_psi;
-    build_structure(qp);
-    have_structure_ = true;
-    mask |= kQpUpdateHessian | kQpUpdateConstraints;
-  }
-  build_vectors(xa0, data, qp);
-  return mask;
-}
-
-template <typename Scalar>
-void Condenser<Scalar>::build_structure(QpProblem<Scalar>& qp) {
-  const Index n = n_;
-  // Stage by stage: Gamma_{k,j} = Aa_k Gamma_{k-1,j} for all j < k at once, stored transposed
-  // so that the product runs down contiguous columns of length k (running j outer instead makes
-  // each 3 x 3 product wait for the previous one).
-  for (Index k = 0; k < n; ++k) {
-    if (k > 0)
-      gamma_t_.block(0, 3 * k, k, 3).noalias() =
-          gamma_t_.block(0, 3 * (k - 1), k, 3)
-              .lazyProduct(aa_[static_cast<std::size_t>(k)].transpose());
-    gamma_t_.template block<1, 3>(k, 3 * k) = ba_[static_cast<std::size_t>(k)].transpose();
-  }
-  p_[static_cast<std::size_t>(n)] = stage_weight(n);
-  for (Index m = n - 1; m >= 1; --m) {
-    const auto i = static_cast<std::size_t>(m);
-    p_[i].noalias() = aa_[i].transpose() * p_[i + 1] * aa_[i];
-    p_[i] += stage_weight(m);
-  }
-  // Column by column (contiguous writes), then mirrored: H is exactly symmetric.
-  // H_ij = 2 Gamma_{j+1,i}' P_{j+1} Ba_j for i <= j (z's first N entries are the du_j).
-  const OcpLayout& L = layout_;
-  for (Index j = 0; j < n; ++j) {
-    const Vector3 v =
-        Scalar(2) * (p_[static_cast<std::size_t>(j + 1)] * ba_[static_cast<std::size_t>(j)]);
-    qp.H.col(j).head(j + 1).noalias() = gamma_t_.block(0, 3 * j, j + 1, 3) * v;
-    qp.H(j, j) += Scalar(2) * weights_.steer_rate;
-    qp.H.col(j).tail(L.num_variables() - j - 1).setZero();
-  }
-  for (Index j = 0; j < n; ++j)
-    for (Index i = 0; i < j; ++i) qp.H(j, i) = qp.H(i, j);
-  for (Index e = L.steer_slack(); e < L.num_variables(); ++e) {
-    qp.H.col(e).setZero();
-    qp.H(e, e) = Scalar(2) * weights_.slack_quadratic;
-  }
-
-  // A, column by column: the increment du_j acts on stages k >= j only; a body point's row is
-  // its gains times the e_y and e_psi rows of Gamma.
-  for (Index j = 0; j < n; ++j) {
-    auto col = qp.A.col(L.increment(j));
-    for (Index g = 0; g < L.row_groups(); ++g) col.segment(L.group_row(g, 0), j).setZero();
-    for (Index k = j; k < n; ++k) {
-      const Scalar u = gamma_t_(j, 3 * k + 2), ey = gamma_t_(j, 3 * k);
-      const Scalar epsi = gamma_t_(j, 3 * k + 1);
-      col(L.row(RowGroup::steer_upper, k)) = u;
-      col(L.row(RowGroup::steer_lower, k)) = u;
-      for (Index p = 0; p < L.body_points(); ++p)
-        col(L.body_row(p, k)) = gain_e_y_(p, k) * ey + gain_e_psi_(p, k) * epsi;
-    }
-  }
-  for (Index e = L.steer_slack(); e < L.num_variables(); ++e) qp.A.col(e).setZero();
-  auto steer_slack = qp.A.col(L.steer_slack());
-  steer_slack.segment(L.row(RowGroup::steer_upper, 0), n).setConstant(Scalar(-1));
-  steer_slack.segment(L.row(RowGroup::steer_lower, 0), n).setConstant(Scalar(1));
-  for (Index k = 0; k < n; ++k)
-    for (Index p = 0; p < L.body_points(); ++p)
-      qp.A(L.body_row(p, k), L.corridor_slack(k)) =
-          L.body_point_is_left(p) ? Scalar(-1) : Scalar(1);
-}
-
-template <typename Scalar>
-void Condenser<Scalar>::build_vectors(const Vector3& xa0, const StageData<Scalar>& data,
-                                      QpProblem<Scalar>& qp) {
-  const Index n = n_;
-  free_.col(0) = xa0;
-  for (Index k = 0; k < n; ++k) {
-    const auto i = static_cast<std::size_t>(k);
-    free_.col(k + 1).noalias() = aa_[i] * free_.col(k);
-    free_.col(k + 1) += ca_[i];
-  }
-  Scalar constant = 0;
-  for (Index m = n; m >= 1; --m) {
-    Vector3 d = free_.col(m);
-    d(0) -= data.e_y_reference(m - 1);
-    d(2) -= data.steer_reference(m - 1);
-    const Vector3 qd = stage_weight(m) * d;
-    constant += d.dot(qd);
-    lambda_.col(m) = qd;
-    if (m < n)
-      lambda_.col(m).noalias() += aa_[static_cast<std::size_t>(m)].transpose() * lambda_.col(m + 1);
-  }
-  const OcpLayout& L = layout_;
-  for (Index i = 0; i < n; ++i)
-    qp.g(L.increment(i)) = Scalar(2) * ba_[static_cast<std::size_t>(i)].dot(lambda_.col(i + 1));
-  qp.g.tail(OcpLayout::kSlacks).setConstant(weights_.slack_linear);
-  qp.objective_constant = constant;
-
-  const Scalar inf = infinity<Scalar>();
-  for (Index k = 0; k < n; ++k) {
-    const Scalar u_free = free_(2, k + 1);
-    const Index su = L.row(RowGroup::steer_upper, k), sl = L.row(RowGroup::steer_lower, k);
-    qp.lbA(su) = -inf;
-    qp.ubA(su) = data.max_steer - u_free;
-    qp.lbA(sl) = -data.max_steer - u_free;
-    qp.ubA(sl) = inf;
-    for (Index p = 0; p < L.body_points(); ++p) {
-      const Index r = L.body_row(p, k);
-      const Scalar e_free = data.body_offset(p, k, free_(0, k + 1), free_(1, k + 1));
-      const bool left = L.body_point_is_left(p);
-      qp.lbA(r) = left ? -inf : data.body_bound(p, k) - e_free;  // -inf stays -inf
-      qp.ubA(r) = left ? data.body_bound(p, k) - e_free : inf;   // +inf stays +inf
-    }
-    qp.lb(L.increment(k)) = -data.max_steer_increment;
-    qp.ub(L.increment(k)) = data.max_steer_increment;
-  }
-  qp.lb.tail(OcpLayout::kSlacks).setZero();
-  qp.ub.tail(OcpLayout::kSlacks).setConstant(inf);
-}
 
 }  // namespace pathmpc
 

@@ -39,7 +39,10 @@ struct ControllerSettings {
   Scalar sample_time{Scalar(0.05)};  ///< Ts [s], > 0
   Index horizon{25};                 ///< Np, number of stages, >= 1
   CostWeights<Scalar> weights{};     ///< Q1, Q2, Q4, R, terminal and slack weights
-  Scalar max_steer_increment{pi<Scalar>() / Scalar(60)};  ///< du_max [rad] per step, hard, > 0
+  /// du_max [rad] per step, hard, > 0. With the actuator lag modelled (vehicle
+  /// steer_time_constant > 0) the controller uses min(du_max, max_steer_rate Ts): the predicted
+  /// wheel then never turns faster than the actuator can (docs/formulation.md §9).
+  Scalar max_steer_increment{pi<Scalar>() / Scalar(60)};
   /// Where each stage is linearised; moving uses fixed while there is no plan (the first step,
   /// after reset()).
   Linearisation linearisation{Linearisation::fixed};
@@ -158,7 +161,13 @@ struct StepResult {
   Scalar ds{0};                           ///< sampling distance v Ts [m]
   VectorX<Scalar> predicted_s;            ///< N: s_0 + (k+1) ds
   Eigen::Matrix<Scalar, 3, Eigen::Dynamic> predicted_frenet;  ///< 3 x N: (e_y, e_psi, u_k)
-  Eigen::Matrix<Scalar, 3, Eigen::Dynamic> predicted_world;   ///< 3 x N: (x, y, yaw)
+  /// N [rad]: the predicted wheel angle at s_0 + (k+1) ds; the command u_k when the vehicle
+  /// declares no actuator lag
+  VectorX<Scalar> predicted_wheel_angle;
+  /// [rad] the wheel angle at the measurement: the one given to step(), else the controller's
+  /// estimate from its commands (the command itself without a lag)
+  Scalar wheel_angle{0};
+  Eigen::Matrix<Scalar, 3, Eigen::Dynamic> predicted_world;  ///< 3 x N: (x, y, yaw)
   /// N: lb_k [m], the largest lower bound of the body's right side at stage k (the body then
   /// covers about predicted_s(k) - rear_overhang .. predicted_s(k) + length - rear_overhang)
   VectorX<Scalar> corridor_lower;
@@ -178,9 +187,6 @@ struct StepResult {
 template <typename Scalar>
 class MpcController {
  public:
-  /// 3 x 1 augmented state (e_y [m], e_psi [rad], u_prev [rad]).
-  using Vector3 = Eigen::Matrix<Scalar, 3, 1>;
-
   /// Copies the path and sizes everything for settings.horizon.
   /// @throws std::invalid_argument for bad parameters or settings (their validate()) or an empty
   ///   path.
@@ -189,32 +195,37 @@ class MpcController {
       : vehicle_(validated(vehicle)),
         settings_(validated(settings)),
         path_(path),
-        model_(vehicle.wheelbase),
+        model_(vehicle.wheelbase, vehicle.steer_time_constant),
         body_points_(body_side_points(vehicle_, settings_.body_points_per_side)),
         projector_(path_, settings.projection),
         planner_(path_, settings.corridor, corridor_inflation(), settings.max_obstacles),
-        condenser_(settings.horizon, settings.body_points_per_side),
+        condenser_(settings.horizon, settings.body_points_per_side, model_.num_states(),
+                   SpatialBicycle<Scalar>::num_inputs()),
         solver_(condenser_.num_variables(), condenser_.num_constraints(), settings.qp) {
     if (path.length() <= Scalar(0)) throw std::invalid_argument("MpcController: the path is empty");
     const Index n = settings_.horizon;
-    sequence_.resize(n);
+    sequence_.resize(n, model_.num_states(), SpatialBicycle<Scalar>::num_inputs());
     stage_.resize(n, settings_.body_points_per_side);
     side_s_lo_.setZero(settings_.body_points_per_side);
     side_s_hi_.setZero(settings_.body_points_per_side);
     body_lin_.resize(std::size_t(2 * settings_.body_points_per_side));
     stage_.max_steer = vehicle_.max_steer;
-    stage_.max_steer_increment = settings_.max_steer_increment;
+    stage_.max_steer_increment = model_.models_actuator()
+                                     ? std::min(settings_.max_steer_increment,
+                                                vehicle_.max_steer_rate * settings_.sample_time)
+                                     : settings_.max_steer_increment;
     const OcpLayout& layout = condenser_.layout();
     qp_.resize(layout.num_variables(), layout.num_constraints());
     kappa_.setZero(n);
-    x_bar_.setZero(2, n);
-    u_bar_.setZero(n);
+    x_bar_.setZero(model_.num_states(), n);
+    u_bar_.setZero(SpatialBicycle<Scalar>::num_inputs(), n);
     plan_z_.setZero(layout.num_variables());
-    plan_states_.setZero(3, n);
+    plan_states_.setZero(condenser_.augmented_size(), n);
     shifted_ws_.setZero(layout.working_set_size());
     delay_buffer_.setZero(settings_.delay_steps);
     result_.predicted_s.setZero(n);
     result_.predicted_frenet.setZero(3, n);
+    result_.predicted_wheel_angle.setZero(n);
     result_.predicted_world.setZero(3, n);
     result_.corridor_lower.setZero(n);
     result_.corridor_upper.setZero(n);
@@ -246,7 +257,7 @@ class MpcController {
 
   /// Forgets the warm start, the plan, the side choices and the projection's warm start; the
   /// previous steering (rate-limit reference) becomes `steering` [rad], clamped to +/- max_steer,
-  /// and the delay-compensation queue is filled with it.
+  /// the delay-compensation queue is filled with it, and the wheels are taken to be at it.
   /// @throws std::invalid_argument when `steering` is not finite (a failed measurement must not
   ///   become the rate-limit reference: clamped, NaN or Inf would command a full lock).
   void reset(Scalar steering = Scalar(0)) {
@@ -255,6 +266,9 @@ class MpcController {
                                   std::to_string(double(steering)));
     last_command_ = std::max(-vehicle_.max_steer, std::min(vehicle_.max_steer, steering));
     delay_buffer_.setConstant(last_command_);
+    wheel_ = last_command_;
+    acting_command_ = last_command_;
+    wheel_moved_ = false;
     have_plan_ = false;
     plan_age_ = 0;
     solver_.clear_working_set();
@@ -289,8 +303,20 @@ class MpcController {
 
   /// One control step for the measured rear-axle pose [m, m, rad] and speed v [m/s].
   /// Never throws, never allocates; the command is finite and within the limits on every path.
+  /// With an actuator lag the wheel angle is estimated from the commands sent (the actuator
+  /// model of docs/formulation.md §9 over one sample time per step).
   /// See docs/formulation.md §15 (the stages in order, and the status table of its step 6).
-  const StepResult<Scalar>& step(const Pose2<Scalar>& pose, Scalar speed);
+  const StepResult<Scalar>& step(const Pose2<Scalar>& pose, Scalar speed) {
+    return step(pose, speed, std::numeric_limits<Scalar>::quiet_NaN(), false);
+  }
+
+  /// As step() above, with the measured wheel angle [rad] (clamped to +/- max_steer), which
+  /// replaces the controller's estimate of the actuator state. Without an actuator lag the model
+  /// has no such state and the angle is only reported; a non-finite angle is invalid_input.
+  const StepResult<Scalar>& step(const Pose2<Scalar>& pose, Scalar speed,
+                                 Scalar measured_wheel_angle) {
+    return step(pose, speed, measured_wheel_angle, true);
+  }
 
  private:
   using Clock = std::chrono::steady_clock;
@@ -314,7 +340,10 @@ class MpcController {
   }
 
   // The stages of step(), in order (docs/formulation.md §15, steps 1-7).
+  const StepResult<Scalar>& step(const Pose2<Scalar>& pose, Scalar speed, Scalar wheel,
+                                 bool wheel_measured);
   void begin_step();
+  bool estimate_wheel(Scalar measured, bool wheel_measured);
   bool predict_start(const FrenetState<Scalar>& measured, Scalar speed);
   void linearise(Scalar ds);
   void constrain_body(Scalar ds);
@@ -344,17 +373,23 @@ class MpcController {
   LinearModelSequence<Scalar> sequence_;
   StageData<Scalar> stage_;
   QpProblem<Scalar> qp_;
-  VectorX<Scalar> kappa_, u_bar_, plan_z_, delay_buffer_;
+  VectorX<Scalar> kappa_, plan_z_, delay_buffer_;
   VectorX<Scalar> side_s_lo_, side_s_hi_;               // per point of a side, one stage
   std::vector<LinearisedBodyOffset<Scalar>> body_lin_;  // the last rows computed, s relative
   Scalar body_kappa_{0};                                // the curvature of this stage's body rows
   Scalar body_cache_kappa_{
       std::numeric_limits<Scalar>::quiet_NaN()};  // body_lin_ is about the path at this curvature
-  Eigen::Matrix<Scalar, 2, Eigen::Dynamic> x_bar_;
-  Eigen::Matrix<Scalar, 3, Eigen::Dynamic> plan_states_;
+  MatrixX<Scalar> x_bar_, u_bar_;                 // moving linearisation point: nx x N, nu x N
+  MatrixX<Scalar> plan_states_;  // the plan's augmented states xa_1..xa_N, (nx + nu) x N
   Eigen::Matrix<std::int8_t, Eigen::Dynamic, 1> shifted_ws_;
   StepResult<Scalar> result_;
   Scalar last_command_{0};
+  // The actuator (docs/formulation.md §9): the wheel angle at the last measurement, the command
+  // that acted on it since, and whether it has moved since that measurement.
+  Scalar wheel_{0};
+  Scalar acting_command_{0};
+  bool wheel_moved_{false};
+  Scalar start_wheel_{0};  // the wheel angle where the plan starts (after the delay)
   bool have_plan_{false};
   Index plan_age_{0};
 };
@@ -362,14 +397,16 @@ class MpcController {
 // ---- step() and its stages ------------------------------------------------------------------
 
 template <typename Scalar>
-const StepResult<Scalar>& MpcController<Scalar>::step(const Pose2<Scalar>& pose, Scalar speed) {
+const StepResult<Scalar>& MpcController<Scalar>::step(const Pose2<Scalar>& pose, Scalar speed,
+                                                      Scalar wheel, bool wheel_measured) {
   const auto t0 = Clock::now();
   begin_step();
   StepResult<Scalar>& r = result_;
-  // 1. Measurement.
+  // 1. Measurement (and the actuator's state at it).
+  const bool wheel_ok = estimate_wheel(wheel, wheel_measured);
   if (!(std::isfinite(pose.x) && std::isfinite(pose.y) && std::isfinite(pose.yaw) &&
         std::isfinite(speed)) ||
-      speed < settings_.min_speed) {
+      speed < settings_.min_speed || !wheel_ok) {
     r.projection_status = ProjectionStatus::invalid_input;
     return hold(ControllerStatus::invalid_input, t0);
   }
@@ -413,18 +450,48 @@ void MpcController<Scalar>::begin_step() {
   r.qp_status = QpStatus::invalid_input;
 }
 
+// The wheel angle at this measurement (docs/formulation.md §9, "Steering actuator"): the measured
+// one when given, else the last estimate moved through the actuator model by the command that
+// acted since (one sample time, on the plant's ten substeps). False for a non-finite measurement.
+template <typename Scalar>
+bool MpcController<Scalar>::estimate_wheel(Scalar measured, bool wheel_measured) {
+  if (wheel_moved_ && model_.models_actuator()) {
+    const Scalar h = settings_.sample_time / Scalar(10);
+    for (int i = 0; i < 10; ++i)
+      wheel_ = steer_actuator_step(wheel_, acting_command_, vehicle_.steer_time_constant,
+                                   vehicle_.max_steer_rate, h);
+  } else if (wheel_moved_) {
+    wheel_ = acting_command_;
+  }
+  wheel_moved_ = false;
+  if (wheel_measured) {
+    if (!std::isfinite(measured)) return false;
+    wheel_ = std::max(-vehicle_.max_steer, std::min(vehicle_.max_steer, measured));
+  }
+  result_.wheel_angle = wheel_;
+  return true;
+}
+
 // Where the plan starts: the commands still in the actuator's queue act first, each for one
-// sample time (time-domain Frenet dynamics, RK4 with 4 substeps per sample). False when that
-// start is unusable (not finite, or |e_psi| >= pi/2 where the spatial model is singular).
-// docs/formulation.md §15, step 3 (the dynamics of §5).
+// sample time (time-domain Frenet dynamics, RK4 with 4 substeps per sample; with the actuator lag
+// the wheel angle moves through it on each substep). False when that start is unusable (not
+// finite, or |e_psi| >= pi/2 where the spatial model is singular).
+// docs/formulation.md §15, step 3 (the dynamics of §5 and §9).
 template <typename Scalar>
 bool MpcController<Scalar>::predict_start(const FrenetState<Scalar>& measured, Scalar speed) {
   FrenetVector q(measured.s, measured.e_y, measured.e_psi);
   const auto curvature = [this](Scalar s) { return path_.curvature(s); };
-  for (Index j = 0; j < delay_buffer_.size(); ++j)
-    q = model_.integrate_time(q, delay_buffer_(j), speed, settings_.sample_time, curvature);
+  Scalar wheel = wheel_;
+  for (Index j = 0; j < delay_buffer_.size(); ++j) {
+    if (model_.models_actuator())
+      q = model_.integrate_time(q, wheel, delay_buffer_(j), vehicle_.max_steer_rate, speed,
+                                settings_.sample_time, curvature);
+    else
+      q = model_.integrate_time(q, delay_buffer_(j), speed, settings_.sample_time, curvature);
+  }
   if (!q.allFinite() || std::abs(q(2)) >= pi<Scalar>() / 2) return false;
   result_.predicted_start = FrenetState<Scalar>{q(0), q(1), q(2)};
+  start_wheel_ = wheel;
   return true;
 }
 
@@ -439,15 +506,20 @@ void MpcController<Scalar>::linearise(Scalar ds) {
       settings_.discretisation == Discretisation::exact ? ds / 2 : Scalar(0);
   for (Index k = 0; k < n; ++k)
     kappa_(k) = path_.curvature(start.s + Scalar(k) * ds + kappa_offset);
+  const Scalar speed = ds / settings_.sample_time;
   if (settings_.linearisation == Linearisation::moving && have_plan_) {
     // Column k of the old plan is the state at s0 + k ds now; the input of stage k is the old
     // plan's u_{k+1}.
-    x_bar_.col(0) = SpatialState<Scalar>(start.e_y, start.e_psi);
-    for (Index k = 1; k < n; ++k) x_bar_.col(k) = plan_states_.template block<2, 1>(0, k);
-    for (Index k = 0; k < n; ++k) u_bar_(k) = plan_states_(2, std::min(k + 1, n - 1));
-    linearise_moving(model_, kappa_, x_bar_, u_bar_, ds, settings_.discretisation, sequence_);
+    const Index nx = model_.num_states(), steer = condenser_.steering_index();
+    x_bar_(0, 0) = start.e_y;
+    x_bar_(1, 0) = start.e_psi;
+    if (model_.models_actuator()) x_bar_(2, 0) = start_wheel_;
+    for (Index k = 1; k < n; ++k) x_bar_.col(k) = plan_states_.col(k).head(nx);
+    for (Index k = 0; k < n; ++k) u_bar_(0, k) = plan_states_(steer, std::min(k + 1, n - 1));
+    linearise_moving(model_, kappa_, x_bar_, u_bar_, ds, speed, settings_.discretisation,
+                     sequence_);
   } else {
-    linearise_fixed(model_, kappa_, ds, settings_.discretisation, sequence_);
+    linearise_fixed(model_, kappa_, ds, speed, settings_.discretisation, sequence_);
   }
 }
 
@@ -561,7 +633,12 @@ std::uint32_t MpcController<Scalar>::build_qp(Scalar ds) {
     stage_.steer_reference(k) = settings_.steer_reference_from_curvature
                                     ? model_.steady_state_steering(kappa_(k))
                                     : Scalar(0);
-  const Vector3 xa0(start.e_y, start.e_psi, last_command_);  // u_prev is within +/- max_steer
+  // xa0 = (e_y, e_psi, [wheel angle,] u_prev); u_prev is within +/- max_steer.
+  typename Condenser<Scalar>::AugmentedVector xa0(condenser_.augmented_size());
+  xa0(0) = start.e_y;
+  xa0(1) = start.e_psi;
+  if (model_.models_actuator()) xa0(2) = start_wheel_;
+  xa0(condenser_.steering_index()) = last_command_;
   const std::uint32_t mask = condenser_.condense(sequence_, xa0, stage_, settings_.weights, qp_);
   if (have_plan_) shift_working_set();
   return mask;
@@ -587,9 +664,11 @@ const StepResult<Scalar>& MpcController<Scalar>::use_solution(const QpResult<Sca
     // Fallback 2: the previous plan, shifted; re-predicted with this step's model. The solver
     // keeps the working set it reached, so the next step continues from there.
     const OcpLayout& layout = condenser_.layout();
-    for (Index k = 0; k + 1 < n; ++k)
-      plan_z_(layout.increment(k)) = plan_z_(layout.increment(k + 1));
-    plan_z_(layout.increment(n - 1)) = Scalar(0);
+    for (Index i = 0; i < layout.inputs_per_stage(); ++i) {
+      for (Index k = 0; k + 1 < n; ++k)
+        plan_z_(layout.increment(k, i)) = plan_z_(layout.increment(k + 1, i));
+      plan_z_(layout.increment(n - 1, i)) = Scalar(0);
+    }
     ++plan_age_;
     return apply(plan_z_, ControllerStatus::fallback_shifted, t0, false);
   } else {
@@ -620,7 +699,7 @@ const StepResult<Scalar>& MpcController<Scalar>::apply(const VectorX<Scalar>& z,
   condenser_.predict(z, plan_states_);
   r.max_slack = z.tail(OcpLayout::kSlacks).maxCoeff();
   for (Index k = 0; k < settings_.horizon; ++k) {
-    const Scalar v = Condenser<Scalar>::stage_violation(plan_states_, stage_, k);
+    const Scalar v = condenser_.stage_violation(plan_states_, stage_, k);
     r.stage_violation(k) = v;
     if (v > settings_.relaxed_threshold) {
       ++r.relaxed_stages;
@@ -639,10 +718,13 @@ template <typename Scalar>
 void MpcController<Scalar>::fill_prediction() {
   StepResult<Scalar>& r = result_;
   const Scalar s0 = r.predicted_start.s;
+  const Index steer = condenser_.steering_index();
+  const Index wheel = model_.models_actuator() ? 2 : steer;
   for (Index k = 0; k < settings_.horizon; ++k) {
     const Scalar s = s0 + Scalar(k + 1) * r.ds;
     r.predicted_s(k) = s;
-    r.predicted_frenet.col(k) = plan_states_.col(k);
+    r.predicted_frenet.col(k) << plan_states_(0, k), plan_states_(1, k), plan_states_(steer, k);
+    r.predicted_wheel_angle(k) = plan_states_(wheel, k);
     const Pose2<Scalar> p =
         frenet_to_pose(path_, FrenetState<Scalar>{s, plan_states_(0, k), plan_states_(1, k)});
     r.predicted_world.col(k) << p.x, p.y, p.yaw;
@@ -670,10 +752,13 @@ const StepResult<Scalar>& MpcController<Scalar>::command(Scalar du, ControllerSt
   r.steering = u;
   r.status = status;
   last_command_ = u;
+  acting_command_ = u;  // what the actuator acts on until the next step
   if (delay_buffer_.size() > 0) {
+    acting_command_ = delay_buffer_(0);
     for (Index j = 0; j + 1 < delay_buffer_.size(); ++j) delay_buffer_(j) = delay_buffer_(j + 1);
     delay_buffer_(delay_buffer_.size() - 1) = u;
   }
+  wheel_moved_ = true;
   r.time_total_us = micros(Clock::now() - t0);
   return r;
 }

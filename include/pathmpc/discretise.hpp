@@ -5,12 +5,13 @@
 /// Linearisation of the spatial bicycle about an operating point and its discretisation over one
 /// sampling distance ds = v Ts (docs/formulation.md §7-8; thesis §III-C and Eq. (12)):
 ///
-///     x_{k+1} = A_k x_k + B_k delta_k + c_k
+///     x_{k+1} = A_k x_k + B_k u_k + c_k
 ///
-/// and the augmented steering-increment form with xa = (e_y, e_psi, u_prev) (docs/formulation.md
-/// §9; thesis Eq. (11), (13)):
+/// for the model's state x (nx = 2: e_y, e_psi; nx = 3 with the wheel angle of a lagging
+/// actuator, §9 "Steering actuator") and input u (the steering command), and the augmented
+/// increment form with xa = (x, u_prev) (docs/formulation.md §9; thesis Eq. (11), (13)):
 ///
-///     xa_{k+1} = [A_k B_k; 0 1] xa_k + [B_k; 1] du_k + [c_k; 0].
+///     xa_{k+1} = [A_k B_k; 0 I] xa_k + [B_k; I] du_k + [c_k; 0].
 
 #include <pathmpc/detail/expm.hpp>
 #include <pathmpc/spatial_model.hpp>
@@ -41,59 +42,97 @@ inline const char* to_string(Linearisation l) {
   return l == Linearisation::fixed ? "fixed" : "moving";
 }
 
-/// Augmented matrices of one stage in the steering-increment form.
+/// The most entries of an augmented state xa = (x, u_prev).
+inline constexpr int kMaxAugmentedStates = kMaxModelStates + kMaxModelInputs;
+
+/// Augmented matrices of one stage in the increment form (nx + nu augmented states).
 template <typename Scalar>
 struct AugmentedStage {
-  Eigen::Matrix<Scalar, 3, 3> A;  ///< [A_k B_k; 0 1]
-  Eigen::Matrix<Scalar, 3, 1> B;  ///< [B_k; 1]
-  Eigen::Matrix<Scalar, 3, 1> c;  ///< [c_k; 0]
+  /// [A_k B_k; 0 I]
+  Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor, kMaxAugmentedStates,
+                kMaxAugmentedStates>
+      A;
+  /// [B_k; I]
+  Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor, kMaxAugmentedStates,
+                kMaxModelInputs>
+      B;
+  /// [c_k; 0]
+  Eigen::Matrix<Scalar, Eigen::Dynamic, 1, Eigen::ColMajor, kMaxAugmentedStates, 1> c;
 };
 
-/// The horizon's affine models (A_k, B_k, c_k), k = 0..N-1, in storage sized once by resize().
+/// The horizon's affine models (A_k, B_k, c_k), k = 0..N-1, in storage sized once by resize()
+/// (the matrices keep their entries inline: no allocation when a stage is rewritten).
 template <typename Scalar>
 struct LinearModelSequence {
-  std::vector<Matrix2<Scalar>> A;  ///< 2 x 2 state transition of stage k
-  std::vector<Vector2<Scalar>> B;  ///< 2 x 1 steering input of stage k
-  std::vector<Vector2<Scalar>> c;  ///< 2 x 1 affine term of stage k (0 at an equilibrium)
+  std::vector<ModelMatrix<Scalar>> A;       ///< nx x nx state transition of stage k
+  std::vector<ModelInputMatrix<Scalar>> B;  ///< nx x nu input matrix of stage k
+  std::vector<ModelVector<Scalar>> c;       ///< nx affine term of stage k (0 at an equilibrium)
 
   LinearModelSequence() = default;
-  /// Storage for n stages, initialised as by resize(n).
-  explicit LinearModelSequence(Index n) { resize(n); }
+  /// Storage for n stages of a model with `states` states and `inputs` inputs, as by resize().
+  explicit LinearModelSequence(Index n, Index states = 2, Index inputs = 1) {
+    resize(n, states, inputs);
+  }
 
-  /// Sets the number of stages to n (allocates); every stage becomes A = I, B = 0, c = 0.
-  /// @pre n >= 0.
-  void resize(Index n) {
-    A.assign(static_cast<std::size_t>(n), Matrix2<Scalar>::Identity());
-    B.assign(static_cast<std::size_t>(n), Vector2<Scalar>::Zero());
-    c.assign(static_cast<std::size_t>(n), Vector2<Scalar>::Zero());
+  /// Sets the number of stages to n (allocates) and the sizes; every stage becomes A = I,
+  /// B = 0, c = 0. @pre n >= 0, 1 <= states <= kMaxModelStates, 1 <= inputs <= kMaxModelInputs.
+  void resize(Index n, Index states = 2, Index inputs = 1) {
+    eigen_assert(states >= 1 && states <= kMaxModelStates && inputs >= 1 &&
+                 inputs <= kMaxModelInputs);
+    const auto count = static_cast<std::size_t>(n);
+    A.assign(count, ModelMatrix<Scalar>::Identity(states, states));
+    B.assign(count, ModelInputMatrix<Scalar>::Zero(states, inputs));
+    c.assign(count, ModelVector<Scalar>::Zero(states));
+    states_ = states;
+    inputs_ = inputs;
   }
   /// Number of stages N.
   Index size() const { return static_cast<Index>(A.size()); }
+  /// nx, the states of every stage's model.
+  Index num_states() const { return states_; }
+  /// nu, the inputs of every stage's model.
+  Index num_inputs() const { return inputs_; }
 
-  /// Stage k in the augmented steering-increment form (docs/formulation.md §9; thesis Eq. (13),
-  /// with 0 in the steering row of the affine term as Eq. (11) requires).
+  /// Stage k in the augmented increment form (docs/formulation.md §9; thesis Eq. (13), with 0 in
+  /// the input rows of the affine term as Eq. (11) requires).
   AugmentedStage<Scalar> augmented(Index k) const {
     const auto i = static_cast<std::size_t>(k);
+    const Index nx = states_, nu = inputs_;
     AugmentedStage<Scalar> s;
-    s.A.setZero();
-    s.A.template topLeftCorner<2, 2>() = A[i];
-    s.A.template topRightCorner<2, 1>() = B[i];
-    s.A(2, 2) = Scalar(1);
-    s.B << B[i], Scalar(1);
-    s.c << c[i], Scalar(0);
+    s.A.setZero(nx + nu, nx + nu);
+    s.A.topLeftCorner(nx, nx) = A[i];
+    s.A.topRightCorner(nx, nu) = B[i];
+    s.A.bottomRightCorner(nu, nu).setIdentity();
+    s.B.resize(nx + nu, nu);
+    s.B.topRows(nx) = B[i];
+    s.B.bottomRows(nu).setIdentity();
+    s.c.setZero(nx + nu);
+    s.c.head(nx) = c[i];
     return s;
   }
+
+ private:
+  Index states_{2};
+  Index inputs_{1};
 };
 
-/// Linearises the spatial model about (x_bar, delta_bar) at curvature kappa and discretises it over
-/// ds [m]. The affine term keeps the linear model exact at the operating point:
-/// w = f(x_bar, delta_bar) - Jx x_bar - Ju delta_bar (docs/formulation.md §7). Euler gives
-/// A = I + ds Jx, B = ds Ju, c = ds w (§8; thesis Eq. (12) on a straight path at the fixed point);
-/// exact is the zero-order hold of §8 (one 4 x 4 matrix exponential).
+namespace detail {
+
+/// dst = src coefficient by coefficient (dst resized): copies a fixed-size matrix into a
+/// model-sized one without the packet loads that GCC 12 flags past a short dynamic size.
+template <typename Dst, typename Src>
+void assign_coefficients(Dst& dst, const Src& src) {
+  dst.resize(src.rows(), src.cols());
+  for (Index j = 0; j < src.cols(); ++j)
+    for (Index i = 0; i < src.rows(); ++i) dst(i, j) = src(i, j);
+}
+
+/// The stage of the two-state bicycle (no actuator lag): docs/formulation.md §7-8, the form of
+/// the thesis. Euler: A = I + ds Jx, B = ds Ju, c = ds w; exact: one 4 x 4 matrix exponential.
 template <typename Scalar>
-void discretise_stage(const SpatialBicycle<Scalar>& model, const SpatialState<Scalar>& x_bar,
-                      Scalar delta_bar, Scalar kappa, Scalar ds, Discretisation method,
-                      Matrix2<Scalar>& A, Vector2<Scalar>& B, Vector2<Scalar>& c) {
+void discretise_bicycle(const SpatialBicycle<Scalar>& model, const SpatialState<Scalar>& x_bar,
+                        Scalar delta_bar, Scalar kappa, Scalar ds, Discretisation method,
+                        Matrix2<Scalar>& A, Vector2<Scalar>& B, Vector2<Scalar>& c) {
   Matrix2<Scalar> jx;
   Vector2<Scalar> ju;
   const SpatialState<Scalar> f = model.derivative(x_bar, delta_bar, kappa, &jx, &ju);
@@ -115,36 +154,113 @@ void discretise_stage(const SpatialBicycle<Scalar>& model, const SpatialState<Sc
   c = e.template block<2, 1>(0, 3);
 }
 
-/// Fixed-point linearisation over the horizon: stage k about x_bar = 0, delta_bar = atan(l
-/// kappa_k). kappa has one curvature [1/m] per stage; out must have kappa.size() stages.
-/// See docs/formulation.md §7; for kappa = 0 this is the thesis's operating point
+/// The stage of the bicycle with the actuator lag (x = (e_y, e_psi, delta), docs/formulation.md
+/// §9, "Steering actuator"). Exact: one 5 x 5 matrix exponential. Euler: forward Euler for the
+/// vehicle's rows, but the lag's row integrated exactly with the other states and the command
+/// held over the stage (an exponential integrator): its rate g ds = Ts / tau reaches 1.7 for the
+/// 0.03 s lags of R/C servos, where forward Euler's 1 - g ds would make the wheel oscillate.
+template <typename Scalar>
+void discretise_lagged_bicycle(const SpatialBicycle<Scalar>& model,
+                               const ModelVector<Scalar>& x_bar, const InputVector<Scalar>& u_bar,
+                               Scalar kappa, Scalar ds, Scalar speed, Discretisation method,
+                               ModelMatrix<Scalar>& A, ModelInputMatrix<Scalar>& B,
+                               ModelVector<Scalar>& c) {
+  using M3 = Eigen::Matrix<Scalar, 3, 3>;
+  using V3 = Eigen::Matrix<Scalar, 3, 1>;
+  ModelMatrix<Scalar> jxd;
+  ModelInputMatrix<Scalar> jud;
+  const V3 f = model.model(x_bar, u_bar, kappa, speed, &jxd, &jud);
+  const M3 jx = jxd;
+  const V3 ju = jud;
+  const V3 x = x_bar;
+  const V3 w = f - jx * x - ju * u_bar(0);
+  if (method == Discretisation::euler) {
+    M3 a = M3::Identity() + ds * jx;
+    V3 b = ds * ju, cc = ds * w;
+    const Scalar g = -jx(2, 2);  // > 0: (1 - kappa e_y) / (tau v cos e_psi)
+    const Scalar q = std::exp(-g * ds);
+    const Scalar phi = -std::expm1(-g * ds) / g;  // (1 - q) / g, accurate for small g ds
+    a(2, 0) = phi * jx(2, 0);
+    a(2, 1) = phi * jx(2, 1);
+    a(2, 2) = q;
+    b(2) = phi * ju(2);
+    cc(2) = phi * w(2);
+    assign_coefficients(A, a);
+    assign_coefficients(B, b);
+    assign_coefficients(c, cc);
+    return;
+  }
+  Eigen::Matrix<Scalar, 5, 5> m = Eigen::Matrix<Scalar, 5, 5>::Zero();
+  m.template topLeftCorner<3, 3>() = jx * ds;
+  m.template block<3, 1>(0, 3) = ju * ds;
+  m.template block<3, 1>(0, 4) = w * ds;
+  const Eigen::Matrix<Scalar, 5, 5> e = detail::expm<Scalar, 5>(m);
+  assign_coefficients(A, e.template topLeftCorner<3, 3>());
+  assign_coefficients(B, e.template block<3, 1>(0, 3));
+  assign_coefficients(c, e.template block<3, 1>(0, 4));
+}
+
+}  // namespace detail
+
+/// Linearises the spatial model about (x_bar, u_bar) at curvature kappa and discretises it over
+/// ds [m] at speed [m/s] (the lag's rate per metre depends on it; unused without the lag). The
+/// affine term keeps the linear model exact at the operating point:
+/// w = f(x_bar, u_bar) - Jx x_bar - Ju u_bar (docs/formulation.md §7). Euler gives A = I + ds Jx,
+/// B = ds Ju, c = ds w (§8; thesis Eq. (12) on a straight path at the fixed point), with the
+/// actuator's row integrated exactly (§9); exact is the zero-order hold of §8 (one matrix
+/// exponential of size nx + 2). x_bar has model.num_states() entries; A, B and c are resized.
+template <typename Scalar>
+void discretise_stage(const SpatialBicycle<Scalar>& model, const ModelVector<Scalar>& x_bar,
+                      const InputVector<Scalar>& u_bar, Scalar kappa, Scalar ds, Scalar speed,
+                      Discretisation method, ModelMatrix<Scalar>& A, ModelInputMatrix<Scalar>& B,
+                      ModelVector<Scalar>& c) {
+  eigen_assert(x_bar.size() == model.num_states() && u_bar.size() == model.num_inputs());
+  if (model.models_actuator()) {
+    detail::discretise_lagged_bicycle(model, x_bar, u_bar, kappa, ds, speed, method, A, B, c);
+    return;
+  }
+  Matrix2<Scalar> a;
+  Vector2<Scalar> b, cc;
+  detail::discretise_bicycle(model, SpatialState<Scalar>(x_bar), u_bar(0), kappa, ds, method, a, b,
+                             cc);
+  detail::assign_coefficients(A, a);
+  detail::assign_coefficients(B, b);
+  detail::assign_coefficients(c, cc);
+}
+
+/// Fixed-point linearisation over the horizon: stage k about the path's steady state at kappa_k
+/// (SpatialBicycle::steady_state(): x_bar = 0, the wheel and the command at atan(l kappa_k)).
+/// kappa has one curvature [1/m] per stage; out must have kappa.size() stages of the model's
+/// sizes. See docs/formulation.md §7; for kappa = 0 this is the thesis's operating point
 /// e_y = e_psi = delta = 0 (thesis §III-C).
 template <typename Scalar>
 void linearise_fixed(const SpatialBicycle<Scalar>& model, const VectorX<Scalar>& kappa, Scalar ds,
-                     Discretisation method, LinearModelSequence<Scalar>& out) {
-  eigen_assert(out.size() == kappa.size());
+                     Scalar speed, Discretisation method, LinearModelSequence<Scalar>& out) {
+  eigen_assert(out.size() == kappa.size() && out.num_states() == model.num_states());
+  ModelVector<Scalar> x;
+  InputVector<Scalar> u;
   for (Index k = 0; k < kappa.size(); ++k) {
     const auto i = static_cast<std::size_t>(k);
-    discretise_stage(model, SpatialState<Scalar>::Zero().eval(),
-                     model.steady_state_steering(kappa(k)), kappa(k), ds, method, out.A[i],
-                     out.B[i], out.c[i]);
+    model.steady_state(kappa(k), x, u);
+    discretise_stage(model, x, u, kappa(k), ds, speed, method, out.A[i], out.B[i], out.c[i]);
   }
 }
 
-/// Linearisation along a trajectory (LTV): stage k about (x_bar.col(k), delta_bar(k)).
-/// x_bar is 2 x N, delta_bar and kappa have N entries; out must have N stages.
-/// See docs/formulation.md §7 (the thesis's linearisation around the last calculated state).
+/// Linearisation along a trajectory (LTV): stage k about (x_bar.col(k), u_bar.col(k)).
+/// x_bar is nx x N, u_bar nu x N, kappa has N entries; out must have N stages of the model's
+/// sizes. See docs/formulation.md §7 (the thesis's linearisation around the last calculated
+/// state).
 template <typename Scalar>
 void linearise_moving(const SpatialBicycle<Scalar>& model, const VectorX<Scalar>& kappa,
-                      const Eigen::Matrix<Scalar, 2, Eigen::Dynamic>& x_bar,
-                      const VectorX<Scalar>& delta_bar, Scalar ds, Discretisation method,
-                      LinearModelSequence<Scalar>& out) {
+                      const MatrixX<Scalar>& x_bar, const MatrixX<Scalar>& u_bar, Scalar ds,
+                      Scalar speed, Discretisation method, LinearModelSequence<Scalar>& out) {
   eigen_assert(out.size() == kappa.size() && x_bar.cols() == kappa.size() &&
-               delta_bar.size() == kappa.size());
+               u_bar.cols() == kappa.size() && x_bar.rows() == model.num_states() &&
+               u_bar.rows() == model.num_inputs());
   for (Index k = 0; k < kappa.size(); ++k) {
     const auto i = static_cast<std::size_t>(k);
-    discretise_stage(model, SpatialState<Scalar>(x_bar.col(k)), delta_bar(k), kappa(k), ds, method,
-                     out.A[i], out.B[i], out.c[i]);
+    discretise_stage(model, ModelVector<Scalar>(x_bar.col(k)), InputVector<Scalar>(u_bar.col(k)),
+                     kappa(k), ds, speed, method, out.A[i], out.B[i], out.c[i]);
   }
 }
 

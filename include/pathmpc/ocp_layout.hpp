@@ -8,7 +8,8 @@
 /// controller reads the solution and shifts the warm start through it, so a change of the state
 /// or input sizes (actuator, longitudinal) changes this file and the condenser only.
 ///
-///     z = (du_0 .. du_{N-1}, eps_steer, eps_near, eps_corridor)      n = N + 3
+///     z = (du_0 .. du_{N-1}, eps_steer, eps_near, eps_corridor)      n = nu N + 3
+///     du_k = (du_k,0 .. du_k,nu-1): the increments of the model's nu inputs, the steering's first
 ///     rows, in groups of N, stage k at group * N + k:                 m = (2 + 2P) N
 ///         steer_upper      u_k - eps_steer <= u_max
 ///         steer_lower      u_k + eps_steer >= -u_max
@@ -38,8 +39,7 @@ enum class RowGroup : Index {
 /// plain value type: no storage, every function O(1) except shift_working_set (O(n + m)).
 class OcpLayout {
  public:
-  static constexpr Index kInputsPerStage = 1;  ///< du_k: the steering increment
-  static constexpr Index kSlacks = 3;          ///< eps_steer, eps_near, eps_corridor
+  static constexpr Index kSlacks = 3;  ///< eps_steer, eps_near, eps_corridor
   /// Stages whose body rows have a slack of their own, eps_near. A violation there is mostly
   /// unavoidable (the start state, model error since the last step: the first increments barely
   /// move the body); sharing the later stages' slack would make the same violation free at every
@@ -48,22 +48,28 @@ class OcpLayout {
   static constexpr Index kSteerGroups = 2;  ///< the RowGroup values
 
   OcpLayout() = default;
-  /// The layout for N = horizon >= 1 stages and P = points_per_side >= 1 body points per side.
-  /// @throws std::invalid_argument when horizon < 1 or points_per_side < 1.
-  explicit OcpLayout(Index horizon, Index points_per_side = 2)
-      : n_(horizon), points_per_side_(points_per_side) {
+  /// The layout for N = horizon >= 1 stages, P = points_per_side >= 1 body points per side and
+  /// nu = inputs_per_stage >= 1 inputs of the model (the steering command first).
+  /// @throws std::invalid_argument when horizon, points_per_side or inputs_per_stage < 1.
+  explicit OcpLayout(Index horizon, Index points_per_side = 2, Index inputs_per_stage = 1)
+      : n_(horizon), points_per_side_(points_per_side), inputs_(inputs_per_stage) {
     if (horizon < 1)
       throw std::invalid_argument("OcpLayout: horizon must be >= 1, got " +
                                   std::to_string(horizon));
     if (points_per_side < 1)
       throw std::invalid_argument("OcpLayout: points_per_side must be >= 1, got " +
                                   std::to_string(points_per_side));
+    if (inputs_per_stage < 1)
+      throw std::invalid_argument("OcpLayout: inputs_per_stage must be >= 1, got " +
+                                  std::to_string(inputs_per_stage));
   }
 
   /// N, the number of stages (0 for a default-constructed layout).
   Index horizon() const { return n_; }
   /// P, the body points per side.
   Index points_per_side() const { return points_per_side_; }
+  /// nu, the increments per stage (one per input of the model).
+  Index inputs_per_stage() const { return inputs_; }
   /// 2P, the body points constrained at every stage.
   Index body_points() const { return 2 * points_per_side_; }
   /// The row groups: the two steering groups, then one per body point.
@@ -72,20 +78,20 @@ class OcpLayout {
   /// are bounded from below. For |e_psi| < pi/2 a left point is left of its right counterpart.
   bool body_point_is_left(Index p) const { return p >= points_per_side_; }
   /// n: the inputs of all stages, then the slacks.
-  Index num_variables() const { return kInputsPerStage * n_ + kSlacks; }
+  Index num_variables() const { return inputs_ * n_ + kSlacks; }
   /// m: row_groups() groups of N rows.
   Index num_constraints() const { return row_groups() * n_; }
   /// n + m: bounds of z first, then the rows (the solver's WorkingSet size).
   Index working_set_size() const { return num_variables() + num_constraints(); }
 
-  /// Index of du_k in z, 0 <= k < N.
-  Index increment(Index k) const { return k; }
+  /// Index in z of the increment of input i (0: the steering) at stage k, 0 <= k < N.
+  Index increment(Index k, Index i = 0) const { return k * inputs_ + i; }
   /// Index of eps_steer in z.
-  Index steer_slack() const { return kInputsPerStage * n_; }
+  Index steer_slack() const { return inputs_ * n_; }
   /// Index of eps_near in z: the slack of the body rows of stages k < kNearStages.
-  Index near_corridor_slack() const { return kInputsPerStage * n_ + 1; }
+  Index near_corridor_slack() const { return inputs_ * n_ + 1; }
   /// Index of eps_corridor in z: the slack of the body rows of stages k >= kNearStages.
-  Index corridor_slack() const { return kInputsPerStage * n_ + 2; }
+  Index corridor_slack() const { return inputs_ * n_ + 2; }
   /// Index of the slack of stage k's body rows.
   Index corridor_slack(Index k) const {
     return k < kNearStages ? near_corridor_slack() : corridor_slack();
@@ -107,7 +113,8 @@ class OcpLayout {
   void shift_working_set(const WorkingSet& ws, WorkingSet& out) const {
     eigen_assert(ws.size() == working_set_size() && &ws != &out);
     out = ws;
-    for (Index k = 0; k + 1 < n_; ++k) out(increment(k)) = ws(increment(k + 1));
+    for (Index k = 0; k + 1 < n_; ++k)
+      for (Index i = 0; i < inputs_; ++i) out(increment(k, i)) = ws(increment(k + 1, i));
     for (Index g = 0; g < row_groups(); ++g)
       for (Index k = 0; k + 1 < n_; ++k)
         out(working_set_row(group_row(g, k))) = ws(working_set_row(group_row(g, k + 1)));
@@ -116,6 +123,7 @@ class OcpLayout {
  private:
   Index n_{0};
   Index points_per_side_{2};
+  Index inputs_{1};
 };
 
 }  // namespace pathmpc

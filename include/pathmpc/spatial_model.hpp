@@ -5,7 +5,9 @@
 /// The kinematic bicycle in road-aligned (Frenet) coordinates: the time-domain form
 /// (docs/formulation.md §5; thesis Eq. (5a)-(5c)) and the spatial form with arc length s as the
 /// independent variable (docs/formulation.md §6; thesis Eq. (6)-(8b), generalised to a curvature
-/// kappa(s) = 1/rho_s), with analytic Jacobians (docs/formulation.md §6).
+/// kappa(s) = 1/rho_s), with analytic Jacobians (docs/formulation.md §6), and the steering
+/// actuator's first-order lag as a third state when the vehicle declares one (§9, "Steering
+/// actuator").
 
 #include <pathmpc/bicycle.hpp>
 
@@ -15,24 +17,114 @@ namespace pathmpc {
 template <typename Scalar>
 using SpatialState = Vector2<Scalar>;
 
+/// The most states and inputs a spatial model has: (e_y, e_psi, wheel angle) and the steering
+/// command. The model-sized vectors and matrices below keep their storage inline up to these
+/// sizes, so sizing them at run time allocates nothing.
+inline constexpr int kMaxModelStates = 3;
+inline constexpr int kMaxModelInputs = 1;  ///< see kMaxModelStates
+
+/// A state of the model that SpatialBicycle::num_states() sizes (2 or 3 entries).
+template <typename Scalar>
+using ModelVector = Eigen::Matrix<Scalar, Eigen::Dynamic, 1, Eigen::ColMajor, kMaxModelStates, 1>;
+/// An input of the model (SpatialBicycle::num_inputs() entries).
+template <typename Scalar>
+using InputVector = Eigen::Matrix<Scalar, Eigen::Dynamic, 1, Eigen::ColMajor, kMaxModelInputs, 1>;
+/// A state-by-state matrix of the model (A, df/dx).
+template <typename Scalar>
+using ModelMatrix = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor,
+                                  kMaxModelStates, kMaxModelStates>;
+/// A state-by-input matrix of the model (B, df/du).
+template <typename Scalar>
+using ModelInputMatrix = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor,
+                                       kMaxModelStates, kMaxModelInputs>;
+
 /// The kinematic bicycle in Frenet coordinates. All functions are allocation-free and assume
 /// 1 - kappa e_y > 0 (inside the path's radius of curvature) and |e_psi| < pi/2.
+///
+/// Without an actuator lag (tau = 0) the state is (e_y, e_psi) and the input the wheel angle,
+/// which follows the command at once (thesis Eq. (8a)-(8b)). With tau > 0 the wheel angle delta
+/// is a third state driven by the command u through d delta/dt = (u - delta) / tau, which in the
+/// spatial domain is d delta/ds = (u - delta) dt/ds (docs/formulation.md §9, "Steering
+/// actuator"); model() gives that form.
 template <typename Scalar>
 class SpatialBicycle {
  public:
-  /// The model of a vehicle with wheelbase l = `wheelbase` [m].
-  /// @throws std::invalid_argument when wheelbase is not finite and > 0.
-  explicit SpatialBicycle(Scalar wheelbase) : l_(wheelbase) {
+  /// The model of a vehicle with wheelbase l = `wheelbase` [m] and steering time constant
+  /// tau = `steer_time_constant` [s] (0: no lag).
+  /// @throws std::invalid_argument when wheelbase is not finite and > 0, or tau not finite and
+  ///   >= 0.
+  explicit SpatialBicycle(Scalar wheelbase, Scalar steer_time_constant = Scalar(0))
+      : l_(wheelbase), tau_(steer_time_constant) {
     if (!(std::isfinite(wheelbase) && wheelbase > 0))
       throw std::invalid_argument("SpatialBicycle: wheelbase must be finite and > 0, got " +
                                   std::to_string(static_cast<double>(wheelbase)));
+    if (!(std::isfinite(steer_time_constant) && steer_time_constant >= 0))
+      throw std::invalid_argument(
+          "SpatialBicycle: steer_time_constant must be finite and >= 0, got " +
+          std::to_string(static_cast<double>(steer_time_constant)));
   }
-  /// The model with p.wheelbase; the other fields of p are neither used nor validated.
-  /// @throws std::invalid_argument when p.wheelbase is not finite and > 0.
-  explicit SpatialBicycle(const VehicleParameters<Scalar>& p) : SpatialBicycle(p.wheelbase) {}
+  /// The model with p.wheelbase and p.steer_time_constant; the other fields of p are neither
+  /// used nor validated.
+  /// @throws std::invalid_argument as the constructor above.
+  explicit SpatialBicycle(const VehicleParameters<Scalar>& p)
+      : SpatialBicycle(p.wheelbase, p.steer_time_constant) {}
 
   /// Wheelbase l [m].
   Scalar wheelbase() const { return l_; }
+  /// tau [s] of the steering actuator's lag; 0 when the wheels follow the command at once.
+  Scalar steer_time_constant() const { return tau_; }
+  /// True when the wheel angle is a state (tau > 0).
+  bool models_actuator() const { return tau_ > Scalar(0); }
+  /// nx: 2 (e_y, e_psi), or 3 with the wheel angle delta as the last state.
+  Index num_states() const { return models_actuator() ? 3 : 2; }
+  /// nu: 1, the steering command u [rad].
+  static constexpr Index num_inputs() { return 1; }
+
+  /// The path's steady state at curvature kappa, x = (0, 0[, atan(l kappa)]), and its input
+  /// u = atan(l kappa): the fixed linearisation point (docs/formulation.md §7).
+  void steady_state(Scalar kappa, ModelVector<Scalar>& x, InputVector<Scalar>& u) const {
+    const Scalar delta = steady_state_steering(kappa);
+    x.setZero(num_states());
+    if (models_actuator()) x(2) = delta;
+    u.setConstant(num_inputs(), delta);
+  }
+
+  /// The spatial dynamics dx/ds = f(x, u; kappa, v) of the model's state (num_states()
+  /// entries) at speed v [m/s]; when jx / ju are non-null they receive df/dx (nx x nx) and df/du
+  /// (nx x 1). Without the lag this is derivative() below with delta = u (v unused); with it
+  ///   delta' = g (u - delta),  g = (1 - kappa e_y) / (tau v cos e_psi)
+  /// and e_psi' takes delta from the state (docs/formulation.md §9, "Steering actuator").
+  ModelVector<Scalar> model(const ModelVector<Scalar>& x, const InputVector<Scalar>& u,
+                            Scalar kappa, Scalar v, ModelMatrix<Scalar>* jx = nullptr,
+                            ModelInputMatrix<Scalar>* ju = nullptr) const {
+    const Index nx = num_states();
+    eigen_assert(x.size() == nx && u.size() == num_inputs());
+    if (jx != nullptr) jx->setZero(nx, nx);
+    if (ju != nullptr) ju->setZero(nx, num_inputs());
+    Matrix2<Scalar> j2;
+    Vector2<Scalar> u2;
+    const Scalar delta = models_actuator() ? x(2) : u(0);
+    const SpatialState<Scalar> f2 =
+        derivative(x.template head<2>(), delta, kappa, jx ? &j2 : nullptr, jx ? &u2 : nullptr);
+    ModelVector<Scalar> f(nx);
+    f.template head<2>() = f2;
+    if (jx != nullptr) jx->template topLeftCorner<2, 2>() = j2;
+    if (!models_actuator()) {
+      if (ju != nullptr) ju->template topRows<2>() = u2;
+      return f;
+    }
+    if (jx != nullptr) jx->template block<2, 1>(0, 2) = u2;
+    const Scalar a = Scalar(1) - kappa * x(0), cp = std::cos(x(1));
+    const Scalar g = a / (tau_ * v * cp), e = u(0) - x(2);
+    f(2) = g * e;
+    if (jx != nullptr) {
+      (*jx)(2, 0) = -kappa / (tau_ * v * cp) * e;
+      (*jx)(2, 1) = g * std::tan(x(1)) * e;
+      (*jx)(2, 2) = -g;
+    }
+    if (ju != nullptr) (*ju)(2, 0) = g;
+    return f;
+  }
 
   /// Steering that holds the vehicle on a path of curvature kappa: atan(l kappa)
   /// (docs/formulation.md §6).
@@ -105,8 +197,29 @@ class SpatialBicycle {
     return state;
   }
 
+  /// As integrate_time(), with the wheel angle following the command through the actuator: on
+  /// each of the `substeps` substeps the wheel moves by steer_actuator_step() (tau and the rate
+  /// limit max_rate [rad/s]) and the bicycle is integrated by one RK4 step at the substep's mean
+  /// wheel angle, as the simulated plant does. `wheel` [rad] is the angle at the start and
+  /// receives the angle at the end. The delay predictor with the lag modelled
+  /// (docs/formulation.md §15, step 3). Allocation-free. @pre substeps >= 1.
+  template <typename CurvatureAt>
+  Eigen::Matrix<Scalar, 3, 1> integrate_time(Eigen::Matrix<Scalar, 3, 1> state, Scalar& wheel,
+                                             Scalar command, Scalar max_rate, Scalar v,
+                                             Scalar duration, const CurvatureAt& curvature,
+                                             int substeps = 4) const {
+    const Scalar h = duration / Scalar(substeps);
+    for (int i = 0; i < substeps; ++i) {
+      const Scalar next = steer_actuator_step(wheel, command, tau_, max_rate, h);
+      state = integrate_time(state, Scalar(0.5) * (wheel + next), v, h, curvature, 1);
+      wheel = next;
+    }
+    return state;
+  }
+
  private:
   Scalar l_;
+  Scalar tau_{0};
 };
 
 }  // namespace pathmpc

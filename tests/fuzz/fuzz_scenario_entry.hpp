@@ -84,7 +84,7 @@ inline void check_same(const Scenario& a, const Scenario& b) {
   PATHMPC_FUZZ_SAME(vehicle.rear_overhang);
   PATHMPC_FUZZ_SAME(vehicle.max_steer);
   PATHMPC_FUZZ_SAME(vehicle.max_steer_rate);
-  PATHMPC_FUZZ_SAME(plant.steer_time_constant);
+  PATHMPC_FUZZ_SAME(plant.vehicle.steer_time_constant);
   PATHMPC_FUZZ_EQ(path.source);
   PATHMPC_FUZZ_EQ(path.waypoints);
   PATHMPC_FUZZ_EQ(path.csv_path);

@@ -15,12 +15,15 @@
 ///     acted on during this sample;
 ///  2. saturation: that command is clamped to [-max_steer, max_steer];
 ///  3. dynamics:
-///     - steer_time_constant == 0 (ideal servo, zero-order hold): at the start of the sample the
+///     - vehicle.steer_time_constant == 0 (ideal servo, zero-order hold): at the start of the
+///     sample the
 ///       wheel angle jumps towards the target by at most max_steer_rate * dt and is then held
 ///       for the whole sample (this is the controller's own model of the actuator);
-///     - steer_time_constant = tau > 0: the wheel angle follows d delta/dt = (target - delta) /
+///     - vehicle.steer_time_constant = tau > 0: the wheel angle follows d delta/dt = (target -
+///     delta) /
 ///       tau, with |d delta/dt| <= max_steer_rate, integrated exactly (exponential) on each
-///       internal step and held at the step's mean value while the bicycle is integrated over it.
+///       internal step and held at the step's mean value while the bicycle is integrated over it
+///       (steer_actuator_step(), bicycle.hpp: the controller's own actuator model with tau > 0).
 /// The bicycle is integrated with RK4 on n = ceil(dt / internal_step) equal internal steps.
 ///
 /// Measurement: after reset() and after every step(), measured_pose() is the true pose moved by
@@ -50,12 +53,11 @@ namespace sim {
 /// Description of the simulated vehicle. Aggregate with defaults; call validate().
 template <typename Scalar>
 struct PlantSettings {
-  /// The plant's true geometry and actuator limits (max_steer, max_steer_rate are enforced).
+  /// The plant's true geometry and actuator: max_steer and max_steer_rate are enforced, and
+  /// steer_time_constant is the lag of its steering (0: none).
   VehicleParameters<Scalar> vehicle{};
   /// [s] longest RK4 internal step, > 0; 0 = one tenth of each step()'s dt (i.e. Ts / 10).
   Scalar internal_step{Scalar(0)};
-  /// [s] time constant of the steering actuator's first-order lag, >= 0; 0 = no lag.
-  Scalar steer_time_constant{Scalar(0)};
   /// [samples] commands take effect this many step() calls after they are issued, >= 0.
   int delay_steps{0};
   /// [m] standard deviation of the measured position's offset across the heading, >= 0.
@@ -93,8 +95,6 @@ struct PlantSettings {
     const char* owner = "PlantSettings";
     require(std::isfinite(internal_step) && internal_step >= 0, owner, "internal_step",
             double(internal_step), "finite and >= 0 (0 = dt/10)");
-    pathmpc::detail::require_non_negative(owner, "steer_time_constant",
-                                          double(steer_time_constant));
     require(delay_steps >= 0, owner, "delay_steps", double(delay_steps), ">= 0");
     pathmpc::detail::require_non_negative(owner, "noise_lateral", double(noise_lateral));
     pathmpc::detail::require_non_negative(owner, "noise_yaw", double(noise_yaw));
@@ -162,13 +162,12 @@ class Plant {
     const int n = std::max(1, static_cast<int>(std::ceil(dt / h_max - Scalar(1e-9))));
     const Scalar h = dt / static_cast<Scalar>(n);
     const Scalar rate = settings_.vehicle.max_steer_rate;
-    const Scalar tau = settings_.steer_time_constant;
-    if (tau <= 0) steering_ += clamp(target - steering_, rate * dt);
+    const Scalar tau = settings_.vehicle.steer_time_constant;
+    if (tau <= 0) steering_ = steer_actuator_step(steering_, target, Scalar(0), rate, dt);
     for (int i = 0; i < n; ++i) {
       Scalar delta = steering_;
       if (tau > 0) {
-        const Scalar lagged = target + (steering_ - target) * std::exp(-h / tau);
-        const Scalar next = steering_ + clamp(lagged - steering_, rate * h);
+        const Scalar next = steer_actuator_step(steering_, target, tau, rate, h);
         delta = Scalar(0.5) * (steering_ + next);
         steering_ = next;
       }
