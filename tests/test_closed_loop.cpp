@@ -80,11 +80,11 @@ struct Run {
 };
 
 // Runs one closed loop and prints its metrics.
+// `controller_vehicle` is the controller's model of the car (the plant's is ps.vehicle).
 template <typename S>
 Run run(const char* label, const ReferencePath<S>& path, const ControllerSettings<S>& cs,
         const PlantSettings<S>& ps, const Pose2<S>& start, const std::vector<Obstacle<S>>& obs,
-        S speed, S distance) {
-  const VehicleParameters<S> controller_vehicle{};  // the controller's model of the car
+        S speed, S distance, const VehicleParameters<S>& controller_vehicle = {}) {
   MpcController<S> controller(controller_vehicle, path, cs);
   controller.set_obstacles(obs);
   Plant<S> plant(ps);
@@ -256,6 +256,38 @@ TEST_CASE("closed loop (4): fixed and moving linearisation", "[sim][closed_loop]
     CHECK(thesis::no_worse(thesis::obstacle_checks(f.metrics), thesis::obstacle_checks(m.metrics)));
     CHECK(m.metrics.collisions <= f.metrics.collisions);
   }
+}
+
+TEST_CASE("closed loop (6): steering lag of 0.1 s, modelled and not",
+          "[sim][closed_loop][actuator]") {
+  // The plant's steering lags the command with tau = 0.1 s. Modelled: the controller's vehicle
+  // declares it (docs/formulation.md §9, "Steering actuator"); not: the thesis's model, whose
+  // wheels follow the command at once.
+  const auto path = straight_path<double>();
+  PlantSettings<double> ps;
+  ps.vehicle.steer_time_constant = 0.1;
+  VehicleParameters<double> modelled;
+  modelled.steer_time_constant = 0.1;
+  const VehicleParameters<double> unmodelled{};
+  for (const double ey0 : {0.4, -0.4}) {
+    INFO("e_y0 = " << ey0);
+    const std::string tag = ey0 > 0 ? " e_y0 = +0.4" : " e_y0 = -0.4";
+    const Run m = run<double>(("(6) lag modelled," + tag).c_str(), path, {}, ps,
+                              Pose2<double>{0, ey0, 0}, {}, 0.5, 8.0, modelled);
+    const Run u = run<double>(("(6) lag not modelled," + tag).c_str(), path, {}, ps,
+                              Pose2<double>{0, ey0, 0}, {}, 0.5, 8.0, unmodelled);
+    check_recovery(m);
+    CHECK(m.metrics.overshoot_m <= u.metrics.overshoot_m);
+  }
+  const Run m = run<double>("(6) lag modelled, obstacles", path, obstacle_settings<double>(), ps,
+                            Pose2<double>{}, thesis_obstacles<double>(), 0.5, 8.0, modelled);
+  const Run u = run<double>("(6) lag not modelled, obstacles", path, obstacle_settings<double>(),
+                            ps, Pose2<double>{}, thesis_obstacles<double>(), 0.5, 8.0, unmodelled);
+  check_obstacles(m);
+  CHECK(m.metrics.collisions <= u.metrics.collisions);
+  REQUIRE(m.metrics.min_clearance_m);
+  REQUIRE(u.metrics.min_clearance_m);
+  CHECK(*m.metrics.min_clearance_m >= *u.metrics.min_clearance_m);
 }
 
 TEST_CASE("closed loop (5): a lap of a closed oval at 1 m/s with road edges and obstacles",

@@ -17,24 +17,31 @@ TEMPLATE_TEST_CASE("step() allocates nothing after construction", "[controller][
     Linearisation lin;
     Index horizon;
     int steps;
+    S tau{0};  // the actuator's lag: with it the model has a third state
   };
   const Index default_horizon = thesis_settings<S>().horizon;
   for (const Case& cs :
        {Case{Linearisation::fixed, default_horizon, 300},
         Case{Linearisation::moving, default_horizon, 300}, Case{Linearisation::fixed, 100, 40},
-        Case{Linearisation::moving, 100, 40}, Case{Linearisation::moving, 200, 20}}) {
+        Case{Linearisation::moving, 100, 40}, Case{Linearisation::moving, 200, 20},
+        Case{Linearisation::fixed, default_horizon, 200, S(0.08)},
+        Case{Linearisation::moving, default_horizon, 200, S(0.08)}}) {
     const Linearisation lin = cs.lin;
     ControllerSettings<S> s = thesis_settings<S>();
     s.horizon = cs.horizon;
     s.linearisation = lin;
     s.discretisation = lin == Linearisation::fixed ? Discretisation::euler : Discretisation::exact;
     s.delay_steps = 2;
-    MpcController<S> c(VehicleParameters<S>{}, thesis_path<S>(), s);
+    VehicleParameters<S> vehicle;
+    vehicle.steer_time_constant = cs.tau;
+    MpcController<S> c(vehicle, thesis_path<S>(), s);
     c.set_obstacles(thesis_obstacles<S>());
     SimpleLoop<S> loop(Pose2<S>{S(0), S(-0.4), S(0)});
     for (int i = 0; i < cs.steps; ++i) {
       const long before = heap_allocations();
-      const StepResult<S>* r = &c.step(loop.pose, loop.speed);
+      // Every third step with a measured wheel angle (the last command's, as a stand-in).
+      const StepResult<S>* r = i % 3 == 2 ? &c.step(loop.pose, loop.speed, c.result().steering)
+                                          : &c.step(loop.pose, loop.speed);
       const long allocations = heap_allocations() - before;
       // (No CAPTURE/INFO in this loop: Catch allocates for them at every assertion.)
       if (allocations != 0)

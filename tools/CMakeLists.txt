@@ -79,6 +79,33 @@ if(PATHMPC_BUILD_TESTS)
     set_tests_properties(pathmpc_sim:${T_NAME}:thesis PROPERTIES
       FIXTURES_REQUIRED "${_fixtures}" LABELS tool TIMEOUT 60)
   endfunction()
+  # tau = 0 reproduces the results of the model without the actuator lag (commit d56ef1b) bit for
+  # bit: the SHA-256 of each run's log without its timing columns, made with that commit's
+  # pathmpc-sim (check_log_digest.cmake without EXPECT_SHA256 prints it). They pin this platform's floating
+  # point (x86-64, g++ 12, the default preset's flags), so the sanitizer build skips them
+  # (label regression).
+  function(pathmpc_log_digest_test NAME ARGS SHA256)
+    add_test(NAME pathmpc_sim:regression_${NAME}
+      COMMAND ${CMAKE_COMMAND} -DSIM=$<TARGET_FILE:pathmpc-sim> "-DARGS=${ARGS}"
+              -DOUT=${_work}/regression_${NAME} -DEXPECT_SHA256=${SHA256}
+              -P ${CMAKE_CURRENT_SOURCE_DIR}/check_log_digest.cmake)
+    set_tests_properties(pathmpc_sim:regression_${NAME} PROPERTIES LABELS "tool;regression"
+      TIMEOUT 120)
+  endfunction()
+  pathmpc_log_digest_test(thesis_obstacles ${_scenarios}/thesis_obstacles.json
+    945208caa277d89027709bd888b2b0c5b8a0bb37d22abb7964751565384d8a0d)
+  pathmpc_log_digest_test(thesis_track ${_scenarios}/thesis_track_0.4.json
+    4f80fd7ad453c47282552fa05271489fc47d43301e1336ab0a63675f40dffb34)
+  pathmpc_log_digest_test(thesis_moving ${_scenarios}/thesis_linearisation_moving.json
+    3471df2cf9e380262d0096410be7708b99fbb85c17f475ab048950eb27748bbc)
+  pathmpc_log_digest_test(thesis_fig9 ${_scenarios}/thesis_fig9_obstacles.json
+    5a86e60c608b626a5e91ea379730dd990f868394223812f3e527f633df70282e)
+  pathmpc_log_digest_test(curved_preview ${_scenarios}/montecarlo_ideal_22.json
+    1031a2b0e9cb5e20f11fb36ce90dc99c3918e3f86e655091eaaf20959d3d6dfa)
+  pathmpc_log_digest_test(exact_moving_delay
+    "${_scenarios}/thesis_obstacles.json|--set|controller.linearization=moving|--set|controller.discretization=exact|--set|controller.delay_steps=2|--set|simulation.delay_steps=2"
+    85235888f84c47b000adb9c1a2fc5fb20eecd80fe780166bdbe36eaa796e7c67)
+
   # --set values: pi/90, pi/80 and pi/30 [rad] per step.
   set(_pi90 0.03490658503988659)
   set(_pi80 0.039269908169872414)
@@ -274,6 +301,10 @@ if(PATHMPC_BUILD_TESTS)
   # 200 seeded scenes (2,000 in docs/reliability.md), nor anything else. docs/montecarlo.md.
   pathmpc_mc_test(ideal_sample run RC 0
     ARGS "--scenes|200|--classes|ideal|--seed|1|--jobs|2|--quiet|--fail-on|body_collision,reference_collision,road_departure,reference_road_departure,nan,incomplete,error")
+  # With the steering lag (0.03-0.1 s) and dead time (0-2 steps) declared to the controller
+  # (issue 14): the same, in 200 scenes (2,000 in docs/reliability.md).
+  pathmpc_mc_test(lag_sample run RC 0
+    ARGS "--scenes|200|--classes|lag|--seed|1|--jobs|2|--quiet|--fail-on|body_collision,reference_collision,road_departure,reference_road_departure,nan,incomplete,error")
   pathmpc_mc_test(deterministic deterministic
     ARGS "--scenes|6|--classes|ideal,delay,noise|--seed|100")
   pathmpc_mc_test(replay replay ARGS "--write-scenario|7")

@@ -316,7 +316,7 @@ int write_scenarios(const Options& opt) {
 
 /// One line per class on stdout: the rates of the summary, in percent.
 void print_table(const std::vector<mc::SceneOutcome>& outcomes) {
-  fmt::print("{:<10} {:>7} {:>9} {:>9} {:>9} {:>9} {:>9} {:>6}\n", "class", "scenes", "body_col%",
+  fmt::print("{:<14} {:>7} {:>9} {:>9} {:>9} {:>9} {:>9} {:>6}\n", "class", "scenes", "body_col%",
              "ref_col%", "road_dep%", "ref_road%", "incompl%", "nan");
   for (mc::MismatchClass c : mc::all_classes()) {
     int n = 0, body = 0, ref = 0, road = 0, ref_road = 0, incomplete = 0, nan = 0;
@@ -332,7 +332,7 @@ void print_table(const std::vector<mc::SceneOutcome>& outcomes) {
     }
     if (n == 0) continue;
     auto pct = [n](int k) { return 100.0 * k / n; };
-    fmt::print("{:<10} {:>7} {:>9.2f} {:>9.2f} {:>9.2f} {:>9.2f} {:>9.2f} {:>6}\n",
+    fmt::print("{:<14} {:>7} {:>9.2f} {:>9.2f} {:>9.2f} {:>9.2f} {:>9.2f} {:>6}\n",
                mc::to_string(c), n, pct(body), pct(ref), pct(road), pct(ref_road), pct(incomplete),
                nan);
   }
