@@ -17,6 +17,9 @@
 //
 //   bench_closed_loop [--np 20,35] [--repeat N] [--steps K] [--json FILE] [--plot FILE.png]
 //                     [--linearisation fixed|moving] [--scalar double|float] [--csv FILE]
+//                     [--steer-time-constant T1,T2,..]
+//   (--steer-time-constant: the steering lag [s] of the plant and of the controller's model,
+//    one configuration per value, side by side in one run; default 0)
 //   (--csv: one row per configuration and step: QP iterations and each stage's median time)
 //   bench_closed_loop --dump-qps DIR --np K [--linearisation fixed|moving]
 //   bench_closed_loop --budget [--np 20,25,35] [--repeat N]      (the ctest budget check)
@@ -92,9 +95,12 @@ struct Config {
   Index np;
   Linearisation lin;
   bool is_float;
+  double tau{0};  // the steering lag [s] of the plant and of the controller's model
   std::string label() const {
+    char t[32] = "";
+    if (tau > 0) std::snprintf(t, sizeof(t), " tau=%g", tau);
     return "Np=" + std::to_string(np) + " " + pathmpc::to_string(lin) + " " +
-           (is_float ? "float" : "double");
+           (is_float ? "float" : "double") + t;
   }
 };
 
@@ -123,9 +129,10 @@ class LoopBase {
 template <typename S>
 class Loop : public LoopBase {
  public:
-  Loop(Index np, Linearisation lin, int steps)
+  Loop(Index np, Linearisation lin, int steps, double tau)
       : path_(thesis_path<S>()),
-        controller_(pathmpc::VehicleParameters<S>{}, path_, thesis_settings<S>(np, lin)),
+        controller_(vehicle(tau), path_, thesis_settings<S>(np, lin)),
+        plant_(plant_settings(tau)),
         steps_(steps) {
     controller_.set_obstacles(thesis_obstacles<S>());
   }
@@ -182,6 +189,17 @@ class Loop : public LoopBase {
   const pathmpc::MpcController<S>& controller() const { return controller_; }
 
  private:
+  static pathmpc::VehicleParameters<S> vehicle(double tau) {
+    pathmpc::VehicleParameters<S> v;
+    v.steer_time_constant = S(tau);
+    return v;
+  }
+  static pathmpc::sim::PlantSettings<S> plant_settings(double tau) {
+    pathmpc::sim::PlantSettings<S> p;
+    p.vehicle = vehicle(tau);
+    return p;
+  }
+
   pathmpc::ReferencePath<S> path_;
   pathmpc::MpcController<S> controller_;
   pathmpc::sim::Plant<S> plant_{};
@@ -190,8 +208,8 @@ class Loop : public LoopBase {
 };
 
 std::unique_ptr<LoopBase> make_loop(const Config& c, int steps) {
-  if (c.is_float) return std::make_unique<Loop<float>>(c.np, c.lin, steps);
-  return std::make_unique<Loop<double>>(c.np, c.lin, steps);
+  if (c.is_float) return std::make_unique<Loop<float>>(c.np, c.lin, steps, c.tau);
+  return std::make_unique<Loop<double>>(c.np, c.lin, steps, c.tau);
 }
 
 // ---- statistics --------------------------------------------------------------------------------
@@ -353,6 +371,7 @@ struct Options {
   std::string json, plot, dump_dir, csv;
   std::vector<Linearisation> lins{Linearisation::fixed, Linearisation::moving};
   std::vector<bool> floats{false, true};  // scalar: double, float
+  std::vector<double> taus{0.0};          // steering lags [s], each a configuration
   bool budget = false;
 };
 
@@ -362,6 +381,7 @@ struct Options {
                "usage: bench_closed_loop [--np 20,35] [--repeat N] [--steps K] [--json FILE]\n"
                "                         [--plot FILE.png] [--linearisation fixed|moving]\n"
                "                         [--scalar double|float] [--csv FILE]\n"
+               "                         [--steer-time-constant T1,T2,..]\n"
                "       bench_closed_loop --dump-qps DIR --np K [--linearisation fixed|moving]\n"
                "       bench_closed_loop --budget [--np 20,25,35] [--repeat N]\n",
                why);
@@ -421,6 +441,19 @@ Options parse(int argc, char** argv) {
         o.floats = {true};
       else
         usage(("bad --scalar: " + v).c_str());
+    } else if (a == "--steer-time-constant") {
+      o.taus.clear();
+      const std::string list = value();
+      for (std::size_t pos = 0; pos <= list.size();) {
+        const std::size_t comma = std::min(list.find(',', pos), list.size());
+        const std::string item = list.substr(pos, comma - pos);
+        char* end = nullptr;
+        const double t = std::strtod(item.c_str(), &end);
+        if (item.empty() || *end != '\0' || !(t >= 0 && t < 10))
+          usage(("bad --steer-time-constant: " + list).c_str());
+        o.taus.push_back(t);
+        pos = comma + 1;
+      }
     } else if (a == "--budget") {
       o.budget = true;
     } else if (a == "-h" || a == "--help") {
@@ -439,7 +472,7 @@ int dump_qps(const Options& o) {
   const Index np = o.nps.front();
   const Linearisation lin = o.lins.size() == 1 ? o.lins.front() : Linearisation::fixed;
   std::filesystem::create_directories(o.dump_dir);
-  Loop<double> loop(np, lin, o.steps);
+  Loop<double> loop(np, lin, o.steps, o.taus.front());
   int written = 0, unusable = 0;
   loop.drive([&](int k, const pathmpc::StepResult<double>& r, double) {
     if (!pathmpc::usable(r.status)) ++unusable;
@@ -473,7 +506,8 @@ std::vector<Config> configs_for(const std::vector<Index>& nps, const Options& o)
   std::vector<Config> cs;
   for (Index np : nps)
     for (bool f : o.floats)
-      for (Linearisation lin : o.lins) cs.push_back(Config{np, lin, f});
+      for (Linearisation lin : o.lins)
+        for (double tau : o.taus) cs.push_back(Config{np, lin, f, tau});
   return cs;
 }
 
@@ -545,7 +579,8 @@ void write_json(const std::string& file, const Options& o, const std::vector<Rec
       const StageStats& x = stats[i].stage[static_cast<std::size_t>(s)];
       std::fprintf(f,
                    "%s    {\"np\": %ld, \"linearization\": \"%s\", \"scalar\": \"%s\", "
-                   "\"stage\": \"%s\", \"median_us\": %.4f, \"p90_us\": %.4f, \"p99_us\": %.4f, "
+                   "\"steer_time_constant_s\": %g, \"stage\": \"%s\", \"median_us\": %.4f, "
+                   "\"p90_us\": %.4f, \"p99_us\": %.4f, "
                    "\"max_us\": %.4f, \"worst_step_median_us\": %.4f, \"iterations_median\": %g, "
                    "\"iterations_max\": %d, \"over_budget_steps\": %d, "
                    "\"over_budget_cpu_steps\": %d, \"unusable_steps\": %d, "
@@ -553,7 +588,7 @@ void write_json(const std::string& file, const Options& o, const std::vector<Rec
                    "\"samples\": %zu}",
                    first ? "" : ",\n", static_cast<long>(r.config.np),
                    pathmpc::to_string(r.config.lin), r.config.is_float ? "float" : "double",
-                   kStageNames[s], x.median, x.p90, x.p99, x.max, x.worst_step_median,
+                   r.config.tau, kStageNames[s], x.median, x.p90, x.p99, x.max, x.worst_step_median,
                    stats[i].iterations_median, stats[i].iterations_max, x.over_budget,
                    r.over_budget_cpu, r.unusable, x.worst_step, x.worst_step_median_warm,
                    r.us[static_cast<std::size_t>(s)].size());
@@ -568,16 +603,16 @@ void write_json(const std::string& file, const Options& o, const std::vector<Rec
 void write_csv(const std::string& file, const std::vector<Record>& recs) {
   std::FILE* f = std::fopen(file.c_str(), "w");
   if (f == nullptr) throw std::runtime_error("cannot write " + file);
-  std::fprintf(f, "np,linearization,scalar,step,iterations");
+  std::fprintf(f, "np,linearization,scalar,steer_time_constant_s,step,iterations");
   for (const char* n : kStageNames) std::fprintf(f, ",%s_median_us", n);
   std::fprintf(f, "\n");
   std::vector<double> per;
   for (const Record& r : recs) {
     per.resize(static_cast<std::size_t>(r.repeats));
     for (int k = 0; k < r.steps; ++k) {
-      std::fprintf(f, "%ld,%s,%s,%d,%d", static_cast<long>(r.config.np),
-                   pathmpc::to_string(r.config.lin), r.config.is_float ? "float" : "double", k,
-                   r.iterations[static_cast<std::size_t>(k)]);
+      std::fprintf(f, "%ld,%s,%s,%g,%d,%d", static_cast<long>(r.config.np),
+                   pathmpc::to_string(r.config.lin), r.config.is_float ? "float" : "double",
+                   r.config.tau, k, r.iterations[static_cast<std::size_t>(k)]);
       for (int s = 0; s < kStages; ++s) {
         for (int j = 0; j < r.repeats; ++j)
           per[static_cast<std::size_t>(j)] =
@@ -661,19 +696,20 @@ int benchmark(const Options& o) {
       "times in us over %d steps x %d repetitions; worst = max over steps of the step's "
       "median across repetitions (@ = that step), worst>0 = the same without step 0 (cold start)\n",
       o.steps, o.repeat);
-  std::printf("%4s %-6s %-6s %-17s %9s %9s %9s %9s %9s %4s %9s %6s %5s %4s %4s\n", "Np", "lin",
-              "scalar", "stage", "median", "p90", "p99", "max", "worst", "@", "worst>0", "it_med",
-              "it_mx", "over", "bad");
+  std::printf("%4s %-6s %-6s %5s %-17s %9s %9s %9s %9s %9s %4s %9s %6s %5s %4s %4s\n", "Np", "lin",
+              "scalar", "tau", "stage", "median", "p90", "p99", "max", "worst", "@", "worst>0",
+              "it_med", "it_mx", "over", "bad");
   int over = 0, over_cpu = 0, bad = 0;
   for (std::size_t i = 0; i < recs.size(); ++i) {
     const Record& r = recs[i];
     for (int s = 0; s < kStages; ++s) {
       const StageStats& x = stats[i].stage[static_cast<std::size_t>(s)];
-      std::printf("%4ld %-6s %-6s %-17s %9.2f %9.2f %9.2f %9.1f %9.2f %4d %9.2f %6g %5d %4d %4d\n",
-                  static_cast<long>(r.config.np), pathmpc::to_string(r.config.lin),
-                  r.config.is_float ? "float" : "double", kStageNames[s], x.median, x.p90, x.p99,
-                  x.max, x.worst_step_median, x.worst_step, x.worst_step_median_warm,
-                  stats[i].iterations_median, stats[i].iterations_max, x.over_budget, r.unusable);
+      std::printf(
+          "%4ld %-6s %-6s %5g %-17s %9.2f %9.2f %9.2f %9.1f %9.2f %4d %9.2f %6g %5d %4d %4d\n",
+          static_cast<long>(r.config.np), pathmpc::to_string(r.config.lin),
+          r.config.is_float ? "float" : "double", r.config.tau, kStageNames[s], x.median, x.p90,
+          x.p99, x.max, x.worst_step_median, x.worst_step, x.worst_step_median_warm,
+          stats[i].iterations_median, stats[i].iterations_max, x.over_budget, r.unusable);
     }
     over += stats[i].stage[3].over_budget;
     over_cpu += r.over_budget_cpu;
@@ -694,7 +730,8 @@ int benchmark(const Options& o) {
         for (int s = 0; s < kStages; ++s) {
           std::vector<double> x, y;
           for (std::size_t i = 0; i < recs.size(); ++i)
-            if (recs[i].config.lin == lin && recs[i].config.is_float == fl) {
+            if (recs[i].config.lin == lin && recs[i].config.is_float == fl &&
+                recs[i].config.tau == o.taus.front()) {
               x.push_back(double(recs[i].config.np));
               y.push_back(std::max(stats[i].stage[static_cast<std::size_t>(s)].median, 1e-3));
             }

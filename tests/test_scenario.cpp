@@ -182,7 +182,8 @@ TEST_CASE("Every key is read into its field with its unit", "[scenario]") {
                                 "center_tolerance_m": 0.002, "boundary_samples": 12,
                                 "match_tolerance_m": 0.1, "use_path_widths": false}},
     "simulation": {"distance_m": 0, "max_time_s": 30.0, "delay_steps": 2,
-                   "plant_wheelbase_m": 0.352, "noise": {"e_y_m": 0.005, "yaw_deg": 0.5,
+                   "plant_wheelbase_m": 0.352, "plant_steer_time_constant_s": 0.12,
+                   "measure_steering": true, "noise": {"e_y_m": 0.005, "yaw_deg": 0.5,
                    "seed": 18446744073709551615}}
   })";
   const Scenario s = parse_scenario(text);
@@ -193,8 +194,10 @@ TEST_CASE("Every key is read into its field with its unit", "[scenario]") {
   CHECK(s.vehicle.rear_overhang == 0.07);
   CHECK(s.vehicle.max_steer == 25.0 * kPi / 180.0);
   CHECK(s.vehicle.max_steer_rate == 90.0 * kPi / 180.0);
-  CHECK(s.plant.vehicle.steer_time_constant == 0.05);
-  // The plant's vehicle is the controller's but for the wheelbase.
+  CHECK(s.vehicle.steer_time_constant == 0.05);        // the controller's model
+  CHECK(s.plant.vehicle.steer_time_constant == 0.12);  // simulation.plant_steer_time_constant_s
+  CHECK(s.simulation.measure_steering);
+  // The plant's vehicle is the controller's but for the wheelbase and the lag.
   CHECK(s.plant.vehicle.width == 0.25);
   CHECK(s.plant.vehicle.max_steer == s.vehicle.max_steer);
   CHECK(s.plant.vehicle.max_steer_rate == s.vehicle.max_steer_rate);

@@ -79,6 +79,12 @@ if(PATHMPC_BUILD_TESTS)
     set_tests_properties(pathmpc_sim:${T_NAME}:thesis PROPERTIES
       FIXTURES_REQUIRED "${_fixtures}" LABELS tool TIMEOUT 60)
   endfunction()
+  # The steering lag declared (0.1 s) but the plant's twice as slow, with the measured wheel angle
+  # given to the controller at every step (issue 14): still no collision.
+  pathmpc_sim_test(RUN NAME lag_mismatch_measured RC 0
+    ARGS "${_scenarios}/thesis_obstacles.json|--set|vehicle.steer_time_constant_s=0.1|--set|simulation.plant_steer_time_constant_s=0.2|--set|simulation.measure_steering=true"
+    CHECKS "collisions==0|road_departure==false|min_clearance_m>=0")
+
   # tau = 0 reproduces the results of the model without the actuator lag (commit d56ef1b) bit for
   # bit: the SHA-256 of each run's log without its timing columns, made with that commit's
   # pathmpc-sim (check_log_digest.cmake without EXPECT_SHA256 prints it). They pin this platform's floating

@@ -58,6 +58,7 @@ RunResult run_scenario(const Scenario& sc, const RowCallback& progress) {
   ss.distance = sc.simulation.distance_m;
   ss.max_time = sc.simulation.max_time_s;
   ss.speed = sc.speed_m_s;
+  ss.measure_steering = sc.simulation.measure_steering;
   if (progress) ss.progress = progress;
 
   const auto t0 = std::chrono::steady_clock::now();

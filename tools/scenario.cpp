@@ -425,6 +425,7 @@ void parse_simulation(Object o, SimulationSpec& s, sim::PlantSettings<double>& p
                       PlantOverrides& overrides) {
   o.number("distance_m", s.distance_m, ge(0));
   o.number("max_time_s", s.max_time_s, gt(0));
+  o.boolean("measure_steering", s.measure_steering);
   o.integer("delay_steps", plant.delay_steps, 0, 100);
   o.optional_number("plant_wheelbase_m", overrides.wheelbase, gt(0));
   o.optional_number("plant_steer_time_constant_s", overrides.steer_time_constant, ge(0));
@@ -831,6 +832,7 @@ json simulation_json(const Scenario& sc) {
   return {
       {"distance_m", sc.simulation.distance_m},
       {"max_time_s", sc.simulation.max_time_s},
+      {"measure_steering", sc.simulation.measure_steering},
       {"delay_steps", p.delay_steps},
       {"plant_wheelbase_m", p.vehicle.wheelbase},
       {"plant_steer_time_constant_s", p.vehicle.steer_time_constant},

@@ -88,6 +88,7 @@ struct ObstacleSpec {
 struct SimulationSpec {
   double distance_m{9.0};   ///< [m] along the path; 0 = a lap (closed) / to the end (open), >= 0
   double max_time_s{60.0};  ///< [s], > 0
+  bool measure_steering{false};  ///< the controller gets the plant's wheel angle at every step
 };
 
 /// A setting that the scenario does not give but the tool derives from it (docs/scenario-format.md

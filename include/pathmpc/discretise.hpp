@@ -257,10 +257,13 @@ void linearise_moving(const SpatialBicycle<Scalar>& model, const VectorX<Scalar>
   eigen_assert(out.size() == kappa.size() && x_bar.cols() == kappa.size() &&
                u_bar.cols() == kappa.size() && x_bar.rows() == model.num_states() &&
                u_bar.rows() == model.num_inputs());
+  ModelVector<Scalar> x;
+  InputVector<Scalar> u;
   for (Index k = 0; k < kappa.size(); ++k) {
     const auto i = static_cast<std::size_t>(k);
-    discretise_stage(model, ModelVector<Scalar>(x_bar.col(k)), InputVector<Scalar>(u_bar.col(k)),
-                     kappa(k), ds, speed, method, out.A[i], out.B[i], out.c[i]);
+    detail::assign_coefficients(x, x_bar.col(k));
+    detail::assign_coefficients(u, u_bar.col(k));
+    discretise_stage(model, x, u, kappa(k), ds, speed, method, out.A[i], out.B[i], out.c[i]);
   }
 }
 

@@ -84,6 +84,7 @@ inline void check_same(const Scenario& a, const Scenario& b) {
   PATHMPC_FUZZ_SAME(vehicle.rear_overhang);
   PATHMPC_FUZZ_SAME(vehicle.max_steer);
   PATHMPC_FUZZ_SAME(vehicle.max_steer_rate);
+  PATHMPC_FUZZ_SAME(vehicle.steer_time_constant);
   PATHMPC_FUZZ_SAME(plant.vehicle.steer_time_constant);
   PATHMPC_FUZZ_EQ(path.source);
   PATHMPC_FUZZ_EQ(path.waypoints);
@@ -137,6 +138,7 @@ inline void check_same(const Scenario& a, const Scenario& b) {
   PATHMPC_FUZZ_EQ(controller.max_obstacles);
   PATHMPC_FUZZ_SAME(simulation.distance_m);
   PATHMPC_FUZZ_SAME(simulation.max_time_s);
+  PATHMPC_FUZZ_EQ(simulation.measure_steering);
   PATHMPC_FUZZ_EQ(plant.delay_steps);
   PATHMPC_FUZZ_SAME(plant.vehicle.wheelbase);
   PATHMPC_FUZZ_SAME(plant.noise_lateral);

@@ -12,7 +12,8 @@
 ///  2. the run ends, before stepping, when the distance has been travelled along the path
 ///     (completed = true), when t_k >= max_time, when the true pose cannot be projected, or when
 ///     the rear-axle centre is off the road: e_y > road_left(s) or e_y < -road_right(s);
-///  3. controller.step(plant.measured_pose(), speed);
+///  3. controller.step(plant.measured_pose(), speed), or with measure_steering also the plant's
+///     wheel angle (controller.step(pose, speed, plant.steering()));
 ///  4. plant.step(command, speed, Ts); a row is logged (the state at t_k, the command, the wheel
 ///     angle at t_k + Ts); then, if the controller reported projection_failed, the run ends.
 /// The caller puts the plant at its start (Plant::reset) and prepares the controller (e.g.
@@ -50,6 +51,9 @@ struct SimulationSettings {
   std::optional<Scalar> road_left{};
   /// [m] the run stops when e_y < -road_right; unset as for road_left.
   std::optional<Scalar> road_right{};
+  /// Give the controller the plant's wheel angle at every step (a steering-angle sensor); without
+  /// it a controller that models the actuator's lag estimates the angle from its commands.
+  bool measure_steering{false};
   /// Called with every logged row (optional).
   std::function<void(const SimulationRow<Scalar>&)> progress{};
 
@@ -189,7 +193,10 @@ SimulationLog<Scalar> run_closed_loop(MpcController<Scalar>& controller, Plant<S
     log.termination = detail::stop_reason(path, settings, pr.state, s_unwrapped, t, ts);
     if (!log.termination.empty()) break;
 
-    const StepResult<Scalar>& res = controller.step(plant.measured_pose(), settings.speed);
+    const StepResult<Scalar>& res =
+        settings.measure_steering
+            ? controller.step(plant.measured_pose(), settings.speed, plant.steering())
+            : controller.step(plant.measured_pose(), settings.speed);
     plant.step(res.steering, settings.speed, ts);
     log.rows.push_back(detail::make_row(t, s_unwrapped, pose, pr.state, res, plant.steering()));
     if (settings.progress) settings.progress(log.rows.back());
