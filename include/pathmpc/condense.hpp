@@ -8,7 +8,9 @@
 /// and without the matrix powers of Eq. (16)).
 ///
 /// Decision vector z = (du_0 .. du_{N-1}, eps_steer, eps_near, eps_corridor), n = N + 3.
-/// Augmented state xa_k = (e_y, e_psi, u_{k-1}); xa_{k+1} = Aa_k xa_k + Ba_k du_k + ca_k.
+/// Augmented state xa_k = (e_y, e_psi, [delta,] u_{k-1}), with the wheel angle delta when the
+/// actuator's lag is modelled (docs/formulation.md §9, "Steering actuator");
+/// xa_{k+1} = Aa_k xa_k + Ba_k du_k + ca_k.
 /// Cost (docs/formulation.md §10; thesis Eq. (10a), generalised):
 ///     sum_{k=1..N} Q1 (e_y,k - eref_{k-1})^2 + Q2 e_psi,k^2 + Q4 (u_{k-1} - uref_{k-1})^2
 ///     + R du_{k-1}^2
