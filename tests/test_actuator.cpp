@@ -320,3 +320,34 @@ TEST_CASE("with the lag the command increments are bounded by the actuator's rat
   }
   CHECK(largest == Approx(step_limit).epsilon(1e-12));  // the converted limit binds
 }
+
+TEST_CASE("float and double agree with the lag modelled", "[actuator][controller][float]") {
+  // The same closed loop in both scalars (the plant lags as the model says): the float
+  // controller's commands stay within 1e-3 rad of the double one's.
+  auto run = [](auto scalar) {
+    using S = decltype(scalar);
+    VehicleParameters<S> v;
+    v.steer_time_constant = S(0.08);
+    ControllerSettings<S> s = pathmpc_test::thesis_settings<S>();
+    s.delay_steps = 1;
+    MpcController<S> c(v, pathmpc_test::thesis_path<S>(), s);
+    c.set_obstacles(pathmpc_test::thesis_obstacles<S>());
+    sim::PlantSettings<S> ps;
+    ps.vehicle = v;
+    ps.delay_steps = 1;
+    sim::Plant<S> plant(ps);
+    plant.reset(Pose2<S>{S(0), S(0.2), S(0)}, S(0));
+    std::vector<double> commands;
+    for (int i = 0; i < 150; ++i) {
+      const StepResult<S>& r = c.step(plant.measured_pose(), S(0.5));
+      REQUIRE(usable(r.status));
+      commands.push_back(double(r.steering));
+      plant.step(r.steering, S(0.5), s.sample_time);
+    }
+    return commands;
+  };
+  const std::vector<double> d = run(0.0), f = run(0.0f);
+  double largest = 0;
+  for (std::size_t i = 0; i < d.size(); ++i) largest = std::max(largest, std::abs(d[i] - f[i]));
+  CHECK(largest <= 1e-3);
+}
