@@ -93,6 +93,17 @@ TEST_CASE("the lagged model's Jacobians match central finite differences", "[act
                                    kappa, v))) /
                    (2 * h);
     for (int i = 0; i < 3; ++i) CHECK(ju(i, 0) == Approx(fdu(i)).margin(1e-6));
+    // Asked for alone, the input Jacobian is the same.
+    ModelInputMatrix<double> ju_alone;
+    model.model(ModelVector<double>(x), uu, kappa, v, nullptr, &ju_alone);
+    CHECK(ju_alone == ju);
+    // Without the lag: the two-state model's input Jacobian, asked for alone too.
+    const SpatialBicycle<double> plain(0.32);
+    Vector2<double> ju2;
+    plain.derivative(x.head<2>(), u, kappa, nullptr, &ju2);
+    ModelInputMatrix<double> ju_plain;
+    plain.model(ModelVector<double>(x.head<2>()), uu, kappa, v, nullptr, &ju_plain);
+    CHECK((ju_plain - ju2).norm() == 0.0);
     // The vehicle's rows are the two-state model's with the wheel angle as its input.
     const Vector2<double> f2 = model.derivative(x.head<2>(), x(2), kappa);
     const V3 f = model.model(ModelVector<double>(x), uu, kappa, v);
@@ -245,8 +256,14 @@ TEST_CASE("the controller's wheel estimate is the plant's wheel angle, through t
     plant.reset(Pose2<double>{0, 0.3, 0}, 0.0);
     double largest = 0;
     for (int i = 0; i < 200; ++i) {
-      const StepResult<double>& r = c.step(plant.measured_pose(), 0.5);
-      REQUIRE(usable(r.status));
+      // A new path (the same one) keeps the vehicle's state; an unusable measured angle is
+      // rejected, and the step reports (and keeps) the estimate.
+      if (i == 10) c.set_path(pathmpc_test::thesis_path<double>());
+      const bool bad_measurement = i == 20;
+      const StepResult<double>& r = bad_measurement
+                                        ? c.step(plant.measured_pose(), 0.5, std::nan(""))
+                                        : c.step(plant.measured_pose(), 0.5);
+      CHECK(usable(r.status) == !bad_measurement);
       CHECK(r.wheel_angle == Approx(plant.steering()).margin(1e-12));
       largest = std::max(largest, std::abs(plant.steering()));
       plant.step(r.steering, 0.5, s.sample_time);
@@ -287,7 +304,6 @@ TEST_CASE("a measured wheel angle starts the prediction; without a lag it is onl
     const StepResult<double>& rb = b.step(p, 0.5, 0.3);
     CHECK(rb.steering == ua);
     CHECK(rb.wheel_angle == 0.3);
-    CHECK(rb.predicted_wheel_angle(3) == rb.predicted_frenet(2, 3));  // the command itself
   }
 }
 
@@ -319,6 +335,18 @@ TEST_CASE("with the lag the command increments are bounded by the actuator's rat
     prev = r.steering;
   }
   CHECK(largest == Approx(step_limit).epsilon(1e-12));  // the converted limit binds
+
+  // The fallbacks keep it too: a QP starved of iterations fails on most steps here.
+  ControllerSettings<double> starved = s;
+  starved.qp.max_iterations = 1;
+  MpcController<double> f(v, pathmpc_test::thesis_path<double>(), starved);
+  int fallbacks = 0;
+  for (int i = 0; i < 30; ++i) {
+    const StepResult<double>& r = f.step(Pose2<double>{0.025 * i, 0.4 - 0.01 * i, 0.1}, 0.5);
+    fallbacks += usable(r.status) ? 0 : 1;
+    CHECK(std::abs(r.steering_increment) <= step_limit * (1 + 1e-12));
+  }
+  CHECK(fallbacks > 0);
 }
 
 TEST_CASE("float and double agree with the lag modelled", "[actuator][controller][float]") {

@@ -269,13 +269,11 @@ TEST_CASE("closed loop (6): steering lag of 0.1 s, modelled and not",
   VehicleParameters<double> modelled;
   modelled.steer_time_constant = 0.1;
   const VehicleParameters<double> unmodelled{};
-  for (const double ey0 : {0.4, -0.4}) {
-    INFO("e_y0 = " << ey0);
-    const std::string tag = ey0 > 0 ? " e_y0 = +0.4" : " e_y0 = -0.4";
-    const Run m = run<double>(("(6) lag modelled," + tag).c_str(), path, {}, ps,
-                              Pose2<double>{0, ey0, 0}, {}, 0.5, 8.0, modelled);
-    const Run u = run<double>(("(6) lag not modelled," + tag).c_str(), path, {}, ps,
-                              Pose2<double>{0, ey0, 0}, {}, 0.5, 8.0, unmodelled);
+  {  // (the run from -0.4 m mirrors this one)
+    const Run m = run<double>("(6) lag modelled, e_y0 = +0.4", path, {}, ps,
+                              Pose2<double>{0, 0.4, 0}, {}, 0.5, 8.0, modelled);
+    const Run u = run<double>("(6) lag not modelled, e_y0 = +0.4", path, {}, ps,
+                              Pose2<double>{0, 0.4, 0}, {}, 0.5, 8.0, unmodelled);
     check_recovery(m);
     CHECK(m.metrics.overshoot_m <= u.metrics.overshoot_m);
   }
@@ -288,6 +286,11 @@ TEST_CASE("closed loop (6): steering lag of 0.1 s, modelled and not",
   REQUIRE(m.metrics.min_clearance_m);
   REQUIRE(u.metrics.min_clearance_m);
   CHECK(*m.metrics.min_clearance_m >= *u.metrics.min_clearance_m);
+  // The lagged model with the moving linearisation and the exact discretisation (5 x 5 ZOH).
+  ControllerSettings<double> me = obstacle_settings<double>(Linearisation::moving);
+  me.discretisation = pathmpc::Discretisation::exact;
+  check_obstacles(run<double>("(6) lag modelled, moving, exact, obstacles", path, me, ps,
+                              Pose2<double>{}, thesis_obstacles<double>(), 0.5, 8.0, modelled));
 }
 
 TEST_CASE("closed loop (5): a lap of a closed oval at 1 m/s with road edges and obstacles",

@@ -270,12 +270,7 @@ class MpcController {
     wheel_ = last_command_;
     acting_command_ = last_command_;
     wheel_moved_ = false;
-    have_plan_ = false;
-    plan_age_ = 0;
-    solver_.clear_working_set();
-    projector_.reset();
-    planner_.reset_sides();
-    condenser_.invalidate();
+    forget_plan();
   }
 
   /// Replaces the obstacles (between steps; allocation-free up to settings().max_obstacles).
@@ -290,8 +285,9 @@ class MpcController {
   void set_obstacle_side(Index i, PassSide side) { planner_.set_side(i, side); }
 
   /// Replaces the path (between steps; allocates: the path's copy, the projector's per-piece
-  /// data and a copy of the obstacle list). Resets the warm starts and re-maps the obstacles onto
-  /// the new path.
+  /// data and a copy of the obstacle list). Resets the warm starts, the plan and the side choices
+  /// and re-maps the obstacles onto the new path; the vehicle's own state (the last command, the
+  /// commands in the delay queue, the wheel angle's estimate) carries on.
   /// @throws std::invalid_argument when the path is empty.
   void set_path(const ReferencePath<Scalar>& path) {
     if (path.length() <= Scalar(0))
@@ -299,7 +295,7 @@ class MpcController {
     path_ = path;
     projector_.set_path(path_);
     planner_.set_path(path_);  // its own projector must see the new path's pieces too
-    reset(last_command_);
+    forget_plan();
   }
 
   /// One control step for the measured rear-axle pose [m, m, rad] and speed v [m/s].
@@ -334,6 +330,16 @@ class MpcController {
   // and the side selection needs room for the vehicle's width.
   CorridorInflation<Scalar> corridor_inflation() const {
     return {settings_.safety_margin, Scalar(0), vehicle_.width};
+  }
+
+  // What reset() and set_path() forget: the warm starts, the plan and the side choices.
+  void forget_plan() {
+    have_plan_ = false;
+    plan_age_ = 0;
+    solver_.clear_working_set();
+    projector_.reset();
+    planner_.reset_sides();
+    condenser_.invalidate();
   }
 
   static double micros(Clock::duration d) {
@@ -465,12 +471,11 @@ bool MpcController<Scalar>::estimate_wheel(Scalar measured, bool wheel_measured)
     wheel_ = acting_command_;
   }
   wheel_moved_ = false;
-  if (wheel_measured) {
-    if (!std::isfinite(measured)) return false;
+  const bool usable_measurement = !wheel_measured || std::isfinite(measured);
+  if (wheel_measured && usable_measurement)
     wheel_ = std::max(-vehicle_.max_steer, std::min(vehicle_.max_steer, measured));
-  }
-  result_.wheel_angle = wheel_;
-  return true;
+  result_.wheel_angle = wheel_;  // the estimate when the measurement is unusable
+  return usable_measurement;
 }
 
 // Where the plan starts: the commands still in the actuator's queue act first, each for one
@@ -746,7 +751,7 @@ const StepResult<Scalar>& MpcController<Scalar>::command(Scalar du, ControllerSt
     du = Scalar(0);
     status = ControllerStatus::fallback_hold;
   }
-  const Scalar dmax = settings_.max_steer_increment;
+  const Scalar dmax = stage_.max_steer_increment;  // with a lag: min(du_max, max_steer_rate Ts)
   du = std::max(-dmax, std::min(dmax, du));
   const Scalar u = std::max(-vehicle_.max_steer, std::min(vehicle_.max_steer, last_command_ + du));
   r.steering_increment = u - last_command_;

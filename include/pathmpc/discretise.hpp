@@ -127,6 +127,24 @@ void assign_coefficients(Dst& dst, const Src& src) {
     for (Index i = 0; i < src.rows(); ++i) dst(i, j) = src(i, j);
 }
 
+/// Zero-order hold of the affine model x' = Jx x + Ju u + w over ds (docs/formulation.md §8):
+/// exp([Jx Ju w; 0 0 0; 0 0 0] ds) = [A B c; 0 1 0; 0 0 1], one (NX + 2)-square exponential.
+template <typename Scalar, int NX>
+void zero_order_hold(const Eigen::Matrix<Scalar, NX, NX>& jx,
+                     const Eigen::Matrix<Scalar, NX, 1>& ju, const Eigen::Matrix<Scalar, NX, 1>& w,
+                     Scalar ds, Eigen::Matrix<Scalar, NX, NX>& A, Eigen::Matrix<Scalar, NX, 1>& B,
+                     Eigen::Matrix<Scalar, NX, 1>& c) {
+  using Mat = Eigen::Matrix<Scalar, NX + 2, NX + 2>;
+  Mat m = Mat::Zero();
+  m.template topLeftCorner<NX, NX>() = jx * ds;
+  m.template block<NX, 1>(0, NX) = ju * ds;
+  m.template block<NX, 1>(0, NX + 1) = w * ds;
+  const Mat e = detail::expm<Scalar, NX + 2>(m);
+  A = e.template topLeftCorner<NX, NX>();
+  B = e.template block<NX, 1>(0, NX);
+  c = e.template block<NX, 1>(0, NX + 1);
+}
+
 /// The stage of the two-state bicycle (no actuator lag): docs/formulation.md §7-8, the form of
 /// the thesis. Euler: A = I + ds Jx, B = ds Ju, c = ds w; exact: one 4 x 4 matrix exponential.
 template <typename Scalar>
@@ -143,15 +161,7 @@ void discretise_bicycle(const SpatialBicycle<Scalar>& model, const SpatialState<
     c = ds * w;
     return;
   }
-  // Zero-order hold: exp([Jx Ju w; 0 0 0; 0 0 0] ds) = [A B c; 0 1 0; 0 0 1].
-  Eigen::Matrix<Scalar, 4, 4> m = Eigen::Matrix<Scalar, 4, 4>::Zero();
-  m.template topLeftCorner<2, 2>() = jx * ds;
-  m.template block<2, 1>(0, 2) = ju * ds;
-  m.template block<2, 1>(0, 3) = w * ds;
-  const Eigen::Matrix<Scalar, 4, 4> e = detail::expm<Scalar, 4>(m);
-  A = e.template topLeftCorner<2, 2>();
-  B = e.template block<2, 1>(0, 2);
-  c = e.template block<2, 1>(0, 3);
+  zero_order_hold<Scalar, 2>(jx, ju, w, ds, A, B, c);
 }
 
 /// The stage of the bicycle with the actuator lag (x = (e_y, e_psi, delta), docs/formulation.md
@@ -174,9 +184,14 @@ void discretise_lagged_bicycle(const SpatialBicycle<Scalar>& model,
   const V3 ju = jud;
   const V3 x = x_bar;
   const V3 w = f - jx * x - ju * u_bar(0);
-  if (method == Discretisation::euler) {
-    M3 a = M3::Identity() + ds * jx;
-    V3 b = ds * ju, cc = ds * w;
+  M3 a;
+  V3 b, cc;
+  if (method == Discretisation::exact) {
+    zero_order_hold<Scalar, 3>(jx, ju, w, ds, a, b, cc);
+  } else {
+    a = M3::Identity() + ds * jx;
+    b = ds * ju;
+    cc = ds * w;
     const Scalar g = -jx(2, 2);  // > 0: (1 - kappa e_y) / (tau v cos e_psi)
     const Scalar q = std::exp(-g * ds);
     const Scalar phi = -std::expm1(-g * ds) / g;  // (1 - q) / g, accurate for small g ds
@@ -185,19 +200,10 @@ void discretise_lagged_bicycle(const SpatialBicycle<Scalar>& model,
     a(2, 2) = q;
     b(2) = phi * ju(2);
     cc(2) = phi * w(2);
-    assign_coefficients(A, a);
-    assign_coefficients(B, b);
-    assign_coefficients(c, cc);
-    return;
   }
-  Eigen::Matrix<Scalar, 5, 5> m = Eigen::Matrix<Scalar, 5, 5>::Zero();
-  m.template topLeftCorner<3, 3>() = jx * ds;
-  m.template block<3, 1>(0, 3) = ju * ds;
-  m.template block<3, 1>(0, 4) = w * ds;
-  const Eigen::Matrix<Scalar, 5, 5> e = detail::expm<Scalar, 5>(m);
-  assign_coefficients(A, e.template topLeftCorner<3, 3>());
-  assign_coefficients(B, e.template block<3, 1>(0, 3));
-  assign_coefficients(c, e.template block<3, 1>(0, 4));
+  assign_coefficients(A, a);
+  assign_coefficients(B, b);
+  assign_coefficients(c, cc);
 }
 
 }  // namespace detail

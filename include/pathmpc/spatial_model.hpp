@@ -105,7 +105,8 @@ class SpatialBicycle {
     Vector2<Scalar> u2;
     const Scalar delta = models_actuator() ? x(2) : u(0);
     const SpatialState<Scalar> f2 =
-        derivative(x.template head<2>(), delta, kappa, jx ? &j2 : nullptr, jx ? &u2 : nullptr);
+        derivative(x.template head<2>(), delta, kappa, jx ? &j2 : nullptr,
+                   (jx || ju) ? &u2 : nullptr);
     ModelVector<Scalar> f(nx);
     f.template head<2>() = f2;
     if (jx != nullptr) jx->template topLeftCorner<2, 2>() = j2;
