@@ -104,9 +104,8 @@ class SpatialBicycle {
     Matrix2<Scalar> j2;
     Vector2<Scalar> u2;
     const Scalar delta = models_actuator() ? x(2) : u(0);
-    const SpatialState<Scalar> f2 =
-        derivative(x.template head<2>(), delta, kappa, jx ? &j2 : nullptr,
-                   (jx || ju) ? &u2 : nullptr);
+    const SpatialState<Scalar> f2 = derivative(x.template head<2>(), delta, kappa,
+                                               jx ? &j2 : nullptr, (jx || ju) ? &u2 : nullptr);
     ModelVector<Scalar> f(nx);
     f.template head<2>() = f2;
     if (jx != nullptr) jx->template topLeftCorner<2, 2>() = j2;
