@@ -102,3 +102,9 @@ message(STATUS "${last}")
     PROPERTIES LABELS tool)
 endif()
 # ---- end of the QP solver section ----------------------------------------------------------------
+
+# pathmpc against DAQP on identical QP sequences: only with -DPATHMPC_DAQP_DIR=<a DAQP build>.
+set(PATHMPC_DAQP_DIR "" CACHE PATH "a DAQP build or install to compare the QP solver with (optional)")
+if(PATHMPC_DAQP_DIR)
+  add_subdirectory(peers)
+endif()

@@ -496,9 +496,11 @@ int dump_qps(const Options& o) {
       throw std::runtime_error(file + " does not read back to the same QP");
     ++written;
   });
+  const pathmpc::QpProblem<double>& qp = loop.controller().last_qp();
   std::printf("wrote %d QPs (Np = %ld, %s linearisation, n = %ld, m = %ld) to %s; %d unusable\n",
-              written, static_cast<long>(np), pathmpc::to_string(lin), static_cast<long>(np + 2),
-              static_cast<long>(4 * np), o.dump_dir.c_str(), unusable);
+              written, static_cast<long>(np), pathmpc::to_string(lin),
+              static_cast<long>(qp.num_variables()), static_cast<long>(qp.num_constraints()),
+              o.dump_dir.c_str(), unusable);
   return unusable == 0 ? 0 : 1;
 }
 
