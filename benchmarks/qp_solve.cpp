@@ -15,6 +15,8 @@
 //
 // Exit codes: 0 every solve optimal, 1 some solve not optimal (JSON still printed), 2 bad usage or
 // an unreadable / malformed file (message on stderr, naming the line).
+#include "qp_sequence.hpp"
+
 #include <pathmpc/qp.hpp>
 #include <pathmpc/sim/metrics.hpp>
 
@@ -97,24 +99,17 @@ int solve_one(const std::string& path, int repeat) {
 int solve_sequence(const std::string& dir, int repeat) {
   namespace fs = std::filesystem;
   std::vector<std::string> files;
-  std::error_code ec;
-  for (const auto& entry : fs::directory_iterator(dir, ec)) {
-    const std::string name = entry.path().filename().string();
-    if (entry.is_regular_file() && name.rfind("step_", 0) == 0 && name.size() > 4 &&
-        name.substr(name.size() - 4) == ".qps") {
-      files.push_back(entry.path().string());
-    }
-  }
-  if (ec) {
+  try {
+    files = pathmpc_bench::qp_sequence_files(dir);
+  } catch (const fs::filesystem_error& e) {
     std::fprintf(stderr, "qp_solve: cannot read directory '%s': %s\n", dir.c_str(),
-                 ec.message().c_str());
+                 e.code().message().c_str());
     return 2;
   }
   if (files.empty()) {
     std::fprintf(stderr, "qp_solve: no step_*.qps files in '%s'\n", dir.c_str());
     return 2;
   }
-  std::sort(files.begin(), files.end());
   std::vector<pathmpc::QpsData> qps;
   for (const auto& f : files) {
     try {
@@ -133,15 +128,10 @@ int solve_sequence(const std::string& dir, int repeat) {
     const pathmpc::QpProblem<double>* prev = nullptr;
     for (std::size_t k = 0; k < count; ++k) {
       const auto& qp = qps[k].problem;
-      std::uint32_t mask = pathmpc::kQpUpdateAll;
+      const std::uint32_t mask = pathmpc_bench::qp_sequence_update_mask(prev, qp);
       if (!prev || prev->num_variables() != qp.num_variables() ||
-          prev->num_constraints() != qp.num_constraints()) {
+          prev->num_constraints() != qp.num_constraints())
         solver.reserve(qp.num_variables(), qp.num_constraints());  // cold, new sizes
-      } else {
-        mask = pathmpc::kQpUpdateGradient | pathmpc::kQpUpdateBounds;
-        if (prev->H != qp.H) mask |= pathmpc::kQpUpdateHessian;
-        if (prev->A != qp.A) mask |= pathmpc::kQpUpdateConstraints;
-      }
       if (k == 0) solver.clear_working_set();
       const auto& res = solver.solve(qp, mask);
       times[k].push_back(res.solve_time_us);

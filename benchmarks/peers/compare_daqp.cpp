@@ -14,6 +14,8 @@
 // checked against each other (objective and x). Built only when CMake is given a DAQP build
 // (PATHMPC_DAQP_DIR); never required.
 
+#include "../qp_sequence.hpp"
+
 #include <pathmpc/qp/active_set.hpp>
 #include <pathmpc/qp/qps.hpp>
 #include <pathmpc/sim/metrics.hpp>
@@ -70,18 +72,6 @@ double objective(const Qp& qp, const double* x) {
   return 0.5 * v.dot(qp.H * v) + qp.g.dot(v);
 }
 
-std::vector<std::string> sequence_files(const std::string& dir) {
-  std::vector<std::string> files;
-  for (const auto& e : std::filesystem::directory_iterator(dir)) {
-    const std::string name = e.path().filename().string();
-    if (e.is_regular_file() && name.rfind("step_", 0) == 0 && name.size() > 4 &&
-        name.substr(name.size() - 4) == ".qps")
-      files.push_back(e.path().string());
-  }
-  std::sort(files.begin(), files.end());
-  return files;
-}
-
 struct Times {
   std::vector<std::vector<double>> us;  // [qp][round]
   std::vector<std::vector<double>> x;   // [qp]: the last round's solution
@@ -93,15 +83,9 @@ void round_pathmpc(const std::vector<pathmpc::QpsData>& qps, pathmpc::ActiveSetS
                    Times& t) {
   for (std::size_t k = 0; k < qps.size(); ++k) {
     const Qp& qp = qps[k].problem;
-    std::uint32_t mask = pathmpc::kQpUpdateAll;
-    if (k > 0) {
-      const Qp& prev = qps[k - 1].problem;
-      mask = pathmpc::kQpUpdateGradient | pathmpc::kQpUpdateBounds;
-      if (prev.H != qp.H) mask |= pathmpc::kQpUpdateHessian;
-      if (prev.A != qp.A) mask |= pathmpc::kQpUpdateConstraints;
-    } else {
-      s.clear_working_set();
-    }
+    const std::uint32_t mask =
+        pathmpc_bench::qp_sequence_update_mask(k > 0 ? &qps[k - 1].problem : nullptr, qp);
+    if (k == 0) s.clear_working_set();
     const auto t0 = Clock::now();
     const pathmpc::QpResult<double>& r = s.solve(qp, mask);
     const auto t1 = Clock::now();
@@ -180,7 +164,7 @@ Summary summarise(const Times& t) {
 }
 
 int run(const std::string& dir, int rounds, const std::string& label) {
-  const std::vector<std::string> files = sequence_files(dir);
+  const std::vector<std::string> files = pathmpc_bench::qp_sequence_files(dir);
   if (files.size() < 2) {
     std::fprintf(stderr, "compare_daqp: fewer than two step_*.qps files in '%s'\n", dir.c_str());
     return 2;

@@ -160,12 +160,12 @@ class Condenser {
     eigen_assert(data.body_gain_e_y.rows() == layout_.body_points() &&
                  data.body_gain_e_y.cols() == n_ && data.body_gain_e_psi.cols() == n_);
     std::uint32_t mask = kQpUpdateGradient | kQpUpdateBounds;
-    visit([&](auto& st) {
+    visit(*this, [&](auto& st) {
       using Stages = std::decay_t<decltype(st)>;
       const bool same_stages = st.load(model);
       const bool same = have_structure_ && w == weights_ && data.body_gain_e_y == gain_e_y_ &&
                         data.body_gain_e_psi == gain_e_psi_ && same_stages;
-      const auto cw = condensing_weights<Stages::NA, 1>(w);
+      const auto cw = condensing_weights<Stages::NA, Stages::kInputs>(w);
       if (!same) {
         weights_ = w;
         gain_e_y_ = data.body_gain_e_y;
@@ -185,7 +185,7 @@ class Condenser {
   void predict(const VectorX<Scalar>& z, MatrixX<Scalar>& states) const {
     eigen_assert(states.cols() == n_ && states.rows() == augmented_size() &&
                  z.size() >= layout_.num_variables());
-    visit([&](const auto& st) { st.predict(z, layout_, states); });
+    visit(*this, [&](const auto& st) { st.predict(z, layout_, states); });
   }
 
   /// Largest violation [m or rad] of the hard (un-slacked) steering and corridor limits of stage k
@@ -202,16 +202,12 @@ class Condenser {
   }
 
  private:
-  // Runs f on the kernel of the reserved sizes (no-op before reserve()).
-  template <typename F>
-  void visit(F&& f) {
-    if (auto* a = std::get_if<detail::CondensedStages<Scalar, 2, 1>>(&stages_)) f(*a);
-    if (auto* b = std::get_if<detail::CondensedStages<Scalar, 3, 1>>(&stages_)) f(*b);
-  }
-  template <typename F>
-  void visit(F&& f) const {
-    if (const auto* a = std::get_if<detail::CondensedStages<Scalar, 2, 1>>(&stages_)) f(*a);
-    if (const auto* b = std::get_if<detail::CondensedStages<Scalar, 3, 1>>(&stages_)) f(*b);
+  // Runs f on the kernel of the reserved sizes (no-op before reserve()); Self is Condenser or
+  // const Condenser.
+  template <typename Self, typename F>
+  static void visit(Self& self, F&& f) {
+    if (auto* a = std::get_if<detail::CondensedStages<Scalar, 2, 1>>(&self.stages_)) f(*a);
+    if (auto* b = std::get_if<detail::CondensedStages<Scalar, 3, 1>>(&self.stages_)) f(*b);
   }
 
   // The cost of docs/formulation.md §10 on the augmented state: Q1 on e_y, Q2 on e_psi, nothing
@@ -220,8 +216,8 @@ class Condenser {
   detail::CondensingWeights<Scalar, NA, NU> condensing_weights(const CostWeights<Scalar>& w) const {
     detail::CondensingWeights<Scalar, NA, NU> c;
     c.state.setZero();
-    c.state(0) = w.e_y + Scalar(0);
-    c.state(1) = w.e_psi + Scalar(0);
+    c.state(0) = w.e_y;
+    c.state(1) = w.e_psi;
     c.state(NA - NU) = w.steer;
     c.terminal = c.state;
     c.terminal(0) = w.e_y + w.terminal_e_y;

@@ -32,6 +32,7 @@ template <typename Scalar, int NX, int NU>
 class CondensedStages {
  public:
   static constexpr int NA = NX + NU;           ///< augmented states
+  static constexpr int kInputs = NU;           ///< the model's inputs
   static constexpr int kSteer = NX;            ///< index of the steering command's u_prev in xa
   using MatA = Eigen::Matrix<Scalar, NA, NA>;  ///< augmented stage matrix
   using MatB = Eigen::Matrix<Scalar, NA, NU>;  ///< augmented input matrix
