@@ -61,6 +61,11 @@ struct CostWeights {
   Scalar terminal_e_psi{Scalar(0)};     ///< extra weight on e_psi at the last stage
   Scalar slack_linear{Scalar(1000)};    ///< rho: exact-penalty weight of each slack, >= 0
   Scalar slack_quadratic{Scalar(100)};  ///< q_eps: quadratic weight of each slack, > 0
+  /// Qv [s^2/m^2] on the speed's deviation from the profile, (E - E_ref)^2 / v_s^2 with
+  /// E = v^2/2 (longitudinal control only, docs/formulation.md §17)
+  Scalar speed{Scalar(1)};
+  Scalar accel{Scalar(0.05)};       ///< Qa [s^4/m^2] on the acceleration a_k (longitudinal)
+  Scalar accel_rate{Scalar(0.05)};  ///< Ra [s^4/m^2] on its change per stage (longitudinal), > 0
 
   /// Throws std::invalid_argument naming the first bad field.
   void validate() const {
@@ -73,13 +78,17 @@ struct CostWeights {
     detail::require_non_negative(owner, "terminal_e_psi", double(terminal_e_psi));
     detail::require_non_negative(owner, "slack_linear", double(slack_linear));
     detail::require_positive(owner, "slack_quadratic", double(slack_quadratic));
+    detail::require_non_negative(owner, "speed", double(speed));
+    detail::require_non_negative(owner, "accel", double(accel));
+    detail::require_positive(owner, "accel_rate", double(accel_rate));
   }
 
   /// True when every weight is exactly equal (the Condenser's test for reusing H and A).
   bool operator==(const CostWeights& o) const {
     return e_y == o.e_y && e_psi == o.e_psi && steer == o.steer && steer_rate == o.steer_rate &&
            terminal_e_y == o.terminal_e_y && terminal_e_psi == o.terminal_e_psi &&
-           slack_linear == o.slack_linear && slack_quadratic == o.slack_quadratic;
+           slack_linear == o.slack_linear && slack_quadratic == o.slack_quadratic &&
+           speed == o.speed && accel == o.accel && accel_rate == o.accel_rate;
   }
   /// Negation of operator==.
   bool operator!=(const CostWeights& o) const { return !(*this == o); }
@@ -114,16 +123,23 @@ class Condenser {
       stages_.template emplace<detail::CondensedStages<Scalar, 2, 1>>(horizon);
     else if (inputs == 1 && states == 3)
       stages_.template emplace<detail::CondensedStages<Scalar, 3, 1>>(horizon);
+    else if (inputs == 2 && states == 3)
+      stages_.template emplace<detail::CondensedStages<Scalar, 3, 2>>(horizon);
+    else if (inputs == 2 && states == 4)
+      stages_.template emplace<detail::CondensedStages<Scalar, 4, 2>>(horizon);
     else
       throw std::invalid_argument("Condenser: no model has " + std::to_string(states) +
                                   " states and " + std::to_string(inputs) +
-                                  " inputs (2 or 3 states, 1 input)");
+                                  " inputs (2 or 3 states and 1 input; 3 or 4 and 2)");
     layout_ = OcpLayout(horizon, points_per_side, inputs);
     n_ = horizon;
     states_ = states;
     inputs_ = inputs;
     gain_e_y_.setZero(layout_.body_points(), n_);
     gain_e_psi_.setZero(layout_.body_points(), n_);
+    lat_energy_.setZero(n_);
+    lat_wheel_.setZero(n_);
+    energy_accel_.setZero(n_);
     have_structure_ = false;
   }
 
@@ -163,14 +179,24 @@ class Condenser {
     visit(*this, [&](auto& st) {
       using Stages = std::decay_t<decltype(st)>;
       const bool same_stages = st.load(model);
-      const bool same = have_structure_ && w == weights_ && data.body_gain_e_y == gain_e_y_ &&
-                        data.body_gain_e_psi == gain_e_psi_ && same_stages;
-      const auto cw = condensing_weights<Stages::NA, Stages::kInputs>(w);
+      bool same = have_structure_ && w == weights_ && data.body_gain_e_y == gain_e_y_ &&
+                  data.body_gain_e_psi == gain_e_psi_ && same_stages;
+      if constexpr (Stages::kLongitudinal)
+        same = same && data.speed_scale == speed_scale_ && data.lat_gain_energy == lat_energy_ &&
+               data.lat_gain_wheel == lat_wheel_ && data.energy_accel_gain == energy_accel_;
+      const auto cw = condensing_weights<Stages::NA, Stages::kInputs>(w, data.speed_scale);
       if (!same) {
         weights_ = w;
         gain_e_y_ = data.body_gain_e_y;
         gain_e_psi_ = data.body_gain_e_psi;
-        st.build_structure(cw, gain_e_y_, gain_e_psi_, layout_, qp);
+        if constexpr (Stages::kLongitudinal) {
+          speed_scale_ = data.speed_scale;
+          lat_energy_ = data.lat_gain_energy;
+          lat_wheel_ = data.lat_gain_wheel;
+          energy_accel_ = data.energy_accel_gain;
+        }
+        st.build_structure(cw, gain_e_y_, gain_e_psi_, lat_energy_, lat_wheel_, energy_accel_,
+                           layout_, qp);
         have_structure_ = true;
         mask |= kQpUpdateHessian | kQpUpdateConstraints;
       }
@@ -188,7 +214,8 @@ class Condenser {
     visit(*this, [&](const auto& st) { st.predict(z, layout_, states); });
   }
 
-  /// Largest violation [m or rad] of the hard (un-slacked) steering and corridor limits of stage k
+  /// Largest violation [m, rad, m/s or m/s^2] of the un-slacked steering, corridor, speed and
+  /// lateral-acceleration limits of stage k
   /// for the predicted states ((nx + nu) x N): the steering command's limit and every body
   /// point's bound, by the linearised offsets the QP was built from — positive where the solution
   /// used the slack (docs/formulation.md §11).
@@ -198,6 +225,18 @@ class Condenser {
     Scalar v = std::max(std::abs(u) - data.max_steer, Scalar(0));
     for (Index p = 0; p < data.body_bound.rows(); ++p)
       v = std::max(v, data.body_violation(p, k, ey, epsi));
+    if (layout_.longitudinal()) {
+      // The speed above its bound [m/s] and the linearised lateral acceleration above its limit
+      // [m/s^2].
+      const Scalar e = states(states_ - 1, k);
+      const Scalar wheel = states(states_ == 4 ? 2 : steering_index(), k);
+      const Scalar row = e - data.energy_accel_gain(k) * states(steering_index() + 1, k);
+      const Scalar speed = std::sqrt(std::max(Scalar(2) * row, Scalar(0)));
+      const Scalar limit = std::sqrt(Scalar(2) * std::max(data.energy_max(k), Scalar(0)));
+      const Scalar lat = data.lat_constant(k) + data.lat_gain_energy(k) * e +
+                         data.lat_gain_wheel(k) * wheel;
+      v = std::max(v, std::max(speed - limit, std::abs(lat) - data.max_lat_accel));
+    }
     return v;
   }
 
@@ -208,21 +247,31 @@ class Condenser {
   static void visit(Self& self, F&& f) {
     if (auto* a = std::get_if<detail::CondensedStages<Scalar, 2, 1>>(&self.stages_)) f(*a);
     if (auto* b = std::get_if<detail::CondensedStages<Scalar, 3, 1>>(&self.stages_)) f(*b);
+    if (auto* c = std::get_if<detail::CondensedStages<Scalar, 3, 2>>(&self.stages_)) f(*c);
+    if (auto* d = std::get_if<detail::CondensedStages<Scalar, 4, 2>>(&self.stages_)) f(*d);
   }
 
   // The cost of docs/formulation.md §10 on the augmented state: Q1 on e_y, Q2 on e_psi, nothing
   // on the wheel angle, Q4 on the steering command; the terminal weights add to e_y and e_psi.
+  // With the acceleration: Qv / v_s^2 on E (the speed's deviation scaled to m/s near v_s), Qa on
+  // the acceleration, Ra on its increments (§17).
   template <int NA, int NU>
-  detail::CondensingWeights<Scalar, NA, NU> condensing_weights(const CostWeights<Scalar>& w) const {
+  detail::CondensingWeights<Scalar, NA, NU> condensing_weights(const CostWeights<Scalar>& w,
+                                                               Scalar speed_scale) const {
     detail::CondensingWeights<Scalar, NA, NU> c;
     c.state.setZero();
     c.state(0) = w.e_y;
     c.state(1) = w.e_psi;
     c.state(NA - NU) = w.steer;
+    if constexpr (NU == 2) {
+      c.state(NA - NU - 1) = w.speed / (speed_scale * speed_scale);
+      c.state(NA - 1) = w.accel;
+    }
     c.terminal = c.state;
     c.terminal(0) = w.e_y + w.terminal_e_y;
     c.terminal(1) = w.e_psi + w.terminal_e_psi;
     c.increment.setConstant(w.steer_rate);
+    if constexpr (NU == 2) c.increment(1) = w.accel_rate;
     c.slack_linear = w.slack_linear;
     c.slack_quadratic = w.slack_quadratic;
     return c;
@@ -235,9 +284,13 @@ class Condenser {
   CostWeights<Scalar> weights_{};
   bool have_structure_{false};
   std::variant<std::monostate, detail::CondensedStages<Scalar, 2, 1>,
-               detail::CondensedStages<Scalar, 3, 1>>
+               detail::CondensedStages<Scalar, 3, 1>, detail::CondensedStages<Scalar, 3, 2>,
+               detail::CondensedStages<Scalar, 4, 2>>
       stages_;
   MatrixX<Scalar> gain_e_y_, gain_e_psi_;  // the body points' rows in A (2P x N)
+  VectorX<Scalar> lat_energy_, lat_wheel_;  // the lateral acceleration's rows' gains (N)
+  VectorX<Scalar> energy_accel_;            // the speed rows' gains on the acceleration (N)
+  Scalar speed_scale_{1};
 };
 
 }  // namespace pathmpc

@@ -33,6 +33,33 @@
 
 namespace pathmpc {
 
+/// Longitudinal control: the acceleration as a second input of the same QP (docs/formulation.md
+/// §17). Off by default: the speed is then the measured one, held constant over the horizon (the
+/// thesis's controller).
+template <typename Scalar>
+struct LongitudinalSettings {
+  bool enabled{false};  ///< decide the acceleration too
+  /// v_c [m/s] > 0: the desired (cruise) speed, and the speed weight's scale
+  Scalar cruise_speed{Scalar(1)};
+  /// ds [m] >= 0: the stages' fixed spacing; 0: cruise_speed x sample_time. The horizon is N ds
+  /// long whatever the speed, so a stop ahead stays where it is on the stage grid.
+  Scalar stage_length{Scalar(0)};
+  /// [m/s^2] >= 0: the most the acceleration command changes per stage; 0: no limit of its own
+  /// (max_accel + max_decel)
+  Scalar max_accel_increment{Scalar(0)};
+  /// [m/s] >= 0: at or below this speed, with a stop planned, the motion status is `stopped`
+  Scalar standstill_speed{Scalar(0.02)};
+
+  /// Throws std::invalid_argument naming the first bad field and its value.
+  void validate() const {
+    const char* owner = "LongitudinalSettings";
+    detail::require_positive(owner, "cruise_speed", double(cruise_speed));
+    detail::require_non_negative(owner, "stage_length", double(stage_length));
+    detail::require_non_negative(owner, "max_accel_increment", double(max_accel_increment));
+    detail::require_non_negative(owner, "standstill_speed", double(standstill_speed));
+  }
+};
+
 /// Everything the controller needs besides the vehicle and the path. Defaults: the thesis's
 /// reference scenario (Ts 0.05 s, Np 25, its weights, du_max = pi/60, fixed point, Euler).
 template <typename Scalar>
@@ -57,7 +84,10 @@ struct ControllerSettings {
   /// constraints"); each point adds 2 N rows to the QP.
   Index body_points_per_side{3};
   Index delay_steps{0};            ///< input delay [samples] compensated by prediction, >= 0
-  Scalar min_speed{Scalar(0.05)};  ///< [m/s] below this step() refuses (ds = v Ts -> 0), > 0
+  /// [m/s] > 0: without longitudinal control step() refuses speeds below this (ds = v Ts -> 0);
+  /// with it, the smallest speed the actuator lag's time per stage is computed at (at rest the
+  /// wheel reaches its command within a stage)
+  Scalar min_speed{Scalar(0.05)};
   bool steer_reference_from_curvature{true};  ///< Q4 penalises u - atan(l kappa), not u
   Scalar relaxed_threshold{Scalar(1e-4)};     ///< [m or rad] a slack above this marks "relaxed"
   Index max_obstacles{64};                    ///< obstacles storable without reallocation
@@ -69,6 +99,14 @@ struct ControllerSettings {
   CorridorSettings<Scalar> corridor{};
   /// Settings of the active-set QP solver (max_iterations: 500, set by the constructor).
   QpSettings<Scalar> qp{};
+  /// Longitudinal control (off: constant speed, the thesis's controller).
+  LongitudinalSettings<Scalar> longitudinal{};
+
+  /// The stages' spacing [m] with longitudinal control: stage_length, or cruise_speed Ts.
+  Scalar stage_length() const {
+    return longitudinal.stage_length > 0 ? longitudinal.stage_length
+                                         : longitudinal.cruise_speed * sample_time;
+  }
 
   /// Bounded work per step: 500 working-set changes is ~20x what a warm-started step needs at
   /// Np = 25 and leaves a cold start at Np = 100 room to finish (a starved solve keeps its
@@ -93,6 +131,7 @@ struct ControllerSettings {
     corridor.validate();
     projection.validate();
     qp.validate();
+    longitudinal.validate();
   }
 };
 
@@ -135,6 +174,29 @@ constexpr const char* to_string(ControllerStatus s) {
   return "unknown";
 }
 
+/// What the longitudinal plan does (docs/formulation.md §17, "Safe stop").
+enum class MotionStatus : int {
+  constant_speed = 0,  ///< longitudinal control is off
+  driving = 1,         ///< no stop in the horizon
+  stopping = 2,  ///< the corridor ahead is closed: the plan brakes to a stop before it
+  stopped = 3,   ///< at standstill (<= standstill_speed) before a closed corridor
+};
+
+/// The enumerator's name, e.g. "stopping".
+constexpr const char* to_string(MotionStatus s) {
+  switch (s) {
+    case MotionStatus::constant_speed:
+      return "constant_speed";
+    case MotionStatus::driving:
+      return "driving";
+    case MotionStatus::stopping:
+      return "stopping";
+    case MotionStatus::stopped:
+      return "stopped";
+  }
+  return "unknown";
+}
+
 /// True when the command came from this step's optimisation.
 constexpr bool usable(ControllerStatus s) { return static_cast<int>(s) > 0; }
 
@@ -146,7 +208,12 @@ template <typename Scalar>
 struct StepResult {
   Scalar steering{0};            ///< command u_0 [rad], within +/- max_steer
   Scalar steering_increment{0};  ///< u_0 - u_prev [rad], within +/- max_steer_increment
+  /// a_0 [m/s^2], within [-max_decel, max_accel]: the acceleration command (longitudinal
+  /// control; 0 without it). Without a usable plan (fallback_hold and the statuses < -2) it
+  /// brakes at max_decel.
+  Scalar acceleration{0};
   ControllerStatus status{ControllerStatus::fallback_hold};  ///< how the command was obtained
+  MotionStatus motion{MotionStatus::constant_speed};        ///< what the longitudinal plan does
   /// Status of this step's QP solve; invalid_input when no QP was solved
   QpStatus qp_status{QpStatus::invalid_input};
   int qp_iterations{0};     ///< working-set changes of this step's solve; 0 when none was solved
@@ -159,12 +226,19 @@ struct StepResult {
   ProjectionStatus projection_status{ProjectionStatus::invalid_input};
   FrenetState<Scalar> frenet{};           ///< the measured pose in path coordinates
   FrenetState<Scalar> predicted_start{};  ///< after delay compensation: where the plan starts
-  Scalar ds{0};                           ///< sampling distance v Ts [m]
+  /// [m] the stages' spacing: v Ts, or with longitudinal control the fixed stage_length()
+  Scalar ds{0};
   VectorX<Scalar> predicted_s;            ///< N: s_0 + (k+1) ds
   Eigen::Matrix<Scalar, 3, Eigen::Dynamic> predicted_frenet;  ///< 3 x N: (e_y, e_psi, u_k)
   /// N [rad]: the predicted wheel angle at s_0 + (k+1) ds; the command u_k when the vehicle
   /// declares no actuator lag
   VectorX<Scalar> predicted_wheel_angle;
+  /// N [m/s]: the planned speed at s_0 + (k+1) ds (the measured speed without longitudinal
+  /// control)
+  VectorX<Scalar> predicted_speed;
+  /// N [m/s]: the speed profile that bounds it (cruise speed, lateral-acceleration limit on the
+  /// path, braking to a stop before a closed corridor); +inf without longitudinal control
+  VectorX<Scalar> speed_limit;
   /// [rad] the wheel angle at the measurement: the one given to step(), else the controller's
   /// estimate from its commands (the command itself without a lag)
   Scalar wheel_angle{0};
@@ -200,12 +274,16 @@ class MpcController {
         body_points_(body_side_points(vehicle_, settings_.body_points_per_side)),
         projector_(path_, settings.projection),
         planner_(path_, settings.corridor, corridor_inflation(), settings.max_obstacles),
-        condenser_(settings.horizon, settings.body_points_per_side, model_.num_states(),
-                   SpatialBicycle<Scalar>::num_inputs()),
+        longitudinal_(settings.longitudinal.enabled),
+        condenser_(settings.horizon, settings.body_points_per_side,
+                   model_.num_states() + (longitudinal_ ? 1 : 0),
+                   SpatialBicycle<Scalar>::num_inputs() + (longitudinal_ ? 1 : 0)),
         solver_(condenser_.num_variables(), condenser_.num_constraints(), settings.qp) {
     if (path.length() <= Scalar(0)) throw std::invalid_argument("MpcController: the path is empty");
     const Index n = settings_.horizon;
     sequence_.resize(n, model_.num_states(), SpatialBicycle<Scalar>::num_inputs());
+    if (longitudinal_) reserve_longitudinal();
+    planner_.set_stop_at_blockages(longitudinal_);
     stage_.resize(n, settings_.body_points_per_side);
     side_s_lo_.setZero(settings_.body_points_per_side);
     side_s_hi_.setZero(settings_.body_points_per_side);
@@ -227,6 +305,8 @@ class MpcController {
     result_.predicted_s.setZero(n);
     result_.predicted_frenet.setZero(3, n);
     result_.predicted_wheel_angle.setZero(n);
+    result_.predicted_speed.setZero(n);
+    result_.speed_limit.setConstant(n, infinity<Scalar>());
     result_.predicted_world.setZero(3, n);
     result_.corridor_lower.setZero(n);
     result_.corridor_upper.setZero(n);
@@ -270,6 +350,7 @@ class MpcController {
     wheel_ = last_command_;
     acting_command_ = last_command_;
     wheel_moved_ = false;
+    last_accel_ = Scalar(0);
     forget_plan();
   }
 
@@ -332,6 +413,29 @@ class MpcController {
     return {settings_.safety_margin, Scalar(0), vehicle_.width};
   }
 
+  // Longitudinal storage (docs/formulation.md §17): the extended stage models and the speed
+  // profile over the horizon plus the distance a stop from the cruise speed needs.
+  void reserve_longitudinal() {
+    const Index n = settings_.horizon;
+    const Scalar ds = settings_.stage_length();
+    const Scalar vc = settings_.longitudinal.cruise_speed;
+    const Scalar braking = vc * vc / (Scalar(2) * vehicle_.max_decel);
+    const Scalar extra = std::ceil(braking / ds) + Scalar(2);
+    if (!(extra < Scalar(1e6)))
+      throw std::invalid_argument(
+          "MpcController: the stop from cruise_speed needs more than 1e6 stages of "
+          "stage_length");
+    full_sequence_.resize(n, model_.num_states() + 1, 2);
+    profile_.setZero(n + 1 + static_cast<Index>(extra));
+    stage_.max_accel = vehicle_.max_accel;
+    stage_.max_decel = vehicle_.max_decel;
+    stage_.max_lat_accel = vehicle_.max_lat_accel;
+    stage_.max_accel_increment = settings_.longitudinal.max_accel_increment > 0
+                                     ? settings_.longitudinal.max_accel_increment
+                                     : vehicle_.max_accel + vehicle_.max_decel;
+    stage_.speed_scale = vc;
+  }
+
   // What reset() and set_path() forget: the warm starts, the plan and the side choices.
   void forget_plan() {
     have_plan_ = false;
@@ -340,6 +444,7 @@ class MpcController {
     projector_.reset();
     planner_.reset_sides();
     condenser_.invalidate();
+    closure_s_ = infinity<Scalar>();
   }
 
   static double micros(Clock::duration d) {
@@ -356,6 +461,9 @@ class MpcController {
   void constrain_body(Scalar ds);
   void linearise_body_points(Index k, const FrenetState<Scalar>& x, Scalar ds);
   Index bound_body_points(Index k, Scalar ds);
+  void speed_profile(Scalar ds);
+  Scalar stop_distance(Scalar ds);
+  void linearise_lateral_accel();
   Scalar preview_offset(Index k, Scalar ds) const;
   std::uint32_t build_qp(Scalar ds);
   const StepResult<Scalar>& use_solution(const QpResult<Scalar>& qr, Clock::time_point t0);
@@ -363,10 +471,12 @@ class MpcController {
   const StepResult<Scalar>& apply(const VectorX<Scalar>& z, ControllerStatus status,
                                   Clock::time_point t0, bool fresh);
   void fill_prediction();
+  // Without a plan the steering holds and, with longitudinal control, the vehicle brakes.
   const StepResult<Scalar>& hold(ControllerStatus status, Clock::time_point t0) {
-    return command(Scalar(0), status, t0);
+    return command(Scalar(0), -vehicle_.max_decel, status, t0);
   }
-  const StepResult<Scalar>& command(Scalar du, ControllerStatus status, Clock::time_point t0);
+  const StepResult<Scalar>& command(Scalar du, Scalar accel, ControllerStatus status,
+                                    Clock::time_point t0);
 
   VehicleParameters<Scalar> vehicle_;
   ControllerSettings<Scalar> settings_;
@@ -375,9 +485,17 @@ class MpcController {
   std::vector<BodyPoint<Scalar>> body_points_;  // body_side_points(): OcpLayout's order
   FrenetProjector<Scalar> projector_;
   CorridorPlanner<Scalar> planner_;
+  bool longitudinal_{false};
   Condenser<Scalar> condenser_;
   ActiveSetSolver<Scalar> solver_;
-  LinearModelSequence<Scalar> sequence_;
+  LinearModelSequence<Scalar> sequence_;       // the lateral stage models
+  LinearModelSequence<Scalar> full_sequence_;  // with E and the acceleration (longitudinal)
+  VectorX<Scalar> profile_;  // E_max at the nodes s_0 + j ds, j = 0 .. (longitudinal)
+  Scalar speed_{0};          // the measured speed of this step
+  Scalar last_accel_{0};     // the last acceleration command
+  Index first_closed_{-1};   // the first stage whose corridor is narrower than the body
+  Scalar closure_s_{infinity<Scalar>()};  // where the stages' closure stops the vehicle [m]
+  bool stop_planned_{false};              // the stop point lies within the horizon
   StageData<Scalar> stage_;
   QpProblem<Scalar> qp_;
   VectorX<Scalar> kappa_, plan_z_, delay_buffer_;
@@ -411,9 +529,12 @@ const StepResult<Scalar>& MpcController<Scalar>::step(const Pose2<Scalar>& pose,
   StepResult<Scalar>& r = result_;
   // 1. Measurement (and the actuator's state at it).
   const bool wheel_ok = estimate_wheel(wheel, wheel_measured);
+  // Without longitudinal control the stages are v Ts long and need v > 0; with it they have a
+  // fixed length and any speed >= 0 works (docs/formulation.md §17, "Standstill").
+  const Scalar lowest = longitudinal_ ? Scalar(0) : settings_.min_speed;
   if (!(std::isfinite(pose.x) && std::isfinite(pose.y) && std::isfinite(pose.yaw) &&
         std::isfinite(speed)) ||
-      speed < settings_.min_speed || !wheel_ok) {
+      !(speed >= lowest) || !wheel_ok) {
     r.projection_status = ProjectionStatus::invalid_input;
     return hold(ControllerStatus::invalid_input, t0);
   }
@@ -423,7 +544,8 @@ const StepResult<Scalar>& MpcController<Scalar>::step(const Pose2<Scalar>& pose,
   r.frenet = pr.state;
   if (!usable(pr.status)) return hold(ControllerStatus::projection_failed, t0);
   // 3. Delay compensation.
-  const Scalar ds = speed * settings_.sample_time;
+  speed_ = speed;
+  const Scalar ds = longitudinal_ ? settings_.stage_length() : speed * settings_.sample_time;
   r.ds = ds;
   if (!predict_start(pr.state, speed)) return hold(ControllerStatus::invalid_input, t0);
   // 4. Linearisation and discretisation.
@@ -455,6 +577,7 @@ void MpcController<Scalar>::begin_step() {
   r.closed_stages = 0;
   r.time_project_linearise_us = r.time_condense_us = r.time_solve_us = 0;
   r.qp_status = QpStatus::invalid_input;
+  r.motion = longitudinal_ ? MotionStatus::driving : MotionStatus::constant_speed;
 }
 
 // The wheel angle at this measurement (docs/formulation.md §9, "Steering actuator"): the measured
@@ -512,7 +635,11 @@ void MpcController<Scalar>::linearise(Scalar ds) {
       settings_.discretisation == Discretisation::exact ? ds / 2 : Scalar(0);
   for (Index k = 0; k < n; ++k)
     kappa_(k) = path_.curvature(start.s + Scalar(k) * ds + kappa_offset);
-  const Scalar speed = ds / settings_.sample_time;
+  // The speed the actuator lag's time per stage is taken at: v Ts = ds without longitudinal
+  // control; with it the measured speed, floored (§17: the lag's time per stage, ds / v, is the
+  // one term of the lateral model that depends on the speed).
+  const Scalar speed =
+      longitudinal_ ? std::max(speed_, settings_.min_speed) : ds / settings_.sample_time;
   if (settings_.linearisation == Linearisation::moving && have_plan_) {
     // Column k of the old plan is the state at s0 + k ds now; the input of stage k is the old
     // plan's u_{k+1}.
@@ -527,6 +654,7 @@ void MpcController<Scalar>::linearise(Scalar ds) {
   } else {
     linearise_fixed(model_, kappa_, ds, speed, settings_.discretisation, sequence_);
   }
+  if (longitudinal_) append_energy_state(sequence_, ds, full_sequence_);
 }
 
 // The body-point rows and their corridor (docs/formulation.md §12, "Body constraints"): every
@@ -539,6 +667,7 @@ void MpcController<Scalar>::constrain_body(Scalar ds) {
   planner_.decide_sides(start.s, ds * Scalar(n), start.e_y);
   const bool about_plan = settings_.linearisation == Linearisation::moving && have_plan_;
   Index closed = 0;
+  first_closed_ = -1;
   for (Index k = 0; k < n; ++k) {
     const Index j = std::min(k + 1, n - 1);  // the plan's column at s_0 + (k + 1) ds
     linearise_body_points(k,
@@ -546,7 +675,10 @@ void MpcController<Scalar>::constrain_body(Scalar ds) {
                                               about_plan ? plan_states_(0, j) : Scalar(0),
                                               about_plan ? plan_states_(1, j) : Scalar(0)},
                           ds);
-    if (bound_body_points(k, ds) > 0) ++closed;
+    if (bound_body_points(k, ds) > 0) {
+      if (closed == 0) first_closed_ = k;
+      ++closed;
+    }
     stage_.e_y_reference(k) = preview_offset(k, ds);
   }
   result_.closed_stages = closed;
@@ -628,6 +760,90 @@ Index MpcController<Scalar>::bound_body_points(Index k, Scalar ds) {
   return closed;
 }
 
+// The speed profile E_max at the nodes s_0 + j ds (docs/formulation.md §17, "Speed profile" and
+// "Safe stop"): the cruise speed and the lateral-acceleration limit on the path's curvature,
+// then a backward pass with max_decel, so that each bound can be met by braking from the one
+// before; it bounds E_k+1 and is the speed weight's reference. A stop point (stop_distance())
+// fixed in space ends it: the stage that contains it bounds the energy at the point itself,
+// E_k+1 - (1 - theta) ds a_k <= 0, the nodes beyond it are 0 with no lower bound, and the nodes
+// before it also keep within max_decel (d_stop - j ds) of 0.
+template <typename Scalar>
+void MpcController<Scalar>::speed_profile(Scalar ds) {
+  const Index n = settings_.horizon, nodes = profile_.size();
+  const Scalar s0 = result_.predicted_start.s;
+  const Scalar vc = settings_.longitudinal.cruise_speed, a_lat = vehicle_.max_lat_accel;
+  const Scalar d_stop = stop_distance(ds);
+  for (Index j = 0; j < nodes; ++j) {
+    Scalar cap = Scalar(0.5) * vc * vc;
+    if (std::isfinite(a_lat)) {
+      const Scalar kappa = std::abs(j < n ? kappa_(j) : path_.curvature(s0 + Scalar(j) * ds));
+      if (kappa > Scalar(0)) cap = std::min(cap, a_lat / (Scalar(2) * kappa));
+    }
+    const Scalar to_stop = d_stop - Scalar(j) * ds;
+    profile_(j) = to_stop < 0 ? Scalar(0) : std::min(cap, vehicle_.max_decel * to_stop);
+  }
+  for (Index j = nodes - 2; j >= 0; --j)
+    profile_(j) = std::min(profile_(j), profile_(j + 1) + vehicle_.max_decel * ds);
+  stop_planned_ = d_stop <= Scalar(n) * ds;
+  for (Index k = 0; k < n; ++k) {
+    const Scalar ahead = d_stop - Scalar(k) * ds;  // from stage k's start to the stop point
+    const bool beyond = ahead < ds;                // the stop lies in or before stage k
+    stage_.energy_max(k) = profile_(k + 1);
+    stage_.energy_reference(k) = profile_(k + 1);
+    stage_.energy_min(k) = beyond ? -infinity<Scalar>() : Scalar(0);
+    stage_.energy_accel_gain(k) = beyond && ahead >= 0 ? ds - ahead : Scalar(0);
+  }
+}
+
+// Distance [m] from s_0 to where the rear axle must stand still: the body's front (less a
+// quarter stage, for the rounding of the plant's stop) at the nearest obstacle that closes the
+// road (CorridorPlanner::distance_to_blockage(), exact in space), and at the stages' own corridor
+// when it closes (obstacles closing it together): the last node before the first closed stage,
+// remembered in arc length while the closure lasts, so that the stop point does not move with
+// the stage grid. +inf when nothing closes the road.
+template <typename Scalar>
+Scalar MpcController<Scalar>::stop_distance(Scalar ds) {
+  const Scalar s0 = result_.predicted_start.s;
+  const Scalar front = vehicle_.length - vehicle_.rear_overhang;
+  const Scalar reach = Scalar(profile_.size() - 1) * ds + front;
+  Scalar d = planner_.distance_to_blockage(s0, reach) - front - Scalar(0.25) * ds;
+  if (first_closed_ < 0) {
+    closure_s_ = infinity<Scalar>();
+    return d;
+  }
+  Scalar latched = closure_s_ - s0;
+  if (path_.closed()) latched = path_.wrap_s(latched + path_.length() / 2) - path_.length() / 2;
+  const Scalar now = Scalar(first_closed_) * ds;
+  if (!(latched <= now)) {
+    latched = now;
+    closure_s_ = s0 + now;
+  }
+  return std::min(d, latched);
+}
+
+// The lateral acceleration's rows (docs/formulation.md §17, "Lateral acceleration"):
+// a_lat = 2 E tan(delta) / l, linearised about the previous plan shifted by one stage (moving) or
+// about the speed profile and the path's steady-state steering (fixed). Below the profile's
+// speed the fixed rows overestimate a swerve's lateral acceleration, i.e. they are conservative.
+template <typename Scalar>
+void MpcController<Scalar>::linearise_lateral_accel() {
+  const Index n = settings_.horizon;
+  const bool about_plan = settings_.linearisation == Linearisation::moving && have_plan_;
+  const Index energy = condenser_.steering_index() - 1;
+  const Index wheel = model_.models_actuator() ? 2 : condenser_.steering_index();
+  const Scalar l = vehicle_.wheelbase;
+  for (Index k = 0; k < n; ++k) {
+    const Index j = std::min(k + 1, n - 1);
+    const Scalar e = about_plan ? std::max(plan_states_(energy, j), Scalar(0)) : profile_(k + 1);
+    const Scalar d =
+        about_plan ? plan_states_(wheel, j) : model_.steady_state_steering(kappa_(k));
+    const Scalar t = std::tan(d);
+    stage_.lat_gain_energy(k) = Scalar(2) * t / l;
+    stage_.lat_gain_wheel(k) = Scalar(2) * e * (Scalar(1) + t * t) / l;
+    stage_.lat_constant(k) = -stage_.lat_gain_wheel(k) * d;
+  }
+}
+
 // The corridor (docs/formulation.md §12), the steering reference, the condensed QP (§10, §13)
 // and the warm start (§14). Returns the QpUpdate mask of what changed since the last QP.
 template <typename Scalar>
@@ -639,13 +855,22 @@ std::uint32_t MpcController<Scalar>::build_qp(Scalar ds) {
     stage_.steer_reference(k) = settings_.steer_reference_from_curvature
                                     ? model_.steady_state_steering(kappa_(k))
                                     : Scalar(0);
-  // xa0 = (e_y, e_psi, [wheel angle,] u_prev); u_prev is within +/- max_steer.
+  // xa0 = (e_y, e_psi, [wheel angle,] [E,] u_prev[, a_prev]); u_prev is within +/- max_steer.
   typename Condenser<Scalar>::AugmentedVector xa0(condenser_.augmented_size());
   xa0(0) = start.e_y;
   xa0(1) = start.e_psi;
   if (model_.models_actuator()) xa0(2) = start_wheel_;
-  xa0(condenser_.steering_index()) = last_command_;
-  const std::uint32_t mask = condenser_.condense(sequence_, xa0, stage_, settings_.weights, qp_);
+  const Index steer = condenser_.steering_index();
+  xa0(steer) = last_command_;
+  if (longitudinal_) {
+    speed_profile(ds);
+    linearise_lateral_accel();
+    xa0(steer - 1) = Scalar(0.5) * speed_ * speed_;
+    xa0(steer + 1) = last_accel_;
+  }
+  const std::uint32_t mask =
+      condenser_.condense(longitudinal_ ? full_sequence_ : sequence_, xa0, stage_,
+                          settings_.weights, qp_);
   if (have_plan_) shift_working_set();
   return mask;
 }
@@ -680,7 +905,8 @@ const StepResult<Scalar>& MpcController<Scalar>::use_solution(const QpResult<Sca
   } else {
     // Fallback 3: centre the steering on the path's steady state, within the rate limit, so that
     // a solver that keeps failing does not leave the wheels locked at a large angle.
-    return command(stage_.steer_reference(0) - last_command_, ControllerStatus::fallback_hold, t0);
+    return command(stage_.steer_reference(0) - last_command_, -vehicle_.max_decel,
+                   ControllerStatus::fallback_hold, t0);
   }
   plan_z_ = qr.x;
   plan_age_ = 0;
@@ -703,7 +929,7 @@ const StepResult<Scalar>& MpcController<Scalar>::apply(const VectorX<Scalar>& z,
   StepResult<Scalar>& r = result_;
   const OcpLayout& layout = condenser_.layout();
   condenser_.predict(z, plan_states_);
-  r.max_slack = z.tail(OcpLayout::kSlacks).maxCoeff();
+  r.max_slack = z.tail(layout.num_slacks()).maxCoeff();
   for (Index k = 0; k < settings_.horizon; ++k) {
     const Scalar v = condenser_.stage_violation(plan_states_, stage_, k);
     r.stage_violation(k) = v;
@@ -716,7 +942,12 @@ const StepResult<Scalar>& MpcController<Scalar>::apply(const VectorX<Scalar>& z,
     status = ControllerStatus::relaxed;
   have_plan_ = true;
   fill_prediction();
-  return command(z(layout.increment(0)), status, t0);
+  if (!longitudinal_) return command(z(layout.increment(0)), Scalar(0), status, t0);
+  const bool stop = stop_planned_;
+  r.motion = !stop ? MotionStatus::driving
+                   : (speed_ <= settings_.longitudinal.standstill_speed ? MotionStatus::stopped
+                                                                        : MotionStatus::stopping);
+  return command(z(layout.increment(0)), last_accel_ + z(layout.increment(0, 1)), status, t0);
 }
 
 // The plan in path and world coordinates, and its corridor, for the caller.
@@ -734,6 +965,13 @@ void MpcController<Scalar>::fill_prediction() {
     const Pose2<Scalar> p =
         frenet_to_pose(path_, FrenetState<Scalar>{s, plan_states_(0, k), plan_states_(1, k)});
     r.predicted_world.col(k) << p.x, p.y, p.yaw;
+    if (longitudinal_) {
+      const Scalar e = plan_states_(steer - 1, k);
+      r.predicted_speed(k) = std::sqrt(Scalar(2) * std::max(e, Scalar(0)));
+      r.speed_limit(k) = std::sqrt(Scalar(2) * profile_(k + 1));
+    } else {
+      r.predicted_speed(k) = speed_;
+    }
   }
   r.body_bound = stage_.body_bound;
   const Index p = settings_.body_points_per_side;
@@ -744,12 +982,18 @@ void MpcController<Scalar>::fill_prediction() {
 // Saturates u_prev + du to the rate and steering limits; never lets a NaN through
 // (docs/formulation.md §15, step 7).
 template <typename Scalar>
-const StepResult<Scalar>& MpcController<Scalar>::command(Scalar du, ControllerStatus status,
+const StepResult<Scalar>& MpcController<Scalar>::command(Scalar du, Scalar accel,
+                                                         ControllerStatus status,
                                                          Clock::time_point t0) {
   StepResult<Scalar>& r = result_;
-  if (!std::isfinite(du)) {
+  if (!std::isfinite(du) || !std::isfinite(accel)) {
     du = Scalar(0);
+    accel = -vehicle_.max_decel;
     status = ControllerStatus::fallback_hold;
+  }
+  if (longitudinal_) {
+    r.acceleration = std::max(-vehicle_.max_decel, std::min(vehicle_.max_accel, accel));
+    last_accel_ = r.acceleration;
   }
   const Scalar dmax = stage_.max_steer_increment;  // with a lag: min(du_max, max_steer_rate Ts)
   du = std::max(-dmax, std::min(dmax, du));

@@ -273,4 +273,31 @@ void linearise_moving(const SpatialBicycle<Scalar>& model, const VectorX<Scalar>
   }
 }
 
+/// The lateral stage models `lateral` (nx states, the steering command) extended by the
+/// longitudinal state E = v^2/2 [m^2/s^2] and the acceleration a [m/s^2] as a second input, into
+/// `out` (N stages of nx + 1 states and 2 inputs; allocation-free when sized so already):
+///     E_k+1 = E_k + ds a_k,
+/// exact for the acceleration held over the stage's arc length while the vehicle is on the path:
+/// dE/ds = v (dv/dt) (dt/ds) = a (1 - kappa e_y) / cos e_psi, whose factor is taken as 1 (a
+/// relative error of |kappa e_y| + e_psi^2/2; docs/formulation.md §17). The lateral blocks are
+/// copied unchanged.
+template <typename Scalar>
+void append_energy_state(const LinearModelSequence<Scalar>& lateral, Scalar ds,
+                         LinearModelSequence<Scalar>& out) {
+  const Index nx = lateral.num_states();
+  eigen_assert(lateral.num_inputs() == 1 && out.size() == lateral.size() &&
+               out.num_states() == nx + 1 && out.num_inputs() == 2);
+  for (std::size_t i = 0; i < lateral.A.size(); ++i) {
+    ModelMatrix<Scalar>& a = out.A[i];
+    ModelInputMatrix<Scalar>& b = out.B[i];
+    for (Index r = 0; r <= nx; ++r) {
+      for (Index c = 0; c <= nx; ++c)
+        a(r, c) = r < nx && c < nx ? lateral.A[i](r, c) : Scalar(r == c ? 1 : 0);
+      b(r, 0) = r < nx ? lateral.B[i](r, 0) : Scalar(0);
+      b(r, 1) = r < nx ? Scalar(0) : ds;
+      out.c[i](r) = r < nx ? lateral.c[i](r) : Scalar(0);
+    }
+  }
+}
+
 }  // namespace pathmpc

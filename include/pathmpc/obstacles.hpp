@@ -360,6 +360,41 @@ class CorridorPlanner {
     return lo > 0 ? lo : hi;
   }
 
+  /// Arc length [m] from s0 to the start (s_min) of the nearest relevant obstacle within
+  /// [s0, s0 + reach] that closes the road: neither between it and the left edge nor between it
+  /// and the right edge is there gap_width of room. +inf when none does. The controller's
+  /// longitudinal stop beyond the horizon (docs/formulation.md §17, "Safe stop"); within the
+  /// horizon the stages' own corridors also find closures made by several obstacles together.
+  /// Allocation-free.
+  Scalar distance_to_blockage(Scalar s0, Scalar reach) const {
+    Scalar nearest = infinity<Scalar>();
+    for (const Index i : order_) {
+      const auto& iv = intervals_[std::size_t(i)];
+      if (!meets(iv, s0, s0 + reach) || !closes_road(iv)) continue;
+      nearest = std::min(nearest, std::max(Scalar(0), relative(iv.s_min, s0)));
+    }
+    return nearest;
+  }
+
+  /// True when the relevant interval leaves less than gap_width between itself and the road edge
+  /// on both sides (the narrowest edges at its start, centre and end).
+  bool closes_road(const ObstacleInterval<Scalar>& iv) const {
+    if (!iv.relevant) return false;
+    Scalar left = infinity<Scalar>(), right = infinity<Scalar>();
+    for (const Scalar s : {iv.s_min, iv.s_center, iv.s_max}) {
+      left = std::min(left, edge_left(s));
+      right = std::min(right, edge_right(s));
+    }
+    const Scalar gap = inflation_.gap_width;
+    return iv.ey_max + gap > left && iv.ey_min - gap < -right;
+  }
+
+  /// With `stop` true, decide_sides() leaves an obstacle that closes the road (closes_road())
+  /// undecided unless set_side() pinned it: it then bounds no corridor, and a controller with
+  /// longitudinal control stops before it (distance_to_blockage()) instead of swerving against
+  /// a road edge. Off by default (the lateral-only controller passes on the cheaper side).
+  void set_stop_at_blockages(bool stop) { stop_at_blockages_ = stop; }
+
   /// True when arc length s lies inside the interval (modulo the length of a closed path).
   bool covers(const ObstacleInterval<Scalar>& iv, Scalar s) const {
     if (!path_->closed()) return s >= iv.s_min && s <= iv.s_max;
@@ -484,8 +519,11 @@ class CorridorPlanner {
   /// the thesis's rule (§IV).
   void decide_sides(Scalar s0, Scalar horizon_length, Scalar e_y0) {
     ahead_.clear();
-    for (const Index i : order_)
-      if (relative(intervals_[std::size_t(i)].s_max, s0) >= 0) ahead_.push_back(i);
+    for (const Index i : order_) {
+      const auto& iv = intervals_[std::size_t(i)];
+      if (stop_at_blockages_ && !frozen_[std::size_t(i)] && closes_road(iv)) continue;
+      if (relative(iv.s_max, s0) >= 0) ahead_.push_back(i);
+    }
     std::sort(ahead_.begin(), ahead_.end(), [&](Index a, Index b) {
       return relative(intervals_[std::size_t(a)].s_min, s0) <
              relative(intervals_[std::size_t(b)].s_min, s0);
@@ -541,6 +579,7 @@ class CorridorPlanner {
   std::vector<ObstacleInterval<Scalar>> intervals_;
   std::vector<PassSide> sides_;
   std::vector<std::uint8_t> frozen_;
+  bool stop_at_blockages_{false};  // set_stop_at_blockages()
   std::vector<Index> order_;  // relevant obstacles sorted by s_min
   std::vector<Index> ahead_;  // those not yet passed, nearest first (per step)
   std::vector<Scalar> dp_cost_;

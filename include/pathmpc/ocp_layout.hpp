@@ -8,7 +8,8 @@
 /// controller reads the solution and shifts the warm start through it, so a change of the state
 /// or input sizes (actuator, longitudinal) changes this file and the condenser only.
 ///
-///     z = (du_0 .. du_{N-1}, eps_steer, eps_near, eps_corridor)      n = nu N + 3
+///     z = (du_0 .. du_{N-1}, eps_steer, eps_near, eps_corridor[, eps_speed, eps_lat])
+///                                                        n = nu N + 3 (+ 2 with acceleration)
 ///     du_k = (du_k,0 .. du_k,nu-1): the increments of the model's nu inputs, the steering's first
 ///     rows, in groups of N, stage k at group * N + k:                 m = (2 + 2P) N
 ///         steer_upper      u_k - eps_steer <= u_max
@@ -16,6 +17,12 @@
 ///         body point p     right side (p < P):  e_p,k+1 + eps_c(k) >= lb_p,k
 ///                          left side (p >= P):  e_p,k+1 - eps_c(k) <= ub_p,k
 ///     eps_c(k) = eps_near for the first kNearStages stages, eps_corridor after them.
+///     with the acceleration as the second input (nu = 2, docs/formulation.md §17), four more
+///     groups of N rows, after the body points':                       m = (6 + 2P) N
+///         accel            -a_brake <= a_k <= a_max                     (hard)
+///         speed            0 <= E_k+1 - eps_speed <= E_max,k            (E = v^2 / 2)
+///         lat_upper        a_lat,k+1 - eps_lat <= a_lat,max             (linearised)
+///         lat_lower        a_lat,k+1 + eps_lat >= -a_lat,max
 ///     working set: n entries for the bounds of z, then m for the rows (ActiveSetSolver's order).
 /// The body points are P per side along the body's sides, rear to front, the right side first
 /// (body_side_points(), footprint.hpp; P = 2: the corners); e_p is a point's linearised path-frame
@@ -35,11 +42,21 @@ enum class RowGroup : Index {
   steer_lower = 1,  ///< u_k + eps_steer >= -u_max (soft)
 };
 
+/// The longitudinal row groups (nu = 2 only), after the body points' groups; the value is the
+/// position among them (OcpLayout::longitudinal_row).
+enum class LongitudinalGroup : Index {
+  accel = 0,      ///< -a_brake <= a_k <= a_max (hard)
+  speed = 1,      ///< 0 <= E_k+1 - eps_speed <= E_max,k (soft above)
+  lat_upper = 2,  ///< a_lat,k+1 - eps_lat <= a_lat,max (soft)
+  lat_lower = 3,  ///< a_lat,k+1 + eps_lat >= -a_lat,max (soft)
+};
+
 /// Index arithmetic of the condensed QP for a horizon of N stages and P body points per side. A
 /// plain value type: no storage, every function O(1) except shift_working_set (O(n + m)).
 class OcpLayout {
  public:
-  static constexpr Index kSlacks = 3;  ///< eps_steer, eps_near, eps_corridor
+  static constexpr Index kSlacks = 3;  ///< eps_steer, eps_near, eps_corridor (lateral only)
+  static constexpr Index kLongitudinalGroups = 4;  ///< the LongitudinalGroup values
   /// Stages whose body rows have a slack of their own, eps_near. A violation there is mostly
   /// unavoidable (the start state, model error since the last step: the first increments barely
   /// move the body); sharing the later stages' slack would make the same violation free at every
@@ -49,7 +66,8 @@ class OcpLayout {
 
   OcpLayout() = default;
   /// The layout for N = horizon >= 1 stages, P = points_per_side >= 1 body points per side and
-  /// nu = inputs_per_stage >= 1 inputs of the model (the steering command first).
+  /// nu = inputs_per_stage >= 1 inputs of the model (the steering command first; with nu = 2 the
+  /// second is the acceleration and the longitudinal rows and slacks exist).
   /// @throws std::invalid_argument when horizon, points_per_side or inputs_per_stage < 1.
   explicit OcpLayout(Index horizon, Index points_per_side = 2, Index inputs_per_stage = 1)
       : n_(horizon), points_per_side_(points_per_side), inputs_(inputs_per_stage) {
@@ -72,13 +90,19 @@ class OcpLayout {
   Index inputs_per_stage() const { return inputs_; }
   /// 2P, the body points constrained at every stage.
   Index body_points() const { return 2 * points_per_side_; }
-  /// The row groups: the two steering groups, then one per body point.
-  Index row_groups() const { return kSteerGroups + body_points(); }
+  /// True when the second input is the acceleration (nu = 2): the longitudinal rows exist.
+  bool longitudinal() const { return inputs_ >= 2; }
+  /// The row groups: the two steering groups, one per body point, then the longitudinal ones.
+  Index row_groups() const {
+    return kSteerGroups + body_points() + (longitudinal() ? kLongitudinalGroups : 0);
+  }
+  /// The slacks: kSlacks, plus eps_speed and eps_lat with the acceleration.
+  Index num_slacks() const { return kSlacks + (longitudinal() ? 2 : 0); }
   /// True for the left side's points (p >= P), whose rows bound e_y from above; the right side's
   /// are bounded from below. For |e_psi| < pi/2 a left point is left of its right counterpart.
   bool body_point_is_left(Index p) const { return p >= points_per_side_; }
   /// n: the inputs of all stages, then the slacks.
-  Index num_variables() const { return inputs_ * n_ + kSlacks; }
+  Index num_variables() const { return inputs_ * n_ + num_slacks(); }
   /// m: row_groups() groups of N rows.
   Index num_constraints() const { return row_groups() * n_; }
   /// n + m: bounds of z first, then the rows (the solver's WorkingSet size).
@@ -92,6 +116,10 @@ class OcpLayout {
   Index near_corridor_slack() const { return inputs_ * n_ + 1; }
   /// Index of eps_corridor in z: the slack of the body rows of stages k >= kNearStages.
   Index corridor_slack() const { return inputs_ * n_ + 2; }
+  /// Index of eps_speed in z (longitudinal() only).
+  Index speed_slack() const { return inputs_ * n_ + 3; }
+  /// Index of eps_lat in z (longitudinal() only).
+  Index lat_slack() const { return inputs_ * n_ + 4; }
   /// Index of the slack of stage k's body rows.
   Index corridor_slack(Index k) const {
     return k < kNearStages ? near_corridor_slack() : corridor_slack();
@@ -100,6 +128,10 @@ class OcpLayout {
   Index row(RowGroup g, Index k) const { return group_row(static_cast<Index>(g), k); }
   /// Row of stage k of body point p (0 <= p < body_points()).
   Index body_row(Index p, Index k) const { return group_row(kSteerGroups + p, k); }
+  /// Row of stage k in longitudinal group g (longitudinal() only).
+  Index longitudinal_row(LongitudinalGroup g, Index k) const {
+    return group_row(kSteerGroups + body_points() + static_cast<Index>(g), k);
+  }
   /// Row of stage k in group g (0 <= g < row_groups(): the steering groups, then the points').
   Index group_row(Index g, Index k) const { return g * n_ + k; }
   /// Working-set entry of row r (0 <= r < m).

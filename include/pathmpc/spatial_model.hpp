@@ -17,11 +17,12 @@ namespace pathmpc {
 template <typename Scalar>
 using SpatialState = Vector2<Scalar>;
 
-/// The most states and inputs a spatial model has: (e_y, e_psi, wheel angle) and the steering
-/// command. The model-sized vectors and matrices below keep their storage inline up to these
+/// The most states and inputs a spatial model has: (e_y, e_psi, wheel angle, E = v^2/2) and the
+/// steering command and the acceleration (the energy state and the acceleration are appended by
+/// append_energy_state(), discretise.hpp). The model-sized vectors and matrices below keep their storage inline up to these
 /// sizes, so sizing them at run time allocates nothing.
-inline constexpr int kMaxModelStates = 3;
-inline constexpr int kMaxModelInputs = 1;  ///< see kMaxModelStates
+inline constexpr int kMaxModelStates = 4;
+inline constexpr int kMaxModelInputs = 2;  ///< see kMaxModelStates
 
 /// A state of the model that SpatialBicycle::num_states() sizes (2 or 3 entries).
 template <typename Scalar>

@@ -33,12 +33,40 @@ struct StageData {
   Scalar max_steer{Scalar(30) * pi<Scalar>() / Scalar(180)};  ///< u_max [rad], soft
   Scalar max_steer_increment{pi<Scalar>() / Scalar(60)};      ///< du_max [rad] per step, hard
 
+  /// @name Longitudinal data (the acceleration as a second input; docs/formulation.md §17)
+  /// Used only by a condenser whose model has the acceleration; resize() sizes them all.
+  /// @{
+  /// E_ref,k [m^2/s^2]: the kinetic energy per unit mass v^2/2 that the speed weight measures
+  /// E_k+1 against (the speed profile)
+  VectorX<Scalar> energy_reference;
+  /// E_max,k [m^2/s^2] >= 0: the soft upper bound of the speed row E_k+1 - energy_accel_gain(k)
+  /// a_k (with the gain 0 everywhere but at a stop: E_k+1 itself)
+  VectorX<Scalar> energy_max;
+  /// Lower bound of the speed row, 0 (the speed stays >= 0) or -inf: beyond a planned stop the
+  /// linear model's E may go below 0 (the vehicle stopped within the stage; formulation §17)
+  VectorX<Scalar> energy_min;
+  /// [m] (1 - theta) ds at the stage where a stop point lies at theta ds into it: the row is then
+  /// the energy at the stop point, E_k+1 - (1 - theta) ds a_k; 0 elsewhere
+  VectorX<Scalar> energy_accel_gain;
+  /// The lateral acceleration at stage k + 1, linearised: a_lat = lat_constant(k) +
+  /// lat_gain_energy(k) E_k+1 + lat_gain_wheel(k) delta_k+1, with delta the wheel angle
+  VectorX<Scalar> lat_constant;
+  VectorX<Scalar> lat_gain_energy;  ///< [1/m] d a_lat / d E
+  VectorX<Scalar> lat_gain_wheel;   ///< [m/s^2/rad] d a_lat / d delta
+  Scalar max_lat_accel{infinity<Scalar>()};  ///< a_lat,max [m/s^2], soft (inf: no limit)
+  Scalar max_accel{Scalar(2)};               ///< a_max [m/s^2], hard
+  Scalar max_decel{Scalar(4)};               ///< a_brake [m/s^2] (a >= -a_brake), hard
+  Scalar max_accel_increment{Scalar(6)};     ///< [m/s^2] per stage, hard
+  Scalar speed_scale{Scalar(1)};  ///< v_s [m/s] > 0: the speed weight applies to E / v_s
+  /// @}
+
   StageData() = default;
   /// Data for n stages and points_per_side points per side, initialised as by resize().
   explicit StageData(Index n, Index points_per_side = 2) { resize(n, points_per_side); }
   /// Sizes everything to n stages and 2 points_per_side body points (allocates): no corridor
-  /// bounds (-inf / +inf), every point at the reference point (constant 0, gains 1 and 0) and
-  /// steering reference 0; max_steer and max_steer_increment are kept.
+  /// bounds (-inf / +inf), every point at the reference point (constant 0, gains 1 and 0),
+  /// steering and energy references 0, no speed bound, a lateral acceleration of 0; the scalar
+  /// limits are kept.
   /// @pre n >= 0, points_per_side >= 1.
   void resize(Index n, Index points_per_side = 2) {
     points_per_side_ = points_per_side;
@@ -51,6 +79,13 @@ struct StageData {
     body_gain_e_psi.setZero(p, n);
     steer_reference.setZero(n);
     e_y_reference.setZero(n);
+    energy_reference.setZero(n);
+    energy_max.setConstant(n, infinity<Scalar>());
+    energy_min.setZero(n);
+    energy_accel_gain.setZero(n);
+    lat_constant.setZero(n);
+    lat_gain_energy.setZero(n);
+    lat_gain_wheel.setZero(n);
   }
 
   /// P, the body points per side.

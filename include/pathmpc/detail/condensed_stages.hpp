@@ -5,7 +5,9 @@
 /// The condensing recursions of docs/formulation.md §13 for a model of NX states and NU inputs,
 /// with fixed-size stage matrices: Condenser (condense.hpp) holds one of these for the model's
 /// sizes and writes the QP through OcpLayout. Augmented state xa = (x, u_prev), NA = NX + NU
-/// entries; e_y and e_psi are its first two, the steering command's u_prev is entry NX.
+/// entries; e_y and e_psi are its first two, the steering command's u_prev is entry NX. With
+/// NU = 2 the second input is the acceleration: the model's last state is E = v^2/2 (entry
+/// NX - 1) and the acceleration's a_prev is entry NX + 1 (docs/formulation.md §17).
 
 #include <pathmpc/discretise.hpp>
 #include <pathmpc/ocp_layout.hpp>
@@ -34,6 +36,11 @@ class CondensedStages {
   static constexpr int NA = NX + NU;           ///< augmented states
   static constexpr int kInputs = NU;           ///< the model's inputs
   static constexpr int kSteer = NX;            ///< index of the steering command's u_prev in xa
+  static constexpr bool kLongitudinal = NU == 2;  ///< the second input is the acceleration
+  static constexpr int kEnergy = NX - 1;          ///< E's index in xa (kLongitudinal only)
+  static constexpr int kAccel = NX + 1;           ///< a_prev's index in xa (kLongitudinal only)
+  /// The wheel angle's index: the lag's state (NX - NU = 2 lateral states plus it) or the command
+  static constexpr int kWheel = NX - (kLongitudinal ? 1 : 0) == 3 ? 2 : NX;
   using MatA = Eigen::Matrix<Scalar, NA, NA>;  ///< augmented stage matrix
   using MatB = Eigen::Matrix<Scalar, NA, NU>;  ///< augmented input matrix
   using VecA = Eigen::Matrix<Scalar, NA, 1>;   ///< augmented state
@@ -76,13 +83,17 @@ class CondensedStages {
 
   /// H and A (docs/formulation.md §13, "Hessian"): O(N^2) via Gamma columns (forward) and
   /// P_m = Q_m + Aa_m' P_{m+1} Aa_m (backward); replaces the stacked matrices of thesis Eq. (16).
-  /// gain_e_y / gain_e_psi: the body points' rows (2P x N).
+  /// gain_e_y / gain_e_psi: the body points' rows (2P x N); lat_energy / lat_wheel: the
+  /// lateral acceleration's gains (N, used with the acceleration only).
   void build_structure(const Weights& w, const MatrixX<Scalar>& gain_e_y,
-                       const MatrixX<Scalar>& gain_e_psi, const OcpLayout& L,
-                       QpProblem<Scalar>& qp) {
+                       const MatrixX<Scalar>& gain_e_psi, const VectorX<Scalar>& lat_energy,
+                       const VectorX<Scalar>& lat_wheel, const VectorX<Scalar>& energy_accel,
+                       const OcpLayout& L, QpProblem<Scalar>& qp) {
     build_gamma();
     build_hessian(w, L, qp);
     build_constraints(gain_e_y, gain_e_psi, L, qp);
+    if constexpr (kLongitudinal)
+      build_longitudinal_constraints(lat_energy, lat_wheel, energy_accel, L, qp);
   }
 
   /// g, the bounds and the constant (docs/formulation.md §13, "Gradient and constant"): O(N) via
@@ -189,6 +200,58 @@ class CondensedStages {
             L.body_point_is_left(p) ? Scalar(-1) : Scalar(1);
   }
 
+  // The longitudinal rows (docs/formulation.md §17): a_k, E_k+1 and the linearised lateral
+  // acceleration gE E_k+1 + gd delta_k+1, each through Gamma's rows of those entries.
+  void build_longitudinal_constraints(const VectorX<Scalar>& lat_energy,
+                                      const VectorX<Scalar>& lat_wheel,
+                                      const VectorX<Scalar>& energy_accel, const OcpLayout& L,
+                                      QpProblem<Scalar>& qp) {
+    using G = LongitudinalGroup;
+    for (Index j = 0; j < n_; ++j) {
+      for (Index in = 0; in < NU; ++in) {
+        const Index r = NU * j + in;
+        auto col = qp.A.col(L.increment(j, in));
+        for (Index k = j; k < n_; ++k) {
+          const Scalar e = gamma_t_(r, NA * k + kEnergy), d = gamma_t_(r, NA * k + kWheel);
+          const Scalar lat = lat_energy(k) * e + lat_wheel(k) * d;
+          const Scalar a = gamma_t_(r, NA * k + kAccel);
+          col(L.longitudinal_row(G::accel, k)) = a;
+          col(L.longitudinal_row(G::speed, k)) = e - energy_accel(k) * a;
+          col(L.longitudinal_row(G::lat_upper, k)) = lat;
+          col(L.longitudinal_row(G::lat_lower, k)) = lat;
+        }
+      }
+    }
+    auto speed = qp.A.col(L.speed_slack());
+    speed.segment(L.longitudinal_row(G::speed, 0), n_).setConstant(Scalar(-1));
+    auto lat = qp.A.col(L.lat_slack());
+    lat.segment(L.longitudinal_row(G::lat_upper, 0), n_).setConstant(Scalar(-1));
+    lat.segment(L.longitudinal_row(G::lat_lower, 0), n_).setConstant(Scalar(1));
+  }
+
+  // The longitudinal rows' bounds, about the free response.
+  void longitudinal_bounds(Index k, const StageData<Scalar>& data, const OcpLayout& L,
+                           QpProblem<Scalar>& qp) const {
+    using G = LongitudinalGroup;
+    const Scalar inf = infinity<Scalar>();
+    const Scalar a_free = free_(kAccel, k + 1), e_free = free_(kEnergy, k + 1);
+    const Scalar lat_free = data.lat_constant(k) + data.lat_gain_energy(k) * e_free +
+                            data.lat_gain_wheel(k) * free_(kWheel, k + 1);
+    const Index ra = L.longitudinal_row(G::accel, k), rs = L.longitudinal_row(G::speed, k);
+    const Index ru = L.longitudinal_row(G::lat_upper, k), rl = L.longitudinal_row(G::lat_lower, k);
+    qp.lbA(ra) = -data.max_decel - a_free;
+    qp.ubA(ra) = data.max_accel - a_free;
+    const Scalar row_free = e_free - data.energy_accel_gain(k) * a_free;
+    qp.lbA(rs) = data.energy_min(k) - row_free;  // -inf stays -inf
+    qp.ubA(rs) = data.energy_max(k) - row_free;
+    qp.lbA(ru) = -inf;
+    qp.ubA(ru) = data.max_lat_accel - lat_free;
+    qp.lbA(rl) = -data.max_lat_accel - lat_free;
+    qp.ubA(rl) = inf;
+    qp.lb(L.increment(k, 1)) = -data.max_accel_increment;
+    qp.ub(L.increment(k, 1)) = data.max_accel_increment;
+  }
+
   Index n_;
   MatrixX<Scalar> gamma_t_;   // NU N x NA N: block (j, k) = (d xa_{k+1} / d du_j)'
   std::vector<MatA> aa_, p_;  // augmented stage matrices; backward sums P_m
@@ -214,6 +277,7 @@ void CondensedStages<Scalar, NX, NU>::build_vectors(const VecA& xa0, const Stage
     VecA d = free_.col(m);
     d(0) -= data.e_y_reference(m - 1);
     d(kSteer) -= data.steer_reference(m - 1);
+    if constexpr (kLongitudinal) d(kEnergy) -= data.energy_reference(m - 1);
     const VecA qd = stage_weight(w, m) * d;
     constant += d.dot(qd);
     lambda_.col(m) = qd;
@@ -229,7 +293,7 @@ void CondensedStages<Scalar, NX, NU>::build_vectors(const VecA& xa0, const Stage
         qp.g(L.increment(i, u)) = Scalar(2) * ba_[s].col(u).dot(lambda_.col(i + 1));
     }
   }
-  qp.g.tail(OcpLayout::kSlacks).setConstant(w.slack_linear);
+  qp.g.tail(L.num_slacks()).setConstant(w.slack_linear);
   qp.objective_constant = constant;
 
   const Scalar inf = infinity<Scalar>();
@@ -247,11 +311,12 @@ void CondensedStages<Scalar, NX, NU>::build_vectors(const VecA& xa0, const Stage
       qp.lbA(r) = left ? -inf : data.body_bound(p, k) - e_free;  // -inf stays -inf
       qp.ubA(r) = left ? data.body_bound(p, k) - e_free : inf;   // +inf stays +inf
     }
-    qp.lb(L.increment(k)) = -data.max_steer_increment;  // the steering's; NU > 1 adds its own
+    qp.lb(L.increment(k)) = -data.max_steer_increment;  // the steering's
     qp.ub(L.increment(k)) = data.max_steer_increment;
+    if constexpr (kLongitudinal) longitudinal_bounds(k, data, L, qp);
   }
-  qp.lb.tail(OcpLayout::kSlacks).setZero();
-  qp.ub.tail(OcpLayout::kSlacks).setConstant(inf);
+  qp.lb.tail(L.num_slacks()).setZero();
+  qp.ub.tail(L.num_slacks()).setConstant(inf);
 }
 
 }  // namespace pathmpc::detail
