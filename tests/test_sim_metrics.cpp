@@ -558,7 +558,8 @@ TEST_CASE("log CSV and metrics JSON are well formed", "[sim][metrics]") {
   log.write_csv(csv);
   const std::string text = csv.str();
   CHECK(text.rfind("t,s,x,y,yaw,e_y,e_psi,e_y_measured,steering_command,steering_actual,status,"
-                   "qp_iterations,solve_time_us,step_time_us,max_slack\n",
+                   "qp_iterations,solve_time_us,step_time_us,max_slack,speed,accel_command,"
+                   "accel_actual,motion\n",
                    0) == 0);
   CHECK(std::count(text.begin(), text.end(), '\n') == 3);
   CHECK(text.find(",optimal,") != std::string::npos);

@@ -86,8 +86,10 @@ if(PATHMPC_BUILD_TESTS)
     CHECKS "collisions==0|road_departure==false|min_clearance_m>=0")
 
   # tau = 0 reproduces the results of the model without the actuator lag (commit d56ef1b) bit for
-  # bit: the SHA-256 of each run's log without its timing columns, made with that commit's
-  # pathmpc-sim (check_log_digest.cmake without EXPECT_SHA256 prints it). They pin this platform's floating
+  # bit, and longitudinal control off those of the lateral-only controller (commit 6b466a8): the
+  # SHA-256 of each run's log without its timing columns (check_log_digest.cmake without
+  # EXPECT_SHA256 prints it). The log's speed and acceleration columns came with the
+  # longitudinal issue; the digests of the earlier columns alone are unchanged from 6b466a8. They pin this platform's floating
   # point (x86-64, g++ 12, the default preset's flags), so the sanitizer build skips them
   # (label regression).
   function(pathmpc_log_digest_test NAME ARGS SHA256)
@@ -99,18 +101,18 @@ if(PATHMPC_BUILD_TESTS)
       TIMEOUT 120)
   endfunction()
   pathmpc_log_digest_test(thesis_obstacles ${_scenarios}/thesis_obstacles.json
-    945208caa277d89027709bd888b2b0c5b8a0bb37d22abb7964751565384d8a0d)
+    3eeec2d16e9b93705848da9245bab9d0a543ff73eb01fec47fa441d8a699068b)
   pathmpc_log_digest_test(thesis_track ${_scenarios}/thesis_track_0.4.json
-    4f80fd7ad453c47282552fa05271489fc47d43301e1336ab0a63675f40dffb34)
+    98d433b5178a3386c135f520d9a6ba1f7680afbe1dd054815ecf74ac8fe5e13a)
   pathmpc_log_digest_test(thesis_moving ${_scenarios}/thesis_linearisation_moving.json
-    3471df2cf9e380262d0096410be7708b99fbb85c17f475ab048950eb27748bbc)
+    4ebf00ea7d2bec376987510da72eb60734b646848446e554ed8477beab22ad95)
   pathmpc_log_digest_test(thesis_fig9 ${_scenarios}/thesis_fig9_obstacles.json
-    5a86e60c608b626a5e91ea379730dd990f868394223812f3e527f633df70282e)
+    240d671a2d52e6983772fc89defba2b47637231df5fe0275ce98b2cb803d8345)
   pathmpc_log_digest_test(curved_preview ${_scenarios}/montecarlo_ideal_22.json
-    1031a2b0e9cb5e20f11fb36ce90dc99c3918e3f86e655091eaaf20959d3d6dfa)
+    5c30df8110348d41d2c672beebe5870a354f927388dca9e7b2a3f17e44882070)
   pathmpc_log_digest_test(exact_moving_delay
     "${_scenarios}/thesis_obstacles.json|--set|controller.linearization=moving|--set|controller.discretization=exact|--set|controller.delay_steps=2|--set|simulation.delay_steps=2"
-    85235888f84c47b000adb9c1a2fc5fb20eecd80fe780166bdbe36eaa796e7c67)
+    8a983e6fac716ad67ef768b4fed648fbbbd0e6beee8bbda75553cee4424078ee)
 
   # --set values: pi/90, pi/80 and pi/30 [rad] per step.
   set(_pi90 0.03490658503988659)

@@ -51,7 +51,9 @@ RunResult run_scenario(const Scenario& sc, const RowCallback& progress) {
   run.obstacles = obstacles(sc);
   controller.set_obstacles(run.obstacles);
   sim::Plant<double> plant(sc.plant);
-  plant.reset(start_pose(sc));
+  const double start_speed =
+      settings.longitudinal.enabled ? sc.start.speed_m_s.value_or(sc.speed_m_s) : sc.speed_m_s;
+  plant.reset(start_pose(sc), 0.0, start_speed);
   controller.reset(plant.steering());
 
   sim::SimulationSettings<double> ss;
@@ -59,6 +61,7 @@ RunResult run_scenario(const Scenario& sc, const RowCallback& progress) {
   ss.max_time = sc.simulation.max_time_s;
   ss.speed = sc.speed_m_s;
   ss.measure_steering = sc.simulation.measure_steering;
+  ss.stop_time = sc.simulation.stop_time_s;
   if (progress) ss.progress = progress;
 
   const auto t0 = std::chrono::steady_clock::now();
@@ -69,7 +72,8 @@ RunResult run_scenario(const Scenario& sc, const RowCallback& progress) {
   run.inflation_m = controller.corridor().inflation().obstacle;
   run.half_width_m = controller.corridor().inflation().road_edge;
   // The road is the scenario's: build_path made its edges the path's widths.
-  const double ds = sc.speed_m_s * settings.sample_time;
+  const double ds = settings.longitudinal.enabled ? settings.stage_length()
+                                                  : sc.speed_m_s * settings.sample_time;
   sim::MetricsSettings<double> ms;
   ms.lookahead_m =
       sim::controller_lookahead(controller.vehicle(), ds, settings.corridor.preview_distance);
@@ -120,6 +124,13 @@ std::string summary_json(const Scenario& sc, const RunResult& run, const std::st
   for (const auto& kv : m.status_counts) counts[kv.first] = kv.second;
   j["status_counts"] = counts;
   j["max_slack"] = round_to(m.max_slack, 9);
+  j["outcome"] = m.outcome;
+  j["time_s"] = round_to(m.time_s, 6);
+  j["peak_lat_accel_m_s2"] = round_to(m.peak_lat_accel_m_s2, 6);
+  j["peak_lat_jerk_m_s3"] = round_to(m.peak_lat_jerk_m_s3, 6);
+  j["min_speed_m_s"] = round_to(m.min_speed_m_s, 6);
+  j["max_speed_m_s"] = round_to(m.max_speed_m_s, 6);
+  j["stop_clearance_m"] = optional_length(m.stop_clearance_m);
   // Beyond the required keys:
   j["termination"] = m.termination;
   j["distance_m"] = length_json(m.distance_m);
@@ -142,7 +153,8 @@ int exit_code(const RunResult& run) {
   // The body counts: a collision is the body overlapping an obstacle, leaving the road a body
   // corner crossing an edge (the reference point's figures are reported, not judged).
   const sim::Metrics<double>& m = run.metrics;
-  return m.completed && m.collisions == 0 && !m.road_departure ? 0 : 1;
+  // A safe stop before a closed corridor is the right outcome, as is completing the run.
+  return m.outcome == "completed" || m.outcome == "stopped" ? 0 : 1;
 }
 
 bool write_log(const std::string& dir, const RunResult& run, std::string& error) {

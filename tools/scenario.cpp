@@ -286,6 +286,11 @@ void parse_vehicle(Object o, VehicleParameters<double>& v) {
   o.degrees("max_steer_deg", v.max_steer, open(0, 90));
   o.degrees("max_steer_rate_deg_s", v.max_steer_rate, gt(0));
   o.number("steer_time_constant_s", v.steer_time_constant, ge(0));
+  o.number("max_accel_m_s2", v.max_accel, gt(0));
+  o.number("max_decel_m_s2", v.max_decel, gt(0));
+  std::optional<double> lat;
+  o.optional_number("max_lat_accel_m_s2", lat, gt(0));
+  if (lat) v.max_lat_accel = *lat;
   o.finish();
   if (!(v.rear_overhang < v.length))
     throw ScenarioError(
@@ -338,6 +343,7 @@ void parse_start(Object o, StartSpec& s) {
   o.number("s_m", s.s_m);
   o.number("e_y_m", s.e_y_m);
   o.number("e_psi_deg", s.e_psi_deg, open(-90, 90));
+  o.optional_number("speed_m_s", s.speed_m_s, ge(0));
   const json* pose = o.get("pose");
   o.finish();
   if (!pose) return;
@@ -376,6 +382,9 @@ void parse_weights(Object o, CostWeights<double>& w) {
   o.number("slack_quadratic", w.slack_quadratic, gt(0));
   o.number("terminal_e_y", w.terminal_e_y, ge(0));
   o.number("terminal_e_psi", w.terminal_e_psi, ge(0));
+  o.number("speed", w.speed, ge(0));
+  o.number("accel", w.accel, ge(0));
+  o.number("accel_rate", w.accel_rate, gt(0));
   o.finish();
 }
 
@@ -409,6 +418,9 @@ void parse_controller(Object o, ControllerSettings<double>& c) {
   o.boolean("steer_reference_from_curvature", c.steer_reference_from_curvature);
   o.integer("max_qp_iterations", c.qp.max_iterations, 1, 100000);
   o.number("min_speed_m_s", c.min_speed, gt(0));
+  o.boolean("longitudinal", c.longitudinal.enabled);
+  o.number("stage_length_m", c.longitudinal.stage_length, ge(0));
+  o.number("max_accel_step_m_s2", c.longitudinal.max_accel_increment, ge(0));
   if (const json* v = o.get("corridor")) parse_corridor(Object(*v, o.key("corridor")), c.corridor);
   o.finish();
 }
@@ -429,10 +441,13 @@ void parse_simulation(Object o, SimulationSpec& s, sim::PlantSettings<double>& p
   o.integer("delay_steps", plant.delay_steps, 0, 100);
   o.optional_number("plant_wheelbase_m", overrides.wheelbase, gt(0));
   o.optional_number("plant_steer_time_constant_s", overrides.steer_time_constant, ge(0));
+  o.number("plant_accel_time_constant_s", plant.accel_time_constant, ge(0));
+  o.number("stop_time_s", s.stop_time_s, ge(0));
   if (const json* n = o.get("noise")) {
     Object no(*n, o.key("noise"));
     no.number("e_y_m", plant.noise_lateral, ge(0));
     no.degrees("yaw_deg", plant.noise_yaw, ge(0));
+    no.number("speed_m_s", plant.noise_speed, ge(0));
     if (const json* seed = no.get("seed")) {
       const std::string k = no.key("seed");
       if (!seed->is_number_integer()) wrong_type(k, "an integer", *seed);
@@ -511,9 +526,13 @@ void check_consistency(Scenario& sc) {
       !(sc.start.s_m < p.length()))
     throw ScenarioError("simulation.distance_m",
                         "0 means \"to the end of the path\", but the start is at its end");
+  if (sc.start.speed_m_s && !sc.controller.longitudinal.enabled)
+    throw ScenarioError("start.speed_m_s",
+                        "needs controller.longitudinal: true (without it the speed is the "
+                        "constant speed_m_s)");
   // Below min_speed every step() refuses (invalid_input): say so instead of running a car that
-  // never steers.
-  if (sc.speed_m_s < sc.controller.min_speed)
+  // never steers. With longitudinal control any speed >= 0 works.
+  if (!sc.controller.longitudinal.enabled && sc.speed_m_s < sc.controller.min_speed)
     throw ScenarioError("speed_m_s", fmt::format("must be >= controller.min_speed_m_s ({}), got {}",
                                                  sc.controller.min_speed, sc.speed_m_s));
 }
@@ -724,6 +743,7 @@ Scenario parse_document(const json& j, const std::string& base_dir, const std::s
   if (plant_overrides.wheelbase) sc.plant.vehicle.wheelbase = *plant_overrides.wheelbase;
   if (plant_overrides.steer_time_constant)
     sc.plant.vehicle.steer_time_constant = *plant_overrides.steer_time_constant;
+  sc.controller.longitudinal.cruise_speed = sc.speed_m_s;
   build_path(sc);
   check_consistency(sc);
   derive_settings(sc);
@@ -772,13 +792,17 @@ namespace {
 
 json vehicle_json(const Scenario& sc) {
   const VehicleParameters<double>& v = sc.vehicle;
-  return {{"wheelbase_m", v.wheelbase},
+  json j = {{"wheelbase_m", v.wheelbase},
           {"width_m", v.width},
           {"length_m", v.length},
           {"rear_overhang_m", v.rear_overhang},
           {"max_steer_deg", degrees_for_json(v.max_steer)},
           {"max_steer_rate_deg_s", degrees_for_json(v.max_steer_rate)},
-          {"steer_time_constant_s", v.steer_time_constant}};
+          {"steer_time_constant_s", v.steer_time_constant},
+          {"max_accel_m_s2", v.max_accel},
+          {"max_decel_m_s2", v.max_decel}};
+  if (std::isfinite(v.max_lat_accel)) j["max_lat_accel_m_s2"] = v.max_lat_accel;
+  return j;
 }
 
 json path_json(const PathSpec& p) {
@@ -790,8 +814,14 @@ json path_json(const PathSpec& p) {
 }
 
 json start_json(const StartSpec& s) {
-  if (s.from_pose) return {{"pose", {{"x_m", s.x_m}, {"y_m", s.y_m}, {"yaw_deg", s.yaw_deg}}}};
-  return {{"s_m", s.s_m}, {"e_y_m", s.e_y_m}, {"e_psi_deg", s.e_psi_deg}};
+  if (s.from_pose) {
+    json j = {{"pose", {{"x_m", s.x_m}, {"y_m", s.y_m}, {"yaw_deg", s.yaw_deg}}}};
+    if (s.speed_m_s) j["speed_m_s"] = *s.speed_m_s;
+    return j;
+  }
+  json j = {{"s_m", s.s_m}, {"e_y_m", s.e_y_m}, {"e_psi_deg", s.e_psi_deg}};
+  if (s.speed_m_s) j["speed_m_s"] = *s.speed_m_s;
+  return j;
 }
 
 json controller_json(const ControllerSettings<double>& c) {
@@ -807,7 +837,10 @@ json controller_json(const ControllerSettings<double>& c) {
             {"slack", w.slack_linear},
             {"slack_quadratic", w.slack_quadratic},
             {"terminal_e_y", w.terminal_e_y},
-            {"terminal_e_psi", w.terminal_e_psi}}},
+            {"terminal_e_psi", w.terminal_e_psi},
+            {"speed", w.speed},
+            {"accel", w.accel},
+            {"accel_rate", w.accel_rate}}},
           {"max_steer_step_rad", c.max_steer_increment},
           {"linearization", to_string(c.linearisation)},
           {"discretization", to_string(c.discretisation)},
@@ -816,6 +849,9 @@ json controller_json(const ControllerSettings<double>& c) {
           {"steer_reference_from_curvature", c.steer_reference_from_curvature},
           {"max_qp_iterations", c.qp.max_iterations},
           {"min_speed_m_s", c.min_speed},
+          {"longitudinal", c.longitudinal.enabled},
+          {"stage_length_m", c.longitudinal.stage_length},
+          {"max_accel_step_m_s2", c.longitudinal.max_accel_increment},
           {"corridor",
            {{"turn_weight", k.turn_weight},
             {"relevance_distance_m", k.relevance_distance},
@@ -836,8 +872,13 @@ json simulation_json(const Scenario& sc) {
       {"delay_steps", p.delay_steps},
       {"plant_wheelbase_m", p.vehicle.wheelbase},
       {"plant_steer_time_constant_s", p.vehicle.steer_time_constant},
+      {"plant_accel_time_constant_s", p.accel_time_constant},
+      {"stop_time_s", sc.simulation.stop_time_s},
       {"noise",
-       {{"e_y_m", p.noise_lateral}, {"yaw_deg", degrees_for_json(p.noise_yaw)}, {"seed", p.seed}}}};
+       {{"e_y_m", p.noise_lateral},
+        {"yaw_deg", degrees_for_json(p.noise_yaw)},
+        {"speed_m_s", p.noise_speed},
+        {"seed", p.seed}}}};
 }
 
 }  // namespace

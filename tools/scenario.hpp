@@ -72,6 +72,8 @@ struct StartSpec {
   double x_m{0.0};        ///< start.pose.x_m [m]
   double y_m{0.0};        ///< start.pose.y_m [m]
   double yaw_deg{0.0};    ///< start.pose.yaw_deg [deg]
+  /// start.speed_m_s [m/s] >= 0 (longitudinal control only); unset: speed_m_s
+  std::optional<double> speed_m_s;
 };
 
 struct ObstacleSpec {
@@ -89,6 +91,9 @@ struct SimulationSpec {
   double distance_m{9.0};   ///< [m] along the path; 0 = a lap (closed) / to the end (open), >= 0
   double max_time_s{60.0};  ///< [s], > 0
   bool measure_steering{false};  ///< the controller gets the plant's wheel angle at every step
+  /// [s] >= 0: with longitudinal control the run ends as stopped after this long at standstill
+  /// before a closed corridor (0: never; sim::SimulationSettings::stop_time)
+  double stop_time_s{2.0};
 };
 
 /// A setting that the scenario does not give but the tool derives from it (docs/scenario-format.md
@@ -115,7 +120,8 @@ struct Scenario {
   PathSpec path{};
   RoadSpec road{};
   StartSpec start{};
-  double speed_m_s{0.5};  ///< [m/s], > 0
+  /// [m/s], > 0: the constant speed, or with controller.longitudinal the cruise speed
+  double speed_m_s{0.5};
   std::vector<ObstacleSpec> obstacles{};
   /// controller.* with the derived settings (`derived`) applied by the parser; a Scenario filled
   /// in code keeps the library's values until it goes through scenario_to_json() and the parser

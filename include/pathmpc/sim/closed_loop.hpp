@@ -54,6 +54,10 @@ struct SimulationSettings {
   /// Give the controller the plant's wheel angle at every step (a steering-angle sensor); without
   /// it a controller that models the actuator's lag estimates the angle from its commands.
   bool measure_steering{false};
+  /// [s] >= 0: with longitudinal control the run ends, as stopped, once the controller has
+  /// reported MotionStatus::stopped for this long (0: it never ends so; the vehicle waits for
+  /// the road to open, e.g. through set_obstacles() from `progress`)
+  Scalar stop_time{Scalar(2)};
   /// Called with every logged row (optional).
   std::function<void(const SimulationRow<Scalar>&)> progress{};
 
@@ -66,6 +70,7 @@ struct SimulationSettings {
     pathmpc::detail::require_positive(owner, "speed", double(speed));
     if (road_left) require(*road_left > 0, owner, "road_left", double(*road_left), "> 0");
     if (road_right) require(*road_right > 0, owner, "road_right", double(*road_right), "> 0");
+    pathmpc::detail::require_non_negative(owner, "stop_time", double(stop_time));
   }
 };
 
@@ -136,6 +141,8 @@ SimulationRow<Scalar> make_row(Scalar t, Scalar s_unwrapped, const Pose2<Scalar>
   row.solve_time_us = res.time_solve_us;
   row.step_time_us = res.time_total_us;
   row.max_slack = res.max_slack;
+  row.accel_command = res.acceleration;
+  row.motion = to_string(res.motion);
   return row;
 }
 
@@ -175,6 +182,8 @@ SimulationLog<Scalar> run_closed_loop(MpcController<Scalar>& controller, Plant<S
 
   Scalar s_unwrapped = s_start;
   Scalar s_previous = s_start;
+  const bool longitudinal = controller.settings().longitudinal.enabled;
+  Scalar stopped_for = 0;  // [s] how long the controller has reported `stopped`
   for (Index k = 0;; ++k) {
     const Scalar t = static_cast<Scalar>(k) * ts;
     const Pose2<Scalar> pose = plant.true_pose();
@@ -188,20 +197,36 @@ SimulationLog<Scalar> run_closed_loop(MpcController<Scalar>& controller, Plant<S
     if (s_unwrapped - s_start >= target) {
       log.completed = true;
       log.termination = "distance travelled";
+      log.end_time = t;
       break;
     }
     log.termination = detail::stop_reason(path, settings, pr.state, s_unwrapped, t, ts);
     if (!log.termination.empty()) break;
 
+    // With longitudinal control the plant's (measured) speed goes in and the acceleration
+    // command comes out; else the speed is settings.speed throughout.
+    const Scalar speed_in = longitudinal ? plant.measured_speed() : settings.speed;
+    const Scalar speed_now = longitudinal ? plant.speed() : settings.speed;
     const StepResult<Scalar>& res =
-        settings.measure_steering
-            ? controller.step(plant.measured_pose(), settings.speed, plant.steering())
-            : controller.step(plant.measured_pose(), settings.speed);
-    plant.step(res.steering, settings.speed, ts);
+        settings.measure_steering ? controller.step(plant.measured_pose(), speed_in, plant.steering())
+                                  : controller.step(plant.measured_pose(), speed_in);
+    if (longitudinal)
+      plant.drive(res.steering, res.acceleration, ts);
+    else
+      plant.step(res.steering, settings.speed, ts);
     log.rows.push_back(detail::make_row(t, s_unwrapped, pose, pr.state, res, plant.steering()));
+    log.rows.back().speed = speed_now;
+    log.rows.back().accel_actual = longitudinal ? plant.acceleration() : Scalar(0);
+    log.end_time = t + ts;
     if (settings.progress) settings.progress(log.rows.back());
     if (res.status == ControllerStatus::projection_failed) {
       log.termination = "controller: projection_failed";
+      break;
+    }
+    stopped_for = res.motion == MotionStatus::stopped ? stopped_for + ts : Scalar(0);
+    if (settings.stop_time > 0 && stopped_for >= settings.stop_time - Scalar(1e-9) * ts) {
+      log.stopped = true;
+      log.termination = "stopped before a closed corridor";
       break;
     }
   }

@@ -99,6 +99,10 @@ struct SimulationRow {
   double solve_time_us{0};     ///< [us] QP solve
   double step_time_us{0};      ///< [us] the whole controller step
   Scalar max_slack{0};         ///< [m or rad]
+  Scalar speed{0};             ///< [m/s] true speed at t
+  Scalar accel_command{0};     ///< [m/s^2] the controller's acceleration command (0 without)
+  Scalar accel_actual{0};      ///< [m/s^2] the plant's acceleration at the end of the sample
+  std::string motion;          ///< to_string of the controller's MotionStatus
 };
 
 /// All rows of a run and how it ended.
@@ -106,6 +110,9 @@ template <typename Scalar>
 struct SimulationLog {
   std::vector<SimulationRow<Scalar>> rows;  ///< one per controller step, in time order
   bool completed{false};                    ///< the distance was travelled
+  /// the run ended with the vehicle stopped before a closed corridor (longitudinal control)
+  bool stopped{false};
+  Scalar end_time{0};  ///< [s] when the run ended (the distance travelled, the stop, ...)
   std::string termination;                  ///< why the run ended, in words
   Scalar path_length{0};                    ///< [m] of the reference path (one lap if closed)
   bool closed_path{false};                  ///< s wraps modulo path_length
@@ -113,7 +120,8 @@ struct SimulationLog {
   /// Writes a header line and one comma-separated line per row (full precision).
   void write_csv(std::ostream& os) const {
     os << "t,s,x,y,yaw,e_y,e_psi,e_y_measured,steering_command,steering_actual,status,"
-          "qp_iterations,solve_time_us,step_time_us,max_slack\n";
+          "qp_iterations,solve_time_us,step_time_us,max_slack,speed,accel_command,accel_actual,"
+          "motion\n";
     const auto flags = os.flags();
     const auto precision = os.precision();
     os << std::setprecision(std::numeric_limits<Scalar>::max_digits10);
@@ -121,7 +129,8 @@ struct SimulationLog {
       os << r.t << ',' << r.s << ',' << r.x << ',' << r.y << ',' << r.yaw << ',' << r.e_y << ','
          << r.e_psi << ',' << r.e_y_measured << ',' << r.steering_command << ','
          << r.steering_actual << ',' << r.status << ',' << r.qp_iterations << ',' << r.solve_time_us
-         << ',' << r.step_time_us << ',' << r.max_slack << '\n';
+         << ',' << r.step_time_us << ',' << r.max_slack << ',' << r.speed << ','
+         << r.accel_command << ',' << r.accel_actual << ',' << r.motion << '\n';
     os.flags(flags);
     os.precision(precision);
   }
@@ -201,6 +210,18 @@ struct Metrics {
   int qp_iterations_max{0};                    ///< largest qp_iterations of a row
   std::map<std::string, Index> status_counts;  ///< number of rows per controller status name
   Scalar max_slack{0};                         ///< [m or rad] largest max_slack of a row
+  /// How the run ended: "completed", "stopped" (before a closed corridor), "collision" (the
+  /// body met an obstacle), "left_road" (a body corner crossed an edge), "lost_path" (the pose
+  /// left the path) or "timeout" (max_time); the first that applies in this order: collision,
+  /// left_road, completed, stopped, lost_path, timeout
+  std::string outcome;
+  Scalar time_s{0};                 ///< [s] SimulationLog::end_time
+  Scalar peak_lat_accel_m_s2{0};    ///< [m/s^2] largest |v^2 tan(delta) / l| of the rows
+  Scalar peak_lat_jerk_m_s3{0};     ///< [m/s^3] largest |change of it| per sample time
+  Scalar min_speed_m_s{0};          ///< [m/s] smallest speed of the rows
+  Scalar max_speed_m_s{0};          ///< [m/s] largest
+  /// [m] with outcome "stopped": the body's distance to the nearest obstacle at the end
+  std::optional<Scalar> stop_clearance_m;
 
   /// One JSON object on one line (null for empty optionals and non-finite numbers).
   void write_json(std::ostream& os) const {
@@ -261,7 +282,13 @@ struct Metrics {
       os << (first ? "" : ", ") << '"' << kv.first << "\": " << kv.second;
       first = false;
     }
-    os << "}, \"max_slack\": " << max_slack << "}";
+    os << "}, \"max_slack\": " << max_slack << ", \"outcome\": \"" << outcome
+       << "\", \"time_s\": " << time_s << ", \"peak_lat_accel_m_s2\": " << peak_lat_accel_m_s2
+       << ", \"peak_lat_jerk_m_s3\": " << peak_lat_jerk_m_s3
+       << ", \"min_speed_m_s\": " << min_speed_m_s << ", \"max_speed_m_s\": " << max_speed_m_s
+       << ", \"stop_clearance_m\": ";
+    opt(stop_clearance_m);
+    os << "}";
     os.flags(flags);
     os.precision(precision);
   }
@@ -414,6 +441,50 @@ void keep_max(std::optional<Scalar>& v, Scalar x) {
   v = v ? std::max(*v, x) : x;
 }
 
+/// The outcome, the run's time, the speed range, the lateral acceleration v^2 tan(delta) / l (the
+/// wheel angle at the end of each sample with the speed there) and its change per sample, and the
+/// body's clearance at the end of a stopped run.
+template <typename Scalar>
+void add_motion_metrics(const SimulationLog<Scalar>& log,
+                        const std::vector<pathmpc::detail::OrientedRectangle<Scalar>>& bodies,
+                        const std::vector<Obstacle<Scalar>>& obstacles,
+                        const VehicleParameters<Scalar>& vehicle, Metrics<Scalar>& m) {
+  const auto& rows = log.rows;
+  m.time_s = log.end_time;
+  m.min_speed_m_s = infinity<Scalar>();
+  m.max_speed_m_s = Scalar(0);
+  Scalar previous = std::numeric_limits<Scalar>::quiet_NaN();
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    m.min_speed_m_s = std::min(m.min_speed_m_s, rows[k].speed);
+    m.max_speed_m_s = std::max(m.max_speed_m_s, rows[k].speed);
+    const Scalar v = k + 1 < rows.size() ? rows[k + 1].speed : rows[k].speed;
+    const Scalar lat = v * v * std::tan(rows[k].steering_actual) / vehicle.wheelbase;
+    m.peak_lat_accel_m_s2 = std::max(m.peak_lat_accel_m_s2, std::abs(lat));
+    if (k > 0) {
+      const Scalar dt = rows[k].t - rows[k - 1].t;
+      if (dt > 0)
+        m.peak_lat_jerk_m_s3 = std::max(m.peak_lat_jerk_m_s3, std::abs(lat - previous) / dt);
+    }
+    previous = lat;
+  }
+  if (rows.empty()) m.min_speed_m_s = Scalar(0);
+  const bool lost = log.termination.rfind("true pose not on the path", 0) == 0 ||
+                    log.termination == "controller: projection_failed";
+  m.outcome = m.collisions > 0      ? "collision"
+              : m.road_departure    ? "left_road"
+              : log.completed       ? "completed"
+              : log.stopped         ? "stopped"
+              : lost                ? "lost_path"
+                                    : "timeout";
+  if (log.stopped && !bodies.empty()) {
+    for (const Obstacle<Scalar>& o : obstacles) {
+      const pathmpc::detail::OrientedRectangle<Scalar> rect{o.x, o.y, o.length, o.width, o.yaw};
+      keep_min(m.stop_clearance_m,
+               pathmpc::detail::rectangle_rectangle_signed_distance(bodies.back(), rect));
+    }
+  }
+}
+
 /// The obstacles' figures, their collision counts and the clearance extremes into m.
 template <typename Scalar>
 void add_obstacle_metrics(const std::vector<SimulationRow<Scalar>>& rows,
@@ -559,6 +630,7 @@ Metrics<Scalar> compute_metrics(const SimulationLog<Scalar>& log, const Referenc
   if (path.has_widths() || settings.road_left || settings.road_right)
     detail::add_road_metrics(rows, bodies, path, settings, m);
   detail::add_row_statistics(rows, m);
+  detail::add_motion_metrics(log, bodies, obstacles, vehicle, m);
   return m;
 }
 

@@ -64,6 +64,12 @@ struct PlantSettings {
   Scalar noise_lateral{Scalar(0)};
   /// [rad] standard deviation of the measured yaw's offset, >= 0.
   Scalar noise_yaw{Scalar(0)};
+  /// tau_a [s] >= 0 of the first-order response of the acceleration to its command in drive()
+  /// (0: at once); the response is clamped to [-max_decel, max_accel] of `vehicle`
+  Scalar accel_time_constant{Scalar(0)};
+  /// [m/s] >= 0: standard deviation of the measured speed's noise (drive() only; the measurement
+  /// is clamped to >= 0)
+  Scalar noise_speed{Scalar(0)};
   /// Seed of the measurement-noise generator (std::mt19937_64).
   std::uint64_t seed{20180601u};
 
@@ -98,6 +104,9 @@ struct PlantSettings {
     require(delay_steps >= 0, owner, "delay_steps", double(delay_steps), ">= 0");
     pathmpc::detail::require_non_negative(owner, "noise_lateral", double(noise_lateral));
     pathmpc::detail::require_non_negative(owner, "noise_yaw", double(noise_yaw));
+    pathmpc::detail::require_non_negative(owner, "accel_time_constant",
+                                          double(accel_time_constant));
+    pathmpc::detail::require_non_negative(owner, "noise_speed", double(noise_speed));
   }
 };
 
@@ -119,10 +128,15 @@ class Plant {
   /// fills the delay buffer with that steering, zeroes time and distance, reseeds the noise and
   /// draws a new measurement.
   /// @throws std::invalid_argument for a non-finite pose or steering.
-  void reset(const Pose2<Scalar>& pose, Scalar steering = Scalar(0)) {
+  void reset(const Pose2<Scalar>& pose, Scalar steering = Scalar(0), Scalar speed = Scalar(0)) {
     if (!(std::isfinite(pose.x) && std::isfinite(pose.y) && std::isfinite(pose.yaw) &&
           std::isfinite(steering)))
       throw std::invalid_argument("Plant::reset: pose and steering must be finite");
+    if (!(std::isfinite(speed) && speed >= 0))
+      throw std::invalid_argument("Plant::reset: the speed must be finite and >= 0, got " +
+                                  std::to_string(static_cast<double>(speed)));
+    speed_ = speed;
+    accel_ = Scalar(0);
     pose_ = Pose2<Scalar>{pose.x, pose.y, wrap_angle(pose.yaw)};
     steering_ = saturate(steering);
     applied_command_ = steering_;
@@ -147,6 +161,39 @@ class Plant {
       throw std::invalid_argument("Plant::step: dt must be finite and > 0, got " +
                                   std::to_string(static_cast<double>(dt)));
     settings_.validate_internal_step(dt);  // bounds the internal step count (no int overflow)
+    speed_ = speed;
+    advance(command, dt, false, Scalar(0));
+  }
+
+  /// One sample with longitudinal dynamics: as step(), but the speed follows the acceleration
+  /// command `accel_command` [m/s^2] (not delayed): the acceleration responds through a
+  /// first-order lag of accel_time_constant, clamped to [-max_decel, max_accel], and the speed
+  /// integrates it and stops at 0 (no reversing). The measured speed gets its noise.
+  /// @throws std::invalid_argument for non-finite commands or a dt that is not finite and > 0.
+  void drive(Scalar command, Scalar accel_command, Scalar dt) {
+    if (!(std::isfinite(command) && std::isfinite(accel_command)))
+      throw std::invalid_argument("Plant::drive: the commands must be finite, got " +
+                                  std::to_string(static_cast<double>(command)) + ", " +
+                                  std::to_string(static_cast<double>(accel_command)));
+    if (!(std::isfinite(dt) && dt > 0))
+      throw std::invalid_argument("Plant::drive: dt must be finite and > 0, got " +
+                                  std::to_string(static_cast<double>(dt)));
+    settings_.validate_internal_step(dt);
+    const VehicleParameters<Scalar>& v = settings_.vehicle;
+    advance(command, dt, true, std::max(-v.max_decel, std::min(v.max_accel, accel_command)));
+  }
+
+  /// [m/s] the true speed now.
+  Scalar speed() const { return speed_; }
+  /// [m/s] the measured speed (with noise_speed; the true one without it).
+  Scalar measured_speed() const { return measured_speed_; }
+  /// [m/s^2] the actual acceleration now (0 at standstill when braking).
+  Scalar acceleration() const { return accel_; }
+
+ private:
+  // The delay line, the saturation, the actuators and the bicycle over one sample; with
+  // `longitudinal` the speed follows accel_target, else it stays speed_.
+  void advance(Scalar command, Scalar dt, bool longitudinal, Scalar accel_target) {
     // 1. delay
     Scalar acting = command;
     if (!buffer_.empty()) {  // ring buffer: the oldest command leaves, the new one takes its slot
@@ -171,12 +218,29 @@ class Plant {
         delta = Scalar(0.5) * (steering_ + next);
         steering_ = next;
       }
-      pose_ = model_.rk4_step(pose_, delta, speed, h);
+      const Scalar v0 = speed_;
+      if (longitudinal) accelerate(accel_target, h);
+      pose_ = model_.rk4_step(pose_, delta, Scalar(0.5) * (v0 + speed_), h);
+      if (longitudinal) distance_ += Scalar(0.5) * (v0 + speed_) * h;
     }
+    if (!longitudinal) distance_ += std::abs(speed_) * dt;
     time_ += dt;
-    distance_ += std::abs(speed) * dt;
     measure();
   }
+
+  // The acceleration's lag (exact exponential) and the speed over h; at standstill braking
+  // holds the vehicle (the acceleration reads 0) instead of reversing it.
+  void accelerate(Scalar target, Scalar h) {
+    const Scalar tau = settings_.accel_time_constant;
+    accel_ = tau > Scalar(0) ? target + (accel_ - target) * std::exp(-h / tau) : target;
+    speed_ += accel_ * h;
+    if (speed_ <= Scalar(0)) {
+      speed_ = Scalar(0);
+      if (accel_ < Scalar(0)) accel_ = Scalar(0);
+    }
+  }
+
+ public:
 
   /// The true pose of the rear-axle centre.
   const Pose2<Scalar>& true_pose() const { return pose_; }
@@ -205,6 +269,10 @@ class Plant {
     if (settings_.noise_yaw > 0)
       measured_.yaw =
           wrap_angle(pose_.yaw + static_cast<Scalar>(normal_(rng_)) * settings_.noise_yaw);
+    measured_speed_ = speed_;
+    if (settings_.noise_speed > 0)
+      measured_speed_ = std::max(
+          Scalar(0), speed_ + static_cast<Scalar>(normal_(rng_)) * settings_.noise_speed);
   }
 
   PlantSettings<Scalar> settings_;
@@ -213,6 +281,9 @@ class Plant {
   Pose2<Scalar> measured_{};
   Scalar steering_{0};
   Scalar applied_command_{0};
+  Scalar speed_{0};
+  Scalar measured_speed_{0};
+  Scalar accel_{0};
   std::vector<Scalar> buffer_;  // delay line, sized once by reset()
   std::size_t head_{0};
   Scalar time_{0};
