@@ -28,6 +28,11 @@ target_compile_definitions(pathmpc_tests PRIVATE CATCH_CONFIG_FAST_COMPILE
 target_include_directories(pathmpc_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/tools)
 set_target_properties(pathmpc_tests PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 9)
 catch_discover_tests(pathmpc_tests TEST_PREFIX "unit:" PROPERTIES LABELS unit)
+# The longitudinal laps (tests/test_longitudinal.cpp, hidden tag [.lap]): eight laps of real
+# tracks, about a minute; the sanitizer preset skips them (label lap), as it does the budget
+# check.
+add_test(NAME unit:longitudinal_laps COMMAND pathmpc_tests "[.lap]")
+set_tests_properties(unit:longitudinal_laps PROPERTIES LABELS "unit;lap" TIMEOUT 900)
 
 # The installed package works for a downstream project (find_package + link + run).
 add_test(NAME consumer_find_package

@@ -18,6 +18,7 @@ TEMPLATE_TEST_CASE("step() allocates nothing after construction", "[controller][
     Index horizon;
     int steps;
     S tau{0};  // the actuator's lag: with it the model has a third state
+    bool longitudinal{false};  // the acceleration as a second input
   };
   const Index default_horizon = thesis_settings<S>().horizon;
   for (const Case& cs :
@@ -25,15 +26,20 @@ TEMPLATE_TEST_CASE("step() allocates nothing after construction", "[controller][
         Case{Linearisation::moving, default_horizon, 300}, Case{Linearisation::fixed, 100, 40},
         Case{Linearisation::moving, 100, 40}, Case{Linearisation::moving, 200, 20},
         Case{Linearisation::fixed, default_horizon, 200, S(0.08)},
-        Case{Linearisation::moving, default_horizon, 200, S(0.08)}}) {
+        Case{Linearisation::moving, default_horizon, 200, S(0.08)},
+        Case{Linearisation::fixed, 40, 200, S(0), true},
+        Case{Linearisation::moving, 40, 200, S(0.08), true}}) {
     const Linearisation lin = cs.lin;
     ControllerSettings<S> s = thesis_settings<S>();
     s.horizon = cs.horizon;
     s.linearisation = lin;
     s.discretisation = lin == Linearisation::fixed ? Discretisation::euler : Discretisation::exact;
     s.delay_steps = 2;
+    s.longitudinal.enabled = cs.longitudinal;
+    s.longitudinal.cruise_speed = S(0.5);
     VehicleParameters<S> vehicle;
     vehicle.steer_time_constant = cs.tau;
+    vehicle.max_lat_accel = S(2);
     MpcController<S> c(vehicle, thesis_path<S>(), s);
     c.set_obstacles(thesis_obstacles<S>());
     SimpleLoop<S> loop(Pose2<S>{S(0), S(-0.4), S(0)});

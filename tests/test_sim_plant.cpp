@@ -262,3 +262,41 @@ TEST_CASE("plant internal step too short for the sample time is a setting error"
   ps.internal_step = 0.05 / 1e6 * 0.99;
   CHECK_THROWS(ps.validate(0.05));
 }
+
+TEST_CASE("plant drive(): the acceleration's first-order lag, its limits and the stop at 0",
+          "[sim][plant]") {
+  PlantSettings<double> ps;
+  ps.accel_time_constant = 0.3;
+  ps.internal_step = 1e-4;
+  Plant<double> plant(ps);
+  plant.reset(Pose2<double>{0, 0, 0}, 0.0, 1.0);
+  // a(t) = 1.5 (1 - exp(-t / tau)), v(t) = 1 + 1.5 (t - tau (1 - exp(-t / tau))), straight ahead.
+  const double tau = 0.3, a_cmd = 1.5;
+  double t = 0;
+  for (int k = 0; k < 20; ++k) {
+    plant.drive(0.0, a_cmd, 0.05);
+    t += 0.05;
+    const double e = std::exp(-t / tau);
+    CHECK(plant.acceleration() == Approx(a_cmd * (1 - e)).margin(1e-3));
+    CHECK(plant.speed() == Approx(1 + a_cmd * (t - tau * (1 - e))).margin(1e-3));
+    // x = integral of v: 1 t + 1.5 (t^2/2 - tau t + tau^2 (1 - e)).
+    const double x = t + a_cmd * (t * t / 2 - tau * t + tau * tau * (1 - e));
+    CHECK(plant.true_pose().x == Approx(x).margin(1e-3));
+    CHECK(plant.distance_travelled() == Approx(x).margin(1e-3));
+  }
+  // A command beyond max_accel is clamped to it; braking ends at standstill, not in reverse.
+  PlantSettings<double> quick;
+  Plant<double> car(quick);
+  car.reset(Pose2<double>{0, 0, 0}, 0.0, 0.5);
+  car.drive(0.0, 100.0, 0.1);
+  CHECK(car.acceleration() == Approx(quick.vehicle.max_accel));
+  CHECK(car.speed() == Approx(0.5 + 0.1 * quick.vehicle.max_accel));
+  for (int k = 0; k < 20; ++k) car.drive(0.0, -100.0, 0.1);
+  CHECK(car.speed() == 0.0);
+  CHECK(car.acceleration() == 0.0);
+  const double x_stop = car.true_pose().x;
+  car.drive(0.0, -1.0, 0.1);
+  CHECK(car.true_pose().x == x_stop);
+  CHECK_THROWS_AS(car.drive(0.0, std::nan(""), 0.1), std::invalid_argument);
+  CHECK_THROWS_AS(car.reset(Pose2<double>{0, 0, 0}, 0.0, -1.0), std::invalid_argument);
+}
