@@ -13,7 +13,10 @@
 ///  - bottom: e_y (solid, left axis) and the steering command (dashed, right axis, degrees) over
 ///    the distance along the path s (for several runs: e_y and the steering in two panels), with
 ///    the inflated obstacles' path-frame boxes [s_min, s_max] x [ey_min, ey_max] as the controller
-///    mapped them.
+///    mapped them;
+///  - with longitudinal control (the scenario's controller.longitudinal), a panel below: the
+///    speed over s (and for a single run the acceleration command, right axis, and the cruise
+///    speed); the canvas grows so that the panels above keep their size.
 /// Files in DIR (STEM = the figure's name): STEM.gp, STEM_path.dat, STEM_obstacles.dat,
 /// STEM_inflated.dat, STEM_intervals.dat, STEM_run<i>.dat; the image is STEM.png.
 
@@ -82,6 +85,30 @@ inline std::vector<Vector2<double>> rounded_rectangle(const Obstacle<double>& o,
   }
   pts.push_back(pts.front());
   return pts;
+}
+
+/// The speed panel (longitudinal control), `height` (screen fraction) at the bottom: the speed
+/// over s of each run from 0 up; for a single run also the cruise speed and the acceleration
+/// command on the right axis, its range the vehicle's limits with room, so that braking at the
+/// limit before the corners and the stops reads as such.
+inline std::string speed_panel(const std::string& stem, std::size_t runs, const Scenario& sc,
+                               double height) {
+  std::string g = fmt::format("set origin 0,0\nset size 1,{:.4g}\n", height);
+  g += "set xlabel 's [m]'\nset ylabel 'speed [m/s]'\n";
+  g += "set yrange [0:*]\nset offsets 0, 0, graph 0.05, 0\n";  // no room below standstill
+  std::string cmd = "plot ";
+  for (std::size_t i = 0; i < runs; ++i)
+    cmd += (i ? ", " : "") + quote(fmt::format("{}_run{}.dat", stem, i)) +
+           fmt::format(" u 1:7 w l lw 2 lc {} ", i + 1) + (runs == 1 ? "t 'speed'" : "notitle");
+  if (runs != 1)
+    return g + "unset y2label\nunset y2tics\nset ytics mirror\nset key off\n" + cmd + "\n";
+  const double a = sc.vehicle.max_accel, b = sc.vehicle.max_decel, room = 0.1 * (a + b);
+  cmd += fmt::format(", {} w l dt 3 lc 'gray40' t 'cruise speed'", sc.speed_m_s);
+  cmd += ", " + quote(stem + "_run0.dat") + " u 1:8 axes x1y2 w l dt 2 lc 1 t 'acceleration'";
+  g += "set y2label 'acceleration command [m/s^2]'\nset ytics nomirror\nset y2tics\n";
+  g += fmt::format("set y2range [{:.4g}:{:.4g}]\n", -b - room, a + room);
+  g += fmt::format("set key at screen 0.995, screen {:.4g} right top\n", height - 0.02);
+  return g + cmd + "\n";
 }
 
 }  // namespace plot_detail
@@ -192,11 +219,13 @@ inline std::string write_trajectory_plot(const std::string& dir, const std::stri
   // Runs.
   for (std::size_t i = 0; i < series.size(); ++i) {
     std::ofstream f(d / fmt::format("{}_run{}.dat", stem, i));
-    f << "# s x y e_y steering_command_deg steering_actual_deg\n";
+    f << "# s x y e_y steering_command_deg steering_actual_deg speed accel_command "
+         "accel_actual\n";
     for (const auto& r : series[i].run->log.rows)
-      f << fmt::format("{:.6f} {:.6f} {:.6f} {:.6f} {:.5f} {:.5f}\n", r.s, r.x, r.y, r.e_y,
-                       r.steering_command * 180 / pi<double>(),
-                       r.steering_actual * 180 / pi<double>());
+      f << fmt::format("{:.6f} {:.6f} {:.6f} {:.6f} {:.5f} {:.5f} {:.5f} {:.5f} {:.5f}\n", r.s, r.x,
+                       r.y, r.e_y, r.steering_command * 180 / pi<double>(),
+                       r.steering_actual * 180 / pi<double>(), r.speed, r.accel_command,
+                       r.accel_actual);
   }
 
   // The script.
@@ -205,13 +234,22 @@ inline std::string write_trajectory_plot(const std::string& dir, const std::stri
   const bool detail =
       !obs.empty() && std::max(ex, ey) > 10 * std::max(ox_hi - ox_lo, oy_hi - oy_lo) + 10;
   const std::string B = quote(stem + "_intervals.dat");
+  // The speed panel takes the bottom quarter of a canvas a third taller, so that the panels above
+  // keep their pixels: screen_y() and screen_h() map the heights of the 900-pixel layout onto it
+  // (the identity without the panel).
+  const bool speed = sc.controller.longitudinal.enabled && !series.empty();
+  const double below = speed ? 0.25 : 0.0;
+  auto screen_y = [&](double f) { return fmt::format("{:.4g}", below + (1 - below) * f); };
+  auto screen_h = [&](double f) { return fmt::format("{:.4g}", (1 - below) * f); };
   std::string g;
   g += "# pathmpc-sim trajectory figure; run: gnuplot " + stem + ".gp\n";
-  g += "if (strstrt(GPVAL_TERMINALS, 'pngcairo') > 0) {\n"
-       "  set terminal pngcairo size 1200,900 noenhanced font ',10'\n"
-       "} else {\n"
-       "  set terminal png size 1200,900\n"
-       "}\n";
+  g += fmt::format(
+      "if (strstrt(GPVAL_TERMINALS, 'pngcairo') > 0) {{\n"
+      "  set terminal pngcairo size 1200,{0} noenhanced font ',10'\n"
+      "}} else {{\n"
+      "  set terminal png size 1200,{0}\n"
+      "}}\n",
+      speed ? 1200 : 900);
   g += "set output " + quote(stem + ".png") + "\n";
   g += "set grid\nset key outside right top\n";
   g += "set offsets graph 0.02, graph 0.02, graph 0.05, graph 0.05\n";
@@ -238,7 +276,7 @@ inline std::string write_trajectory_plot(const std::string& dir, const std::stri
   };
   // Top: the whole path (and a detail around the obstacles on long paths).
   const double top_w = detail ? 0.5 : 1.0;
-  g += fmt::format("set origin 0,0.45\nset size {},0.52\n", top_w);
+  g += fmt::format("set origin 0,{}\nset size {},{}\n", screen_y(0.45), top_w, screen_h(0.52));
   g += "set xlabel 'x [m]'\nset ylabel 'y [m]'\n";
   if (!long_thin) g += "set size ratio -1\n";
   if (detail) g += "set key off\nset rmargin at screen 0.42\n";
@@ -246,7 +284,8 @@ inline std::string write_trajectory_plot(const std::string& dir, const std::stri
   if (detail) {
     const double m = std::max(1.0, 0.25 * std::max(ox_hi - ox_lo, oy_hi - oy_lo));
     g += "set key outside right top\n";
-    g += "set origin 0.5,0.45\nset size 0.5,0.52\nset size ratio -1\n";
+    g += fmt::format("set origin 0.5,{}\nset size 0.5,{}\nset size ratio -1\n", screen_y(0.45),
+                     screen_h(0.52));
     g += "set lmargin at screen 0.49\nset rmargin at screen 0.79\n";
     g += fmt::format("set xrange [{:.4f}:{:.4f}]\nset yrange [{:.4f}:{:.4f}]\n", ox_lo - m,
                      ox_hi + m, oy_lo - m, oy_hi + m);
@@ -269,15 +308,17 @@ inline std::string write_trajectory_plot(const std::string& dir, const std::stri
     if (single) cmd += ", " + file + " u 1:5 axes x1y2 w l dt 2 lc 1 t 'steering'";
   }
   if (single) {
-    g += "set origin 0,0\nset size 1,0.45\n";
+    g += fmt::format("set origin 0,{}\nset size 1,{}\n", screen_y(0), screen_h(0.45));
     g += "set y2label 'steering command [deg]'\nset ytics nomirror\nset y2tics\n";
-    g += "set key at screen 0.995, screen 0.43 right top\n";
+    g += "set key at screen 0.995, screen " + screen_y(0.43) + " right top\n";
     g += cmd + "\n";
   } else {
-    g += "set origin 0,0.22\nset size 1,0.23\nunset xlabel\nset key off\n";
+    g += fmt::format("set origin 0,{}\nset size 1,{}\nunset xlabel\nset key off\n", screen_y(0.22),
+                     screen_h(0.23));
     if (have_boxes) g += "set ylabel 'e_y [m], obstacles'\n";
     g += cmd + "\n";
-    g += "set origin 0,0\nset size 1,0.23\nset xlabel 's [m]'\n";
+    g += fmt::format("set origin 0,{}\nset size 1,{}\nset xlabel 's [m]'\n", screen_y(0),
+                     screen_h(0.23));
     g += "set ylabel 'steering command [deg]'\nset key off\n";
     std::string st = "plot ";
     for (std::size_t i = 0; i < series.size(); ++i)
@@ -285,6 +326,7 @@ inline std::string write_trajectory_plot(const std::string& dir, const std::stri
             fmt::format(" u 1:5 w l lw 1.5 lc {} notitle", i + 1);
     g += st + "\n";
   }
+  if (speed) g += plot_detail::speed_panel(stem, series.size(), sc, below);
   g += "unset multiplot\nset output\n";
   const std::string script = stem + ".gp";
   std::ofstream(d / script) << g;
