@@ -178,7 +178,7 @@ if(PATHMPC_BUILD_TESTS)
       RUNS thesis_linearisation_fixed_${_du} thesis_linearisation_moving_${_du})
   endforeach()
 
-  # The only lap of Monza in the test suite (1:10, five obstacles, the track edges bounding the
+  # The lap of Monza at constant speed (1:10, five obstacles, the track edges bounding the
   # corridor): completed, no collision of the body or of the reference point, every body corner
   # between the track edges, the median step within the 50 ms sample.
   pathmpc_sim_test(RUN NAME race_monza RC 0 ARGS ${_scenarios}/race_monza.json
@@ -200,6 +200,22 @@ if(PATHMPC_BUILD_TESTS)
     ARGS ${_scenarios}/high_speed_short_obstacles.json
     CHECKS "completed==true|collisions==0|min_clearance_m>0|reference_point_collisions==0|reference_point_min_clearance_m>0|road_departure==false")
   pathmpc_thesis_check(NAME race_monza RUNS race_monza ARGS race)
+  # Longitudinal control (tests/test_longitudinal.cpp has the same cases in code): a road blocked
+  # across its width ends in a safe stop (exit 0) beyond the safety margin but within 0.1 m of it,
+  # without a swerve; from rest through the three thesis obstacles; a lap of Monza at full scale
+  # from rest at 20 m/s cruise within the lateral-acceleration limit (4 m/s^2, 5 % for the
+  # linearised rows). The lap takes about 5 s; the sanitizer preset skips it with the unit tests'
+  # laps (label lap).
+  pathmpc_sim_test(RUN NAME longitudinal_blocked_road RC 0
+    ARGS ${_scenarios}/longitudinal_blocked_road.json
+    CHECKS "outcome==stopped|collisions==0|road_departure==false|stop_clearance_m>=0.01|stop_clearance_m<0.11|max_abs_e_y_m<0.01")
+  pathmpc_sim_test(RUN NAME longitudinal_from_rest RC 0
+    ARGS ${_scenarios}/longitudinal_from_rest.json
+    CHECKS "outcome==completed|collisions==0|road_departure==false|min_speed_m_s<=0.001|max_speed_m_s<=1.02")
+  pathmpc_sim_test(RUN NAME longitudinal_monza_full RC 0
+    ARGS ${_scenarios}/longitudinal_monza_full.json
+    CHECKS "outcome==completed|collisions==0|road_departure==false|peak_lat_accel_m_s2<=4.2")
+  set_tests_properties(pathmpc_sim:longitudinal_monza_full PROPERTIES LABELS "tool;lap")
   # --set sweeps a key without another file.
   pathmpc_sim_test(RUN NAME set_override RC 0
     ARGS "${_scenarios}/thesis_track_0.4.json|--set|controller.weights.steer=0.1|--set|name=\"swept\""
