@@ -44,6 +44,10 @@ endif()
 if(PATHMPC_BUILD_TESTS)
   add_test(NAME budget_closed_loop COMMAND bench_closed_loop --budget)
   set_tests_properties(budget_closed_loop PROPERTIES LABELS budget TIMEOUT 300)
+  # With longitudinal control (the acceleration as a second input) at the issue's Np = 40.
+  add_test(NAME budget_closed_loop_longitudinal
+    COMMAND bench_closed_loop --budget --np 40 --longitudinal on)
+  set_tests_properties(budget_closed_loop_longitudinal PROPERTIES LABELS budget TIMEOUT 300)
 endif()
 # ---- end of the benchmark suite -----------------------------------------------------------------
 

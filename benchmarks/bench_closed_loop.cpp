@@ -17,7 +17,7 @@
 //
 //   bench_closed_loop [--np 20,35] [--repeat N] [--steps K] [--json FILE] [--plot FILE.png]
 //                     [--linearisation fixed|moving] [--scalar double|float] [--csv FILE]
-//                     [--steer-time-constant T1,T2,..]
+//                     [--steer-time-constant T1,T2,..] [--longitudinal off|on|both]
 //   (--steer-time-constant: the steering lag [s] of the plant and of the controller's model,
 //    one configuration per value, side by side in one run; default 0)
 //   (--csv: one row per configuration and step: QP iterations and each stage's median time)
@@ -95,12 +95,13 @@ struct Config {
   Index np;
   Linearisation lin;
   bool is_float;
-  double tau{0};  // the steering lag [s] of the plant and of the controller's model
+  double tau{0};             // the steering lag [s] of the plant and of the controller's model
+  bool longitudinal{false};  // the acceleration as a second input (cruise 0.5 m/s)
   std::string label() const {
     char t[32] = "";
     if (tau > 0) std::snprintf(t, sizeof(t), " tau=%g", tau);
     return "Np=" + std::to_string(np) + " " + pathmpc::to_string(lin) + " " +
-           (is_float ? "float" : "double") + t;
+           (is_float ? "float" : "double") + t + (longitudinal ? " long" : "");
   }
 };
 
@@ -129,26 +130,31 @@ class LoopBase {
 template <typename S>
 class Loop : public LoopBase {
  public:
-  Loop(Index np, Linearisation lin, int steps, double tau)
+  Loop(Index np, Linearisation lin, int steps, double tau, bool longitudinal)
       : path_(thesis_path<S>()),
-        controller_(vehicle(tau), path_, thesis_settings<S>(np, lin)),
+        controller_(vehicle(tau), path_, settings(np, lin, longitudinal)),
         plant_(plant_settings(tau)),
-        steps_(steps) {
+        steps_(steps),
+        longitudinal_(longitudinal) {
     controller_.set_obstacles(thesis_obstacles<S>());
   }
 
   // Calls on_step(k, result) after every step.
   template <typename F>
   void drive(F&& on_step) {
-    plant_.reset(pathmpc::Pose2<S>{S(0), S(-0.4), S(0)}, S(0));
+    plant_.reset(pathmpc::Pose2<S>{S(0), S(-0.4), S(0)}, S(0), speed_);
     controller_.reset(S(0));
     const S ts = controller_.settings().sample_time;
     for (int k = 0; k < steps_; ++k) {
+      const S v = longitudinal_ ? plant_.measured_speed() : speed_;
       const double c0 = thread_cpu_us();
-      const pathmpc::StepResult<S>& r = controller_.step(plant_.measured_pose(), speed_);
+      const pathmpc::StepResult<S>& r = controller_.step(plant_.measured_pose(), v);
       const double cpu = thread_cpu_us() - c0;
       on_step(k, r, cpu);
-      plant_.step(r.steering, speed_, ts);
+      if (longitudinal_)
+        plant_.drive(r.steering, r.acceleration, ts);
+      else
+        plant_.step(r.steering, speed_, ts);
     }
   }
 
@@ -192,7 +198,14 @@ class Loop : public LoopBase {
   static pathmpc::VehicleParameters<S> vehicle(double tau) {
     pathmpc::VehicleParameters<S> v;
     v.steer_time_constant = S(tau);
+    v.max_lat_accel = S(2);  // used with longitudinal control only
     return v;
+  }
+  static pathmpc::ControllerSettings<S> settings(Index np, Linearisation lin, bool longitudinal) {
+    pathmpc::ControllerSettings<S> cs = thesis_settings<S>(np, lin);
+    cs.longitudinal.enabled = longitudinal;
+    cs.longitudinal.cruise_speed = S(0.5);
+    return cs;
   }
   static pathmpc::sim::PlantSettings<S> plant_settings(double tau) {
     pathmpc::sim::PlantSettings<S> p;
@@ -205,11 +218,12 @@ class Loop : public LoopBase {
   pathmpc::sim::Plant<S> plant_{};
   S speed_{S(0.5)};
   int steps_;
+  bool longitudinal_;
 };
 
 std::unique_ptr<LoopBase> make_loop(const Config& c, int steps) {
-  if (c.is_float) return std::make_unique<Loop<float>>(c.np, c.lin, steps, c.tau);
-  return std::make_unique<Loop<double>>(c.np, c.lin, steps, c.tau);
+  if (c.is_float) return std::make_unique<Loop<float>>(c.np, c.lin, steps, c.tau, c.longitudinal);
+  return std::make_unique<Loop<double>>(c.np, c.lin, steps, c.tau, c.longitudinal);
 }
 
 // ---- statistics --------------------------------------------------------------------------------
@@ -372,6 +386,7 @@ struct Options {
   std::vector<Linearisation> lins{Linearisation::fixed, Linearisation::moving};
   std::vector<bool> floats{false, true};  // scalar: double, float
   std::vector<double> taus{0.0};          // steering lags [s], each a configuration
+  std::vector<bool> longitudinal{false};  // without and/or with the acceleration input
   bool budget = false;
 };
 
@@ -381,7 +396,8 @@ struct Options {
                "usage: bench_closed_loop [--np 20,35] [--repeat N] [--steps K] [--json FILE]\n"
                "                         [--plot FILE.png] [--linearisation fixed|moving]\n"
                "                         [--scalar double|float] [--csv FILE]\n"
-               "                         [--steer-time-constant T1,T2,..]\n"
+               "                         [--steer-time-constant T1,T2,..] "
+               "[--longitudinal off|on|both]\n"
                "       bench_closed_loop --dump-qps DIR --np K [--linearisation fixed|moving]\n"
                "       bench_closed_loop --budget [--np 20,25,35] [--repeat N]\n",
                why);
@@ -454,6 +470,16 @@ Options parse(int argc, char** argv) {
         o.taus.push_back(t);
         pos = comma + 1;
       }
+    } else if (a == "--longitudinal") {
+      const std::string v = value();
+      if (v == "off")
+        o.longitudinal = {false};
+      else if (v == "on")
+        o.longitudinal = {true};
+      else if (v == "both")
+        o.longitudinal = {false, true};
+      else
+        usage(("bad --longitudinal: " + v).c_str());
     } else if (a == "--budget") {
       o.budget = true;
     } else if (a == "-h" || a == "--help") {
@@ -472,7 +498,7 @@ int dump_qps(const Options& o) {
   const Index np = o.nps.front();
   const Linearisation lin = o.lins.size() == 1 ? o.lins.front() : Linearisation::fixed;
   std::filesystem::create_directories(o.dump_dir);
-  Loop<double> loop(np, lin, o.steps, o.taus.front());
+  Loop<double> loop(np, lin, o.steps, o.taus.front(), o.longitudinal.front());
   int written = 0, unusable = 0;
   loop.drive([&](int k, const pathmpc::StepResult<double>& r, double) {
     if (!pathmpc::usable(r.status)) ++unusable;
@@ -509,7 +535,8 @@ std::vector<Config> configs_for(const std::vector<Index>& nps, const Options& o)
   for (Index np : nps)
     for (bool f : o.floats)
       for (Linearisation lin : o.lins)
-        for (double tau : o.taus) cs.push_back(Config{np, lin, f, tau});
+        for (double tau : o.taus)
+          for (bool lon : o.longitudinal) cs.push_back(Config{np, lin, f, tau, lon});
   return cs;
 }
 
