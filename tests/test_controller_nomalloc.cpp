@@ -17,7 +17,7 @@ TEMPLATE_TEST_CASE("step() allocates nothing after construction", "[controller][
     Linearisation lin;
     Index horizon;
     int steps;
-    S tau{0};  // the actuator's lag: with it the model has a third state
+    S tau{0};                  // the actuator's lag: with it the model has a third state
     bool longitudinal{false};  // the acceleration as a second input
   };
   const Index default_horizon = thesis_settings<S>().horizon;

@@ -159,9 +159,8 @@ TEST_CASE("longitudinal: the QP's speed, acceleration and lateral rows equal the
       const double a_row = az(L.longitudinal_row(G::accel, k)) +
                            (data.max_accel - qp.ubA(L.longitudinal_row(G::accel, k)));
       CHECK(a_row == Approx(states(accel, k)).margin(1e-12));
-      const double s_row =
-          az(L.longitudinal_row(G::speed, k)) +
-          (data.energy_max(k) - qp.ubA(L.longitudinal_row(G::speed, k)));
+      const double s_row = az(L.longitudinal_row(G::speed, k)) +
+                           (data.energy_max(k) - qp.ubA(L.longitudinal_row(G::speed, k)));
       CHECK(s_row ==
             Approx(states(e, k) - data.energy_accel_gain(k) * states(accel, k)).margin(1e-12));
       const double l_row = az(L.longitudinal_row(G::lat_upper, k)) +
@@ -194,9 +193,10 @@ TEST_CASE("longitudinal: step() works at standstill and rejects a negative speed
   CHECK(lateral.result().motion == MotionStatus::constant_speed);
 }
 
-TEST_CASE("longitudinal: a road blocked across its width ends in a safe stop, and the vehicle "
-          "drives on when it is cleared",
-          "[longitudinal][closed_loop]") {
+TEST_CASE(
+    "longitudinal: a road blocked across its width ends in a safe stop, and the vehicle "
+    "drives on when it is cleared",
+    "[longitudinal][closed_loop]") {
   const ReferencePath<double> path = straight_road(12, 1);
   const ControllerSettings<double> cs = longitudinal_settings(1.0);
   MpcController<double> c(VehicleParameters<double>{}, path, cs);
@@ -212,7 +212,7 @@ TEST_CASE("longitudinal: a road blocked across its width ends in a safe stop, an
     REQUIRE(r.metrics.stop_clearance_m);
     CHECK(*r.metrics.stop_clearance_m >= cs.safety_margin);
     CHECK(*r.metrics.stop_clearance_m < cs.safety_margin + 0.1);  // it does not stop far away
-    CHECK(r.metrics.max_abs_e_y_m < 0.01);                         // no swerve at the wall
+    CHECK(r.metrics.max_abs_e_y_m < 0.01);                        // no swerve at the wall
     bool stopping = false;
     for (const auto& row : r.log.rows) stopping = stopping || row.motion == "stopping";
     CHECK(stopping);
@@ -344,8 +344,8 @@ void run_lap(const LapCase& lc, bool with_cars) {
   const LongitudinalRun r =
       drive(c, cars, Pose2<double>{p0.x, p0.y, p0.heading}, 0.0, ss, label.c_str());
   const double bound = point_mass_lap_time(path, lc.cruise, 4, 2, 5, 0.0);
-  std::printf("[longitudinal] %s: lap %.2f s, point-mass bound %.2f s, ratio %.3f\n",
-              label.c_str(), double(r.metrics.time_s), bound, double(r.metrics.time_s) / bound);
+  std::printf("[longitudinal] %s: lap %.2f s, point-mass bound %.2f s, ratio %.3f\n", label.c_str(),
+              double(r.metrics.time_s), bound, double(r.metrics.time_s) / bound);
   INFO(label);
   CHECK(r.metrics.outcome == "completed");
   CHECK(r.metrics.collisions == 0);

@@ -6,9 +6,10 @@
 //
 // Writes DIR/log.csv (one row per step), DIR/summary.json and DIR/trajectory.png (with
 // gnuplot; its script and data are written either way), prints the summary JSON on stdout and
-// exits with 0 when the run completed with the vehicle's body never overlapping an obstacle nor
-// crossing a road edge, 1 when the body collided or left the road or the run did not complete,
-// 2 for a bad scenario file or bad arguments. See docs/scenario-format.md.
+// exits with 0 when the run completed, or stopped before a closed road (longitudinal control),
+// with the vehicle's body never overlapping an obstacle nor crossing a road edge, 1 when the body
+// collided or left the road or the run timed out or lost the path, 2 for a bad scenario file or
+// bad arguments. See docs/scenario-format.md.
 #include "plot.hpp"
 #include "runner.hpp"
 #include "scenario.hpp"
@@ -41,8 +42,9 @@ constexpr const char* kUsage =
     "  --no-plot        do not write or draw the figure\n"
     "  --help, --version\n"
     "\n"
-    "Exit status: 0 completed without collision or leaving the road (the vehicle's body),\n"
-    "1 collided, left the road or not completed, 2 bad scenario file or arguments.\n"
+    "Exit status: 0 completed, or stopped before a closed road, without collision or leaving\n"
+    "the road (the vehicle's body); 1 collided, left the road, timed out or lost the path;\n"
+    "2 bad scenario file or arguments.\n"
     "Keys and defaults: docs/scenario-format.md.\n";
 
 int bad_usage(const std::string& message) {

@@ -72,8 +72,8 @@ RunResult run_scenario(const Scenario& sc, const RowCallback& progress) {
   run.inflation_m = controller.corridor().inflation().obstacle;
   run.half_width_m = controller.corridor().inflation().road_edge;
   // The road is the scenario's: build_path made its edges the path's widths.
-  const double ds = settings.longitudinal.enabled ? settings.stage_length()
-                                                  : sc.speed_m_s * settings.sample_time;
+  const double ds =
+      settings.longitudinal.enabled ? settings.stage_length() : sc.speed_m_s * settings.sample_time;
   sim::MetricsSettings<double> ms;
   ms.lookahead_m =
       sim::controller_lookahead(controller.vehicle(), ds, settings.corridor.preview_distance);

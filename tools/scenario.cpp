@@ -793,14 +793,14 @@ namespace {
 json vehicle_json(const Scenario& sc) {
   const VehicleParameters<double>& v = sc.vehicle;
   json j = {{"wheelbase_m", v.wheelbase},
-          {"width_m", v.width},
-          {"length_m", v.length},
-          {"rear_overhang_m", v.rear_overhang},
-          {"max_steer_deg", degrees_for_json(v.max_steer)},
-          {"max_steer_rate_deg_s", degrees_for_json(v.max_steer_rate)},
-          {"steer_time_constant_s", v.steer_time_constant},
-          {"max_accel_m_s2", v.max_accel},
-          {"max_decel_m_s2", v.max_decel}};
+            {"width_m", v.width},
+            {"length_m", v.length},
+            {"rear_overhang_m", v.rear_overhang},
+            {"max_steer_deg", degrees_for_json(v.max_steer)},
+            {"max_steer_rate_deg_s", degrees_for_json(v.max_steer_rate)},
+            {"steer_time_constant_s", v.steer_time_constant},
+            {"max_accel_m_s2", v.max_accel},
+            {"max_decel_m_s2", v.max_decel}};
   if (std::isfinite(v.max_lat_accel)) j["max_lat_accel_m_s2"] = v.max_lat_accel;
   return j;
 }
@@ -865,20 +865,19 @@ json controller_json(const ControllerSettings<double>& c) {
 
 json simulation_json(const Scenario& sc) {
   const sim::PlantSettings<double>& p = sc.plant;
-  return {
-      {"distance_m", sc.simulation.distance_m},
-      {"max_time_s", sc.simulation.max_time_s},
-      {"measure_steering", sc.simulation.measure_steering},
-      {"delay_steps", p.delay_steps},
-      {"plant_wheelbase_m", p.vehicle.wheelbase},
-      {"plant_steer_time_constant_s", p.vehicle.steer_time_constant},
-      {"plant_accel_time_constant_s", p.accel_time_constant},
-      {"stop_time_s", sc.simulation.stop_time_s},
-      {"noise",
-       {{"e_y_m", p.noise_lateral},
-        {"yaw_deg", degrees_for_json(p.noise_yaw)},
-        {"speed_m_s", p.noise_speed},
-        {"seed", p.seed}}}};
+  return {{"distance_m", sc.simulation.distance_m},
+          {"max_time_s", sc.simulation.max_time_s},
+          {"measure_steering", sc.simulation.measure_steering},
+          {"delay_steps", p.delay_steps},
+          {"plant_wheelbase_m", p.vehicle.wheelbase},
+          {"plant_steer_time_constant_s", p.vehicle.steer_time_constant},
+          {"plant_accel_time_constant_s", p.accel_time_constant},
+          {"stop_time_s", sc.simulation.stop_time_s},
+          {"noise",
+           {{"e_y_m", p.noise_lateral},
+            {"yaw_deg", degrees_for_json(p.noise_yaw)},
+            {"speed_m_s", p.noise_speed},
+            {"seed", p.seed}}}};
 }
 
 }  // namespace

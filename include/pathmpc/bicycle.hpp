@@ -26,13 +26,11 @@ struct VehicleParameters {
   /// 0: the wheels follow the command at once (the thesis's model). With tau > 0 the controller
   /// predicts the wheel angle as a state (docs/formulation.md §9, "Steering actuator").
   Scalar steer_time_constant{Scalar(0)};
-  /// @name Longitudinal limits (used with longitudinal control, docs/formulation.md §17)
-  /// @{
+  // Longitudinal limits (used with longitudinal control, docs/formulation.md §17).
   Scalar max_accel{Scalar(2)};  ///< a_max [m/s^2], > 0
   Scalar max_decel{Scalar(4)};  ///< a_brake [m/s^2], > 0: the acceleration is >= -a_brake
   /// a_lat,max [m/s^2], > 0: |v^2 tan(delta) / l| stays below it (soft); +inf: no limit
   Scalar max_lat_accel{infinity<Scalar>()};
-  /// @}
 
   /// Throws std::invalid_argument naming the first field that is out of range.
   void validate() const {

@@ -233,8 +233,8 @@ class Condenser {
       const Scalar row = e - data.energy_accel_gain(k) * states(steering_index() + 1, k);
       const Scalar speed = std::sqrt(std::max(Scalar(2) * row, Scalar(0)));
       const Scalar limit = std::sqrt(Scalar(2) * std::max(data.energy_max(k), Scalar(0)));
-      const Scalar lat = data.lat_constant(k) + data.lat_gain_energy(k) * e +
-                         data.lat_gain_wheel(k) * wheel;
+      const Scalar lat =
+          data.lat_constant(k) + data.lat_gain_energy(k) * e + data.lat_gain_wheel(k) * wheel;
       v = std::max(v, std::max(speed - limit, std::abs(lat) - data.max_lat_accel));
     }
     return v;
@@ -287,7 +287,7 @@ class Condenser {
                detail::CondensedStages<Scalar, 3, 1>, detail::CondensedStages<Scalar, 3, 2>,
                detail::CondensedStages<Scalar, 4, 2>>
       stages_;
-  MatrixX<Scalar> gain_e_y_, gain_e_psi_;  // the body points' rows in A (2P x N)
+  MatrixX<Scalar> gain_e_y_, gain_e_psi_;   // the body points' rows in A (2P x N)
   VectorX<Scalar> lat_energy_, lat_wheel_;  // the lateral acceleration's rows' gains (N)
   VectorX<Scalar> energy_accel_;            // the speed rows' gains on the acceleration (N)
   Scalar speed_scale_{1};

@@ -83,7 +83,7 @@ struct ControllerSettings {
   /// 1) the corridor is conservative by up to h |sin e_psi| (docs/formulation.md §12, "Body
   /// constraints"); each point adds 2 N rows to the QP.
   Index body_points_per_side{3};
-  Index delay_steps{0};            ///< input delay [samples] compensated by prediction, >= 0
+  Index delay_steps{0};  ///< input delay [samples] compensated by prediction, >= 0
   /// [m/s] > 0: without longitudinal control step() refuses speeds below this (ds = v Ts -> 0);
   /// with it, the smallest speed the actuator lag's time per stage is computed at (at rest the
   /// wheel reaches its command within a stage)
@@ -178,8 +178,8 @@ constexpr const char* to_string(ControllerStatus s) {
 enum class MotionStatus : int {
   constant_speed = 0,  ///< longitudinal control is off
   driving = 1,         ///< no stop in the horizon
-  stopping = 2,  ///< the corridor ahead is closed: the plan brakes to a stop before it
-  stopped = 3,   ///< at standstill (<= standstill_speed) before a closed corridor
+  stopping = 2,        ///< the corridor ahead is closed: the plan brakes to a stop before it
+  stopped = 3,         ///< at standstill (<= standstill_speed) before a closed corridor
 };
 
 /// The enumerator's name, e.g. "stopping".
@@ -213,7 +213,7 @@ struct StepResult {
   /// brakes at max_decel.
   Scalar acceleration{0};
   ControllerStatus status{ControllerStatus::fallback_hold};  ///< how the command was obtained
-  MotionStatus motion{MotionStatus::constant_speed};        ///< what the longitudinal plan does
+  MotionStatus motion{MotionStatus::constant_speed};         ///< what the longitudinal plan does
   /// Status of this step's QP solve; invalid_input when no QP was solved
   QpStatus qp_status{QpStatus::invalid_input};
   int qp_iterations{0};     ///< working-set changes of this step's solve; 0 when none was solved
@@ -228,7 +228,7 @@ struct StepResult {
   FrenetState<Scalar> predicted_start{};  ///< after delay compensation: where the plan starts
   /// [m] the stages' spacing: v Ts, or with longitudinal control the fixed stage_length()
   Scalar ds{0};
-  VectorX<Scalar> predicted_s;            ///< N: s_0 + (k+1) ds
+  VectorX<Scalar> predicted_s;                                ///< N: s_0 + (k+1) ds
   Eigen::Matrix<Scalar, 3, Eigen::Dynamic> predicted_frenet;  ///< 3 x N: (e_y, e_psi, u_k)
   /// N [rad]: the predicted wheel angle at s_0 + (k+1) ds; the command u_k when the vehicle
   /// declares no actuator lag
@@ -835,8 +835,7 @@ void MpcController<Scalar>::linearise_lateral_accel() {
   for (Index k = 0; k < n; ++k) {
     const Index j = std::min(k + 1, n - 1);
     const Scalar e = about_plan ? std::max(plan_states_(energy, j), Scalar(0)) : profile_(k + 1);
-    const Scalar d =
-        about_plan ? plan_states_(wheel, j) : model_.steady_state_steering(kappa_(k));
+    const Scalar d = about_plan ? plan_states_(wheel, j) : model_.steady_state_steering(kappa_(k));
     const Scalar t = std::tan(d);
     stage_.lat_gain_energy(k) = Scalar(2) * t / l;
     stage_.lat_gain_wheel(k) = Scalar(2) * e * (Scalar(1) + t * t) / l;
@@ -868,9 +867,8 @@ std::uint32_t MpcController<Scalar>::build_qp(Scalar ds) {
     xa0(steer - 1) = Scalar(0.5) * speed_ * speed_;
     xa0(steer + 1) = last_accel_;
   }
-  const std::uint32_t mask =
-      condenser_.condense(longitudinal_ ? full_sequence_ : sequence_, xa0, stage_,
-                          settings_.weights, qp_);
+  const std::uint32_t mask = condenser_.condense(longitudinal_ ? full_sequence_ : sequence_, xa0,
+                                                 stage_, settings_.weights, qp_);
   if (have_plan_) shift_working_set();
   return mask;
 }

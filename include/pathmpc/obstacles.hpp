@@ -580,8 +580,8 @@ class CorridorPlanner {
   std::vector<PassSide> sides_;
   std::vector<std::uint8_t> frozen_;
   bool stop_at_blockages_{false};  // set_stop_at_blockages()
-  std::vector<Index> order_;  // relevant obstacles sorted by s_min
-  std::vector<Index> ahead_;  // those not yet passed, nearest first (per step)
+  std::vector<Index> order_;       // relevant obstacles sorted by s_min
+  std::vector<Index> ahead_;       // those not yet passed, nearest first (per step)
   std::vector<Scalar> dp_cost_;
   std::vector<int> dp_from_;
 };

@@ -19,8 +19,8 @@ using SpatialState = Vector2<Scalar>;
 
 /// The most states and inputs a spatial model has: (e_y, e_psi, wheel angle, E = v^2/2) and the
 /// steering command and the acceleration (the energy state and the acceleration are appended by
-/// append_energy_state(), discretise.hpp). The model-sized vectors and matrices below keep their storage inline up to these
-/// sizes, so sizing them at run time allocates nothing.
+/// append_energy_state(), discretise.hpp). The model-sized vectors and matrices below keep their
+/// storage inline up to these sizes, so sizing them at run time allocates nothing.
 inline constexpr int kMaxModelStates = 4;
 inline constexpr int kMaxModelInputs = 2;  ///< see kMaxModelStates
 

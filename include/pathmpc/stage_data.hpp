@@ -33,9 +33,8 @@ struct StageData {
   Scalar max_steer{Scalar(30) * pi<Scalar>() / Scalar(180)};  ///< u_max [rad], soft
   Scalar max_steer_increment{pi<Scalar>() / Scalar(60)};      ///< du_max [rad] per step, hard
 
-  /// @name Longitudinal data (the acceleration as a second input; docs/formulation.md §17)
-  /// Used only by a condenser whose model has the acceleration; resize() sizes them all.
-  /// @{
+  // Longitudinal data (the acceleration as a second input; docs/formulation.md §17), used only
+  // by a condenser whose model has the acceleration; resize() sizes them all.
   /// E_ref,k [m^2/s^2]: the kinetic energy per unit mass v^2/2 that the speed weight measures
   /// E_k+1 against (the speed profile)
   VectorX<Scalar> energy_reference;
@@ -51,14 +50,13 @@ struct StageData {
   /// The lateral acceleration at stage k + 1, linearised: a_lat = lat_constant(k) +
   /// lat_gain_energy(k) E_k+1 + lat_gain_wheel(k) delta_k+1, with delta the wheel angle
   VectorX<Scalar> lat_constant;
-  VectorX<Scalar> lat_gain_energy;  ///< [1/m] d a_lat / d E
-  VectorX<Scalar> lat_gain_wheel;   ///< [m/s^2/rad] d a_lat / d delta
+  VectorX<Scalar> lat_gain_energy;           ///< [1/m] d a_lat / d E
+  VectorX<Scalar> lat_gain_wheel;            ///< [m/s^2/rad] d a_lat / d delta
   Scalar max_lat_accel{infinity<Scalar>()};  ///< a_lat,max [m/s^2], soft (inf: no limit)
   Scalar max_accel{Scalar(2)};               ///< a_max [m/s^2], hard
   Scalar max_decel{Scalar(4)};               ///< a_brake [m/s^2] (a >= -a_brake), hard
   Scalar max_accel_increment{Scalar(6)};     ///< [m/s^2] per stage, hard
-  Scalar speed_scale{Scalar(1)};  ///< v_s [m/s] > 0: the speed weight applies to E / v_s
-  /// @}
+  Scalar speed_scale{Scalar(1)};             ///< v_s [m/s] > 0: the speed weight applies to E / v_s
 
   StageData() = default;
   /// Data for n stages and points_per_side points per side, initialised as by resize().

@@ -33,17 +33,17 @@ struct CondensingWeights {
 template <typename Scalar, int NX, int NU>
 class CondensedStages {
  public:
-  static constexpr int NA = NX + NU;           ///< augmented states
-  static constexpr int kInputs = NU;           ///< the model's inputs
-  static constexpr int kSteer = NX;            ///< index of the steering command's u_prev in xa
+  static constexpr int NA = NX + NU;              ///< augmented states
+  static constexpr int kInputs = NU;              ///< the model's inputs
+  static constexpr int kSteer = NX;               ///< index of the steering command's u_prev in xa
   static constexpr bool kLongitudinal = NU == 2;  ///< the second input is the acceleration
   static constexpr int kEnergy = NX - 1;          ///< E's index in xa (kLongitudinal only)
   static constexpr int kAccel = NX + 1;           ///< a_prev's index in xa (kLongitudinal only)
   /// The wheel angle's index: the lag's state (NX - NU = 2 lateral states plus it) or the command
   static constexpr int kWheel = NX - (kLongitudinal ? 1 : 0) == 3 ? 2 : NX;
-  using MatA = Eigen::Matrix<Scalar, NA, NA>;  ///< augmented stage matrix
-  using MatB = Eigen::Matrix<Scalar, NA, NU>;  ///< augmented input matrix
-  using VecA = Eigen::Matrix<Scalar, NA, 1>;   ///< augmented state
+  using MatA = Eigen::Matrix<Scalar, NA, NA>;         ///< augmented stage matrix
+  using MatB = Eigen::Matrix<Scalar, NA, NU>;         ///< augmented input matrix
+  using VecA = Eigen::Matrix<Scalar, NA, 1>;          ///< augmented state
   using Weights = CondensingWeights<Scalar, NA, NU>;  ///< the cost's weights
 
   /// Storage for a horizon of n >= 1 stages.

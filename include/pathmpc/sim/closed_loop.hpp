@@ -208,8 +208,9 @@ SimulationLog<Scalar> run_closed_loop(MpcController<Scalar>& controller, Plant<S
     const Scalar speed_in = longitudinal ? plant.measured_speed() : settings.speed;
     const Scalar speed_now = longitudinal ? plant.speed() : settings.speed;
     const StepResult<Scalar>& res =
-        settings.measure_steering ? controller.step(plant.measured_pose(), speed_in, plant.steering())
-                                  : controller.step(plant.measured_pose(), speed_in);
+        settings.measure_steering
+            ? controller.step(plant.measured_pose(), speed_in, plant.steering())
+            : controller.step(plant.measured_pose(), speed_in);
     if (longitudinal)
       plant.drive(res.steering, res.acceleration, ts);
     else

@@ -112,10 +112,10 @@ struct SimulationLog {
   bool completed{false};                    ///< the distance was travelled
   /// the run ended with the vehicle stopped before a closed corridor (longitudinal control)
   bool stopped{false};
-  Scalar end_time{0};  ///< [s] when the run ended (the distance travelled, the stop, ...)
-  std::string termination;                  ///< why the run ended, in words
-  Scalar path_length{0};                    ///< [m] of the reference path (one lap if closed)
-  bool closed_path{false};                  ///< s wraps modulo path_length
+  Scalar end_time{0};       ///< [s] when the run ended (the distance travelled, the stop, ...)
+  std::string termination;  ///< why the run ended, in words
+  Scalar path_length{0};    ///< [m] of the reference path (one lap if closed)
+  bool closed_path{false};  ///< s wraps modulo path_length
 
   /// Writes a header line and one comma-separated line per row (full precision).
   void write_csv(std::ostream& os) const {
@@ -129,8 +129,8 @@ struct SimulationLog {
       os << r.t << ',' << r.s << ',' << r.x << ',' << r.y << ',' << r.yaw << ',' << r.e_y << ','
          << r.e_psi << ',' << r.e_y_measured << ',' << r.steering_command << ','
          << r.steering_actual << ',' << r.status << ',' << r.qp_iterations << ',' << r.solve_time_us
-         << ',' << r.step_time_us << ',' << r.max_slack << ',' << r.speed << ','
-         << r.accel_command << ',' << r.accel_actual << ',' << r.motion << '\n';
+         << ',' << r.step_time_us << ',' << r.max_slack << ',' << r.speed << ',' << r.accel_command
+         << ',' << r.accel_actual << ',' << r.motion << '\n';
     os.flags(flags);
     os.precision(precision);
   }
@@ -215,11 +215,11 @@ struct Metrics {
   /// left the path) or "timeout" (max_time); the first that applies in this order: collision,
   /// left_road, completed, stopped, lost_path, timeout
   std::string outcome;
-  Scalar time_s{0};                 ///< [s] SimulationLog::end_time
-  Scalar peak_lat_accel_m_s2{0};    ///< [m/s^2] largest |v^2 tan(delta) / l| of the rows
-  Scalar peak_lat_jerk_m_s3{0};     ///< [m/s^3] largest |change of it| per sample time
-  Scalar min_speed_m_s{0};          ///< [m/s] smallest speed of the rows
-  Scalar max_speed_m_s{0};          ///< [m/s] largest
+  Scalar time_s{0};               ///< [s] SimulationLog::end_time
+  Scalar peak_lat_accel_m_s2{0};  ///< [m/s^2] largest |v^2 tan(delta) / l| of the rows
+  Scalar peak_lat_jerk_m_s3{0};   ///< [m/s^3] largest |change of it| per sample time
+  Scalar min_speed_m_s{0};        ///< [m/s] smallest speed of the rows
+  Scalar max_speed_m_s{0};        ///< [m/s] largest
   /// [m] with outcome "stopped": the body's distance to the nearest obstacle at the end
   std::optional<Scalar> stop_clearance_m;
 
@@ -470,12 +470,12 @@ void add_motion_metrics(const SimulationLog<Scalar>& log,
   if (rows.empty()) m.min_speed_m_s = Scalar(0);
   const bool lost = log.termination.rfind("true pose not on the path", 0) == 0 ||
                     log.termination == "controller: projection_failed";
-  m.outcome = m.collisions > 0      ? "collision"
-              : m.road_departure    ? "left_road"
-              : log.completed       ? "completed"
-              : log.stopped         ? "stopped"
-              : lost                ? "lost_path"
-                                    : "timeout";
+  m.outcome = m.collisions > 0   ? "collision"
+              : m.road_departure ? "left_road"
+              : log.completed    ? "completed"
+              : log.stopped      ? "stopped"
+              : lost             ? "lost_path"
+                                 : "timeout";
   if (log.stopped && !bodies.empty()) {
     for (const Obstacle<Scalar>& o : obstacles) {
       const pathmpc::detail::OrientedRectangle<Scalar> rect{o.x, o.y, o.length, o.width, o.yaw};

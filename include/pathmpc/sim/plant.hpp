@@ -241,7 +241,6 @@ class Plant {
   }
 
  public:
-
   /// The true pose of the rear-axle centre.
   const Pose2<Scalar>& true_pose() const { return pose_; }
   /// The noisy measurement of the pose drawn after the last reset() or step().
@@ -271,8 +270,8 @@ class Plant {
           wrap_angle(pose_.yaw + static_cast<Scalar>(normal_(rng_)) * settings_.noise_yaw);
     measured_speed_ = speed_;
     if (settings_.noise_speed > 0)
-      measured_speed_ = std::max(
-          Scalar(0), speed_ + static_cast<Scalar>(normal_(rng_)) * settings_.noise_speed);
+      measured_speed_ =
+          std::max(Scalar(0), speed_ + static_cast<Scalar>(normal_(rng_)) * settings_.noise_speed);
   }
 
   PlantSettings<Scalar> settings_;
