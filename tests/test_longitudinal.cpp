@@ -133,9 +133,11 @@ TEST_CASE("longitudinal: the QP's speed, acceleration and lateral rows equal the
     Condenser<double> cond(n, 2, nx + 1, 2);
     StageData<double> data(n, 2);
     for (Index k = 0; k < n; ++k) {
-      data.lat_gain_energy(k) = u(rng);
+      data.lat_upper_gain_energy(k) = u(rng);
+      data.lat_lower_gain_energy(k) = u(rng);
       data.lat_gain_wheel(k) = 2 + u(rng);
-      data.lat_constant(k) = u(rng);
+      data.lat_upper_constant(k) = u(rng);
+      data.lat_lower_constant(k) = u(rng);
       data.energy_max(k) = 1 + u(rng);
       data.energy_accel_gain(k) = k == 3 ? 0.02 : 0.0;
     }
@@ -163,11 +165,17 @@ TEST_CASE("longitudinal: the QP's speed, acceleration and lateral rows equal the
                            (data.energy_max(k) - qp.ubA(L.longitudinal_row(G::speed, k)));
       CHECK(s_row ==
             Approx(states(e, k) - data.energy_accel_gain(k) * states(accel, k)).margin(1e-12));
-      const double l_row = az(L.longitudinal_row(G::lat_upper, k)) +
-                           (data.max_lat_accel - qp.ubA(L.longitudinal_row(G::lat_upper, k)));
-      CHECK(l_row == Approx(data.lat_constant(k) + data.lat_gain_energy(k) * states(e, k) +
-                            data.lat_gain_wheel(k) * states(wheel, k))
-                         .margin(1e-12));
+      const double w = data.lat_gain_wheel(k) * states(wheel, k);
+      const double l_upper = az(L.longitudinal_row(G::lat_upper, k)) +
+                             (data.max_lat_accel - qp.ubA(L.longitudinal_row(G::lat_upper, k)));
+      CHECK(l_upper ==
+            Approx(data.lat_upper_constant(k) + data.lat_upper_gain_energy(k) * states(e, k) + w)
+                .margin(1e-12));
+      const double l_lower = az(L.longitudinal_row(G::lat_lower, k)) +
+                             (-data.max_lat_accel - qp.lbA(L.longitudinal_row(G::lat_lower, k)));
+      CHECK(l_lower ==
+            Approx(data.lat_lower_constant(k) + data.lat_lower_gain_energy(k) * states(e, k) + w)
+                .margin(1e-12));
       // E integrates the acceleration: E_k+1 = E_k + ds a_k.
       const double e_prev = k == 0 ? xa0(e) : states(e, k - 1);
       CHECK(states(e, k) == Approx(e_prev + 0.05 * states(accel, k)).margin(1e-12));
@@ -391,4 +399,120 @@ TEMPLATE_TEST_CASE("longitudinal: float and double stop before the same wall",
   const S front = plant.true_pose().x + c.vehicle().length - c.vehicle().rear_overhang;
   CHECK(front <= S(4.85) - cs.safety_margin);
   CHECK(front >= S(4.85) - cs.safety_margin - S(1.5) * cs.stage_length());
+}
+
+TEST_CASE("longitudinal: a swerve that would exceed the lateral limit at speed brakes",
+          "[longitudinal][closed_loop]") {
+  // A full-size car at 20 m/s, a parked car 0.5 m left of the lane's centre 150 m ahead and a
+  // horizon of 12 m: swerving past it at 20 m/s takes ~38 m/s^2 (measured with longitudinal
+  // control off); with it the plan brakes and the lateral limit of 4 m/s^2 holds.
+  const ReferencePath<double> path = straight_road(300, 5);
+  VehicleParameters<double> car;
+  car.wheelbase = 2.7;
+  car.width = 1.8;
+  car.length = 4.5;
+  car.rear_overhang = 0.9;
+  car.max_accel = 2;
+  car.max_decel = 5;
+  car.max_lat_accel = 4;
+  const std::vector<Obstacle<double>> parked = {{150.0, 0.5, 4.5, 1.8, 0.0}};
+  sim::SimulationSettings<double> ss;
+  ss.distance = 200;
+  ss.max_time = 60;
+  ss.speed = 20;
+  for (const bool lon : {false, true}) {
+    ControllerSettings<double> cs;
+    cs.horizon = 12;
+    cs.safety_margin = 0.2;
+    cs.corridor.preview_distance = 0;
+    cs.projection.max_distance = 10;
+    cs.projection.search_window = 4;
+    cs.longitudinal.enabled = lon;
+    cs.longitudinal.cruise_speed = 20;
+    MpcController<double> c(car, path, cs);
+    const LongitudinalRun r = drive(c, parked, Pose2<double>{0, 0, 0}, 20.0, ss,
+                                    lon ? "swerve, longitudinal" : "swerve, lateral only");
+    CHECK(r.metrics.outcome == "completed");
+    CHECK(r.metrics.collisions == 0);
+    if (lon) {
+      CHECK(r.metrics.peak_lat_accel_m_s2 <= 1.05 * 4);
+      CHECK(r.metrics.min_speed_m_s < 19.0);  // it braked for the swerve
+      REQUIRE(r.metrics.min_clearance_m);
+      CHECK(*r.metrics.min_clearance_m >= 0.5 * cs.safety_margin);
+    } else {
+      CHECK(r.metrics.peak_lat_accel_m_s2 > 5 * 4);  // what braking avoids
+    }
+  }
+}
+
+TEST_CASE("longitudinal: review regressions (jerk limit, moved closures, closed paths, rest)",
+          "[longitudinal][controller]") {
+  const ReferencePath<double> road = straight_road(12, 1);
+  SECTION("an acceleration increment below max_decel is refused") {
+    ControllerSettings<double> cs = longitudinal_settings(1.0);
+    cs.longitudinal.max_accel_increment = 1;  // < max_decel 4: braking at rest would be stuck
+    CHECK_THROWS_AS(MpcController<double>(VehicleParameters<double>{}, road, cs),
+                    std::invalid_argument);
+    cs.longitudinal.max_accel_increment = 4;
+    MpcController<double> c(VehicleParameters<double>{}, road, cs);
+    c.step(Pose2<double>{0, 0, 0}, -1.0);  // invalid_input: brakes at max_decel
+    for (int i = 0; i < 5; ++i) CHECK(usable(c.step(Pose2<double>{0, 0, 0}, 0.0).status));
+  }
+  SECTION("a closure made by two obstacles that moves away releases the stop point") {
+    // Two 1.2 m wide obstacles side by side close the 2 m road together (neither alone does).
+    auto pair = [](double x) {
+      return std::vector<Obstacle<double>>{{x, 0.45, 0.3, 1.2, 0.0}, {x, -0.45, 0.3, 1.2, 0.0}};
+    };
+    MpcController<double> c(VehicleParameters<double>{}, road, longitudinal_settings(1.0));
+    sim::SimulationSettings<double> ss;
+    ss.distance = 10;
+    ss.max_time = 12;
+    ss.stop_time = 0;
+    bool moved = false;
+    double first_stop = -1;
+    ss.progress = [&](const sim::SimulationRow<double>& row) {
+      if (!moved && row.motion == "stopped") {
+        first_stop = row.x;
+        c.set_obstacles(pair(6.0));
+        moved = true;
+      }
+    };
+    const LongitudinalRun r = drive(c, pair(5.0), Pose2<double>{0, 0, 0}, 1.0, ss, "moved pair");
+    REQUIRE(moved);
+    CHECK(first_stop + 0.385 < 5.0 - 0.15);
+    // It drove on towards the new position and stopped before it.
+    CHECK(r.log.rows.back().x > first_stop + 0.5);
+    CHECK(r.log.rows.back().x + 0.385 < 6.0 - 0.15);
+  }
+  SECTION("a blockage more than half a lap ahead on a closed path is far, not behind") {
+    // A circle of radius 8 m (50.3 m lap), cruise 10 m/s: the horizon and the braking distance
+    // reach 33 m; an obstacle across the road 27 m ahead must not stop the vehicle now.
+    const Index m = 64;
+    MatrixX<double> wp(m, 2);
+    for (Index i = 0; i < m; ++i) {
+      const double a = 2 * pi<double>() * double(i) / double(m);
+      wp(i, 0) = 8 * std::cos(a);
+      wp(i, 1) = 8 * std::sin(a);
+    }
+    const VectorX<double> w = VectorX<double>::Constant(m, 1.0);
+    const ReferencePath<double> circle(wp, w, w, true);
+    ControllerSettings<double> cs = longitudinal_settings(10.0);
+    cs.horizon = 40;
+    cs.projection.max_distance = 3;
+    MpcController<double> c(VehicleParameters<double>{}, circle, cs);
+    const auto p = circle.evaluate(27.0);
+    c.set_obstacles({{p.x, p.y, 0.3, 2.4, p.heading}});
+    const auto p0 = circle.evaluate(0.0);
+    const StepResult<double>& r = c.step(Pose2<double>{p0.x, p0.y, p0.heading}, 10.0);
+    CHECK(usable(r.status));
+    CHECK(r.speed_limit(0) > 9.0);  // the stop is 27 m away: braking at 4 m/s^2 starts later
+    CHECK(r.acceleration > -1.0);
+  }
+  SECTION("at rest far before a closed road the motion is stopping, not stopped") {
+    MpcController<double> c(VehicleParameters<double>{}, road, longitudinal_settings(1.0));
+    c.set_obstacles({{4.0, 0.0, 0.3, 2.4, 0.0}});
+    const StepResult<double>& r = c.step(Pose2<double>{3.0, 0, 0}, 0.0);
+    CHECK(r.motion == MotionStatus::stopping);
+    CHECK(r.acceleration > 0);  // it drives up to the stop point
+  }
 }

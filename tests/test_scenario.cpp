@@ -809,3 +809,55 @@ TEST_CASE("A bad controller.corridor value is refused, naming its key", "[scenar
              StartsWith("controller.corridor.road_left_m | controller.corridor.road_left_m: "
                         "unknown key (expected one of: turn_weight, relevance_distance_m"));
 }
+
+TEST_CASE("Longitudinal keys reach the controller, the vehicle and the plant", "[scenario]") {
+  const Scenario s = parse_scenario(R"({"speed_m_s": 3.0,
+      "vehicle": {"max_accel_m_s2": 1.5, "max_decel_m_s2": 6.0, "max_lat_accel_m_s2": 4.5},
+      "start": {"s_m": 0.5, "speed_m_s": 0.0},
+      "controller": {"longitudinal": true, "stage_length_m": 0.2, "max_accel_step_m_s2": 7.0,
+                     "weights": {"speed": 2.0, "accel": 0.5, "accel_rate": 0.25}},
+      "simulation": {"plant_accel_time_constant_s": 0.2, "stop_time_s": 1.5,
+                     "noise": {"speed_m_s": 0.01}}})");
+  CHECK(s.vehicle.max_accel == 1.5);
+  CHECK(s.vehicle.max_decel == 6.0);
+  CHECK(s.vehicle.max_lat_accel == 4.5);
+  CHECK(s.plant.vehicle.max_lat_accel == 4.5);
+  REQUIRE(s.start.speed_m_s);
+  CHECK(*s.start.speed_m_s == 0.0);
+  CHECK(s.controller.longitudinal.enabled);
+  CHECK(s.controller.longitudinal.cruise_speed == 3.0);  // speed_m_s is the cruise speed
+  CHECK(s.controller.longitudinal.stage_length == 0.2);
+  CHECK(s.controller.longitudinal.max_accel_increment == 7.0);
+  CHECK(s.controller.weights.speed == 2.0);
+  CHECK(s.controller.weights.accel == 0.5);
+  CHECK(s.controller.weights.accel_rate == 0.25);
+  CHECK(s.plant.accel_time_constant == 0.2);
+  CHECK(s.plant.noise_speed == 0.01);
+  CHECK(s.simulation.stop_time_s == 1.5);
+  // Without the lateral limit it is infinite; the keys round-trip.
+  CHECK(std::isinf(parse_scenario("{}").vehicle.max_lat_accel));
+  const Scenario again = parse_scenario(pathmpc::tools::scenario_to_json(s));
+  CHECK(again.vehicle.max_lat_accel == 4.5);
+  CHECK(*again.start.speed_m_s == 0.0);
+  CHECK(again.controller.longitudinal.stage_length == 0.2);
+  CHECK(again.plant.accel_time_constant == 0.2);
+}
+
+TEST_CASE("Bad longitudinal keys are refused, naming the key", "[scenario][bad-input]") {
+  CHECK(error_of(R"({"vehicle": {"max_decel_m_s2": 0}})") ==
+        "vehicle.max_decel_m_s2 | vehicle.max_decel_m_s2: must be > 0, got 0");
+  CHECK(error_of(R"({"vehicle": {"max_lat_accel_m_s2": -1}})") ==
+        "vehicle.max_lat_accel_m_s2 | vehicle.max_lat_accel_m_s2: must be > 0, got -1");
+  CHECK(error_of(R"({"start": {"speed_m_s": -0.5}, "controller": {"longitudinal": true}})") ==
+        "start.speed_m_s | start.speed_m_s: must be >= 0, got -0.5");
+  CHECK(error_of(R"({"start": {"speed_m_s": 0.5}})").rfind("start.speed_m_s | ", 0) == 0);
+  CHECK(error_of(R"({"simulation": {"noise": {"speed_m_s": 0.1}}})")
+            .rfind("simulation.noise.speed_m_s | ", 0) == 0);
+  CHECK(error_of(R"({"controller": {"longitudinal": true, "max_accel_step_m_s2": 1}})")
+            .rfind("controller.max_accel_step_m_s2 | ", 0) == 0);
+  CHECK(error_of(R"({"controller": {"longitudinal": 1}})").rfind("controller.longitudinal | ", 0) ==
+        0);
+  // With longitudinal control a start at rest and a cruise speed below min_speed are fine.
+  CHECK(parse_scenario(R"({"speed_m_s": 0.01, "controller": {"longitudinal": true}})")
+            .controller.longitudinal.cruise_speed == 0.01);
+}

@@ -526,6 +526,14 @@ void check_consistency(Scenario& sc) {
       !(sc.start.s_m < p.length()))
     throw ScenarioError("simulation.distance_m",
                         "0 means \"to the end of the path\", but the start is at its end");
+  const double inc = sc.controller.longitudinal.max_accel_increment;
+  if (inc > 0 && inc < sc.vehicle.max_decel)
+    throw ScenarioError("controller.max_accel_step_m_s2",
+                        fmt::format("must be 0 or >= vehicle.max_decel_m_s2 ({}), got {}",
+                                    sc.vehicle.max_decel, inc));
+  if (sc.plant.noise_speed > 0 && !sc.controller.longitudinal.enabled)
+    throw ScenarioError("simulation.noise.speed_m_s",
+                        "needs controller.longitudinal: true (without it the speed is constant)");
   if (sc.start.speed_m_s && !sc.controller.longitudinal.enabled)
     throw ScenarioError("start.speed_m_s",
                         "needs controller.longitudinal: true (without it the speed is the "

@@ -137,9 +137,7 @@ class Condenser {
     inputs_ = inputs;
     gain_e_y_.setZero(layout_.body_points(), n_);
     gain_e_psi_.setZero(layout_.body_points(), n_);
-    lat_energy_.setZero(n_);
-    lat_wheel_.setZero(n_);
-    energy_accel_.setZero(n_);
+    lon_.resize(n_);
     have_structure_ = false;
   }
 
@@ -182,8 +180,7 @@ class Condenser {
       bool same = have_structure_ && w == weights_ && data.body_gain_e_y == gain_e_y_ &&
                   data.body_gain_e_psi == gain_e_psi_ && same_stages;
       if constexpr (Stages::kLongitudinal)
-        same = same && data.speed_scale == speed_scale_ && data.lat_gain_energy == lat_energy_ &&
-               data.lat_gain_wheel == lat_wheel_ && data.energy_accel_gain == energy_accel_;
+        same = same && data.speed_scale == speed_scale_ && lon_.same_as(data);
       const auto cw = condensing_weights<Stages::NA, Stages::kInputs>(w, data.speed_scale);
       if (!same) {
         weights_ = w;
@@ -191,12 +188,9 @@ class Condenser {
         gain_e_psi_ = data.body_gain_e_psi;
         if constexpr (Stages::kLongitudinal) {
           speed_scale_ = data.speed_scale;
-          lat_energy_ = data.lat_gain_energy;
-          lat_wheel_ = data.lat_gain_wheel;
-          energy_accel_ = data.energy_accel_gain;
+          lon_.assign(data);
         }
-        st.build_structure(cw, gain_e_y_, gain_e_psi_, lat_energy_, lat_wheel_, energy_accel_,
-                           layout_, qp);
+        st.build_structure(cw, gain_e_y_, gain_e_psi_, lon_, layout_, qp);
         have_structure_ = true;
         mask |= kQpUpdateHessian | kQpUpdateConstraints;
       }
@@ -233,9 +227,10 @@ class Condenser {
       const Scalar row = e - data.energy_accel_gain(k) * states(steering_index() + 1, k);
       const Scalar speed = std::sqrt(std::max(Scalar(2) * row, Scalar(0)));
       const Scalar limit = std::sqrt(Scalar(2) * std::max(data.energy_max(k), Scalar(0)));
-      const Scalar lat =
-          data.lat_constant(k) + data.lat_gain_energy(k) * e + data.lat_gain_wheel(k) * wheel;
-      v = std::max(v, std::max(speed - limit, std::abs(lat) - data.max_lat_accel));
+      const Scalar w = data.lat_gain_wheel(k) * wheel;
+      const Scalar upper = data.lat_upper_constant(k) + data.lat_upper_gain_energy(k) * e + w;
+      const Scalar lower = data.lat_lower_constant(k) + data.lat_lower_gain_energy(k) * e + w;
+      v = std::max({v, speed - limit, upper - data.max_lat_accel, -data.max_lat_accel - lower});
     }
     return v;
   }
@@ -287,9 +282,8 @@ class Condenser {
                detail::CondensedStages<Scalar, 3, 1>, detail::CondensedStages<Scalar, 3, 2>,
                detail::CondensedStages<Scalar, 4, 2>>
       stages_;
-  MatrixX<Scalar> gain_e_y_, gain_e_psi_;   // the body points' rows in A (2P x N)
-  VectorX<Scalar> lat_energy_, lat_wheel_;  // the lateral acceleration's rows' gains (N)
-  VectorX<Scalar> energy_accel_;            // the speed rows' gains on the acceleration (N)
+  MatrixX<Scalar> gain_e_y_, gain_e_psi_;  // the body points' rows in A (2P x N)
+  detail::LongitudinalGains<Scalar> lon_;  // the longitudinal rows' gains in A (N each)
   Scalar speed_scale_{1};
 };
 

@@ -358,12 +358,16 @@ class MpcController {
   /// @throws std::invalid_argument for a bad obstacle.
   void set_obstacles(const std::vector<Obstacle<Scalar>>& obstacles) {
     planner_.set_obstacles(obstacles);
+    closure_s_ = infinity<Scalar>();  // a stop point of the old obstacles is found anew
   }
 
   /// Pins the side on which obstacle i (index into the last set_obstacles()) is passed, e.g. from
   /// a behaviour planner; PassSide::undecided gives the choice back to the controller.
   /// @throws std::out_of_range when i is not an index into the obstacles.
-  void set_obstacle_side(Index i, PassSide side) { planner_.set_side(i, side); }
+  void set_obstacle_side(Index i, PassSide side) {
+    planner_.set_side(i, side);
+    closure_s_ = infinity<Scalar>();
+  }
 
   /// Replaces the path (between steps; allocates: the path's copy, the projector's per-piece
   /// data and a copy of the obstacle list). Resets the warm starts, the plan and the side choices
@@ -419,6 +423,14 @@ class MpcController {
     const Index n = settings_.horizon;
     const Scalar ds = settings_.stage_length();
     const Scalar vc = settings_.longitudinal.cruise_speed;
+    // E >= 0 is a hard row: from any previous command a_prev >= -max_decel the next one must be
+    // able to reach a >= 0, or a vehicle braking at standstill would make the QP infeasible.
+    const Scalar inc = settings_.longitudinal.max_accel_increment;
+    if (inc > 0 && inc < vehicle_.max_decel)
+      throw std::invalid_argument(
+          "ControllerSettings.longitudinal.max_accel_increment: must be 0 or >= "
+          "VehicleParameters.max_decel (" +
+          std::to_string(double(vehicle_.max_decel)) + "), got " + std::to_string(double(inc)));
     const Scalar braking = vc * vc / (Scalar(2) * vehicle_.max_decel);
     const Scalar extra = std::ceil(braking / ds) + Scalar(2);
     if (!(extra < Scalar(1e6)))
@@ -426,6 +438,7 @@ class MpcController {
           "MpcController: the stop from cruise_speed needs more than 1e6 stages of "
           "stage_length");
     full_sequence_.resize(n, model_.num_states() + 1, 2);
+    plan_shifted_.setZero(condenser_.augmented_size(), n);
     profile_.setZero(n + 1 + static_cast<Index>(extra));
     stage_.max_accel = vehicle_.max_accel;
     stage_.max_decel = vehicle_.max_decel;
@@ -462,8 +475,15 @@ class MpcController {
   void linearise_body_points(Index k, const FrenetState<Scalar>& x, Scalar ds);
   Index bound_body_points(Index k, Scalar ds);
   void speed_profile(Scalar ds);
+  void shift_plan(Scalar s0, Scalar ds);
+  // Row r of the previous plan at the new node s_0 + (k + 1) ds: its column k + 1 (one stage per
+  // step, ds = v Ts), or with longitudinal control (fixed ds) interpolated by shift_plan().
+  Scalar planned(Index r, Index k) const {
+    const Index n = settings_.horizon;
+    return longitudinal_ ? plan_shifted_(r, k) : plan_states_(r, std::min(k + 1, n - 1));
+  }
   Scalar stop_distance(Scalar ds);
-  void linearise_lateral_accel();
+  void linearise_lateral_accel(Scalar ds);
   Scalar preview_offset(Index k, Scalar ds) const;
   std::uint32_t build_qp(Scalar ds);
   const StepResult<Scalar>& use_solution(const QpResult<Scalar>& qr, Clock::time_point t0);
@@ -490,12 +510,15 @@ class MpcController {
   ActiveSetSolver<Scalar> solver_;
   LinearModelSequence<Scalar> sequence_;       // the lateral stage models
   LinearModelSequence<Scalar> full_sequence_;  // with E and the acceleration (longitudinal)
-  VectorX<Scalar> profile_;  // E_max at the nodes s_0 + j ds, j = 0 .. (longitudinal)
-  Scalar speed_{0};          // the measured speed of this step
-  Scalar last_accel_{0};     // the last acceleration command
-  Index first_closed_{-1};   // the first stage whose corridor is narrower than the body
+  VectorX<Scalar> profile_;       // E_max at the nodes s_0 + j ds, j = 0 .. (longitudinal)
+  Scalar speed_{0};               // the measured speed of this step
+  Scalar last_accel_{0};          // the last acceleration command
+  Index first_closed_{-1};        // the first stage whose corridor is narrower than the body
+  MatrixX<Scalar> plan_shifted_;  // the plan at the new nodes (longitudinal; shift_plan())
+  Scalar plan_s0_{0};             // where the last applied plan started
   Scalar closure_s_{infinity<Scalar>()};  // where the stages' closure stops the vehicle [m]
   bool stop_planned_{false};              // the stop point lies within the horizon
+  bool stop_near_{false};                 // ... and at most a stage ahead
   StageData<Scalar> stage_;
   QpProblem<Scalar> qp_;
   VectorX<Scalar> kappa_, plan_z_, delay_buffer_;
@@ -641,14 +664,16 @@ void MpcController<Scalar>::linearise(Scalar ds) {
   const Scalar speed =
       longitudinal_ ? std::max(speed_, settings_.min_speed) : ds / settings_.sample_time;
   if (settings_.linearisation == Linearisation::moving && have_plan_) {
-    // Column k of the old plan is the state at s0 + k ds now; the input of stage k is the old
-    // plan's u_{k+1}.
+    // The old plan at the new nodes (planned(r, k): at s0 + (k + 1) ds): the state at s0 + k ds
+    // and, as stage k's input, the command held over the stage after it.
+    if (longitudinal_) shift_plan(start.s, ds);
     const Index nx = model_.num_states(), steer = condenser_.steering_index();
     x_bar_(0, 0) = start.e_y;
     x_bar_(1, 0) = start.e_psi;
     if (model_.models_actuator()) x_bar_(2, 0) = start_wheel_;
-    for (Index k = 1; k < n; ++k) x_bar_.col(k) = plan_states_.col(k).head(nx);
-    for (Index k = 0; k < n; ++k) u_bar_(0, k) = plan_states_(steer, std::min(k + 1, n - 1));
+    for (Index k = 1; k < n; ++k)
+      for (Index r = 0; r < nx; ++r) x_bar_(r, k) = planned(r, k - 1);
+    for (Index k = 0; k < n; ++k) u_bar_(0, k) = planned(steer, k);
     linearise_moving(model_, kappa_, x_bar_, u_bar_, ds, speed, settings_.discretisation,
                      sequence_);
   } else {
@@ -669,12 +694,11 @@ void MpcController<Scalar>::constrain_body(Scalar ds) {
   Index closed = 0;
   first_closed_ = -1;
   for (Index k = 0; k < n; ++k) {
-    const Index j = std::min(k + 1, n - 1);  // the plan's column at s_0 + (k + 1) ds
-    linearise_body_points(k,
-                          FrenetState<Scalar>{start.s + Scalar(k + 1) * ds,
-                                              about_plan ? plan_states_(0, j) : Scalar(0),
-                                              about_plan ? plan_states_(1, j) : Scalar(0)},
-                          ds);
+    linearise_body_points(
+        k,
+        FrenetState<Scalar>{start.s + Scalar(k + 1) * ds, about_plan ? planned(0, k) : Scalar(0),
+                            about_plan ? planned(1, k) : Scalar(0)},
+        ds);
     if (bound_body_points(k, ds) > 0) {
       if (closed == 0) first_closed_ = k;
       ++closed;
@@ -760,6 +784,25 @@ Index MpcController<Scalar>::bound_body_points(Index k, Scalar ds) {
   return closed;
 }
 
+// The previous plan at this step's nodes (docs/formulation.md §17, "Stage spacing"): with a
+// fixed ds the vehicle moves v Ts, not one stage, per step, so node k + 1 now lies sigma + k
+// columns into the old plan (sigma = the distance moved, in stages); linear between columns,
+// the last column held beyond the plan's end.
+template <typename Scalar>
+void MpcController<Scalar>::shift_plan(Scalar s0, Scalar ds) {
+  const Index n = settings_.horizon;
+  Scalar moved = s0 - plan_s0_;
+  if (path_.closed()) moved = path_.wrap_s(moved + path_.length() / 2) - path_.length() / 2;
+  const Scalar sigma = std::isfinite(moved) ? std::max(moved / ds, Scalar(0)) : Scalar(1);
+  for (Index k = 0; k < n; ++k) {
+    const Scalar c = std::min(sigma + Scalar(k), Scalar(n - 1));
+    const Index lo = static_cast<Index>(std::floor(c)), hi = std::min(lo + 1, n - 1);
+    const Scalar f = c - Scalar(lo);
+    for (Index r = 0; r < plan_states_.rows(); ++r)
+      plan_shifted_(r, k) = (Scalar(1) - f) * plan_states_(r, lo) + f * plan_states_(r, hi);
+  }
+}
+
 // The speed profile E_max at the nodes s_0 + j ds (docs/formulation.md §17, "Speed profile" and
 // "Safe stop"): the cruise speed and the lateral-acceleration limit on the path's curvature,
 // then a backward pass with max_decel, so that each bound can be met by braking from the one
@@ -785,6 +828,7 @@ void MpcController<Scalar>::speed_profile(Scalar ds) {
   for (Index j = nodes - 2; j >= 0; --j)
     profile_(j) = std::min(profile_(j), profile_(j + 1) + vehicle_.max_decel * ds);
   stop_planned_ = d_stop <= Scalar(n) * ds;
+  stop_near_ = d_stop <= ds;
   for (Index k = 0; k < n; ++k) {
     const Scalar ahead = d_stop - Scalar(k) * ds;  // from stage k's start to the stop point
     const bool beyond = ahead < ds;                // the stop lies in or before stage k
@@ -811,35 +855,53 @@ Scalar MpcController<Scalar>::stop_distance(Scalar ds) {
     closure_s_ = infinity<Scalar>();
     return d;
   }
+  // On a closed path the latched point is ahead by less than 3/4 lap or behind by less than 1/4.
   Scalar latched = closure_s_ - s0;
-  if (path_.closed()) latched = path_.wrap_s(latched + path_.length() / 2) - path_.length() / 2;
+  if (path_.closed()) latched = path_.wrap_s(latched + path_.length() / 4) - path_.length() / 4;
   const Scalar now = Scalar(first_closed_) * ds;
-  if (!(latched <= now)) {
+  // The grid's estimate lies within two stages before the closure: a later one means the
+  // closure moved away.
+  if (!(latched <= now) || now - latched > Scalar(2) * ds) {
     latched = now;
     closure_s_ = s0 + now;
   }
   return std::min(d, latched);
 }
 
-// The lateral acceleration's rows (docs/formulation.md §17, "Lateral acceleration"):
-// a_lat = 2 E tan(delta) / l, linearised about the previous plan shifted by one stage (moving) or
-// about the speed profile and the path's steady-state steering (fixed). Below the profile's
-// speed the fixed rows overestimate a swerve's lateral acceleration, i.e. they are conservative.
+// The lateral-acceleration rows (docs/formulation.md §17, "Lateral acceleration"). The limit
+// 2 E t / l <= a_max (t = tan delta >= 0) is the region below the hyperbola E t = a_max l / 2,
+// and the tangent of the hyperbola at any of its points (E_i, t_i) lies inside that region:
+// (2 t_i / l) E + (2 E_i / l) t <= 2 a_max is a conservative linear row that still trades speed
+// for steering (its mirror bounds -a_max). E_i is the energy the plan is expected to have at the
+// stage, the previous plan's (moving) or the profile as reached from the measured speed within
+// the acceleration limits (fixed), floored where t_i would exceed tan(max_steer); t is linearised
+// about the plan's wheel angle (moving) or the path's steady-state steering (fixed).
 template <typename Scalar>
-void MpcController<Scalar>::linearise_lateral_accel() {
+void MpcController<Scalar>::linearise_lateral_accel(Scalar ds) {
   const Index n = settings_.horizon;
+  const Scalar a = vehicle_.max_lat_accel, l = vehicle_.wheelbase;
+  if (!std::isfinite(a)) return;  // no limit: the rows stay 0 with infinite bounds
   const bool about_plan = settings_.linearisation == Linearisation::moving && have_plan_;
   const Index energy = condenser_.steering_index() - 1;
   const Index wheel = model_.models_actuator() ? 2 : condenser_.steering_index();
-  const Scalar l = vehicle_.wheelbase;
+  const Scalar on_limit = a * l / 2;  // E t on the hyperbola
+  const Scalar e_floor = on_limit / std::tan(vehicle_.max_steer);
+  const Scalar e0 = Scalar(0.5) * speed_ * speed_;
   for (Index k = 0; k < n; ++k) {
-    const Index j = std::min(k + 1, n - 1);
-    const Scalar e = about_plan ? std::max(plan_states_(energy, j), Scalar(0)) : profile_(k + 1);
-    const Scalar d = about_plan ? plan_states_(wheel, j) : model_.steady_state_steering(kappa_(k));
-    const Scalar t = std::tan(d);
-    stage_.lat_gain_energy(k) = Scalar(2) * t / l;
-    stage_.lat_gain_wheel(k) = Scalar(2) * e * (Scalar(1) + t * t) / l;
-    stage_.lat_constant(k) = -stage_.lat_gain_wheel(k) * d;
+    const Scalar reach = Scalar(k + 1) * ds;
+    const Scalar expected =
+        about_plan ? planned(energy, k)
+                   : std::max(std::min(profile_(k + 1), e0 + vehicle_.max_accel * reach),
+                              e0 - vehicle_.max_decel * reach);
+    const Scalar d = about_plan ? planned(wheel, k) : model_.steady_state_steering(kappa_(k));
+    const Scalar e_i = std::max(expected, e_floor), t_i = on_limit / e_i;
+    const Scalar t = std::tan(d), slope = Scalar(1) + t * t;  // tan(delta) ~ t + slope (delta - d)
+    const Scalar base = Scalar(2) * e_i * (t - slope * d) / l;
+    stage_.lat_gain_wheel(k) = Scalar(2) * e_i * slope / l;
+    stage_.lat_upper_gain_energy(k) = Scalar(2) * t_i / l;
+    stage_.lat_upper_constant(k) = base - a;
+    stage_.lat_lower_gain_energy(k) = -Scalar(2) * t_i / l;
+    stage_.lat_lower_constant(k) = base + a;
   }
 }
 
@@ -863,7 +925,7 @@ std::uint32_t MpcController<Scalar>::build_qp(Scalar ds) {
   xa0(steer) = last_command_;
   if (longitudinal_) {
     speed_profile(ds);
-    linearise_lateral_accel();
+    linearise_lateral_accel(ds);
     xa0(steer - 1) = Scalar(0.5) * speed_ * speed_;
     xa0(steer + 1) = last_accel_;
   }
@@ -939,12 +1001,15 @@ const StepResult<Scalar>& MpcController<Scalar>::apply(const VectorX<Scalar>& z,
   if (fresh && status == ControllerStatus::optimal && r.max_slack > settings_.relaxed_threshold)
     status = ControllerStatus::relaxed;
   have_plan_ = true;
+  plan_s0_ = r.predicted_start.s;
   fill_prediction();
   if (!longitudinal_) return command(z(layout.increment(0)), Scalar(0), status, t0);
+  // Stopped: at standstill with the stop point at most a stage ahead (a vehicle at rest far
+  // before a closed road is about to drive up to it).
   const bool stop = stop_planned_;
-  r.motion = !stop ? MotionStatus::driving
-                   : (speed_ <= settings_.longitudinal.standstill_speed ? MotionStatus::stopped
-                                                                        : MotionStatus::stopping);
+  const bool standing = speed_ <= settings_.longitudinal.standstill_speed && stop_near_;
+  r.motion =
+      !stop ? MotionStatus::driving : (standing ? MotionStatus::stopped : MotionStatus::stopping);
   return command(z(layout.increment(0)), last_accel_ + z(layout.increment(0, 1)), status, t0);
 }
 

@@ -371,7 +371,11 @@ class CorridorPlanner {
     for (const Index i : order_) {
       const auto& iv = intervals_[std::size_t(i)];
       if (!meets(iv, s0, s0 + reach) || !closes_road(iv)) continue;
-      nearest = std::min(nearest, std::max(Scalar(0), relative(iv.s_min, s0)));
+      // Forward distance (on a closed path the start may be more than half a lap ahead).
+      const Scalar ahead = covers(iv, s0)    ? Scalar(0)
+                           : path_->closed() ? path_->wrap_s(iv.s_min - s0)
+                                             : std::max(Scalar(0), iv.s_min - s0);
+      nearest = std::min(nearest, ahead);
     }
     return nearest;
   }

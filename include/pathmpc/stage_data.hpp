@@ -47,11 +47,15 @@ struct StageData {
   /// [m] (1 - theta) ds at the stage where a stop point lies at theta ds into it: the row is then
   /// the energy at the stop point, E_k+1 - (1 - theta) ds a_k; 0 elsewhere
   VectorX<Scalar> energy_accel_gain;
-  /// The lateral acceleration at stage k + 1, linearised: a_lat = lat_constant(k) +
-  /// lat_gain_energy(k) E_k+1 + lat_gain_wheel(k) delta_k+1, with delta the wheel angle
-  VectorX<Scalar> lat_constant;
-  VectorX<Scalar> lat_gain_energy;           ///< [1/m] d a_lat / d E
-  VectorX<Scalar> lat_gain_wheel;            ///< [m/s^2/rad] d a_lat / d delta
+  /// The lateral-acceleration rows at stage k + 1 (formulation §17, "Lateral acceleration"):
+  ///     lat_upper_constant(k) + lat_upper_gain_energy(k) E + lat_gain_wheel(k) delta <= a_max
+  ///     lat_lower_constant(k) + lat_lower_gain_energy(k) E + lat_gain_wheel(k) delta >= -a_max
+  /// with delta the wheel angle: the tangents of 2 E tan(delta) / l = +/-a_max
+  VectorX<Scalar> lat_upper_constant;
+  VectorX<Scalar> lat_upper_gain_energy;     ///< [1/m] the upper row's gain on E
+  VectorX<Scalar> lat_lower_constant;        ///< [m/s^2] the lower row's constant
+  VectorX<Scalar> lat_lower_gain_energy;     ///< [1/m] the lower row's gain on E
+  VectorX<Scalar> lat_gain_wheel;            ///< [m/s^2/rad] both rows' gain on delta
   Scalar max_lat_accel{infinity<Scalar>()};  ///< a_lat,max [m/s^2], soft (inf: no limit)
   Scalar max_accel{Scalar(2)};               ///< a_max [m/s^2], hard
   Scalar max_decel{Scalar(4)};               ///< a_brake [m/s^2] (a >= -a_brake), hard
@@ -81,8 +85,10 @@ struct StageData {
     energy_max.setConstant(n, infinity<Scalar>());
     energy_min.setZero(n);
     energy_accel_gain.setZero(n);
-    lat_constant.setZero(n);
-    lat_gain_energy.setZero(n);
+    lat_upper_constant.setZero(n);
+    lat_upper_gain_energy.setZero(n);
+    lat_lower_constant.setZero(n);
+    lat_lower_gain_energy.setZero(n);
     lat_gain_wheel.setZero(n);
   }
 

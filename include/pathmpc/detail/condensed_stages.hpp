@@ -18,6 +18,34 @@
 
 namespace pathmpc::detail {
 
+/// The gains of the longitudinal rows that enter A (the Condenser's copy, compared bit for bit to
+/// decide whether A changed).
+template <typename Scalar>
+struct LongitudinalGains {
+  VectorX<Scalar> lat_upper_energy, lat_lower_energy, lat_wheel;  ///< StageData's lat_* gains
+  VectorX<Scalar> energy_accel;                                   ///< StageData::energy_accel_gain
+
+  void resize(Index n) {
+    lat_upper_energy.setZero(n);
+    lat_lower_energy.setZero(n);
+    lat_wheel.setZero(n);
+    energy_accel.setZero(n);
+  }
+  /// True when every gain equals data's, bit for bit.
+  bool same_as(const StageData<Scalar>& d) const {
+    return lat_upper_energy == d.lat_upper_gain_energy &&
+           lat_lower_energy == d.lat_lower_gain_energy && lat_wheel == d.lat_gain_wheel &&
+           energy_accel == d.energy_accel_gain;
+  }
+  /// Copies data's gains (allocation-free at the same size).
+  void assign(const StageData<Scalar>& d) {
+    lat_upper_energy = d.lat_upper_gain_energy;
+    lat_lower_energy = d.lat_lower_gain_energy;
+    lat_wheel = d.lat_gain_wheel;
+    energy_accel = d.energy_accel_gain;
+  }
+};
+
 /// The weights of the condensed cost on the augmented state (diagonal) and on the increments.
 template <typename Scalar, int NA, int NU>
 struct CondensingWeights {
@@ -83,17 +111,15 @@ class CondensedStages {
 
   /// H and A (docs/formulation.md §13, "Hessian"): O(N^2) via Gamma columns (forward) and
   /// P_m = Q_m + Aa_m' P_{m+1} Aa_m (backward); replaces the stacked matrices of thesis Eq. (16).
-  /// gain_e_y / gain_e_psi: the body points' rows (2P x N); lat_energy / lat_wheel: the
-  /// lateral acceleration's gains (N, used with the acceleration only).
+  /// gain_e_y / gain_e_psi: the body points' rows (2P x N); `lon`: the longitudinal rows'
+  /// gains (used with the acceleration only).
   void build_structure(const Weights& w, const MatrixX<Scalar>& gain_e_y,
-                       const MatrixX<Scalar>& gain_e_psi, const VectorX<Scalar>& lat_energy,
-                       const VectorX<Scalar>& lat_wheel, const VectorX<Scalar>& energy_accel,
+                       const MatrixX<Scalar>& gain_e_psi, const LongitudinalGains<Scalar>& lon,
                        const OcpLayout& L, QpProblem<Scalar>& qp) {
     build_gamma();
     build_hessian(w, L, qp);
     build_constraints(gain_e_y, gain_e_psi, L, qp);
-    if constexpr (kLongitudinal)
-      build_longitudinal_constraints(lat_energy, lat_wheel, energy_accel, L, qp);
+    if constexpr (kLongitudinal) build_longitudinal_constraints(lon, L, qp);
   }
 
   /// g, the bounds and the constant (docs/formulation.md §13, "Gradient and constant"): O(N) via
@@ -202,9 +228,7 @@ class CondensedStages {
 
   // The longitudinal rows (docs/formulation.md §17): a_k, E_k+1 and the linearised lateral
   // acceleration gE E_k+1 + gd delta_k+1, each through Gamma's rows of those entries.
-  void build_longitudinal_constraints(const VectorX<Scalar>& lat_energy,
-                                      const VectorX<Scalar>& lat_wheel,
-                                      const VectorX<Scalar>& energy_accel, const OcpLayout& L,
+  void build_longitudinal_constraints(const LongitudinalGains<Scalar>& lon, const OcpLayout& L,
                                       QpProblem<Scalar>& qp) {
     using G = LongitudinalGroup;
     for (Index j = 0; j < n_; ++j) {
@@ -213,12 +237,11 @@ class CondensedStages {
         auto col = qp.A.col(L.increment(j, in));
         for (Index k = j; k < n_; ++k) {
           const Scalar e = gamma_t_(r, NA * k + kEnergy), d = gamma_t_(r, NA * k + kWheel);
-          const Scalar lat = lat_energy(k) * e + lat_wheel(k) * d;
-          const Scalar a = gamma_t_(r, NA * k + kAccel);
+          const Scalar a = gamma_t_(r, NA * k + kAccel), wd = lon.lat_wheel(k) * d;
           col(L.longitudinal_row(G::accel, k)) = a;
-          col(L.longitudinal_row(G::speed, k)) = e - energy_accel(k) * a;
-          col(L.longitudinal_row(G::lat_upper, k)) = lat;
-          col(L.longitudinal_row(G::lat_lower, k)) = lat;
+          col(L.longitudinal_row(G::speed, k)) = e - lon.energy_accel(k) * a;
+          col(L.longitudinal_row(G::lat_upper, k)) = lon.lat_upper_energy(k) * e + wd;
+          col(L.longitudinal_row(G::lat_lower, k)) = lon.lat_lower_energy(k) * e + wd;
         }
       }
     }
@@ -235,8 +258,11 @@ class CondensedStages {
     using G = LongitudinalGroup;
     const Scalar inf = infinity<Scalar>();
     const Scalar a_free = free_(kAccel, k + 1), e_free = free_(kEnergy, k + 1);
-    const Scalar lat_free = data.lat_constant(k) + data.lat_gain_energy(k) * e_free +
-                            data.lat_gain_wheel(k) * free_(kWheel, k + 1);
+    const Scalar wheel_free = data.lat_gain_wheel(k) * free_(kWheel, k + 1);
+    const Scalar upper_free =
+        data.lat_upper_constant(k) + data.lat_upper_gain_energy(k) * e_free + wheel_free;
+    const Scalar lower_free =
+        data.lat_lower_constant(k) + data.lat_lower_gain_energy(k) * e_free + wheel_free;
     const Index ra = L.longitudinal_row(G::accel, k), rs = L.longitudinal_row(G::speed, k);
     const Index ru = L.longitudinal_row(G::lat_upper, k), rl = L.longitudinal_row(G::lat_lower, k);
     qp.lbA(ra) = -data.max_decel - a_free;
@@ -245,8 +271,8 @@ class CondensedStages {
     qp.lbA(rs) = data.energy_min(k) - row_free;  // -inf stays -inf
     qp.ubA(rs) = data.energy_max(k) - row_free;
     qp.lbA(ru) = -inf;
-    qp.ubA(ru) = data.max_lat_accel - lat_free;
-    qp.lbA(rl) = -data.max_lat_accel - lat_free;
+    qp.ubA(ru) = data.max_lat_accel - upper_free;
+    qp.lbA(rl) = -data.max_lat_accel - lower_free;
     qp.ubA(rl) = inf;
     qp.lb(L.increment(k, 1)) = -data.max_accel_increment;
     qp.ub(L.increment(k, 1)) = data.max_accel_increment;

@@ -67,8 +67,9 @@ struct PlantSettings {
   /// tau_a [s] >= 0 of the first-order response of the acceleration to its command in drive()
   /// (0: at once); the response is clamped to [-max_decel, max_accel] of `vehicle`
   Scalar accel_time_constant{Scalar(0)};
-  /// [m/s] >= 0: standard deviation of the measured speed's noise (drive() only; the measurement
-  /// is clamped to >= 0)
+  /// [m/s] >= 0: standard deviation of the measured speed's noise (for drive(); clamped to >= 0).
+  /// It is drawn at every measurement after the pose's, so a non-zero value changes the pose
+  /// noise's sequence of a seed too
   Scalar noise_speed{Scalar(0)};
   /// Seed of the measurement-noise generator (std::mt19937_64).
   std::uint64_t seed{20180601u};
