@@ -516,3 +516,39 @@ TEST_CASE("longitudinal: review regressions (jerk limit, moved closures, closed 
     CHECK(r.acceleration > 0);  // it drives up to the stop point
   }
 }
+
+TEST_CASE("longitudinal: a per-waypoint speed limit on the path holds from its waypoint on",
+          "[longitudinal][closed_loop][path]") {
+  // Waypoints every 2 m along x; 0.5 m/s from x = 3 to x = 7, 1 m/s elsewhere.
+  MatrixX<double> wp(7, 2);
+  for (Index i = 0; i < 7; ++i) wp.row(i) << -1.0 + 2.0 * double(i), 0.0;
+  const VectorX<double> w = VectorX<double>::Constant(7, 1.0);
+  ReferencePath<double> path(wp, w, w);
+  VectorX<double> limits(7);
+  limits << 1.0, 1.0, 0.5, 0.5, infinity<double>(), 1.0, 1.0;
+  path.set_speed_limits(limits);
+  // The path itself: the limit of the waypoint that starts the piece.
+  CHECK(path.speed_limit(path.waypoint_s(2) + 0.01) == 0.5);
+  CHECK(path.speed_limit(path.waypoint_s(2) - 0.01) == 1.0);
+  CHECK(std::isinf(path.speed_limit(path.waypoint_s(4) + 0.5)));
+  CHECK(path.speed_limit(-5.0) == 1.0);
+  CHECK(path.speed_limit(path.length() + 5.0) == 1.0);
+  CHECK_THROWS_AS(path.set_speed_limits(VectorX<double>::Ones(3)), InvalidPathError);
+  VectorX<double> bad = limits;
+  bad(1) = 0.0;
+  CHECK_THROWS_AS(path.set_speed_limits(bad), InvalidPathError);
+  // The closed loop keeps below it there (braking before x = 3) and accelerates after x = 7.
+  MpcController<double> c(VehicleParameters<double>{}, path, longitudinal_settings(1.0));
+  sim::SimulationSettings<double> ss;
+  ss.distance = 10;
+  ss.max_time = 30;
+  const LongitudinalRun r = drive(c, {}, Pose2<double>{-1, 0, 0}, 1.0, ss, "speed limit");
+  CHECK(r.metrics.outcome == "completed");
+  double fastest_limited = 0, fastest_after = 0;
+  for (const auto& row : r.log.rows) {
+    if (row.x >= 3.0 && row.x < 7.0) fastest_limited = std::max(fastest_limited, row.speed);
+    if (row.x > 8.0) fastest_after = std::max(fastest_after, row.speed);
+  }
+  CHECK(fastest_limited <= 0.5 + 1e-3);
+  CHECK(fastest_after > 0.95);
+}

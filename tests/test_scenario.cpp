@@ -861,3 +861,18 @@ TEST_CASE("Bad longitudinal keys are refused, naming the key", "[scenario][bad-i
   CHECK(parse_scenario(R"({"speed_m_s": 0.01, "controller": {"longitudinal": true}})")
             .controller.longitudinal.cruise_speed == 0.01);
 }
+
+TEST_CASE("path.speed_limits_m_s: one per waypoint, null for none", "[scenario]") {
+  const Scenario s = parse_scenario(R"({"path": {"waypoints": [[0, 0], [5, 0], [10, 0]],
+      "speed_limits_m_s": [2.0, null, 1.0]}})");
+  REQUIRE(s.reference_path.has_speed_limits());
+  CHECK(s.reference_path.speed_limit(1.0) == 2.0);
+  CHECK(std::isinf(s.reference_path.speed_limit(6.0)));
+  const Scenario again = parse_scenario(pathmpc::tools::scenario_to_json(s));
+  CHECK(again.reference_path.speed_limit(1.0) == 2.0);
+  CHECK(std::isinf(again.reference_path.speed_limit(6.0)));
+  CHECK(error_of(R"({"path": {"waypoints": [[0, 0], [5, 0]], "speed_limits_m_s": [1.0]}})") ==
+        "path.speed_limits_m_s | path.speed_limits_m_s: needs one limit per waypoint (2), got 1");
+  CHECK(error_of(R"({"path": {"waypoints": [[0, 0], [5, 0]], "speed_limits_m_s": [1.0, 0]}})") ==
+        "path.speed_limits_m_s[1] | path.speed_limits_m_s[1]: must be > 0, got 0");
+}

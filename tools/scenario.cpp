@@ -303,6 +303,16 @@ void parse_path(Object o, PathSpec& p, const std::string& base_dir) {
   const json* csv = o.get("csv");
   o.boolean("closed", p.closed);
   const json* scale = o.get("scale");
+  if (const json* lim = o.get("speed_limits_m_s")) {
+    const std::string key = o.key("speed_limits_m_s");
+    if (!lim->is_array()) wrong_type(key, "an array of speeds (m/s) or null", *lim);
+    p.speed_limits.clear();
+    for (std::size_t i = 0; i < lim->size(); ++i) {
+      const json& v = (*lim)[i];
+      p.speed_limits.push_back(v.is_null() ? infinity<double>()
+                                           : as_number(v, fmt::format("{}[{}]", key, i), gt(0)));
+    }
+  }
   o.finish();
   if (wp && csv) throw ScenarioError(o.path(), "give either \"waypoints\" or \"csv\", not both");
   if (csv) {
@@ -461,6 +471,8 @@ void parse_simulation(Object o, SimulationSpec& s, sim::PlantSettings<double>& p
 }
 
 /// Fits the path with the effective road edges as its widths.
+void set_speed_limits(Scenario& sc, Index given);
+
 void build_path(Scenario& sc) {
   MatrixX<double> xy;
   VectorX<double> wr, wl;
@@ -515,6 +527,22 @@ void build_path(Scenario& sc) {
       throw ScenarioError(fmt::format("path.waypoints[{}]", e.waypoint()), msg);
     throw ScenarioError("path.waypoints", msg);
   }
+  set_speed_limits(sc, n);
+}
+
+// path.speed_limits_m_s: one per waypoint given (a closed path's repeated last waypoint, which
+// the path drops, takes its limit along).
+void set_speed_limits(Scenario& sc, Index given) {
+  const std::vector<double>& lim = sc.path.speed_limits;
+  if (lim.empty()) return;
+  if (Index(lim.size()) != given)
+    throw ScenarioError(
+        "path.speed_limits_m_s",
+        fmt::format("needs one limit per waypoint ({}), got {}", given, lim.size()));
+  const Index kept = sc.reference_path.num_waypoints();
+  VectorX<double> v(kept);
+  for (Index i = 0; i < kept; ++i) v(i) = lim[std::size_t(i)];
+  sc.reference_path.set_speed_limits(v);
 }
 
 void check_consistency(Scenario& sc) {
@@ -814,11 +842,20 @@ json vehicle_json(const Scenario& sc) {
 }
 
 json path_json(const PathSpec& p) {
-  if (p.source == PathSpec::Source::csv)
-    return {{"csv", p.csv_path}, {"closed", p.closed}, {"scale", p.scale}};
-  json pts = json::array();
-  for (const auto& pt : p.waypoints) pts.push_back({pt[0], pt[1]});
-  return {{"waypoints", pts}, {"closed", p.closed}};
+  json j;
+  if (p.source == PathSpec::Source::csv) {
+    j = {{"csv", p.csv_path}, {"closed", p.closed}, {"scale", p.scale}};
+  } else {
+    json pts = json::array();
+    for (const auto& pt : p.waypoints) pts.push_back({pt[0], pt[1]});
+    j = {{"waypoints", pts}, {"closed", p.closed}};
+  }
+  if (!p.speed_limits.empty()) {
+    json lim = json::array();
+    for (const double v : p.speed_limits) lim.push_back(std::isfinite(v) ? json(v) : json(nullptr));
+    j["speed_limits_m_s"] = lim;
+  }
+  return j;
 }
 
 json start_json(const StartSpec& s) {

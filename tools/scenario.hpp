@@ -54,6 +54,9 @@ struct PathSpec {
   std::string csv_path;  ///< resolved (relative to the scenario file's folder)
   bool closed{false};
   double scale{1.0};  ///< multiplies every CSV value, > 0
+  /// path.speed_limits_m_s [m/s]: one per waypoint (or CSV row), > 0, +inf (null) for none;
+  /// empty: no limits (ReferencePath::set_speed_limits())
+  std::vector<double> speed_limits;
 };
 
 /// Road edges [m] from the centre line. Unset: the path's track widths when it has them, else

@@ -475,6 +475,7 @@ class MpcController {
   void linearise_body_points(Index k, const FrenetState<Scalar>& x, Scalar ds);
   Index bound_body_points(Index k, Scalar ds);
   void speed_profile(Scalar ds);
+  Scalar limit_change(Scalar s, Scalar ds) const;
   void shift_plan(Scalar s0, Scalar ds);
   // Row r of the previous plan at the new node s_0 + (k + 1) ds: its column k + 1 (one stage per
   // step, ds = v Ts), or with longitudinal control (fixed ds) interpolated by shift_plan().
@@ -804,7 +805,8 @@ void MpcController<Scalar>::shift_plan(Scalar s0, Scalar ds) {
 }
 
 // The speed profile E_max at the nodes s_0 + j ds (docs/formulation.md §17, "Speed profile" and
-// "Safe stop"): the cruise speed and the lateral-acceleration limit on the path's curvature,
+// "Safe stop"): the cruise speed (or the path's speed limit there, when lower) and the
+// lateral-acceleration limit on the path's curvature,
 // then a backward pass with max_decel, so that each bound can be met by braking from the one
 // before; it bounds E_k+1 and is the speed weight's reference. A stop point (stop_distance())
 // fixed in space ends it: the stage that contains it bounds the energy at the point itself,
@@ -817,13 +819,20 @@ void MpcController<Scalar>::speed_profile(Scalar ds) {
   const Scalar vc = settings_.longitudinal.cruise_speed, a_lat = vehicle_.max_lat_accel;
   const Scalar d_stop = stop_distance(ds);
   for (Index j = 0; j < nodes; ++j) {
-    Scalar cap = Scalar(0.5) * vc * vc;
+    const Scalar s = s0 + Scalar(j) * ds;
+    const Scalar v_max = std::min(vc, path_.speed_limit(s));
+    Scalar cap = Scalar(0.5) * v_max * v_max;
     if (std::isfinite(a_lat)) {
-      const Scalar kappa = std::abs(j < n ? kappa_(j) : path_.curvature(s0 + Scalar(j) * ds));
+      const Scalar kappa = std::abs(j < n ? kappa_(j) : path_.curvature(s));
       if (kappa > Scalar(0)) cap = std::min(cap, a_lat / (Scalar(2) * kappa));
     }
     const Scalar to_stop = d_stop - Scalar(j) * ds;
     profile_(j) = to_stop < 0 ? Scalar(0) : std::min(cap, vehicle_.max_decel * to_stop);
+  }
+  // A lower path limit that starts within stage j: the node before it brakes to it there.
+  for (Index j = 0; j + 1 < nodes; ++j) {
+    const Scalar d = limit_change(s0 + Scalar(j) * ds, ds);
+    if (d >= 0) profile_(j) = std::min(profile_(j), profile_(j + 1) + vehicle_.max_decel * d);
   }
   for (Index j = nodes - 2; j >= 0; --j)
     profile_(j) = std::min(profile_(j), profile_(j + 1) + vehicle_.max_decel * ds);
@@ -836,7 +845,28 @@ void MpcController<Scalar>::speed_profile(Scalar ds) {
     stage_.energy_reference(k) = profile_(k + 1);
     stage_.energy_min(k) = beyond ? -infinity<Scalar>() : Scalar(0);
     stage_.energy_accel_gain(k) = beyond && ahead >= 0 ? ds - ahead : Scalar(0);
+    // Else a path limit that changes at d into the stage bounds the energy there, E_k + d a_k,
+    // by the lower of the two limits, as the stop point does: bounding the nodes alone, the
+    // vehicle would approach a lower limit geometrically inside the limited stretch (the nodes
+    // move with it) and pass a higher one's start too fast.
+    const Scalar d = beyond ? Scalar(-1) : limit_change(s0 + Scalar(k) * ds, ds);
+    if (d >= 0) {
+      const Scalar before = std::min(vc, path_.speed_limit(s0 + Scalar(k) * ds));
+      stage_.energy_accel_gain(k) = ds - d;
+      stage_.energy_max(k) = std::min(profile_(k + 1), Scalar(0.5) * before * before);
+    }
   }
+}
+
+// Where within the stage [s, s + ds) the path's speed limit changes (the waypoint whose limit
+// starts there), as the distance from s; -1 when it does not.
+template <typename Scalar>
+Scalar MpcController<Scalar>::limit_change(Scalar s, Scalar ds) const {
+  if (!path_.has_speed_limits() || path_.speed_limit(s + ds) == path_.speed_limit(s))
+    return Scalar(-1);
+  Scalar d = path_.waypoint_s(path_.segment_index(s + ds)) - path_.wrap_s(s);
+  if (path_.closed() && d < 0) d += path_.length();
+  return d >= 0 && d < ds ? d : Scalar(-1);
 }
 
 // Distance [m] from s_0 to where the rear axle must stand still: the body's front (less a

@@ -213,6 +213,37 @@ class ReferencePath {
     return has_widths_ ? interp_width(s, wr_) : infinity<Scalar>();
   }
 
+  /// Sets a speed limit [m/s] per waypoint (num_waypoints() entries, each > 0; +inf: none), in
+  /// force from that waypoint to the next one, like a road sign (beyond the ends of an open path:
+  /// the first and the last one). Longitudinal control keeps the plan below it
+  /// (docs/formulation.md §17, "Speed profile"); an empty vector removes the limits.
+  /// @throws InvalidPathError for a wrong size or a limit that is not > 0 (NaN included).
+  void set_speed_limits(const VectorX<Scalar>& limits) {
+    if (limits.size() == 0) {
+      speed_limits_.clear();
+      return;
+    }
+    if (limits.size() != num_waypoints())
+      fail("set_speed_limits: " + std::to_string(limits.size()) + " limits for " +
+           std::to_string(num_waypoints()) + " waypoints");
+    for (Index i = 0; i < limits.size(); ++i)
+      if (!(limits(i) > Scalar(0)))
+        fail("set_speed_limits: limit " + std::to_string(double(limits(i))) + " at waypoint " +
+                 std::to_string(i) + " must be > 0",
+             i);
+    speed_limits_.assign(limits.data(), limits.data() + limits.size());
+  }
+  /// True when set_speed_limits() gave limits.
+  bool has_speed_limits() const { return !speed_limits_.empty(); }
+  /// The speed limit [m/s] at arc length s: that of the waypoint that starts its piece; +inf
+  /// without limits.
+  Scalar speed_limit(Scalar s) const {
+    if (speed_limits_.empty()) return infinity<Scalar>();
+    if (!closed_ && s >= length_) return speed_limits_.back();
+    if (!closed_ && s <= Scalar(0)) return speed_limits_.front();
+    return speed_limits_[static_cast<std::size_t>(segment_index(s))];
+  }
+
  private:
   struct Point {
     Scalar x, y;
@@ -378,7 +409,8 @@ class ReferencePath {
   std::vector<Segment> segments_;
   std::vector<MapPiece> map_;
   std::vector<Point> waypoints_;
-  std::vector<Scalar> wr_, wl_;  ///< widths at each knot (closed: last = first)
+  std::vector<Scalar> wr_, wl_;       ///< widths at each knot (closed: last = first)
+  std::vector<Scalar> speed_limits_;  ///< per waypoint, or empty
   Scalar length_{0};
   bool closed_{false};
   bool has_widths_{false};
