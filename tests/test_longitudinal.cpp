@@ -176,6 +176,13 @@ TEST_CASE("longitudinal: the QP's speed, acceleration and lateral rows equal the
       CHECK(l_lower ==
             Approx(data.lat_lower_constant(k) + data.lat_lower_gain_energy(k) * states(e, k) + w)
                 .margin(1e-12));
+      // The slacks relax the soft rows outwards only: eps_speed lowers the speed row, eps_lat
+      // pulls the two lateral rows towards each other's side; the acceleration row has none.
+      CHECK(qp.A(L.longitudinal_row(G::speed, k), L.speed_slack()) == -1.0);
+      CHECK(qp.A(L.longitudinal_row(G::lat_upper, k), L.lat_slack()) == -1.0);
+      CHECK(qp.A(L.longitudinal_row(G::lat_lower, k), L.lat_slack()) == 1.0);
+      for (Index e2 = L.steer_slack(); e2 < L.num_variables(); ++e2)
+        CHECK(qp.A(L.longitudinal_row(G::accel, k), e2) == 0.0);
       // E integrates the acceleration: E_k+1 = E_k + ds a_k.
       const double e_prev = k == 0 ? xa0(e) : states(e, k - 1);
       CHECK(states(e, k) == Approx(e_prev + 0.05 * states(accel, k)).margin(1e-12));
@@ -551,4 +558,28 @@ TEST_CASE("longitudinal: a per-waypoint speed limit on the path holds from its w
   }
   CHECK(fastest_limited <= 0.5 + 1e-3);
   CHECK(fastest_after > 0.95);
+}
+
+TEST_CASE("longitudinal: which obstacles close the road, and how far ahead they start",
+          "[longitudinal][obstacles]") {
+  // A 2 m road (+/-1 m), the corridor of the body: obstacles grow by the margin 0.01 m and need
+  // a gap of the car's width 0.2 m on one side.
+  const ReferencePath<double> road = straight_road(12, 1);
+  CorridorSettings<double> cs;
+  CorridorPlanner<double> planner(road, cs, CorridorInflation<double>{0.01, 0.0, 0.2}, 8);
+  planner.set_obstacles({{5.0, 0.0, 0.3, 2.4, 0.0},    // across the road
+                         {3.0, 0.0, 0.3, 1.4, 0.0},    // 0.29 m free on each side: passable
+                         {4.0, 0.35, 0.3, 1.4, 0.0},   // 0.64 m free on the right: passable
+                         {7.0, 0.0, 0.3, 1.7, 0.0}});  // 0.14 m on each side: closed
+  const auto& iv = planner.intervals();
+  CHECK(iv[0].closes_road);
+  CHECK_FALSE(iv[1].closes_road);
+  CHECK_FALSE(iv[2].closes_road);
+  CHECK(iv[3].closes_road);
+  // The wall's inflated near face is at x = 5 - 0.15 - 0.01, s = x + 1 (the path starts at -1).
+  CHECK(planner.distance_to_blockage(1.0, 10.0) == Approx(5.84 - 1.0).margin(1e-6));
+  // Past the wall, the next closed one (at x = 7) is the nearest.
+  CHECK(planner.distance_to_blockage(6.5, 10.0) == Approx(7.84 - 6.5).margin(1e-6));
+  CHECK(std::isinf(planner.distance_to_blockage(1.0, 4.0)));  // beyond the reach
+  CHECK(planner.distance_to_blockage(5.9, 1.0) == 0.0);       // inside the wall's interval
 }

@@ -7,17 +7,22 @@
 /// exact penalty) and §13 (condensing; thesis Eq. (14)-(19), here without the states as variables
 /// and without the matrix powers of Eq. (16)).
 ///
-/// Decision vector z = (du_0 .. du_{N-1}, eps_steer, eps_near, eps_corridor), n = N + 3.
-/// Augmented state xa_k = (e_y, e_psi, [delta,] u_{k-1}), with the wheel angle delta when the
-/// actuator's lag is modelled (docs/formulation.md §9, "Steering actuator");
+/// Decision vector z = (du_0 .. du_{N-1}, eps_steer, eps_near, eps_corridor), n = N + 3; with the
+/// acceleration as a second input (docs/formulation.md §17) each du_k holds both increments and
+/// eps_speed, eps_lat follow, n = 2N + 5.
+/// Augmented state xa_k = (e_y, e_psi, [delta,] [E,] u_{k-1}[, a_{k-1}]), with the wheel angle
+/// delta when the actuator's lag is modelled (docs/formulation.md §9, "Steering actuator") and the
+/// energy E = v^2/2 and the acceleration with longitudinal control;
 /// xa_{k+1} = Aa_k xa_k + Ba_k du_k + ca_k.
 /// Cost (docs/formulation.md §10; thesis Eq. (10a), generalised):
 ///     sum_{k=1..N} Q1 (e_y,k - eref_{k-1})^2 + Q2 e_psi,k^2 + Q4 (u_{k-1} - uref_{k-1})^2
 ///     + R du_{k-1}^2
 ///     + terminal (Qt1 (e_y,N - eref_{N-1})^2 + Qt2 e_psi,N^2) + sum_groups (rho eps + q_eps
 ///     eps^2),
+///     [+ Qv (E_k - E_ref,k-1)^2 / v_s^2 + Qa a_{k-1}^2 + Ra da_{k-1}^2 with the acceleration],
 /// so that 1/2 z'Hz + g'z + objective_constant equals it exactly.
-/// General rows (m = (2 + 2P) N for P body points per side), grouped so that a working set
+/// General rows (m = (2 + 2P) N for P body points per side, (6 + 2P) N with the acceleration:
+/// the longitudinal groups of ocp_layout.hpp after the body points'), grouped so that a working set
 /// shifts by one stage within each group (the indices of z, of the rows and of the working set
 /// belong to OcpLayout, ocp_layout.hpp):
 ///     [0, N)    u_k - eps_steer <= u_max          (steering, upper; soft)
@@ -26,7 +31,8 @@
 ///               e_p,k+1 - eps_corr <= ub_p,k (left side), with the point's linearised offset
 ///               e_p = const_p,k + gain_e_y_p,k e_y + gain_e_psi_p,k e_psi (soft;
 ///               docs/formulation.md §12, "Body constraints")
-/// Simple bounds: |du_k| <= du_max (hard), eps >= 0.
+/// Simple bounds: |du_k| <= du_max (hard; the acceleration's increment by max_accel_increment),
+/// eps >= 0.
 ///
 /// H and A are built by O(N^2) recursions (forward Gamma columns, backward Riccati-like sums),
 /// never by forming matrix powers or dense products of the stacked matrices. When the stage
@@ -95,8 +101,9 @@ struct CostWeights {
 };
 
 /// Builds the condensed QP of one MPC step into preallocated storage, for a model of nx = 2 or 3
-/// states (e_y, e_psi[, the wheel angle]) and nu = 1 input (the steering command); the
-/// augmented state is xa = (x, u_prev), nx + nu entries.
+/// states (e_y, e_psi[, the wheel angle]) and nu = 1 input (the steering command), or with the
+/// acceleration nx = 3 or 4 (E last) and nu = 2; the augmented state is xa = (x, u_prev), nx + nu
+/// entries.
 template <typename Scalar>
 class Condenser {
  public:
@@ -114,7 +121,7 @@ class Condenser {
   /// Allocates everything for a horizon of N = horizon stages, P = points_per_side body points
   /// per side and a model of `states` states and `inputs` inputs, and forgets the cached H and A.
   /// @throws std::invalid_argument when horizon < 1, points_per_side < 1, or the sizes are not
-  ///   those of a supported model (2 or 3 states, 1 input).
+  ///   those of a supported model (2 or 3 states and 1 input; 3 or 4 states and 2 inputs).
   void reserve(Index horizon, Index points_per_side = 2, Index states = 2, Index inputs = 1) {
     if (horizon < 1)
       throw std::invalid_argument("Condenser: horizon must be >= 1, got " +
@@ -145,9 +152,9 @@ class Condenser {
   Index horizon() const { return n_; }
   /// Where the variables and rows of the QP sit (the one owner of these indices).
   const OcpLayout& layout() const { return layout_; }
-  /// n = nu N + 3: the increments and the three slacks.
+  /// n = nu N + 3 (+ 2 with the acceleration): the increments and the slacks.
   Index num_variables() const { return layout_.num_variables(); }
-  /// m = (2 + 2P) N general rows.
+  /// m = (2 + 2P) N general rows ((6 + 2P) N with the acceleration).
   Index num_constraints() const { return layout_.num_constraints(); }
   /// nx, the model's states.
   Index num_states() const { return states_; }

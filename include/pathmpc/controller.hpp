@@ -236,8 +236,9 @@ struct StepResult {
   /// N [m/s]: the planned speed at s_0 + (k+1) ds (the measured speed without longitudinal
   /// control)
   VectorX<Scalar> predicted_speed;
-  /// N [m/s]: the speed profile that bounds it (cruise speed, lateral-acceleration limit on the
-  /// path, braking to a stop before a closed corridor); +inf without longitudinal control
+  /// N [m/s]: the speed profile that bounds it (cruise speed, the path's speed limits, the
+  /// lateral-acceleration limit on the path, braking to a stop before a closed corridor); +inf
+  /// without longitudinal control
   VectorX<Scalar> speed_limit;
   /// [rad] the wheel angle at the measurement: the one given to step(), else the controller's
   /// estimate from its commands (the command itself without a lag)
@@ -829,7 +830,8 @@ void MpcController<Scalar>::speed_profile(Scalar ds) {
     const Scalar to_stop = d_stop - Scalar(j) * ds;
     profile_(j) = to_stop < 0 ? Scalar(0) : std::min(cap, vehicle_.max_decel * to_stop);
   }
-  // A lower path limit that starts within stage j: the node before it brakes to it there.
+  // A path limit that changes within stage j, d into it: the node before keeps within braking
+  // (over d) of the node after (what lowers it where the limit drops).
   for (Index j = 0; j + 1 < nodes; ++j) {
     const Scalar d = limit_change(s0 + Scalar(j) * ds, ds);
     if (d >= 0) profile_(j) = std::min(profile_(j), profile_(j + 1) + vehicle_.max_decel * d);

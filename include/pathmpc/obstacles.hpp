@@ -79,6 +79,10 @@ struct ObstacleInterval {
   bool relevant{false};  ///< false when the obstacle lies entirely beyond a road edge, or farther
                          ///< than relevance_distance from the path (then only s_center and
                          ///< ey_center are filled, the other bounds are 0)
+  /// true when the (relevant) interval leaves less than CorridorInflation::gap_width between
+  /// itself and the road edge on both sides (the narrowest edges at its start, centre and end):
+  /// no side passes (docs/formulation.md §17, "Safe stop")
+  bool closes_road{false};
 };
 
 /// On which side of an obstacle the vehicle passes, relative to the path direction.
@@ -370,7 +374,7 @@ class CorridorPlanner {
     Scalar nearest = infinity<Scalar>();
     for (const Index i : order_) {
       const auto& iv = intervals_[std::size_t(i)];
-      if (!meets(iv, s0, s0 + reach) || !closes_road(iv)) continue;
+      if (!iv.closes_road || !meets(iv, s0, s0 + reach)) continue;
       // Forward distance (on a closed path the start may be more than half a lap ahead).
       const Scalar ahead = covers(iv, s0)    ? Scalar(0)
                            : path_->closed() ? path_->wrap_s(iv.s_min - s0)
@@ -380,20 +384,8 @@ class CorridorPlanner {
     return nearest;
   }
 
-  /// True when the relevant interval leaves less than gap_width between itself and the road edge
-  /// on both sides (the narrowest edges at its start, centre and end).
-  bool closes_road(const ObstacleInterval<Scalar>& iv) const {
-    if (!iv.relevant) return false;
-    Scalar left = infinity<Scalar>(), right = infinity<Scalar>();
-    for (const Scalar s : {iv.s_min, iv.s_center, iv.s_max}) {
-      left = std::min(left, edge_left(s));
-      right = std::min(right, edge_right(s));
-    }
-    const Scalar gap = inflation_.gap_width;
-    return iv.ey_max + gap > left && iv.ey_min - gap < -right;
-  }
-
-  /// With `stop` true, decide_sides() leaves an obstacle that closes the road (closes_road())
+  /// With `stop` true, decide_sides() leaves an obstacle that closes the road
+  /// (ObstacleInterval::closes_road)
   /// undecided unless set_side() pinned it: it then bounds no corridor, and a controller with
   /// longitudinal control stops before it (distance_to_blockage()) instead of swerving against
   /// a road edge. Off by default (the lateral-only controller passes on the cheaper side).
@@ -460,7 +452,19 @@ class CorridorPlanner {
     const Scalar road_l = edge_left(iv.s_center) + inflation_.road_edge;
     const Scalar road_r = edge_right(iv.s_center) + inflation_.road_edge;
     iv.relevant = (iv.ey_min < road_l) && (iv.ey_max > -road_r);
+    iv.closes_road = iv.relevant && leaves_no_side(iv);
     return iv;
+  }
+
+  // ObstacleInterval::closes_road: once per obstacle, when it is mapped.
+  bool leaves_no_side(const ObstacleInterval<Scalar>& iv) const {
+    Scalar left = infinity<Scalar>(), right = infinity<Scalar>();
+    for (const Scalar s : {iv.s_min, iv.s_center, iv.s_max}) {
+      left = std::min(left, edge_left(s));
+      right = std::min(right, edge_right(s));
+    }
+    const Scalar gap = inflation_.gap_width;
+    return iv.ey_max + gap > left && iv.ey_min - gap < -right;
   }
 
   // b narrowed by every obstacle with a side whose interval meets [s_from, s_to].
@@ -525,7 +529,7 @@ class CorridorPlanner {
     ahead_.clear();
     for (const Index i : order_) {
       const auto& iv = intervals_[std::size_t(i)];
-      if (stop_at_blockages_ && !frozen_[std::size_t(i)] && closes_road(iv)) continue;
+      if (stop_at_blockages_ && !frozen_[std::size_t(i)] && iv.closes_road) continue;
       if (relative(iv.s_max, s0) >= 0) ahead_.push_back(i);
     }
     std::sort(ahead_.begin(), ahead_.end(), [&](Index a, Index b) {

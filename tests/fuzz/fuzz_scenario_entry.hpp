@@ -85,12 +85,18 @@ inline void check_same(const Scenario& a, const Scenario& b) {
   PATHMPC_FUZZ_SAME(vehicle.max_steer);
   PATHMPC_FUZZ_SAME(vehicle.max_steer_rate);
   PATHMPC_FUZZ_SAME(vehicle.steer_time_constant);
+  PATHMPC_FUZZ_SAME(vehicle.max_accel);
+  PATHMPC_FUZZ_SAME(vehicle.max_decel);
+  PATHMPC_FUZZ_SAME(vehicle.max_lat_accel);
   PATHMPC_FUZZ_SAME(plant.vehicle.steer_time_constant);
   PATHMPC_FUZZ_EQ(path.source);
   PATHMPC_FUZZ_EQ(path.waypoints);
   PATHMPC_FUZZ_EQ(path.csv_path);
   PATHMPC_FUZZ_EQ(path.closed);
   PATHMPC_FUZZ_SAME(path.scale);
+  PATHMPC_FUZZ_EQ(path.speed_limits.size());
+  for (std::size_t i = 0; i < a.path.speed_limits.size(); ++i)
+    PATHMPC_FUZZ_SAME(path.speed_limits[i]);
   PATHMPC_FUZZ_EQ(road.left_m);
   PATHMPC_FUZZ_EQ(road.right_m);
   PATHMPC_FUZZ_EQ(start.from_pose);
@@ -100,6 +106,7 @@ inline void check_same(const Scenario& a, const Scenario& b) {
   PATHMPC_FUZZ_SAME(start.x_m);
   PATHMPC_FUZZ_SAME(start.y_m);
   PATHMPC_FUZZ_SAME(start.yaw_deg);
+  PATHMPC_FUZZ_EQ(start.speed_m_s);
   PATHMPC_FUZZ_SAME(speed_m_s);
   PATHMPC_FUZZ_EQ(obstacles.size());
   for (std::size_t i = 0; i < a.obstacles.size(); ++i) {
@@ -119,6 +126,9 @@ inline void check_same(const Scenario& a, const Scenario& b) {
   PATHMPC_FUZZ_SAME(controller.weights.slack_quadratic);
   PATHMPC_FUZZ_SAME(controller.weights.terminal_e_y);
   PATHMPC_FUZZ_SAME(controller.weights.terminal_e_psi);
+  PATHMPC_FUZZ_SAME(controller.weights.speed);
+  PATHMPC_FUZZ_SAME(controller.weights.accel);
+  PATHMPC_FUZZ_SAME(controller.weights.accel_rate);
   PATHMPC_FUZZ_SAME(controller.max_steer_increment);
   PATHMPC_FUZZ_EQ(controller.linearisation);
   PATHMPC_FUZZ_EQ(controller.discretisation);
@@ -127,6 +137,10 @@ inline void check_same(const Scenario& a, const Scenario& b) {
   PATHMPC_FUZZ_EQ(controller.steer_reference_from_curvature);
   PATHMPC_FUZZ_EQ(controller.qp.max_iterations);
   PATHMPC_FUZZ_SAME(controller.min_speed);
+  PATHMPC_FUZZ_EQ(controller.longitudinal.enabled);
+  PATHMPC_FUZZ_SAME(controller.longitudinal.cruise_speed);
+  PATHMPC_FUZZ_SAME(controller.longitudinal.stage_length);
+  PATHMPC_FUZZ_SAME(controller.longitudinal.max_accel_increment);
   PATHMPC_FUZZ_SAME(controller.corridor.turn_weight);
   PATHMPC_FUZZ_SAME(controller.corridor.relevance_distance);
   PATHMPC_FUZZ_SAME(controller.corridor.center_tolerance);
@@ -139,6 +153,9 @@ inline void check_same(const Scenario& a, const Scenario& b) {
   PATHMPC_FUZZ_SAME(simulation.distance_m);
   PATHMPC_FUZZ_SAME(simulation.max_time_s);
   PATHMPC_FUZZ_EQ(simulation.measure_steering);
+  PATHMPC_FUZZ_SAME(simulation.stop_time_s);
+  PATHMPC_FUZZ_SAME(plant.accel_time_constant);
+  PATHMPC_FUZZ_SAME(plant.noise_speed);
   PATHMPC_FUZZ_EQ(plant.delay_steps);
   PATHMPC_FUZZ_SAME(plant.vehicle.wheelbase);
   PATHMPC_FUZZ_SAME(plant.noise_lateral);
