@@ -325,6 +325,8 @@ void GeneratorSettings::validate() const {
   };
   range("--speed", speed_m_s, 0.05, 5.0);
   if (!(speed_m_s.min > 0)) fail("--speed", "MIN must be > 0");
+  // before the road width, whose rule uses it (a NaN radius is then named as such)
+  number("--min-turn-radius", min_turn_radius_m, 0.6, 1000.0);
   range("--road-half-width", road_half_width_m, 0.3, 5.0);
   if (!(road_half_width_m.max < 0.8 * min_turn_radius_m))  // else the road's inner edge folds
     fail("--road-half-width", fmt::format("MAX must be < 0.8 x --min-turn-radius ({}), got {}",
@@ -337,7 +339,6 @@ void GeneratorSettings::validate() const {
   range("--obstacle-spacing", obstacle_spacing_m, 0.0, 20.0);
   number("--gap-extra", gap_extra_m, 0.0, 2.0);
   number("--manoeuvre-radius", manoeuvre_radius_m, 0.0, 100.0);
-  number("--min-turn-radius", min_turn_radius_m, 0.6, 1000.0);
   number("--waypoint-spacing", waypoint_spacing_m, 0.2, 10.0);
   number("--start-offset", start_offset_m, 0.0, 2.0);
   number("--start-heading", start_heading_deg, 0.0, 45.0);
