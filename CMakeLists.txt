@@ -22,6 +22,19 @@ option(PATHMPC_NATIVE "Compile tests, examples and benchmarks with -march=native
 option(PATHMPC_BUILD_FUZZERS "Build the libFuzzer targets in tests/fuzz (needs clang)" OFF)
 option(PATHMPC_EXTERN_TEMPLATES
   "Compile the controller's templates once (pathmpc/instantiate.hpp) for tests, tools, benchmarks" ON)
+# The Python module `pathmpc` (python/, docs/python.md): on at top level when pybind11, the Python
+# headers and numpy are found (cmake/pathmpcPython.cmake); it wraps the tools' scenario and Monte
+# Carlo libraries too, so it needs PATHMPC_BUILD_EXAMPLES. Never on for consumers.
+set(_pathmpc_python_default OFF)
+if(PROJECT_IS_TOP_LEVEL AND PATHMPC_BUILD_EXAMPLES AND NOT (DEFINED PATHMPC_BUILD_PYTHON AND
+                                                            NOT PATHMPC_BUILD_PYTHON))
+  include(cmake/pathmpcPython.cmake)
+  set(_pathmpc_python_default ${PATHMPC_PYTHON_FOUND})
+  if(NOT PATHMPC_PYTHON_FOUND)
+    message(STATUS "pathmpc: Python bindings off: ${PATHMPC_PYTHON_REASON}")
+  endif()
+endif()
+option(PATHMPC_BUILD_PYTHON "Build the Python module pathmpc (pybind11)" ${_pathmpc_python_default})
 
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
@@ -95,6 +108,19 @@ if(PATHMPC_BUILD_EXAMPLES)
 endif()
 if(PATHMPC_BUILD_TESTS)
   add_subdirectory(tests)
+endif()
+if(PATHMPC_BUILD_PYTHON)
+  if(NOT PATHMPC_BUILD_EXAMPLES)
+    message(FATAL_ERROR "PATHMPC_BUILD_PYTHON needs PATHMPC_BUILD_EXAMPLES (the bindings wrap the "
+                        "tools' scenario and Monte Carlo libraries)")
+  endif()
+  if(NOT DEFINED PATHMPC_PYTHON_FOUND)
+    include(cmake/pathmpcPython.cmake)
+  endif()
+  if(NOT PATHMPC_PYTHON_FOUND)
+    message(FATAL_ERROR "PATHMPC_BUILD_PYTHON=ON: ${PATHMPC_PYTHON_REASON}")
+  endif()
+  add_subdirectory(python)
 endif()
 # Fuzz targets (clang) and their corpus replay (ctest fuzz_replay:*): tests/fuzz/README.md.
 if(PATHMPC_BUILD_TESTS OR PATHMPC_BUILD_FUZZERS)

@@ -1,0 +1,107 @@
+// pathmpc — Model Predictive Control for car-like vehicles. MIT licence.
+// The simulator: Plant, SimulationSettings, run_closed_loop with the log as numpy arrays and the
+// metrics as a dict (docs/python.md, "Simulation").
+
+#include "sim_convert.hpp"
+
+#include <pathmpc/controller.hpp>
+#include <pathmpc/sim.hpp>
+
+namespace pathmpc {
+namespace python {
+
+namespace {
+
+using Plant = sim::Plant<Real>;
+
+void bind_plant(py::module_& m) {
+  using PS = sim::PlantSettings<Real>;
+  SettingsClass<PS>(m, "PlantSettings", "The simulated vehicle (its own, true parameters).")
+      .field("vehicle", &PS::vehicle, "VehicleParameters of the plant")
+      .field("internal_step", &PS::internal_step, "[s] longest RK4 step, >= 0 (0: dt / 10)")
+      .field("delay_steps", &PS::delay_steps, "[samples] command delay, >= 0")
+      .field("noise_lateral", &PS::noise_lateral, "[m] std of the measured lateral position")
+      .field("noise_yaw", &PS::noise_yaw, "[rad] std of the measured yaw")
+      .field("accel_time_constant", &PS::accel_time_constant, "[s] acceleration lag, >= 0")
+      .field("noise_speed", &PS::noise_speed, "[m/s] std of the measured speed")
+      .field("seed", &PS::seed, "seed of the noise generator");
+  py::class_<Plant>(m, "Plant", "The simulated vehicle: true state, actuator, noisy measurement.")
+      .def(py::init<const PS&>(), "settings"_a = PS{})
+      .def("reset", &Plant::reset, "pose"_a, "steering"_a = 0.0, "speed"_a = 0.0,
+           "Puts the vehicle at pose with the wheels at steering [rad] and the speed [m/s].")
+      .def("step", &Plant::step, "command"_a, "speed"_a, "dt"_a,
+           "Advances by dt [s] at a constant speed with the steering command [rad].")
+      .def("drive", &Plant::drive, "command"_a, "accel_command"_a, "dt"_a,
+           "Advances by dt [s] with the steering [rad] and acceleration [m/s^2] commands.")
+      .def_property_readonly("settings", &Plant::settings)
+      .def_property_readonly("true_pose", &Plant::true_pose)
+      .def_property_readonly("measured_pose", &Plant::measured_pose)
+      .def_property_readonly("steering", &Plant::steering, "[rad] the wheel angle")
+      .def_property_readonly("applied_command", &Plant::applied_command)
+      .def_property_readonly("speed", &Plant::speed, "[m/s] true speed")
+      .def_property_readonly("measured_speed", &Plant::measured_speed)
+      .def_property_readonly("acceleration", &Plant::acceleration)
+      .def_property_readonly("time", &Plant::time)
+      .def_property_readonly("distance_travelled", &Plant::distance_travelled)
+      .def(
+          "copy", [](const Plant& p) { return Plant(p); }, "An independent copy (state too).");
+}
+
+void bind_simulation_settings(py::module_& m) {
+  using SS = sim::SimulationSettings<Real>;
+  SettingsClass<SS>(m, "SimulationSettings", "How long a closed-loop run lasts, what ends it.")
+      .field("distance", &SS::distance, "[m] to travel, >= 0 (0: a lap / to the end)")
+      .field("max_time", &SS::max_time, "[s] > 0")
+      .field("speed", &SS::speed, "[m/s] constant speed (without longitudinal control), > 0")
+      .field("road_left", &SS::road_left, "[m] the run stops beyond it; None: the path's")
+      .field("road_right", &SS::road_right, "[m] as road_left")
+      .field("measure_steering", &SS::measure_steering, "give the controller the wheel angle")
+      .field("stop_time", &SS::stop_time, "[s] stopped this long ends the run, >= 0");
+}
+
+/// run_closed_loop() without the GIL (the progress callback takes it back for each row), then
+/// the metrics as tools::run_scenario() computes them.
+py::dict run(MpcController<Real>& controller, Plant& plant, const ReferencePath<Real>& path,
+             sim::SimulationSettings<Real> settings, const py::object& progress) {
+  if (!progress.is_none()) {
+    settings.progress = [progress](const sim::SimulationRow<Real>& row) {
+      py::gil_scoped_acquire gil;
+      progress(row_dict(row));
+    };
+  }
+  sim::SimulationLog<Real> log;
+  sim::Metrics<Real> metrics;
+  {
+    py::gil_scoped_release release;
+    log = sim::run_closed_loop(controller, plant, path, settings);
+    const ControllerSettings<Real>& cs = controller.settings();
+    const Real ds = cs.longitudinal.enabled ? cs.stage_length() : settings.speed * cs.sample_time;
+    sim::MetricsSettings<Real> ms;
+    ms.road_left = settings.road_left;
+    ms.road_right = settings.road_right;
+    ms.lookahead_m =
+        sim::controller_lookahead(controller.vehicle(), ds, cs.corridor.preview_distance);
+    metrics = sim::compute_metrics(log, path, controller.corridor().obstacles(),
+                                   controller.obstacle_intervals(), plant.settings().vehicle,
+                                   cs.horizon, ds, ms);
+  }
+  py::dict out = log_dict(log);
+  out["metrics"] = metrics_dict(metrics);
+  return out;
+}
+
+}  // namespace
+
+void bind_sim(py::module_& m) {
+  bind_plant(m);
+  bind_simulation_settings(m);
+  m.def("run_closed_loop", &run, "controller"_a, "plant"_a, "path"_a,
+        "settings"_a = sim::SimulationSettings<Real>{}, "progress"_a = py::none(),
+        "Runs controller and plant in closed loop along path (the GIL is released). Returns a "
+        "dict: 'log' (a dict of numpy arrays, one per column), 'completed', 'stopped', "
+        "'termination', 'end_time', and 'metrics' (a dict). progress(row_dict) is called with "
+        "every row.");
+}
+
+}  // namespace python
+}  // namespace pathmpc

@@ -1,0 +1,125 @@
+"""The simulator and the Monte Carlo tool from Python: the plant against closed forms,
+run_closed_loop against the scenario runner, parallel runs in threads (the GIL is released)
+against serial ones, and the generator's determinism."""
+
+import concurrent.futures
+import math
+
+import numpy as np
+import pytest
+
+import pathmpc
+
+NON_TIMING = ["t", "s", "x", "y", "yaw", "e_y", "e_psi", "e_y_measured", "steering_command",
+              "steering_actual", "status", "qp_iterations", "max_slack", "speed",
+              "accel_command", "accel_actual", "motion"]
+
+
+def assert_same_log(a, b):
+    for c in NON_TIMING:
+        np.testing.assert_array_equal(a[c], b[c], err_msg=c)
+
+
+def test_plant_drives_a_circle():
+    vehicle = pathmpc.VehicleParameters()
+    plant = pathmpc.Plant(pathmpc.PlantSettings(vehicle=vehicle))
+    delta = 0.2
+    plant.reset(pathmpc.Pose2(0.0, 0.0, 0.0), steering=delta)
+    v, dt = 0.5, 0.05
+    for _ in range(100):
+        plant.step(delta, v, dt)
+    # Constant steering: a circle of radius l / tan(delta) through the origin, centre (0, R).
+    radius = vehicle.wheelbase / math.tan(delta)
+    p = plant.true_pose
+    assert math.hypot(p.x, p.y - radius) == pytest.approx(radius, rel=1e-9)
+    assert plant.distance_travelled == pytest.approx(v * 100 * dt, rel=1e-12)
+    assert plant.time == pytest.approx(5.0)
+    # drive(): from rest at max_accel for 1 s without lag: v = a t, distance a t^2 / 2.
+    plant.reset(pathmpc.Pose2(0.0, 0.0, 0.0))
+    for _ in range(20):
+        plant.drive(0.0, vehicle.max_accel, dt)
+    assert plant.speed == pytest.approx(vehicle.max_accel * 1.0, rel=1e-9)
+    assert plant.true_pose.x == pytest.approx(0.5 * vehicle.max_accel, rel=1e-6)
+    with pytest.raises(ValueError, match="finite"):
+        plant.step(float("nan"), v, dt)
+
+
+def closed_loop_of(scenario):
+    """scenario's controller and plant, run with run_closed_loop as tools::run_scenario does."""
+    controller = pathmpc.MpcController(scenario.vehicle, scenario.reference_path,
+                                       scenario.controller)
+    controller.set_obstacles(scenario.obstacles)
+    plant = pathmpc.Plant(scenario.plant)
+    plant.reset(scenario.start_pose, 0.0, scenario.start_speed)
+    controller.reset(plant.steering)
+    return pathmpc.run_closed_loop(controller, plant, controller.path,
+                                   scenario.simulation_settings)
+
+
+def test_run_closed_loop_equals_the_scenario_runner(scenarios):
+    sc = pathmpc.load_scenario(str(scenarios / "thesis_obstacles.json"))
+    mine = closed_loop_of(sc)
+    theirs = pathmpc.run_scenario(sc)
+    assert mine["completed"] and mine["termination"] == theirs["termination"]
+    assert_same_log(mine["log"], theirs["log"])
+    for key in ("collisions", "min_clearance_m", "max_abs_e_y_m", "road_departure", "steps",
+                "peak_lat_accel_m_s2"):
+        assert mine["metrics"][key] == theirs["metrics"][key], key
+    assert mine["metrics"]["collisions"] == 0
+
+
+def test_progress_callback_sees_every_row(scenarios):
+    sc = pathmpc.load_scenario(str(scenarios / "thesis_track_0.4.json"))
+    controller = pathmpc.MpcController(sc.vehicle, sc.reference_path, sc.controller)
+    plant = pathmpc.Plant(sc.plant)
+    plant.reset(sc.start_pose)
+    rows = []
+    out = pathmpc.run_closed_loop(controller, plant, sc.reference_path,
+                                  pathmpc.SimulationSettings(distance=2.0, speed=0.5),
+                                  progress=rows.append)
+    assert len(rows) == len(out["log"]["t"]) > 0
+    assert [r["e_y"] for r in rows] == list(out["log"]["e_y"])
+
+    def fail(row):
+        raise RuntimeError("stop here")
+    with pytest.raises(RuntimeError, match="stop here"):
+        pathmpc.run_closed_loop(controller, plant, sc.reference_path,
+                                pathmpc.SimulationSettings(distance=2.0, speed=0.5), progress=fail)
+
+
+def test_threads_run_scenarios_in_parallel_with_the_same_results(scenarios):
+    files = [str(scenarios / n) for n in ("thesis_track_0.4.json", "thesis_track_-0.4.json",
+                                          "thesis_obstacles.json", "thesis_fig9_obstacles.json")]
+    serial = [pathmpc.run_scenario(f) for f in files]
+    with concurrent.futures.ThreadPoolExecutor(max_workers=4) as pool:
+        parallel = list(pool.map(pathmpc.run_scenario, files))
+    for a, b in zip(serial, parallel):
+        assert_same_log(a["log"], b["log"])
+        assert a["exit_code"] == b["exit_code"] == 0
+
+
+def test_montecarlo_generator_and_runner():
+    g = pathmpc.GeneratorSettings(max_obstacles=3)
+    a = pathmpc.generate_scene(g, pathmpc.MismatchClass.lag, 11)
+    b = pathmpc.generate_scene(g, pathmpc.MismatchClass.lag, 11)
+    c = pathmpc.generate_scene(g, pathmpc.MismatchClass.ideal, 11)
+    assert a.scenario_json == b.scenario_json and a.seed == 11
+    assert (a.speed_m_s, a.obstacles) == (c.speed_m_s, c.obstacles)  # same geometry per seed
+    assert a.lag_declared and a.steer_time_constant_s > 0
+    batch = pathmpc.BatchSettings(generator=g, classes=[pathmpc.MismatchClass.ideal],
+                                  scenes_per_class=4, base_seed=5, jobs=2)
+    done = []
+    outcomes = pathmpc.run_batch(batch, progress=lambda d, t: done.append((d, t)))
+    assert [o.scene.seed for o in outcomes] == [5, 6, 7, 8]
+    assert sorted(done) == [(1, 4), (2, 4), (3, 4), (4, 4)]
+    for o in outcomes:
+        single = pathmpc.run_scene(pathmpc.generate_scene(g, pathmpc.MismatchClass.ideal,
+                                                          o.scene.seed))
+        assert (single.steps, single.body_clearance_m, single.completed) == \
+            (o.steps, o.body_clearance_m, o.completed)
+        assert o.error == "" and o.body_collisions == 0
+    summary = pathmpc.montecarlo_summary(outcomes)
+    assert "classes" in summary or "overall" in summary
+    assert pathmpc.scenes_csv(outcomes, timings=False).count("\n") == 5
+    with pytest.raises(ValueError, match=r"GeneratorSettings\.horizon"):
+        g.horizon = 0
