@@ -12,6 +12,8 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <pathmpc/common.hpp>
+
 #include <functional>
 #include <map>
 #include <optional>
@@ -130,6 +132,10 @@ class SettingsClass {
         if (py::isinstance<py::dict>(value))
           return py::type::of<M>()(**py::reinterpret_borrow<py::dict>(value)).template cast<M>();
       }
+      if constexpr (std::is_integral_v<M> && !std::is_same_v<M, bool>) {
+        if (py::isinstance<py::bool_>(value))  // True is an int in Python; not a count here
+          throw py::type_error(label + ": expected an integer, got a bool");
+      }
       return py::cast<M>(value);
     } catch (const py::cast_error&) {
       throw py::type_error(label + ": cannot take " + std::string(py::repr(value)));
@@ -168,6 +174,20 @@ inline py::array string_array(const std::vector<std::string>& values) {
   py::list list;
   for (const std::string& v : values) list.append(v);
   return py::module_::import("numpy").attr("array")(list, py::arg("dtype") = "U");
+}
+
+/// A Pose2, or any sequence of three numbers (x, y, yaw); TypeError otherwise.
+inline Pose2<Real> pose_from(const py::handle& h) {
+  if (py::isinstance<Pose2<Real>>(h)) return h.cast<Pose2<Real>>();
+  if (py::isinstance<py::sequence>(h) && !py::isinstance<py::str>(h) && py::len(h) == 3) {
+    const py::sequence s = py::reinterpret_borrow<py::sequence>(h);
+    try {
+      return Pose2<Real>{s[0].cast<Real>(), s[1].cast<Real>(), s[2].cast<Real>()};
+    } catch (const py::cast_error&) {
+    }
+  }
+  throw py::type_error("pose: expected a Pose2 or a sequence of three numbers (x, y, yaw), got " +
+                       std::string(py::repr(h)));
 }
 
 /// Raises ValueError unless every entry is finite (NaN and Inf would be silent garbage in a

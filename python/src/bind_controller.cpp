@@ -1,7 +1,7 @@
 // pathmpc — Model Predictive Control for car-like vehicles. MIT licence.
 // MpcController and StepResult (docs/python.md, "The controller").
 
-#include "bind_common.hpp"
+#include "in_use.hpp"
 
 #include <pathmpc/controller.hpp>
 
@@ -10,32 +10,31 @@ namespace python {
 
 namespace {
 
-using Controller = MpcController<Real>;
+using Controller = PyController;
 using Result = StepResult<Real>;
-
-/// A Pose2, or any sequence of three numbers (x, y, yaw).
-Pose2<Real> pose_from(const py::handle& h) {
-  if (py::isinstance<Pose2<Real>>(h)) return h.cast<Pose2<Real>>();
-  if (!py::isinstance<py::sequence>(h) || py::len(h) != 3)
-    throw py::type_error("pose: expected a Pose2 or a sequence (x, y, yaw), got " +
-                         std::string(py::repr(h)));
-  const py::sequence s = py::reinterpret_borrow<py::sequence>(h);
-  return Pose2<Real>{s[0].cast<Real>(), s[1].cast<Real>(), s[2].cast<Real>()};
-}
 
 /// A list of Obstacle, or a (K, 5) array of x, y, length, width, yaw.
 std::vector<Obstacle<Real>> obstacles_from(const py::handle& h) {
   std::vector<Obstacle<Real>> out;
   if (py::isinstance<py::array>(h)) {
-    const MatrixX<Real> a = h.cast<MatrixX<Real>>();
-    if (a.size() > 0 && a.cols() != 5)
-      throw py::value_error("obstacles: expected a (K, 5) array (x, y, length, width, yaw), got " +
-                            std::to_string(a.rows()) + " x " + std::to_string(a.cols()));
-    for (Index i = 0; i < (a.size() > 0 ? a.rows() : 0); ++i)
-      out.push_back({a(i, 0), a(i, 1), a(i, 2), a(i, 3), a(i, 4)});
+    const py::array a = py::reinterpret_borrow<py::array>(h);
+    if (a.ndim() != 2 || (a.shape(0) > 0 && a.shape(1) != 5))
+      throw py::value_error(
+          "obstacles: expected a (K, 5) array (x, y, length, width, yaw), got "
+          "shape " +
+          std::string(py::str(h.attr("shape"))));
+    const MatrixX<Real> m = h.cast<MatrixX<Real>>();
+    for (Index i = 0; i < m.rows(); ++i)
+      out.push_back({m(i, 0), m(i, 1), m(i, 2), m(i, 3), m(i, 4)});
     return out;
   }
-  for (const py::handle& o : h) out.push_back(o.cast<Obstacle<Real>>());
+  if (!py::isinstance<py::iterable>(h))
+    throw py::type_error("obstacles: expected a list of Obstacle or a (K, 5) array");
+  for (const py::handle& o : h) {
+    if (!py::isinstance<Obstacle<Real>>(o))
+      throw py::type_error("obstacles: expected Obstacle items, got " + std::string(py::repr(o)));
+    out.push_back(o.cast<Obstacle<Real>>());
+  }
   return out;
 }
 
@@ -91,17 +90,28 @@ void bind_step_result(py::module_& m) {
 }
 
 Result step(Controller& c, const py::handle& pose, Real speed, std::optional<Real> wheel) {
+  c.require_idle("MpcController");
   const Pose2<Real> p = pose_from(pose);
   return wheel ? c.step(p, speed, *wheel) : c.step(p, speed);
 }
 
+/// Index i checked against the obstacles (IndexError rather than C++'s std::out_of_range).
+Index obstacle_index(const Controller& c, Index i) {
+  if (i < 0 || i >= Index(c.corridor().obstacles().size()))
+    throw py::index_error("no obstacle " + std::to_string(i) + " (there are " +
+                          std::to_string(c.corridor().obstacles().size()) + ")");
+  return i;
+}
+
 void bind_mpc_controller(py::module_& m) {
+  using VP = VehicleParameters<Real>;
+  using CS = ControllerSettings<Real>;
+  constexpr auto copy = py::return_value_policy::copy;
   py::class_<Controller>(m, "MpcController",
                          "Receding-horizon MPC for path tracking and obstacle avoidance. It keeps "
                          "its own copy of the path.")
-      .def(py::init<const VehicleParameters<Real>&, const ReferencePath<Real>&,
-                    const ControllerSettings<Real>&>(),
-           "vehicle"_a, "path"_a, "settings"_a = ControllerSettings<Real>{},
+      .def(py::init<const VP&, const ReferencePath<Real>&, const CS&>(), "vehicle"_a, "path"_a,
+           "settings"_a = CS{},
            "Raises ValueError for bad parameters or settings, naming the field.")
       .def("step", &step, "pose"_a, "speed"_a, "wheel_angle"_a = py::none(),
            "One control step for the measured rear-axle pose (Pose2 or (x, y, yaw)) and speed "
@@ -110,37 +120,55 @@ void bind_mpc_controller(py::module_& m) {
       .def(
           "set_obstacles",
           [](Controller& c, const py::handle& obstacles) {
+            c.require_idle("MpcController");
             c.set_obstacles(obstacles_from(obstacles));
           },
           "obstacles"_a, "A list of Obstacle or a (K, 5) array (x, y, length, width, yaw).")
       .def(
           "set_obstacle_side",
           [](Controller& c, Index i, PassSide side) {
-            if (i < 0 || i >= Index(c.corridor().obstacles().size()))
-              throw py::index_error("set_obstacle_side: no obstacle " + std::to_string(i));
-            c.set_obstacle_side(i, side);
+            c.require_idle("MpcController");
+            c.set_obstacle_side(obstacle_index(c, i), side);
           },
-          "index"_a, "side"_a)
+          "index"_a, "side"_a, "Pins the side on which obstacle i is passed (undecided: free).")
       .def(
           "obstacle_side",
-          [](const Controller& c, Index i) {
-            if (i < 0 || i >= Index(c.corridor().obstacles().size()))
-              throw py::index_error("obstacle_side: no obstacle " + std::to_string(i));
-            return c.corridor().side(i);
-          },
+          [](const Controller& c, Index i) { return c.corridor().side(obstacle_index(c, i)); },
           "index"_a, "The side chosen (or pinned) for obstacle i.")
-      .def("set_path", &Controller::set_path, "path"_a, "Replaces the path (a copy is kept).")
-      .def("reset", &Controller::reset, "steering"_a = 0.0,
-           "Forgets the warm start and the plan; the previous steering becomes `steering`.")
-      .def_property_readonly("settings", &Controller::settings)
-      .def_property_readonly("vehicle", &Controller::vehicle)
-      .def_property_readonly("path", &Controller::path, py::return_value_policy::reference_internal,
-                             "The controller's own copy of the path.")
-      .def_property_readonly("result", &Controller::result, py::return_value_policy::copy,
-                             "A copy of the last step's result.")
-      .def_property_readonly("obstacle_intervals", &Controller::obstacle_intervals)
-      .def_property_readonly("last_qp", &Controller::last_qp, py::return_value_policy::copy,
-                             "A copy of the last step's QP (QpProblem).");
+      .def(
+          "set_path",
+          [](Controller& c, const ReferencePath<Real>& path) {
+            c.require_idle("MpcController");
+            c.set_path(path);
+          },
+          "path"_a, "Replaces the path (a copy is kept).")
+      .def(
+          "reset",
+          [](Controller& c, Real steering) {
+            c.require_idle("MpcController");
+            c.reset(steering);
+          },
+          "steering"_a = 0.0,
+          "Forgets the warm start and the plan; the previous steering becomes `steering`.")
+      // Copies: the controller is sized for its settings, so they must not change under it.
+      .def_property_readonly("settings", &Controller::settings, copy, "A copy of the settings.")
+      .def_property_readonly("vehicle", &Controller::vehicle, copy, "A copy of the parameters.")
+      .def_property_readonly("path", &Controller::path, copy, "A copy of the controller's path.")
+      .def_property_readonly(
+          "result",
+          [](const Controller& c) {
+            c.require_idle("MpcController");
+            return c.result();
+          },
+          "A copy of the last step's result.")
+      .def_property_readonly("obstacle_intervals", &Controller::obstacle_intervals, copy)
+      .def_property_readonly(
+          "last_qp",
+          [](const Controller& c) {
+            c.require_idle("MpcController");
+            return c.last_qp();
+          },
+          "A copy of the last step's QP (QpProblem).");
 }
 
 }  // namespace

@@ -113,7 +113,8 @@ void bind_points(py::module_& m) {
 void bind_reference_path(py::module_& m) {
   py::class_<Path>(m, "ReferencePath",
                    "A smooth reference path through waypoints, parameterised by arc length s [m]. "
-                   "Immutable: evaluation is thread-safe.")
+                   "Its geometry is fixed at construction; set_speed_limits() is its only "
+                   "change.")
       .def(py::init(&make_path), "waypoints"_a, "closed"_a = false, "width_right"_a = py::none(),
            "width_left"_a = py::none(),
            "Fits the path through an (N, 2) array of (x, y) [m]; optional road half-widths [m] "
@@ -139,7 +140,9 @@ void bind_reference_path(py::module_& m) {
           "The PathPoint at arc length s.")
       .def("sample", &sample, "s"_a,
            "(M, 5) array: x, y, heading, curvature, curvature_derivative at each s.")
-      .def("wrap_s", &Path::wrap_s, "s"_a, "s wrapped to [0, length) on a closed path")
+      .def(
+          "wrap_s", [](const Path& p, Real s) { return p.wrap_s(checked_s(s)); }, "s"_a,
+          "s wrapped to [0, length) on a closed path")
       .def("curvature", py::vectorize([](Path& p, Real s) { return p.curvature(checked_s(s)); }),
            "s"_a, "[1/m] at s (a float or an array)")
       .def("heading", py::vectorize([](Path& p, Real s) { return p.heading(checked_s(s)); }), "s"_a,
@@ -155,9 +158,9 @@ void bind_reference_path(py::module_& m) {
            "A speed limit [m/s] per waypoint (> 0, inf: none); an empty array removes them.")
       .def(
           "to_frenet",
-          [](const Path& p, const Pose2<Real>& pose, const ProjectionSettings<Real>& settings) {
+          [](const Path& p, const py::handle& pose, const ProjectionSettings<Real>& settings) {
             FrenetProjector<Real> projector(p, settings);
-            return projector.project(pose);
+            return projector.project(pose_from(pose));
           },
           "pose"_a, "settings"_a = ProjectionSettings<Real>{},
           "Projects a pose onto the path (a global search; FrenetProjector keeps a warm start).")
@@ -183,12 +186,17 @@ void bind_projector(py::module_& m) {
                  "path alive.")
       .def(py::init<const Path&, ProjectionSettings<Real>>(), "path"_a,
            "settings"_a = ProjectionSettings<Real>{}, py::keep_alive<1, 2>())
-      .def("project", py::overload_cast<const Pose2<Real>&>(&FP::project), "pose"_a)
-      .def("project", py::overload_cast<const Pose2<Real>&, Real>(&FP::project), "pose"_a,
-           "s_guess"_a)
+      .def(
+          "project",
+          [](FP& p, const py::handle& pose, std::optional<Real> s_guess) {
+            return s_guess ? p.project(pose_from(pose), *s_guess) : p.project(pose_from(pose));
+          },
+          "pose"_a, "s_guess"_a = py::none(),
+          "Projects a pose (Pose2 or (x, y, yaw)), from s_guess or the last result's warm start.")
       .def("reset", &FP::reset, "Forget the warm start.")
-      .def_property_readonly("path", &FP::path, py::return_value_policy::reference_internal)
-      .def_property_readonly("settings", &FP::settings)
+      .def_property_readonly("path", &FP::path, py::return_value_policy::copy,
+                             "A copy of the path.")
+      .def_property_readonly("settings", &FP::settings, py::return_value_policy::copy)
       .def_property_readonly("has_warm_start", &FP::has_warm_start)
       .def_property_readonly("warm_start", &FP::warm_start);
 }

@@ -53,7 +53,7 @@ void check_problem(const Problem& qp) {
   if (qp.H.cols() != n)
     throw py::value_error("H: expected a square array, got " + shape(n, qp.H.cols()));
   require_size(qp.g.size(), n, "g");
-  if (qp.A.cols() != n && !(qp.A.rows() == 0))
+  if (qp.A.cols() != n)
     throw py::value_error("A: expected " + std::to_string(n) + " columns, got " +
                           shape(qp.A.rows(), qp.A.cols()));
   const Index m = qp.A.rows();
@@ -67,6 +67,8 @@ void check_problem(const Problem& qp) {
   const Real scale = n > 0 ? qp.H.cwiseAbs().maxCoeff() : Real(0);
   if (n > 0 && (qp.H - qp.H.transpose()).cwiseAbs().maxCoeff() > Real(1e-12) * (Real(1) + scale))
     throw py::value_error("H: must be symmetric (both triangles stored)");
+  if (!std::isfinite(qp.objective_constant))
+    throw py::value_error("objective_constant: must be finite");
   require_ordered(qp.lb, qp.ub, "lb", "ub");
   require_ordered(qp.lbA, qp.ubA, "lbA", "ubA");
 }
@@ -109,9 +111,34 @@ QpSolution solve_with(Solver& solver, const Problem& qp, std::uint32_t mask) {
   return s;
 }
 
-void set_working_set(Solver& solver, const WorkingSet& ws) {
-  require_size(ws.size(), solver.num_variables() + solver.num_constraints(), "working_set");
-  solver.set_working_set(ws);
+/// A working set from Python: n + m entries, each -1, 0 or +1 (any numeric array; 0.5 or 300
+/// is an error, not a silent cast to int8).
+WorkingSet working_set_from(const Eigen::Ref<const VectorX<Real>>& values, Index size) {
+  require_size(values.size(), size, "working_set");
+  WorkingSet ws(size);
+  for (Index i = 0; i < size; ++i) {
+    const Real v = values(i);
+    if (!(v == -1 || v == 0 || v == 1))
+      throw py::value_error("working_set[" + std::to_string(i) + "] = " + std::to_string(v) +
+                            ": must be -1 (at the lower bound), 0 or +1 (at the upper)");
+    ws(i) = static_cast<std::int8_t>(v);
+  }
+  return ws;
+}
+
+void set_working_set(Solver& solver, const Eigen::Ref<const VectorX<Real>>& values) {
+  solver.set_working_set(
+      working_set_from(values, solver.num_variables() + solver.num_constraints()));
+}
+
+/// A copy of the member: a view would dangle once the member is reassigned (and reallocated).
+template <typename M>
+auto getter(M Problem::*member) {
+  return [member](const Problem& p) { return M(p.*member); };
+}
+template <typename M>
+auto setter(M Problem::*member) {
+  return [member](Problem& p, const M& value) { p.*member = value; };
 }
 
 void bind_problem(py::module_& m) {
@@ -121,13 +148,13 @@ void bind_problem(py::module_& m) {
            "ub"_a = py::none(), "lbA"_a = py::none(), "ubA"_a = py::none(),
            "objective_constant"_a = 0.0,
            "Missing bounds are -inf / inf. Raises ValueError for bad shapes, NaN, asymmetric H.")
-      .def_readwrite("H", &Problem::H)
-      .def_readwrite("g", &Problem::g)
-      .def_readwrite("A", &Problem::A)
-      .def_readwrite("lb", &Problem::lb)
-      .def_readwrite("ub", &Problem::ub)
-      .def_readwrite("lbA", &Problem::lbA)
-      .def_readwrite("ubA", &Problem::ubA)
+      .def_property("H", getter(&Problem::H), setter(&Problem::H))
+      .def_property("g", getter(&Problem::g), setter(&Problem::g))
+      .def_property("A", getter(&Problem::A), setter(&Problem::A))
+      .def_property("lb", getter(&Problem::lb), setter(&Problem::lb))
+      .def_property("ub", getter(&Problem::ub), setter(&Problem::ub))
+      .def_property("lbA", getter(&Problem::lbA), setter(&Problem::lbA))
+      .def_property("ubA", getter(&Problem::ubA), setter(&Problem::ubA))
       .def_readwrite("objective_constant", &Problem::objective_constant)
       .def_property_readonly("n", &Problem::num_variables)
       .def_property_readonly("m", &Problem::num_constraints)
@@ -175,10 +202,13 @@ void bind_solver(py::module_& m) {
            "n"_a, "m"_a, "settings"_a = QpSettings<Real>{})
       .def("solve", &solve_with, "problem"_a, "update_mask"_a = std::uint32_t(kQpUpdateAll),
            "Solves; update_mask (UPDATE_* bits) says what changed since the last solve.")
-      .def_property("working_set", &Solver::working_set, &set_working_set,
-                    "The working set the next solve starts from.")
+      .def_property(
+          "working_set", [](const Solver& s) { return WorkingSet(s.working_set()); },
+          &set_working_set, "A copy of the working set the next solve starts from.")
       .def("clear_working_set", &Solver::clear_working_set, "The next solve starts cold.")
-      .def_property("settings", &Solver::settings, &Solver::set_settings)
+      .def_property(
+          "settings", [](const Solver& s) { return s.settings(); }, &Solver::set_settings,
+          "A copy of the settings; assign a QpSettings to change them.")
       .def_property_readonly("n", &Solver::num_variables)
       .def_property_readonly("m", &Solver::num_constraints);
 
@@ -187,7 +217,7 @@ void bind_solver(py::module_& m) {
       [](const MatrixX<Real>& H, const VectorX<Real>& g, const std::optional<MatrixX<Real>>& A,
          const std::optional<VectorX<Real>>& lb, const std::optional<VectorX<Real>>& ub,
          const std::optional<VectorX<Real>>& lbA, const std::optional<VectorX<Real>>& ubA,
-         const QpSettings<Real>& settings, const std::optional<WorkingSet>& working_set) {
+         const QpSettings<Real>& settings, const std::optional<VectorX<Real>>& working_set) {
         const Problem qp = make_problem(H, g, A, lb, ub, lbA, ubA, Real(0));
         Solver solver(qp.num_variables(), qp.num_constraints(), settings);
         if (working_set) set_working_set(solver, *working_set);

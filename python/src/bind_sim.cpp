@@ -2,6 +2,7 @@
 // The simulator: Plant, SimulationSettings, run_closed_loop with the log as numpy arrays and the
 // metrics as a dict (docs/python.md, "Simulation").
 
+#include "in_use.hpp"
 #include "sim_convert.hpp"
 
 #include <pathmpc/controller.hpp>
@@ -12,7 +13,7 @@ namespace python {
 
 namespace {
 
-using Plant = sim::Plant<Real>;
+using Plant = PyPlant;
 
 void bind_plant(py::module_& m) {
   using PS = sim::PlantSettings<Real>;
@@ -25,17 +26,37 @@ void bind_plant(py::module_& m) {
       .field("accel_time_constant", &PS::accel_time_constant, "[s] acceleration lag, >= 0")
       .field("noise_speed", &PS::noise_speed, "[m/s] std of the measured speed")
       .field("seed", &PS::seed, "seed of the noise generator");
+  auto idle = [](const Plant& p) { p.require_idle("Plant"); };
   py::class_<Plant>(m, "Plant", "The simulated vehicle: true state, actuator, noisy measurement.")
       .def(py::init<const PS&>(), "settings"_a = PS{})
-      .def("reset", &Plant::reset, "pose"_a, "steering"_a = 0.0, "speed"_a = 0.0,
-           "Puts the vehicle at pose with the wheels at steering [rad] and the speed [m/s].")
-      .def("step", &Plant::step, "command"_a, "speed"_a, "dt"_a,
-           "Advances by dt [s] at a constant speed with the steering command [rad].")
-      .def("drive", &Plant::drive, "command"_a, "accel_command"_a, "dt"_a,
-           "Advances by dt [s] with the steering [rad] and acceleration [m/s^2] commands.")
-      .def_property_readonly("settings", &Plant::settings)
-      .def_property_readonly("true_pose", &Plant::true_pose)
-      .def_property_readonly("measured_pose", &Plant::measured_pose)
+      .def(
+          "reset",
+          [idle](Plant& p, const py::handle& pose, Real steering, Real speed) {
+            idle(p);
+            p.reset(pose_from(pose), steering, speed);
+          },
+          "pose"_a, "steering"_a = 0.0, "speed"_a = 0.0,
+          "Puts the vehicle at pose with the wheels at steering [rad] and the speed [m/s].")
+      .def(
+          "step",
+          [idle](Plant& p, Real command, Real speed, Real dt) {
+            idle(p);
+            p.step(command, speed, dt);
+          },
+          "command"_a, "speed"_a, "dt"_a,
+          "Advances by dt [s] at a constant speed with the steering command [rad].")
+      .def(
+          "drive",
+          [idle](Plant& p, Real command, Real accel, Real dt) {
+            idle(p);
+            p.drive(command, accel, dt);
+          },
+          "command"_a, "accel_command"_a, "dt"_a,
+          "Advances by dt [s] with the steering [rad] and acceleration [m/s^2] commands.")
+      .def_property_readonly("settings", &Plant::settings, py::return_value_policy::copy,
+                             "A copy of the settings.")
+      .def_property_readonly("true_pose", &Plant::true_pose, py::return_value_policy::copy)
+      .def_property_readonly("measured_pose", &Plant::measured_pose, py::return_value_policy::copy)
       .def_property_readonly("steering", &Plant::steering, "[rad] the wheel angle")
       .def_property_readonly("applied_command", &Plant::applied_command)
       .def_property_readonly("speed", &Plant::speed, "[m/s] true speed")
@@ -59,32 +80,36 @@ void bind_simulation_settings(py::module_& m) {
       .field("stop_time", &SS::stop_time, "[s] stopped this long ends the run, >= 0");
 }
 
-/// run_closed_loop() without the GIL (the progress callback takes it back for each row), then
-/// the metrics as tools::run_scenario() computes them.
-py::dict run(MpcController<Real>& controller, Plant& plant, const ReferencePath<Real>& path,
+sim::Metrics<Real> metrics_of(const sim::SimulationLog<Real>& log, const PyController& controller,
+                              const PyPlant& plant, const ReferencePath<Real>& path,
+                              const sim::SimulationSettings<Real>& settings) {
+  const ControllerSettings<Real>& cs = controller.settings();
+  const Real ds = cs.longitudinal.enabled ? cs.stage_length() : settings.speed * cs.sample_time;
+  sim::MetricsSettings<Real> ms;
+  ms.road_left = settings.road_left;
+  ms.road_right = settings.road_right;
+  ms.lookahead_m =
+      sim::controller_lookahead(controller.vehicle(), ds, cs.corridor.preview_distance);
+  return sim::compute_metrics(log, path, controller.corridor().obstacles(),
+                              controller.obstacle_intervals(), plant.settings().vehicle, cs.horizon,
+                              ds, ms);
+}
+
+/// run_closed_loop() without the GIL (controller and plant flagged as in use, the path copied),
+/// then the metrics as tools::run_scenario() computes them.
+py::dict run(PyController& controller, PyPlant& plant, ReferencePath<Real> path,
              sim::SimulationSettings<Real> settings, const py::object& progress) {
-  if (!progress.is_none()) {
-    settings.progress = [progress](const sim::SimulationRow<Real>& row) {
-      py::gil_scoped_acquire gil;
-      progress(row_dict(row));
-    };
-  }
+  RunLock controller_lock(controller, "MpcController");
+  RunLock plant_lock(plant, "Plant");
+  settings.progress = row_callback(progress);
   sim::SimulationLog<Real> log;
   sim::Metrics<Real> metrics;
   {
     py::gil_scoped_release release;
     log = sim::run_closed_loop(controller, plant, path, settings);
-    const ControllerSettings<Real>& cs = controller.settings();
-    const Real ds = cs.longitudinal.enabled ? cs.stage_length() : settings.speed * cs.sample_time;
-    sim::MetricsSettings<Real> ms;
-    ms.road_left = settings.road_left;
-    ms.road_right = settings.road_right;
-    ms.lookahead_m =
-        sim::controller_lookahead(controller.vehicle(), ds, cs.corridor.preview_distance);
-    metrics = sim::compute_metrics(log, path, controller.corridor().obstacles(),
-                                   controller.obstacle_intervals(), plant.settings().vehicle,
-                                   cs.horizon, ds, ms);
+    metrics = metrics_of(log, controller, plant, path, settings);
   }
+  settings.progress = nullptr;  // its Python references go with the GIL held
   py::dict out = log_dict(log);
   out["metrics"] = metrics_dict(metrics);
   return out;

@@ -9,6 +9,8 @@
 #include "scenario.hpp"
 
 #include <filesystem>
+#include <memory>
+#include <mutex>
 
 namespace pathmpc {
 namespace python {
@@ -68,15 +70,17 @@ namespace {
 
 /// A bad scenario: pathmpc.ScenarioError (a ValueError) with the key path as `key`.
 void register_scenario_error(py::module_& m) {
-  static py::exception<tools::ScenarioError> error(m, "ScenarioError", PyExc_ValueError);
+  // Never destroyed: a static py::object would be released after the interpreter has gone.
+  static const auto* error =
+      new py::exception<tools::ScenarioError>(m, "ScenarioError", PyExc_ValueError);
   py::register_exception_translator([](std::exception_ptr p) {
     try {
       if (p) std::rethrow_exception(p);
     } catch (const tools::ScenarioError& e) {
-      py::object instance = py::reinterpret_borrow<py::object>(error.ptr())(e.what());
+      py::object instance = py::reinterpret_borrow<py::object>(error->ptr())(e.what());
       instance.attr("key") = e.key();
       instance.attr("message") = e.message();
-      PyErr_SetObject(error.ptr(), instance.ptr());
+      PyErr_SetObject(error->ptr(), instance.ptr());
     }
   });
 }
@@ -100,7 +104,7 @@ py::dict run_scenario(const py::handle& scenario, const std::vector<std::string>
   std::string summary;
   {
     py::gil_scoped_release release;
-    run = tools::run_scenario(sc);
+    run = tools::run_scenario(sc, row_callback(py::none()));  // Ctrl-C ends it
     summary = tools::summary_json(sc, run, "");
   }
   if (out_dir) {
@@ -138,7 +142,9 @@ void bind_scenario(py::module_& m) {
       .def_readwrite("controller", &S::controller, "ControllerSettings (derived ones applied)")
       .def_readwrite("plant", &S::plant, "PlantSettings of the simulated vehicle")
       .def_readwrite("speed_m_s", &S::speed_m_s)
-      .def_readonly("reference_path", &S::reference_path)
+      .def_property_readonly(
+          "reference_path", [](const S& s) { return s.reference_path; },
+          "A copy of the fitted path (with the road edges as its widths).")
       .def_property_readonly("obstacles", [](const S& s) { return tools::obstacles(s); })
       .def_property_readonly("start_pose", [](const S& s) { return tools::start_pose(s); })
       .def_property_readonly(
@@ -183,8 +189,9 @@ void bind_generator(py::module_& m) {
         if (py::len(t) != 2) throw py::value_error("Range: expected (min, max)");
         return mc::Range{t[0].cast<double>(), t[1].cast<double>()};
       }))
-      .def_readwrite("min", &mc::Range::min)
-      .def_readwrite("max", &mc::Range::max)
+      // Read-only: a Range is set as a whole (settings.speed_m_s = (0.3, 0.8)), and validated
+      .def_readonly("min", &mc::Range::min)
+      .def_readonly("max", &mc::Range::max)
       .def("to_dict", [](const mc::Range& r) { return py::make_tuple(r.min, r.max); })
       .def("__repr__", [](const mc::Range& r) {
         return "Range(" + std::string(py::repr(py::float_(r.min))) + ", " +
@@ -239,6 +246,38 @@ void bind_generator(py::module_& m) {
       "settings"_a, "mismatch"_a, "seed"_a, "Scene (mismatch, seed); deterministic.");
 }
 
+/// mc::run_batch() without the GIL. The progress callback runs on the worker threads: a Python
+/// exception must not leave them (std::terminate), so the first one is kept, the callback is
+/// not called again, and the exception is raised once the batch has finished.
+std::vector<mc::SceneOutcome> run_batch(mc::BatchSettings batch, const py::object& progress) {
+  Validator<mc::BatchSettings>::run(batch);
+  struct Failure {
+    std::mutex mutex;
+    std::exception_ptr first;
+  };
+  auto failure = std::make_shared<Failure>();
+  mc::BatchProgress callback;
+  if (!progress.is_none())
+    callback = [progress, failure](int done, int total) {
+      py::gil_scoped_acquire gil;
+      std::lock_guard<std::mutex> lock(failure->mutex);
+      if (failure->first) return;
+      try {
+        progress(done, total);
+      } catch (...) {
+        failure->first = std::current_exception();
+      }
+    };
+  std::vector<mc::SceneOutcome> outcomes;
+  {
+    py::gil_scoped_release release;
+    outcomes = mc::run_batch(batch, callback);
+  }
+  callback = nullptr;  // its Python references go with the GIL held
+  if (failure->first) std::rethrow_exception(failure->first);
+  return outcomes;
+}
+
 void bind_outcomes(py::module_& m) {
   using O = mc::SceneOutcome;
   py::class_<O>(m, "SceneOutcome", "What one Monte Carlo scene gave.")
@@ -263,9 +302,9 @@ void bind_outcomes(py::module_& m) {
       .def_readonly("error", &O::error);
   m.def(
       "run_scene",
-      [](const mc::Scene& s) {
+      [](mc::Scene scene) {  // a copy: the run must not see the caller's object change
         py::gil_scoped_release release;
-        return mc::run_scene(s);
+        return mc::run_scene(scene);
       },
       "scene"_a, "Runs one scene (never raises: a failure is in .error).");
   using B = mc::BatchSettings;
@@ -275,22 +314,10 @@ void bind_outcomes(py::module_& m) {
       .field("scenes_per_class", &B::scenes_per_class, "seeds base_seed .. + n - 1 per class")
       .field("base_seed", &B::base_seed, "")
       .field("jobs", &B::jobs, "worker threads, >= 1");
-  m.def(
-      "run_batch",
-      [](const B& batch, const py::object& progress) {
-        Validator<B>::run(batch);
-        mc::BatchProgress callback;
-        if (!progress.is_none())
-          callback = [progress](int done, int total) {
-            py::gil_scoped_acquire gil;
-            progress(done, total);
-          };
-        py::gil_scoped_release release;
-        return mc::run_batch(batch, callback);
-      },
-      "batch"_a, "progress"_a = py::none(),
-      "Generates and runs the batch on batch.jobs threads (without the GIL); the outcomes in "
-      "(class, seed) order. progress(done, total) is called after each scene.");
+  m.def("run_batch", &run_batch, "batch"_a, "progress"_a = py::none(),
+        "Generates and runs the batch on batch.jobs threads (without the GIL); the outcomes in "
+        "(class, seed) order. progress(done, total) is called after each scene; if it raises, "
+        "it is not called again and the exception is raised when the batch has finished.");
   m.def("scenes_csv", &mc::scenes_csv, "outcomes"_a, "timings"_a = true,
         "pathmpc-montecarlo's scenes.csv text.");
   m.def(

@@ -10,32 +10,10 @@
 
 #include <pathmpc/sim/metrics.hpp>
 
+#include <memory>
+
 namespace pathmpc {
 namespace python {
-
-/// The columns of log.csv, in its order.
-inline const std::vector<std::string>& log_columns() {
-  static const std::vector<std::string> c{"t",
-                                          "s",
-                                          "x",
-                                          "y",
-                                          "yaw",
-                                          "e_y",
-                                          "e_psi",
-                                          "e_y_measured",
-                                          "steering_command",
-                                          "steering_actual",
-                                          "status",
-                                          "qp_iterations",
-                                          "solve_time_us",
-                                          "step_time_us",
-                                          "max_slack",
-                                          "speed",
-                                          "accel_command",
-                                          "accel_actual",
-                                          "motion"};
-  return c;
-}
 
 inline py::dict row_dict(const sim::SimulationRow<Real>& r) {
   py::dict d;
@@ -169,6 +147,24 @@ inline py::dict metrics_dict(const sim::Metrics<Real>& m) {
   d["max_speed_m_s"] = m.max_speed_m_s;
   d["stop_clearance_m"] = optional_value(m.stop_clearance_m);
   return d;
+}
+
+/// Every this many rows a run takes the GIL back to see whether Ctrl-C was pressed.
+inline constexpr int kSignalCheckRows = 64;
+
+/// The row callback of a run without the GIL: the user's progress(row_dict), if any, and every
+/// kSignalCheckRows rows a check for signals (KeyboardInterrupt), both with the GIL. A Python
+/// exception ends the run and reaches the caller.
+inline std::function<void(const sim::SimulationRow<Real>&)> row_callback(
+    const py::object& progress) {
+  auto rows = std::make_shared<int>(0);
+  return [progress, rows](const sim::SimulationRow<Real>& row) {
+    const bool check = ++*rows % kSignalCheckRows == 0;
+    if (progress.is_none() && !check) return;
+    py::gil_scoped_acquire gil;
+    if (check && PyErr_CheckSignals() != 0) throw py::error_already_set();
+    if (!progress.is_none()) progress(row_dict(row));
+  };
 }
 
 }  // namespace python

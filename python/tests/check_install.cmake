@@ -2,16 +2,20 @@
 # the interpreter imports it from there (not from the build tree) and runs a step.
 #   cmake -DBINARY_DIR=<build> -DWORK_DIR=<dir> -DPYTHON=<interpreter> -DINSTALL_DIR=<rel dir>
 #         -P check_install.cmake
+# Under DESTDIR, so that an absolute PATHMPC_PYTHON_INSTALL_DIR stays inside WORK_DIR too.
 file(REMOVE_RECURSE ${WORK_DIR})
+set(_stage ${WORK_DIR}/stage)
 set(_prefix ${WORK_DIR}/prefix)
-execute_process(COMMAND ${CMAKE_COMMAND} --install ${BINARY_DIR} --prefix ${_prefix}
+execute_process(COMMAND ${CMAKE_COMMAND} -E env DESTDIR=${_stage}
+                        ${CMAKE_COMMAND} --install ${BINARY_DIR} --prefix ${_prefix}
   OUTPUT_QUIET RESULT_VARIABLE rc)
 if(rc)
   message(FATAL_ERROR "install failed: ${rc}")
 endif()
-set(_site ${_prefix}/${INSTALL_DIR})
 if(IS_ABSOLUTE "${INSTALL_DIR}")
-  set(_site ${INSTALL_DIR})
+  set(_site ${_stage}${INSTALL_DIR})
+else()
+  set(_site ${_stage}${_prefix}/${INSTALL_DIR})
 endif()
 if(NOT EXISTS ${_site}/pathmpc/__init__.py)
   message(FATAL_ERROR "no ${_site}/pathmpc/__init__.py after the install")

@@ -2,8 +2,10 @@
 // The C++ side of test_controller.py's comparison: the controller of the README example (its
 // path and obstacle; `longitudinal` as argv[1] turns on longitudinal control at 1 m/s cruise)
 // steps through the poses read from stdin, one "x y yaw speed [wheel_angle]" per line, and prints
-// per step: status, motion, qp_iterations, steering, acceleration, then the N predicted e_y,
-// e_psi, u and speed, all with 17 significant digits. The Python test builds the same controller
+// per step: status, motion, qp_iterations, steering, acceleration; the N predicted e_y, e_psi, u
+// and speed; the measured Frenet state and ds; per stage x, y, yaw, the corridor's lower and
+// upper bound, the wheel angle and the violation; the body bounds (column-major), all with 17
+// significant digits. The Python test builds the same controller
 // through the bindings, feeds it the same poses and expects the same numbers, bit for bit.
 
 #include <pathmpc/pathmpc.hpp>
@@ -45,6 +47,12 @@ int main(int argc, char** argv) {
     for (Index k = 0; k < r.predicted_frenet.cols(); ++k)
       std::printf(" %.17g %.17g %.17g %.17g", r.predicted_frenet(0, k), r.predicted_frenet(1, k),
                   r.predicted_frenet(2, k), r.predicted_speed(k));
+    std::printf(" %.17g %.17g %.17g %.17g", r.frenet.s, r.frenet.e_y, r.frenet.e_psi, r.ds);
+    for (Index k = 0; k < r.predicted_world.cols(); ++k)
+      std::printf(" %.17g %.17g %.17g %.17g %.17g %.17g %.17g", r.predicted_world(0, k),
+                  r.predicted_world(1, k), r.predicted_world(2, k), r.corridor_lower(k),
+                  r.corridor_upper(k), r.predicted_wheel_angle(k), r.stage_violation(k));
+    for (Index i = 0; i < r.body_bound.size(); ++i) std::printf(" %.17g", r.body_bound.data()[i]);
     std::printf("\n");
   }
   return 0;

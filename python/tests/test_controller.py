@@ -61,9 +61,12 @@ def test_step_equals_cpp(longitudinal, step_reference_exe):
         assert r.qp_iterations == int(want[2])
         assert r.steering == float(want[3])
         assert r.acceleration == float(want[4])
-        n = r.predicted_frenet.shape[1]
-        got = np.column_stack([r.predicted_frenet.T, r.predicted_speed]).ravel()
-        assert got.shape == (4 * n,)
+        got = np.concatenate([
+            np.column_stack([r.predicted_frenet.T, r.predicted_speed]).ravel(),
+            [r.frenet.s, r.frenet.e_y, r.frenet.e_psi, r.ds],
+            np.column_stack([r.predicted_world.T, r.corridor_lower, r.corridor_upper,
+                             r.predicted_wheel_angle, r.stage_violation]).ravel(),
+            r.body_bound.ravel(order="F")])
         np.testing.assert_array_equal(got, np.array(want[5:], dtype=float))
     assert pathmpc.ControllerStatus.invalid_input in statuses
     assert pathmpc.ControllerStatus.projection_failed in statuses
@@ -103,6 +106,40 @@ def test_controller_outlives_its_path_and_projector_keeps_path_alive():
     assert own.length == length
 
 
+def test_getters_are_copies_that_cannot_change_the_controller():
+    controller = reference_controller(False)
+    horizon = controller.settings.horizon
+    settings = controller.settings
+    settings.horizon = 200  # changes the copy only: the controller is sized for its horizon
+    controller.vehicle.wheelbase = 5.0
+    controller.path.set_speed_limits(np.array([1.0, 1.0, 1.0]))
+    assert controller.settings.horizon == horizon
+    assert controller.vehicle.wheelbase == pathmpc.VehicleParameters().wheelbase
+    assert not controller.path.has_speed_limits
+    assert controller.step((0.0, 0.1, 0.0), 0.5).predicted_s.shape == (horizon,)
+
+
+def test_a_controller_in_a_run_refuses_other_calls(scenarios):
+    sc = pathmpc.load_scenario(str(scenarios / "thesis_track_0.4.json"))
+    controller = pathmpc.MpcController(sc.vehicle, sc.reference_path, sc.controller)
+    plant = pathmpc.Plant(sc.plant)
+    plant.reset(sc.start_pose)
+    seen = []
+
+    def meddle(row):
+        for call in (lambda: controller.step((0.0, 0.0, 0.0), 0.5), lambda: controller.reset(),
+                     lambda: controller.set_obstacles([]), lambda: plant.step(0.0, 0.5, 0.05),
+                     lambda: pathmpc.run_closed_loop(controller, plant, sc.reference_path)):
+            with pytest.raises(RuntimeError, match="in use by a run"):
+                call()
+        seen.append(row["t"])
+    out = pathmpc.run_closed_loop(controller, plant, sc.reference_path,
+                                  pathmpc.SimulationSettings(distance=1.0, speed=0.5),
+                                  progress=meddle)
+    assert len(seen) == len(out["log"]["t"]) > 0 and out["completed"]
+    assert controller.step((0.0, 0.0, 0.0), 0.5).status.usable  # free again afterwards
+
+
 def test_obstacles_and_sides():
     controller = reference_controller(False)
     controller.set_obstacles(np.array([[3.0, 0.02, 0.14, 0.14, 0.0]]))
@@ -125,8 +162,14 @@ def test_obstacles_and_sides():
 
 def test_bad_arguments():
     controller = reference_controller(False)
-    with pytest.raises(TypeError, match="pose"):
-        controller.step((0.0, 0.0), 0.5)
+    for pose in [(0.0, 0.0), "abc", ["a", 0.0, 0.0], None]:
+        with pytest.raises(TypeError, match="pose"):
+            controller.step(pose, 0.5)
+    for bad in [np.zeros((2, 5, 1)), np.zeros((3, 0)), np.zeros(5)]:
+        with pytest.raises(ValueError, match=r"\(K, 5\)"):
+            controller.set_obstacles(bad)
+    with pytest.raises(TypeError, match="Obstacle"):
+        controller.set_obstacles([(1.0, 0.0, 0.1, 0.1, 0.0)])
     with pytest.raises(ValueError, match="steering must be finite"):
         controller.reset(float("nan"))
     # set_path keeps a copy too; the plan starts again on the new path.

@@ -139,6 +139,7 @@ def test_statuses_of_infeasible_and_nonconvex_problems():
     (dict(H=np.eye(2), g=np.zeros(3)), "g: expected 2 entries, got 3"),
     (dict(H=np.ones((2, 3)), g=np.zeros(2)), "H: expected a square array"),
     (dict(H=np.eye(2), g=np.zeros(2), A=np.ones((1, 3))), "A: expected 2 columns"),
+    (dict(H=np.eye(2), g=np.zeros(2), A=np.ones((0, 5))), "A: expected 2 columns"),
     (dict(H=np.eye(2), g=np.zeros(2), A=np.ones((1, 2)), lbA=[0, 0]), "lbA: expected 1 entries"),
     (dict(H=np.eye(2), g=np.zeros(2), lb=[0.0]), "lb: expected 2 entries, got 1"),
     (dict(H=np.array([[1.0, np.nan], [np.nan, 1.0]]), g=np.zeros(2)), "H: must be finite"),
@@ -188,3 +189,29 @@ def test_qps_files_of_the_repository(source_dir, tmp_path):
         pathmpc.read_qps(str(bad))
     with pytest.raises(ValueError, match="cannot open"):
         pathmpc.read_qps(str(tmp_path / "missing.qps"))
+
+
+def test_working_sets_are_checked_and_copied():
+    H, g = np.eye(2), np.array([-2.0, 0.5])
+    for bad, message in [([300, 0], "working_set\\[0\\] = 300"), ([0.5, 0], "working_set\\[0\\]"),
+                         ([0, 0, 0], "expected 2 entries")]:
+        with pytest.raises(ValueError, match=message):
+            pathmpc.solve_qp(H, g, lb=[-1, -1], ub=[1, 1], working_set=np.array(bad))
+    r = pathmpc.solve_qp(H, g, lb=[-1, -1], ub=[1, 1], working_set=[1, 0])
+    np.testing.assert_allclose(r.x, [1.0, -0.5])
+    assert list(r.working_set) == [1, 0]
+    solver = pathmpc.QpSolver(2, 0)
+    before = solver.working_set
+    solver.solve(pathmpc.QpProblem(H, g, lb=[-1, -1], ub=[1, 1]))
+    assert list(before) == [0, 0] and list(solver.working_set) == [1, 0]  # a copy, not a view
+
+
+def test_problem_arrays_are_copies():
+    qp = pathmpc.QpProblem(np.eye(2), np.ones(2))
+    h = qp.H
+    qp.H = np.zeros((300, 300))  # the old storage is freed: a view would now dangle
+    np.testing.assert_array_equal(h, np.eye(2))
+    qp.g[0] = 5.0  # changes a copy: assign whole arrays
+    assert qp.g[0] == 1.0
+    with pytest.raises(ValueError, match="objective_constant"):
+        pathmpc.QpProblem(np.eye(2), np.ones(2), objective_constant=float("nan"))

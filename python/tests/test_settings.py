@@ -54,6 +54,13 @@ def test_messages_are_the_libraries():
         pathmpc.ControllerSettings(horizn=3)
     with pytest.raises(TypeError, match=r"ControllerSettings\.horizon: cannot take 'ten'"):
         s.horizon = "ten"
+    with pytest.raises(TypeError, match=r"ControllerSettings\.horizon: expected an integer"):
+        s.horizon = True
+    g = pathmpc.GeneratorSettings()
+    with pytest.raises(AttributeError):
+        g.speed_m_s.max = -5.0  # a Range is set as a whole, and validated
+    g.speed_m_s = (0.2, 0.4)
+    assert (g.speed_m_s.min, g.speed_m_s.max) == (0.2, 0.4)
 
 
 def test_nested_settings_are_references_and_accept_dicts():

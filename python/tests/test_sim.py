@@ -4,6 +4,8 @@ against serial ones, and the generator's determinism."""
 
 import concurrent.futures
 import math
+import threading
+import time
 
 import numpy as np
 import pytest
@@ -96,6 +98,44 @@ def test_threads_run_scenarios_in_parallel_with_the_same_results(scenarios):
     for a, b in zip(serial, parallel):
         assert_same_log(a["log"], b["log"])
         assert a["exit_code"] == b["exit_code"] == 0
+
+
+def test_a_run_releases_the_gil(scenarios):
+    """A Python thread samples the clock while the main thread runs part of a Monza lap (no
+    Python callback, so no Python code runs in the main thread during the run). Had the run kept
+    the GIL, the sampling thread could not run during it at all; it does, in its second half."""
+    samples, stop = [], threading.Event()
+
+    def sampler():
+        while not stop.is_set():
+            samples.append(time.perf_counter())
+            time.sleep(0)
+    thread = threading.Thread(target=sampler)
+    thread.start()
+    try:
+        start = time.perf_counter()
+        result = pathmpc.run_scenario(str(scenarios / "race_monza.json"),
+                                      ["simulation.distance_m=60"])
+        end = time.perf_counter()
+    finally:
+        stop.set()
+        thread.join()
+    assert len(result["log"]["t"]) > 500
+    middle = 0.5 * (start + end)
+    assert sum(middle < t < end for t in samples) > 10
+
+
+def test_batch_progress_errors_are_raised_after_the_batch():
+    batch = pathmpc.BatchSettings(classes=[pathmpc.MismatchClass.ideal], scenes_per_class=3,
+                                  jobs=2)
+    calls = []
+
+    def fail(done, total):
+        calls.append(done)
+        raise ZeroDivisionError("from the callback")
+    with pytest.raises(ZeroDivisionError, match="from the callback"):
+        pathmpc.run_batch(batch, progress=fail)
+    assert len(calls) == 1  # not called again after the first error
 
 
 def test_montecarlo_generator_and_runner():
