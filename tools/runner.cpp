@@ -43,6 +43,21 @@ Pose2<double> start_pose(const Scenario& sc) {
                         FrenetState<double>{sc.start.s_m, sc.start.e_y_m, deg(sc.start.e_psi_deg)});
 }
 
+double start_speed(const Scenario& sc) {
+  return sc.controller.longitudinal.enabled ? sc.start.speed_m_s.value_or(sc.speed_m_s)
+                                            : sc.speed_m_s;
+}
+
+sim::SimulationSettings<double> simulation_settings(const Scenario& sc) {
+  sim::SimulationSettings<double> ss;
+  ss.distance = sc.simulation.distance_m;
+  ss.max_time = sc.simulation.max_time_s;
+  ss.speed = sc.speed_m_s;
+  ss.measure_steering = sc.simulation.measure_steering;
+  ss.stop_time = sc.simulation.stop_time_s;
+  return ss;
+}
+
 RunResult run_scenario(const Scenario& sc, const RowCallback& progress) {
   RunResult run;
   const VehicleParameters<double>& vehicle = sc.vehicle;
@@ -51,17 +66,10 @@ RunResult run_scenario(const Scenario& sc, const RowCallback& progress) {
   run.obstacles = obstacles(sc);
   controller.set_obstacles(run.obstacles);
   sim::Plant<double> plant(sc.plant);
-  const double start_speed =
-      settings.longitudinal.enabled ? sc.start.speed_m_s.value_or(sc.speed_m_s) : sc.speed_m_s;
-  plant.reset(start_pose(sc), 0.0, start_speed);
+  plant.reset(start_pose(sc), 0.0, start_speed(sc));
   controller.reset(plant.steering());
 
-  sim::SimulationSettings<double> ss;
-  ss.distance = sc.simulation.distance_m;
-  ss.max_time = sc.simulation.max_time_s;
-  ss.speed = sc.speed_m_s;
-  ss.measure_steering = sc.simulation.measure_steering;
-  ss.stop_time = sc.simulation.stop_time_s;
+  sim::SimulationSettings<double> ss = simulation_settings(sc);
   if (progress) ss.progress = progress;
 
   const auto t0 = std::chrono::steady_clock::now();

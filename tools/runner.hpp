@@ -23,6 +23,13 @@ std::vector<Obstacle<double>> obstacles(const Scenario& sc);
 /// The start pose (start.pose, or the path-frame start mapped to the world).
 Pose2<double> start_pose(const Scenario& sc);
 
+/// [m/s] the plant's speed at the start: start.speed_m_s with longitudinal control (default
+/// speed_m_s), else speed_m_s.
+double start_speed(const Scenario& sc);
+/// The closed loop's settings of the scenario (simulation.*, speed_m_s), without a progress
+/// callback.
+sim::SimulationSettings<double> simulation_settings(const Scenario& sc);
+
 /// Everything a run produced.
 struct RunResult {
   sim::SimulationLog<double> log;

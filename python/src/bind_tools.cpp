@@ -122,16 +122,6 @@ py::dict run_scenario(const py::handle& scenario, const std::vector<std::string>
   return d;
 }
 
-sim::SimulationSettings<Real> simulation_settings(const tools::Scenario& sc) {
-  sim::SimulationSettings<Real> ss;
-  ss.distance = sc.simulation.distance_m;
-  ss.max_time = sc.simulation.max_time_s;
-  ss.speed = sc.speed_m_s;
-  ss.measure_steering = sc.simulation.measure_steering;
-  ss.stop_time = sc.simulation.stop_time_s;
-  return ss;
-}
-
 void bind_scenario(py::module_& m) {
   register_scenario_error(m);
   using S = tools::Scenario;
@@ -148,13 +138,9 @@ void bind_scenario(py::module_& m) {
       .def_property_readonly("obstacles", [](const S& s) { return tools::obstacles(s); })
       .def_property_readonly("start_pose", [](const S& s) { return tools::start_pose(s); })
       .def_property_readonly(
-          "start_speed",
-          [](const S& s) {
-            return s.controller.longitudinal.enabled ? s.start.speed_m_s.value_or(s.speed_m_s)
-                                                     : s.speed_m_s;
-          },
-          "[m/s] the plant's speed at the start (as the scenario runner resets it)")
-      .def_property_readonly("simulation_settings", &simulation_settings,
+          "start_speed", &tools::start_speed,
+          "[m/s] the plant's speed at the start (as the scenario runner sets it)")
+      .def_property_readonly("simulation_settings", &tools::simulation_settings,
                              "SimulationSettings of the run, as the scenario runner sets them")
       .def(
           "to_json", [](const S& s) { return tools::scenario_to_json(s); },

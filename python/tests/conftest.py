@@ -32,3 +32,17 @@ def sim_exe():
 @pytest.fixture(scope="session")
 def step_reference_exe():
     return _env_path("PATHMPC_STEP_REFERENCE")
+
+
+def controller_and_plant(scenario, obstacles=True):
+    """The scenario's controller (with its obstacles) and plant at the start, as the scenario
+    runner builds them."""
+    import pathmpc
+    controller = pathmpc.MpcController(scenario.vehicle, scenario.reference_path,
+                                       scenario.controller)
+    if obstacles:
+        controller.set_obstacles(scenario.obstacles)
+    plant = pathmpc.Plant(scenario.plant)
+    plant.reset(scenario.start_pose, 0.0, scenario.start_speed)
+    controller.reset(plant.steering)
+    return controller, plant

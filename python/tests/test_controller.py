@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 import pathmpc
+from conftest import controller_and_plant
 
 WAYPOINTS = np.array([[-1.0, 0.0], [5.0, 0.0], [12.0, 1.5]])
 
@@ -121,9 +122,7 @@ def test_getters_are_copies_that_cannot_change_the_controller():
 
 def test_a_controller_in_a_run_refuses_other_calls(scenarios):
     sc = pathmpc.load_scenario(str(scenarios / "thesis_track_0.4.json"))
-    controller = pathmpc.MpcController(sc.vehicle, sc.reference_path, sc.controller)
-    plant = pathmpc.Plant(sc.plant)
-    plant.reset(sc.start_pose)
+    controller, plant = controller_and_plant(sc)
     seen = []
 
     def meddle(row):

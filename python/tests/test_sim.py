@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 import pathmpc
+from conftest import controller_and_plant
 
 NON_TIMING = ["t", "s", "x", "y", "yaw", "e_y", "e_psi", "e_y_measured", "steering_command",
               "steering_actual", "status", "qp_iterations", "max_slack", "speed",
@@ -48,12 +49,7 @@ def test_plant_drives_a_circle():
 
 def closed_loop_of(scenario):
     """scenario's controller and plant, run with run_closed_loop as tools::run_scenario does."""
-    controller = pathmpc.MpcController(scenario.vehicle, scenario.reference_path,
-                                       scenario.controller)
-    controller.set_obstacles(scenario.obstacles)
-    plant = pathmpc.Plant(scenario.plant)
-    plant.reset(scenario.start_pose, 0.0, scenario.start_speed)
-    controller.reset(plant.steering)
+    controller, plant = controller_and_plant(scenario)
     return pathmpc.run_closed_loop(controller, plant, controller.path,
                                    scenario.simulation_settings)
 
@@ -64,17 +60,15 @@ def test_run_closed_loop_equals_the_scenario_runner(scenarios):
     theirs = pathmpc.run_scenario(sc)
     assert mine["completed"] and mine["termination"] == theirs["termination"]
     assert_same_log(mine["log"], theirs["log"])
-    for key in ("collisions", "min_clearance_m", "max_abs_e_y_m", "road_departure", "steps",
-                "peak_lat_accel_m_s2"):
-        assert mine["metrics"][key] == theirs["metrics"][key], key
+    timing = {k for k in mine["metrics"] if k.startswith(("solve_time", "step_time"))}
+    assert {k: v for k, v in mine["metrics"].items() if k not in timing} == \
+        {k: v for k, v in theirs["metrics"].items() if k not in timing}
     assert mine["metrics"]["collisions"] == 0
 
 
 def test_progress_callback_sees_every_row(scenarios):
     sc = pathmpc.load_scenario(str(scenarios / "thesis_track_0.4.json"))
-    controller = pathmpc.MpcController(sc.vehicle, sc.reference_path, sc.controller)
-    plant = pathmpc.Plant(sc.plant)
-    plant.reset(sc.start_pose)
+    controller, plant = controller_and_plant(sc)
     rows = []
     out = pathmpc.run_closed_loop(controller, plant, sc.reference_path,
                                   pathmpc.SimulationSettings(distance=2.0, speed=0.5),
