@@ -331,6 +331,67 @@ TEST_CASE("qp KKT conditions on many seeded random QPs", "[qp][random]") {
       count, semidefinite, total_iterations, worst_kkt, worst_obj, secs);
 }
 
+TEST_CASE("qp staircase rows (packed A x): KKT and warm-started sequences", "[qp][random]") {
+  // Rows that depend on a prefix of the variables and the last one, like condensed MPC rows: A x
+  // is then evaluated without A's zero runs (detail::PackedRows). Each QP is checked against its
+  // constructed optimum and the independent KKT checker, then perturbed four times and re-solved
+  // warm (H and A kept: the packed copy of A is reused) against a new solver's cold solve.
+  auto g = rng(1601);
+  const int count = random_count(300);
+  for (int i = 0; i < count; ++i) {
+    KnownQpOptions o;
+    o.n = uniform_int(g, 2, 60);
+    o.m = uniform_int(g, 10, 5 * o.n);
+    o.p_staircase = 0.95;
+    o.p_duplicate = 0.02;
+    o.p_combination = 0.02;
+    o.p_box_row = 0.0;
+    o.p_equality = uniform(g, 0.0, 0.2);
+    o.p_active = uniform(g, 0.1, 0.6);
+    o.cond = std::pow(10.0, uniform(g, 0.0, 3.0));
+    const KnownQp k = random_known_qp(g, o);
+    ActiveSetSolver<double> warm(o.n, o.m);
+    const auto& r = warm.solve(k.qp);
+    INFO(describe(i, o) << " status " << pathmpc::to_string(r.status));
+    REQUIRE(r.status == QpStatus::optimal);
+    const double tol = 1e-9 * std::max(1.0, std::sqrt(o.cond));
+    REQUIRE(kkt_errors(k.qp, r.x, r.y_rows, r.y_bounds).worst() <= tol);
+    REQUIRE(std::abs(r.objective - k.f_star) <= 10 * tol * (1.0 + std::abs(k.f_star)));
+    QpProblem<double> p = k.qp;
+    for (int step = 0; step < 4; ++step) {
+      // Stays feasible: the constraints move with a shift dx of the variables.
+      VectorXd dx(o.n);
+      for (int j = 0; j < o.n; ++j) {
+        p.g(j) += 0.1 * normal(g);
+        dx(j) = 0.05 * normal(g);
+      }
+      const VectorXd adx = p.A * dx;
+      p.lb += dx;
+      p.ub += dx;
+      p.lbA += adx;
+      p.ubA += adx;
+      const auto& rw = warm.solve(p, pathmpc::kQpUpdateGradient | pathmpc::kQpUpdateBounds);
+      ActiveSetSolver<double> cold(o.n, o.m);
+      const auto& rc = cold.solve(p);
+      INFO("step " << step << " warm " << pathmpc::to_string(rw.status) << " cold "
+                   << pathmpc::to_string(rc.status));
+      REQUIRE(rw.status == QpStatus::optimal);
+      REQUIRE(rc.status == QpStatus::optimal);
+      const KktErrors e = kkt_errors(p, rw.x, rw.y_rows, rw.y_bounds);
+      INFO("primal " << e.primal << " (" << e.where << ") stationarity " << e.stationarity
+                     << " sign " << e.sign << " complementarity " << e.complementarity
+                     << " iterations " << rw.iterations);
+      // At a degenerate vertex the cycle guard may accept violations of a few primal_tol (1e-9)
+      // for that solve (active_set.hpp, "Accuracy"; case 294 needs 1.6e-9, with main's solver
+      // too): the primal check has that slack, the others have none.
+      CHECK(e.primal <= 10 * tol);
+      CHECK(std::max({e.stationarity, e.sign, e.complementarity}) <= tol);
+      CHECK(std::abs(rw.primal_residual - e.primal_abs) <= 1e-12 * (1.0 + e.magnitude));
+      CHECK(std::abs(rw.objective - rc.objective) <= 10 * tol * (1.0 + std::abs(rc.objective)));
+    }
+  }
+}
+
 TEST_CASE("qp optimum equals brute-force enumeration of active sets (n <= 6)", "[qp]") {
   auto g = rng(202);
   int feasible = 0, infeasible = 0;

@@ -99,6 +99,9 @@ struct KnownQpOptions {
   double p_tight = 0.05;       ///< an inactive constraint a hair away from x*
   double p_fixed = 0.05;       ///< lb = ub for a variable
   double p_free = 0.2;         ///< a variable without bounds
+  /// Of the dense rows: only a prefix of the variables plus the last one (a condensed MPC row of
+  /// one stage with its slack), so that A has long zero runs (the solver's packed A x).
+  double p_staircase = 0.0;
 };
 
 /// A QP with a known optimal point x_star (unique when H is positive definite) and value f_star.
@@ -134,6 +137,10 @@ inline KnownQp random_known_qp(std::mt19937_64& g, const KnownQpOptions& o) {
       qp.A.row(i) = normal(g) * qp.A.row(a) + normal(g) * qp.A.row(b);
     } else if (u < o.p_duplicate + o.p_combination + o.p_box_row) {
       qp.A(i, uniform_int(g, 0, n - 1)) = uniform(g, 0.5, 2.0) * (coin(g, 0.5) ? 1.0 : -1.0);
+    } else if (o.p_staircase > 0.0 && coin(g, o.p_staircase)) {
+      const int last = uniform_int(g, 0, n - 1);
+      for (int j = 0; j <= last; ++j) qp.A(i, j) = normal(g);
+      qp.A(i, n - 1) = normal(g);
     } else {
       for (int j = 0; j < n; ++j) qp.A(i, j) = normal(g);
     }

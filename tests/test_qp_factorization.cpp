@@ -3,14 +3,19 @@
 // the solves with R agree with dense references (normal equations, Eigen's triangular solves),
 // and a linearly dependent normal leaves a zero remainder. Float and double; the references are
 // computed in double with coefficient-wise products (lazyProduct: no matrix-product kernels to
-// compile for a few 30 x 30 checks).
+// compile for a few 30 x 30 checks). detail::PackedRows (A x over sorted rows, skipping zero
+// blocks) against the dense product, entry by entry, on MPC-like staircase patterns, random
+// sparsity and dense rows.
 #include "test_helpers.hpp"
 
+#include <pathmpc/qp/detail/packed_rows.hpp>
 #include <pathmpc/qp/detail/working_set_factorization.hpp>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 
+#include <algorithm>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -207,4 +212,84 @@ TEMPLATE_TEST_CASE("working-set factorisation: a dependent normal has a zero rem
   CHECK_FALSE(sq.project(random_unit<Scalar>(g, 3)) > zero_tol);
   sq.clear();
   CHECK(sq.size() == 0);
+}
+
+namespace {
+
+/// A random m x n matrix with one of several zero patterns: 0 dense, 1 condensed-MPC-like
+/// (blocks of stage-lower-triangular rows plus a slack column), 2 random entries zero with
+/// probability 0.7, 3 mostly zero with some empty rows and columns.
+MatD random_pattern(std::mt19937_64& g, Index m, Index n, int pattern) {
+  std::normal_distribution<double> d(0.0, 1.0);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  MatD A = MatD::Zero(m, n);
+  const Index stages = std::max<Index>(1, n - 1);
+  for (Index i = 0; i < m; ++i) {
+    for (Index j = 0; j < n; ++j) {
+      bool nonzero = true;
+      if (pattern == 1) nonzero = j <= i % stages || j == n - 1;
+      if (pattern == 2) nonzero = u(g) < 0.3;
+      if (pattern == 3) nonzero = i % 5 != 2 && j % 4 != 1 && u(g) < 0.15;
+      if (nonzero) A(i, j) = d(g);
+    }
+  }
+  return A;
+}
+
+}  // namespace
+
+TEMPLATE_TEST_CASE("packed rows: A x over sorted rows equals the dense product", "[qp]", float,
+                   double) {
+  using Scalar = TestType;
+  auto g = pathmpc_test::rng(61);
+  std::normal_distribution<double> d(0.0, 1.0);
+  std::uniform_int_distribution<int> size(1, 120);
+  pathmpc::detail::PackedRows<Scalar> packed;
+  int used = 0, cases = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    const Index m = size(g), n = size(g) / 3 + 1;
+    const int pattern = trial % 4;
+    const MatD A = random_pattern(g, m, n, pattern);
+    packed.reserve(m, n);
+    packed.build(A.cast<Scalar>());
+    const double nnz = double((A.array() != 0.0).count());
+    if (pattern == 0) CHECK_FALSE(packed.used());  // dense rows are not worth sorting
+    if (!packed.used()) continue;
+    ++used;
+    for (int rep = 0; rep < 3; ++rep) {
+      VecD x(n);
+      for (Index j = 0; j < n; ++j) x(j) = rep == 2 && j % 3 == 0 ? 0.0 : d(g);  // some x_j = 0
+      Vec<Scalar> out = Vec<Scalar>::Constant(m, Scalar(99));  // every entry must be written
+      packed.multiply(x.cast<Scalar>(), out);
+      const VecD ref = A.lazyProduct(x);
+      const double scale = 1.0 + A.cwiseAbs().lazyProduct(x.cwiseAbs()).maxCoeff();
+      INFO("trial " << trial << " m " << m << " n " << n << " nnz " << nnz);
+      CHECK((out.template cast<double>() - ref).cwiseAbs().maxCoeff() <=
+            64.0 * double(std::numeric_limits<Scalar>::epsilon()) * scale);
+      ++cases;
+    }
+  }
+  CHECK(cases == 3 * used);
+  // Condensed MPC rows (issue 16's QPs: 8 blocks of np stage-lower-triangular rows, each with one
+  // of three slack columns) are worth it at a long horizon. (At np = 20 the groups of the first
+  // and of the slack columns span all rows: 86 % of A, the dense product is used.)
+  for (const Index np : {100}) {
+    const Index n = np + 3, m = 8 * np;
+    MatD A = MatD::Zero(m, n);
+    for (Index i = 0; i < m; ++i) {
+      for (Index j = 0; j <= i % np; ++j) A(i, j) = d(g);
+      A(i, np + (i / np) % 3) = d(g);
+    }
+    packed.reserve(m, n);
+    packed.build(A.cast<Scalar>());
+    INFO("np " << np);
+    REQUIRE(packed.used());
+    VecD x(n);
+    for (Index j = 0; j < n; ++j) x(j) = d(g);
+    Vec<Scalar> out(m);
+    packed.multiply(x.cast<Scalar>(), out);
+    const double scale = 1.0 + A.cwiseAbs().lazyProduct(x.cwiseAbs()).maxCoeff();
+    CHECK((out.template cast<double>() - A.lazyProduct(x)).cwiseAbs().maxCoeff() <=
+          64.0 * double(std::numeric_limits<Scalar>::epsilon()) * scale);
+  }
 }

@@ -56,6 +56,7 @@
 /// factor and O(n^2 (n + m)) for the transformed normals, a new A (H kept) O(n^2 m).
 
 #include <pathmpc/common.hpp>
+#include <pathmpc/qp/detail/packed_rows.hpp>
 #include <pathmpc/qp/detail/working_set_factorization.hpp>
 #include <pathmpc/qp/problem.hpp>
 #include <pathmpc/qp/result.hpp>
@@ -165,7 +166,9 @@ class ActiveSetSolver {
   void transform_normals(const MatrixX<Scalar>& A);
   void normalise_normals(const MatrixX<Scalar>& A);
   bool estimate_ill_conditioned() const;
+  void store_inverse_factor();
   QpStatus classify_constraints();
+  QpStatus classify_with_zero_rows();
   // working set
   void load_working_set();
   bool sanitise_requested(Index& n_drop, Index& n_add);
@@ -184,7 +187,9 @@ class ActiveSetSolver {
   void set_gradient(const VectorX<Scalar>& g);
   Scalar rhs_of(Index j, Side side) const;
   bool restore_dual_feasibility(bool y_current = false);
+  void refresh_multipliers();
   void compute_primal(const QpProblem<Scalar>& qp);
+  void compute_row_values(const QpProblem<Scalar>& qp);
   void refine_primal(const QpProblem<Scalar>& qp);
   void update_rounding_level();
   Violated select_violated() const;
@@ -196,7 +201,7 @@ class ActiveSetSolver {
                                const Norm1& anorm1, Scalar boost, Scalar round);
   AddResult add_constraint(const Violated& p);
   Index blocking_constraint(Scalar& t1);
-  void take_full_step(const Violated& p, Scalar rho, Scalar lambda, bool dropped);
+  void take_full_step(const Violated& p, Scalar rho, Scalar lam_p, Scalar t, bool dropped);
   QpStatus switch_to_prox(const QpProblem<Scalar>& qp);
   bool out_of_time() const;
   // result
@@ -210,14 +215,18 @@ class ActiveSetSolver {
   Index m_ = 0;
 
   // Factorisation of H + eps I and the transformed constraint normals (§14 "Method").
-  Matrix L_;           // n x n, lower triangle: Cholesky factor of H + eps I
-  Matrix Kt_;          // (n+m) x n: row j = (L^-1 a_j / nu_j)', the normal c_j
-  Vector inv_nu_;      // n+m: 1 / |L^-1 a_j| (0 for a zero row)
-  Vector anorm1_;      // n+m: |a_j|_1 (1 for a bound)
-  Vector lrow_;        // n: a row segment of L (transform_normals)
-  Scalar eps_{0};      // proximal weight in L_
-  Scalar h_scale_{0};  // max(max_i H_ii, 1)
-  bool psd_ = false;   // H only semidefinite: proximal outer loop
+  Matrix L_;       // n x n, lower triangle: Cholesky factor of H + eps I
+  Matrix Kt_;      // (n+m) x n: row j = (L^-1 a_j / nu_j)', the normal c_j
+  Matrix C_;       // n x (n+m): Kt_ transposed, column j = c_j (what the iterations read)
+  Vector inv_nu_;  // n+m: 1 / |L^-1 a_j| (0 for a zero row)
+  Vector anorm1_;  // n+m: |a_j|_1 (1 for a bound)
+  Vector lrow_;    // n: a row segment of L (transform_normals)
+  detail::PackedRows<Scalar> packed_;  // A sorted to skip its zero blocks in A x
+  Scalar eps_{0};                      // proximal weight in L_
+  Scalar h_scale_{0};                  // max(max_i H_ii, 1)
+  Matrix Linv_t_;                      // n x n, upper triangle: L^-T (store_inverse_factor)
+  bool explicit_inverse_ = false;      // x = Linv_t_ (v - w) rather than a triangular solve
+  bool psd_ = false;                   // H only semidefinite: proximal outer loop
   bool factor_valid_ = false;
   bool normals_valid_ = false;
   bool classified_ = false;      // lo_, up_, kind_, tolerances are those of the last bounds seen
@@ -241,6 +250,7 @@ class ActiveSetSolver {
   Vector cand_;                  // n+m: 1 for a bounded constraint outside the working set, else 0
   mutable Vector score_;         // n+m: scaled violations (select_violated_vectorised)
   bool has_equalities_ = false;  // some lower bound equals its upper bound
+  Index zero_normals_ = 0;       // constraints whose normal is zero (zero rows of A)
 
   // Iteration vectors, one meaning each.
   Vector v_;         // n: transformed primal iterate
@@ -258,6 +268,7 @@ class ActiveSetSolver {
   Vector hx_;           // n: H x
   Vector aty_;          // n: A' y_rows over the active rows
   Vector kkt_res_;      // n: H x + g + A' y_rows + y_bounds
+  Vector diff_;         // n: v - w (compute_primal)
 
   int iterations_ = 0;
   Scalar round_{0};           // rounding level of a'x per unit |a|_1: rounding eps_mach |x|_inf
@@ -267,6 +278,7 @@ class ActiveSetSolver {
   bool have_solution_ = false;
   bool residuals_current_ = false;  // result_ x, multipliers, hx_ are those of the iterate
   int refine_steps_ = 1;            // refinement steps per primal iterate
+  bool lam_fresh_ = true;           // lam_ = R^-1 R^-T e (not updated along a dual direction)
   bool refine_ = false;             // iterative refinement of x (this solve)
   bool ill_conditioned_ = false;    // refine from the start (condition estimate of H)
   Clock::time_point t_start_{};

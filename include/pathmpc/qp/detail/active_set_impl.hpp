@@ -53,10 +53,13 @@ void ActiveSetSolver<Scalar>::reserve(Index n, Index m) {
   const Index nc = n + m;
   L_.setZero(n, n);
   Kt_.setZero(nc, n);
+  C_.setZero(n, nc);
+  Linv_t_.setZero(n, n);
   inv_nu_.setZero(nc);
   anorm1_.setZero(nc);
   row_coef_.setZero(m);
   fact_.reserve(n);
+  packed_.reserve(m, n);
   widx_.setZero(n);
   wside_.setZero(n);
   lam_.setZero(n);
@@ -72,7 +75,7 @@ void ActiveSetSolver<Scalar>::reserve(Index n, Index m) {
   cand_.setZero(nc);
   score_.setZero(nc);
   for (Vector* vec : {&lrow_, &v_, &w_, &geff_, &xc_, &y_, &dual_dir_, &normal_, &refine_res_,
-                      &refine_rhs_, &refine_step_, &hx_, &aty_, &kkt_res_}) {
+                      &refine_rhs_, &refine_step_, &hx_, &aty_, &kkt_res_, &diff_}) {
     vec->setZero(n);
   }
   result_ = QpResult<Scalar>{};
@@ -164,17 +167,15 @@ QpStatus ActiveSetSolver<Scalar>::check_input(const QpProblem<Scalar>& qp,
   if ((mask & kQpUpdateHessian) && !finite(qp.H)) return QpStatus::invalid_input;
   if ((mask & kQpUpdateConstraints) && !finite(qp.A)) return QpStatus::invalid_input;
   if (!finite(qp.g) || !std::isfinite(qp.objective_constant)) return QpStatus::invalid_input;
-  const Scalar inf = infinity<Scalar>();
-  auto bad = [inf](Scalar lo, Scalar up) {
-    // NaN fails every comparison; a lower bound of +inf or an upper bound of -inf is nonsense.
-    return !(lo <= up) || lo == inf || up == -inf;
+  // lo - up <= 0 fails for NaN and for lo = up = +inf or -inf (the difference is NaN): with
+  // lo > up, a lower bound of +inf and an upper bound of -inf, exactly the nonsensical bounds.
+  // Counted rather than tested with an early exit, so that the loop vectorises (every solve).
+  auto ordered = [](const VectorX<Scalar>& lo, const VectorX<Scalar>& up) {
+    Index bad = 0;
+    for (Index i = 0; i < lo.size(); ++i) bad += !(lo(i) - up(i) <= Scalar(0));
+    return bad == 0;
   };
-  for (Index i = 0; i < n_; ++i) {
-    if (bad(qp.lb(i), qp.ub(i))) return QpStatus::invalid_input;
-  }
-  for (Index i = 0; i < m_; ++i) {
-    if (bad(qp.lbA(i), qp.ubA(i))) return QpStatus::invalid_input;
-  }
+  if (!ordered(qp.lb, qp.ub) || !ordered(qp.lbA, qp.ubA)) return QpStatus::invalid_input;
   return QpStatus::optimal;
 }
 
@@ -288,7 +289,9 @@ template <typename Scalar>
 void ActiveSetSolver<Scalar>::compute_normals(const MatrixX<Scalar>& A) {
   transform_normals(A);
   normalise_normals(A);
+  packed_.build(A);
   ill_conditioned_ = estimate_ill_conditioned();
+  store_inverse_factor();
   normals_valid_ = true;
   classified_ = false;  // the kinds depend on which normals are zero
   // The factorisation of the working set refers to the old normals.
@@ -361,6 +364,26 @@ void ActiveSetSolver<Scalar>::normalise_normals(const MatrixX<Scalar>& A) {
   for (Index j = 0; j < nc; ++j) {
     if (inv_nu_(j) == Scalar(0)) Kt_.row(j).setZero();  // a zero (or overflowing) row: no normal
   }
+  zero_normals_ = (inv_nu_.array() == Scalar(0)).count();
+  // The iterations read one normal at a time: a row of Kt_, strided by n + m. Their transposed
+  // copy makes each a contiguous column (at n + m = 900 every strided read of a normal missed
+  // the cache n times).
+  C_ = Kt_.transpose();
+}
+
+template <typename Scalar>
+void ActiveSetSolver<Scalar>::store_inverse_factor() {
+  // The bounds' normals are the columns of L^-1, normalised: row j of Kt_ is (L^-1 e_j)' / nu_j,
+  // so L^-T = diag(nu) Kt_.topRows(n) (upper triangular) comes for free. It is used for x when
+  // H is well conditioned (estimate_ill_conditioned(); otherwise x is refined from the triangular
+  // solve, which is backward stable) and positive definite, and every bound's normal is finite.
+  const Index n = n_;
+  explicit_inverse_ = !psd_ && !ill_conditioned_ && (n == 0 || inv_nu_.head(n).minCoeff() > 0);
+  if (!explicit_inverse_) return;
+  for (Index j = 0; j < n; ++j) {
+    Linv_t_.col(j).head(j + 1) =
+        Kt_.col(j).head(j + 1).cwiseQuotient(inv_nu_.head(j + 1));  // rows 0..j: upper triangle
+  }
 }
 
 template <typename Scalar>
@@ -385,6 +408,32 @@ QpStatus ActiveSetSolver<Scalar>::classify_constraints() {
   // Violation tolerances (infinite for an absent bound, whose violation is -inf anyway).
   tol_lo_.array() = ptol * (Scalar(1) + lo_.array().abs());
   tol_up_.array() = ptol * (Scalar(1) + up_.array().abs());
+  if (zero_normals_ > 0) return classify_with_zero_rows();
+  // The common case, every normal nonzero, in loops without branches that the compiler
+  // vectorises (this runs at every solve with new bounds). lo = up is an equality; check_input()
+  // has rejected lo = up = +-inf.
+  Index equalities = 0;
+  for (Index j = 0; j < n_ + m_; ++j) {
+    const Scalar lo = lo_(j), up = up_(j);
+    kind_(j) = static_cast<std::uint8_t>((lo > -inf ? kHasLower : 0) | (up < inf ? kHasUpper : 0) |
+                                         (lo == up ? kEquality : 0));
+    equalities += lo == up;
+  }
+  // Candidates for addition: constraints with a bound outside the factorised working set (kept
+  // up to date by push_working, drop and refactorise_working_set).
+  for (Index j = 0; j < n_ + m_; ++j) {
+    cand_(j) = kind_(j) != 0 && act_(j) == kInactive ? Scalar(1) : Scalar(0);
+  }
+  has_equalities_ = equalities > 0;
+  classified_ = true;
+  return QpStatus::optimal;
+}
+
+template <typename Scalar>
+QpStatus ActiveSetSolver<Scalar>::classify_with_zero_rows() {
+  // classify_constraints() when some rows of A are zero: they have no normal and no kind, and 0
+  // must lie within their bounds.
+  const Scalar inf = infinity<Scalar>();
   for (Index j = 0; j < n_ + m_; ++j) {
     const Scalar lo = lo_(j), up = up_(j);
     std::uint8_t k = 0;
@@ -392,14 +441,11 @@ QpStatus ActiveSetSolver<Scalar>::classify_constraints() {
     if (up < inf) k |= kHasUpper;
     if (k == (kHasLower | kHasUpper) && lo == up) k |= kEquality;
     if (inv_nu_(j) == Scalar(0)) {
-      // A zero row: 0 must lie within its bounds.
       if (lo > tol_lo_(j) || up < -tol_up_(j)) return QpStatus::infeasible;
       k = 0;
     }
     kind_(j) = k;
     has_equalities_ = has_equalities_ || (k & kEquality);
-    // Candidates for addition: constraints with a bound outside the factorised working set (kept
-    // up to date by push_working, drop and refactorise_working_set).
     cand_(j) = k != 0 && act_(j) == kInactive ? Scalar(1) : Scalar(0);
   }
   classified_ = true;
@@ -411,9 +457,9 @@ QpStatus ActiveSetSolver<Scalar>::classify_constraints() {
 template <typename Scalar>
 void ActiveSetSolver<Scalar>::set_normal(Index j, Side side) {
   if (side == kAtLower) {
-    normal_ = Kt_.row(j).transpose();
+    normal_ = C_.col(j);
   } else {
-    normal_ = -Kt_.row(j).transpose();
+    normal_ = -C_.col(j);
   }
 }
 
@@ -479,9 +525,21 @@ void ActiveSetSolver<Scalar>::load_working_set() {
 
 template <typename Scalar>
 bool ActiveSetSolver<Scalar>::sanitise_requested(Index& n_drop, Index& n_add) {
+  // The usual case, a solve from its own last working set: nothing to sanitise when the request
+  // is the factorised working set and each of its entries still has its bound (q checks and one
+  // comparison of n + m bytes instead of the loop below).
+  const Index nc = n_ + m_;
+  if (std::equal(ws_.data(), ws_.data() + nc, act_.data())) {
+    bool valid = true;
+    for (Index i = 0; i < fact_.size(); ++i) {
+      const std::uint8_t k = kind_(widx_(i));
+      valid = valid & ((k & (wside_(i) == kAtLower ? kHasLower : kHasUpper)) != 0);
+    }
+    if (valid) return true;
+  }
   // Entries that are not kAtLower / kAtUpper or point at an absent bound become inactive; an
   // active equality keeps the side it is factorised with.
-  for (Index j = 0; j < n_ + m_; ++j) {
+  for (Index j = 0; j < nc; ++j) {
     Side s = ws_(j);
     const std::uint8_t k = kind_(j);
     if ((s == kAtLower && !(k & kHasLower)) || (s == kAtUpper && !(k & kHasUpper)) ||
@@ -539,8 +597,23 @@ template <typename Scalar>
 Scalar ActiveSetSolver<Scalar>::rhs_of(Index j, Side side) const {
   const bool lower = side == kAtLower;
   const Scalar b = lower ? lo_(j) : up_(j);
-  const Scalar e = b * inv_nu_(j) + Kt_.row(j).dot(w_.transpose());
+  const Scalar e = b * inv_nu_(j) + C_.col(j).dot(w_);
   return lower ? e : -e;
+}
+
+template <typename Scalar>
+void ActiveSetSolver<Scalar>::refresh_multipliers() {
+  // lam = R^-1 R^-T e for the present working set, negative ones clamped, nothing dropped (for a
+  // point accepted by the cycle guard, which must keep its working set).
+  const Index q = fact_.size();
+  y_.head(q) = ew_.head(q);
+  fact_.solve_rt(y_);
+  lam_.head(q) = y_.head(q);
+  fact_.solve_r(lam_);
+  for (Index i = 0; i < q; ++i) {
+    if (!(kind_(widx_(i)) & kEquality) && lam_(i) < Scalar(0)) lam_(i) = Scalar(0);
+  }
+  lam_fresh_ = true;
 }
 
 template <typename Scalar>
@@ -548,7 +621,10 @@ bool ActiveSetSolver<Scalar>::restore_dual_feasibility(bool y_current) {
   bool dropped = false;
   for (;; y_current = false) {
     const Index q = fact_.size();
-    if (q == 0) return dropped;
+    if (q == 0) {
+      lam_fresh_ = true;
+      return dropped;
+    }
     if (!y_current) {
       y_.head(q) = ew_.head(q);
       fact_.solve_rt(y_);
@@ -569,6 +645,7 @@ bool ActiveSetSolver<Scalar>::restore_dual_feasibility(bool y_current) {
       for (Index i = 0; i < q; ++i) {
         if (!(kind_(widx_(i)) & kEquality) && lam_(i) < Scalar(0)) lam_(i) = Scalar(0);
       }
+      lam_fresh_ = true;
       return dropped;
     }
     drop(worst);
@@ -588,9 +665,16 @@ template <typename Scalar>
 void ActiveSetSolver<Scalar>::compute_primal(const QpProblem<Scalar>& qp) {
   const Index n = n_, m = m_;
   auto x = val_.head(n);
-  x = v_ - w_;
-  L_.template triangularView<Eigen::Lower>().transpose().solveInPlace(x);
-  if (m > 0) val_.tail(m).noalias() = qp.A * x;
+  if (explicit_inverse_) {
+    // x = L^-T (v - w) as a product with the stored L^-T: a triangular solve is a chain of n
+    // dependent steps and was the largest cost of an iteration at n = 23.
+    diff_ = v_ - w_;
+    x.noalias() = Linv_t_ * diff_;  // zeros below the diagonal: one dense kernel call
+  } else {
+    x = v_ - w_;
+    L_.template triangularView<Eigen::Lower>().transpose().solveInPlace(x);
+  }
+  if (m > 0) compute_row_values(qp);
   update_rounding_level();
   if (!refine_ || n == 0) return;
   for (int step = 0; step < refine_steps_; ++step) refine_primal(qp);
@@ -626,7 +710,7 @@ void ActiveSetSolver<Scalar>::refine_primal(const QpProblem<Scalar>& qp) {
     const Scalar o = detail::orientation<Scalar>(wside_(i));
     const Scalar b = wside_(i) == kAtLower ? lo_(j) : up_(j);
     const Scalar r2 = o * (val_(j) - b) * inv_nu_(j);
-    refine_rhs_(i) = -r2 + o * Kt_.row(j).dot(refine_res_.transpose());
+    refine_rhs_(i) = -r2 + o * C_.col(j).dot(refine_res_);
   }
   if (q > 0) {
     fact_.solve_rt(refine_rhs_);
@@ -637,7 +721,20 @@ void ActiveSetSolver<Scalar>::refine_primal(const QpProblem<Scalar>& qp) {
   }
   L_.template triangularView<Eigen::Lower>().transpose().solveInPlace(refine_step_);
   x += refine_step_;
-  if (m > 0) val_.tail(m).noalias() = qp.A * x;
+  if (m > 0) compute_row_values(qp);
+}
+
+template <typename Scalar>
+void ActiveSetSolver<Scalar>::compute_row_values(const QpProblem<Scalar>& qp) {
+  // A x, the largest cost of an iteration at large m: skipping A's zero blocks when it has them
+  // (packed_ holds the A of the last compute_normals(), which the update mask says is qp.A).
+  const Index n = n_, m = m_;
+  auto rows = val_.tail(m);
+  if (packed_.used()) {
+    packed_.multiply(val_.head(n), rows);
+  } else {
+    rows.noalias() = qp.A * val_.head(n);
+  }
 }
 
 template <typename Scalar>
@@ -773,7 +870,7 @@ typename ActiveSetSolver<Scalar>::AddResult ActiveSetSolver<Scalar>::add_constra
     }
     const Scalar t2 = dependent ? inf : -slack / (rho * rho);
     if (!dependent && t2 <= t1) {
-      take_full_step(p, rho, lam_p + t2, dropped);
+      take_full_step(p, rho, lam_p, t2, dropped);
       return AddResult::added;
     }
     // Partial step: constraint k leaves, p stays violated (less so).
@@ -792,24 +889,39 @@ typename ActiveSetSolver<Scalar>::AddResult ActiveSetSolver<Scalar>::add_constra
 }
 
 template <typename Scalar>
-void ActiveSetSolver<Scalar>::take_full_step(const Violated& p, Scalar rho, Scalar lambda,
+void ActiveSetSolver<Scalar>::take_full_step(const Violated& p, Scalar rho, Scalar lam_p, Scalar t,
                                              bool dropped) {
-  // Full step: p joins the working set with multiplier lambda.
+  // Full step t: p joins the working set with multiplier lam_p + t.
   const Index q = fact_.size();
-  push_working(p.index, p.side, rho, lambda, rhs_of(p.index, p.side));
+  push_working(p.index, p.side, rho, lam_p + t, rhs_of(p.index, p.side));
   ++iterations_;
-  if (!dropped) {
-    // R gained a last column and nothing else changed: y = R^-T e gains its last entry (the
-    // last step of the forward substitution) and v = Q y one term, O(n + q) instead of O(n q).
-    y_(q) = fact_.solve_rt_last(y_, ew_(q));
-    if (!restore_dual_feasibility(true)) {
-      v_.noalias() += y_(q) * fact_.Q().col(q);
+  if (dropped) {
+    restore_dual_feasibility(false);
+    fact_.multiply_q(y_, v_);
+    return;
+  }
+  // R gained a last column and nothing else changed: y = R^-T e gains its last entry (the last
+  // step of the forward substitution) and v = Q y one term, O(n + q) instead of O(n q).
+  y_(q) = fact_.solve_rt_last(y_, ew_(q));
+  if (refine_) {
+    // Multipliers afresh from R^-1 y (refined iterates: rounding is what is being fought).
+    if (restore_dual_feasibility(true)) {
+      fact_.multiply_q(y_, v_);
       return;
     }
   } else {
-    restore_dual_feasibility(false);
+    // The multipliers move along the dual direction r = R^-1 Q'c of this addition, lam - t r
+    // (Goldfarb–Idnani), O(q) instead of the O(q^2) solve lam = R^-1 y: t <= the step at which
+    // the first of them reaches zero, so they stay >= 0 up to rounding. Rounding can leave one a
+    // hair negative where R^-1 y would be below the dual tolerance: solve_inner() recomputes them
+    // before it accepts a point (lam_fresh_).
+    for (Index i = 0; i < q; ++i) {
+      const Scalar l = lam_(i) - t * dual_dir_(i);
+      lam_(i) = (kind_(widx_(i)) & kEquality) ? l : std::max(l, Scalar(0));
+    }
+    lam_fresh_ = false;
   }
-  fact_.multiply_q(y_, v_);
+  v_.noalias() += y_(q) * fact_.Q().col(q);
 }
 
 template <typename Scalar>
@@ -835,14 +947,23 @@ QpStatus ActiveSetSolver<Scalar>::solve_inner(const QpProblem<Scalar>& qp) {
   for (;;) {
     compute_primal(qp);
     const Violated p = select_violated();
-    if (p.index < 0) return QpStatus::optimal;
+    if (p.index < 0) {
+      // Primal feasible: optimal once the multipliers, recomputed as R^-1 R^-T e if they were
+      // updated along the way (take_full_step), are dual feasible; else one leaves, go on.
+      if (lam_fresh_ || !restore_dual_feasibility()) return QpStatus::optimal;
+      fact_.multiply_q(y_, v_);
+      continue;
+    }
     if (iterations_ >= settings_.max_iterations) return QpStatus::iteration_limit;
     if (out_of_time()) return QpStatus::time_limit;
     const AddResult a = add_constraint(p);
     if (a == AddResult::infeasible) return QpStatus::infeasible;
     if (a == AddResult::added) {
       const CycleCheck c = check_cycle(qp, hist_pos);
-      if (c == CycleCheck::accepted) return QpStatus::optimal;
+      if (c == CycleCheck::accepted) {
+        if (!lam_fresh_) refresh_multipliers();
+        return QpStatus::optimal;
+      }
       if (c == CycleCheck::cycling) return QpStatus::cycling;
     } else {
       // Start again from the present working set with refined primal iterates.
@@ -1002,12 +1123,9 @@ void ActiveSetSolver<Scalar>::finish(const QpProblem<Scalar>& qp, QpStatus statu
     }
     if (!residuals_current_) stationarity_error(qp);
     res.objective = Scalar(0.5) * res.x.dot(hx_) + qp.g.dot(res.x) + qp.objective_constant;
-    Scalar pres(0);
-    for (Index j = 0; j < n + m; ++j) {
-      const Scalar vj = val_(j);
-      pres = std::max(pres, std::max(lo_(j) - vj, vj - up_(j)));
-    }
-    res.primal_residual = pres;
+    // Largest violation (an absent bound gives -inf), at least 0; vectorised.
+    res.primal_residual =
+        n + m > 0 ? std::max(Scalar(0), (lo_ - val_).cwiseMax(val_ - up_).maxCoeff()) : Scalar(0);
     res.status = status;
     if (!res.x.allFinite() || !std::isfinite(res.objective)) {
       // Overflow on extreme data: never report a non-finite point as a solution.
