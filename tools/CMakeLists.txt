@@ -89,7 +89,10 @@ if(PATHMPC_BUILD_TESTS)
   # bit, and longitudinal control off those of the lateral-only controller (commit 6b466a8): the
   # SHA-256 of each run's log without its timing columns (check_log_digest.cmake without
   # EXPECT_SHA256 prints it). The log's speed and acceleration columns came with the
-  # longitudinal issue; the digests of the earlier columns alone are unchanged from 6b466a8. They pin this platform's floating
+  # longitudinal issue; the digests of the earlier columns alone are unchanged from 6b466a8.
+  # Issue 16's QP solver (A x over sorted rows, x from the stored L^-T, multipliers updated along
+  # the dual step) rounds differently: the digests were made again with it (branch issue16),
+  # its logs differing from main's (6712e1c) in the last digits only. They pin this platform's floating
   # point (x86-64, g++ 12, the default preset's flags), so the sanitizer build skips them
   # (label regression).
   function(pathmpc_log_digest_test NAME ARGS SHA256)
@@ -101,18 +104,18 @@ if(PATHMPC_BUILD_TESTS)
       TIMEOUT 120)
   endfunction()
   pathmpc_log_digest_test(thesis_obstacles ${_scenarios}/thesis_obstacles.json
-    3eeec2d16e9b93705848da9245bab9d0a543ff73eb01fec47fa441d8a699068b)
+    321e1ed9804f44f3cb54aa2ad2095653bd69a19e76cefd32b6472fa29c60efe2)
   pathmpc_log_digest_test(thesis_track ${_scenarios}/thesis_track_0.4.json
-    98d433b5178a3386c135f520d9a6ba1f7680afbe1dd054815ecf74ac8fe5e13a)
+    7b840f7b0b52ebe672ad21a309e0432c3108068103101431c7040c37d4c96d4c)
   pathmpc_log_digest_test(thesis_moving ${_scenarios}/thesis_linearisation_moving.json
-    4ebf00ea7d2bec376987510da72eb60734b646848446e554ed8477beab22ad95)
+    a2d6410b0883a45de28bc1f961ecca278eedd334f102e5cf4f04bedbcced3688)
   pathmpc_log_digest_test(thesis_fig9 ${_scenarios}/thesis_fig9_obstacles.json
-    240d671a2d52e6983772fc89defba2b47637231df5fe0275ce98b2cb803d8345)
+    1e953367c462288c50082b3541c3863d3f4e0f0be264ba8dce0e318d5f6a83b3)
   pathmpc_log_digest_test(curved_preview ${_scenarios}/montecarlo_ideal_22.json
-    5c30df8110348d41d2c672beebe5870a354f927388dca9e7b2a3f17e44882070)
+    09befabf72d128d2ddcebbccc899f901b07a46b64dc9d5fd4748bb59db5b3fd2)
   pathmpc_log_digest_test(exact_moving_delay
     "${_scenarios}/thesis_obstacles.json|--set|controller.linearization=moving|--set|controller.discretization=exact|--set|controller.delay_steps=2|--set|simulation.delay_steps=2"
-    8a983e6fac716ad67ef768b4fed648fbbbd0e6beee8bbda75553cee4424078ee)
+    e648202195850f9a125087bfb8603fdf8532b96b7245398328cc3957fd42126d)
 
   # --set values: pi/90, pi/80 and pi/30 [rad] per step.
   set(_pi90 0.03490658503988659)

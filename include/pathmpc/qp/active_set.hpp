@@ -51,9 +51,14 @@
 /// working set is not counted.
 ///
 /// Cost: no allocation and no exception in solve(); all workspace is sized by the constructor or
-/// reserve() (about n (2n + m) scalars plus the (n+m) x n normals). Per iteration O(n m) for the
-/// constraint values A x and O(n q) for the factors; a new H costs O(n^3 / 3) for the Cholesky
-/// factor and O(n^2 (n + m)) for the transformed normals, a new A (H kept) O(n^2 m).
+/// reserve() (about n (3n + 2m) scalars plus the (n+m) x n normals, kept twice: as rows and as
+/// contiguous columns). Per iteration O(n m) for the constraint values A x (over A's rows sorted
+/// so that the product skips its zero blocks, detail::PackedRows, when that saves a fifth or
+/// more: condensed MPC rows are stage-lower-triangular) and O(n q) for the factors; x = L^-T v'
+/// is a product with the stored L^-T when H is well conditioned. After a full step the
+/// multipliers move along the dual direction (O(q)); they are recomputed as R^-1 R^-T e before a
+/// point is accepted. A new H costs O(n^3 / 3) for the Cholesky factor and O(n^2 (n + m)) for the
+/// transformed normals, a new A (H kept) O(n^2 m).
 
 #include <pathmpc/common.hpp>
 #include <pathmpc/qp/detail/packed_rows.hpp>
