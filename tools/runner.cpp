@@ -80,14 +80,27 @@ RunResult run_scenario(const Scenario& sc, const RowCallback& progress) {
   run.inflation_m = controller.corridor().inflation().obstacle;
   run.half_width_m = controller.corridor().inflation().road_edge;
   // The road is the scenario's: build_path made its edges the path's widths.
+  run.metrics = run_metrics(run.log, controller, controller.path(), sc.plant.vehicle, sc.speed_m_s);
+  return run;
+}
+
+sim::Metrics<double> run_metrics(const sim::SimulationLog<double>& log,
+                                 const MpcController<double>& controller,
+                                 const ReferencePath<double>& path,
+                                 const VehicleParameters<double>& plant_vehicle, double speed,
+                                 const std::optional<double>& road_left,
+                                 const std::optional<double>& road_right) {
+  const ControllerSettings<double>& settings = controller.settings();
   const double ds =
-      settings.longitudinal.enabled ? settings.stage_length() : sc.speed_m_s * settings.sample_time;
+      settings.longitudinal.enabled ? settings.stage_length() : speed * settings.sample_time;
   sim::MetricsSettings<double> ms;
+  ms.road_left = road_left;
+  ms.road_right = road_right;
   ms.lookahead_m =
       sim::controller_lookahead(controller.vehicle(), ds, settings.corridor.preview_distance);
-  run.metrics = sim::compute_metrics(run.log, controller.path(), run.obstacles, run.intervals,
-                                     sc.plant.vehicle, settings.horizon, ds, ms);
-  return run;
+  return sim::compute_metrics(log, path, controller.corridor().obstacles(),
+                              controller.obstacle_intervals(), plant_vehicle, settings.horizon, ds,
+                              ms);
 }
 
 std::string summary_json(const Scenario& sc, const RunResult& run, const std::string& plot,

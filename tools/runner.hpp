@@ -12,6 +12,7 @@
 #include <pathmpc/sim.hpp>
 
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -29,6 +30,17 @@ double start_speed(const Scenario& sc);
 /// The closed loop's settings of the scenario (simulation.*, speed_m_s), without a progress
 /// callback.
 sim::SimulationSettings<double> simulation_settings(const Scenario& sc);
+
+/// The metrics of a closed-loop run as pathmpc-sim measures it: on `path`, with the controller's
+/// obstacles, their intervals, its horizon and lookahead, the stages' spacing (stage_length()
+/// with longitudinal control, else speed Ts), the plant's vehicle (its body), and the road edges
+/// of the run (unset: the path's widths).
+sim::Metrics<double> run_metrics(const sim::SimulationLog<double>& log,
+                                 const MpcController<double>& controller,
+                                 const ReferencePath<double>& path,
+                                 const VehicleParameters<double>& plant_vehicle, double speed,
+                                 const std::optional<double>& road_left = {},
+                                 const std::optional<double>& road_right = {});
 
 /// Everything a run produced.
 struct RunResult {

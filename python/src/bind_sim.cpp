@@ -8,6 +8,8 @@
 #include <pathmpc/controller.hpp>
 #include <pathmpc/sim.hpp>
 
+#include "runner.hpp"
+
 namespace pathmpc {
 namespace python {
 
@@ -80,23 +82,8 @@ void bind_simulation_settings(py::module_& m) {
       .field("stop_time", &SS::stop_time, "[s] stopped this long ends the run, >= 0");
 }
 
-sim::Metrics<Real> metrics_of(const sim::SimulationLog<Real>& log, const PyController& controller,
-                              const PyPlant& plant, const ReferencePath<Real>& path,
-                              const sim::SimulationSettings<Real>& settings) {
-  const ControllerSettings<Real>& cs = controller.settings();
-  const Real ds = cs.longitudinal.enabled ? cs.stage_length() : settings.speed * cs.sample_time;
-  sim::MetricsSettings<Real> ms;
-  ms.road_left = settings.road_left;
-  ms.road_right = settings.road_right;
-  ms.lookahead_m =
-      sim::controller_lookahead(controller.vehicle(), ds, cs.corridor.preview_distance);
-  return sim::compute_metrics(log, path, controller.corridor().obstacles(),
-                              controller.obstacle_intervals(), plant.settings().vehicle, cs.horizon,
-                              ds, ms);
-}
-
 /// run_closed_loop() without the GIL (controller and plant flagged as in use, the path copied),
-/// then the metrics as tools::run_scenario() computes them.
+/// then the metrics as pathmpc-sim measures a run (tools::run_metrics()).
 py::dict run(PyController& controller, PyPlant& plant, ReferencePath<Real> path,
              sim::SimulationSettings<Real> settings, const py::object& progress) {
   RunLock controller_lock(controller, "MpcController");
@@ -107,7 +94,8 @@ py::dict run(PyController& controller, PyPlant& plant, ReferencePath<Real> path,
   {
     py::gil_scoped_release release;
     log = sim::run_closed_loop(controller, plant, path, settings);
-    metrics = metrics_of(log, controller, plant, path, settings);
+    metrics = tools::run_metrics(log, controller, path, plant.settings().vehicle, settings.speed,
+                                 settings.road_left, settings.road_right);
   }
   settings.progress = nullptr;  // its Python references go with the GIL held
   py::dict out = log_dict(log);

@@ -15,69 +15,54 @@
 namespace pathmpc {
 namespace python {
 
-inline py::dict row_dict(const sim::SimulationRow<Real>& r) {
+/// The columns of log.csv in its order (SimulationLog::write_csv), as NUMBER(member) or
+/// TEXT(member): one list for the row dict and the column arrays.
+// clang-format off
+#define PATHMPC_PY_LOG_COLUMNS(NUMBER, TEXT)                                                  \
+  NUMBER(t) NUMBER(s) NUMBER(x) NUMBER(y) NUMBER(yaw) NUMBER(e_y) NUMBER(e_psi)                \
+  NUMBER(e_y_measured) NUMBER(steering_command) NUMBER(steering_actual) TEXT(status)           \
+  NUMBER(qp_iterations) NUMBER(solve_time_us) NUMBER(step_time_us) NUMBER(max_slack)           \
+  NUMBER(speed) NUMBER(accel_command) NUMBER(accel_actual) TEXT(motion)
+// clang-format on
+
+using LogRow = sim::SimulationRow<Real>;
+
+/// One row as a dict (what a progress callback gets).
+inline py::dict row_dict(const LogRow& r) {
   py::dict d;
-  d["t"] = r.t;
-  d["s"] = r.s;
-  d["x"] = r.x;
-  d["y"] = r.y;
-  d["yaw"] = r.yaw;
-  d["e_y"] = r.e_y;
-  d["e_psi"] = r.e_psi;
-  d["e_y_measured"] = r.e_y_measured;
-  d["steering_command"] = r.steering_command;
-  d["steering_actual"] = r.steering_actual;
-  d["status"] = r.status;
-  d["qp_iterations"] = r.qp_iterations;
-  d["solve_time_us"] = r.solve_time_us;
-  d["step_time_us"] = r.step_time_us;
-  d["max_slack"] = r.max_slack;
-  d["speed"] = r.speed;
-  d["accel_command"] = r.accel_command;
-  d["accel_actual"] = r.accel_actual;
-  d["motion"] = r.motion;
+#define PATHMPC_PY_FIELD(name) d[#name] = r.name;
+  PATHMPC_PY_LOG_COLUMNS(PATHMPC_PY_FIELD, PATHMPC_PY_FIELD)
+#undef PATHMPC_PY_FIELD
   return d;
 }
 
-/// One column of the rows as a numpy array of T.
+/// One numeric column of the rows as a numpy array of its type.
 template <typename T, typename F>
-py::array_t<T> column(const std::vector<sim::SimulationRow<Real>>& rows, F get) {
+py::array_t<T> number_column(const std::vector<LogRow>& rows, F get) {
   py::array_t<T> a(static_cast<py::ssize_t>(rows.size()));
   auto v = a.template mutable_unchecked<1>();
   for (std::size_t i = 0; i < rows.size(); ++i) v(py::ssize_t(i)) = get(rows[i]);
   return a;
 }
 
-inline py::dict log_columns_dict(const std::vector<sim::SimulationRow<Real>>& rows) {
-  using Row = sim::SimulationRow<Real>;
+/// One text column as a numpy array of strings.
+template <typename F>
+py::array text_column(const std::vector<LogRow>& rows, F get) {
+  std::vector<std::string> values;
+  values.reserve(rows.size());
+  for (const LogRow& r : rows) values.push_back(get(r));
+  return string_array(values);
+}
+
+/// The rows as one array per column.
+inline py::dict log_columns_dict(const std::vector<LogRow>& rows) {
   py::dict d;
-#define PATHMPC_PY_COLUMN(name, type) \
-  d[#name] = column<type>(rows, [](const Row& r) { return r.name; })
-  PATHMPC_PY_COLUMN(t, Real);
-  PATHMPC_PY_COLUMN(s, Real);
-  PATHMPC_PY_COLUMN(x, Real);
-  PATHMPC_PY_COLUMN(y, Real);
-  PATHMPC_PY_COLUMN(yaw, Real);
-  PATHMPC_PY_COLUMN(e_y, Real);
-  PATHMPC_PY_COLUMN(e_psi, Real);
-  PATHMPC_PY_COLUMN(e_y_measured, Real);
-  PATHMPC_PY_COLUMN(steering_command, Real);
-  PATHMPC_PY_COLUMN(steering_actual, Real);
-  std::vector<std::string> status, motion;
-  for (const Row& r : rows) {
-    status.push_back(r.status);
-    motion.push_back(r.motion);
-  }
-  d["status"] = string_array(status);
-  PATHMPC_PY_COLUMN(qp_iterations, int);
-  PATHMPC_PY_COLUMN(solve_time_us, double);
-  PATHMPC_PY_COLUMN(step_time_us, double);
-  PATHMPC_PY_COLUMN(max_slack, Real);
-  PATHMPC_PY_COLUMN(speed, Real);
-  PATHMPC_PY_COLUMN(accel_command, Real);
-  PATHMPC_PY_COLUMN(accel_actual, Real);
-#undef PATHMPC_PY_COLUMN
-  d["motion"] = string_array(motion);
+#define PATHMPC_PY_NUMBER(name) \
+  d[#name] = number_column<decltype(LogRow::name)>(rows, [](const LogRow& r) { return r.name; });
+#define PATHMPC_PY_TEXT(name) d[#name] = text_column(rows, [](const LogRow& r) { return r.name; });
+  PATHMPC_PY_LOG_COLUMNS(PATHMPC_PY_NUMBER, PATHMPC_PY_TEXT)
+#undef PATHMPC_PY_NUMBER
+#undef PATHMPC_PY_TEXT
   return d;
 }
 

@@ -3,7 +3,8 @@
 
 /// @file qp/detail/packed_rows.hpp
 /// PackedRows: the constraint matrix A with its rows sorted so that its zeros form blocks that
-/// the product A x can skip, for ActiveSetSolver's iterations (docs/formulation.md §14, "Cost").
+/// the product A x can skip, for ActiveSetSolver's iterations (docs/formulation.md §14, "Cost per
+/// iteration").
 
 #include <pathmpc/common.hpp>
 
