@@ -338,3 +338,28 @@ TEMPLATE_TEST_CASE("linearisation is exact at the operating point", "[discretise
     }
   }
 }
+
+// linearise_fixed() copies the previous stage when the curvature repeats (a straight or circular
+// stretch); every stage must still equal its own discretisation, as linearise_moving() computes
+// it about the same steady state, for runs of equal curvatures, a sign change and -0.
+TEMPLATE_TEST_CASE("a repeated curvature gives each stage its own discretisation", "[discretise]",
+                   float, double) {
+  using S = TestType;
+  const SpatialBicycle<S> model(S(0.32));
+  VectorX<S> kappa(9);
+  kappa << S(0), S(0), S(-0.0), S(0.4), S(0.4), S(-0.4), S(-0.4), S(-0.4), S(0.1);
+  const Index n = kappa.size();
+  VectorX<S> steady(n);
+  for (Index k = 0; k < n; ++k) steady(k) = model.steady_state_steering(kappa(k));
+  for (auto method : {Discretisation::euler, Discretisation::exact}) {
+    LinearModelSequence<S> fixed(n), each(n);
+    linearise_fixed(model, kappa, S(0.04), S(1), method, fixed);
+    linearise_moving(model, kappa, MatrixX<S>(MatrixX<S>::Zero(2, n)),
+                     MatrixX<S>(steady.transpose()), S(0.04), S(1), method, each);
+    for (std::size_t i = 0; i < std::size_t(n); ++i) {
+      CHECK(fixed.A[i] == each.A[i]);
+      CHECK(fixed.B[i] == each.B[i]);
+      CHECK(fixed.c[i] == each.c[i]);
+    }
+  }
+}

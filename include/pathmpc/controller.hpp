@@ -288,6 +288,8 @@ class MpcController {
     stage_.resize(n, settings_.body_points_per_side);
     side_s_lo_.setZero(settings_.body_points_per_side);
     side_s_hi_.setZero(settings_.body_points_per_side);
+    body_cache_lo_.setZero(settings_.body_points_per_side);
+    body_cache_hi_.setZero(settings_.body_points_per_side);
     body_lin_.resize(std::size_t(2 * settings_.body_points_per_side));
     stage_.max_steer = vehicle_.max_steer;
     stage_.max_steer_increment = model_.models_actuator()
@@ -526,6 +528,7 @@ class MpcController {
   VectorX<Scalar> kappa_, plan_z_, delay_buffer_;
   VectorX<Scalar> side_s_lo_, side_s_hi_;               // per point of a side, one stage
   std::vector<LinearisedBodyOffset<Scalar>> body_lin_;  // the last rows computed, s relative
+  VectorX<Scalar> body_cache_lo_, body_cache_hi_;       // their reach per position, relative to s
   Scalar body_kappa_{0};                                // the curvature of this stage's body rows
   Scalar body_cache_kappa_{
       std::numeric_limits<Scalar>::quiet_NaN()};  // body_lin_ is about the path at this curvature
@@ -742,23 +745,37 @@ void MpcController<Scalar>::linearise_body_points(Index k, const FrenetState<Sca
   const Scalar j = std::round(Scalar(k + 1) + reach / ds - grid);
   body_kappa_ = kappa_(std::max<Index>(0, std::min<Index>(n - 1, static_cast<Index>(j))));
   const bool about_path = x.e_y == Scalar(0) && x.e_psi == Scalar(0);
-  const bool cached = about_path && body_kappa_ == body_cache_kappa_;
+  if (about_path && body_kappa_ == body_cache_kappa_) {
+    // The cached rows, and each position's reach from the cached relative arc lengths
+    // (x.s + min_p rel_p = min_p (x.s + rel_p): rounding is monotonic).
+    for (Index p = 0; p < 2 * per_side; ++p) {
+      const LinearisedBodyOffset<Scalar>& lin = body_lin_[std::size_t(p)];
+      stage_.body_gain_e_y(p, k) = lin.d_e_y;
+      stage_.body_gain_e_psi(p, k) = lin.d_e_psi;
+      stage_.body_constant(p, k) = lin.value - lin.d_e_y * x.e_y - lin.d_e_psi * x.e_psi;
+    }
+    side_s_lo_ = body_cache_lo_.array() + x.s;
+    side_s_hi_ = body_cache_hi_.array() + x.s;
+    return;
+  }
   const Scalar c = std::cos(x.e_psi), sn = std::sin(x.e_psi);
   side_s_lo_.setConstant(infinity<Scalar>());
   side_s_hi_.setConstant(-infinity<Scalar>());
+  body_cache_lo_.setConstant(infinity<Scalar>());
+  body_cache_hi_.setConstant(-infinity<Scalar>());
   for (Index p = 0; p < 2 * per_side; ++p) {
     LinearisedBodyOffset<Scalar>& lin = body_lin_[std::size_t(p)];
-    if (!cached)
-      lin = detail::linearise_body_offset(
-          detail::tangent_frame_point(x, body_points_[std::size_t(p)], c, sn), x.s, body_kappa_);
-    const Scalar s_point = cached ? x.s + lin.s : lin.s;  // the cache holds s relative to x.s
+    lin = detail::linearise_body_offset(
+        detail::tangent_frame_point(x, body_points_[std::size_t(p)], c, sn), x.s, body_kappa_);
     stage_.body_gain_e_y(p, k) = lin.d_e_y;
     stage_.body_gain_e_psi(p, k) = lin.d_e_psi;
     stage_.body_constant(p, k) = lin.value - lin.d_e_y * x.e_y - lin.d_e_psi * x.e_psi;
     const Index i = p % per_side;
-    side_s_lo_(i) = std::min(side_s_lo_(i), s_point);
-    side_s_hi_(i) = std::max(side_s_hi_(i), s_point);
-    if (!cached) lin.s -= x.s;
+    side_s_lo_(i) = std::min(side_s_lo_(i), lin.s);
+    side_s_hi_(i) = std::max(side_s_hi_(i), lin.s);
+    lin.s -= x.s;  // the cache holds s relative to x.s
+    body_cache_lo_(i) = std::min(body_cache_lo_(i), lin.s);
+    body_cache_hi_(i) = std::max(body_cache_hi_(i), lin.s);
   }
   body_cache_kappa_ = about_path ? body_kappa_ : std::numeric_limits<Scalar>::quiet_NaN();
 }
@@ -944,10 +961,13 @@ std::uint32_t MpcController<Scalar>::build_qp(Scalar ds) {
   const Index n = settings_.horizon;
   const FrenetState<Scalar>& start = result_.predicted_start;
   constrain_body(ds);
-  for (Index k = 0; k < n; ++k)
-    stage_.steer_reference(k) = settings_.steer_reference_from_curvature
-                                    ? model_.steady_state_steering(kappa_(k))
-                                    : Scalar(0);
+  for (Index k = 0; k < n; ++k) {
+    // An atan per stage unless the curvature repeats (a straight or circular stretch).
+    const bool repeats = k > 0 && kappa_(k) == kappa_(k - 1);
+    stage_.steer_reference(k) = !settings_.steer_reference_from_curvature ? Scalar(0)
+                                : repeats ? stage_.steer_reference(k - 1)
+                                          : model_.steady_state_steering(kappa_(k));
+  }
   // xa0 = (e_y, e_psi, [wheel angle,] [E,] u_prev[, a_prev]); u_prev is within +/- max_steer.
   typename Condenser<Scalar>::AugmentedVector xa0(condenser_.augmented_size());
   xa0(0) = start.e_y;
@@ -1057,9 +1077,12 @@ void MpcController<Scalar>::fill_prediction() {
     r.predicted_s(k) = s;
     r.predicted_frenet.col(k) << plan_states_(0, k), plan_states_(1, k), plan_states_(steer, k);
     r.predicted_wheel_angle(k) = plan_states_(wheel, k);
-    const Pose2<Scalar> p =
-        frenet_to_pose(path_, FrenetState<Scalar>{s, plan_states_(0, k), plan_states_(1, k)});
-    r.predicted_world.col(k) << p.x, p.y, p.yaw;
+    // frenet_to_pose() from the path's unit tangent: no sine and cosine of the heading.
+    const PathFrame<Scalar> f = path_.frame(s);
+    const Scalar e_y = plan_states_(0, k);
+    Scalar yaw = std::atan2(f.ty, f.tx) + plan_states_(1, k);
+    if (!(yaw > -pi<Scalar>() && yaw <= pi<Scalar>())) yaw = wrap_angle(yaw);  // fmod: rarely
+    r.predicted_world.col(k) << f.x - e_y * f.ty, f.y + e_y * f.tx, yaw;
     if (longitudinal_) {
       const Scalar e = plan_states_(steer - 1, k);
       r.predicted_speed(k) = std::sqrt(Scalar(2) * std::max(e, Scalar(0)));

@@ -247,6 +247,14 @@ void linearise_fixed(const SpatialBicycle<Scalar>& model, const VectorX<Scalar>&
   InputVector<Scalar> u;
   for (Index k = 0; k < kappa.size(); ++k) {
     const auto i = static_cast<std::size_t>(k);
+    if (k > 0 && kappa(k) == kappa(k - 1)) {
+      // The same curvature gives the same stage, bit for bit (a straight or circular stretch):
+      // a copy instead of the model's trigonometry, most of this function's cost.
+      out.A[i] = out.A[i - 1];
+      out.B[i] = out.B[i - 1];
+      out.c[i] = out.c[i - 1];
+      continue;
+    }
     model.steady_state(kappa(k), x, u);
     discretise_stage(model, x, u, kappa(k), ds, speed, method, out.A[i], out.B[i], out.c[i]);
   }

@@ -145,11 +145,13 @@ class OcpLayout {
   void shift_working_set(const WorkingSet& ws, WorkingSet& out) const {
     eigen_assert(ws.size() == working_set_size() && &ws != &out);
     out = ws;
-    for (Index k = 0; k + 1 < n_; ++k)
-      for (Index i = 0; i < inputs_; ++i) out(increment(k, i)) = ws(increment(k + 1, i));
+    // The increments (stage-major) and each group's rows are contiguous runs: block copies.
+    const Index shifted = n_ - 1;
+    out.segment(increment(0, 0), inputs_ * shifted) =
+        ws.segment(increment(1, 0), inputs_ * shifted);
     for (Index g = 0; g < row_groups(); ++g)
-      for (Index k = 0; k + 1 < n_; ++k)
-        out(working_set_row(group_row(g, k))) = ws(working_set_row(group_row(g, k + 1)));
+      out.segment(working_set_row(group_row(g, 0)), shifted) =
+          ws.segment(working_set_row(group_row(g, 1)), shifted);
   }
 
  private:

@@ -197,7 +197,11 @@ class ReferencePath {
   /// [rad], wrapped to (-pi, pi].
   Scalar heading(Scalar s) const { return evaluate(s).heading; }
   /// kappa = d heading / ds [1/m], positive = turning left.
-  Scalar curvature(Scalar s) const { return frame(s).curvature; }
+  Scalar curvature(Scalar s) const {
+    Local l;  // not frame(s): its tangent costs a hypot the controller's per-stage calls need not
+    local(s, l, false);
+    return l.kappa;
+  }
   /// d kappa / ds [1/m^2].
   Scalar curvature_derivative(Scalar s) const { return evaluate(s).curvature_derivative; }
 

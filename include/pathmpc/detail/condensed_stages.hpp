@@ -83,7 +83,7 @@ class CondensedStages {
         ba_(static_cast<std::size_t>(n), MatB::Zero()),
         ca_(static_cast<std::size_t>(n), VecA::Zero()),
         free_(Eigen::Matrix<Scalar, NA, Eigen::Dynamic>::Zero(NA, n + 1)),
-        lambda_(Eigen::Matrix<Scalar, NA, Eigen::Dynamic>::Zero(NA, n + 1)) {}
+        reference_(Eigen::Matrix<Scalar, NA, Eigen::Dynamic>::Zero(NA, n + 1)) {}
 
   /// Takes the model's stages in the augmented form [A B; 0 I], [B; I], [c; 0] (thesis Eq.
   /// (13)). Returns true when every Aa_k and Ba_k equals, bit for bit, the one stored before.
@@ -283,8 +283,8 @@ class CondensedStages {
   std::vector<MatA> aa_, p_;  // augmented stage matrices; backward sums P_m
   std::vector<MatB> ba_;
   std::vector<VecA> ca_;
-  Eigen::Matrix<Scalar, NA, Eigen::Dynamic> free_;    // free response xa_0..xa_N (dU = 0)
-  Eigen::Matrix<Scalar, NA, Eigen::Dynamic> lambda_;  // backward gradient sums
+  Eigen::Matrix<Scalar, NA, Eigen::Dynamic> free_;       // free response xa_0..xa_N (dU = 0)
+  Eigen::Matrix<Scalar, NA, Eigen::Dynamic> reference_;  // what the cost measures xa_m against
 };
 
 template <typename Scalar, int NX, int NU>
@@ -292,32 +292,30 @@ void CondensedStages<Scalar, NX, NU>::build_vectors(const VecA& xa0, const Stage
                                                     const Weights& w, const OcpLayout& L,
                                                     QpProblem<Scalar>& qp) {
   const Index n = n_;
-  free_.col(0) = xa0;
+  // Both recursions carry their vector in registers (a column read back from memory right
+  // after it was written waits for the store: most of this function's time at N = 20).
+  VecA x = xa0;
+  free_.col(0) = x;
   for (Index k = 0; k < n; ++k) {
-    const auto i = static_cast<std::size_t>(k);
-    free_.col(k + 1).noalias() = aa_[i] * free_.col(k);
-    free_.col(k + 1) += ca_[i];
+    x = (aa_[static_cast<std::size_t>(k)] * x).eval() + ca_[static_cast<std::size_t>(k)];
+    free_.col(k + 1) = x;
   }
   Scalar constant = 0;
+  VecA lambda = VecA::Zero();
+  // The references as columns, written before the loop reads them (a vector assembled from
+  // scalars in the loop would also wait for its stores).
+  reference_.row(0).tail(n) = data.e_y_reference.transpose();
+  reference_.row(kSteer).tail(n) = data.steer_reference.transpose();
+  if constexpr (kLongitudinal) reference_.row(kEnergy).tail(n) = data.energy_reference.transpose();
   for (Index m = n; m >= 1; --m) {
-    VecA d = free_.col(m);
-    d(0) -= data.e_y_reference(m - 1);
-    d(kSteer) -= data.steer_reference(m - 1);
-    if constexpr (kLongitudinal) d(kEnergy) -= data.energy_reference(m - 1);
-    const VecA qd = stage_weight(w, m) * d;
+    const VecA d = free_.col(m) - reference_.col(m);
+    const VecA qd = (m == n ? w.terminal : w.state).cwiseProduct(d);  // the weight is diagonal
     constant += d.dot(qd);
-    lambda_.col(m) = qd;
-    if (m < n)
-      lambda_.col(m).noalias() += aa_[static_cast<std::size_t>(m)].transpose() * lambda_.col(m + 1);
-  }
-  for (Index i = 0; i < n; ++i) {
-    const auto s = static_cast<std::size_t>(i);
-    if constexpr (NU == 1) {
-      qp.g(L.increment(i)) = Scalar(2) * ba_[s].dot(lambda_.col(i + 1));
-    } else {
-      for (Index u = 0; u < NU; ++u)
-        qp.g(L.increment(i, u)) = Scalar(2) * ba_[s].col(u).dot(lambda_.col(i + 1));
-    }
+    lambda =
+        m < n ? (qd + (aa_[static_cast<std::size_t>(m)].transpose() * lambda).eval()).eval() : qd;
+    const auto s = static_cast<std::size_t>(m - 1);
+    for (Index u = 0; u < NU; ++u)
+      qp.g(L.increment(m - 1, u)) = Scalar(2) * ba_[s].col(u).dot(lambda);
   }
   qp.g.tail(L.num_slacks()).setConstant(w.slack_linear);
   qp.objective_constant = constant;
@@ -330,16 +328,18 @@ void CondensedStages<Scalar, NX, NU>::build_vectors(const VecA& xa0, const Stage
     qp.ubA(su) = data.max_steer - u_free;
     qp.lbA(sl) = -data.max_steer - u_free;
     qp.ubA(sl) = inf;
-    for (Index p = 0; p < L.body_points(); ++p) {
-      const Index r = L.body_row(p, k);
-      const Scalar e_free = data.body_offset(p, k, free_(0, k + 1), free_(1, k + 1));
-      const bool left = L.body_point_is_left(p);
-      qp.lbA(r) = left ? -inf : data.body_bound(p, k) - e_free;  // -inf stays -inf
-      qp.ubA(r) = left ? data.body_bound(p, k) - e_free : inf;   // +inf stays +inf
-    }
     qp.lb(L.increment(k)) = -data.max_steer_increment;  // the steering's
     qp.ub(L.increment(k)) = data.max_steer_increment;
     if constexpr (kLongitudinal) longitudinal_bounds(k, data, L, qp);
+  }
+  // Each body point's group: N consecutive rows, one side bounded.
+  for (Index p = 0; p < L.body_points(); ++p) {
+    const Index r0 = L.body_row(p, 0);
+    auto bounded = L.body_point_is_left(p) ? qp.ubA.segment(r0, n) : qp.lbA.segment(r0, n);
+    auto open = L.body_point_is_left(p) ? qp.lbA.segment(r0, n) : qp.ubA.segment(r0, n);
+    for (Index k = 0; k < n; ++k)  // +-inf stays +-inf
+      bounded(k) = data.body_bound(p, k) - data.body_offset(p, k, free_(0, k + 1), free_(1, k + 1));
+    open.setConstant(L.body_point_is_left(p) ? -inf : inf);
   }
   qp.lb.tail(L.num_slacks()).setZero();
   qp.ub.tail(L.num_slacks()).setConstant(inf);
