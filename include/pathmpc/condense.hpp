@@ -46,6 +46,7 @@
 #include <pathmpc/qp/problem.hpp>
 #include <pathmpc/stage_data.hpp>
 
+#include <cstring>
 #include <stdexcept>
 #include <string>
 #include <type_traits>
@@ -184,8 +185,8 @@ class Condenser {
     visit(*this, [&](auto& st) {
       using Stages = std::decay_t<decltype(st)>;
       const bool same_stages = st.load(model);
-      bool same = have_structure_ && w == weights_ && data.body_gain_e_y == gain_e_y_ &&
-                  data.body_gain_e_psi == gain_e_psi_ && same_stages;
+      bool same = have_structure_ && w == weights_ && same_bits(data.body_gain_e_y, gain_e_y_) &&
+                  same_bits(data.body_gain_e_psi, gain_e_psi_) && same_stages;
       if constexpr (Stages::kLongitudinal)
         same = same && data.speed_scale == speed_scale_ && lon_.same_as(data);
       const auto cw = condensing_weights<Stages::NA, Stages::kInputs>(w, data.speed_scale);
@@ -243,6 +244,13 @@ class Condenser {
   }
 
  private:
+  // Bit for bit (a memcmp: faster than a coefficient-wise ==; -0 and +0 differ, which only
+  // rebuilds H and A once more).
+  static bool same_bits(const MatrixX<Scalar>& a, const MatrixX<Scalar>& b) {
+    return a.rows() == b.rows() && a.cols() == b.cols() &&
+           std::memcmp(a.data(), b.data(), sizeof(Scalar) * std::size_t(a.size())) == 0;
+  }
+
   // Runs f on the kernel of the reserved sizes (no-op before reserve()); Self is Condenser or
   // const Condenser.
   template <typename Self, typename F>

@@ -475,7 +475,7 @@ class MpcController {
   bool predict_start(const FrenetState<Scalar>& measured, Scalar speed);
   void linearise(Scalar ds);
   void constrain_body(Scalar ds);
-  void linearise_body_points(Index k, const FrenetState<Scalar>& x, Scalar ds);
+  void linearise_body_points(Index k, const FrenetState<Scalar>& x, Scalar reach_stages);
   Index bound_body_points(Index k, Scalar ds);
   void speed_profile(Scalar ds);
   Scalar limit_change(Scalar s, Scalar ds) const;
@@ -696,6 +696,10 @@ void MpcController<Scalar>::constrain_body(Scalar ds) {
   const FrenetState<Scalar>& start = result_.predicted_start;
   planner_.decide_sides(start.s, ds * Scalar(n), start.e_y);
   const bool about_plan = settings_.linearisation == Linearisation::moving && have_plan_;
+  // The body's reach in stages: from the rear axle to the middle of the points' reaches
+  // (body_point_curvature() averaged over the points at heading 0).
+  const Scalar reach_stages =
+      Scalar(0.25) * (body_points_.front().ahead + body_points_.back().ahead) / ds;
   Index closed = 0;
   first_closed_ = -1;
   for (Index k = 0; k < n; ++k) {
@@ -703,7 +707,7 @@ void MpcController<Scalar>::constrain_body(Scalar ds) {
         k,
         FrenetState<Scalar>{start.s + Scalar(k + 1) * ds, about_plan ? planned(0, k) : Scalar(0),
                             about_plan ? planned(1, k) : Scalar(0)},
-        ds);
+        reach_stages);
     if (bound_body_points(k, ds) > 0) {
       if (closed == 0) first_closed_ = k;
       ++closed;
@@ -738,11 +742,10 @@ Scalar MpcController<Scalar>::preview_offset(Index k, Scalar ds) const {
 // reuses the last ones: these rows are otherwise the largest cost of the corridor.
 template <typename Scalar>
 void MpcController<Scalar>::linearise_body_points(Index k, const FrenetState<Scalar>& x,
-                                                  Scalar ds) {
+                                                  Scalar reach_stages) {
   const Index n = settings_.horizon, per_side = settings_.body_points_per_side;
-  const Scalar reach = Scalar(0.25) * (body_points_.front().ahead + body_points_.back().ahead);
   const Scalar grid = settings_.discretisation == Discretisation::exact ? Scalar(0.5) : Scalar(0);
-  const Scalar j = std::round(Scalar(k + 1) + reach / ds - grid);
+  const Scalar j = std::round(Scalar(k + 1) + reach_stages - grid);
   body_kappa_ = kappa_(std::max<Index>(0, std::min<Index>(n - 1, static_cast<Index>(j))));
   const bool about_path = x.e_y == Scalar(0) && x.e_psi == Scalar(0);
   if (about_path && body_kappa_ == body_cache_kappa_) {
