@@ -392,6 +392,57 @@ TEST_CASE("qp staircase rows (packed A x): KKT and warm-started sequences", "[qp
   }
 }
 
+TEST_CASE("qp screened row values: long warm-started solves equal cold solves", "[qp][warm]") {
+  // From the third point of a solve on, only the rows that v's path may have brought to a bound
+  // are recomputed (active_set_impl.hpp, screen_row_values; §14 "Cost per iteration"), and all of
+  // A x again before a point is accepted. Warm solves of many iterations (a corridor that jumps
+  // from step to step, the previous working set kept, as in compare_daqp) must give the cold
+  // solve's optimum, satisfy the KKT conditions evaluated in long double, and report the primal
+  // residual of a fresh dense A x. (Screening needs m n >= 8192: np >= 46 here.)
+  for (const int np : {50, 80}) {
+    MpcLikeQp mpc(np);
+    const int n = np + 2, m = 4 * np;
+    ActiveSetSolver<double> warm(n, m);
+    Eigen::Vector3d x0(0.3, 0.0, 0.0);
+    int long_solves = 0;
+    for (int step = 0; step < 60; ++step) {
+      VectorXd lo = VectorXd::Constant(np, -0.3), hi = VectorXd::Constant(np, 0.3);
+      for (int k = 0; k < np; ++k) {
+        const double sk = 0.4 * std::sin(0.7 * step) + 0.02 * k;  // jumps by up to 0.26 a step
+        if (std::abs(sk - 0.2) < 0.15) hi(k) = -0.1 + 0.1 * std::cos(0.3 * step);
+        if (std::abs(sk + 0.3) < 0.1) lo(k) = 0.05;
+      }
+      mpc.update(x0, lo, hi);
+      const std::uint32_t mask =
+          step == 0 ? pathmpc::kQpUpdateAll : pathmpc::kQpUpdateGradient | pathmpc::kQpUpdateBounds;
+      const auto& rw = warm.solve(mpc.qp, mask);
+      ActiveSetSolver<double> cold(n, m);
+      const auto& rc = cold.solve(mpc.qp);
+      INFO("np " << np << " step " << step << " iterations " << rw.iterations);
+      REQUIRE(rw.status == QpStatus::optimal);
+      REQUIRE(rc.status == QpStatus::optimal);
+      CHECK((rw.x - rc.x).cwiseAbs().maxCoeff() <= 1e-8 * (1.0 + rc.x.cwiseAbs().maxCoeff()));
+      CHECK(rw.objective == Approx(rc.objective).epsilon(1e-10).margin(1e-10));
+      const KktErrors e = kkt_errors(mpc.qp, rw.x, rw.y_rows, rw.y_bounds);
+      CHECK(e.worst() <= 1e-9);
+      const VectorXd ax = mpc.qp.A * rw.x;  // fresh, dense
+      double viol = 0.0;
+      for (int i = 0; i < m; ++i) {
+        viol = std::max({viol, mpc.qp.lbA(i) - ax(i), ax(i) - mpc.qp.ubA(i)});
+      }
+      for (int j = 0; j < n; ++j) {
+        viol = std::max({viol, mpc.qp.lb(j) - rw.x(j), rw.x(j) - mpc.qp.ub(j)});
+      }
+      CHECK(std::abs(rw.primal_residual - viol) <= 1e-12 * (1.0 + ax.cwiseAbs().maxCoeff()));
+      long_solves += rw.iterations >= 6;
+      x0 = MpcLikeQp::step(x0, rw.x(0));
+    }
+    std::printf("screened rows, MPC-like np %d: %d of 60 warm solves with >= 6 iterations\n", np,
+                long_solves);
+    CHECK(long_solves >= 10);  // the screened path was taken
+  }
+}
+
 TEST_CASE("qp optimum equals brute-force enumeration of active sets (n <= 6)", "[qp]") {
   auto g = rng(202);
   int feasible = 0, infeasible = 0;

@@ -55,10 +55,12 @@
 /// contiguous columns). Per iteration O(n m) for the constraint values A x (over A's rows sorted
 /// so that the product skips its zero blocks, detail::PackedRows, when that saves a fifth or
 /// more: condensed MPC rows are stage-lower-triangular) and O(n q) for the factors; x = L^-T v'
-/// is a product with the stored L^-T when H is well conditioned. After a full step the
-/// multipliers move along the dual direction (O(q)); they are recomputed as R^-1 R^-T e before a
-/// point is accepted. A new H costs O(n^3 / 3) for the Cholesky factor and O(n^2 (n + m)) for the
-/// transformed normals, a new A (H kept) O(n^2 m).
+/// is a product with the stored L^-T when H is well conditioned. From the third point of a solve
+/// on (stored L^-T, no refinement) only the rows that v's path may have brought to a bound are
+/// recomputed (a row's scaled slack moves by at most |dv|), all of them again before a point is
+/// accepted. After a full step the multipliers move along the dual direction (O(q)); they are
+/// recomputed as R^-1 R^-T e before a point is accepted. A new H costs O(n^3 / 3) for the
+/// Cholesky factor and O(n^2 (n + m)) for the transformed normals, a new A (H kept) O(n^2 m).
 
 #include <pathmpc/common.hpp>
 #include <pathmpc/qp/detail/packed_rows.hpp>
@@ -193,12 +195,15 @@ class ActiveSetSolver {
   Scalar rhs_of(Index j, Side side) const;
   bool restore_dual_feasibility(bool y_current = false);
   void refresh_multipliers();
-  void compute_primal(const QpProblem<Scalar>& qp);
+  void compute_primal(const QpProblem<Scalar>& qp, bool screened = false);
   void compute_row_values(const QpProblem<Scalar>& qp);
+  void screen_row_values();
+  void reset_screening();
   void refine_primal(const QpProblem<Scalar>& qp);
   void update_rounding_level();
   Violated select_violated() const;
-  Violated select_violated_vectorised() const;
+  Violated select_violated_vectorised(Index count) const;
+  Violated select_violated_screened() const;
   Violated select_violated_with_equalities() const;
   Violated describe_violated(Index p, Side side) const;
   template <typename Shortfall, typename Tolerance, typename Norm1>
@@ -231,6 +236,7 @@ class ActiveSetSolver {
   Scalar h_scale_{0};                  // max(max_i H_ii, 1)
   Matrix Linv_t_;                      // n x n, upper triangle: L^-T (store_inverse_factor)
   bool explicit_inverse_ = false;      // x = Linv_t_ (v - w) rather than a triangular solve
+  bool screening_ = false;             // screened row values (with explicit_inverse_, large A)
   bool psd_ = false;                   // H only semidefinite: proximal outer loop
   bool factor_valid_ = false;
   bool normals_valid_ = false;
@@ -253,6 +259,7 @@ class ActiveSetSolver {
   Vector val_;                   // n+m: x, then A x
   Vector tol_lo_, tol_up_;       // n+m: primal_tol (1 + |bound|) (inf for an absent bound)
   Vector cand_;                  // n+m: 1 for a bounded constraint outside the working set, else 0
+  Vector reach_;                 // n+m: path_ at which a row's value must be recomputed (screening)
   mutable Vector score_;         // n+m: scaled violations (select_violated_vectorised)
   bool has_equalities_ = false;  // some lower bound equals its upper bound
   Index zero_normals_ = 0;       // constraints whose normal is zero (zero rows of A)
@@ -274,6 +281,7 @@ class ActiveSetSolver {
   Vector aty_;          // n: A' y_rows over the active rows
   Vector kkt_res_;      // n: H x + g + A' y_rows + y_bounds
   Vector diff_;         // n: v - w (compute_primal)
+  Vector v_eval_;       // n: v at the last compute_primal (screening)
 
   int iterations_ = 0;
   Scalar round_{0};           // rounding level of a'x per unit |a|_1: rounding eps_mach |x|_inf
@@ -284,6 +292,10 @@ class ActiveSetSolver {
   bool residuals_current_ = false;  // result_ x, multipliers, hx_ are those of the iterate
   int refine_steps_ = 1;            // refinement steps per primal iterate
   bool lam_fresh_ = true;           // lam_ = R^-1 R^-T e (not updated along a dual direction)
+  bool rows_exact_ = true;          // every row value in val_ is A x of the present x
+  Scalar path_{0};                  // length of v's path since the last full A x (screening)
+  Index row_best_ = -1;             // most violated recomputed row (screen_row_values; -1: none)
+  Scalar row_best_score_{0};        // its scaled violation beyond the tolerance
   bool refine_ = false;             // iterative refinement of x (this solve)
   bool ill_conditioned_ = false;    // refine from the start (condition estimate of H)
   Clock::time_point t_start_{};

@@ -27,6 +27,9 @@ struct QpScaleFreeDefaults {
   /// H counts as ill-conditioned (refinement from the start) when its condition estimate exceeds
   /// refine_condition / sqrt(eps_mach).
   static constexpr Scalar refine_condition = Scalar(0.01);
+  /// Screened row values: the path of v since the last full A x is lengthened by this factor
+  /// against the rounding of the unit normals and of the norms (§14 "Cost per iteration").
+  static constexpr Scalar screen_margin = Scalar(1.001);
   /// A dependent constraint violated by less than noise x its tolerance is taken as rounding.
   static constexpr Scalar noise = Scalar(1000);
   /// H positive definite but the solution's relative stationarity error above

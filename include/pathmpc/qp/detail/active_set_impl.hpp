@@ -73,9 +73,10 @@ void ActiveSetSolver<Scalar>::reserve(Index n, Index m) {
   tol_lo_.setZero(nc);
   tol_up_.setZero(nc);
   cand_.setZero(nc);
+  reach_.setZero(nc);
   score_.setZero(nc);
   for (Vector* vec : {&lrow_, &v_, &w_, &geff_, &xc_, &y_, &dual_dir_, &normal_, &refine_res_,
-                      &refine_rhs_, &refine_step_, &hx_, &aty_, &kkt_res_, &diff_}) {
+                      &refine_rhs_, &refine_step_, &hx_, &aty_, &kkt_res_, &diff_, &v_eval_}) {
     vec->setZero(n);
   }
   result_ = QpResult<Scalar>{};
@@ -90,6 +91,7 @@ void ActiveSetSolver<Scalar>::reserve(Index n, Index m) {
   classified_ = false;
   plain_gradient_ = false;
   have_solution_ = false;
+  rows_exact_ = true;
 }
 
 template <typename Scalar>
@@ -379,6 +381,11 @@ void ActiveSetSolver<Scalar>::store_inverse_factor() {
   // solve, which is backward stable) and positive definite, and every bound's normal is finite.
   const Index n = n_;
   explicit_inverse_ = !psd_ && !ill_conditioned_ && (n == 0 || inv_nu_.head(n).minCoeff() > 0);
+  // Screened row values (§14 "Cost per iteration") need x = L^-T (v - w) from the stored L^-T.
+  // Below kScreenMinEntries entries of A the dense A x is one kernel call over an A that fits in
+  // the L1 cache, and screening measured slower (issue 16's Np 20 QPs, m n = 3680).
+  constexpr Index kScreenMinEntries = 8192;
+  screening_ = explicit_inverse_ && m_ * n >= kScreenMinEntries;
   if (!explicit_inverse_) return;
   for (Index j = 0; j < n; ++j) {
     Linv_t_.col(j).head(j + 1) =
@@ -476,6 +483,7 @@ void ActiveSetSolver<Scalar>::push_working(Index j, Side side, Scalar rho, Scala
   ew_(q) = e;
   act_(j) = side;
   cand_(j) = Scalar(0);
+  reach_(j) = infinity<Scalar>();  // in the working set: not screened
   wshash_ ^= detail::working_set_key(j, side == kAtLower);
 }
 
@@ -496,6 +504,7 @@ void ActiveSetSolver<Scalar>::drop(Index k) {
   const Index j = widx_(k);
   act_(j) = kInactive;
   cand_(j) = kind_(j) != 0 ? Scalar(1) : Scalar(0);
+  reach_(j) = -infinity<Scalar>();  // its value is stale (not screened while active)
   wshash_ ^= detail::working_set_key(j, wside_(k) == kAtLower);
   for (Index i = k; i + 1 < q; ++i) {
     widx_(i) = widx_(i + 1);
@@ -662,7 +671,10 @@ void ActiveSetSolver<Scalar>::update_rounding_level() {
 }
 
 template <typename Scalar>
-void ActiveSetSolver<Scalar>::compute_primal(const QpProblem<Scalar>& qp) {
+void ActiveSetSolver<Scalar>::compute_primal(const QpProblem<Scalar>& qp, bool screened) {
+  // screened (only with the stored L^-T, which leaves diff_ = v - w, and without refinement): the
+  // row values are recomputed only where v's path since the last full A x may have reached a
+  // bound (screen_row_values); otherwise all are.
   const Index n = n_, m = m_;
   auto x = val_.head(n);
   if (explicit_inverse_) {
@@ -674,8 +686,14 @@ void ActiveSetSolver<Scalar>::compute_primal(const QpProblem<Scalar>& qp) {
     x = v_ - w_;
     L_.template triangularView<Eigen::Lower>().transpose().solveInPlace(x);
   }
-  if (m > 0) compute_row_values(qp);
-  update_rounding_level();
+  update_rounding_level();  // of x: the screened rows' violations need it
+  if (m > 0 && screened) {
+    screen_row_values();
+  } else if (m > 0) {
+    compute_row_values(qp);
+    rows_exact_ = true;
+    if (screening_) reset_screening();
+  }
   if (!refine_ || n == 0) return;
   for (int step = 0; step < refine_steps_; ++step) refine_primal(qp);
   update_rounding_level();
@@ -738,6 +756,68 @@ void ActiveSetSolver<Scalar>::compute_row_values(const QpProblem<Scalar>& qp) {
 }
 
 template <typename Scalar>
+void ActiveSetSolver<Scalar>::reset_screening() {
+  // After a full A x: each row may be skipped until v has travelled its scaled distance to the
+  // nearer bound (§14 "Cost per iteration"); violated rows (distance <= 0) are never skipped.
+  const Index m = m_;
+  path_ = Scalar(0);
+  v_eval_ = v_;
+  reach_.tail(m).array() =
+      (cand_.tail(m).array() == Scalar(0))
+          .select(infinity<Scalar>(),
+                  (val_.tail(m) - lo_.tail(m)).cwiseMin(up_.tail(m) - val_.tail(m)).array() *
+                      inv_nu_.tail(m).array());
+  rows_exact_ = true;
+}
+
+template <typename Scalar>
+void ActiveSetSolver<Scalar>::screen_row_values() {
+  // a'x - lo = nu c'(v - w) - lo with |c| = 1 (§14 "Method"): while x = L^-T (v - w) (no
+  // refinement), a row's scaled slack changes by at most the length of v's path, so a row whose
+  // scaled distance to its nearer bound exceeded the path travelled since its value was computed
+  // is still strictly feasible and keeps its (stale) value: only the others are recomputed, each
+  // as nu c'(v - w) from its contiguous normal (diff_ = v - w, set by compute_primal). Rows in the
+  // working set are not candidates and not recomputed (drop() marks a leaving row); screen_margin
+  // covers the rounding of |c| and of the norms. solve_inner() recomputes all of A x before it
+  // accepts a point. The most violated of the recomputed rows is found on the way
+  // (select_violated() needs only the bounds then): the others are not violated.
+  const Index n = n_, m = m_;
+  path_ += (v_ - v_eval_).norm();
+  v_eval_ = v_;
+  const Scalar reach = path_ * Scalar(Tol::screen_margin);
+  const Scalar boost = tol_boost_, rnd = round_;
+  row_best_ = -1;
+  row_best_score_ = Scalar(0);
+  auto recompute = [&](Index j) {
+    const Scalar a = C_.col(j).dot(diff_) / inv_nu_(j);  // a'x = nu c'(v - w)
+    val_(j) = a;
+    reach_(j) = path_ + std::min(a - lo_(j), up_(j) - a) * inv_nu_(j);
+    const Scalar score =
+        std::max(beyond_tolerance(lo_(j) - a, tol_lo_(j), anorm1_(j), boost, rnd),
+                 beyond_tolerance(a - up_(j), tol_up_(j), anorm1_(j), boost, rnd)) *
+        inv_nu_(j);
+    if (score > row_best_score_) row_best_score_ = score, row_best_ = j;
+  };
+  // Blocks of kScreenBlock rows tested at once without branches: most blocks have no row to
+  // recompute (a branch per row mispredicted at every recomputed row).
+  constexpr Index kScreenBlock = 8;
+  const Scalar* r = reach_.data();
+  Index j = n;
+  for (; j + kScreenBlock <= n + m; j += kScreenBlock) {
+    int near = 0;
+    for (Index k = 0; k < kScreenBlock; ++k) near += r[j + k] <= reach;
+    if (near == 0) continue;
+    for (Index k = j; k < j + kScreenBlock; ++k) {
+      if (r[k] <= reach) recompute(k);  // not the rows in the working set (reach_ = inf)
+    }
+  }
+  for (; j < n + m; ++j) {
+    if (r[j] <= reach) recompute(j);
+  }
+  rows_exact_ = false;
+}
+
+template <typename Scalar>
 template <typename Shortfall, typename Tolerance, typename Norm1>
 auto ActiveSetSolver<Scalar>::beyond_tolerance(const Shortfall& shortfall, const Tolerance& tol,
                                                const Norm1& anorm1, Scalar boost, Scalar round) {
@@ -749,7 +829,22 @@ auto ActiveSetSolver<Scalar>::beyond_tolerance(const Shortfall& shortfall, const
 
 template <typename Scalar>
 typename ActiveSetSolver<Scalar>::Violated ActiveSetSolver<Scalar>::select_violated() const {
-  return has_equalities_ ? select_violated_with_equalities() : select_violated_vectorised();
+  if (has_equalities_) return select_violated_with_equalities();
+  return rows_exact_ ? select_violated_vectorised(n_ + m_) : select_violated_screened();
+}
+
+template <typename Scalar>
+typename ActiveSetSolver<Scalar>::Violated ActiveSetSolver<Scalar>::select_violated_screened()
+    const {
+  // After screen_row_values(): the bounds' best against the recomputed rows' best (ties go to
+  // the lower index, as in the full scan).
+  const Violated b = select_violated_vectorised(n_);
+  if (row_best_ < 0) return b;
+  if (b.index >= 0 && !(row_best_score_ > score_(b.index))) return b;
+  const Index p = row_best_;
+  const bool lower =
+      beyond_tolerance(lo_(p) - val_(p), tol_lo_(p), anorm1_(p), tol_boost_, round_) > Scalar(0);
+  return describe_violated(p, lower ? kAtLower : kAtUpper);
 }
 
 template <typename Scalar>
@@ -767,18 +862,21 @@ typename ActiveSetSolver<Scalar>::Violated ActiveSetSolver<Scalar>::describe_vio
 }
 
 template <typename Scalar>
-typename ActiveSetSolver<Scalar>::Violated ActiveSetSolver<Scalar>::select_violated_vectorised()
-    const {
-  // Violation beyond the tolerance, scaled by 1 / |L^-1 a_j|, over the candidates (an infinite
-  // bound gives -inf, which the max with 0 removes). The most violated one wins.
+typename ActiveSetSolver<Scalar>::Violated ActiveSetSolver<Scalar>::select_violated_vectorised(
+    Index count) const {
+  // Violation beyond the tolerance, scaled by 1 / |L^-1 a_j|, over the candidates among the first
+  // count constraints (an infinite bound gives -inf, which the max with 0 removes). The most
+  // violated one wins.
   const Scalar boost = tol_boost_, rnd = round_;
-  score_.array() =
-      (beyond_tolerance((lo_ - val_).array(), tol_lo_.array(), anorm1_.array(), boost, rnd)
-           .cwiseMax(
-               beyond_tolerance((val_ - up_).array(), tol_up_.array(), anorm1_.array(), boost, rnd))
+  auto lo = lo_.head(count), up = up_.head(count), val = val_.head(count);
+  auto tlo = tol_lo_.head(count), tup = tol_up_.head(count), a1 = anorm1_.head(count);
+  auto score = score_.head(count);
+  score.array() =
+      (beyond_tolerance((lo - val).array(), tlo.array(), a1.array(), boost, rnd)
+           .cwiseMax(beyond_tolerance((val - up).array(), tup.array(), a1.array(), boost, rnd))
            .cwiseMax(Scalar(0)) *
-       inv_nu_.array() * cand_.array());
-  const Scalar best = n_ + m_ > 0 ? score_.maxCoeff() : Scalar(0);
+       inv_nu_.head(count).array() * cand_.head(count).array());
+  const Scalar best = count > 0 ? score.maxCoeff() : Scalar(0);
   if (!(best > Scalar(0))) return Violated{};
   Index p = 0;
   while (score_(p) != best) ++p;
@@ -944,9 +1042,17 @@ QpStatus ActiveSetSolver<Scalar>::solve_inner(const QpProblem<Scalar>& qp) {
   restart_iterate();
   hist_.fill(0);
   std::size_t hist_pos = 0;
-  for (;;) {
-    compute_primal(qp);
-    const Violated p = select_violated();
+  for (int point = 0;; ++point) {
+    // The first two points of a solve get all of A x, later ones the screened rows (without
+    // refinement); a point that looks feasible gets all of A x again before it is accepted. (A
+    // solve with a single addition, the most common one after the first, so needs no third A x.)
+    compute_primal(qp, point >= 2 && screening_ && !refine_);
+    Violated p = select_violated();
+    if (p.index < 0 && !rows_exact_) {
+      compute_row_values(qp);  // x is exact: the rows only
+      reset_screening();
+      p = select_violated();
+    }
     if (p.index < 0) {
       // Primal feasible: optimal once the multipliers, recomputed as R^-1 R^-T e if they were
       // updated along the way (take_full_step), are dual feasible; else one leaves, go on.
