@@ -2,7 +2,7 @@
 // `bench_closed_loop --dump-qps DIR` wrote (step_*.qps, in order), each warm-started as it
 // supports it, interleaved over rounds in one run.
 //
-//   compare_daqp --sequence DIR [--rounds R] [--label NAME]
+//   compare_daqp --sequence DIR [--rounds R] [--label NAME] [--per-qp]
 //
 // pathmpc: one ActiveSetSolver, the previous working set and the update mask of what changed
 // (as `qp_solve --sequence` does). DAQP: one workspace set up on the first QP; every later QP
@@ -75,6 +75,7 @@ double objective(const Qp& qp, const double* x) {
 struct Times {
   std::vector<std::vector<double>> us;  // [qp][round]
   std::vector<std::vector<double>> x;   // [qp]: the last round's solution
+  std::vector<int> iterations;          // [qp]: the last round's iterations
   int not_optimal{0};
 };
 
@@ -91,6 +92,7 @@ void round_pathmpc(const std::vector<pathmpc::QpsData>& qps, pathmpc::ActiveSetS
     const auto t1 = Clock::now();
     t.us[k].push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
     t.x[k].assign(r.x.data(), r.x.data() + r.x.size());
+    t.iterations[k] = r.iterations;
     t.not_optimal += r.status != pathmpc::QpStatus::optimal;
   }
 }
@@ -137,6 +139,7 @@ void round_daqp(const std::vector<pathmpc::QpsData>& qps, std::vector<DaqpData>&
     const auto t1 = Clock::now();
     t.us[k].push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
     t.x[k] = x;
+    t.iterations[k] = res.iter;
     t.not_optimal += res.exitflag != DAQP_EXIT_OPTIMAL;
   }
   free_daqp_workspace(&work);
@@ -163,7 +166,17 @@ Summary summarise(const Times& t) {
   return s;
 }
 
-int run(const std::string& dir, int rounds, const std::string& label) {
+// --per-qp: one line per QP, the medians over rounds and the iterations of both.
+void print_per_qp(const Times& mine, const Times& theirs) {
+  for (std::size_t k = 0; k < mine.us.size(); ++k) {
+    const double a = pathmpc::sim::percentile(mine.us[k], 0.5);
+    const double b = pathmpc::sim::percentile(theirs.us[k], 0.5);
+    std::printf("QP %4zu  pathmpc %8.2f us %3d it | DAQP %8.2f us %3d it | ratio %.2f\n", k, a,
+                mine.iterations[k], b, theirs.iterations[k], a / b);
+  }
+}
+
+int run(const std::string& dir, int rounds, const std::string& label, bool per_qp) {
   const std::vector<std::string> files = pathmpc_bench::qp_sequence_files(dir);
   if (files.size() < 2) {
     std::fprintf(stderr, "compare_daqp: fewer than two step_*.qps files in '%s'\n", dir.c_str());
@@ -184,8 +197,10 @@ int run(const std::string& dir, int rounds, const std::string& label) {
   Times mine, theirs;
   mine.us.resize(count);
   mine.x.resize(count);
+  mine.iterations.resize(count);
   theirs.us.resize(count);
   theirs.x.resize(count);
+  theirs.iterations.resize(count);
   pathmpc::ActiveSetSolver<double> solver(qps.front().problem.num_variables(),
                                           qps.front().problem.num_constraints());
   for (int r = 0; r < rounds; ++r) {
@@ -205,6 +220,7 @@ int run(const std::string& dir, int rounds, const std::string& label) {
     for (std::size_t i = 0; i < mine.x[k].size(); ++i)
       x_diff = std::max(x_diff, std::abs(mine.x[k][i] - theirs.x[k][i]));
   }
+  if (per_qp) print_per_qp(mine, theirs);
   const Summary p = summarise(mine), d = summarise(theirs);
   std::printf(
       "%-16s %4zu QPs x %2d rounds  pathmpc median %7.2f us worst %8.2f us (QP %d) | DAQP median "
@@ -221,6 +237,7 @@ int run(const std::string& dir, int rounds, const std::string& label) {
 int main(int argc, char** argv) {
   std::string dir, label;
   int rounds = 15;
+  bool per_qp = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--sequence" && i + 1 < argc) {
@@ -229,18 +246,22 @@ int main(int argc, char** argv) {
       rounds = std::atoi(argv[++i]);
     } else if (a == "--label" && i + 1 < argc) {
       label = argv[++i];
+    } else if (a == "--per-qp") {
+      per_qp = true;
     } else {
-      std::fprintf(stderr, "usage: compare_daqp --sequence DIR [--rounds R] [--label NAME]\n");
+      std::fprintf(stderr,
+                   "usage: compare_daqp --sequence DIR [--rounds R] [--label NAME] [--per-qp]\n");
       return 2;
     }
   }
   if (dir.empty() || rounds < 1) {
-    std::fprintf(stderr, "usage: compare_daqp --sequence DIR [--rounds R] [--label NAME]\n");
+    std::fprintf(stderr,
+                 "usage: compare_daqp --sequence DIR [--rounds R] [--label NAME] [--per-qp]\n");
     return 2;
   }
   if (label.empty()) label = std::filesystem::path(dir).filename().string();
   try {
-    return run(dir, rounds, label);
+    return run(dir, rounds, label, per_qp);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "compare_daqp: %s\n", e.what());
     return 1;
