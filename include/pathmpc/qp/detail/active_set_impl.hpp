@@ -628,15 +628,18 @@ void ActiveSetSolver<Scalar>::refresh_multipliers() {
 template <typename Scalar>
 bool ActiveSetSolver<Scalar>::restore_dual_feasibility(bool y_current) {
   bool dropped = false;
-  for (;; y_current = false) {
+  // y = R^-T e is current in its first `solved` entries: after a removal at position k the
+  // leading k columns of R and entries of e are those of before, and so are y's first k.
+  Index solved = y_current ? fact_.size() : 0;
+  for (;;) {
     const Index q = fact_.size();
     if (q == 0) {
       lam_fresh_ = true;
       return dropped;
     }
-    if (!y_current) {
-      y_.head(q) = ew_.head(q);
-      fact_.solve_rt(y_);
+    if (solved < q) {
+      y_.segment(solved, q - solved) = ew_.segment(solved, q - solved);
+      fact_.solve_rt_from(y_, solved);
     }
     lam_.head(q) = y_.head(q);
     fact_.solve_r(lam_);
@@ -658,6 +661,7 @@ bool ActiveSetSolver<Scalar>::restore_dual_feasibility(bool y_current) {
       return dropped;
     }
     drop(worst);
+    solved = worst;
     dropped = true;
     ++iterations_;
   }

@@ -41,7 +41,6 @@ class WorkingSetFactorization {
     h_.setZero(n);
     z_.setZero(n);
     reorth_.setZero(n);
-    column_.setZero(n);
     q_ = 0;
   }
 
@@ -119,12 +118,23 @@ class WorkingSetFactorization {
 
   /// x.head(q) := R^-1 x.head(q) (back substitution).
   void solve_r(Vector& x) const {
-    R_.topLeftCorner(q_, q_).template triangularView<Eigen::Upper>().solveInPlace(x.head(q_));
+    // Column by column (an axpy over a contiguous column of R each): at the q of MPC working sets
+    // (tens) Eigen's blocked triangular solve spent more in its panel and kernel calls.
+    for (Index i = q_ - 1; i >= 0; --i) {
+      const Scalar xi = x(i) / R_(i, i);
+      x(i) = xi;
+      if (i > 0) x.head(i).noalias() -= xi * R_.col(i).head(i);
+    }
   }
   /// x.head(q) := R^-T x.head(q) (forward substitution).
-  void solve_rt(Vector& x) const {
-    R_.topLeftCorner(q_, q_).template triangularView<Eigen::Upper>().transpose().solveInPlace(
-        x.head(q_));
+  void solve_rt(Vector& x) const { solve_rt_from(x, 0); }
+  /// x.head(q) := R^-T x.head(q) when its first `from` entries are already solved (those of R's
+  /// leading columns, which a removal at position >= from leaves unchanged): O(q (q - from)).
+  void solve_rt_from(Vector& x, Index from) const {
+    for (Index i = from; i < q_; ++i) {
+      const Scalar d = i > 0 ? R_.col(i).head(i).dot(x.head(i)) : Scalar(0);
+      x(i) = (x(i) - d) / R_(i, i);  // a dot product with a contiguous column of R each
+    }
   }
   /// The last entry of y = R^-T e when the first q - 1 entries of y are those of the factor
   /// without its last column (the last step of the forward substitution, O(q)); e_last is e's.
@@ -153,9 +163,14 @@ class WorkingSetFactorization {
       R_(j, l) = cs * t1 + sn * t2;
       R_(j + 1, l) = cs * t2 - sn * t1;
     }
-    column_ = Q_.col(j);
-    Q_.col(j) = cs * column_ + sn * Q_.col(j + 1);
-    Q_.col(j + 1) = cs * Q_.col(j + 1) - sn * column_;
+    // One pass over both columns (the compiler vectorises it) instead of three with a copy.
+    Scalar* qa = Q_.col(j).data();
+    Scalar* qb = Q_.col(j + 1).data();
+    for (Index r = 0; r < Q_.rows(); ++r) {
+      const Scalar a = qa[r], b = qb[r];
+      qa[r] = cs * a + sn * b;
+      qb[r] = cs * b - sn * a;
+    }
     const Scalar h1 = h_(j), h2 = h_(j + 1);
     h_(j) = cs * h1 + sn * h2;
     h_(j + 1) = cs * h2 - sn * h1;
@@ -166,7 +181,6 @@ class WorkingSetFactorization {
   Vector h_;       // n: Q'c of the candidate (rotated with Q)
   Vector z_;       // n: c - Q Q'c of the candidate
   Vector reorth_;  // n: Q'z of the reorthogonalisation pass
-  Vector column_;  // n: a column of Q during a rotation
   Index q_ = 0;
 };
 
