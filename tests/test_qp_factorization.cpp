@@ -168,6 +168,17 @@ TEMPLATE_TEST_CASE("working-set factorisation: solves match dense references", "
   // The last forward-substitution step equals the full solve's last entry.
   CHECK(double(std::abs(f.solve_rt_last(y, e(q - 1)) - y(q - 1))) <= tol * scale(y_ref));
 
+  // A forward substitution resumed after a solved prefix (what a removal at position k leaves
+  // of y = R^-T e) gives the full solve's entries, bit for bit: the same operations.
+  for (const Index k : {Index(0), Index(3), q - 1, q}) {
+    Vec<Scalar> z = Vec<Scalar>::Zero(n);
+    z.head(k) = y.head(k);
+    z.segment(k, q - k) = e.segment(k, q - k);
+    f.solve_rt_from(z, k);
+    INFO("prefix " << k);
+    CHECK(z.head(q) == y.head(q));
+  }
+
   // An empty factorisation: Q y = 0.
   pathmpc::detail::WorkingSetFactorization<Scalar> empty(n);
   Vec<Scalar> w = Vec<Scalar>::Ones(n);
