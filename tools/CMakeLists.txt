@@ -92,7 +92,10 @@ if(PATHMPC_BUILD_TESTS)
   # longitudinal issue; the digests of the earlier columns alone are unchanged from 6b466a8.
   # Issue 16's QP solver (A x over sorted rows, x from the stored L^-T, multipliers updated along
   # the dual step) rounds differently: the digests were made again with it (branch issue16),
-  # its logs differing from main's (6712e1c) in the last digits only. They pin this platform's floating
+  # its logs differing from main's (6712e1c) in the last digits only; and again for its screened
+  # row values and column-by-column R solves (thesis_obstacles: steering within 2.6e-10
+  # relative of 6a794e7's, the summary equal; thesis_moving and thesis_fig9 unchanged). The
+  # cheaper control step of the same issue changed no digest. They pin this platform's floating
   # point (x86-64, g++ 12, the default preset's flags), so the sanitizer build skips them
   # (label regression).
   function(pathmpc_log_digest_test NAME ARGS SHA256)
@@ -104,18 +107,18 @@ if(PATHMPC_BUILD_TESTS)
       TIMEOUT 120)
   endfunction()
   pathmpc_log_digest_test(thesis_obstacles ${_scenarios}/thesis_obstacles.json
-    321e1ed9804f44f3cb54aa2ad2095653bd69a19e76cefd32b6472fa29c60efe2)
+    c86fd043c36fefd6dc75b9851da42966cfd8cf4e53f10d53e29f72ee7e31e8d9)
   pathmpc_log_digest_test(thesis_track ${_scenarios}/thesis_track_0.4.json
-    7b840f7b0b52ebe672ad21a309e0432c3108068103101431c7040c37d4c96d4c)
+    c93cc2b3de5188dab148e9c631b08b65018414d1d35fdd96dfc30ff9c19405a3)
   pathmpc_log_digest_test(thesis_moving ${_scenarios}/thesis_linearisation_moving.json
     a2d6410b0883a45de28bc1f961ecca278eedd334f102e5cf4f04bedbcced3688)
   pathmpc_log_digest_test(thesis_fig9 ${_scenarios}/thesis_fig9_obstacles.json
     1e953367c462288c50082b3541c3863d3f4e0f0be264ba8dce0e318d5f6a83b3)
   pathmpc_log_digest_test(curved_preview ${_scenarios}/montecarlo_ideal_22.json
-    09befabf72d128d2ddcebbccc899f901b07a46b64dc9d5fd4748bb59db5b3fd2)
+    bb2c5f6ae01f8cce3493dc46d0eb30154086fbe606e9d6fb1ec7c97f3a918190)
   pathmpc_log_digest_test(exact_moving_delay
     "${_scenarios}/thesis_obstacles.json|--set|controller.linearization=moving|--set|controller.discretization=exact|--set|controller.delay_steps=2|--set|simulation.delay_steps=2"
-    e648202195850f9a125087bfb8603fdf8532b96b7245398328cc3957fd42126d)
+    84fd0eb36eceb69f6fead48e778eb51f3c5c09724a786f6983d9980e5df9a6d1)
 
   # --set values: pi/90, pi/80 and pi/30 [rad] per step.
   set(_pi90 0.03490658503988659)

@@ -419,18 +419,25 @@ QpStatus ActiveSetSolver<Scalar>::classify_constraints() {
   // The common case, every normal nonzero, in loops without branches that the compiler
   // vectorises (this runs at every solve with new bounds). lo = up is an equality; check_input()
   // has rejected lo = up = +-inf.
+  // Raw pointers: a store through a byte type may alias anything, so indexing the members
+  // would reload their data pointers at every entry and keep the loops from vectorising.
+  const Index total = n_ + m_;
+  const Scalar* __restrict lo_p = lo_.data();
+  const Scalar* __restrict up_p = up_.data();
+  const Side* __restrict act_p = act_.data();
+  std::uint8_t* __restrict kind_p = kind_.data();
+  Scalar* __restrict cand_p = cand_.data();
   Index equalities = 0;
-  for (Index j = 0; j < n_ + m_; ++j) {
-    const Scalar lo = lo_(j), up = up_(j);
-    kind_(j) = static_cast<std::uint8_t>((lo > -inf ? kHasLower : 0) | (up < inf ? kHasUpper : 0) |
-                                         (lo == up ? kEquality : 0));
+  for (Index j = 0; j < total; ++j) {
+    const Scalar lo = lo_p[j], up = up_p[j];
+    kind_p[j] = static_cast<std::uint8_t>((lo > -inf ? kHasLower : 0) | (up < inf ? kHasUpper : 0) |
+                                          (lo == up ? kEquality : 0));
     equalities += lo == up;
   }
   // Candidates for addition: constraints with a bound outside the factorised working set (kept
   // up to date by push_working, drop and refactorise_working_set).
-  for (Index j = 0; j < n_ + m_; ++j) {
-    cand_(j) = kind_(j) != 0 && act_(j) == kInactive ? Scalar(1) : Scalar(0);
-  }
+  for (Index j = 0; j < total; ++j)
+    cand_p[j] = kind_p[j] != 0 && act_p[j] == kInactive ? Scalar(1) : Scalar(0);
   has_equalities_ = equalities > 0;
   classified_ = true;
   return QpStatus::optimal;
@@ -547,21 +554,25 @@ bool ActiveSetSolver<Scalar>::sanitise_requested(Index& n_drop, Index& n_add) {
     if (valid) return true;
   }
   // Entries that are not kAtLower / kAtUpper or point at an absent bound become inactive; an
-  // active equality keeps the side it is factorised with.
+  // active equality keeps the side it is factorised with. Raw pointers, as in
+  // classify_constraints(): the byte stores would otherwise reload the members' data pointers.
+  Side* __restrict ws_p = ws_.data();
+  const Side* __restrict act_p = act_.data();
+  const std::uint8_t* __restrict kind_p = kind_.data();
+  Index drops = 0, adds = 0;
   for (Index j = 0; j < nc; ++j) {
-    Side s = ws_(j);
-    const std::uint8_t k = kind_(j);
-    if ((s == kAtLower && !(k & kHasLower)) || (s == kAtUpper && !(k & kHasUpper)) ||
-        (s != kAtLower && s != kAtUpper)) {
-      s = kInactive;
-    }
-    if ((k & kEquality) && s != kInactive && act_(j) != kInactive) s = act_(j);
-    ws_(j) = s;
-    if (s != act_(j)) {
-      n_drop += act_(j) != kInactive;
-      n_add += s != kInactive;
-    }
+    Side s = ws_p[j];
+    const std::uint8_t k = kind_p[j];
+    const Side a = act_p[j];
+    const bool bounded = (s == kAtLower && (k & kHasLower)) || (s == kAtUpper && (k & kHasUpper));
+    s = bounded ? s : Side(kInactive);
+    if ((k & kEquality) && s != kInactive && a != kInactive) s = a;
+    ws_p[j] = s;
+    drops += s != a && a != kInactive;
+    adds += s != a && s != kInactive;
   }
+  n_drop += drops;
+  n_add += adds;
   return n_drop == 0 && n_add == 0;
 }
 
