@@ -93,9 +93,9 @@ if(PATHMPC_BUILD_TESTS)
   # Issue 16's QP solver (A x over sorted rows, x from the stored L^-T, multipliers updated along
   # the dual step) rounds differently: the digests were made again with it (branch issue16),
   # its logs differing from main's (6712e1c) in the last digits only; and again for its screened
-  # row values and column-by-column R solves (thesis_obstacles: steering within 2.6e-10
-  # relative of 6a794e7's, the summary equal; thesis_moving and thesis_fig9 unchanged). The
-  # cheaper control step of the same issue changed no digest. They pin this platform's floating
+  # row values and R solves with the stored reciprocals of R's diagonal (logs within 6.3e-10
+  # relative of 6a794e7's in thesis_obstacles, 2.8e-11 in thesis_moving, the summaries equal).
+  # The cheaper control step of the same issue changed no digest. They pin this platform's floating
   # point (x86-64, g++ 12, the default preset's flags), so the sanitizer build skips them
   # (label regression).
   function(pathmpc_log_digest_test NAME ARGS SHA256)
@@ -107,18 +107,18 @@ if(PATHMPC_BUILD_TESTS)
       TIMEOUT 120)
   endfunction()
   pathmpc_log_digest_test(thesis_obstacles ${_scenarios}/thesis_obstacles.json
-    c86fd043c36fefd6dc75b9851da42966cfd8cf4e53f10d53e29f72ee7e31e8d9)
+    f4c153088cbdbc154a5f7281322faf18609c0549f9f8d6c4862460d0457210d4)
   pathmpc_log_digest_test(thesis_track ${_scenarios}/thesis_track_0.4.json
-    c93cc2b3de5188dab148e9c631b08b65018414d1d35fdd96dfc30ff9c19405a3)
+    dd77badde5cfee48486d67d49d44d08e67f0f97dc9f86d5247741a956052ee9a)
   pathmpc_log_digest_test(thesis_moving ${_scenarios}/thesis_linearisation_moving.json
-    a2d6410b0883a45de28bc1f961ecca278eedd334f102e5cf4f04bedbcced3688)
+    1223e7dcfbc413adfd71c00960e933a1d6c2018a8c1901193ae0778ae0b06a2e)
   pathmpc_log_digest_test(thesis_fig9 ${_scenarios}/thesis_fig9_obstacles.json
-    1e953367c462288c50082b3541c3863d3f4e0f0be264ba8dce0e318d5f6a83b3)
+    1f5b11976efd3fae7044719d3d3b6e6734c680f0a9931a301d20601ea6639284)
   pathmpc_log_digest_test(curved_preview ${_scenarios}/montecarlo_ideal_22.json
-    bb2c5f6ae01f8cce3493dc46d0eb30154086fbe606e9d6fb1ec7c97f3a918190)
+    a83e9fea2301936407ccb10a22356d9ed7c0d5d469f80739ed2c644d096b6c09)
   pathmpc_log_digest_test(exact_moving_delay
     "${_scenarios}/thesis_obstacles.json|--set|controller.linearization=moving|--set|controller.discretization=exact|--set|controller.delay_steps=2|--set|simulation.delay_steps=2"
-    84fd0eb36eceb69f6fead48e778eb51f3c5c09724a786f6983d9980e5df9a6d1)
+    b297d801c895226836e1160ecf6371e2162284c8c8fa6efc33e217b7e9d3cc37)
 
   # --set values: pi/90, pi/80 and pi/30 [rad] per step.
   set(_pi90 0.03490658503988659)

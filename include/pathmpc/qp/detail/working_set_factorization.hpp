@@ -38,6 +38,7 @@ class WorkingSetFactorization {
   void reserve(Index n) {
     Q_.setZero(n, n);
     R_.setZero(n, n);
+    inv_diag_.setZero(n);
     h_.setZero(n);
     z_.setZero(n);
     reorth_.setZero(n);
@@ -89,6 +90,7 @@ class WorkingSetFactorization {
     Q_.col(q) = z_ / rho;
     R_.col(q).head(q) = h_.head(q);
     R_(q, q) = rho;
+    inv_diag_(q) = Scalar(1) / rho;
     ++q_;
   }
 
@@ -106,6 +108,9 @@ class WorkingSetFactorization {
       rotate(j, a / rr, b / rr, rr);
     }
     --q_;
+    // Independent divisions here (they pipeline) instead of one in every step of the
+    // substitutions' dependency chains.
+    for (Index j = k; j < q_; ++j) inv_diag_(j) = Scalar(1) / R_(j, j);
   }
 
   /// After remove() during a candidate's addition: the candidate's component along the direction
@@ -120,8 +125,10 @@ class WorkingSetFactorization {
   void solve_r(Vector& x) const {
     // Column by column (an axpy over a contiguous column of R each): at the q of MPC working sets
     // (tens) Eigen's blocked triangular solve spent more in its panel and kernel calls.
+    // Products with the stored 1 / R(i, i): a division in each step of the chain was most of
+    // the solve's time at q of tens.
     for (Index i = q_ - 1; i >= 0; --i) {
-      const Scalar xi = x(i) / R_(i, i);
+      const Scalar xi = x(i) * inv_diag_(i);
       x(i) = xi;
       if (i > 0) x.head(i).noalias() -= xi * R_.col(i).head(i);
     }
@@ -133,14 +140,14 @@ class WorkingSetFactorization {
   void solve_rt_from(Vector& x, Index from) const {
     for (Index i = from; i < q_; ++i) {
       const Scalar d = i > 0 ? R_.col(i).head(i).dot(x.head(i)) : Scalar(0);
-      x(i) = (x(i) - d) / R_(i, i);  // a dot product with a contiguous column of R each
+      x(i) = (x(i) - d) * inv_diag_(i);  // a dot product with a contiguous column of R each
     }
   }
   /// The last entry of y = R^-T e when the first q - 1 entries of y are those of the factor
   /// without its last column (the last step of the forward substitution, O(q)); e_last is e's.
   Scalar solve_rt_last(const Vector& y, Scalar e_last) const {
     const Index l = q_ - 1;
-    return (e_last - R_.col(l).head(l).dot(y.head(l))) / R_(l, l);
+    return (e_last - R_.col(l).head(l).dot(y.head(l))) * inv_diag_(l);
   }
   /// out = Q y (y: first q entries); out = 0 when q = 0.
   void multiply_q(const Vector& y, Vector& out) const {
@@ -176,11 +183,12 @@ class WorkingSetFactorization {
     h_(j + 1) = cs * h2 - sn * h1;
   }
 
-  Matrix Q_;       // n x n, first q_ columns used
-  Matrix R_;       // n x n, upper-left q_ x q_ triangle used
-  Vector h_;       // n: Q'c of the candidate (rotated with Q)
-  Vector z_;       // n: c - Q Q'c of the candidate
-  Vector reorth_;  // n: Q'z of the reorthogonalisation pass
+  Matrix Q_;         // n x n, first q_ columns used
+  Matrix R_;         // n x n, upper-left q_ x q_ triangle used
+  Vector inv_diag_;  // n: 1 / R(j, j), j < q_ (kept with R)
+  Vector h_;         // n: Q'c of the candidate (rotated with Q)
+  Vector z_;         // n: c - Q Q'c of the candidate
+  Vector reorth_;    // n: Q'z of the reorthogonalisation pass
   Index q_ = 0;
 };
 
