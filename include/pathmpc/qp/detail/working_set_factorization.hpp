@@ -10,6 +10,7 @@
 #include <pathmpc/common.hpp>
 #include <pathmpc/qp/settings.hpp>
 
+#include <algorithm>
 #include <cmath>
 
 namespace pathmpc {
@@ -43,10 +44,14 @@ class WorkingSetFactorization {
     z_.setZero(n);
     reorth_.setZero(n);
     q_ = 0;
+    inv_valid_ = 0;
   }
 
   /// Empties the factorisation (q = 0); the storage stays.
-  void clear() { q_ = 0; }
+  void clear() {
+    q_ = 0;
+    inv_valid_ = 0;
+  }
   /// q, the number of columns of C_W.
   Index size() const { return q_; }
   /// n, the dimension of the normals.
@@ -90,7 +95,6 @@ class WorkingSetFactorization {
     Q_.col(q) = z_ / rho;
     R_.col(q).head(q) = h_.head(q);
     R_(q, q) = rho;
-    inv_diag_(q) = Scalar(1) / rho;
     ++q_;
   }
 
@@ -108,9 +112,7 @@ class WorkingSetFactorization {
       rotate(j, a / rr, b / rr, rr);
     }
     --q_;
-    // Independent divisions here (they pipeline) instead of one in every step of the
-    // substitutions' dependency chains.
-    for (Index j = k; j < q_; ++j) inv_diag_(j) = Scalar(1) / R_(j, j);
+    inv_valid_ = std::min(inv_valid_, k);  // R(j, j) changed from k on
   }
 
   /// After remove() during a candidate's addition: the candidate's component along the direction
@@ -127,6 +129,7 @@ class WorkingSetFactorization {
     // (tens) Eigen's blocked triangular solve spent more in its panel and kernel calls.
     // Products with the stored 1 / R(i, i): a division in each step of the chain was most of
     // the solve's time at q of tens.
+    refresh_inverse_diagonal();
     for (Index i = q_ - 1; i >= 0; --i) {
       const Scalar xi = x(i) * inv_diag_(i);
       x(i) = xi;
@@ -138,6 +141,7 @@ class WorkingSetFactorization {
   /// x.head(q) := R^-T x.head(q) when its first `from` entries are already solved (those of R's
   /// leading columns, which a removal at position >= from leaves unchanged): O(q (q - from)).
   void solve_rt_from(Vector& x, Index from) const {
+    refresh_inverse_diagonal();
     for (Index i = from; i < q_; ++i) {
       const Scalar d = i > 0 ? R_.col(i).head(i).dot(x.head(i)) : Scalar(0);
       x(i) = (x(i) - d) * inv_diag_(i);  // a dot product with a contiguous column of R each
@@ -147,6 +151,7 @@ class WorkingSetFactorization {
   /// without its last column (the last step of the forward substitution, O(q)); e_last is e's.
   Scalar solve_rt_last(const Vector& y, Scalar e_last) const {
     const Index l = q_ - 1;
+    refresh_inverse_diagonal();
     return (e_last - R_.col(l).head(l).dot(y.head(l))) * inv_diag_(l);
   }
   /// out = Q y (y: first q entries); out = 0 when q = 0.
@@ -159,6 +164,14 @@ class WorkingSetFactorization {
   }
 
  private:
+  // 1 / R(j, j) for the entries that changed since the last solve: independent divisions that
+  // pipeline, once per batch of appends and removals (a warm start's removals come in batches),
+  // instead of one in every step of a substitution's dependency chain.
+  void refresh_inverse_diagonal() const {
+    for (Index j = inv_valid_; j < q_; ++j) inv_diag_(j) = Scalar(1) / R_(j, j);
+    inv_valid_ = q_;
+  }
+
   // Rotation of rows j, j + 1 of R (cs, sn zero R(j + 1, j); rr = the new R(j, j)) and of
   // columns j, j + 1 of Q and entries j, j + 1 of h.
   void rotate(Index j, Scalar cs, Scalar sn, Scalar rr) {
@@ -183,12 +196,13 @@ class WorkingSetFactorization {
     h_(j + 1) = cs * h2 - sn * h1;
   }
 
-  Matrix Q_;         // n x n, first q_ columns used
-  Matrix R_;         // n x n, upper-left q_ x q_ triangle used
-  Vector inv_diag_;  // n: 1 / R(j, j), j < q_ (kept with R)
-  Vector h_;         // n: Q'c of the candidate (rotated with Q)
-  Vector z_;         // n: c - Q Q'c of the candidate
-  Vector reorth_;    // n: Q'z of the reorthogonalisation pass
+  Matrix Q_;                 // n x n, first q_ columns used
+  Matrix R_;                 // n x n, upper-left q_ x q_ triangle used
+  mutable Vector inv_diag_;  // n: 1 / R(j, j) for j < inv_valid_ (a cache of the solves)
+  mutable Index inv_valid_ = 0;
+  Vector h_;       // n: Q'c of the candidate (rotated with Q)
+  Vector z_;       // n: c - Q Q'c of the candidate
+  Vector reorth_;  // n: Q'z of the reorthogonalisation pass
   Index q_ = 0;
 };
 
