@@ -531,3 +531,44 @@ TEST_CASE("usable(ProjectionStatus): a state on the path or on its end tangents"
   CHECK_FALSE(usable(ProjectionStatus::too_far_from_path));
   CHECK_FALSE(usable(ProjectionStatus::invalid_input));
 }
+
+// wrap_angle() returns an angle already in (-pi, pi] exactly (the fmod round trip rounded small
+// angles) and maps others into it, equal modulo 2 pi to a long double reference.
+TEMPLATE_TEST_CASE("wrap_angle keeps angles in range and wraps the others", "[frenet]", float,
+                   double) {
+  using S = TestType;
+  const S pi = pathmpc::pi<S>();
+  for (const S a : {S(0), S(1e-30), S(-1e-30), S(0.3), S(-2.5), pi, std::nextafter(-pi, S(0))})
+    CHECK(pathmpc::wrap_angle(a) == a);
+  CHECK(pathmpc::wrap_angle(-pi) == pi);
+  const long double two_pi = 2 * 3.14159265358979323846264338327950288L;
+  for (const S a : {S(4), S(-4), S(7.5), S(-100.25), S(1e4), S(2) * pi, S(-3) * pi}) {
+    const S w = pathmpc::wrap_angle(a);
+    INFO("a = " << a << ", wrapped " << w);
+    CHECK((w > -pi && w <= pi));
+    const long double turns = ((long double)a - (long double)w) / two_pi;
+    const long double per_unit = std::is_same<S, float>::value ? 1e-6L : 1e-15L;
+    CHECK(std::abs(turns - std::round(turns)) <= per_unit * (1 + std::abs((long double)a)));
+  }
+}
+
+// frenet_to_pose() (from the unit tangent) against the pose from the heading's sine and cosine of
+// ReferencePath::evaluate(), on a curved path and beyond its ends.
+TEMPLATE_TEST_CASE("frenet_to_pose agrees with the heading's sine and cosine", "[frenet]", float,
+                   double) {
+  using S = TestType;
+  pathmpc::MatrixX<S> wp(9, 2);
+  for (int i = 0; i < 9; ++i) wp.row(i) << S(i), S(std::sin(0.8 * i));
+  const pathmpc::ReferencePath<S> path(wp);
+  const double tol = std::is_same<S, float>::value ? 2e-5 : 1e-12;
+  for (double s = -0.5; s <= double(path.length()) + 0.5; s += 0.37) {
+    const pathmpc::FrenetState<S> f{S(s), S(0.3 * std::cos(s)), S(0.4 * std::sin(2 * s))};
+    const pathmpc::Pose2<S> p = pathmpc::frenet_to_pose(path, f);
+    const pathmpc::PathPoint<S> e = path.evaluate(f.s);
+    const double h = double(e.heading);
+    INFO("s = " << s);
+    CHECK(std::abs(double(p.x) - (double(e.x) - double(f.e_y) * std::sin(h))) <= tol);
+    CHECK(std::abs(double(p.y) - (double(e.y) + double(f.e_y) * std::cos(h))) <= tol);
+    CHECK(std::abs(pathmpc::wrap_angle(double(p.yaw) - (h + double(f.e_psi)))) <= tol);
+  }
+}

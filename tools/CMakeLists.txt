@@ -95,7 +95,9 @@ if(PATHMPC_BUILD_TESTS)
   # its logs differing from main's (6712e1c) in the last digits only; and again for its screened
   # row values and R solves with the stored reciprocals of R's diagonal (logs within 6.3e-10
   # relative of 6a794e7's in thesis_obstacles, 2.8e-11 in thesis_moving, the summaries equal).
-  # The cheaper control step of the same issue changed no digest. They pin this platform's floating
+  # Then frenet_to_pose() from the path's unit tangent and wrap_angle() without the fmod round trip
+  # for an angle in range (logs within 3.2e-10 relative of the previous ones, the summaries equal).
+  # They pin this platform's floating
   # point (x86-64, g++ 12, the default preset's flags), so the sanitizer build skips them
   # (label regression).
   function(pathmpc_log_digest_test NAME ARGS SHA256)
@@ -107,18 +109,18 @@ if(PATHMPC_BUILD_TESTS)
       TIMEOUT 120)
   endfunction()
   pathmpc_log_digest_test(thesis_obstacles ${_scenarios}/thesis_obstacles.json
-    f4c153088cbdbc154a5f7281322faf18609c0549f9f8d6c4862460d0457210d4)
+    bb0a96b030520b62993528a8a7d71e3bca34e1f665bd1caad65bd0493ac024ff)
   pathmpc_log_digest_test(thesis_track ${_scenarios}/thesis_track_0.4.json
-    dd77badde5cfee48486d67d49d44d08e67f0f97dc9f86d5247741a956052ee9a)
+    189ec1729d5efe9fb0ff897f0372c211b517b1a279b419b20b8c977672b88828)
   pathmpc_log_digest_test(thesis_moving ${_scenarios}/thesis_linearisation_moving.json
-    1223e7dcfbc413adfd71c00960e933a1d6c2018a8c1901193ae0778ae0b06a2e)
+    534fcd9513f784e038a78bdd4a793f446cc83b5f32edbc04978493af73033683)
   pathmpc_log_digest_test(thesis_fig9 ${_scenarios}/thesis_fig9_obstacles.json
-    1f5b11976efd3fae7044719d3d3b6e6734c680f0a9931a301d20601ea6639284)
+    45858f4b69e714abec30c4e05b314fe965000a742e4442ee05b0884988d0b31f)
   pathmpc_log_digest_test(curved_preview ${_scenarios}/montecarlo_ideal_22.json
-    a83e9fea2301936407ccb10a22356d9ed7c0d5d469f80739ed2c644d096b6c09)
+    c1d9940b8287dfa5239019f19feffffd511a74944a5b2e602202d77c43ac919a)
   pathmpc_log_digest_test(exact_moving_delay
     "${_scenarios}/thesis_obstacles.json|--set|controller.linearization=moving|--set|controller.discretization=exact|--set|controller.delay_steps=2|--set|simulation.delay_steps=2"
-    b297d801c895226836e1160ecf6371e2162284c8c8fa6efc33e217b7e9d3cc37)
+    4f36f240eac6a99f3fd9c2e2ec0e6478f75963614a7631d642a1268bdb916bb8)
 
   # --set values: pi/90, pi/80 and pi/30 [rad] per step.
   set(_pi90 0.03490658503988659)

@@ -42,6 +42,9 @@ constexpr Scalar infinity() {
 /// Wraps an angle [rad] to (-pi, pi].
 template <typename Scalar>
 Scalar wrap_angle(Scalar a) {
+  // An angle already in range is returned as it is: the fmod round trip below would round it
+  // (a + pi loses the low bits of a small a).
+  if (a > -pi<Scalar>() && a <= pi<Scalar>()) return a;
   const Scalar two_pi = Scalar(2) * pi<Scalar>();
   a = std::fmod(a + pi<Scalar>(), two_pi);
   if (a <= Scalar(0)) a += two_pi;

@@ -1075,24 +1075,14 @@ void MpcController<Scalar>::fill_prediction() {
   const Scalar s0 = r.predicted_start.s;
   const Index steer = condenser_.steering_index();
   const Index wheel = model_.models_actuator() ? 2 : steer;
-  Scalar tx = std::numeric_limits<Scalar>::quiet_NaN(), ty = tx, heading = tx;
   for (Index k = 0; k < settings_.horizon; ++k) {
     const Scalar s = s0 + Scalar(k + 1) * r.ds;
     r.predicted_s(k) = s;
     r.predicted_frenet.col(k) << plan_states_(0, k), plan_states_(1, k), plan_states_(steer, k);
     r.predicted_wheel_angle(k) = plan_states_(wheel, k);
-    // frenet_to_pose() from the path's unit tangent: no sine and cosine of the heading, and no
-    // atan2 where the tangent repeats (a straight stretch).
-    const PathFrame<Scalar> f = path_.frame(s);
-    if (!(f.tx == tx && f.ty == ty)) {
-      tx = f.tx;
-      ty = f.ty;
-      heading = std::atan2(ty, tx);
-    }
-    const Scalar e_y = plan_states_(0, k);
-    Scalar yaw = heading + plan_states_(1, k);
-    if (!(yaw > -pi<Scalar>() && yaw <= pi<Scalar>())) yaw = wrap_angle(yaw);  // fmod: rarely
-    r.predicted_world.col(k) << f.x - e_y * f.ty, f.y + e_y * f.tx, yaw;
+    const Pose2<Scalar> p =
+        frenet_to_pose(path_, FrenetState<Scalar>{s, plan_states_(0, k), plan_states_(1, k)});
+    r.predicted_world.col(k) << p.x, p.y, p.yaw;
     if (longitudinal_) {
       const Scalar e = plan_states_(steer - 1, k);
       r.predicted_speed(k) = std::sqrt(Scalar(2) * std::max(e, Scalar(0)));

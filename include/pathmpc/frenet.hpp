@@ -106,11 +106,13 @@ struct ProjectionResult {
 /// the path's straight continuation is used; closed paths wrap s.
 template <typename Scalar>
 Pose2<Scalar> frenet_to_pose(const ReferencePath<Scalar>& path, const FrenetState<Scalar>& f) {
-  const PathPoint<Scalar> p = path.evaluate(f.s);
+  // From the unit tangent (t_x, t_y) = (cos, sin) of the heading: the left normal is (-t_y, t_x),
+  // no sine and cosine of the heading (the controller converts every stage of its prediction).
+  const PathFrame<Scalar> p = path.frame(f.s);
   Pose2<Scalar> pose;
-  pose.x = p.x - f.e_y * std::sin(p.heading);
-  pose.y = p.y + f.e_y * std::cos(p.heading);
-  pose.yaw = wrap_angle(p.heading + f.e_psi);
+  pose.x = p.x - f.e_y * p.ty;
+  pose.y = p.y + f.e_y * p.tx;
+  pose.yaw = wrap_angle(std::atan2(p.ty, p.tx) + f.e_psi);
   return pose;
 }
 

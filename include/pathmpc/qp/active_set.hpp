@@ -195,6 +195,7 @@ class ActiveSetSolver {
   Scalar rhs_of(Index j, Side side) const;
   bool restore_dual_feasibility(bool y_current = false);
   void refresh_multipliers();
+  void clamp_multipliers();
   void compute_primal(const QpProblem<Scalar>& qp, bool screened = false);
   void compute_row_values(const QpProblem<Scalar>& qp);
   void screen_row_values();

@@ -630,7 +630,13 @@ void ActiveSetSolver<Scalar>::refresh_multipliers() {
   fact_.solve_rt(y_);
   lam_.head(q) = y_.head(q);
   fact_.solve_r(lam_);
-  for (Index i = 0; i < q; ++i) {
+  clamp_multipliers();
+}
+
+template <typename Scalar>
+void ActiveSetSolver<Scalar>::clamp_multipliers() {
+  // Inequalities' multipliers below zero (within the dual tolerance, or by rounding) become 0.
+  for (Index i = 0; i < fact_.size(); ++i) {
     if (!(kind_(widx_(i)) & kEquality) && lam_(i) < Scalar(0)) lam_(i) = Scalar(0);
   }
   lam_fresh_ = true;
@@ -665,10 +671,7 @@ bool ActiveSetSolver<Scalar>::restore_dual_feasibility(bool y_current) {
       }
     }
     if (worst < 0) {
-      for (Index i = 0; i < q; ++i) {
-        if (!(kind_(widx_(i)) & kEquality) && lam_(i) < Scalar(0)) lam_(i) = Scalar(0);
-      }
-      lam_fresh_ = true;
+      clamp_multipliers();
       return dropped;
     }
     drop(worst);

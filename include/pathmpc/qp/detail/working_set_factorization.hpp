@@ -125,10 +125,9 @@ class WorkingSetFactorization {
 
   /// x.head(q) := R^-1 x.head(q) (back substitution).
   void solve_r(Vector& x) const {
-    // Column by column (an axpy over a contiguous column of R each): at the q of MPC working sets
-    // (tens) Eigen's blocked triangular solve spent more in its panel and kernel calls.
-    // Products with the stored 1 / R(i, i): a division in each step of the chain was most of
-    // the solve's time at q of tens.
+    // Column by column (an axpy over a contiguous column of R each; at the q of MPC working sets,
+    // tens, Eigen's blocked triangular solve spent more in its panel and kernel calls), with
+    // products by the kept 1 / R(i, i): a division in each step of the chain was most of its time.
     refresh_inverse_diagonal();
     for (Index i = q_ - 1; i >= 0; --i) {
       const Scalar xi = x(i) * inv_diag_(i);
