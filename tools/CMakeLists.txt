@@ -337,6 +337,12 @@ if(PATHMPC_BUILD_TESTS)
   # (issue 14): the same, in 200 scenes (2,000 in docs/reliability.md).
   pathmpc_mc_test(lag_sample run RC 0
     ARGS "--scenes|200|--classes|lag|--seed|1|--jobs|2|--quiet|--fail-on|body_collision,reference_collision,road_departure,reference_road_departure,nan,incomplete,error")
+  # Obstacles and road closures that appear ahead, from well beyond the braking distance to
+  # inside it (issue 27): no collision where a stop exists, an impact no faster than braking at
+  # max_decel from the first step (+ 0.05 m/s) and emergency_braking where none does, no body
+  # corner off the road, in 200 scenes (2,000 in docs/reliability.md).
+  pathmpc_mc_test(surprise_sample run RC 0
+    ARGS "--scenes|200|--classes|surprise|--seed|1|--jobs|2|--quiet|--fail-on|surprise_failure,road_departure,reference_road_departure,nan,error")
   pathmpc_mc_test(deterministic deterministic
     ARGS "--scenes|6|--classes|ideal,delay,noise|--seed|100")
   pathmpc_mc_test(replay replay ARGS "--write-scenario|7")

@@ -41,12 +41,12 @@ constexpr const char* kUsage =
     "  --scenes N              scenes per class (default 100)\n"
     "  --seed BASE             seed of the first scene (default 1)\n"
     "  --classes LIST          comma-separated: ideal,wheelbase,lag,delay,noise,\n"
-    "                          lag_unmodelled (default all)\n"
+    "                          lag_unmodelled,surprise (default all)\n"
     "  --jobs J                worker threads (default 2)\n"
     "  --out DIR               output folder (default pathmpc-montecarlo-out)\n"
     "  --fail-on LIST          exit 1 when any scene shows one of: body_collision,\n"
     "                          reference_collision, road_departure, reference_road_departure,\n"
-    "                          incomplete, nan, unusable_status, error\n"
+    "                          incomplete, nan, unusable_status, error, surprise_failure\n"
     "  --write-scenario SEED   write scene SEED of each class as DIR/mc-CLASS-SEED.json (for\n"
     "                          pathmpc-sim) instead of running; same generator options\n"
     "  --no-timing             leave the timing column/keys empty (byte-comparable outputs)\n"
@@ -74,6 +74,9 @@ constexpr const char* kUsage =
     "  --noise-yaw MIN,MAX         [deg] noise class: yaw std-dev (default 0,1)\n"
     "  --horizon N                 controller horizon Np (default 35)\n"
     "  --safety-margin M           [m] controller safety margin (default 0.02)\n"
+    "  --surprise-speed MIN,MAX    [m/s] surprise class: cruise speed (default 0.5,3)\n"
+    "  --surprise-distance MIN,MAX surprise class: distance ahead when the obstacles appear,\n"
+    "                              in braking distances at max_decel (default 0.2,3)\n"
     "\n"
     "Exit status: 0 ran, 1 a --fail-on property showed (or a file could not be written),\n"
     "2 bad arguments. Details: docs/montecarlo.md.\n";
@@ -224,6 +227,10 @@ std::map<std::string, Handler> generator_options() {
       {"--horizon", [](O& x, S o, S v) { x.batch.generator.horizon = positive_int(o, v, 1000); }},
       {"--safety-margin",
        [](O& x, S o, S v) { x.batch.generator.safety_margin_m = parse_number(o, v); }},
+      {"--surprise-speed",
+       [](O& x, S o, S v) { x.batch.generator.surprise_speed_m_s = parse_range(o, v); }},
+      {"--surprise-distance",
+       [](O& x, S o, S v) { x.batch.generator.surprise_distance_factor = parse_range(o, v); }},
   };
 }
 

@@ -38,11 +38,14 @@ enum class MismatchClass {
   delay,           ///< a plant command delay, declared to the controller or not
   noise,           ///< measurement noise on the lateral position and the yaw
   lag_unmodelled,  ///< as lag, but the controller's model has no lag (the delay is declared)
+  /// longitudinal control at a cruise speed; an obstacle or a road closure appears ahead at a
+  /// control step, from well beyond the braking distance to inside it (docs/montecarlo.md)
+  surprise,
 };
 
 /// All classes, in the documented order.
 const std::vector<MismatchClass>& all_classes();
-/// "ideal", "wheelbase", "lag", "delay", "noise", "lag_unmodelled".
+/// "ideal", "wheelbase", "lag", "delay", "noise", "lag_unmodelled", "surprise".
 const char* to_string(MismatchClass c);
 /// The class named `name`, or nothing.
 std::optional<MismatchClass> parse_class(const std::string& name);
@@ -75,6 +78,10 @@ struct GeneratorSettings {
   int max_delay_steps{2};            ///< lag, lag_unmodelled and delay: 0..this steps
   Range noise_e_y_m{0.0, 0.01};      ///< noise: simulation.noise.e_y_m
   Range noise_yaw_deg{0.0, 1.0};     ///< noise: simulation.noise.yaw_deg
+  Range surprise_speed_m_s{0.5, 3.0};  ///< surprise: the cruise (and start) speed
+  /// surprise: the distance from the body's front to the obstacle when it appears, as a multiple
+  /// of the braking distance at max_decel from the cruise speed
+  Range surprise_distance_factor{0.2, 3.0};
   // Controller.
   int horizon{35};
   double safety_margin_m{0.02};
@@ -99,7 +106,30 @@ struct Scene {
   int controller_delay_steps{0};  ///< the delay declared to (compensated by) the controller
   double noise_e_y_m{0};
   double noise_yaw_deg{0};
+  /// surprise: "obstacle" (one box in the lane), "wall", "gaps_2" or "gaps_3" (two or three
+  /// boxes side by side, the gaps narrower than the car); "" in the other classes
+  std::string surprise_kind;
+  double surprise_appear_time_s{0};  ///< surprise: when the obstacles appear [s]
+  double surprise_distance_m{0};     ///< surprise: the drawn distance ahead of the front [m]
   std::string scenario_json;  ///< the scene in the scenario file format
+};
+
+/// How a surprise scene went (docs/montecarlo.md, "The surprise class"), measured from the log:
+/// at the first control step after the obstacles appeared, the free distance d from the body's
+/// front to the nearest obstacle along the path and the true speed v; a stop exists when
+/// v^2 / (2 max_decel) + safety margin + 0.02 m <= d.
+struct SurpriseOutcome {
+  double speed_m_s{0};     ///< v
+  double distance_m{0};    ///< d
+  bool stop_exists{false};  ///< braking at max_decel from that step stops before the obstacle
+  /// [m/s] the true speed when the body first touched an obstacle; none without contact
+  std::optional<double> impact_speed_m_s;
+  /// [m/s] braking at max_decel from that step: sqrt(max(v^2 - 2 max_decel d, 0)) + 0.05
+  double impact_speed_bound_m_s{0};
+  Index emergency_steps{0};  ///< steps with status emergency_braking
+  /// a collision where a stop exists, an impact above the bound, a collision or a closure
+  /// inside the braking distance without emergency_braking, or a body corner off the road
+  bool failure{false};
 };
 
 /// Generates scene (mismatch, seed). Deterministic: the same arguments give the same scene.
@@ -132,6 +162,7 @@ struct SceneOutcome {
   double solve_time_max_us{0};
   double wall_time_s{0};
   std::string error;  ///< non-empty when the run threw (then nothing else is valid)
+  std::optional<SurpriseOutcome> surprise;  ///< the surprise class only
 };
 
 /// Parses the scene's scenario, runs it and evaluates it. Never throws: a failure of the run is
@@ -174,6 +205,7 @@ enum class Property {
   nan,
   unusable_status,
   error,
+  surprise_failure,  ///< SurpriseOutcome::failure
 };
 const std::vector<Property>& all_properties();
 const char* to_string(Property p);

@@ -30,6 +30,15 @@ std::string quoted(const std::string& text) {
   return q + "\"";
 }
 
+/// The surprise class's columns (empty in the other classes).
+std::string surprise_columns(const SceneOutcome& o) {
+  if (!o.surprise) return fmt::format("{},,,,,,,", o.scene.surprise_kind);
+  const SurpriseOutcome& u = *o.surprise;
+  return fmt::format("{},{:.6f},{:.6f},{},{},{:.6f},{},{}", o.scene.surprise_kind, u.distance_m,
+                     u.speed_m_s, bool_text(u.stop_exists), optional_text(u.impact_speed_m_s),
+                     u.impact_speed_bound_m_s, u.emergency_steps, bool_text(u.failure));
+}
+
 std::string csv_row(const SceneOutcome& o, bool timings) {
   const Scene& s = o.scene;
   auto count = [&o](const char* status) {
@@ -38,7 +47,7 @@ std::string csv_row(const SceneOutcome& o, bool timings) {
   };
   return fmt::format(
       "{},{},{:.3f},{:.3f},{:.3f},{},{:.3f},{:.6f},{:.6f},{},{},{},{},{:.6f},{:.6f},{},{},{},{},{},"
-      "{},{},{},{},{},{},{},{},{},{},{},{}\n",
+      "{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
       to_string(s.mismatch), s.seed, s.speed_m_s, s.road_left_m, s.road_right_m, s.obstacles,
       s.distance_m, s.wheelbase_error_pct, s.steer_time_constant_s, bool_text(s.lag_declared),
       s.plant_delay_steps, s.controller_delay_steps,
@@ -48,7 +57,7 @@ std::string csv_row(const SceneOutcome& o, bool timings) {
       bool_text(o.body_road_departure), length_text(o.road.body_m),
       bool_text(o.reference_road_departure), length_text(o.road.reference_m), bool_text(o.nan),
       o.steps, count("optimal"), count("relaxed"), count("suboptimal"), o.unusable_steps,
-      timings ? fmt::format("{:.2f}", o.solve_time_max_us) : std::string());
+      timings ? fmt::format("{:.2f}", o.solve_time_max_us) : std::string(), surprise_columns(o));
 }
 
 /// Rounded to 1 um (lengths) so the JSON reads well; null for none / non-finite.
@@ -59,6 +68,48 @@ json length_json(double v) {
 json optional_json(const std::optional<double>& v) { return v ? length_json(*v) : json(nullptr); }
 json rate_json(Index n, Index total) {
   return total ? json(std::round(1e6 * double(n) / double(total)) / 1e6) : json(nullptr);
+}
+
+/// The surprise class's figures (docs/montecarlo.md, "The surprise class"); null without
+/// surprise scenes.
+json surprise_json(const std::vector<const SceneOutcome*>& group) {
+  Index scenes = 0, with_stop = 0, hit_with_stop = 0, without_stop = 0, emergency_without = 0;
+  Index hits = 0, over_bound = 0, failures = 0;
+  double excess = -infinity<double>();
+  for (const SceneOutcome* o : group) {
+    if (!o->surprise) continue;
+    const SurpriseOutcome& u = *o->surprise;
+    ++scenes;
+    const bool hit = u.impact_speed_m_s.has_value();
+    hits += hit ? 1 : 0;
+    if (u.stop_exists) {
+      ++with_stop;
+      hit_with_stop += hit ? 1 : 0;
+    } else {
+      ++without_stop;
+      emergency_without += u.emergency_steps > 0 ? 1 : 0;
+    }
+    if (hit) {
+      excess = std::max(excess, *u.impact_speed_m_s - (u.impact_speed_bound_m_s - 0.05));
+      over_bound += *u.impact_speed_m_s > u.impact_speed_bound_m_s ? 1 : 0;
+    }
+    failures += u.failure ? 1 : 0;
+  }
+  if (scenes == 0) return nullptr;
+  json j;
+  j["scenes"] = scenes;
+  j["scenes_stop_exists"] = with_stop;
+  j["collisions_where_stop_exists"] = hit_with_stop;
+  j["scenes_no_stop"] = without_stop;
+  j["emergency_braking_where_no_stop"] = emergency_without;
+  j["collisions"] = hits;
+  j["impact_speed_over_bound"] = over_bound;
+  // The largest impact speed above braking at max_decel from the first step (without the
+  // 0.05 m/s allowance); null without contact.
+  j["max_impact_speed_excess_m_s"] = length_json(excess);
+  j["failures"] = failures;
+  j["failure_rate"] = rate_json(failures, scenes);
+  return j;
 }
 
 /// Counts, rates, extremes and the worst seeds of a group of outcomes.
@@ -106,6 +157,7 @@ json group_json(const std::vector<const SceneOutcome*>& group, bool timings) {
                      {"termination", o.termination}});
   }
   j["worst_by_body_clearance"] = worst;
+  if (json u = surprise_json(group); !u.is_null()) j["surprise"] = u;
   return j;
 }
 
@@ -119,7 +171,9 @@ std::string scenes_csv(const std::vector<SceneOutcome>& outcomes, bool timings) 
       "noise_yaw_deg,completed,termination,body_collisions,reference_collisions,"
       "body_clearance_min_m,reference_clearance_min_m,body_road_departure,body_road_margin_min_m,"
       "reference_road_departure,reference_road_margin_min_m,nan,steps,steps_optimal,"
-      "steps_relaxed,steps_suboptimal,steps_unusable,solve_time_max_us\n";
+      "steps_relaxed,steps_suboptimal,steps_unusable,solve_time_max_us,surprise_kind,"
+      "surprise_distance_m,surprise_speed_m_s,stop_exists,impact_speed_m_s,"
+      "impact_speed_bound_m_s,steps_emergency,surprise_failure\n";
   for (const SceneOutcome& o : outcomes) csv += csv_row(o, timings);
   return csv;
 }
@@ -147,7 +201,8 @@ const std::vector<Property>& all_properties() {
       Property::body_collision,      Property::reference_collision,
       Property::body_road_departure, Property::reference_road_departure,
       Property::incomplete,          Property::nan,
-      Property::unusable_status,     Property::error};
+      Property::unusable_status,     Property::error,
+      Property::surprise_failure};
   return properties;
 }
 
@@ -169,6 +224,8 @@ const char* to_string(Property p) {
       return "unusable_status";
     case Property::error:
       return "error";
+    case Property::surprise_failure:
+      return "surprise_failure";
   }
   return "unknown";
 }
@@ -197,6 +254,8 @@ bool shows(const SceneOutcome& o, Property p) {
       return o.unusable_steps > 0;
     case Property::error:
       return !o.error.empty();
+    case Property::surprise_failure:
+      return o.surprise && o.surprise->failure;
   }
   return false;
 }

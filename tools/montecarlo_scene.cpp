@@ -274,8 +274,15 @@ double path_length_bound(const GeneratorSettings& g) {
   const double obstacle = std::sqrt(2.0) * g.obstacle_size_m.max;
   const double per_obstacle = spacing + obstacle + 0.1;  // + the nudges of draw_obstacle
   const double tail = g.horizon * g.speed_m_s.max * ControllerSettings<double>{}.sample_time + 1.0;
-  return kStartS + g.max_obstacles * per_obstacle + std::max(kMinDistance, v.length + kExitLength) +
-         tail;
+  const double obstacles_need =
+      kStartS + g.max_obstacles * per_obstacle + std::max(kMinDistance, v.length + kExitLength) +
+      tail;
+  // The surprise class: its obstacles at their farthest, the exit, and its horizon's tail.
+  const double v_max = g.surprise_speed_m_s.max;
+  const double surprise_need = kStartS + v_max * 1.0 + v.length +
+                               g.surprise_distance_factor.max * v_max * v_max / (2 * v.max_decel) +
+                               0.3 + kExitLength + g.horizon * v_max * 0.05 + 1.0;
+  return std::max(obstacles_need, surprise_need);
 }
 
 }  // namespace
@@ -283,7 +290,8 @@ double path_length_bound(const GeneratorSettings& g) {
 const std::vector<MismatchClass>& all_classes() {
   static const std::vector<MismatchClass> classes{
       MismatchClass::ideal, MismatchClass::wheelbase, MismatchClass::lag,
-      MismatchClass::delay, MismatchClass::noise,     MismatchClass::lag_unmodelled};
+      MismatchClass::delay, MismatchClass::noise,     MismatchClass::lag_unmodelled,
+      MismatchClass::surprise};
   return classes;
 }
 
@@ -301,6 +309,8 @@ const char* to_string(MismatchClass c) {
       return "noise";
     case MismatchClass::lag_unmodelled:
       return "lag_unmodelled";
+    case MismatchClass::surprise:
+      return "surprise";
   }
   return "unknown";
 }
@@ -351,6 +361,8 @@ void GeneratorSettings::validate() const {
   if (!(horizon >= 1 && horizon <= 1000))
     fail("--horizon", fmt::format("must be in [1, 1000], got {}", horizon));
   number("--safety-margin", safety_margin_m, 0.0, 1.0);
+  range("--surprise-speed", surprise_speed_m_s, 0.1, 5.0);
+  range("--surprise-distance", surprise_distance_factor, 0.0, 10.0);
 }
 
 namespace {
@@ -380,7 +392,67 @@ void draw_mismatch(Scene& scene, const GeneratorSettings& g) {
       scene.noise_e_y_m = r6(rng.uniform(g.noise_e_y_m));
       scene.noise_yaw_deg = r6(rng.uniform(g.noise_yaw_deg));
       break;
+    case MismatchClass::surprise:
+      break;  // draw_surprise()
   }
+}
+
+constexpr double kSurpriseAppearTime = 1.0;  // [s] when the surprise obstacles appear
+constexpr double kSurpriseDepth = 0.3;       // [m] their length along the path
+constexpr const char* kSurpriseKinds[] = {"obstacle", "wall", "gaps_2", "gaps_3"};
+
+/// A box on the path: its rear face's centre at (s, e_y), kSurpriseDepth long along the path's
+/// heading there, `width` across.
+ObstacleSpec box_on_path(const ReferencePath<double>& path, double s, double e_y, double width) {
+  const double centre = s + 0.5 * kSurpriseDepth;
+  const Pose2<double> p = frenet_to_pose(path, FrenetState<double>{centre, e_y, 0.0});
+  ObstacleSpec o;
+  o.x_m = r6(p.x);
+  o.y_m = r6(p.y);
+  o.length_m = kSurpriseDepth;
+  o.width_m = r6(width);
+  o.yaw_deg = r6(p.yaw / kDeg);
+  o.appear_time_s = kSurpriseAppearTime;
+  return o;
+}
+
+/// The surprise class (docs/montecarlo.md, "The surprise class"): a cruise speed, and obstacles
+/// that appear at kSurpriseAppearTime at a distance ahead of the body's front drawn as a multiple
+/// of the braking distance: one box in the lane, a wall across the road, or two or three boxes
+/// side by side across it whose gaps (0 to 0.19 m) are narrower than the 0.2 m car. The vehicle
+/// starts on the path, aligned, at the cruise speed, so that it is at s_0 + v t when they appear.
+std::vector<ObstacleSpec> draw_surprise(Scene& scene, const GeneratorSettings& g,
+                                        const ReferencePath<double>& path) {
+  Random rng(scene.seed, kMismatch + 16 * static_cast<std::uint64_t>(scene.mismatch));
+  const VehicleParameters<double> v{};
+  scene.speed_m_s = r3(rng.uniform(g.surprise_speed_m_s));
+  const int kind = rng.integer(0, 3);
+  scene.surprise_kind = kSurpriseKinds[kind];
+  const double braking = scene.speed_m_s * scene.speed_m_s / (2 * v.max_decel);
+  scene.surprise_distance_m = r6(rng.uniform(g.surprise_distance_factor) * braking);
+  scene.surprise_appear_time_s = kSurpriseAppearTime;
+  const double face = kStartS + scene.speed_m_s * kSurpriseAppearTime +
+                      (v.length - v.rear_overhang) + scene.surprise_distance_m;
+  const double left = scene.road_left_m + 0.2, right = scene.road_right_m + 0.2;  // past the edges
+  std::vector<ObstacleSpec> out;
+  if (kind == 0) {
+    out.push_back(box_on_path(path, face, rng.symmetric(0.1), rng.uniform(0.1, 0.3)));
+    return out;
+  }
+  // Boundaries across the road, right to left: the edges and each gap's two sides.
+  std::vector<double> cuts{-right};
+  const int gaps = kind - 1;
+  const double middle = rng.symmetric(0.1);
+  for (int i = 0; i < gaps; ++i) {
+    const double centre = gaps == 1 ? middle : middle + (i == 0 ? -0.25 : 0.25);
+    const double gap = rng.uniform(0.0, 0.19);
+    cuts.push_back(centre - gap / 2);
+    cuts.push_back(centre + gap / 2);
+  }
+  cuts.push_back(left);
+  for (std::size_t i = 0; i + 1 < cuts.size(); i += 2)
+    out.push_back(box_on_path(path, face, 0.5 * (cuts[i] + cuts[i + 1]), cuts[i + 1] - cuts[i]));
+  return out;
 }
 
 /// The scene as a scenario (the file format's writer, scenario_to_json, makes it text): what
@@ -399,6 +471,10 @@ std::string scenario_text(const Scene& scene, const GeneratorSettings& g, const 
   sc.controller.horizon = g.horizon;
   sc.controller.safety_margin = g.safety_margin_m;
   sc.controller.delay_steps = scene.controller_delay_steps;
+  if (scene.mismatch == MismatchClass::surprise) {
+    sc.controller.longitudinal.enabled = true;
+    sc.controller.longitudinal.cruise_speed = scene.speed_m_s;
+  }
   sc.simulation.distance_m = scene.distance_m;
   // Three times the nominal time: a run that needs longer has stalled.
   sc.simulation.max_time_s = r3(3 * scene.distance_m / scene.speed_m_s + 5.0);
@@ -441,12 +517,21 @@ Scene generate_scene(const GeneratorSettings& g, MismatchClass mismatch, std::ui
     obstacles.push_back(d->spec);
     previous = d->passage;
   }
-  scene.obstacles = static_cast<int>(obstacles.size());
   const VehicleParameters<double> v{};
+  StartSpec from = start;
+  if (mismatch == MismatchClass::surprise) {
+    // The seed's path and road, the class's own obstacles, an aligned start on the path.
+    obstacles = draw_surprise(scene, g, path.path);
+    from.e_y_m = from.e_psi_deg = 0;
+    from.speed_m_s = scene.speed_m_s;
+    previous.s_max = kStartS + scene.speed_m_s * kSurpriseAppearTime + v.length +
+                     scene.surprise_distance_m + kSurpriseDepth;
+  }
+  scene.obstacles = static_cast<int>(obstacles.size());
   scene.distance_m =
-      r3(std::max(kMinDistance, previous.s_max - start.s_m + v.length + kExitLength));
+      r3(std::max(kMinDistance, previous.s_max - from.s_m + v.length + kExitLength));
   draw_mismatch(scene, g);
-  scene.scenario_json = scenario_text(scene, g, path, start, obstacles);
+  scene.scenario_json = scenario_text(scene, g, path, from, obstacles);
   return scene;
 }
 
@@ -455,6 +540,77 @@ namespace {
 bool finite_row(const sim::SimulationRow<double>& r) {
   return std::isfinite(r.steering_command) && std::isfinite(r.steering_actual) &&
          std::isfinite(r.x) && std::isfinite(r.y) && std::isfinite(r.yaw);
+}
+
+/// The true speed [m/s] when the body first touches an obstacle at or after row `from`, or none:
+/// the motion between rows is interpolated (pose linearly, speed linearly in time: exact while
+/// the acceleration is constant over a sample) on 50 sub-samples.
+std::optional<double> impact_speed(const RunResult& run, const VehicleParameters<double>& body,
+                                   std::size_t from) {
+  const auto& rows = run.log.rows;
+  for (std::size_t k = from; k + 1 < rows.size(); ++k) {
+    const auto& a = rows[k];
+    const auto& b = rows[k + 1];
+    for (int j = 0; j <= 50; ++j) {
+      const double f = j / 50.0;
+      const double yaw = a.yaw + f * wrap_angle(b.yaw - a.yaw);
+      const Pose2<double> p{a.x + f * (b.x - a.x), a.y + f * (b.y - a.y), yaw};
+      const auto box = pathmpc::detail::vehicle_footprint(p, body.length, body.width,
+                                                          body.rear_overhang);
+      for (const Obstacle<double>& o : run.obstacles) {
+        const pathmpc::detail::OrientedRectangle<double> r{o.x, o.y, o.length, o.width, o.yaw};
+        if (pathmpc::detail::rectangle_rectangle_signed_distance(box, r) < 0)
+          return a.speed + f * (b.speed - a.speed);
+      }
+    }
+  }
+  return std::nullopt;
+}
+
+/// The surprise class's judgement (SurpriseOutcome, docs/montecarlo.md).
+SurpriseOutcome surprise_outcome(const Scenario& sc, const RunResult& run,
+                                 const SceneOutcome& out) {
+  SurpriseOutcome u;
+  const auto& rows = run.log.rows;
+  const double t_appear = out.scene.surprise_appear_time_s;
+  std::size_t first = 0;
+  while (first < rows.size() && rows[first].t < t_appear - 1e-9) ++first;
+  const VehicleParameters<double>& car = sc.plant.vehicle;
+  const double a = car.max_decel;
+  if (first < rows.size()) {
+    // The nearest point of the obstacles along the path, from their outlines.
+    ProjectionSettings<double> ps;
+    ps.max_distance = std::numeric_limits<double>::infinity();
+    FrenetProjector<double> projector(sc.reference_path, ps);
+    double nearest = std::numeric_limits<double>::infinity();
+    for (const ObstacleSpec& o : sc.obstacles)
+      nearest = std::min(nearest, frenet_extent(projector, o, rows[first].s).s_min);
+    // From the body's foremost corner (on a curve the inner one reaches furthest along the path).
+    const auto& row = rows[first];
+    const auto body = pathmpc::detail::rectangle_corners(pathmpc::detail::vehicle_footprint(
+        Pose2<double>{row.x, row.y, row.yaw}, car.length, car.width, car.rear_overhang));
+    double front = -std::numeric_limits<double>::infinity();
+    for (const Vector2<double>& c : body)
+      front = std::max(front, projector.project(Pose2<double>{c.x(), c.y(), 0.0}, row.s).state.s);
+    u.speed_m_s = row.speed;
+    u.distance_m = nearest - front;
+    const double braking = u.speed_m_s * u.speed_m_s / (2 * a);
+    u.stop_exists = braking + sc.controller.safety_margin + 0.02 <= u.distance_m;
+    u.impact_speed_bound_m_s =
+        std::sqrt(std::max(u.speed_m_s * u.speed_m_s - 2 * a * u.distance_m, 0.0)) + 0.05;
+    u.impact_speed_m_s = impact_speed(run, car, first == 0 ? 0 : first - 1);
+  }
+  const auto it = out.status_counts.find("emergency_braking");
+  u.emergency_steps = it == out.status_counts.end() ? 0 : it->second;
+  const bool hit = u.impact_speed_m_s.has_value() || out.body_collisions > 0;
+  const bool closure = out.scene.surprise_kind != "obstacle";
+  const bool no_stop = !u.stop_exists && u.distance_m < u.speed_m_s * u.speed_m_s / (2 * a);
+  u.failure = (hit && u.stop_exists) ||
+              (u.impact_speed_m_s && *u.impact_speed_m_s > u.impact_speed_bound_m_s) ||
+              (hit && u.emergency_steps == 0) || (closure && no_stop && u.emergency_steps == 0) ||
+              out.body_road_departure || out.reference_road_departure || !out.error.empty() ||
+              first >= rows.size();
+  return u;
 }
 
 void evaluate(const RunResult& run, SceneOutcome& out) {
@@ -480,7 +636,8 @@ void evaluate(const RunResult& run, SceneOutcome& out) {
   out.status_counts = m.status_counts;
   out.unusable_steps = 0;
   for (const auto& kv : m.status_counts)
-    if (kv.first != "optimal" && kv.first != "relaxed" && kv.first != "suboptimal")
+    if (kv.first != "optimal" && kv.first != "relaxed" && kv.first != "suboptimal" &&
+        kv.first != "emergency_braking")
       out.unusable_steps += kv.second;  // the failures: usable(status) is false
   out.solve_time_max_us = m.solve_time_max_us;
   out.wall_time_s = run.wall_time_s;
@@ -496,6 +653,7 @@ SceneOutcome run_scene(const Scene& scene) {
         scene.scenario_json, ".", fmt::format("mc-{}-{}", to_string(scene.mismatch), scene.seed));
     const RunResult run = run_scenario(sc);
     evaluate(run, out);
+    if (scene.mismatch == MismatchClass::surprise) out.surprise = surprise_outcome(sc, run, out);
   } catch (const std::exception& e) {
     out.error = e.what();
     out.termination = "error: " + out.error;

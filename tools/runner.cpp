@@ -64,17 +64,38 @@ RunResult run_scenario(const Scenario& sc, const RowCallback& progress) {
   const ControllerSettings<double>& settings = sc.controller;
   MpcController<double> controller(vehicle, sc.reference_path, settings);
   run.obstacles = obstacles(sc);
-  controller.set_obstacles(run.obstacles);
+  // Obstacles with an appear_time_s join the controller's set at the first control step at or
+  // after that time (between steps, from the row callback of the step before).
+  std::vector<Obstacle<double>> visible;
+  auto visible_at = [&](double t) {
+    visible.clear();
+    for (std::size_t i = 0; i < sc.obstacles.size(); ++i)
+      if (sc.obstacles[i].appear_time_s <= t) visible.push_back(run.obstacles[i]);
+    return visible.size();
+  };
+  std::size_t shown = visible_at(1e-9 * settings.sample_time);
+  controller.set_obstacles(visible);
   sim::Plant<double> plant(sc.plant);
   plant.reset(start_pose(sc), 0.0, start_speed(sc));
   controller.reset(plant.steering());
 
   sim::SimulationSettings<double> ss = simulation_settings(sc);
-  if (progress) ss.progress = progress;
+  ss.progress = [&](const sim::SimulationRow<double>& row) {
+    if (shown < run.obstacles.size()) {
+      const double next = row.t + settings.sample_time * (1 + 1e-9);
+      if (visible_at(next) != shown) {
+        shown = visible.size();
+        controller.set_obstacles(visible);
+      }
+    }
+    if (progress) progress(row);
+  };
 
   const auto t0 = std::chrono::steady_clock::now();
   run.log = sim::run_closed_loop(controller, plant, controller.path(), ss);
   run.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  // The metrics measure every obstacle, appeared or not.
+  if (shown < run.obstacles.size()) controller.set_obstacles(run.obstacles);
   run.intervals = controller.obstacle_intervals();
   // What the controller's corridor planner used (derived once, in MpcController).
   run.inflation_m = controller.corridor().inflation().obstacle;

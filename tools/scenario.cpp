@@ -378,6 +378,7 @@ void parse_obstacles(const json& a, std::vector<ObstacleSpec>& out) {
     o.number("length_m", ob.length_m, ge(0));
     o.number("width_m", ob.width_m, ge(0));
     o.number("yaw_deg", ob.yaw_deg);
+    o.number("appear_time_s", ob.appear_time_s, ge(0));
     o.finish();
     out.push_back(ob);
   }
@@ -938,12 +939,14 @@ std::string scenario_to_json(const Scenario& sc, int indent) {
   j["start"] = start_json(sc.start);
   j["speed_m_s"] = sc.speed_m_s;
   j["obstacles"] = json::array();
-  for (const ObstacleSpec& o : sc.obstacles)
+  for (const ObstacleSpec& o : sc.obstacles) {
     j["obstacles"].push_back({{"x_m", o.x_m},
                               {"y_m", o.y_m},
                               {"length_m", o.length_m},
                               {"width_m", o.width_m},
                               {"yaw_deg", o.yaw_deg}});
+    if (o.appear_time_s > 0) j["obstacles"].back()["appear_time_s"] = o.appear_time_s;
+  }
   j["controller"] = controller_json(sc.controller);
   j["simulation"] = simulation_json(sc);
   return j.dump(indent, ' ', false, json::error_handler_t::replace);

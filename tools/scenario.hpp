@@ -85,6 +85,9 @@ struct ObstacleSpec {
   double length_m{0.14};  ///< along its heading [m], >= 0
   double width_m{0.14};   ///< across its heading [m], >= 0
   double yaw_deg{0.0};    ///< heading [deg]
+  /// [s] >= 0: the obstacle is given to the controller (set_obstacles()) from the first control
+  /// step at or after this time on; 0: from the start. The metrics count it all the time.
+  double appear_time_s{0.0};
 };
 
 /// The run's length: the keys of `simulation` that are not the plant's (those are in

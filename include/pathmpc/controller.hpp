@@ -151,6 +151,12 @@ enum class ControllerStatus : int {
                            ///< (after delay compensation) that is not finite or has
                            ///< |e_psi| >= pi/2: steering held
   projection_failed = -4,  ///< the pose is too far from the path: steering held
+  /// Longitudinal control only: no plan stops before an obstacle or a closed road ahead, nor
+  /// passes it with the body clear, within the limits (the stop point is nearer than the
+  /// braking distance at max_decel). The acceleration command is -max_decel until standstill
+  /// and the steering is this step's plan (which keeps the predicted overlap least); positive,
+  /// so usable(): the command must be applied (docs/conventions.md, "Emergency braking").
+  emergency_braking = 4,
 };
 
 /// The enumerator's name, e.g. "fallback_shifted".
@@ -170,6 +176,8 @@ constexpr const char* to_string(ControllerStatus s) {
       return "invalid_input";
     case ControllerStatus::projection_failed:
       return "projection_failed";
+    case ControllerStatus::emergency_braking:
+      return "emergency_braking";
   }
   return "unknown";
 }
@@ -178,7 +186,10 @@ constexpr const char* to_string(ControllerStatus s) {
 enum class MotionStatus : int {
   constant_speed = 0,  ///< longitudinal control is off
   driving = 1,         ///< no stop in the horizon
-  stopping = 2,        ///< the corridor ahead is closed: the plan brakes to a stop before it
+  /// the corridor ahead is closed, or the plan would meet an obstacle it cannot pass: the plan
+  /// brakes to a stop before it; also while ControllerStatus::emergency_braking brakes at
+  /// max_decel, until standstill
+  stopping = 2,
   stopped = 3,         ///< at standstill (<= standstill_speed) before a closed corridor
 };
 
@@ -361,7 +372,7 @@ class MpcController {
   /// @throws std::invalid_argument for a bad obstacle.
   void set_obstacles(const std::vector<Obstacle<Scalar>>& obstacles) {
     planner_.set_obstacles(obstacles);
-    closure_s_ = infinity<Scalar>();  // a stop point of the old obstacles is found anew
+    forget_stops();  // a stop point of the old obstacles is found anew
   }
 
   /// Pins the side on which obstacle i (index into the last set_obstacles()) is passed, e.g. from
@@ -369,7 +380,7 @@ class MpcController {
   /// @throws std::out_of_range when i is not an index into the obstacles.
   void set_obstacle_side(Index i, PassSide side) {
     planner_.set_side(i, side);
-    closure_s_ = infinity<Scalar>();
+    forget_stops();
   }
 
   /// Replaces the path (between steps; allocates: the path's copy, the projector's per-piece
@@ -406,6 +417,20 @@ class MpcController {
  private:
   using Clock = std::chrono::steady_clock;
   using FrenetVector = Eigen::Matrix<Scalar, 3, 1>;  // (s, e_y, e_psi)
+
+  // [m] the body's front stops this far before an obstacle's inflated start (the safety
+  // margin): the stop row is exact within a stage (docs/formulation.md §17, "Safe stop"), so the
+  // tolerance only covers the plant's rounding of the last centimetres, whatever the stage
+  // length; a stop that would pass it at max_decel is impossible (emergency_braking).
+  static constexpr double kStopTolerance = 0.005;
+  // [m] a predicted body row violated by more than the safety margin plus this overlaps the real
+  // obstacle: the plan drives into it (latch_stop_before_overlap()).
+  static constexpr double kOverlapTolerance = 0.001;
+  // An emergency swerve is kept while it halves the predicted overlap (latch_stop_before_overlap).
+  static constexpr double kSwerveGain = 0.5;
+  // A stop may use this share of the safety margin: braking at max_decel is judged against the
+  // obstacle's start inflated by the rest of it (stop_possible()).
+  static constexpr double kStopIntoMargin = 0.5;
 
   template <typename T>
   static const T& validated(const T& t) {
@@ -460,7 +485,14 @@ class MpcController {
     projector_.reset();
     planner_.reset_sides();
     condenser_.invalidate();
+    forget_stops();
+  }
+
+  // The stop points latched in arc length (docs/formulation.md §17, "Safe stop"): what
+  // set_obstacles(), set_obstacle_side(), reset() and set_path() forget.
+  void forget_stops() {
     closure_s_ = infinity<Scalar>();
+    overlap_stop_s_ = infinity<Scalar>();
   }
 
   static double micros(Clock::duration d) {
@@ -474,9 +506,11 @@ class MpcController {
   bool estimate_wheel(Scalar measured, bool wheel_measured);
   bool predict_start(const FrenetState<Scalar>& measured, Scalar speed);
   void linearise(Scalar ds);
+  Scalar front_reach() const;
+  Scalar known_stop_distance(Scalar ds) const;
   void constrain_body(Scalar ds);
   void linearise_body_points(Index k, const FrenetState<Scalar>& x, Scalar reach_stages);
-  Index bound_body_points(Index k, Scalar ds);
+  Index bound_body_points(Index k, Scalar ds, bool obstacles, Scalar front_cap);
   void speed_profile(Scalar ds);
   Scalar limit_change(Scalar s, Scalar ds) const;
   void shift_plan(Scalar s0, Scalar ds);
@@ -487,9 +521,12 @@ class MpcController {
     return longitudinal_ ? plan_shifted_(r, k) : plan_states_(r, std::min(k + 1, n - 1));
   }
   Scalar stop_distance(Scalar ds);
+  bool latch_stop_before_overlap(const QpResult<Scalar>& qr, Scalar ds);
+  bool emergency() const;
+  bool stop_possible(Scalar d) const;
   void linearise_lateral_accel(Scalar ds);
-  Scalar preview_offset(Index k, Scalar ds) const;
-  std::uint32_t build_qp(Scalar ds);
+  Scalar preview_offset(Index k, Scalar ds, Scalar front_cap) const;
+  std::uint32_t build_qp(Scalar ds, bool warm_shift);
   const StepResult<Scalar>& use_solution(const QpResult<Scalar>& qr, Clock::time_point t0);
   void shift_working_set();
   const StepResult<Scalar>& apply(const VectorX<Scalar>& z, ControllerStatus status,
@@ -521,6 +558,13 @@ class MpcController {
   MatrixX<Scalar> plan_shifted_;  // the plan at the new nodes (longitudinal; shift_plan())
   Scalar plan_s0_{0};             // where the last applied plan started
   Scalar closure_s_{infinity<Scalar>()};  // where the stages' closure stops the vehicle [m]
+  // Where the rear axle stops before an obstacle that this step's first plan would have met
+  // (latch_stop_before_overlap()), in arc length [m]; +inf: none.
+  Scalar overlap_stop_s_{infinity<Scalar>()};
+  Scalar stop_ahead_{infinity<Scalar>()};  // [m] the stop point known before the corridor
+  Scalar front_reach_{0};                  // [m] front_reach() of this step
+  Scalar d_stop_{infinity<Scalar>()};      // [m] from s_0 to this step's stop point
+  bool plan_overlap_{false};  // this step's plan meets an obstacle that no stop avoids
   bool stop_planned_{false};              // the stop point lies within the horizon
   bool stop_near_{false};                 // ... and at most a stage ahead
   StageData<Scalar> stage_;
@@ -580,18 +624,30 @@ const StepResult<Scalar>& MpcController<Scalar>::step(const Pose2<Scalar>& pose,
   linearise(ds);
   const auto t1 = Clock::now();
   // 5. Corridor, condensing and the warm start.
-  const std::uint32_t mask = build_qp(ds);
+  const std::uint32_t mask = build_qp(ds, true);
   const auto t2 = Clock::now();
   // 6. Solve.
-  const QpResult<Scalar>& qr = solver_.solve(qp_, mask);
-  const auto t3 = Clock::now();
-  r.qp_status = qr.status;
-  r.qp_iterations = qr.iterations;
+  const QpResult<Scalar>* qr = &solver_.solve(qp_, mask);
+  auto t3 = Clock::now();
   r.time_project_linearise_us = micros(t1 - t0);
   r.time_condense_us = micros(t2 - t1);
   r.time_solve_us = micros(t3 - t2);
+  r.qp_iterations = qr->iterations;
+  // 6a. A plan that meets an obstacle it cannot pass: once more with a stop before it
+  // (docs/formulation.md §17, "Safe stop"), warm-started from this solve's working set.
+  if (longitudinal_ && latch_stop_before_overlap(*qr, ds)) {
+    const std::uint32_t again = build_qp(ds, false);
+    const auto t4 = Clock::now();
+    qr = &solver_.solve(qp_, again);
+    const auto t5 = Clock::now();
+    r.time_condense_us += micros(t4 - t3);
+    r.time_solve_us += micros(t5 - t4);
+    r.qp_iterations += qr->iterations;
+    t3 = t5;
+  }
+  r.qp_status = qr->status;
   // 6-7. Classification, fallbacks and the command.
-  return use_solution(qr, t0);
+  return use_solution(*qr, t0);
 }
 
 // Clears what every step overwrites, so that a step that stops early reports no stale counts.
@@ -606,6 +662,7 @@ void MpcController<Scalar>::begin_step() {
   r.time_project_linearise_us = r.time_condense_us = r.time_solve_us = 0;
   r.qp_status = QpStatus::invalid_input;
   r.motion = longitudinal_ ? MotionStatus::driving : MotionStatus::constant_speed;
+  plan_overlap_ = false;
 }
 
 // The wheel angle at this measurement (docs/formulation.md §9, "Steering actuator"): the measured
@@ -700,6 +757,9 @@ void MpcController<Scalar>::constrain_body(Scalar ds) {
   // (body_point_curvature() averaged over the points at heading 0).
   const Scalar reach_stages =
       Scalar(0.25) * (body_points_.front().ahead + body_points_.back().ahead) / ds;
+  // The body's front never passes the stop point's (stop_ahead_ + front ahead of s_0), so the
+  // stages before it do not sweep beyond it either.
+  const Scalar front_cap = start.s + stop_ahead_ + front_reach_;
   Index closed = 0;
   first_closed_ = -1;
   for (Index k = 0; k < n; ++k) {
@@ -708,11 +768,14 @@ void MpcController<Scalar>::constrain_body(Scalar ds) {
         FrenetState<Scalar>{start.s + Scalar(k + 1) * ds, about_plan ? planned(0, k) : Scalar(0),
                             about_plan ? planned(1, k) : Scalar(0)},
         reach_stages);
-    if (bound_body_points(k, ds) > 0) {
+    // From the stage that holds the stop point on, the vehicle stands still before it: the
+    // stages' body rows take the road alone (the obstacle beyond the stop bounds no plan).
+    const bool beyond_stop = stop_ahead_ - Scalar(k) * ds < ds;
+    if (bound_body_points(k, ds, !beyond_stop, front_cap) > 0) {
       if (closed == 0) first_closed_ = k;
       ++closed;
     }
-    stage_.e_y_reference(k) = preview_offset(k, ds);
+    stage_.e_y_reference(k) = preview_offset(k, ds, front_cap);
   }
   result_.closed_stages = closed;
 }
@@ -724,14 +787,17 @@ void MpcController<Scalar>::constrain_body(Scalar ds) {
 // back to the path between two obstacles and meets the second too late. Where two obstacles pull
 // apart, the middle of the stage's own corridor.
 template <typename Scalar>
-Scalar MpcController<Scalar>::preview_offset(Index k, Scalar ds) const {
+Scalar MpcController<Scalar>::preview_offset(Index k, Scalar ds, Scalar front_cap) const {
   const Index per_side = settings_.body_points_per_side;
   const Scalar lower = stage_.body_bound.col(k).head(per_side).maxCoeff();
   const Scalar upper = stage_.body_bound.col(k).tail(per_side).minCoeff();
   const Scalar middle =
       std::isfinite(lower) && std::isfinite(upper) ? Scalar(0.5) * (lower + upper) : Scalar(0);
-  return planner_.preview_offset(side_s_lo_(0) - ds, side_s_hi_(per_side - 1) + ds,
-                                 settings_.corridor.preview_distance, middle);
+  // Nothing beyond the stop point's front (front_cap) is previewed: a plan that stops before an
+  // obstacle does not swerve towards its side (that yaws the body's front corner towards it).
+  const Scalar to = std::min(side_s_hi_(per_side - 1) + ds, front_cap);
+  const Scalar preview = std::min(settings_.corridor.preview_distance, front_cap - to);
+  return planner_.preview_offset(std::min(side_s_lo_(0) - ds, to), to, preview, middle);
 }
 
 // Stage k's rows: each point's linearised offset about x, and the arc lengths each position along
@@ -787,16 +853,21 @@ void MpcController<Scalar>::linearise_body_points(Index k, const FrenetState<Sca
 // rear neighbour to its front neighbour, widened by ds (what the body sweeps over the two stage
 // intervals next to the stage), so that an obstacle beside the side between two points bounds
 // both; tightened by the bulge of the straight piece of side between neighbours on a curve.
-// Returns the number of positions where the corridor is narrower than the body.
+// Without `obstacles`, the road's edges alone; no span reaches beyond front_cap (the body's front
+// at the stop point). Returns the number of positions where the corridor is narrower than the
+// body.
 template <typename Scalar>
-Index MpcController<Scalar>::bound_body_points(Index k, Scalar ds) {
+Index MpcController<Scalar>::bound_body_points(Index k, Scalar ds, bool obstacles,
+                                               Scalar front_cap) {
   const Index per_side = settings_.body_points_per_side;
   const Scalar spacing = vehicle_.length / Scalar(per_side - 1);
   Index closed = 0;
   for (Index i = 0; i < per_side; ++i) {
     const Index rear = std::max<Index>(i - 1, 0), front = std::min<Index>(i + 1, per_side - 1);
+    const Scalar to = std::min(side_s_hi_(front) + ds, front_cap);
+    const Scalar from = std::min(side_s_lo_(rear) - ds, to);
     const CorridorBounds<Scalar> b =
-        planner_.bounds_over(side_s_lo_(rear) - ds, side_s_hi_(front) + ds);
+        obstacles ? planner_.bounds_over(from, to) : planner_.road_over(from, to);
     const Scalar lower = b.lower + side_bulge(spacing, -body_kappa_, -b.lower);
     const Scalar upper = b.upper - side_bulge(spacing, body_kappa_, b.upper);
     stage_.body_bound(i, k) = lower;
@@ -839,6 +910,7 @@ void MpcController<Scalar>::speed_profile(Scalar ds) {
   const Scalar s0 = result_.predicted_start.s;
   const Scalar vc = settings_.longitudinal.cruise_speed, a_lat = vehicle_.max_lat_accel;
   const Scalar d_stop = stop_distance(ds);
+  d_stop_ = d_stop;
   for (Index j = 0; j < nodes; ++j) {
     const Scalar s = s0 + Scalar(j) * ds;
     const Scalar v_max = std::min(vc, path_.speed_limit(s));
@@ -860,11 +932,27 @@ void MpcController<Scalar>::speed_profile(Scalar ds) {
     profile_(j) = std::min(profile_(j), profile_(j + 1) + vehicle_.max_decel * ds);
   stop_planned_ = d_stop <= Scalar(n) * ds;
   stop_near_ = d_stop <= ds;
+  // From the stage that holds the stop point on, the linear model's E goes on below 0 at the
+  // stopping deceleration (the vehicle stands; E < 0 is the model's, not the plant's), and so
+  // does the reference: a reference of 0 there would pull the plan towards braking less, and
+  // win over the stop row's slack as the stop point nears the stage's start (measured: 9 mm
+  // past the stop with 4.5 m stages).
+  Scalar beyond_reference = 0, stopping_slope = 0;
   for (Index k = 0; k < n; ++k) {
     const Scalar ahead = d_stop - Scalar(k) * ds;  // from stage k's start to the stop point
     const bool beyond = ahead < ds;                // the stop lies in or before stage k
     stage_.energy_max(k) = profile_(k + 1);
     stage_.energy_reference(k) = profile_(k + 1);
+    if (beyond) {
+      if (stopping_slope == 0) {  // the first stage at or past the stop point
+        const Scalar e_start = k == 0 ? Scalar(0.5) * speed_ * speed_ : profile_(k);
+        stopping_slope = ahead > 0 ? std::max(-vehicle_.max_decel, -e_start / ahead)
+                                   : -vehicle_.max_decel;
+        beyond_reference = e_start;
+      }
+      beyond_reference += ds * stopping_slope;
+      stage_.energy_reference(k) = beyond_reference;
+    }
     stage_.energy_min(k) = beyond ? -infinity<Scalar>() : Scalar(0);
     stage_.energy_accel_gain(k) = beyond && ahead >= 0 ? ds - ahead : Scalar(0);
     // Else a path limit that changes at d into the stage bounds the energy there, E_k + d a_k,
@@ -891,18 +979,50 @@ Scalar MpcController<Scalar>::limit_change(Scalar s, Scalar ds) const {
   return d >= 0 && d < ds ? d : Scalar(-1);
 }
 
-// Distance [m] from s_0 to where the rear axle must stand still: the body's front (less a
-// quarter stage, for the rounding of the plant's stop) at the nearest obstacle that closes the
-// road (CorridorPlanner::distance_to_blockage(), exact in space), and at the stages' own corridor
-// when it closes (obstacles closing it together): the last node before the first closed stage,
-// remembered in arc length while the closure lasts, so that the stop point does not move with
-// the stage grid. +inf when nothing closes the road.
+// How far [m] along the path the body's front corners reach ahead of the rear axle at the start
+// of the plan (docs/formulation.md §12, "Body constraints": each corner's foot on the osculating
+// circle): on a curve the inner corner reaches further than length - rear_overhang (2 cm on a
+// 2 m radius for the 1:10 car), and a stop point from the centre line alone would let it touch.
+template <typename Scalar>
+Scalar MpcController<Scalar>::front_reach() const {
+  const FrenetState<Scalar>& x = result_.predicted_start;
+  const std::size_t per_side = body_points_.size() / 2;
+  Scalar reach = vehicle_.length - vehicle_.rear_overhang;
+  for (const std::size_t i : {per_side - 1, 2 * per_side - 1})
+    reach = std::max(reach, body_point_offset(path_, x, body_points_[i]).s - x.s);
+  return reach;
+}
+
+// Distance [m] from s_0 to where the rear axle must stand still, as far as it is known before
+// the corridor: the body's front kStopTolerance before the nearest obstacle (group) that closes
+// the road (CorridorPlanner::distance_to_blockage(), exact in space), or before the obstacle
+// that an earlier plan of this step or of a step since the obstacles were set would have met
+// (overlap_stop_s_). +inf when nothing stops the vehicle. docs/formulation.md §17, "Safe stop".
+template <typename Scalar>
+Scalar MpcController<Scalar>::known_stop_distance(Scalar ds) const {
+  const Scalar s0 = result_.predicted_start.s;
+  const Scalar front = front_reach_;
+  const Scalar reach = Scalar(profile_.size() - 1) * ds + front;
+  Scalar d = planner_.distance_to_blockage(s0, reach) - front - Scalar(kStopTolerance);
+  if (std::isfinite(overlap_stop_s_)) {
+    // On a closed path the latched point is ahead by less than 3/4 lap or behind by less than
+    // 1/4 (as the closure's below).
+    Scalar latched = overlap_stop_s_ - s0;
+    if (path_.closed()) latched = path_.wrap_s(latched + path_.length() / 4) - path_.length() / 4;
+    d = std::min(d, latched);
+  }
+  return d;
+}
+
+// The stop distance of this step (after the corridor): known_stop_distance(), and the stages' own
+// corridor when it closes (obstacles closing it together that the groups of
+// ObstacleInterval::closes_road do not catch, e.g. staggered in s): the last node before the first
+// closed stage, remembered in arc length while the closure lasts, so that the stop point does not
+// move with the stage grid.
 template <typename Scalar>
 Scalar MpcController<Scalar>::stop_distance(Scalar ds) {
   const Scalar s0 = result_.predicted_start.s;
-  const Scalar front = vehicle_.length - vehicle_.rear_overhang;
-  const Scalar reach = Scalar(profile_.size() - 1) * ds + front;
-  Scalar d = planner_.distance_to_blockage(s0, reach) - front - Scalar(0.25) * ds;
+  const Scalar d = stop_ahead_;
   if (first_closed_ < 0) {
     closure_s_ = infinity<Scalar>();
     return d;
@@ -918,6 +1038,51 @@ Scalar MpcController<Scalar>::stop_distance(Scalar ds) {
     closure_s_ = s0 + now;
   }
   return std::min(d, latched);
+}
+
+// The order of preference of docs/formulation.md §17, "Safe stop": a plan that passes with the
+// body clear, else one that stops before the obstacle, else emergency braking. When this step's
+// plan overlaps an obstacle (a body row violated by more than the safety margin, before any stop
+// point), the stop point lies where the body's front meets the nearest obstacle with a side at
+// that stage (at the stage's start when only the road bounds it). A stop there that braking at
+// max_decel can make is latched (set_obstacles() forgets it) and true asks for a second solve.
+// Else no stop exists: plan_overlap_ keeps this plan, whose corridor slack keeps the overlap
+// least, for emergency(); a pass may still open as the horizon moves on (a short horizon sees
+// only the start of a swerve), which clears it.
+template <typename Scalar>
+bool MpcController<Scalar>::latch_stop_before_overlap(const QpResult<Scalar>& qr, Scalar ds) {
+  plan_overlap_ = false;
+  if (!qr.x.allFinite() || std::isfinite(overlap_stop_s_)) return false;
+  condenser_.predict(qr.x, plan_states_);  // apply() predicts again from the final solution
+  const Index n = settings_.horizon, rows = stage_.body_bound.rows();
+  const Scalar s0 = result_.predicted_start.s, limit = settings_.safety_margin + kOverlapTolerance;
+  const Scalar front = front_reach_;
+  for (Index k = 0; k < n && stop_ahead_ - Scalar(k) * ds >= ds; ++k) {
+    Scalar worst = 0;
+    for (Index p = 0; p < rows; ++p)
+      worst = std::max(worst, stage_.body_violation(p, k, plan_states_(0, k), plan_states_(1, k)));
+    if (!(worst > limit)) continue;
+    const Scalar node = s0 + Scalar(k + 1) * ds;
+    const Scalar to_obstacle =
+        planner_.distance_to_bounding(s0, node - vehicle_.rear_overhang - ds, node + front + ds);
+    const Scalar d = std::isfinite(to_obstacle) ? to_obstacle - front - Scalar(kStopTolerance)
+                                                : Scalar(k) * ds;
+    if (!stop_possible(d)) {
+      // No stop: emergency braking, steered by this plan while its swerve takes the overlap to
+      // less than kSwerveGain of the body's going on at its present offset and heading (a pass
+      // may yet open); else straight, by the stop plan: yawing towards a box that cannot be
+      // cleared brings its front corner nearer and the impact faster.
+      plan_overlap_ = true;
+      Scalar straight = 0;
+      const FrenetState<Scalar>& start = result_.predicted_start;
+      for (Index p = 0; p < rows; ++p)
+        straight = std::max(straight, stage_.body_violation(p, k, start.e_y, start.e_psi));
+      if (worst < Scalar(kSwerveGain) * straight) return false;
+    }
+    overlap_stop_s_ = s0 + d;
+    return true;
+  }
+  return false;
 }
 
 // The lateral-acceleration rows (docs/formulation.md §17, "Lateral acceleration"). The limit
@@ -958,11 +1123,16 @@ void MpcController<Scalar>::linearise_lateral_accel(Scalar ds) {
 }
 
 // The corridor (docs/formulation.md §12), the steering reference, the condensed QP (§10, §13)
-// and the warm start (§14). Returns the QpUpdate mask of what changed since the last QP.
+// and, with warm_shift, the warm start (§14; a second solve in the same step starts from the
+// first one's working set instead). Returns the QpUpdate mask of what changed since the last QP.
 template <typename Scalar>
-std::uint32_t MpcController<Scalar>::build_qp(Scalar ds) {
+std::uint32_t MpcController<Scalar>::build_qp(Scalar ds, bool warm_shift) {
   const Index n = settings_.horizon;
   const FrenetState<Scalar>& start = result_.predicted_start;
+  if (longitudinal_) {
+    front_reach_ = front_reach();
+    stop_ahead_ = known_stop_distance(ds);
+  }
   constrain_body(ds);
   for (Index k = 0; k < n; ++k) {
     // An atan per stage unless the curvature repeats (a straight or circular stretch).
@@ -986,7 +1156,7 @@ std::uint32_t MpcController<Scalar>::build_qp(Scalar ds) {
   }
   const std::uint32_t mask = condenser_.condense(longitudinal_ ? full_sequence_ : sequence_, xa0,
                                                  stage_, settings_.weights, qp_);
-  if (have_plan_) shift_working_set();
+  if (have_plan_ && warm_shift) shift_working_set();
   return mask;
 }
 
@@ -1062,10 +1232,43 @@ const StepResult<Scalar>& MpcController<Scalar>::apply(const VectorX<Scalar>& z,
   // Stopped: at standstill with the stop point at most a stage ahead (a vehicle at rest far
   // before a closed road is about to drive up to it).
   const bool stop = stop_planned_;
-  const bool standing = speed_ <= settings_.longitudinal.standstill_speed && stop_near_;
+  const Scalar standstill = settings_.longitudinal.standstill_speed;
+  const bool standing = speed_ <= standstill && stop_near_;
   r.motion =
       !stop ? MotionStatus::driving : (standing ? MotionStatus::stopped : MotionStatus::stopping);
-  return command(z(layout.increment(0)), last_accel_ + z(layout.increment(0, 1)), status, t0);
+  // Stopped, the vehicle holds its brake: the stop row of a stage that begins at the stop point
+  // no longer reaches the acceleration, and a plan at rest would creep on.
+  const Scalar accel =
+      standing ? -vehicle_.max_decel : last_accel_ + z(layout.increment(0, 1));
+  if (!emergency()) return command(z(layout.increment(0)), accel, status, t0);
+  // The plan's steering (its corridor slack keeps the predicted overlap least) with the
+  // acceleration at -max_decel; the prediction's speed is that braking's.
+  r.motion = speed_ <= standstill ? MotionStatus::stopped : MotionStatus::stopping;
+  for (Index k = 0; k < settings_.horizon; ++k)
+    r.predicted_speed(k) = std::sqrt(std::max(
+        speed_ * speed_ - Scalar(2) * vehicle_.max_decel * Scalar(k + 1) * r.ds, Scalar(0)));
+  return command(z(layout.increment(0)), -vehicle_.max_decel, ControllerStatus::emergency_braking,
+                 t0);
+}
+
+// Emergency braking (docs/formulation.md §17, "Safe stop"): the stop point is nearer than the
+// braking distance at max_decel (stop_possible()), or the plan meets an obstacle that no stop
+// avoids (plan_overlap_): no plan stops before it. Braking at max_decel keeps E_0 - max_decel
+// d_stop as it is, so this holds until standstill unless a pass opens; at standstill past the
+// stop point (the body at or in the obstacle) it holds the brake.
+template <typename Scalar>
+bool MpcController<Scalar>::emergency() const {
+  return plan_overlap_ || (std::isfinite(d_stop_) && !stop_possible(d_stop_));
+}
+
+// True when braking at max_decel stops the rear axle within `d` [m] plus kStopTolerance and
+// kStopIntoMargin of the safety margin: the body's front then stops before the real obstacle
+// with half the margin to spare (the stop row is soft, so a stop into the margin brakes at
+// max_decel and is `relaxed`, not an emergency).
+template <typename Scalar>
+bool MpcController<Scalar>::stop_possible(Scalar d) const {
+  const Scalar e0 = Scalar(0.5) * speed_ * speed_;
+  return e0 <= vehicle_.max_decel * (d + Scalar(kStopTolerance) + kStopIntoMargin * settings_.safety_margin);
 }
 
 // The plan in path and world coordinates, and its corridor, for the caller.

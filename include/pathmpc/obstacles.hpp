@@ -79,9 +79,10 @@ struct ObstacleInterval {
   bool relevant{false};  ///< false when the obstacle lies entirely beyond a road edge, or farther
                          ///< than relevance_distance from the path (then only s_center and
                          ///< ey_center are filled, the other bounds are 0)
-  /// true when the (relevant) interval leaves less than CorridorInflation::gap_width between
-  /// itself and the road edge on both sides (the narrowest edges at its start, centre and end):
-  /// no side passes (docs/formulation.md §17, "Safe stop")
+  /// true when the (relevant) obstacle, together with the relevant obstacles whose intervals
+  /// overlap it in s (chained), leaves no gap of CorridorInflation::gap_width across the road
+  /// (between the narrowest edges over the group's span and the union of the members' lateral
+  /// extents): no way past (docs/formulation.md §17, "Safe stop")
   bool closes_road{false};
 };
 
@@ -224,6 +225,7 @@ class CorridorPlanner {
     std::sort(order_.begin(), order_.end(), [&](Index a, Index b) {
       return intervals_[std::size_t(a)].s_min < intervals_[std::size_t(b)].s_min;
     });
+    mark_closures();
     reset_sides();
     const Scalar tol = settings_.match_tolerance;
     for (std::size_t i = 0; i < obstacles_.size(); ++i) {
@@ -316,10 +318,29 @@ class CorridorPlanner {
   /// obstacle with a side whose interval meets the span. For a body that covers the span
   /// (docs/formulation.md §12, "Body constraints"). Allocation-free.
   CorridorBounds<Scalar> bounds_over(Scalar s_from, Scalar s_to) const {
+    return narrowed(road_over(s_from, s_to), s_from, s_to);
+  }
+
+  /// The road alone over [s_from, s_to] (what bounds_over() narrows): the narrowest edges at both
+  /// ends and the middle. Allocation-free.
+  CorridorBounds<Scalar> road_over(Scalar s_from, Scalar s_to) const {
     const Scalar mid = Scalar(0.5) * (s_from + s_to);
     const Scalar left = std::min({edge_left(s_from), edge_left(mid), edge_left(s_to)});
     const Scalar right = std::min({edge_right(s_from), edge_right(mid), edge_right(s_to)});
-    return narrowed({-right, left}, s_from, s_to);
+    return {-right, left};
+  }
+
+  /// Arc length [m] from s0 forward to the start (s_min) of the nearest obstacle with a side
+  /// whose interval meets [s_from, s_to]; 0 when s0 lies inside such an interval, +inf when
+  /// none meets the span. Where a plan that meets it must stop instead. Allocation-free.
+  Scalar distance_to_bounding(Scalar s0, Scalar s_from, Scalar s_to) const {
+    Scalar nearest = infinity<Scalar>();
+    for (const Index i : order_) {
+      const auto& iv = intervals_[std::size_t(i)];
+      if (sides_[std::size_t(i)] == PassSide::undecided || !meets(iv, s_from, s_to)) continue;
+      nearest = std::min(nearest, forward_distance(iv, s0));
+    }
+    return nearest;
   }
 
   /// Distance [m] from the centre line to the left edge of the corridor at arc length s from the
@@ -375,13 +396,17 @@ class CorridorPlanner {
     for (const Index i : order_) {
       const auto& iv = intervals_[std::size_t(i)];
       if (!iv.closes_road || !meets(iv, s0, s0 + reach)) continue;
-      // Forward distance (on a closed path the start may be more than half a lap ahead).
-      const Scalar ahead = covers(iv, s0)    ? Scalar(0)
-                           : path_->closed() ? path_->wrap_s(iv.s_min - s0)
-                                             : std::max(Scalar(0), iv.s_min - s0);
-      nearest = std::min(nearest, ahead);
+      nearest = std::min(nearest, forward_distance(iv, s0));
     }
     return nearest;
+  }
+
+  /// Arc length [m] from s0 forward to the interval's start: 0 when s0 lies inside it; on a
+  /// closed path the start may be more than half a lap ahead.
+  Scalar forward_distance(const ObstacleInterval<Scalar>& iv, Scalar s0) const {
+    return covers(iv, s0)    ? Scalar(0)
+           : path_->closed() ? path_->wrap_s(iv.s_min - s0)
+                             : std::max(Scalar(0), iv.s_min - s0);
   }
 
   /// With `stop` true, decide_sides() leaves an obstacle that closes the road
@@ -452,19 +477,57 @@ class CorridorPlanner {
     const Scalar road_l = edge_left(iv.s_center) + inflation_.road_edge;
     const Scalar road_r = edge_right(iv.s_center) + inflation_.road_edge;
     iv.relevant = (iv.ey_min < road_l) && (iv.ey_max > -road_r);
-    iv.closes_road = iv.relevant && leaves_no_side(iv);
     return iv;
   }
 
-  // ObstacleInterval::closes_road: once per obstacle, when it is mapped.
-  bool leaves_no_side(const ObstacleInterval<Scalar>& iv) const {
+  // ObstacleInterval::closes_road, decided on the obstacles together once they are all mapped
+  // (docs/formulation.md §17, "Safe stop"): the relevant obstacles (order_, sorted by s_min)
+  // form groups whose intervals overlap in s, chained; a group closes the road when no lateral
+  // gap across the road at the group's span (between the narrowest edges and the union of the
+  // members' [ey_min, ey_max]) is gap_width wide. Two boxes side by side with a gap narrower than
+  // the vehicle then close the road together, which neither does alone: deciding a side for each
+  // first would send the vehicle against an edge. Chaining is conservative: two members that do
+  // not overlap each other in s may leave a slalom between them; the vehicle then stops.
+  void mark_closures() {
+    std::size_t first = 0;
+    while (first < order_.size()) {
+      std::size_t last = first;
+      Scalar s_hi = intervals_[std::size_t(order_[first])].s_max;
+      while (last + 1 < order_.size() &&
+             intervals_[std::size_t(order_[last + 1])].s_min <= s_hi) {
+        ++last;
+        s_hi = std::max(s_hi, intervals_[std::size_t(order_[last])].s_max);
+      }
+      const bool closed = group_leaves_no_gap(first, last, s_hi);
+      for (std::size_t j = first; j <= last; ++j)
+        intervals_[std::size_t(order_[j])].closes_road = closed;
+      first = last + 1;
+    }
+  }
+
+  // True when the members order_[first..last] (spanning up to s_hi) leave no gap of gap_width
+  // across the road: the widest free interval between the right edge, the members' lateral
+  // extents (sorted by ey_min) and the left edge is narrower. Allocation-free: ahead_ (a per-step
+  // work vector, reserved for the obstacle count) holds the members while they are sorted.
+  bool group_leaves_no_gap(std::size_t first, std::size_t last, Scalar s_hi) {
+    const Scalar s_lo = intervals_[std::size_t(order_[first])].s_min;
     Scalar left = infinity<Scalar>(), right = infinity<Scalar>();
-    for (const Scalar s : {iv.s_min, iv.s_center, iv.s_max}) {
+    for (const Scalar s : {s_lo, Scalar(0.5) * (s_lo + s_hi), s_hi}) {
       left = std::min(left, edge_left(s));
       right = std::min(right, edge_right(s));
     }
+    ahead_.assign(order_.begin() + std::ptrdiff_t(first), order_.begin() + std::ptrdiff_t(last + 1));
+    std::sort(ahead_.begin(), ahead_.end(), [&](Index a, Index b) {
+      return intervals_[std::size_t(a)].ey_min < intervals_[std::size_t(b)].ey_min;
+    });
     const Scalar gap = inflation_.gap_width;
-    return iv.ey_max + gap > left && iv.ey_min - gap < -right;
+    Scalar free_from = -right;  // the lowest e_y not yet covered
+    for (const Index i : ahead_) {
+      const auto& iv = intervals_[std::size_t(i)];
+      if (iv.ey_min - free_from >= gap) return false;
+      free_from = std::max(free_from, iv.ey_max);
+    }
+    return !(left - free_from >= gap);
   }
 
   // b narrowed by every obstacle with a side whose interval meets [s_from, s_to].

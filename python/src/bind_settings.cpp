@@ -30,6 +30,7 @@ void bind_enums(py::module_& m) {
       .value("fallback_hold", ControllerStatus::fallback_hold)
       .value("invalid_input", ControllerStatus::invalid_input)
       .value("projection_failed", ControllerStatus::projection_failed)
+      .value("emergency_braking", ControllerStatus::emergency_braking)
       .def_property_readonly(
           "usable", [](ControllerStatus s) { return usable(s); },
           "True when the command came from this step's optimisation.");

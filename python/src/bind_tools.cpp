@@ -41,7 +41,9 @@ struct Validator<mc::GeneratorSettings> {
         {"--noise-e-y", "noise_e_y_m"},
         {"--noise-yaw", "noise_yaw_deg"},
         {"--horizon", "horizon"},
-        {"--safety-margin", "safety_margin_m"}};
+        {"--safety-margin", "safety_margin_m"},
+        {"--surprise-speed", "surprise_speed_m_s"},
+        {"--surprise-distance", "surprise_distance_factor"}};
     try {
       g.validate();
     } catch (const std::invalid_argument& e) {
@@ -136,6 +138,14 @@ void bind_scenario(py::module_& m) {
           "reference_path", [](const S& s) { return s.reference_path; },
           "A copy of the fitted path (with the road edges as its widths).")
       .def_property_readonly("obstacles", [](const S& s) { return tools::obstacles(s); })
+      .def_property_readonly(
+          "appear_time_s",
+          [](const S& s) {
+            std::vector<double> t;
+            for (const tools::ObstacleSpec& o : s.obstacles) t.push_back(o.appear_time_s);
+            return t;
+          },
+          "[s] per obstacle: when the run gives it to the controller (obstacles[].appear_time_s)")
       .def_property_readonly("start_pose", [](const S& s) { return tools::start_pose(s); })
       .def_property_readonly(
           "start_speed", &tools::start_speed,
@@ -165,7 +175,8 @@ void bind_generator(py::module_& m) {
       .value("lag", mc::MismatchClass::lag)
       .value("delay", mc::MismatchClass::delay)
       .value("noise", mc::MismatchClass::noise)
-      .value("lag_unmodelled", mc::MismatchClass::lag_unmodelled);
+      .value("lag_unmodelled", mc::MismatchClass::lag_unmodelled)
+      .value("surprise", mc::MismatchClass::surprise);
   py::class_<mc::Range>(m, "Range", "A closed interval [min, max] drawn from uniformly.")
       .def(py::init([](double lo, double hi) {
              return mc::Range{lo, hi};
@@ -205,7 +216,9 @@ void bind_generator(py::module_& m) {
       .field("noise_e_y_m", &G::noise_e_y_m, "Range")
       .field("noise_yaw_deg", &G::noise_yaw_deg, "Range")
       .field("horizon", &G::horizon, "")
-      .field("safety_margin_m", &G::safety_margin_m, "");
+      .field("safety_margin_m", &G::safety_margin_m, "")
+      .field("surprise_speed_m_s", &G::surprise_speed_m_s, "Range")
+      .field("surprise_distance_factor", &G::surprise_distance_factor, "Range");
   using Sc = mc::Scene;
   py::class_<Sc>(m, "Scene", "One generated scene: what was drawn and its scenario JSON.")
       .def_readonly("mismatch", &Sc::mismatch)
@@ -222,6 +235,9 @@ void bind_generator(py::module_& m) {
       .def_readonly("controller_delay_steps", &Sc::controller_delay_steps)
       .def_readonly("noise_e_y_m", &Sc::noise_e_y_m)
       .def_readonly("noise_yaw_deg", &Sc::noise_yaw_deg)
+      .def_readonly("surprise_kind", &Sc::surprise_kind)
+      .def_readonly("surprise_appear_time_s", &Sc::surprise_appear_time_s)
+      .def_readonly("surprise_distance_m", &Sc::surprise_distance_m)
       .def_readonly("scenario_json", &Sc::scenario_json);
   m.def(
       "generate_scene",
@@ -265,6 +281,15 @@ std::vector<mc::SceneOutcome> run_batch(mc::BatchSettings batch, const py::objec
 }
 
 void bind_outcomes(py::module_& m) {
+  using U = mc::SurpriseOutcome;
+  py::class_<U>(m, "SurpriseOutcome", "How a surprise-class scene went (montecarlo.md).")
+      .def_readonly("speed_m_s", &U::speed_m_s)
+      .def_readonly("distance_m", &U::distance_m)
+      .def_readonly("stop_exists", &U::stop_exists)
+      .def_readonly("impact_speed_m_s", &U::impact_speed_m_s)
+      .def_readonly("impact_speed_bound_m_s", &U::impact_speed_bound_m_s)
+      .def_readonly("emergency_steps", &U::emergency_steps)
+      .def_readonly("failure", &U::failure);
   using O = mc::SceneOutcome;
   py::class_<O>(m, "SceneOutcome", "What one Monte Carlo scene gave.")
       .def_readonly("scene", &O::scene)
@@ -285,7 +310,8 @@ void bind_outcomes(py::module_& m) {
       .def_readonly("unusable_steps", &O::unusable_steps)
       .def_readonly("solve_time_max_us", &O::solve_time_max_us)
       .def_readonly("wall_time_s", &O::wall_time_s)
-      .def_readonly("error", &O::error);
+      .def_readonly("error", &O::error)
+      .def_readonly("surprise", &O::surprise, "SurpriseOutcome (the surprise class), else None");
   m.def(
       "run_scene",
       [](mc::Scene scene) {  // a copy: the run must not see the caller's object change
