@@ -426,8 +426,6 @@ class MpcController {
   // [m] a predicted body row violated by more than the safety margin plus this overlaps the real
   // obstacle: the plan drives into it (latch_stop_before_overlap()).
   static constexpr double kOverlapTolerance = 0.001;
-  // An emergency swerve is kept while it halves the predicted overlap (latch_stop_before_overlap).
-  static constexpr double kSwerveGain = 0.5;
   // A stop may use this share of the safety margin: braking at max_decel is judged against the
   // obstacle's start inflated by the rest of it (stop_possible()).
   static constexpr double kStopIntoMargin = 0.5;
@@ -1068,16 +1066,17 @@ bool MpcController<Scalar>::latch_stop_before_overlap(const QpResult<Scalar>& qr
     const Scalar d = std::isfinite(to_obstacle) ? to_obstacle - front - Scalar(kStopTolerance)
                                                 : Scalar(k) * ds;
     if (!stop_possible(d)) {
-      // No stop: emergency braking, steered by this plan while its swerve takes the overlap to
-      // less than kSwerveGain of the body's going on at its present offset and heading (a pass
-      // may yet open); else straight, by the stop plan: yawing towards a box that cannot be
-      // cleared brings its front corner nearer and the impact faster.
+      // No stop: emergency braking. Braking in lane meets the obstacle at v^2 - 2 a d_contact;
+      // where that is faster than braking over the vehicle's width would stop from, the plan's
+      // swerve steers (a pass may yet open: a short horizon sees only the start of it); else the
+      // stop plan's, in lane: yawing towards a box that cannot be cleared brings the body's front
+      // corner nearer and the impact faster.
       plan_overlap_ = true;
-      Scalar straight = 0;
-      const FrenetState<Scalar>& start = result_.predicted_start;
-      for (Index p = 0; p < rows; ++p)
-        straight = std::max(straight, stage_.body_violation(p, k, start.e_y, start.e_psi));
-      if (worst < Scalar(kSwerveGain) * straight) return false;
+      const Scalar contact = d + Scalar(kStopTolerance) + settings_.safety_margin;
+      const Scalar a = vehicle_.max_decel;
+      if (speed_ * speed_ - Scalar(2) * a * std::max(contact, Scalar(0)) >
+          Scalar(2) * a * vehicle_.width)
+        return false;
     }
     overlap_stop_s_ = s0 + d;
     return true;
