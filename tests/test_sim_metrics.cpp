@@ -178,8 +178,10 @@ TEST_CASE("metrics: body and reference-point clearance of a pass at a known dist
   CHECK(m.obstacles[0].clearance_m == Approx(0.13));
   CHECK(m.obstacles[0].reference_point_clearance_m == Approx(0.13));
   CHECK(m.obstacles[0].side == "right");
-  CHECK(m.obstacles[0].closest_s >= 1.545 - 1e-9);
-  CHECK(m.obstacles[0].closest_s <= 2.135 + 1e-9);
+  // The closest approach lies on that stretch, up to the 1e-4 m to which the swept minimum is
+  // refined: hypot(0.005, 0.13) - 0.13 < 1e-4 allows 0.005 m before it.
+  CHECK(m.obstacles[0].closest_s >= 1.545 - 0.005);
+  CHECK(m.obstacles[0].closest_s <= 2.135 + 0.005);
   CHECK(m.collisions == 0);
   CHECK(m.reference_point_collisions == 0);
   REQUIRE(m.min_clearance_m);
@@ -330,14 +332,22 @@ TEST_CASE("metrics: side and closest row follow the body's closest approach", "[
   const double x1 = 2.0 - (0.385 * std::cos(yaw) - 0.1 * std::sin(yaw));
   const double gap = 0.33 - 0.385 * std::sin(yaw) - 0.1 * std::cos(yaw) - 0.07;
   REQUIRE(gap < 0.13);
-  const auto log = metrics_pose_log({{2.0, 0.3, 0.0}, {x1, -0.33, yaw}});
+  // The motion between the rows goes round the box: row 0's sample leaves it upwards and comes
+  // down far behind it (the trace), to row 1 at x = -1.3; row 1's sample moves straight ahead
+  // to row 2 (joined by an arc without a trace), where the corner, under the box from x = 1.93
+  // on, keeps the gap for the last 0.07 m.
+  auto log = metrics_pose_log({{2.0, 0.3, 0.0}, {-1.3, -0.33, yaw}, {x1, -0.33, yaw}});
+  for (std::size_t k = 0; k < log.rows.size(); ++k) log.rows[k].t = 0.1 * static_cast<double>(k);
+  log.trace = {{0.03, 2.0, 3.0, 0.0, 0}, {0.06, -1.3, 3.0, yaw, 0}};
   const Obstacle<double> box{2.0, 0.0, 0.14, 0.14, 0.0};
   const auto m = compute_metrics(log, kMetricsNoRoad, {box}, {interval(1.83, 2.17, -0.17, 0.17)},
                                  kCar, 25, 0.025);
   CHECK(m.obstacles[0].clearance_m == Approx(gap).margin(1e-12));
   CHECK(m.obstacles[0].reference_point_clearance_m == Approx(0.13).margin(1e-12));
   CHECK(m.obstacles[0].closest_row == 1);
-  CHECK(m.obstacles[0].closest_s == x1);
+  CHECK(m.obstacles[0].closest_pose.y == Approx(-0.33).margin(1e-12));
+  CHECK(m.obstacles[0].closest_s >= x1 - 0.07 - 1e-9);  // s = x in this log
+  CHECK(m.obstacles[0].closest_s <= x1 + 1e-9);
   CHECK(m.obstacles[0].side == "right");
 }
 

@@ -15,7 +15,9 @@
 ///  3. controller.step(plant.measured_pose(), speed), or with measure_steering also the plant's
 ///     wheel angle (controller.step(pose, speed, plant.steering()));
 ///  4. plant.step(command, speed, Ts); a row is logged (the state at t_k, the command, the wheel
-///     angle at t_k + Ts); then, if the controller reported projection_failed, the run ends.
+///     angle at t_k + Ts), and the plant's poses at the ends of its internal steps go to the
+///     log's trace (Plant::substep_poses(), the motion over the sample); then, if the controller
+///     reported projection_failed, the run ends.
 /// The caller puts the plant at its start (Plant::reset) and prepares the controller (e.g.
 /// set_obstacles, reset(plant.steering())); run_closed_loop() resets neither.
 
@@ -77,15 +79,31 @@ struct SimulationSettings {
 namespace detail {
 
 /// Reserves the rows a run of `target` metres is expected to log (1.5 x the steps it needs, at
-/// most the time limit's), so that logging does not reallocate in the loop.
+/// most the time limit's) and their trace (`substeps` poses per row), so that logging does not
+/// reallocate in the loop.
 template <typename Scalar>
 void reserve_rows(SimulationLog<Scalar>& log, Scalar target,
-                  const SimulationSettings<Scalar>& settings, Scalar ts) {
+                  const SimulationSettings<Scalar>& settings, Scalar ts, int substeps) {
   const Scalar steps_needed = target / (settings.speed * ts);
   const Scalar steps_time = settings.max_time / ts;
   const Scalar expected = std::min(Scalar(1.5) * steps_needed, steps_time) + Scalar(16);
-  if (std::isfinite(expected) && expected < Scalar(1e7))
+  if (std::isfinite(expected) && expected < Scalar(1e7)) {
     log.rows.reserve(static_cast<std::size_t>(expected));
+    if (expected * static_cast<Scalar>(substeps) < Scalar(1e7))
+      log.trace.reserve(static_cast<std::size_t>(expected) * static_cast<std::size_t>(substeps));
+  }
+}
+
+/// Appends the plant's poses over the sample that started at t (Plant::substep_poses(), evenly
+/// spaced in time over ts) to the trace, as poses of row `row`.
+template <typename Scalar>
+void append_trace(SimulationLog<Scalar>& log, const Plant<Scalar>& plant, Scalar t, Scalar ts,
+                  Index row) {
+  const auto& poses = plant.substep_poses();
+  const Scalar h = ts / static_cast<Scalar>(poses.size());
+  for (std::size_t i = 0; i < poses.size(); ++i)
+    log.trace.push_back(TracePose<Scalar>{t + static_cast<Scalar>(i + 1) * h, poses[i].x,
+                                          poses[i].y, poses[i].yaw, row});
 }
 
 /// The change of arc length from `previous` to `s`, taken in (-lap/2, lap/2] on a closed path
@@ -178,7 +196,7 @@ SimulationLog<Scalar> run_closed_loop(MpcController<Scalar>& controller, Plant<S
   const Scalar s_start = first.state.s;
   const Scalar target = settings.distance > 0 ? settings.distance
                                               : (closed ? lap : std::max(Scalar(0), lap - s_start));
-  detail::reserve_rows(log, target, settings, ts);
+  detail::reserve_rows(log, target, settings, ts, plant.internal_steps(ts));
 
   Scalar s_unwrapped = s_start;
   Scalar s_previous = s_start;
@@ -216,6 +234,7 @@ SimulationLog<Scalar> run_closed_loop(MpcController<Scalar>& controller, Plant<S
     else
       plant.step(res.steering, settings.speed, ts);
     log.rows.push_back(detail::make_row(t, s_unwrapped, pose, pr.state, res, plant.steering()));
+    detail::append_trace(log, plant, t, ts, static_cast<Index>(log.rows.size() - 1));
     log.rows.back().speed = speed_now;
     log.rows.back().accel_actual = longitudinal ? plant.acceleration() : Scalar(0);
     log.end_time = t + ts;

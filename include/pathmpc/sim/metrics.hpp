@@ -24,34 +24,57 @@
 ///    influence zone, up to the next sign change or the next row inside a zone. 0 when there is
 ///    no such sign change.
 ///  - the body: the vehicle's rectangle (VehicleParameters length x width, reaching
-///    rear_overhang behind the rear axle) at a row's true pose (x, y, yaw of the rear-axle
-///    centre); the reference point: the rear-axle centre itself.
-///  - clearance_m of an obstacle: the minimum over the rows of the signed distance between the
-///    body and the real (not inflated) obstacle rectangle; when they overlap it is minus the
-///    separating-axis penetration depth (detail/geometry.hpp). collisions = the number of
-///    obstacles with negative clearance_m: a collision is the body overlapping an obstacle.
-///    min_clearance_m / max_clearance_m: the smallest / largest clearance_m over the obstacles.
-///  - reference_point_clearance_m: the minimum over the rows of the signed distance from the
+///    rear_overhang behind the rear axle) at a true pose (x, y, yaw of the rear-axle centre);
+///    the reference point: the rear-axle centre itself.
+///  - the motion: the true poses at all times of the run, not only at the rows. Each row's
+///    pose is followed by the trace poses of its sample (SimulationLog::trace: the plant's
+///    internal steps), and consecutive poses are joined by the circular arc that the plant drove
+///    between them (detail/swept.hpp; exact up to RK4's error, as the plant holds the wheel
+///    angle and the speed over an internal step). A log without a trace (built by hand) joins
+///    consecutive rows by one such arc each: exact when the wheel angle and the speed were held
+///    over the sample (an ideal servo at constant speed), an approximation otherwise. The motion
+///    ends at the end of the last row's sample (with a trace) or at the last row (without).
+///  - clearance_m of an obstacle: the minimum over the motion of the signed distance between
+///    the body and the real (not inflated) obstacle rectangle; when they overlap it is minus the
+///    separating-axis penetration depth (detail/geometry.hpp). It is found by branch and bound
+///    (detail/swept.hpp: the signed distance is 1-Lipschitz in the largest displacement of a
+///    body point) to within 1e-4 m of the minimum (never above it by more, never below it), so
+///    a body that passes through a thin obstacle between two rows is a collision. collisions =
+///    the number of obstacles with negative clearance_m: a collision is the body overlapping an
+///    obstacle at any time. min_clearance_m / max_clearance_m: the smallest / largest
+///    clearance_m over the obstacles.
+///  - closest approach of an obstacle: where the motion attains its clearance_m: closest_t and
+///    closest_pose; closest_row is the row whose sample holds it (its t <= closest_t <= the next
+///    row's t); closest_s (and the e_y of side) are interpolated linearly in time between
+///    closest_row's s (e_y) and the next row's, or closest_row's own after the last row.
+///  - reference_point_clearance_m: the minimum over the rows (the samples, where the controller
+///    constrains it; not between them) of the signed distance from the
 ///    reference point to the obstacle rectangle inflated by half the vehicle width only (not the
 ///    safety margin), taken exactly as the rounded rectangle (Minkowski sum with a disc of radius
 ///    width/2); negative inside. This is the thesis's measure (the controller keeps this point
 ///    out of the inflated obstacle). reference_point_collisions counts the negative ones;
 ///    reference_point_min/max_clearance_m are its extremes over the obstacles.
 ///  - side: "left" / "right" of the obstacle, relative to the path direction: the sign of e_y -
-///    ey_center of its interval at the row of the body's closest approach (the row of minimum
-///    clearance_m, closest_row).
+///    ey_center of its interval at the body's closest approach (e_y interpolated as closest_s).
 ///  - road margin of a point: min(left(s) - e_y, e_y + right(s)) of its path-frame coordinates
 ///    (s, e_y), where left / right are the road edges: MetricsSettings::road_left / road_right
 ///    when set, else the path's width_left(s) / width_right(s) (as run_closed_loop() bounds the
 ///    run); positive inside the road, negative outside. A body corner's (s, e_y) is the exact
 ///    projection of the world corner onto the path (FrenetProjector, warm-started at the row's
 ///    s); a corner that cannot be projected (non-finite pose) has margin -inf.
-///  - min_road_margin_m: the smallest road margin of the four body corners over the rows;
-///    road_departure = min_road_margin_m < 0: leaving the road is a body corner crossing a road
-///    edge. reference_point_min_road_margin_m / reference_point_road_departure: the same for the
-///    reference point, from the row's logged (s, e_y). run_closed_loop() ends a run before
-///    logging a row whose reference point is off the road, so that departure shows in the log's
-///    termination rather than here; the body's is measured on the rows it did log. Both margins
+///  - min_road_margin_m: the smallest road margin of the four body corners at the rows and at
+///    the trace poses (each internal step of the plant; the margin is smooth along the motion,
+///    so these resolve its minimum to about the square of an internal step's travel times the
+///    corner path's curvature). A sample's trace poses are skipped when its rows' margins, less
+///    twice its body points' largest displacement (a margin that changes by at most 2 m per
+///    metre of displacement: a road whose width changes by at most 1 m per metre), bound them
+///    above the smallest margin found. road_departure = min_road_margin_m < 0: leaving the road
+///    is a body corner crossing a road edge at any internal step.
+///    reference_point_min_road_margin_m / reference_point_road_departure: the same for the
+///    reference point, from the row's logged (s, e_y), at the rows only. run_closed_loop() ends a
+///    run before logging a row whose reference point is off the road, so that departure shows in
+///    the log's termination rather than here; the body's is measured on the motion it did log
+///    (the last sample included). Both margins
 ///    are null (departure false) for an empty log, or when there is no road: the path has no
 ///    widths and neither edge is set.
 ///  - median, p99: percentile(values, 0.5) and percentile(values, 0.99), linear interpolation
@@ -61,6 +84,7 @@
 #include <pathmpc/bicycle.hpp>
 #include <pathmpc/common.hpp>
 #include <pathmpc/detail/geometry.hpp>
+#include <pathmpc/detail/swept.hpp>
 #include <pathmpc/detail/validate.hpp>
 #include <pathmpc/frenet.hpp>
 #include <pathmpc/obstacles.hpp>
@@ -105,11 +129,28 @@ struct SimulationRow {
   std::string motion;          ///< to_string of the controller's MotionStatus
 };
 
+/// A true pose between two samples of a run (SimulationLog::trace).
+template <typename Scalar>
+struct TracePose {
+  Scalar t{0};    ///< [s] its time
+  Scalar x{0};    ///< [m] true pose of the rear-axle centre
+  Scalar y{0};    ///< [m]
+  Scalar yaw{0};  ///< [rad]
+  Index row{0};   ///< the row whose sample, from its t to the next row's, holds this pose
+};
+
 /// All rows of a run and how it ended.
 template <typename Scalar>
 struct SimulationLog {
   std::vector<SimulationRow<Scalar>> rows;  ///< one per controller step, in time order
-  bool completed{false};                    ///< the distance was travelled
+  /// The true motion between the rows: the plant's pose at the end of each of its internal steps
+  /// (Plant::substep_poses()), in time order, each with the row of its sample; the last of row
+  /// k's is the pose of row k + 1 (or where the run ended, after the last row). Consecutive
+  /// poses, from the row's pose on, are joined by the arcs that the plant drove
+  /// (detail/swept.hpp). Empty for a log built by hand: compute_metrics() then joins consecutive
+  /// rows by one arc each (file comment). Not part of write_csv().
+  std::vector<TracePose<Scalar>> trace;
+  bool completed{false};  ///< the distance was travelled
   /// the run ended with the vehicle stopped before a closed corridor (longitudinal control)
   bool stopped{false};
   Scalar end_time{0};       ///< [s] when the run ended (the distance travelled, the stop, ...)
@@ -143,8 +184,11 @@ struct ObstacleMetrics {
   /// [m] reference point to the rectangle inflated by half the vehicle width (rounded corners)
   Scalar reference_point_clearance_m{infinity<Scalar>()};
   std::string side{"none"};  ///< "left" / "right" at closest_row; "none" for an empty log
-  Index closest_row{-1};     ///< row of minimum clearance_m (the body's closest approach)
-  Scalar closest_s{0};       ///< [m] its s
+  /// the row whose sample holds the body's closest approach (minimum clearance_m); -1: none
+  Index closest_row{-1};
+  Scalar closest_s{0};           ///< [m] s of closest_row
+  Scalar closest_t{0};           ///< [s] the time of the closest approach (between the rows)
+  Pose2<Scalar> closest_pose{};  ///< the true pose of the rear-axle centre at closest_t
 };
 
 /// Options of compute_metrics().
@@ -400,34 +444,128 @@ std::vector<pathmpc::detail::OrientedRectangle<Scalar>> body_rectangles(
   return bodies;
 }
 
-/// Body and reference-point clearance, the body's closest row and the side of one obstacle.
+/// The true motion of a run as knots (known poses) joined by arcs (detail/swept.hpp): each
+/// row's pose followed by its trace poses, or the rows alone without a trace (file comment).
 template <typename Scalar>
-ObstacleMetrics<Scalar> obstacle_metrics(
-    const std::vector<SimulationRow<Scalar>>& rows,
-    const std::vector<pathmpc::detail::OrientedRectangle<Scalar>>& bodies,
-    const Obstacle<Scalar>& o, const ObstacleInterval<Scalar>& interval,
-    const VehicleParameters<Scalar>& vehicle) {
-  const pathmpc::detail::OrientedRectangle<Scalar> rect{o.x, o.y, o.length, o.width, o.yaw};
-  const Scalar radius = Scalar(0.5) * vehicle.width;
-  ObstacleMetrics<Scalar> om;
+struct SweptMotion {
+  std::vector<Pose2<Scalar>> knots;                       ///< in time order
+  std::vector<Scalar> knot_t;                             ///< [s] their times
+  std::vector<Index> knot_row;                            ///< the row whose sample holds each knot
+  std::vector<pathmpc::detail::ArcPiece<Scalar>> pieces;  ///< knots[j] -> knots[j + 1]
+  /// [m] per piece: arc + reach |dpsi|, the most a body point moves along it (detail/swept.hpp)
+  std::vector<Scalar> rates;
+  std::vector<std::size_t> sample_start;       ///< per row its knot, then the last knot
+  std::vector<Scalar> sample_sweep;            ///< [m] per row: the sum of the rates of its pieces
+  std::vector<Vector2<Scalar>> sample_centre;  ///< [m] per row: the body's centre at its knot
+};
+
+/// The knots of the run: each row's pose, then the trace poses of its sample, but not the last
+/// one when it is the next row's pose (kept once, as that row's).
+/// @throws std::invalid_argument when the trace is not in row order or names a row not logged.
+template <typename Scalar>
+void add_knots(const SimulationLog<Scalar>& log, SweptMotion<Scalar>& m) {
+  const auto& rows = log.rows;
+  const auto& trace = log.trace;
+  auto add = [&](Scalar x, Scalar y, Scalar yaw, Scalar t, std::size_t row) {
+    m.knots.push_back(Pose2<Scalar>{x, y, yaw});
+    m.knot_t.push_back(t);
+    m.knot_row.push_back(static_cast<Index>(row));
+  };
+  std::size_t next = 0;  // the first trace pose not yet taken
   for (std::size_t k = 0; k < rows.size(); ++k) {
-    const auto& r = rows[k];
-    const Scalar c = pathmpc::detail::rectangle_rectangle_signed_distance(bodies[k], rect);
-    if (c < om.clearance_m) {
-      om.clearance_m = c;
-      om.closest_row = static_cast<Index>(k);
-      om.closest_s = r.s;
+    m.sample_start.push_back(m.knots.size());
+    add(rows[k].x, rows[k].y, rows[k].yaw, rows[k].t, k);
+    for (; next < trace.size() && trace[next].row == static_cast<Index>(k); ++next) {
+      const TracePose<Scalar>& p = trace[next];
+      const bool last = next + 1 == trace.size() || trace[next + 1].row != p.row;
+      const bool is_next_row = last && k + 1 < rows.size() && p.x == rows[k + 1].x &&
+                               p.y == rows[k + 1].y && p.yaw == rows[k + 1].yaw;
+      if (!is_next_row) add(p.x, p.y, p.yaw, p.t, k);
     }
-    om.reference_point_clearance_m = std::min(
-        om.reference_point_clearance_m, pathmpc::detail::point_rounded_rectangle_signed_distance(
-                                            Vector2<Scalar>(r.x, r.y), rect, radius));
   }
-  // No finite clearance at all (e.g. NaN poses): no closest row, the side stays unknown.
-  if (om.closest_row >= 0) {
-    const auto& closest = rows[static_cast<std::size_t>(om.closest_row)];
-    om.side = closest.e_y - interval.ey_center >= 0 ? "left" : "right";
+  if (next < trace.size())
+    throw std::invalid_argument("compute_metrics: SimulationLog.trace[" + std::to_string(next) +
+                                "].row = " + std::to_string(trace[next].row) +
+                                " is out of order or not a row of the log (" +
+                                std::to_string(rows.size()) + " rows)");
+  m.sample_start.push_back(m.knots.size() - 1);
+}
+
+/// The swept motion of a log with rows (file comment).
+/// @throws std::invalid_argument as add_knots().
+template <typename Scalar>
+SweptMotion<Scalar> swept_motion(const SimulationLog<Scalar>& log,
+                                 const VehicleParameters<Scalar>& vehicle) {
+  SweptMotion<Scalar> m;
+  const std::size_t n = log.rows.size() + log.trace.size();
+  m.knots.reserve(n);
+  m.knot_t.reserve(n);
+  m.knot_row.reserve(n);
+  add_knots(log, m);
+  // The farthest body point from the rear-axle centre: a front or a rear corner.
+  const Scalar reach =
+      std::hypot(std::max(vehicle.length - vehicle.rear_overhang, vehicle.rear_overhang),
+                 Scalar(0.5) * vehicle.width);
+  const std::size_t pieces = m.knots.size() - 1;
+  m.pieces.resize(pieces);
+  m.rates.resize(pieces);
+  for (std::size_t j = 0; j < pieces; ++j) {
+    m.pieces[j] = pathmpc::detail::arc_piece(m.knots[j], m.knots[j + 1]);
+    m.rates[j] = m.pieces[j].arc + reach * std::abs(m.pieces[j].dpsi);
   }
-  return om;
+  const std::size_t samples = log.rows.size();
+  m.sample_sweep.assign(samples, Scalar(0));
+  m.sample_centre.resize(samples);
+  const Scalar ahead = Scalar(0.5) * vehicle.length - vehicle.rear_overhang;
+  for (std::size_t k = 0; k < samples; ++k) {
+    for (std::size_t j = m.sample_start[k]; j < m.sample_start[k + 1]; ++j)
+      m.sample_sweep[k] += m.rates[j];
+    const Pose2<Scalar>& p = m.knots[m.sample_start[k]];
+    m.sample_centre[k] =
+        Vector2<Scalar>(p.x + ahead * std::cos(p.yaw), p.y + ahead * std::sin(p.yaw));
+  }
+  return m;
+}
+
+/// [m] How close to the minimum over the motion the body's clearance is computed.
+template <typename Scalar>
+inline constexpr Scalar kSweptTolerance = Scalar(1e-4);
+
+/// The body's clearance of one obstacle over the swept motion, and where it is smallest (file
+/// comment), into om. A sample is skipped while its circles bound says it cannot come closer:
+/// the body's centre moves at most the sample's sweep, and the rectangles lie in their
+/// circumscribed circles (a bound that holds for the penetration depth too).
+template <typename Scalar>
+void swept_clearance(const std::vector<SimulationRow<Scalar>>& rows,
+                     const SweptMotion<Scalar>& motion,
+                     const pathmpc::detail::OrientedRectangle<Scalar>& rect,
+                     const VehicleParameters<Scalar>& vehicle,
+                     std::vector<pathmpc::detail::SweptCandidate<Scalar>>& heap,
+                     ObstacleMetrics<Scalar>& om) {
+  const Scalar radii = std::hypot(Scalar(0.5) * vehicle.length, Scalar(0.5) * vehicle.width) +
+                       std::hypot(Scalar(0.5) * rect.length, Scalar(0.5) * rect.width);
+  auto bound = [&](std::size_t k) {
+    const Vector2<Scalar>& c = motion.sample_centre[k];
+    return std::hypot(c.x() - rect.x, c.y() - rect.y) - radii - motion.sample_sweep[k];
+  };
+  auto clearance = [&](const Pose2<Scalar>& pose) {
+    return pathmpc::detail::rectangle_rectangle_signed_distance(
+        pathmpc::detail::vehicle_footprint(pose, vehicle.length, vehicle.width,
+                                           vehicle.rear_overhang),
+        rect);
+  };
+  const pathmpc::detail::SweptMinimum<Scalar> best =
+      pathmpc::detail::swept_minimum(motion.knots, motion.pieces, motion.rates, motion.sample_start,
+                                     bound, clearance, kSweptTolerance<Scalar>, heap);
+  if (!best.found) return;  // no finite clearance (e.g. NaN poses): no closest row
+  const std::size_t j = best.knot;
+  const Scalar f = best.fraction;
+  om.clearance_m = best.value;
+  om.closest_row = motion.knot_row[j];
+  om.closest_s = rows[static_cast<std::size_t>(om.closest_row)].s;
+  om.closest_pose = f > 0 ? motion.pieces[j].at(f) : motion.knots[j];
+  om.closest_t =
+      f > 0 ? motion.knot_t[j] + f * (motion.knot_t[j + 1] - motion.knot_t[j]) : motion.knot_t[j];
 }
 
 /// Sets v to x when it is unset, else to min(*v, x).
@@ -439,6 +577,57 @@ void keep_min(std::optional<Scalar>& v, Scalar x) {
 template <typename Scalar>
 void keep_max(std::optional<Scalar>& v, Scalar x) {
   v = v ? std::max(*v, x) : x;
+}
+
+/// Body and reference-point clearance, the body's closest approach and the side of one obstacle.
+/// The closest approach's s and e_y are interpolated linearly in time between its row's and the
+/// next row's (its row's own after the last row).
+template <typename Scalar>
+ObstacleMetrics<Scalar> obstacle_metrics(
+    const std::vector<SimulationRow<Scalar>>& rows, const SweptMotion<Scalar>& motion,
+    const Obstacle<Scalar>& o, const ObstacleInterval<Scalar>& interval,
+    const VehicleParameters<Scalar>& vehicle,
+    std::vector<pathmpc::detail::SweptCandidate<Scalar>>& heap) {
+  const pathmpc::detail::OrientedRectangle<Scalar> rect{o.x, o.y, o.length, o.width, o.yaw};
+  const Scalar radius = Scalar(0.5) * vehicle.width;
+  ObstacleMetrics<Scalar> om;
+  for (const auto& r : rows)  // the thesis's measure, at the samples
+    om.reference_point_clearance_m = std::min(
+        om.reference_point_clearance_m, pathmpc::detail::point_rounded_rectangle_signed_distance(
+                                            Vector2<Scalar>(r.x, r.y), rect, radius));
+  swept_clearance(rows, motion, rect, vehicle, heap, om);
+  if (om.closest_row < 0) return om;
+  const std::size_t k = static_cast<std::size_t>(om.closest_row);
+  Scalar e_y = rows[k].e_y;
+  om.closest_s = rows[k].s;
+  if (k + 1 < rows.size() && rows[k + 1].t > rows[k].t) {
+    const Scalar f = std::min(
+        Scalar(1), std::max(Scalar(0), (om.closest_t - rows[k].t) / (rows[k + 1].t - rows[k].t)));
+    om.closest_s += f * (rows[k + 1].s - rows[k].s);
+    e_y += f * (rows[k + 1].e_y - rows[k].e_y);
+  }
+  om.side = e_y - interval.ey_center >= 0 ? "left" : "right";
+  return om;
+}
+
+/// The obstacles' figures, their collision counts and the clearance extremes into m.
+template <typename Scalar>
+void add_obstacle_metrics(const std::vector<SimulationRow<Scalar>>& rows,
+                          const SweptMotion<Scalar>& motion,
+                          const std::vector<Obstacle<Scalar>>& obstacles,
+                          const std::vector<ObstacleInterval<Scalar>>& intervals,
+                          const VehicleParameters<Scalar>& vehicle, Metrics<Scalar>& m) {
+  std::vector<pathmpc::detail::SweptCandidate<Scalar>> heap;
+  for (std::size_t i = 0; i < obstacles.size(); ++i) {
+    const ObstacleMetrics<Scalar>& om = m.obstacles[i] =
+        obstacle_metrics(rows, motion, obstacles[i], intervals[i], vehicle, heap);
+    if (om.clearance_m < 0) ++m.collisions;
+    if (om.reference_point_clearance_m < 0) ++m.reference_point_collisions;
+    keep_min(m.min_clearance_m, om.clearance_m);
+    keep_max(m.max_clearance_m, om.clearance_m);
+    keep_min(m.reference_point_min_clearance_m, om.reference_point_clearance_m);
+    keep_max(m.reference_point_max_clearance_m, om.reference_point_clearance_m);
+  }
 }
 
 /// The outcome, the run's time, the speed range, the lateral acceleration v^2 tan(delta) / l (the
@@ -485,25 +674,6 @@ void add_motion_metrics(const SimulationLog<Scalar>& log,
   }
 }
 
-/// The obstacles' figures, their collision counts and the clearance extremes into m.
-template <typename Scalar>
-void add_obstacle_metrics(const std::vector<SimulationRow<Scalar>>& rows,
-                          const std::vector<pathmpc::detail::OrientedRectangle<Scalar>>& bodies,
-                          const std::vector<Obstacle<Scalar>>& obstacles,
-                          const std::vector<ObstacleInterval<Scalar>>& intervals,
-                          const VehicleParameters<Scalar>& vehicle, Metrics<Scalar>& m) {
-  for (std::size_t i = 0; i < obstacles.size(); ++i) {
-    const ObstacleMetrics<Scalar>& om = m.obstacles[i] =
-        obstacle_metrics(rows, bodies, obstacles[i], intervals[i], vehicle);
-    if (om.clearance_m < 0) ++m.collisions;
-    if (om.reference_point_clearance_m < 0) ++m.reference_point_collisions;
-    keep_min(m.min_clearance_m, om.clearance_m);
-    keep_max(m.max_clearance_m, om.clearance_m);
-    keep_min(m.reference_point_min_clearance_m, om.reference_point_clearance_m);
-    keep_max(m.reference_point_max_clearance_m, om.reference_point_clearance_m);
-  }
-}
-
 /// The road margin of a point at path-frame (s, e_y) (file comment); -inf when e_y is not finite.
 template <typename Scalar>
 Scalar road_margin(const ReferencePath<Scalar>& path, const MetricsSettings<Scalar>& settings,
@@ -514,26 +684,63 @@ Scalar road_margin(const ReferencePath<Scalar>& path, const MetricsSettings<Scal
   return std::min(left - e_y, e_y + right);
 }
 
-/// The road margins of the body corners and of the reference point over the rows, and whether
-/// they left the road, into m (file comment). rows is not empty and there is a road.
+/// The smallest road margin of the body's corners at one pose (file comment), projected with
+/// the warm start s_guess; -inf for a corner that cannot be projected.
+template <typename Scalar>
+Scalar body_road_margin(FrenetProjector<Scalar>& projector, const ReferencePath<Scalar>& path,
+                        const MetricsSettings<Scalar>& settings,
+                        const pathmpc::detail::OrientedRectangle<Scalar>& body, Scalar s_guess) {
+  Scalar margin = infinity<Scalar>();
+  for (const Vector2<Scalar>& c : pathmpc::detail::rectangle_corners(body)) {
+    const ProjectionResult<Scalar> p = projector.project(Pose2<Scalar>{c.x(), c.y(), 0}, s_guess);
+    margin = std::min(margin, p.status == ProjectionStatus::invalid_input
+                                  ? -infinity<Scalar>()
+                                  : road_margin(path, settings, p.state.s, p.state.e_y));
+  }
+  return margin;
+}
+
+/// [1] The assumed bound of how fast a corner's road margin changes with its displacement: 1
+/// for a road of constant width (the distance to the centre line), up to 2 where a width
+/// changes by up to 1 m per metre; a sample whose rows bound its margin above the smallest
+/// found is not measured at its trace poses.
+template <typename Scalar>
+inline constexpr Scalar kRoadMarginRate = Scalar(2);
+
+/// The road margins of the body corners (at every knot of the motion) and of the reference point
+/// (at the rows), and whether they left the road, into m (file comment). rows is not empty and
+/// there is a road.
 template <typename Scalar>
 void add_road_metrics(const std::vector<SimulationRow<Scalar>>& rows,
                       const std::vector<pathmpc::detail::OrientedRectangle<Scalar>>& bodies,
+                      const SweptMotion<Scalar>& motion, const VehicleParameters<Scalar>& vehicle,
                       const ReferencePath<Scalar>& path, const MetricsSettings<Scalar>& settings,
                       Metrics<Scalar>& m) {
   ProjectionSettings<Scalar> ps;
   ps.max_distance = infinity<Scalar>();  // a corner far off the road is measured, not rejected
   FrenetProjector<Scalar> projector(path, ps);
-  Scalar body = infinity<Scalar>(), point = infinity<Scalar>();
+  Scalar point = infinity<Scalar>();
+  std::vector<Scalar> at_row(rows.size());
   for (std::size_t k = 0; k < rows.size(); ++k) {
-    const auto& r = rows[k];
-    point = std::min(point, road_margin(path, settings, r.s, r.e_y));
-    for (const Vector2<Scalar>& c : pathmpc::detail::rectangle_corners(bodies[k])) {
-      const ProjectionResult<Scalar> p = projector.project(Pose2<Scalar>{c.x(), c.y(), 0}, r.s);
-      body = std::min(body, p.status == ProjectionStatus::invalid_input
-                                ? -infinity<Scalar>()
-                                : road_margin(path, settings, p.state.s, p.state.e_y));
-    }
+    point = std::min(point, road_margin(path, settings, rows[k].s, rows[k].e_y));
+    at_row[k] = body_road_margin(projector, path, settings, bodies[k], rows[k].s);
+  }
+  Scalar body = infinity<Scalar>();
+  for (const Scalar margin : at_row) body = std::min(body, margin);
+  // The poses between the rows, where the margin may be smaller than the smaller of its rows'.
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    const Scalar sweep = kRoadMarginRate<Scalar> * motion.sample_sweep[k];
+    const Scalar bound =
+        k + 1 < rows.size() ? Scalar(0.5) * (at_row[k] + at_row[k + 1] - sweep) : at_row[k] - sweep;
+    if (!(bound < body)) continue;
+    const std::size_t last =
+        k + 1 < rows.size() ? motion.sample_start[k + 1] : motion.sample_start[k + 1] + 1;
+    for (std::size_t j = motion.sample_start[k] + 1; j < last; ++j)
+      body = std::min(body, body_road_margin(projector, path, settings,
+                                             pathmpc::detail::vehicle_footprint(
+                                                 motion.knots[j], vehicle.length, vehicle.width,
+                                                 vehicle.rear_overhang),
+                                             rows[k].s));
   }
   m.min_road_margin_m = body;
   m.road_departure = body < 0;
@@ -626,9 +833,10 @@ Metrics<Scalar> compute_metrics(const SimulationLog<Scalar>& log, const Referenc
   m.settling_distance_m = detail::settling_distance(rows, zone, settings.settle_band);
   m.overshoot_m = detail::overshoot(rows, zone);
   const auto bodies = detail::body_rectangles(rows, vehicle);
-  detail::add_obstacle_metrics(rows, bodies, obstacles, intervals, vehicle, m);
+  const detail::SweptMotion<Scalar> motion = detail::swept_motion(log, vehicle);
+  detail::add_obstacle_metrics(rows, motion, obstacles, intervals, vehicle, m);
   if (path.has_widths() || settings.road_left || settings.road_right)
-    detail::add_road_metrics(rows, bodies, path, settings, m);
+    detail::add_road_metrics(rows, bodies, motion, vehicle, path, settings, m);
   detail::add_row_statistics(rows, m);
   detail::add_motion_metrics(log, bodies, obstacles, vehicle, m);
   return m;

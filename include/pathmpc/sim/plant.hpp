@@ -24,7 +24,12 @@
 ///       tau, with |d delta/dt| <= max_steer_rate, integrated exactly (exponential) on each
 ///       internal step and held at the step's mean value while the bicycle is integrated over it
 ///       (steer_actuator_step(), bicycle.hpp: the controller's own actuator model with tau > 0).
-/// The bicycle is integrated with RK4 on n = ceil(dt / internal_step) equal internal steps.
+/// The bicycle is integrated with RK4 on n = ceil(dt / internal_step) equal internal steps
+/// (internal_steps()). Within one internal step the wheel angle and the speed are held (at their
+/// means over it), so the rear axle moves on a circular arc of curvature tan(delta) / l (a
+/// straight line for delta = 0); substep_poses() keeps the poses at the ends of the last
+/// sample's internal steps, from which the motion between two samples is known exactly (up to
+/// RK4's error), as the swept collision check of sim/metrics.hpp needs.
 ///
 /// Measurement: after reset() and after every step(), measured_pose() is the true pose moved by
 /// n_lat ~ N(0, noise_lateral^2) perpendicular to the true heading (to the left for n_lat > 0)
@@ -145,6 +150,7 @@ class Plant {
     head_ = 0;
     time_ = Scalar(0);
     distance_ = Scalar(0);
+    substeps_.clear();
     rng_.seed(settings_.seed);
     normal_.reset();
     measure();
@@ -184,6 +190,20 @@ class Plant {
     advance(command, dt, true, std::max(-v.max_decel, std::min(v.max_accel, accel_command)));
   }
 
+  /// The number n = ceil(dt / internal_step) of RK4 internal steps a step of dt [s] takes
+  /// (internal_step 0: 10), >= 1.
+  int internal_steps(Scalar dt) const {
+    const Scalar h_max = settings_.internal_step > 0 ? settings_.internal_step : dt / Scalar(10);
+    return std::max(1, static_cast<int>(std::ceil(dt / h_max - Scalar(1e-9))));
+  }
+
+  /// The true poses at the ends of the internal steps of the last step() or drive(), in time
+  /// order (internal_steps(dt) of them; the last is true_pose(); empty after reset()). Between
+  /// two consecutive ones, and from the pose before the step to the first, the rear axle moved
+  /// on one circular arc (file comment). The storage is reused: no allocation after the first
+  /// step of a given dt.
+  const std::vector<Pose2<Scalar>>& substep_poses() const { return substeps_; }
+
   /// [m/s] the true speed now.
   Scalar speed() const { return speed_; }
   /// [m/s] the measured speed (with noise_speed; the true one without it).
@@ -206,12 +226,13 @@ class Plant {
     // 2. saturation
     const Scalar target = saturate(acting);
     // 3. actuator dynamics and the bicycle
-    const Scalar h_max = settings_.internal_step > 0 ? settings_.internal_step : dt / Scalar(10);
-    const int n = std::max(1, static_cast<int>(std::ceil(dt / h_max - Scalar(1e-9))));
+    const int n = internal_steps(dt);
     const Scalar h = dt / static_cast<Scalar>(n);
     const Scalar rate = settings_.vehicle.max_steer_rate;
     const Scalar tau = settings_.vehicle.steer_time_constant;
     if (tau <= 0) steering_ = steer_actuator_step(steering_, target, Scalar(0), rate, dt);
+    substeps_.clear();  // keeps its capacity: reserved once for n poses
+    substeps_.reserve(static_cast<std::size_t>(n));
     for (int i = 0; i < n; ++i) {
       Scalar delta = steering_;
       if (tau > 0) {
@@ -222,6 +243,7 @@ class Plant {
       const Scalar v0 = speed_;
       if (longitudinal) accelerate(accel_target, h);
       pose_ = model_.rk4_step(pose_, delta, Scalar(0.5) * (v0 + speed_), h);
+      substeps_.push_back(pose_);
       if (longitudinal) distance_ += Scalar(0.5) * (v0 + speed_) * h;
     }
     if (!longitudinal) distance_ += std::abs(speed_) * dt;
@@ -284,7 +306,8 @@ class Plant {
   Scalar speed_{0};
   Scalar measured_speed_{0};
   Scalar accel_{0};
-  std::vector<Scalar> buffer_;  // delay line, sized once by reset()
+  std::vector<Scalar> buffer_;           // delay line, sized once by reset()
+  std::vector<Pose2<Scalar>> substeps_;  // poses at the ends of the last step's internal steps
   std::size_t head_{0};
   Scalar time_{0};
   Scalar distance_{0};
