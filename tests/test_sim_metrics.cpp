@@ -334,9 +334,9 @@ TEST_CASE("metrics: side and closest row follow the body's closest approach", "[
   REQUIRE(gap < 0.13);
   // The motion between the rows goes round the box: row 0's sample leaves it upwards and comes
   // down far behind it (the trace), to row 1 at x = -1.3; row 1's sample moves straight ahead
-  // to row 2 (joined by an arc without a trace), where the corner, under the box from x = 1.93
-  // on, keeps the gap for the last 0.07 m.
-  auto log = metrics_pose_log({{2.0, 0.3, 0.0}, {-1.3, -0.33, yaw}, {x1, -0.33, yaw}});
+  // (joined by an arc without a trace) to row 2 at x1 + 0.5, the corner keeping the gap while
+  // it is under the box, from x1 - 0.07 to x1 + 0.07.
+  auto log = metrics_pose_log({{2.0, 0.3, 0.0}, {-1.3, -0.33, yaw}, {x1 + 0.5, -0.33, yaw}});
   for (std::size_t k = 0; k < log.rows.size(); ++k) log.rows[k].t = 0.1 * static_cast<double>(k);
   log.trace = {{0.03, 2.0, 3.0, 0.0, 0}, {0.06, -1.3, 3.0, yaw, 0}};
   const Obstacle<double> box{2.0, 0.0, 0.14, 0.14, 0.0};
@@ -347,7 +347,7 @@ TEST_CASE("metrics: side and closest row follow the body's closest approach", "[
   CHECK(m.obstacles[0].closest_row == 1);
   CHECK(m.obstacles[0].closest_pose.y == Approx(-0.33).margin(1e-12));
   CHECK(m.obstacles[0].closest_s >= x1 - 0.07 - 1e-9);  // s = x in this log
-  CHECK(m.obstacles[0].closest_s <= x1 + 1e-9);
+  CHECK(m.obstacles[0].closest_s <= x1 + 0.07 + 1e-9);
   CHECK(m.obstacles[0].side == "right");
 }
 

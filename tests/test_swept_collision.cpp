@@ -400,3 +400,79 @@ TEST_CASE("swept collision: a log without a trace joins its rows by arcs",
                                                   VehicleParameters<double>{}, 25, 0.5),
                     Catch::Contains("trace[1].row = 0"));
 }
+
+TEST_CASE("swept collision: the signed distance is attained along its direction",
+          "[sim][metrics][swept]") {
+  // The directional bound of detail/swept.hpp rests on this: along the returned unit direction
+  // n, min over b of n.q - max over a of n.p is the signed distance, apart and overlapping.
+  auto g = pathmpc_test::rng(27);
+  using pathmpc_test::uniform;
+  int apart = 0, overlapping = 0;
+  for (int i = 0; i < 2000; ++i) {
+    const pathmpc::detail::OrientedRectangle<double> a{uniform(g, -1, 1), uniform(g, -1, 1),
+                                                       uniform(g, 0.05, 1), uniform(g, 0.05, 1),
+                                                       uniform(g, -3, 3)};
+    const pathmpc::detail::OrientedRectangle<double> b{uniform(g, -1, 1), uniform(g, -1, 1),
+                                                       uniform(g, 0.05, 1), uniform(g, 0.05, 1),
+                                                       uniform(g, -3, 3)};
+    pathmpc::Vector2<double> n;
+    const double d = pathmpc::detail::rectangle_rectangle_signed_distance(a, b, n);
+    CHECK(d == pathmpc::detail::rectangle_rectangle_signed_distance(a, b));
+    REQUIRE(n.norm() == Approx(1.0).margin(1e-12));
+    double alo, ahi, blo, bhi;
+    pathmpc::detail::project_rectangle(a, n, alo, ahi);
+    pathmpc::detail::project_rectangle(b, n, blo, bhi);
+    CHECK(blo - ahi == Approx(d).margin(1e-12));
+    (d < 0 ? overlapping : apart)++;
+  }
+  CHECK(apart > 200);
+  CHECK(overlapping > 200);
+}
+
+TEST_CASE("swept collision: branch and bound against dense sampling on random arcs",
+          "[sim][metrics][swept]") {
+  // Random motions of a few arcs (rows joined by arcs, no trace) past a random box: the swept
+  // clearance is never above the minimum over 2000 poses per arc by more than the 1e-4 m
+  // tolerance, nor below it by more than the tolerance and what the sampling can miss (half the
+  // largest displacement of a body point between two of its poses).
+  auto g = pathmpc_test::rng(2027);
+  using pathmpc_test::uniform;
+  const VehicleParameters<double> car{};
+  MatrixX<double> wp(2, 2);
+  wp << -10, 0, 10, 0;
+  const ReferencePath<double> no_road(wp);
+  double worst = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    SimulationLog<double> log;
+    Pose2<double> p{uniform(g, -1, 0), uniform(g, -0.3, 0.3), uniform(g, -0.5, 0.5)};
+    for (int k = 0; k < 4; ++k) {
+      pathmpc::sim::SimulationRow<double> r;
+      r.t = 0.1 * k;
+      r.x = p.x;
+      r.y = p.y;
+      r.yaw = p.yaw;
+      log.rows.push_back(r);
+      p = replay_arc(p, uniform(g, -0.5, 0.5), uniform(g, 0.5, 6), car.wheelbase, 0.1);
+      p.yaw = pathmpc::wrap_angle(p.yaw);
+    }
+    const Obstacle<double> box{uniform(g, 0, 1.5), uniform(g, -0.5, 0.5), uniform(g, 0.01, 0.3),
+                               uniform(g, 0.01, 0.3), uniform(g, -3, 3)};
+    const auto m =
+        pathmpc::sim::compute_metrics(log, no_road, {box}, no_intervals<double>(1), car, 25, 0.5);
+    std::vector<Pose2<double>> poses;
+    double miss = 0;
+    for (std::size_t k = 0; k + 1 < log.rows.size(); ++k) {
+      const auto arc = pathmpc::detail::arc_piece(
+          Pose2<double>{log.rows[k].x, log.rows[k].y, log.rows[k].yaw},
+          Pose2<double>{log.rows[k + 1].x, log.rows[k + 1].y, log.rows[k + 1].yaw});
+      for (int j = 0; j <= 2000; ++j) poses.push_back(arc.at(j / 2000.0));
+      miss = std::max(miss, 0.5 * (arc.arc + 0.4 * std::abs(arc.dpsi)) / 2000);
+    }
+    const double brute = brute_clearance(poses, car, box);
+    const double swept = m.obstacles[0].clearance_m;
+    CHECK(swept <= brute + 1e-4);
+    CHECK(swept >= brute - 1e-4 - miss);
+    worst = std::max(worst, std::abs(swept - brute));
+  }
+  std::printf("[swept] random arcs: largest |swept - dense sampling| %.6f m\n", worst);
+}

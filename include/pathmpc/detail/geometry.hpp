@@ -115,7 +115,11 @@ void project_rectangle(const OrientedRectangle<Scalar>& r, const Vector2<Scalar>
   hi = centre + radius;
 }
 
-/// Signed distance [m] between two rectangles.
+/// Signed distance [m] between two rectangles, and a unit direction n from a towards b along
+/// which it is attained: min over b of n.q minus max over a of n.p equals the returned value
+/// (the direction from a's closest point to b's when disjoint, the separating axis of the
+/// penetration depth when overlapping). n is zero when the rectangles touch (distance 0 apart),
+/// where no single direction is known.
 ///  - Disjoint (or touching): the Euclidean distance between them, >= 0 (the minimum over the
 ///    vertex–edge pairs of both, which is exact for convex polygons).
 ///  - Overlapping: minus the penetration depth, i.e. minus the length of the shortest
@@ -126,30 +130,66 @@ void project_rectangle(const OrientedRectangle<Scalar>& r, const Vector2<Scalar>
 ///    those normals).
 template <typename Scalar>
 Scalar rectangle_rectangle_signed_distance(const OrientedRectangle<Scalar>& a,
-                                           const OrientedRectangle<Scalar>& b) {
+                                           const OrientedRectangle<Scalar>& b,
+                                           Vector2<Scalar>& direction) {
   const Scalar angles[4] = {a.yaw, a.yaw + pi<Scalar>() / Scalar(2), b.yaw,
                             b.yaw + pi<Scalar>() / Scalar(2)};
   Scalar min_overlap = infinity<Scalar>();
+  direction = Vector2<Scalar>::Zero();
   for (const Scalar angle : angles) {
     const Vector2<Scalar> n(std::cos(angle), std::sin(angle));
     Scalar alo, ahi, blo, bhi;
     project_rectangle(a, n, alo, ahi);
     project_rectangle(b, n, blo, bhi);
-    const Scalar overlap = std::min(ahi - blo, bhi - alo);  // < 0: n separates them
-    min_overlap = std::min(min_overlap, overlap);
+    // < 0: n separates them. a below b along n (ahi - blo the smaller): b lies towards +n.
+    const Scalar overlap = std::min(ahi - blo, bhi - alo);
+    if (overlap < min_overlap) {
+      min_overlap = overlap;
+      direction = ahi - blo <= bhi - alo ? n : Vector2<Scalar>(-n);
+    }
   }
   if (min_overlap > Scalar(0)) return -min_overlap;  // overlapping: minus penetration depth
 
   const std::array<Vector2<Scalar>, 4> ca = rectangle_corners(a), cb = rectangle_corners(b);
   Scalar d = infinity<Scalar>();
+  Vector2<Scalar> from = Vector2<Scalar>::Zero(), to = Vector2<Scalar>::Zero();  // a's, b's
+  auto closest = [](const Vector2<Scalar>& p, const Vector2<Scalar>& s0,
+                    const Vector2<Scalar>& s1) {
+    const Vector2<Scalar> ab = s1 - s0;
+    const Scalar len2 = ab.squaredNorm();
+    Scalar t = len2 > Scalar(0) ? (p - s0).dot(ab) / len2 : Scalar(0);
+    t = std::min(Scalar(1), std::max(Scalar(0), t));
+    return Vector2<Scalar>(s0 + t * ab);
+  };
   for (std::size_t i = 0; i < 4; ++i) {
     const std::size_t j = (i + 1) % 4;
     for (std::size_t k = 0; k < 4; ++k) {
-      d = std::min(d, point_segment_distance(ca[k], cb[i], cb[j]));
-      d = std::min(d, point_segment_distance(cb[k], ca[i], ca[j]));
+      const Vector2<Scalar> on_b = closest(ca[k], cb[i], cb[j]);
+      const Scalar db = (ca[k] - on_b).norm();
+      if (db < d) {
+        d = db;
+        from = ca[k];
+        to = on_b;
+      }
+      const Vector2<Scalar> on_a = closest(cb[k], ca[i], ca[j]);
+      const Scalar da = (cb[k] - on_a).norm();
+      if (da < d) {
+        d = da;
+        from = on_a;
+        to = cb[k];
+      }
     }
   }
+  direction = d > Scalar(0) ? Vector2<Scalar>((to - from) / d) : Vector2<Scalar>::Zero();
   return d;
+}
+
+/// Signed distance [m] between two rectangles (the definition above, without the direction).
+template <typename Scalar>
+Scalar rectangle_rectangle_signed_distance(const OrientedRectangle<Scalar>& a,
+                                           const OrientedRectangle<Scalar>& b) {
+  Vector2<Scalar> unused;
+  return rectangle_rectangle_signed_distance(a, b, unused);
 }
 
 }  // namespace detail

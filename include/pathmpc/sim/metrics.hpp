@@ -457,6 +457,7 @@ struct SweptMotion {
   std::vector<std::size_t> sample_start;       ///< per row its knot, then the last knot
   std::vector<Scalar> sample_sweep;            ///< [m] per row: the sum of the rates of its pieces
   std::vector<Vector2<Scalar>> sample_centre;  ///< [m] per row: the body's centre at its knot
+  Scalar reach{0};  ///< [m] the farthest body point from the rear-axle centre
 };
 
 /// The knots of the run: each row's pose, then the trace poses of its sample, but not the last
@@ -503,7 +504,7 @@ SweptMotion<Scalar> swept_motion(const SimulationLog<Scalar>& log,
   m.knot_row.reserve(n);
   add_knots(log, m);
   // The farthest body point from the rear-axle centre: a front or a rear corner.
-  const Scalar reach =
+  const Scalar reach = m.reach =
       std::hypot(std::max(vehicle.length - vehicle.rear_overhang, vehicle.rear_overhang),
                  Scalar(0.5) * vehicle.width);
   const std::size_t pieces = m.knots.size() - 1;
@@ -549,14 +550,16 @@ void swept_clearance(const std::vector<SimulationRow<Scalar>>& rows,
     return std::hypot(c.x() - rect.x, c.y() - rect.y) - radii - motion.sample_sweep[k];
   };
   auto clearance = [&](const Pose2<Scalar>& pose) {
-    return pathmpc::detail::rectangle_rectangle_signed_distance(
+    pathmpc::detail::SweptValue<Scalar> v;
+    v.value = pathmpc::detail::rectangle_rectangle_signed_distance(
         pathmpc::detail::vehicle_footprint(pose, vehicle.length, vehicle.width,
                                            vehicle.rear_overhang),
-        rect);
+        rect, v.direction);
+    return v;
   };
   const pathmpc::detail::SweptMinimum<Scalar> best =
       pathmpc::detail::swept_minimum(motion.knots, motion.pieces, motion.rates, motion.sample_start,
-                                     bound, clearance, kSweptTolerance<Scalar>, heap);
+                                     bound, clearance, motion.reach, kSweptTolerance<Scalar>, heap);
   if (!best.found) return;  // no finite clearance (e.g. NaN poses): no closest row
   const std::size_t j = best.knot;
   const Scalar f = best.fraction;
