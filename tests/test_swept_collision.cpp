@@ -476,3 +476,25 @@ TEST_CASE("swept collision: branch and bound against dense sampling on random ar
   }
   std::printf("[swept] random arcs: largest |swept - dense sampling| %.6f m\n", worst);
 }
+
+TEST_CASE("swept collision: a fine internal step logs at most 100 trace poses per sample",
+          "[sim][metrics][swept]") {
+  // 250 internal steps per sample: every third is logged, and the last, 84 per sample; the last
+  // of each sample is the next row's pose.
+  using S = double;
+  const ReferencePath<S> path = swept_straight_road<S>(10, 1);
+  PlantSettings<S> ps;
+  ps.internal_step = 0.05 / 250;
+  const SweptRun<S> run =
+      swept_run(path, ControllerSettings<S>{}, ps, Pose2<S>{0, 0.2, 0}, S(1), S(1));
+  const auto& rows = run.log.rows;
+  REQUIRE(rows.size() > 2);
+  REQUIRE(run.log.trace.size() == 84 * rows.size());
+  for (std::size_t k = 0; k + 1 < rows.size(); ++k) {
+    const auto& last = run.log.trace[84 * k + 83];
+    CHECK(last.row == static_cast<pathmpc::Index>(k));
+    CHECK(last.x == rows[k + 1].x);
+    CHECK(last.yaw == rows[k + 1].yaw);
+    CHECK(last.t == Approx(rows[k + 1].t).margin(1e-12));
+  }
+}

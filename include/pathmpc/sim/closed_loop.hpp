@@ -94,16 +94,25 @@ void reserve_rows(SimulationLog<Scalar>& log, Scalar target,
   }
 }
 
+/// The most trace poses logged per sample (SimulationLog::trace): a plant with more internal
+/// steps (PlantSettings::internal_step allows up to 1e6) has every m-th logged, so that the log
+/// stays the size of a few rows per sample.
+inline constexpr std::size_t kMaxTracePerSample = 100;
+
 /// Appends the plant's poses over the sample that started at t (Plant::substep_poses(), evenly
-/// spaced in time over ts) to the trace, as poses of row `row`.
+/// spaced in time over ts) to the trace, as poses of row `row`: all of them, or every m-th and
+/// the last where there are more than kMaxTracePerSample.
 template <typename Scalar>
 void append_trace(SimulationLog<Scalar>& log, const Plant<Scalar>& plant, Scalar t, Scalar ts,
                   Index row) {
   const auto& poses = plant.substep_poses();
-  const Scalar h = ts / static_cast<Scalar>(poses.size());
-  for (std::size_t i = 0; i < poses.size(); ++i)
-    log.trace.push_back(TracePose<Scalar>{t + static_cast<Scalar>(i + 1) * h, poses[i].x,
-                                          poses[i].y, poses[i].yaw, row});
+  const std::size_t n = poses.size();
+  const std::size_t stride = (n + kMaxTracePerSample - 1) / kMaxTracePerSample;
+  const Scalar h = ts / static_cast<Scalar>(n);
+  for (std::size_t i = 0; i < n; ++i)
+    if ((i + 1) % stride == 0 || i + 1 == n)
+      log.trace.push_back(TracePose<Scalar>{t + static_cast<Scalar>(i + 1) * h, poses[i].x,
+                                            poses[i].y, poses[i].yaw, row});
 }
 
 /// The change of arc length from `previous` to `s`, taken in (-lap/2, lap/2] on a closed path
@@ -196,7 +205,9 @@ SimulationLog<Scalar> run_closed_loop(MpcController<Scalar>& controller, Plant<S
   const Scalar s_start = first.state.s;
   const Scalar target = settings.distance > 0 ? settings.distance
                                               : (closed ? lap : std::max(Scalar(0), lap - s_start));
-  detail::reserve_rows(log, target, settings, ts, plant.internal_steps(ts));
+  detail::reserve_rows(
+      log, target, settings, ts,
+      std::min<int>(plant.internal_steps(ts), static_cast<int>(detail::kMaxTracePerSample)));
 
   Scalar s_unwrapped = s_start;
   Scalar s_previous = s_start;

@@ -147,8 +147,11 @@ struct SimulationLog {
   /// (Plant::substep_poses()), in time order, each with the row of its sample; the last of row
   /// k's is the pose of row k + 1 (or where the run ended, after the last row). Consecutive
   /// poses, from the row's pose on, are joined by the arcs that the plant drove
-  /// (detail/swept.hpp). Empty for a log built by hand: compute_metrics() then joins consecutive
-  /// rows by one arc each (file comment). Not part of write_csv().
+  /// (detail/swept.hpp). With more than 100 internal steps per sample run_closed_loop() keeps
+  /// every m-th (and the last), at most 100: the arcs between them then approximate the motion
+  /// (to the third order of their spacing where the wheel angle or the speed changes). Empty for a
+  /// log built by hand: compute_metrics() then joins consecutive rows by one arc each (file
+  /// comment). Not part of write_csv().
   std::vector<TracePose<Scalar>> trace;
   bool completed{false};  ///< the distance was travelled
   /// the run ended with the vehicle stopped before a closed corridor (longitudinal control)
