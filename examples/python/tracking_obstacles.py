@@ -1,5 +1,6 @@
-"""Path tracking past obstacles with pathmpc from Python: a controller and a simulated plant in a
-Python loop, then the trajectory, the corridor and the steering plotted with matplotlib.
+"""Path tracking past obstacles with pathmpc from Python: a controller and a simulated plant in
+closed loop (run_closed_loop), then the trajectory with the vehicle's body as the collision check
+measures it, the obstacles and the steering plotted with matplotlib.
 
     PYTHONPATH=build/python python3 examples/python/tracking_obstacles.py [--out DIR]
 """
@@ -14,6 +15,34 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 import pathmpc  # noqa: E402
+
+
+def body_corners(pose, vehicle):
+    """The body rectangle's corners (closed) at pose (x, y, yaw) of the rear-axle centre: the
+    rectangle that the metrics' collision check measures."""
+    x, y, yaw = pose
+    front, rear, half = vehicle.length - vehicle.rear_overhang, vehicle.rear_overhang, \
+        vehicle.width / 2
+    local = np.array([[-rear, -half], [front, -half], [front, half], [-rear, half], [-rear, -half]])
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.column_stack([x + c * local[:, 0] - s * local[:, 1],
+                            y + s * local[:, 0] + c * local[:, 1]])
+
+
+def regular_poses(run, spacing):
+    """Poses of the motion (the rows' first pose, then the plant's internal steps) about
+    `spacing` metres of rear-axle travel apart."""
+    log, trace = run["log"], run["trace"]
+    xs = np.concatenate([log["x"][:1], trace["x"]])
+    ys = np.concatenate([log["y"][:1], trace["y"]])
+    yaws = np.concatenate([log["yaw"][:1], trace["yaw"]])
+    travelled = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(xs), np.diff(ys)))])
+    picked, next_at = [], 0.0
+    for i, d in enumerate(travelled):
+        if d >= next_at:
+            picked.append((xs[i], ys[i], yaws[i]))
+            next_at = d + spacing
+    return picked
 
 
 def main():
@@ -35,17 +64,15 @@ def main():
     controller.set_obstacles(obstacles)
     plant = pathmpc.Plant(pathmpc.PlantSettings(vehicle=vehicle))
     plant.reset(path.to_pose(pathmpc.FrenetState(0.0, 0.2, 0.0)))
+    controller.reset(plant.steering)
 
-    speed, poses, steering = 0.5, [], []
-    while plant.distance_travelled < path.length - 1.5:
-        r = controller.step(plant.measured_pose, speed)
-        assert r.status.usable, r.status
-        plant.step(r.steering, speed, settings.sample_time)
-        poses.append(tuple(plant.true_pose))
-        steering.append(r.steering)
-    poses = np.array(poses)
-    print(f"{len(poses)} steps, last status {r.status.name}, "
-          f"median step {np.median([controller.result.time_total_us]):.1f} us")
+    run = pathmpc.run_closed_loop(controller, plant, path,
+                                  pathmpc.SimulationSettings(speed=0.5,
+                                                             distance=path.length - 1.5))
+    log, metrics = run["log"], run["metrics"]
+    print(f"{len(log['t'])} steps, {run['termination']}, collisions {metrics['collisions']}, "
+          f"body clearance {metrics['min_clearance_m']:.3f} m (over the whole motion), "
+          f"median step {metrics['step_time_median_us']:.1f} us")
 
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(9, 6))
     s = np.linspace(0, path.length, 400)
@@ -54,10 +81,22 @@ def main():
     for o in obstacles:
         top.add_patch(plt.Rectangle((o.x - o.length / 2, o.y - o.width / 2), o.length, o.width,
                                     color="tab:red"))
-    top.plot(poses[:, 0], poses[:, 1], "tab:blue", label="rear axle")
+    top.plot(log["x"], log["y"], "tab:blue", label="rear axle")
+    # The body about every body length, and at each obstacle's closest approach (between the
+    # samples where the motion has it), where its clearance_m is measured.
+    for i, pose in enumerate(regular_poses(run, vehicle.length)):
+        b = body_corners(pose, vehicle)
+        top.plot(b[:, 0], b[:, 1], color="tab:blue", lw=0.5, alpha=0.7,
+                 label="body" if i == 0 else None)
+    for i, o in enumerate(metrics["obstacles"]):
+        b = body_corners(o["closest_pose"], vehicle)
+        top.plot(b[:, 0], b[:, 1], color="tab:orange", lw=1.8,
+                 label="body at closest approach" if i == 0 else None)
+        top.annotate(f"{o['clearance_m']:.3f} m", (b[:, 0].mean(), b[:, 1].max()),
+                     textcoords="offset points", xytext=(0, 4), ha="center", fontsize=7)
     top.set_aspect("equal")
-    top.legend()
-    bottom.plot(np.arange(len(steering)) * settings.sample_time, np.degrees(steering))
+    top.legend(fontsize=7)
+    bottom.plot(log["t"], np.degrees(log["steering_command"]))
     bottom.set_xlabel("t [s]")
     bottom.set_ylabel("steering [deg]")
     fig.tight_layout()

@@ -58,6 +58,10 @@ void bind_plant(py::module_& m) {
       .def_property_readonly("settings", &Plant::settings, py::return_value_policy::copy,
                              "A copy of the settings.")
       .def_property_readonly("true_pose", &Plant::true_pose, py::return_value_policy::copy)
+      .def_property_readonly("substep_poses", &Plant::substep_poses, py::return_value_policy::copy,
+                             "The true poses at the ends of the last step's internal steps (a "
+                             "list of Pose2; the last is true_pose): the motion within the "
+                             "sample, on one circular arc between consecutive ones.")
       .def_property_readonly("measured_pose", &Plant::measured_pose, py::return_value_policy::copy)
       .def_property_readonly("steering", &Plant::steering, "[rad] the wheel angle")
       .def_property_readonly("applied_command", &Plant::applied_command)

@@ -66,11 +66,38 @@ inline py::dict log_columns_dict(const std::vector<LogRow>& rows) {
   return d;
 }
 
-/// {"log": columns, "completed", "stopped", "termination", "end_time", "path_length",
-/// "closed_path"}.
+/// The trace (SimulationLog::trace, the true motion between the rows) as one numpy array per
+/// field: t, x, y, yaw, row.
+inline py::dict trace_dict(const std::vector<sim::TracePose<Real>>& trace) {
+  const auto n = static_cast<py::ssize_t>(trace.size());
+  py::array_t<Real> t(n), x(n), y(n), yaw(n);
+  py::array_t<Index> row(n);
+  auto vt = t.mutable_unchecked<1>(), vx = x.mutable_unchecked<1>(), vy = y.mutable_unchecked<1>(),
+       vyaw = yaw.mutable_unchecked<1>();
+  auto vrow = row.mutable_unchecked<1>();
+  for (py::ssize_t i = 0; i < n; ++i) {
+    const auto& p = trace[static_cast<std::size_t>(i)];
+    vt(i) = p.t;
+    vx(i) = p.x;
+    vy(i) = p.y;
+    vyaw(i) = p.yaw;
+    vrow(i) = p.row;
+  }
+  py::dict d;
+  d["t"] = t;
+  d["x"] = x;
+  d["y"] = y;
+  d["yaw"] = yaw;
+  d["row"] = row;
+  return d;
+}
+
+/// {"log": columns, "trace": the motion between the rows (trace_dict()), "completed", "stopped",
+/// "termination", "end_time", "path_length", "closed_path"}.
 inline py::dict log_dict(const sim::SimulationLog<Real>& log) {
   py::dict d;
   d["log"] = log_columns_dict(log.rows);
+  d["trace"] = trace_dict(log.trace);
   d["completed"] = log.completed;
   d["stopped"] = log.stopped;
   d["termination"] = log.termination;
@@ -103,6 +130,8 @@ inline py::dict metrics_dict(const sim::Metrics<Real>& m) {
     e["side"] = o.side;
     e["closest_row"] = o.closest_row;
     e["closest_s"] = o.closest_s;
+    e["closest_t"] = o.closest_t;
+    e["closest_pose"] = py::make_tuple(o.closest_pose.x, o.closest_pose.y, o.closest_pose.yaw);
     obstacles.append(e);
   }
   d["obstacles"] = obstacles;

@@ -157,3 +157,33 @@ def test_montecarlo_generator_and_runner():
     assert pathmpc.scenes_csv(outcomes, timings=False).count("\n") == 5
     with pytest.raises(ValueError, match=r"GeneratorSettings\.horizon"):
         g.horizon = 0
+
+
+def test_metrics_measure_the_body_between_the_samples():
+    """Issue 27: at 5 m/s and 0.1 s (0.5 m per sample, more than the 0.45 m body) a 0.02 m wall
+    across the whole road, 0.015 m ahead of the first row's body, is behind the second row's:
+    the body runs through it between the two samples (the controller cannot avoid it so close),
+    a collision, with the closest approach in the trace between the rows."""
+    path = pathmpc.ReferencePath(np.array([[-1.0, 0.0], [20.0, 0.0]]),
+                                 width_right=np.full(2, 0.6), width_left=np.full(2, 0.6))
+    settings = pathmpc.ControllerSettings(sample_time=0.1)
+    controller = pathmpc.MpcController(pathmpc.VehicleParameters(), path, settings)
+    controller.set_obstacles([pathmpc.Obstacle(x=0.41, y=0.0, length=0.02, width=1.2)])
+    plant = pathmpc.Plant()
+    plant.reset(pathmpc.Pose2(0.0, 0.0, 0.0))
+    controller.reset(plant.steering)
+    run = pathmpc.run_closed_loop(controller, plant, path,
+                                  pathmpc.SimulationSettings(speed=5.0, distance=3.0))
+    log, trace, m = run["log"], run["trace"], run["metrics"]
+    assert len(trace["x"]) == 10 * len(log["x"])  # the plant's internal steps
+    assert np.all(trace["row"] == np.repeat(np.arange(len(log["x"])), 10))
+    # No row's body reaches the wall (x in [0.40, 0.42]): the body spans [x - 0.065, x + 0.385]
+    # (the heading stays 0).
+    assert np.max(np.abs(log["yaw"])) < 1e-9
+    assert not np.any((log["x"] + 0.385 >= 0.40) & (log["x"] - 0.065 <= 0.42))
+    assert m["collisions"] == 1 and m["outcome"] == "collision"
+    o = m["obstacles"][0]
+    assert o["clearance_m"] == pytest.approx(-0.235, abs=1e-4)  # the wall at the body's middle
+    assert o["closest_row"] == 0
+    assert o["closest_t"] == pytest.approx((0.41 - 0.16) / 5.0, abs=1e-4)
+    assert o["closest_pose"][0] == pytest.approx(0.41 - 0.16, abs=2e-4)
