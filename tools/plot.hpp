@@ -8,8 +8,11 @@
 /// The figure (PNG, pngcairo when gnuplot has it, else png):
 ///  - top: the path (dashed), the road edges, the real obstacles (filled) and the obstacles
 ///    inflated as the controller sees them (half the vehicle width + safety margin, dotted
-///    rounded rectangles), and the driven trajectory of every run (rear-axle centre); on a long
-///    path with obstacles, a second top panel shows the region around the first obstacle;
+///    rounded rectangles), and the driven trajectory of every run (rear-axle centre) with the
+///    vehicle's body, the rectangle that the collision check measures (sim/metrics.hpp): thin
+///    at about every body length of travel, thick at each obstacle's closest approach (its
+///    closest_pose, between the samples where the motion has it); on a long path with
+///    obstacles, a second top panel shows the region around the first obstacle;
 ///  - bottom: e_y (solid, left axis) and the steering command (dashed, right axis, degrees) over
 ///    the distance along the path s (for several runs: e_y and the steering in two panels), with
 ///    the inflated obstacles' path-frame boxes [s_min, s_max] x [ey_min, ey_max] as the controller
@@ -18,7 +21,8 @@
 ///    speed over s (and for a single run the acceleration command, right axis, and the cruise
 ///    speed); the canvas grows so that the panels above keep their size.
 /// Files in DIR (STEM = the figure's name): STEM.gp, STEM_path.dat, STEM_obstacles.dat,
-/// STEM_inflated.dat, STEM_intervals.dat, STEM_run<i>.dat; the image is STEM.png.
+/// STEM_inflated.dat, STEM_intervals.dat, STEM_run<i>.dat, STEM_bodies<i>.dat (the regular
+/// bodies), STEM_closest<i>.dat (at the closest approaches); the image is STEM.png.
 
 #include "runner.hpp"
 
@@ -109,6 +113,42 @@ inline std::string speed_panel(const std::string& stem, std::size_t runs, const 
   g += fmt::format("set y2range [{:.4g}:{:.4g}]\n", -b - room, a + room);
   g += fmt::format("set key at screen 0.995, screen {:.4g} right top\n", height - 0.02);
   return g + cmd + "\n";
+}
+
+/// Writes the body rectangle at `pose` as a closed polygon and a blank line.
+inline void write_body(std::ofstream& f, const Pose2<double>& pose,
+                       const VehicleParameters<double>& v) {
+  const auto corners = pathmpc::detail::rectangle_corners(
+      pathmpc::detail::vehicle_footprint(pose, v.length, v.width, v.rear_overhang));
+  for (int k = 0; k <= 4; ++k) {
+    const auto& c = corners[std::size_t(k % 4)];
+    f << fmt::format("{:.6f} {:.6f}\n", c.x(), c.y());
+  }
+  f << "\n";
+}
+
+/// The bodies of one run: in STEM_bodies<i>.dat at the first pose and then each time the
+/// rear axle has travelled about a body length (along the trace, or the rows without one), in
+/// STEM_closest<i>.dat at the closest approach of each obstacle the run measured.
+inline void write_bodies(const std::filesystem::path& d, const std::string& stem, std::size_t i,
+                         const RunResult& run, const VehicleParameters<double>& v) {
+  std::ofstream regular(d / fmt::format("{}_bodies{}.dat", stem, i));
+  std::vector<Pose2<double>> poses;
+  for (const auto& r : run.log.rows) poses.push_back({r.x, r.y, r.yaw});
+  if (!run.log.trace.empty()) {
+    poses.assign(1, poses.empty() ? Pose2<double>{} : poses.front());
+    for (const auto& t : run.log.trace) poses.push_back({t.x, t.y, t.yaw});
+  }
+  double travelled = 0;
+  for (std::size_t k = 0; k < poses.size(); ++k) {
+    if (k > 0) travelled += std::hypot(poses[k].x - poses[k - 1].x, poses[k].y - poses[k - 1].y);
+    if (k > 0 && travelled < v.length) continue;
+    write_body(regular, poses[k], v);
+    travelled = 0;
+  }
+  std::ofstream closest(d / fmt::format("{}_closest{}.dat", stem, i));
+  for (const auto& o : run.metrics.obstacles)
+    if (o.closest_row >= 0) write_body(closest, o.closest_pose, v);
 }
 
 }  // namespace plot_detail
@@ -226,6 +266,7 @@ inline std::string write_trajectory_plot(const std::string& dir, const std::stri
                        r.y, r.e_y, r.steering_command * 180 / pi<double>(),
                        r.steering_actual * 180 / pi<double>(), r.speed, r.accel_command,
                        r.accel_actual);
+    plot_detail::write_bodies(d, stem, i, *series[i].run, sc.plant.vehicle);
   }
 
   // The script.
@@ -268,10 +309,18 @@ inline std::string write_trajectory_plot(const std::string& dir, const std::stri
       cmd += ", " + I + " w l dt 3 lc 'red'" +
              (with_titles ? fmt::format(" t 'inflated ({:.3g} m)'", inflation) : t);
     }
-    for (std::size_t i = 0; i < series.size(); ++i)
+    for (std::size_t i = 0; i < series.size(); ++i) {
       cmd += ", " + quote(fmt::format("{}_run{}.dat", stem, i)) +
              fmt::format(" u 2:3 w l lw 2 lc {}", i + 1) +
              (with_titles ? " t " + quote(series[i].label) : t);
+      const bool titled = with_titles && i == 0;
+      cmd += ", " + quote(fmt::format("{}_bodies{}.dat", stem, i)) +
+             fmt::format(" w l lw 0.5 lc {}", i + 1) + (titled ? " t 'body'" : " notitle");
+      if (!obs.empty())
+        cmd += ", " + quote(fmt::format("{}_closest{}.dat", stem, i)) +
+               fmt::format(" w l lw 2.5 lc {}", i + 1) +
+               (titled ? " t 'body at closest approach'" : " notitle");
+    }
     return cmd + "\n";
   };
   // Top: the whole path (and a detail around the obstacles on long paths).
