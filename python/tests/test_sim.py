@@ -37,6 +37,9 @@ def test_plant_drives_a_circle():
     assert math.hypot(p.x, p.y - radius) == pytest.approx(radius, rel=1e-9)
     assert plant.distance_travelled == pytest.approx(v * 100 * dt, rel=1e-12)
     assert plant.time == pytest.approx(5.0)
+    # The last step's internal steps (dt / 10 each): the last is the pose now.
+    sub = plant.substep_poses
+    assert len(sub) == 10 and tuple(sub[-1]) == tuple(p)
     # drive(): from rest at max_accel for 1 s without lag: v = a t, distance a t^2 / 2.
     plant.reset(pathmpc.Pose2(0.0, 0.0, 0.0))
     for _ in range(20):
