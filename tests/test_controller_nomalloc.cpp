@@ -12,26 +12,30 @@ TEMPLATE_TEST_CASE("step() allocates nothing after construction", "[controller][
                    double) {
   using S = TestType;
   // The default horizon for the whole run; long horizons for a few steps, so that the blocked
-  // products of the QP solver's normals (row panels sized to stay on the stack) are covered.
+  // products of the QP solver's normals (row panels sized to stay on the stack) are covered (the
+  // longest horizon with the most body points: the most rows limits.hpp accepts).
   struct Case {
     Linearisation lin;
     Index horizon;
     int steps;
     S tau{0};                  // the actuator's lag: with it the model has a third state
     bool longitudinal{false};  // the acceleration as a second input
+    Index body_points{3};      // body_points_per_side
   };
   const Index default_horizon = thesis_settings<S>().horizon;
-  for (const Case& cs :
-       {Case{Linearisation::fixed, default_horizon, 300},
-        Case{Linearisation::moving, default_horizon, 300}, Case{Linearisation::fixed, 100, 40},
-        Case{Linearisation::moving, 100, 40}, Case{Linearisation::moving, 200, 20},
-        Case{Linearisation::fixed, default_horizon, 200, S(0.08)},
-        Case{Linearisation::moving, default_horizon, 200, S(0.08)},
-        Case{Linearisation::fixed, 40, 200, S(0), true},
-        Case{Linearisation::moving, 40, 200, S(0.08), true}}) {
+  for (const Case& cs : {Case{Linearisation::fixed, default_horizon, 300},
+                         Case{Linearisation::moving, default_horizon, 300},
+                         Case{Linearisation::fixed, 100, 40}, Case{Linearisation::moving, 100, 40},
+                         Case{Linearisation::moving, limits::max_horizon, 20, S(0), false,
+                              limits::max_body_points_per_side},
+                         Case{Linearisation::fixed, default_horizon, 200, S(0.08)},
+                         Case{Linearisation::moving, default_horizon, 200, S(0.08)},
+                         Case{Linearisation::fixed, 40, 200, S(0), true},
+                         Case{Linearisation::moving, 40, 200, S(0.08), true}}) {
     const Linearisation lin = cs.lin;
     ControllerSettings<S> s = thesis_settings<S>();
     s.horizon = cs.horizon;
+    s.body_points_per_side = cs.body_points;
     s.linearisation = lin;
     s.discretisation = lin == Linearisation::fixed ? Discretisation::euler : Discretisation::exact;
     s.delay_steps = 2;

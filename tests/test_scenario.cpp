@@ -366,9 +366,10 @@ TEST_CASE("Values out of range are errors that name the key path and the value",
   CHECK_THAT(error_of(R"({"controller": {"horizon": 0}})"),
              Equals("controller.horizon | controller.horizon: must be >= 1, got 0"));
   CHECK_THAT(error_of(R"({"controller": {"horizon": 100000}})"),
-             Equals("controller.horizon | controller.horizon: must be <= 1000, got 100000"));
-  CHECK_THAT(error_of(R"({"controller": {"sample_time_s": 0}})"),
-             Equals("controller.sample_time_s | controller.sample_time_s: must be > 0, got 0"));
+             Equals("controller.horizon | controller.horizon: must be <= 100, got 100000"));
+  CHECK_THAT(
+      error_of(R"({"controller": {"sample_time_s": 0}})"),
+      Equals("controller.sample_time_s | controller.sample_time_s: must be >= 0.001, got 0"));
   CHECK_THAT(error_of(R"({"controller": {"max_steer_step_rad": -0.1}})"),
              Equals("controller.max_steer_step_rad | controller.max_steer_step_rad: must be > 0, "
                     "got -0.1"));
@@ -875,4 +876,37 @@ TEST_CASE("path.speed_limits_m_s: one per waypoint, null for none", "[scenario]"
         "path.speed_limits_m_s | path.speed_limits_m_s: needs one limit per waypoint (2), got 1");
   CHECK(error_of(R"({"path": {"waypoints": [[0, 0], [5, 0]], "speed_limits_m_s": [1.0, 0]}})") ==
         "path.speed_limits_m_s[1] | path.speed_limits_m_s[1]: must be > 0, got 0");
+}
+
+// Issue 27 item 8: every size-like and time-like key has the bound of pathmpc/limits.hpp, the
+// same as the library's validate(), and a run has at most limits::max_run_steps steps.
+TEST_CASE("Size-like and time-like keys have the library's bounds", "[scenario][bad-input]") {
+  CHECK_THAT(error_of(R"({"controller": {"horizon": 101}})"),
+             Equals("controller.horizon | controller.horizon: must be <= 100, got 101"));
+  CHECK_THAT(error_of(R"({"controller": {"sample_time_s": 1e-7}})"),
+             Equals("controller.sample_time_s | controller.sample_time_s: must be >= 0.001, got "
+                    "1e-07"));
+  CHECK_THAT(error_of(R"({"controller": {"delay_steps": 1000000000}})"),
+             StartsWith("controller.delay_steps | controller.delay_steps: must be <= 100"));
+  CHECK_THAT(error_of(R"({"simulation": {"delay_steps": 101}})"),
+             StartsWith("simulation.delay_steps | simulation.delay_steps: must be <= 100"));
+  CHECK_THAT(error_of(R"({"controller": {"max_qp_iterations": 1001}})"),
+             StartsWith("controller.max_qp_iterations | controller.max_qp_iterations: must be <= "
+                        "1000"));
+  CHECK_THAT(error_of(R"({"controller": {"corridor": {"boundary_samples": 10000}}})"),
+             StartsWith("controller.corridor.boundary_samples | controller.corridor."
+                        "boundary_samples: must be <= 100"));
+  // 1e-3 s x 1e6 steps = 1000 s.
+  CHECK_THAT(
+      error_of(R"({"controller": {"sample_time_s": 0.001}, "simulation": {"max_time_s": 1001}})"),
+      StartsWith("simulation.max_time_s | simulation.max_time_s: must be <= 1000000 x "
+                 "controller.sample_time_s = 1000 s"));
+  CHECK_THAT(
+      error_of(R"({"controller": {"sample_time_s": 0.001}, "simulation": {"max_time_s": 1000}})"),
+      Equals("(no error)"));
+  std::string many = R"({"obstacles": [)";
+  for (int i = 0; i <= 1000; ++i) many += std::string(i ? "," : "") + R"({"x_m": 1, "y_m": 5})";
+  many += "]}";
+  CHECK_THAT(error_of(many),
+             Equals("obstacles | obstacles: must have at most 1000 obstacles, got 1001"));
 }

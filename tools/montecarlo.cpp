@@ -221,7 +221,10 @@ std::map<std::string, Handler> generator_options() {
        }},
       {"--noise-e-y", [](O& x, S o, S v) { x.batch.generator.noise_e_y_m = parse_range(o, v); }},
       {"--noise-yaw", [](O& x, S o, S v) { x.batch.generator.noise_yaw_deg = parse_range(o, v); }},
-      {"--horizon", [](O& x, S o, S v) { x.batch.generator.horizon = positive_int(o, v, 1000); }},
+      {"--horizon",
+       [](O& x, S o, S v) {
+         x.batch.generator.horizon = positive_int(o, v, pathmpc::limits::max_horizon);
+       }},
       {"--safety-margin",
        [](O& x, S o, S v) { x.batch.generator.safety_margin_m = parse_number(o, v); }},
   };

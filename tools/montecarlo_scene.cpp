@@ -348,8 +348,8 @@ void GeneratorSettings::validate() const {
     fail("--max-delay", fmt::format("must be in [0, 100], got {}", max_delay_steps));
   range("--noise-e-y", noise_e_y_m, 0.0, 0.5);
   range("--noise-yaw", noise_yaw_deg, 0.0, 20.0);
-  if (!(horizon >= 1 && horizon <= 1000))
-    fail("--horizon", fmt::format("must be in [1, 1000], got {}", horizon));
+  if (!(horizon >= 1 && horizon <= limits::max_horizon))
+    fail("--horizon", fmt::format("must be in [1, {}], got {}", limits::max_horizon, horizon));
   number("--safety-margin", safety_margin_m, 0.0, 1.0);
 }
 

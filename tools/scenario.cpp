@@ -369,6 +369,9 @@ void parse_start(Object o, StartSpec& s) {
 
 void parse_obstacles(const json& a, std::vector<ObstacleSpec>& out) {
   if (!a.is_array()) wrong_type("obstacles", "an array of obstacles", a);
+  if (a.size() > std::size_t(limits::max_obstacles))
+    throw ScenarioError("obstacles", fmt::format("must have at most {} obstacles, got {}",
+                                                 limits::max_obstacles, a.size()));
   out.clear();
   for (std::size_t i = 0; i < a.size(); ++i) {
     Object o(a[i], fmt::format("obstacles[{}]", i));
@@ -406,15 +409,15 @@ void parse_corridor(Object o, CorridorSettings<double>& c) {
   o.number("preview_distance_m", c.preview_distance, ge(0));
   o.number("preview_clearance_m", c.preview_clearance, ge(0));
   o.number("center_tolerance_m", c.center_tolerance, ge(0));
-  o.integer("boundary_samples", c.boundary_samples, 1, 10000);
+  o.integer("boundary_samples", c.boundary_samples, 1, limits::max_boundary_samples);
   o.number("match_tolerance_m", c.match_tolerance, ge(0));
   o.boolean("use_path_widths", c.use_path_widths);
   o.finish();
 }
 
 void parse_controller(Object o, ControllerSettings<double>& c) {
-  o.number("sample_time_s", c.sample_time, gt(0));
-  o.integer("horizon", c.horizon, 1, 1000);
+  o.number("sample_time_s", c.sample_time, ge(limits::min_sample_time));
+  o.integer("horizon", c.horizon, 1, limits::max_horizon);
   if (const json* w = o.get("weights")) parse_weights(Object(*w, o.key("weights")), c.weights);
   o.number("max_steer_step_rad", c.max_steer_increment, gt(0));
   if (const json* v = o.get("linearization"))
@@ -424,9 +427,9 @@ void parse_controller(Object o, ControllerSettings<double>& c) {
     c.discretisation = parse_choice(*v, o.key("discretization"), "euler", Discretisation::euler,
                                     "exact", Discretisation::exact);
   o.number("safety_margin_m", c.safety_margin, ge(0));
-  o.integer("delay_steps", c.delay_steps, 0, 100);
+  o.integer("delay_steps", c.delay_steps, 0, limits::max_delay_steps);
   o.boolean("steer_reference_from_curvature", c.steer_reference_from_curvature);
-  o.integer("max_qp_iterations", c.qp.max_iterations, 1, 100000);
+  o.integer("max_qp_iterations", c.qp.max_iterations, 1, limits::max_controller_qp_iterations);
   o.number("min_speed_m_s", c.min_speed, gt(0));
   o.boolean("longitudinal", c.longitudinal.enabled);
   o.number("stage_length_m", c.longitudinal.stage_length, ge(0));
@@ -448,7 +451,7 @@ void parse_simulation(Object o, SimulationSpec& s, sim::PlantSettings<double>& p
   o.number("distance_m", s.distance_m, ge(0));
   o.number("max_time_s", s.max_time_s, gt(0));
   o.boolean("measure_steering", s.measure_steering);
-  o.integer("delay_steps", plant.delay_steps, 0, 100);
+  o.integer("delay_steps", plant.delay_steps, 0, limits::max_delay_steps);
   o.optional_number("plant_wheelbase_m", overrides.wheelbase, gt(0));
   o.optional_number("plant_steer_time_constant_s", overrides.steer_time_constant, ge(0));
   o.number("plant_accel_time_constant_s", plant.accel_time_constant, ge(0));
@@ -547,6 +550,13 @@ void set_speed_limits(Scenario& sc, Index given) {
 
 void check_consistency(Scenario& sc) {
   const ReferencePath<double>& p = sc.reference_path;
+  const double longest = limits::max_run_steps * sc.controller.sample_time;
+  if (!(sc.simulation.max_time_s <= longest))
+    throw ScenarioError("simulation.max_time_s",
+                        fmt::format("must be <= {} x controller.sample_time_s = {} s (at most {} "
+                                    "steps), got {}",
+                                    std::int64_t(limits::max_run_steps), longest,
+                                    std::int64_t(limits::max_run_steps), sc.simulation.max_time_s));
   if (!sc.start.from_pose && !p.closed() && !(sc.start.s_m >= 0 && sc.start.s_m <= p.length()))
     throw ScenarioError("start.s_m", fmt::format("must be in [0, {}] (the path's length), got {}",
                                                  p.length(), sc.start.s_m));

@@ -77,7 +77,8 @@ struct ProjectionSettings {
                                ///< (> 0; +inf disables the check)
   Scalar search_window{2.0};   ///< [m] half-width of the local search around the warm start
                                ///< (> 0, finite)
-  int max_iterations{20};      ///< Newton iterations of each refinement (>= 1)
+  int max_iterations{20};      ///< Newton iterations of each refinement
+                               ///< (1..limits::max_projection_iterations, 100)
   bool global_fallback{true};  ///< scan the whole path when the local search fails
 
   /// @throws std::invalid_argument naming the field and its value when a setting is out of range.
@@ -86,6 +87,8 @@ struct ProjectionSettings {
     detail::require(max_distance > Scalar(0), owner, "max_distance", double(max_distance), "> 0");
     detail::require_positive(owner, "search_window", double(search_window));
     detail::require(max_iterations >= 1, owner, "max_iterations", double(max_iterations), ">= 1");
+    detail::require_at_most(owner, "max_iterations", double(max_iterations),
+                            double(limits::max_projection_iterations));
   }
 };
 

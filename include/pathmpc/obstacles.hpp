@@ -137,8 +137,10 @@ struct CorridorSettings {
   Scalar center_tolerance{Scalar(1e-3)};  ///< |ey_center| below this counts as "on the path" [m]
   Scalar turn_weight{Scalar(1)};          ///< w_turn of the side-selection cost
   Scalar relevance_distance{Scalar(5)};   ///< obstacles farther from the path are ignored [m]
-  Index boundary_samples{8};              ///< samples per rectangle edge, >= 1
-  Scalar match_tolerance{Scalar(0.05)};   ///< [m] an obstacle re-sent within this keeps its side
+  /// samples per rectangle edge, 1..limits::max_boundary_samples (100); set_obstacles() projects
+  /// 4 x boundary_samples points per obstacle onto the path
+  Index boundary_samples{8};
+  Scalar match_tolerance{Scalar(0.05)};  ///< [m] an obstacle re-sent within this keeps its side
   /// [m] how far beyond the body's front the controller previews obstacles: a stage's e_y
   /// reference becomes the offset nearest the path that passes those obstacles on their sides
   /// (formulation §12, "Preview"), so that the plan does not steer back to the path just before
@@ -160,6 +162,8 @@ struct CorridorSettings {
     require(turn_weight >= 0, owner, "turn_weight", double(turn_weight), ">= 0");
     require(relevance_distance > 0, owner, "relevance_distance", double(relevance_distance), "> 0");
     require(boundary_samples >= 1, owner, "boundary_samples", double(boundary_samples), ">= 1");
+    detail::require_at_most(owner, "boundary_samples", double(boundary_samples),
+                            double(limits::max_boundary_samples));
     require(match_tolerance >= 0, owner, "match_tolerance", double(match_tolerance), ">= 0");
     detail::require_non_negative(owner, "preview_distance", double(preview_distance));
     detail::require_non_negative(owner, "preview_clearance", double(preview_clearance));

@@ -96,7 +96,8 @@ void bind_projection_and_corridor(py::module_& m) {
   SettingsClass<P>(m, "ProjectionSettings", "Projection of a pose onto the path.")
       .field("max_distance", &P::max_distance, "[m] farther -> too_far_from_path, > 0")
       .field("search_window", &P::search_window, "[m] half-width of the local search, > 0")
-      .field("max_iterations", &P::max_iterations, "Newton iterations per refinement, >= 1")
+      .field("max_iterations", &P::max_iterations,
+             "Newton iterations per refinement, 1..limits.max_projection_iterations (100)")
       .field("global_fallback", &P::global_fallback, "scan the whole path when the local fails");
   using C = CorridorSettings<Real>;
   SettingsClass<C>(m, "CorridorSettings", "The corridor planner (docs/formulation.md §12).")
@@ -106,7 +107,8 @@ void bind_projection_and_corridor(py::module_& m) {
       .field("center_tolerance", &C::center_tolerance, "[m] |ey_center| below: on the path")
       .field("turn_weight", &C::turn_weight, "w_turn of the side-selection cost, >= 0")
       .field("relevance_distance", &C::relevance_distance, "[m] farther obstacles are ignored")
-      .field("boundary_samples", &C::boundary_samples, "samples per rectangle edge, >= 1")
+      .field("boundary_samples", &C::boundary_samples,
+             "samples per rectangle edge, 1..limits.max_boundary_samples (100)")
       .field("match_tolerance", &C::match_tolerance, "[m] a re-sent obstacle keeps its side")
       .field("preview_distance", &C::preview_distance, "[m] obstacle preview beyond the body")
       .field("preview_clearance", &C::preview_clearance, "[m] preview offset inside the bound");
@@ -144,23 +146,27 @@ void bind_controller_settings(py::module_& m) {
   SettingsClass<S> s(m, "ControllerSettings",
                      "Everything the controller needs besides the vehicle and the path. Defaults: "
                      "the thesis's reference scenario.");
-  s.field("sample_time", &S::sample_time, "Ts [s], > 0")
-      .field("horizon", &S::horizon, "Np, number of stages, >= 1")
+  s.field("sample_time", &S::sample_time, "Ts [s], >= limits.min_sample_time (0.001)")
+      .field("horizon", &S::horizon, "Np, number of stages, 1..limits.max_horizon (100)")
       .field("weights", &S::weights, "CostWeights")
       .field("max_steer_increment", &S::max_steer_increment, "du_max [rad] per step, > 0")
       .field("linearisation", &S::linearisation, "Linearisation.fixed or .moving")
       .field("discretisation", &S::discretisation, "Discretisation.euler or .exact")
       .field("safety_margin", &S::safety_margin, "[m] body distance kept from obstacles, >= 0")
-      .field("body_points_per_side", &S::body_points_per_side, "constrained points per side, >= 2")
-      .field("delay_steps", &S::delay_steps, "input delay [samples] compensated, >= 0")
+      .field("body_points_per_side", &S::body_points_per_side,
+             "constrained points per side, 2..limits.max_body_points_per_side (10)")
+      .field("delay_steps", &S::delay_steps,
+             "input delay [samples] compensated, 0..limits.max_delay_steps (100)")
       .field("min_speed", &S::min_speed, "[m/s] > 0 (see the C++ documentation)")
       .field("steer_reference_from_curvature", &S::steer_reference_from_curvature,
              "Q4 penalises u - atan(l kappa), not u")
       .field("relaxed_threshold", &S::relaxed_threshold, "[m or rad] a larger slack: 'relaxed'")
-      .field("max_obstacles", &S::max_obstacles, "obstacles storable without reallocation")
+      .field("max_obstacles", &S::max_obstacles,
+             "obstacles storable without reallocation, 0..limits.max_obstacles (1000)")
       .field("projection", &S::projection, "ProjectionSettings")
       .field("corridor", &S::corridor, "CorridorSettings")
-      .field("qp", &S::qp, "QpSettings (max_iterations 500)")
+      .field("qp", &S::qp,
+             "QpSettings (max_iterations 500; at most limits.max_controller_qp_iterations, 1000)")
       .field("longitudinal", &S::longitudinal, "LongitudinalSettings");
   s.cls().def("stage_length", &S::stage_length,
               "[m] the stages' spacing with longitudinal control.");
@@ -197,7 +203,22 @@ void bind_obstacle_and_pose(py::module_& m) {
 
 }  // namespace
 
+void bind_limits(py::module_& m) {
+  py::module_ l = m.def_submodule(
+      "limits", "The bounds of the size-like and time-like settings (C++: pathmpc/limits.hpp).");
+  l.attr("max_horizon") = limits::max_horizon;
+  l.attr("max_body_points_per_side") = limits::max_body_points_per_side;
+  l.attr("max_delay_steps") = limits::max_delay_steps;
+  l.attr("max_obstacles") = limits::max_obstacles;
+  l.attr("max_boundary_samples") = limits::max_boundary_samples;
+  l.attr("max_controller_qp_iterations") = limits::max_controller_qp_iterations;
+  l.attr("max_projection_iterations") = limits::max_projection_iterations;
+  l.attr("min_sample_time") = limits::min_sample_time;
+  l.attr("max_run_steps") = limits::max_run_steps;
+}
+
 void bind_settings(py::module_& m) {
+  bind_limits(m);
   bind_enums(m);
   bind_vehicle(m);
   bind_weights(m);

@@ -111,7 +111,7 @@ def test_getters_are_copies_that_cannot_change_the_controller():
     controller = reference_controller(False)
     horizon = controller.settings.horizon
     settings = controller.settings
-    settings.horizon = 200  # changes the copy only: the controller is sized for its horizon
+    settings.horizon = 50  # changes the copy only: the controller is sized for its horizon
     controller.vehicle.wheelbase = 5.0
     controller.path.set_speed_limits(np.array([1.0, 1.0, 1.0]))
     assert controller.settings.horizon == horizon

@@ -44,8 +44,10 @@ struct SimulationSettings {
   /// [m] along the path to travel, >= 0; 0 = one lap of a closed path, or to the end of an open
   /// one (from the start's projection).
   Scalar distance{Scalar(0)};
-  Scalar max_time{Scalar(300)};  ///< [s] the run stops (not completed) at this time, > 0
-  Scalar speed{Scalar(0.5)};     ///< [m/s] constant speed, finite and > 0
+  /// [s] the run stops (not completed) at this time, > 0; run_closed_loop() refuses a max_time
+  /// of more than limits::max_run_steps (1e6) samples of the controller's sample time
+  Scalar max_time{Scalar(300)};
+  Scalar speed{Scalar(0.5)};  ///< [m/s] constant speed, finite and > 0
   /// [m] the run stops when e_y > road_left; unset: the path's width_left(s) if it has widths,
   /// else +inf. Must be > 0 when set.
   std::optional<Scalar> road_left{};
@@ -75,6 +77,20 @@ struct SimulationSettings {
 };
 
 namespace detail {
+
+/// Throws std::invalid_argument naming SimulationSettings.max_time when a run of max_time at the
+/// sample time ts [s] could take more than limits::max_run_steps steps.
+template <typename Scalar>
+void validate_run_steps(const SimulationSettings<Scalar>& settings, Scalar ts) {
+  const double limit = limits::max_run_steps * double(ts);
+  if (double(settings.max_time) <= limit) return;
+  using pathmpc::detail::format_number;
+  const std::string rule =
+      "<= " + format_number(limits::max_run_steps) + " sample times = " + format_number(limit) +
+      " s (limits::max_run_steps; sample_time = " + format_number(double(ts)) + " s)";
+  pathmpc::detail::require(false, "SimulationSettings", "max_time", double(settings.max_time),
+                           rule.c_str());
+}
 
 /// Reserves the rows a run of `target` metres is expected to log (1.5 x the steps it needs, at
 /// most the time limit's), so that logging does not reallocate in the loop.
@@ -153,7 +169,8 @@ SimulationRow<Scalar> make_row(Scalar t, Scalar s_unwrapped, const Pose2<Scalar>
 /// @param plant       advanced by the controller's sample time per sample
 /// @param path        the reference path (the one the controller tracks)
 /// @param settings    the run's distance, time limit, speed, road edges and progress callback
-/// @throws std::invalid_argument when settings.validate() does, or for an empty path.
+/// @throws std::invalid_argument when settings.validate() does, when max_time is more than
+///   limits::max_run_steps (1e6) sample times, or for an empty path.
 template <typename Scalar>
 SimulationLog<Scalar> run_closed_loop(MpcController<Scalar>& controller, Plant<Scalar>& plant,
                                       const ReferencePath<Scalar>& path,
@@ -161,6 +178,7 @@ SimulationLog<Scalar> run_closed_loop(MpcController<Scalar>& controller, Plant<S
   settings.validate();
   if (!(path.length() > 0)) throw std::invalid_argument("run_closed_loop: the path is empty");
   const Scalar ts = controller.settings().sample_time;
+  detail::validate_run_steps(settings, ts);
   plant.settings().validate(ts);  // before the first step: internal_step against Ts
   const Scalar lap = path.length();
   const bool closed = path.closed();

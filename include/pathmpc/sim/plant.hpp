@@ -58,7 +58,8 @@ struct PlantSettings {
   VehicleParameters<Scalar> vehicle{};
   /// [s] longest RK4 internal step, > 0; 0 = one tenth of each step()'s dt (i.e. Ts / 10).
   Scalar internal_step{Scalar(0)};
-  /// [samples] commands take effect this many step() calls after they are issued, >= 0.
+  /// [samples] commands take effect this many step() calls after they are issued,
+  /// 0..limits::max_delay_steps (100).
   int delay_steps{0};
   /// [m] standard deviation of the measured position's offset across the heading, >= 0.
   Scalar noise_lateral{Scalar(0)};
@@ -103,6 +104,8 @@ struct PlantSettings {
     require(std::isfinite(internal_step) && internal_step >= 0, owner, "internal_step",
             double(internal_step), "finite and >= 0 (0 = dt/10)");
     require(delay_steps >= 0, owner, "delay_steps", double(delay_steps), ">= 0");
+    pathmpc::detail::require_at_most(owner, "delay_steps", double(delay_steps),
+                                     double(limits::max_delay_steps));
     pathmpc::detail::require_non_negative(owner, "noise_lateral", double(noise_lateral));
     pathmpc::detail::require_non_negative(owner, "noise_yaw", double(noise_yaw));
     pathmpc::detail::require_non_negative(owner, "accel_time_constant",

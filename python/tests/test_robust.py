@@ -1,0 +1,60 @@
+"""Defects found by adversarial testing (issue 27, items 6-12), one test per defect."""
+
+import os
+import pathlib
+import subprocess
+import threading
+
+import numpy as np
+import pytest
+
+import pathmpc
+from conftest import controller_and_plant
+
+# Every class the extension binds (pybind11's metaclass), enums included.
+CLASSES = sorted((name, obj) for name, obj in vars(pathmpc).items()
+                 if isinstance(obj, type) and type(obj).__name__ == "pybind11_type")
+ENUMS = [(name, cls) for name, cls in CLASSES if hasattr(cls, "__members__")]
+
+
+def thesis_controller():
+    path = pathmpc.ReferencePath(np.array([[-1.0, 0.0], [10.0, 0.0]]))
+    return pathmpc.MpcController(pathmpc.VehicleParameters(), path)
+
+
+# ---- item 8: every size-like and time-like setting has a bound -------------------------------
+
+def test_size_and_time_settings_have_the_documented_bounds():
+    lim = pathmpc.limits
+    assert (lim.max_horizon, lim.max_body_points_per_side, lim.max_delay_steps, lim.max_obstacles,
+            lim.max_boundary_samples, lim.max_controller_qp_iterations,
+            lim.max_projection_iterations) == (100, 10, 100, 1000, 100, 1000, 100)
+    assert lim.min_sample_time == 1e-3 and lim.max_run_steps == 1e6
+    for field, good, bad in (("horizon", 100, 101), ("body_points_per_side", 10, 11),
+                             ("delay_steps", 100, 10**9), ("max_obstacles", 1000, 1001),
+                             ("sample_time", 1e-3, 1e-7)):
+        assert getattr(pathmpc.ControllerSettings(**{field: good}), field) == good
+        with pytest.raises(ValueError, match="ControllerSettings." + field):
+            pathmpc.ControllerSettings(**{field: bad})
+    with pytest.raises(ValueError, match="CorridorSettings.boundary_samples: must be <= 100"):
+        pathmpc.CorridorSettings(boundary_samples=10**9)
+    with pytest.raises(ValueError, match="ProjectionSettings.max_iterations"):
+        pathmpc.ProjectionSettings(max_iterations=101)
+    with pytest.raises(ValueError, match="PlantSettings.delay_steps"):
+        pathmpc.PlantSettings(delay_steps=10**9)
+    # The QP's budget is bounded in a controller (a QpSettings alone keeps its own).
+    s = pathmpc.ControllerSettings()
+    s.qp.max_iterations = 10**6
+    path = pathmpc.ReferencePath(np.array([[-1.0, 0.0], [10.0, 0.0]]))
+    with pytest.raises(ValueError, match="ControllerSettings.qp.max_iterations: must be <= 1000"):
+        pathmpc.MpcController(pathmpc.VehicleParameters(), path, s)
+
+
+def test_a_run_has_a_step_cap():
+    controller = pathmpc.MpcController(pathmpc.VehicleParameters(),
+                                       pathmpc.ReferencePath(np.array([[-1.0, 0.0], [10.0, 0.0]])),
+                                       pathmpc.ControllerSettings(sample_time=1e-3))
+    plant = pathmpc.Plant()
+    with pytest.raises(ValueError, match="SimulationSettings.max_time: must be <= 1000000 sample"):
+        pathmpc.run_closed_loop(controller, plant, controller.path,
+                                pathmpc.SimulationSettings(max_time=1e4))
