@@ -379,3 +379,101 @@ TEST_CASE("float and double agree with the lag modelled", "[actuator][controller
   for (std::size_t i = 0; i < d.size(); ++i) largest = std::max(largest, std::abs(d[i] - f[i]));
   CHECK(largest <= 1e-3);
 }
+
+// Issue 27 item 5: a steering lag far below the sample time (tau = 1e-30 s, 1e-300 s, the
+// denormals, all accepted by VehicleParameters::validate()) made the exact discretisation's
+// exponential overflow (and 1/tau itself overflows below ~1e-308): every step was
+// invalid_input. Every tau > 0 now gives finite stages that tend to the model without lag.
+TEST_CASE("a tiny steering lag discretises to finite stages that tend to the lag-free model",
+          "[actuator][discretise]") {
+  const double v = 0.5, ds = v * 0.05, l = 0.32;
+  const SpatialBicycle<double> plain(l);
+  // tau = 1e-9 s (g ds = 5e7) is a stiff lag the exponential still handles; the tiny ones differ
+  // from it by about ds |d e_psi' / d delta| / (g ds) < 1e-8.
+  const SpatialBicycle<double> reference_lag(l, 1e-9);
+  auto g = pathmpc_test::rng(27);
+  for (const double tau : {1e-12, 1e-30, 1e-300, 1e-310, std::numeric_limits<double>::denorm_min()})
+    for (const auto method : {Discretisation::euler, Discretisation::exact}) {
+      INFO("tau " << tau << ", " << to_string(method));
+      const SpatialBicycle<double> model(l, tau);
+      // The fixed point (steady state of the curvature): against the model without lag.
+      for (const double kappa : {0.0, 0.7, -1.5}) {
+        LinearModelSequence<double> with(1, 3, 1), without(1);
+        const VectorX<double> k = VectorX<double>::Constant(1, kappa);
+        linearise_fixed(model, k, ds, v, method, with);
+        linearise_fixed(plain, k, ds, v, method, without);
+        REQUIRE(with.A[0].allFinite());
+        REQUIRE(with.B[0].allFinite());
+        REQUIRE(with.c[0].allFinite());
+        // The wheel is at its command at the end of the stage, and the vehicle's rows are the
+        // lag-free ones with the command in the wheel's place.
+        CHECK(std::abs(with.A[0](2, 2)) <= 1e-12);
+        CHECK(with.B[0](2, 0) == Approx(1.0).epsilon(1e-12));
+        CHECK(std::abs(with.c[0](2)) <= 1e-12);
+        CHECK((with.A[0].topLeftCorner(2, 2) - without.A[0]).norm() <= 1e-9);
+        CHECK((with.c[0].head(2) - without.c[0]).norm() <= 1e-9);
+        if (method == Discretisation::exact) {
+          CHECK(with.A[0].block(0, 2, 2, 1).norm() <= 1e-9);  // the wheel's start is forgotten
+          CHECK((with.B[0].topRows(2) - without.B[0]).norm() <= 1e-9);
+        } else {
+          CHECK((with.A[0].block(0, 2, 2, 1) - without.B[0]).norm() == 0.0);
+        }
+      }
+      // Off the fixed point (a moving linearisation: command and wheel differ): finite and
+      // within 1e-7 of the stiff but representable lag (the exponential's own rounding at
+      // g ds = 5e7 is about 1e-8).
+      for (int trial = 0; trial < 20; ++trial) {
+        const double kappa = pathmpc_test::uniform(g, -1, 1);
+        const V3 xb(pathmpc_test::uniform(g, -0.2, 0.2), pathmpc_test::uniform(g, -0.3, 0.3),
+                    pathmpc_test::uniform(g, -0.3, 0.3));
+        const double ub = pathmpc_test::uniform(g, -0.3, 0.3);
+        const LaggedStage st = lagged_stage(model, xb, ub, kappa, ds, v, method);
+        const LaggedStage ref = lagged_stage(reference_lag, xb, ub, kappa, ds, v, method);
+        REQUIRE(st.A.allFinite());
+        REQUIRE(st.B.allFinite());
+        REQUIRE(st.c.allFinite());
+        CHECK((st.A - ref.A).norm() <= 1e-7);
+        CHECK((st.B - ref.B).norm() <= 1e-7);
+        CHECK((st.c - ref.c).norm() <= 1e-7);
+      }
+    }
+  // float: its own bound on the rate (1/tau overflows below ~3e-39).
+  const SpatialBicycle<float> model_f(0.32f, 1e-30f), plain_f(0.32f);
+  LinearModelSequence<float> with_f(1, 3, 1), without_f(1);
+  const VectorX<float> k_f = VectorX<float>::Constant(1, 0.7f);
+  linearise_fixed(model_f, k_f, 0.025f, 0.5f, Discretisation::exact, with_f);
+  linearise_fixed(plain_f, k_f, 0.025f, 0.5f, Discretisation::exact, without_f);
+  CHECK(with_f.A[0].allFinite());
+  CHECK((with_f.A[0].topLeftCorner(2, 2) - without_f.A[0]).norm() <= 1e-5f);
+  CHECK((with_f.B[0].topRows(2) - without_f.B[0]).norm() <= 1e-5f);
+}
+
+TEST_CASE(
+    "the thesis scenario with a tiny steering lag and the exact discretisation never falls "
+    "back",
+    "[actuator][controller]") {
+  for (const double tau : {1e-30, 1e-300, std::numeric_limits<double>::denorm_min()})
+    for (const auto method : {Discretisation::exact, Discretisation::euler}) {
+      INFO("tau " << tau << ", " << to_string(method));
+      ControllerSettings<double> s = pathmpc_test::thesis_settings<double>();
+      s.discretisation = method;
+      s.linearisation =
+          method == Discretisation::exact ? Linearisation::moving : Linearisation::fixed;
+      VehicleParameters<double> vehicle;
+      vehicle.steer_time_constant = tau;
+      MpcController<double> c(vehicle, pathmpc_test::thesis_path<double>(), s);
+      c.set_obstacles(pathmpc_test::thesis_obstacles<double>());
+      sim::PlantSettings<double> ps;
+      ps.vehicle = vehicle;
+      sim::Plant<double> plant(ps);
+      plant.reset(Pose2<double>{0, 0, 0});
+      int unusable = 0;
+      for (int k = 0; k < 400; ++k) {  // 10 m at 0.5 m/s: past all three obstacles
+        const StepResult<double>& r = c.step(plant.measured_pose(), 0.5);
+        if (!usable(r.status)) ++unusable;
+        plant.step(r.steering, 0.5, s.sample_time);
+      }
+      CHECK(unusable == 0);
+      CHECK(plant.true_pose().x > 9.0);
+    }
+}

@@ -16,6 +16,9 @@
 #include <pathmpc/detail/expm.hpp>
 #include <pathmpc/spatial_model.hpp>
 
+#include <algorithm>
+#include <cmath>
+#include <limits>
 #include <vector>
 
 namespace pathmpc {
@@ -164,11 +167,28 @@ void discretise_bicycle(const SpatialBicycle<Scalar>& model, const SpatialState<
   zero_order_hold<Scalar, 2>(jx, ju, w, ds, A, B, c);
 }
 
+/// The lag rate g ds over one stage (g = (1 - kappa e_y) / (tau v cos e_psi)) from which on the
+/// lagged stage is discretised as its limit tau -> 0 (the wheel at its quasi-steady angle from the
+/// stage's start): 1e8 in double (float: about 1e4). The neglected transient is of relative size
+/// 1 / (g ds) (below 1e-8; float: about its rounding), while the matrix exponential of the full
+/// model loses accuracy beyond this rate (its squarings: 1e-5 at g ds = 5e10) and overflows once
+/// 1/tau does (tau below ~1e-308, the denormals, all accepted by VehicleParameters::validate()).
+template <typename Scalar>
+constexpr Scalar max_lag_rate() {
+  return std::min(Scalar(1e8), Scalar(1e-3) / std::numeric_limits<Scalar>::epsilon());
+}
+
 /// The stage of the bicycle with the actuator lag (x = (e_y, e_psi, delta), docs/formulation.md
 /// §9, "Steering actuator"). Exact: one 5 x 5 matrix exponential. Euler: forward Euler for the
 /// vehicle's rows, but the lag's row integrated exactly with the other states and the command
 /// held over the stage (an exponential integrator): its rate g ds = Ts / tau reaches 1.7 for the
 /// 0.03 s lags of R/C servos, where forward Euler's 1 - g ds would make the wheel oscillate.
+/// From max_lag_rate() on, the lag's row is formed from its rate-free part
+///   delta' = g (d - delta),  d = u + h . (e_y, e_psi) + h0,  h = (-kappa e / a, tan(e_psi) e),
+/// e = u_bar - delta_bar, a = 1 - kappa e_y (the affine model's, h0 = -h . (e_y_bar, e_psi_bar)),
+/// so that no tau > 0 gives an infinite or NaN entry: exact uses the limit delta = d throughout
+/// the stage (the zero-order hold of the two vehicle states with delta = d, and delta_k+1 = d at
+/// the stage's end); Euler the formula above with exp(-g ds) = 0.
 template <typename Scalar>
 void discretise_lagged_bicycle(const SpatialBicycle<Scalar>& model,
                                const ModelVector<Scalar>& x_bar, const InputVector<Scalar>& u_bar,
@@ -184,10 +204,44 @@ void discretise_lagged_bicycle(const SpatialBicycle<Scalar>& model,
   const V3 ju = jud;
   const V3 x = x_bar;
   const V3 w = f - jx * x - ju * u_bar(0);
+  // The lag's rate over the stage, g ds, and its row divided by g (finite for every tau).
+  const Scalar ey_factor = Scalar(1) - kappa * x(0), cp = std::cos(x(1));
+  const Scalar rate = ey_factor * ds / (speed * cp) / model.steer_time_constant();
+  const bool stiff = !(rate <= max_lag_rate<Scalar>());
+  const Scalar e = u_bar(0) - x(2);
+  const Scalar h_ey = -kappa * e / ey_factor, h_epsi = std::tan(x(1)) * e;
+  const Scalar h0 = -(h_ey * x(0) + h_epsi * x(1));  // w(2) / g
   M3 a;
   V3 b, cc;
-  if (method == Discretisation::exact) {
+  if (method == Discretisation::exact && stiff) {
+    // The vehicle's rows y' = J11 y + j12 delta + w1 with delta = d = u + h . y + h0.
+    using M2 = Eigen::Matrix<Scalar, 2, 2>;
+    using V2 = Eigen::Matrix<Scalar, 2, 1>;
+    const V2 h(h_ey, h_epsi);
+    const V2 j12 = jx.template block<2, 1>(0, 2);
+    const M2 jr = jx.template topLeftCorner<2, 2>() + j12 * h.transpose();
+    const V2 wr = w.template head<2>() + j12 * h0;
+    M2 ar;
+    V2 br, cr;
+    zero_order_hold<Scalar, 2>(jr, j12, wr, ds, ar, br, cr);
+    a.setZero();
+    a.template topLeftCorner<2, 2>() = ar;
+    a.template block<1, 2>(2, 0) = h.transpose() * ar;
+    b << br, Scalar(1) + h.dot(br);
+    cc << cr, h.dot(cr) + h0;
+  } else if (method == Discretisation::exact) {
     zero_order_hold<Scalar, 3>(jx, ju, w, ds, a, b, cc);
+  } else if (stiff) {
+    a = M3::Identity() + ds * jx;
+    b = ds * ju;
+    cc = ds * w;
+    const Scalar q = std::exp(-rate);           // 0 from about rate 745 (double)
+    const Scalar settled = -std::expm1(-rate);  // 1 - q
+    a(2, 0) = settled * h_ey;
+    a(2, 1) = settled * h_epsi;
+    a(2, 2) = q;
+    b(2) = settled;
+    cc(2) = settled * h0;
   } else {
     a = M3::Identity() + ds * jx;
     b = ds * ju;
