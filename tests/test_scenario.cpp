@@ -910,3 +910,25 @@ TEST_CASE("Size-like and time-like keys have the library's bounds", "[scenario][
   CHECK_THAT(error_of(many),
              Equals("obstacles | obstacles: must have at most 1000 obstacles, got 1001"));
 }
+
+// Issue 27 item 9: a scenario whose path.csv is /dev/zero (or the scenario file itself) was read
+// without bound. Every file read stops at limits::max_file_bytes with an error naming it.
+TEST_CASE("Scenario and path files larger than the read limit are errors naming the file",
+          "[scenario][bad-input]") {
+  if (!fs::exists("/dev/zero")) return;  // not a POSIX system
+  try {
+    load_scenario("/dev/zero");
+    FAIL("no error");
+  } catch (const ScenarioError& e) {
+    CHECK_THAT(e.what(), Contains("scenario file '/dev/zero': larger than 67108864 bytes"));
+  }
+  TempDir dir("devzero");
+  const std::string f = dir.write("s.json", R"({"path": {"csv": "/dev/zero"}})");
+  try {
+    load_scenario(f);
+    FAIL("no error");
+  } catch (const ScenarioError& e) {
+    CHECK(e.key() == "path.csv");
+    CHECK_THAT(e.what(), Contains("/dev/zero: larger than 67108864 bytes"));
+  }
+}

@@ -288,6 +288,15 @@ if(PATHMPC_BUILD_TESTS)
   file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/deep_nesting.json "{\"name\": ${_open}${_close}}\n")
   pathmpc_sim_test(NAME bad_deep_nesting RC 2 ARGS ${CMAKE_CURRENT_BINARY_DIR}/deep_nesting.json
     STDERR "deep_nesting.json: name: nested more than 16 levels deep")
+  # Issue 27 item 9: a scenario or path file that never ends (/dev/zero) stops at the 64 MiB read
+  # limit with an error naming it, instead of filling the memory.
+  if(EXISTS /dev/zero)
+    file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/dev_zero_csv.json "{\"path\": {\"csv\": \"/dev/zero\"}}\n")
+    pathmpc_sim_test(NAME bad_dev_zero_scenario RC 2 ARGS /dev/zero
+      STDERR "scenario file '/dev/zero': larger than 67108864 bytes")
+    pathmpc_sim_test(NAME bad_dev_zero_csv RC 2 ARGS ${CMAKE_CURRENT_BINARY_DIR}/dev_zero_csv.json
+      STDERR "path.csv: /dev/zero: larger than 67108864 bytes")
+  endif()
   find_program(PATHMPC_SH sh)
   if(PATHMPC_SH)
     add_test(NAME pathmpc_sim:hardening_bytes_and_names

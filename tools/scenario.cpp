@@ -825,9 +825,13 @@ Scenario parse_scenario(const std::string& json_text, const std::string& base_di
 Scenario load_scenario(const std::string& file, const std::vector<std::string>& overrides) {
   std::ifstream in(file, std::ios::binary);
   if (!in) throw ScenarioError("", fmt::format("cannot open scenario file '{}'", file));
-  std::ostringstream os;
-  os << in.rdbuf();
-  json doc = parse_json(os.str(), file);
+  std::string text;
+  try {  // at most limits::max_file_bytes: /dev/zero or a pipe stops there
+    text = pathmpc::detail::read_bounded(in, fmt::format("scenario file '{}'", file));
+  } catch (const std::runtime_error& e) {
+    throw ScenarioError("", e.what());
+  }
+  json doc = parse_json(text, file);
   for (const std::string& o : overrides) apply_override(doc, o);
   std::string base = fs::path(file).parent_path().string();
   if (base.empty()) base = ".";

@@ -14,6 +14,8 @@
 // bad arguments or unreadable files.
 #include "thesis_requirements.hpp"
 
+#include <pathmpc/detail/read_bounded.hpp>
+
 #include <fmt/format.h>
 
 #include <nlohmann/json.hpp>
@@ -32,9 +34,9 @@ namespace thesis = pathmpc::tools::thesis;
 using json = nlohmann::json;
 
 json read_json(const std::string& file) {
-  std::ifstream in(file);
+  std::ifstream in(file, std::ios::binary);
   if (!in) throw std::runtime_error("cannot open '" + file + "'");
-  return json::parse(in);
+  return json::parse(pathmpc::detail::read_bounded(in, "'" + file + "'"));
 }
 
 std::optional<double> optional_number(const json& j, const char* key) {

@@ -38,6 +38,9 @@ inline constexpr std::int64_t max_projection_iterations = 100;
 inline constexpr double min_sample_time = 1e-3;
 /// sim::run_closed_loop(): SimulationSettings::max_time / Ts <= this [steps].
 inline constexpr double max_run_steps = 1e6;
+/// [bytes] the largest file read (path CSV, QPS, scenario JSON; also from a stream, a pipe or a
+/// device): 64 MiB. Reading stops there with an error naming the file.
+inline constexpr std::uint64_t max_file_bytes = std::uint64_t(64) << 20;
 
 }  // namespace limits
 }  // namespace pathmpc

@@ -16,6 +16,7 @@
 /// message "pathmpc: <file>:<line>: <what>"; std::invalid_argument for a bad scale.
 
 #include <pathmpc/common.hpp>
+#include <pathmpc/detail/read_bounded.hpp>
 #include <pathmpc/path.hpp>
 
 #include <charconv>
@@ -148,9 +149,10 @@ PathCsvData<Scalar> csv_to_data(CsvRows&& rows, Scalar scale) {
 
 }  // namespace detail
 
-/// Reads waypoints from a stream. `source` names it in error messages.
-/// @throws std::runtime_error on malformed content, std::invalid_argument when scale is not
-///   finite and > 0.
+/// Reads waypoints from a stream (at most limits::max_file_bytes, 64 MiB, of it). `source` names
+/// it in error messages.
+/// @throws std::runtime_error on malformed content or a stream longer than the limit,
+///   std::invalid_argument when scale is not finite and > 0.
 template <typename Scalar = double>
 PathCsvData<Scalar> read_path_csv(std::istream& in, Scalar scale = Scalar(1),
                                   const std::string& source = "<stream>") {
@@ -159,11 +161,13 @@ PathCsvData<Scalar> read_path_csv(std::istream& in, Scalar scale = Scalar(1),
     os << "pathmpc: " << source << ": scale = " << scale << " must be finite and > 0";
     throw std::invalid_argument(os.str());
   }
+  // At most limits::max_file_bytes: a stream that never ends (/dev/zero) stops there.
+  std::istringstream text(detail::read_bounded(in, "pathmpc: " + source));
   detail::CsvRows rows;
   bool header_allowed = true;
   std::string raw;
   int line_no = 0;
-  while (std::getline(in, raw)) {
+  while (std::getline(text, raw)) {
     ++line_no;
     const std::string line = detail::csv_trim(raw);
     if (line.empty() || line[0] == '#') continue;
@@ -173,7 +177,6 @@ PathCsvData<Scalar> read_path_csv(std::istream& in, Scalar scale = Scalar(1),
     header_allowed = false;
     if (!header) detail::csv_add_row(fields, line_no, source, rows);
   }
-  if (in.bad()) detail::csv_fail(source, line_no, "read error");
   if (rows.columns == 0) {
     throw std::runtime_error("pathmpc: " + source + ": no data rows (" + std::to_string(line_no) +
                              " lines read)");

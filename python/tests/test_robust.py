@@ -58,3 +58,19 @@ def test_a_run_has_a_step_cap():
     with pytest.raises(ValueError, match="SimulationSettings.max_time: must be <= 1000000 sample"):
         pathmpc.run_closed_loop(controller, plant, controller.path,
                                 pathmpc.SimulationSettings(max_time=1e4))
+
+
+# ---- item 9: file reads are bounded ----------------------------------------------------------
+
+@pytest.mark.skipif(not os.path.exists("/dev/zero"), reason="no /dev/zero")
+def test_endless_files_stop_at_the_read_limit(tmp_path):
+    with pytest.raises(pathmpc.ScenarioError, match="larger than 67108864 bytes"):
+        pathmpc.load_scenario("/dev/zero")
+    scenario = tmp_path / "s.json"
+    scenario.write_text('{"path": {"csv": "/dev/zero"}}')
+    with pytest.raises(pathmpc.ScenarioError, match="/dev/zero: larger than 67108864 bytes"):
+        pathmpc.load_scenario(str(scenario))
+    with pytest.raises(ValueError, match="/dev/zero: larger than 67108864 bytes"):
+        pathmpc.ReferencePath.from_csv("/dev/zero")
+    with pytest.raises(ValueError, match="larger than 67108864 bytes"):
+        pathmpc.read_qps("/dev/zero")

@@ -4,9 +4,11 @@
 /// @file qp/detail/qps_impl.hpp
 /// Bodies of the QPS reader and writer (see qp/qps.hpp).
 
+#include <pathmpc/detail/read_bounded.hpp>
 #include <pathmpc/detail/validate.hpp>
 #include <pathmpc/qp/qps.hpp>
 
+#include <sstream>
 #include <type_traits>
 
 namespace pathmpc {
@@ -575,7 +577,9 @@ inline long double qps_long_number(const std::string& s) {
 inline QpsData read_qps(std::istream& in, const QpsReadLimits& limits) {
   std::vector<std::string> lines;
   std::string s;
-  while (std::getline(in, s)) {
+  // At most limits::max_file_bytes: a stream that never ends (/dev/zero) stops there.
+  std::istringstream text(detail::read_bounded(in, "QPS input"));
+  while (std::getline(text, s)) {
     if (!s.empty() && s.back() == '\r') s.pop_back();
     lines.push_back(s);
   }
@@ -595,9 +599,10 @@ inline QpsData read_qps(std::istream& in, const QpsReadLimits& limits) {
 }
 
 inline QpsData read_qps_file(const std::string& path, const QpsReadLimits& limits) {
-  std::ifstream in(path);
+  std::ifstream in(path, std::ios::binary);
   if (!in) throw std::runtime_error("cannot open QPS file '" + path + "'");
-  return read_qps(in, limits);
+  std::istringstream text(detail::read_bounded(in, "QPS file '" + path + "'"));
+  return read_qps(text, limits);
 }
 
 namespace detail {
