@@ -22,6 +22,39 @@ def thesis_controller():
     return pathmpc.MpcController(pathmpc.VehicleParameters(), path)
 
 
+# ---- item 7: no object is usable before its constructor ran ----------------------------------
+
+def test_the_module_binds_the_classes_the_tests_expect():
+    names = {name for name, _ in CLASSES}
+    assert {"MpcController", "ReferencePath", "Plant", "ControllerSettings", "QpSolver",
+            "Linearisation", "MismatchClass", "Scenario"} <= names
+
+
+@pytest.mark.parametrize("name,cls", CLASSES)
+def test_new_without_init_is_refused(name, cls):
+    """Cls.__new__(Cls) used to give an object whose C++ part was never constructed:
+    MpcController.__new__(MpcController).step(...) crashed, ReferencePath's length was garbage."""
+    with pytest.raises(TypeError):
+        cls.__new__(cls)
+    with pytest.raises(TypeError):
+        object.__new__(cls)
+
+
+def test_the_reported_uninitialised_objects():
+    with pytest.raises(TypeError):
+        pathmpc.MpcController.__new__(pathmpc.MpcController).step((0.0, 0.0, 0.0), 0.5)
+    with pytest.raises(TypeError):
+        pathmpc.ReferencePath.__new__(pathmpc.ReferencePath).length
+    # Construction itself, and subclasses, still work.
+    assert thesis_controller().step((0.0, 0.1, 0.0), 0.5).status.usable
+
+    class MySettings(pathmpc.ControllerSettings):
+        pass
+    assert MySettings(horizon=10).horizon == 10
+    with pytest.raises(TypeError):
+        MySettings.__new__(MySettings)
+
+
 # ---- item 8: every size-like and time-like setting has a bound -------------------------------
 
 def test_size_and_time_settings_have_the_documented_bounds():
