@@ -31,6 +31,32 @@ using namespace pybind11::literals;
 /// The bindings are for double only: float is for embedded targets, where Python is not.
 using Real = double;
 
+/// Makes the enum's constructor refuse what is not one of its enumerators: py::enum_'s own,
+/// E(int), cast any integer (Linearisation(7)), which every settings field and argument of type E
+/// then took. Call after the last value(); E(v) raises ValueError naming the values.
+template <typename E>
+void strict_enum(py::enum_<E>& e) {
+  std::vector<std::pair<py::int_, E>> valid;
+  std::string names;
+  for (const auto item : py::reinterpret_borrow<py::dict>(e.attr("__members__"))) {
+    const E value = item.second.template cast<E>();
+    valid.emplace_back(py::int_(static_cast<long long>(value)), value);
+    names += (names.empty() ? "" : ", ") + std::string(py::str(item.first)) + " = " +
+             std::string(py::str(valid.back().first));
+  }
+  const std::string name = py::str(e.attr("__name__"));
+  py::delattr(e, "__init__");
+  e.def(py::init([valid, name, names](const py::object& v) {
+          const py::int_ i = py::reinterpret_steal<py::int_>(PyNumber_Index(v.ptr()));
+          if (!i) throw py::error_already_set();
+          for (const auto& entry : valid)
+            if (i.equal(entry.first)) return entry.second;
+          throw py::value_error(std::string(py::repr(v)) + " is not a valid " + name + " (" +
+                                names + ")");
+        }),
+        "value"_a);
+}
+
 template <typename T>
 struct is_optional : std::false_type {};
 template <typename T>

@@ -12,18 +12,23 @@ namespace python {
 namespace {
 
 void bind_enums(py::module_& m) {
-  py::enum_<Linearisation>(m, "Linearisation", "Where each stage is linearised.")
-      .value("fixed", Linearisation::fixed, "the path's steady state")
+  py::enum_<Linearisation> e_linearisation(m, "Linearisation", "Where each stage is linearised.");
+  e_linearisation.value("fixed", Linearisation::fixed, "the path's steady state")
       .value("moving", Linearisation::moving, "the previous prediction, shifted (LTV)");
-  py::enum_<Discretisation>(m, "Discretisation", "How each stage is discretised over ds.")
-      .value("euler", Discretisation::euler, "forward Euler (the thesis)")
+  strict_enum(e_linearisation);
+  py::enum_<Discretisation> e_discretisation(m, "Discretisation",
+                                             "How each stage is discretised over ds.");
+  e_discretisation.value("euler", Discretisation::euler, "forward Euler (the thesis)")
       .value("exact", Discretisation::exact, "zero-order hold (matrix exponential)");
-  py::enum_<PassSide>(m, "PassSide", "The side on which an obstacle is passed.")
-      .value("undecided", PassSide::undecided)
+  strict_enum(e_discretisation);
+  py::enum_<PassSide> e_passside(m, "PassSide", "The side on which an obstacle is passed.");
+  e_passside.value("undecided", PassSide::undecided)
       .value("left", PassSide::left)
       .value("right", PassSide::right);
-  py::enum_<ControllerStatus>(m, "ControllerStatus", "How step() obtained its command.")
-      .value("optimal", ControllerStatus::optimal)
+  strict_enum(e_passside);
+  py::enum_<ControllerStatus> e_controllerstatus(m, "ControllerStatus",
+                                                 "How step() obtained its command.");
+  e_controllerstatus.value("optimal", ControllerStatus::optimal)
       .value("relaxed", ControllerStatus::relaxed)
       .value("suboptimal", ControllerStatus::suboptimal)
       .value("fallback_shifted", ControllerStatus::fallback_shifted)
@@ -33,13 +38,16 @@ void bind_enums(py::module_& m) {
       .def_property_readonly(
           "usable", [](ControllerStatus s) { return usable(s); },
           "True when the command came from this step's optimisation.");
-  py::enum_<MotionStatus>(m, "MotionStatus", "What the longitudinal plan does.")
-      .value("constant_speed", MotionStatus::constant_speed)
+  strict_enum(e_controllerstatus);
+  py::enum_<MotionStatus> e_motionstatus(m, "MotionStatus", "What the longitudinal plan does.");
+  e_motionstatus.value("constant_speed", MotionStatus::constant_speed)
       .value("driving", MotionStatus::driving)
       .value("stopping", MotionStatus::stopping)
       .value("stopped", MotionStatus::stopped);
-  py::enum_<ProjectionStatus>(m, "ProjectionStatus", "Outcome of a projection onto the path.")
-      .value("ok", ProjectionStatus::ok)
+  strict_enum(e_motionstatus);
+  py::enum_<ProjectionStatus> e_projectionstatus(m, "ProjectionStatus",
+                                                 "Outcome of a projection onto the path.");
+  e_projectionstatus.value("ok", ProjectionStatus::ok)
       .value("too_far_from_path", ProjectionStatus::too_far_from_path)
       .value("before_start", ProjectionStatus::before_start)
       .value("beyond_end", ProjectionStatus::beyond_end)
@@ -47,14 +55,16 @@ void bind_enums(py::module_& m) {
       .def_property_readonly(
           "usable", [](ProjectionStatus s) { return usable(s); },
           "True when the state can be used (ok, before_start, beyond_end).");
-  py::enum_<QpStatus>(m, "QpStatus", "Why the QP solver stopped.")
-      .value("optimal", QpStatus::optimal)
+  strict_enum(e_projectionstatus);
+  py::enum_<QpStatus> e_qpstatus(m, "QpStatus", "Why the QP solver stopped.");
+  e_qpstatus.value("optimal", QpStatus::optimal)
       .value("iteration_limit", QpStatus::iteration_limit)
       .value("time_limit", QpStatus::time_limit)
       .value("infeasible", QpStatus::infeasible)
       .value("nonconvex", QpStatus::nonconvex)
       .value("invalid_input", QpStatus::invalid_input)
       .value("cycling", QpStatus::cycling);
+  strict_enum(e_qpstatus);
 }
 
 void bind_vehicle(py::module_& m) {

@@ -159,13 +159,15 @@ void bind_scenario(py::module_& m) {
 }
 
 void bind_generator(py::module_& m) {
-  py::enum_<mc::MismatchClass>(m, "MismatchClass", "How the plant differs from the model.")
-      .value("ideal", mc::MismatchClass::ideal)
+  py::enum_<mc::MismatchClass> mismatch(m, "MismatchClass",
+                                        "How the plant differs from the model.");
+  mismatch.value("ideal", mc::MismatchClass::ideal)
       .value("wheelbase", mc::MismatchClass::wheelbase)
       .value("lag", mc::MismatchClass::lag)
       .value("delay", mc::MismatchClass::delay)
       .value("noise", mc::MismatchClass::noise)
       .value("lag_unmodelled", mc::MismatchClass::lag_unmodelled);
+  strict_enum(mismatch);
   py::class_<mc::Range>(m, "Range", "A closed interval [min, max] drawn from uniformly.")
       .def(py::init([](double lo, double hi) {
              return mc::Range{lo, hi};

@@ -55,6 +55,43 @@ def test_the_reported_uninitialised_objects():
         MySettings.__new__(MySettings)
 
 
+# ---- item 11: enum conversions refuse what is not an enumerator ------------------------------
+
+@pytest.mark.parametrize("name,cls", ENUMS)
+def test_enum_constructor_refuses_values_that_are_not_enumerators(name, cls):
+    values = [int(v) for v in cls.__members__.values()]
+    for v in cls.__members__.values():
+        assert cls(int(v)) == v
+    for bad in (max(values) + 1, min(values) - 1, 7, 9, 17, 2**40, -2**40):
+        if bad in values:
+            continue
+        with pytest.raises(ValueError, match="is not a valid " + name):
+            cls(bad)
+    with pytest.raises(TypeError):
+        cls(1.5)
+
+
+def test_the_reported_out_of_range_enums():
+    for cls, bad in ((pathmpc.Linearisation, 7), (pathmpc.Discretisation, 9),
+                     (pathmpc.PassSide, 7), (pathmpc.MismatchClass, 17)):
+        with pytest.raises(ValueError):
+            cls(bad)
+    # Fields and arguments take enumerators only: a plain int is refused too.
+    s = pathmpc.ControllerSettings()
+    with pytest.raises(TypeError):
+        s.linearisation = 7
+    with pytest.raises(TypeError):
+        pathmpc.ControllerSettings(discretisation=9)
+    with pytest.raises(TypeError):
+        pathmpc.BatchSettings(classes=[17])
+    controller = thesis_controller()
+    controller.set_obstacles([pathmpc.Obstacle(x=2.0, y=0.03)])
+    with pytest.raises(TypeError):
+        controller.set_obstacle_side(0, 7)
+    controller.set_obstacle_side(0, pathmpc.PassSide(1))
+    assert controller.obstacle_side(0) == pathmpc.PassSide.left
+
+
 # ---- item 8: every size-like and time-like setting has a bound -------------------------------
 
 def test_size_and_time_settings_have_the_documented_bounds():
