@@ -106,7 +106,6 @@ Index obstacle_index(const Controller& c, Index i) {
 void bind_mpc_controller(py::module_& m) {
   using VP = VehicleParameters<Real>;
   using CS = ControllerSettings<Real>;
-  constexpr auto copy = py::return_value_policy::copy;
   py::class_<Controller>(m, "MpcController",
                          "Receding-horizon MPC for path tracking and obstacle avoidance. It keeps "
                          "its own copy of the path.")
@@ -133,7 +132,10 @@ void bind_mpc_controller(py::module_& m) {
           "index"_a, "side"_a, "Pins the side on which obstacle i is passed (undecided: free).")
       .def(
           "obstacle_side",
-          [](const Controller& c, Index i) { return c.corridor().side(obstacle_index(c, i)); },
+          [](const Controller& c, Index i) {
+            c.require_idle("MpcController");
+            return c.corridor().side(obstacle_index(c, i));
+          },
           "index"_a, "The side chosen (or pinned) for obstacle i.")
       .def(
           "set_path",
@@ -151,9 +153,28 @@ void bind_mpc_controller(py::module_& m) {
           "steering"_a = 0.0,
           "Forgets the warm start and the plan; the previous steering becomes `steering`.")
       // Copies: the controller is sized for its settings, so they must not change under it.
-      .def_property_readonly("settings", &Controller::settings, copy, "A copy of the settings.")
-      .def_property_readonly("vehicle", &Controller::vehicle, copy, "A copy of the parameters.")
-      .def_property_readonly("path", &Controller::path, copy, "A copy of the controller's path.")
+      // Every read too (a run in another thread uses the controller without the GIL).
+      .def_property_readonly(
+          "settings",
+          [](const Controller& c) {
+            c.require_idle("MpcController");
+            return c.settings();
+          },
+          "A copy of the settings.")
+      .def_property_readonly(
+          "vehicle",
+          [](const Controller& c) {
+            c.require_idle("MpcController");
+            return c.vehicle();
+          },
+          "A copy of the parameters.")
+      .def_property_readonly(
+          "path",
+          [](const Controller& c) {
+            c.require_idle("MpcController");
+            return c.path();
+          },
+          "A copy of the controller's path.")
       .def_property_readonly(
           "result",
           [](const Controller& c) {
@@ -161,7 +182,11 @@ void bind_mpc_controller(py::module_& m) {
             return c.result();
           },
           "A copy of the last step's result.")
-      .def_property_readonly("obstacle_intervals", &Controller::obstacle_intervals, copy)
+      .def_property_readonly("obstacle_intervals",
+                             [](const Controller& c) {
+                               c.require_idle("MpcController");
+                               return c.obstacle_intervals();
+                             })
       .def_property_readonly(
           "last_qp",
           [](const Controller& c) {

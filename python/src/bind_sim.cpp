@@ -55,19 +55,31 @@ void bind_plant(py::module_& m) {
           },
           "command"_a, "accel_command"_a, "dt"_a,
           "Advances by dt [s] with the steering [rad] and acceleration [m/s^2] commands.")
-      .def_property_readonly("settings", &Plant::settings, py::return_value_policy::copy,
-                             "A copy of the settings.")
-      .def_property_readonly("true_pose", &Plant::true_pose, py::return_value_policy::copy)
-      .def_property_readonly("measured_pose", &Plant::measured_pose, py::return_value_policy::copy)
-      .def_property_readonly("steering", &Plant::steering, "[rad] the wheel angle")
-      .def_property_readonly("applied_command", &Plant::applied_command)
-      .def_property_readonly("speed", &Plant::speed, "[m/s] true speed")
-      .def_property_readonly("measured_speed", &Plant::measured_speed)
-      .def_property_readonly("acceleration", &Plant::acceleration)
-      .def_property_readonly("time", &Plant::time)
-      .def_property_readonly("distance_travelled", &Plant::distance_travelled)
+      // Every read too: a run in another thread writes the plant without the GIL.
+      .def_property_readonly(
+          "settings", [idle](const Plant& p) { return (idle(p), p.settings()); },
+          "A copy of the settings.")
+      .def_property_readonly("true_pose",
+                             [idle](const Plant& p) { return (idle(p), p.true_pose()); })
+      .def_property_readonly("measured_pose",
+                             [idle](const Plant& p) { return (idle(p), p.measured_pose()); })
+      .def_property_readonly(
+          "steering", [idle](const Plant& p) { return (idle(p), p.steering()); },
+          "[rad] the wheel angle")
+      .def_property_readonly("applied_command",
+                             [idle](const Plant& p) { return (idle(p), p.applied_command()); })
+      .def_property_readonly(
+          "speed", [idle](const Plant& p) { return (idle(p), p.speed()); }, "[m/s] true speed")
+      .def_property_readonly("measured_speed",
+                             [idle](const Plant& p) { return (idle(p), p.measured_speed()); })
+      .def_property_readonly("acceleration",
+                             [idle](const Plant& p) { return (idle(p), p.acceleration()); })
+      .def_property_readonly("time", [idle](const Plant& p) { return (idle(p), p.time()); })
+      .def_property_readonly("distance_travelled",
+                             [idle](const Plant& p) { return (idle(p), p.distance_travelled()); })
       .def(
-          "copy", [](const Plant& p) { return Plant(p); }, "An independent copy (state too).");
+          "copy", [idle](const Plant& p) { return (idle(p), Plant(p)); },
+          "An independent copy (state too).");
 }
 
 void bind_simulation_settings(py::module_& m) {

@@ -144,3 +144,91 @@ def test_endless_files_stop_at_the_read_limit(tmp_path):
         pathmpc.ReferencePath.from_csv("/dev/zero")
     with pytest.raises(ValueError, match="larger than 67108864 bytes"):
         pathmpc.read_qps("/dev/zero")
+
+
+# ---- item 12: an object in use by a run refuses every call -----------------------------------
+
+def controller_calls(c):
+    return {
+        "step": lambda: c.step((0.0, 0.0, 0.0), 0.5),
+        "set_obstacles": lambda: c.set_obstacles([]),
+        "set_obstacle_side": lambda: c.set_obstacle_side(0, pathmpc.PassSide.left),
+        "obstacle_side": lambda: c.obstacle_side(0),
+        "set_path": lambda: c.set_path(pathmpc.ReferencePath(np.array([[0.0, 0.0], [5.0, 0.0]]))),
+        "reset": lambda: c.reset(),
+        "settings": lambda: c.settings,
+        "vehicle": lambda: c.vehicle,
+        "path": lambda: c.path,
+        "result": lambda: c.result,
+        "obstacle_intervals": lambda: c.obstacle_intervals,
+        "last_qp": lambda: c.last_qp,
+    }
+
+
+def plant_calls(p):
+    return {
+        "reset": lambda: p.reset((0.0, 0.0, 0.0)),
+        "step": lambda: p.step(0.0, 0.5, 0.05),
+        "drive": lambda: p.drive(0.0, 0.0, 0.05),
+        "settings": lambda: p.settings,
+        "true_pose": lambda: p.true_pose,
+        "measured_pose": lambda: p.measured_pose,
+        "steering": lambda: p.steering,
+        "applied_command": lambda: p.applied_command,
+        "speed": lambda: p.speed,
+        "measured_speed": lambda: p.measured_speed,
+        "acceleration": lambda: p.acceleration,
+        "time": lambda: p.time,
+        "distance_travelled": lambda: p.distance_travelled,
+        "copy": lambda: p.copy(),
+    }
+
+
+def public_names(cls):
+    return {n for n in dir(cls) if not n.startswith("_")}
+
+
+def test_every_controller_and_plant_call_is_covered_below():
+    c, p = thesis_controller(), pathmpc.Plant()
+    assert public_names(pathmpc.MpcController) == set(controller_calls(c))
+    assert public_names(pathmpc.Plant) == set(plant_calls(p))
+
+
+def test_an_object_in_use_by_a_run_refuses_every_call(scenarios):
+    """A run in another thread has released the GIL and uses the controller and the plant: every
+    method and property raises RuntimeError (obstacle_intervals, obstacle_side, plant.copy() and
+    path used to read them while the run wrote them)."""
+    sc = pathmpc.load_scenario(str(scenarios / "thesis_obstacles.json"))
+    controller, plant = controller_and_plant(sc)
+    path = controller.path
+    started, checked = threading.Event(), threading.Event()
+    errors = []
+
+    def progress(row):  # holds the run in its first row until the checks are done
+        started.set()
+        checked.wait(60)
+
+    def run():
+        try:
+            pathmpc.run_closed_loop(controller, plant, path, sc.simulation_settings,
+                                    progress=progress)
+        except Exception as e:  # noqa: BLE001 (reported below)
+            errors.append(e)
+    thread = threading.Thread(target=run)
+    thread.start()
+    try:
+        assert started.wait(60)
+        for what, calls in (("MpcController", controller_calls(controller)),
+                            ("Plant", plant_calls(plant))):
+            for name, call in calls.items():
+                with pytest.raises(RuntimeError, match=what + " is in use by a run"):
+                    call()
+        with pytest.raises(RuntimeError, match="in use"):
+            pathmpc.run_closed_loop(controller, plant, path, sc.simulation_settings)
+    finally:
+        checked.set()
+        thread.join()
+    assert not errors
+    # Afterwards every call works again.
+    assert controller.obstacle_side(0) in tuple(pathmpc.PassSide.__members__.values())
+    assert plant.copy().time == plant.time
