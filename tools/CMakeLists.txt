@@ -361,5 +361,46 @@ if(PATHMPC_BUILD_TESTS)
   pathmpc_mc_test(bad_property run RC 2 STDERR "--fail-on: unknown property 'crash'"
     ARGS "--fail-on|crash")
   pathmpc_mc_test(help run RC 0 ARGS "--help")
+
+  # Issue 27 item 10: seeds are full 64-bit, parsed strictly (digits only), and every seed of a
+  # batch can be written for replay.
+  pathmpc_mc_test(seed_leading_space run RC 2 STDERR "--seed: expected a seed in \\[0, 18446744073709551615\\] \\(digits only\\), got ' -1'"
+    ARGS "--seed| -1")
+  pathmpc_mc_test(seed_sign run RC 2 STDERR "--seed: expected a seed" ARGS "--seed|+5")
+  pathmpc_mc_test(seed_overflow run RC 2 STDERR "--seed: expected a seed in .*got '18446744073709551616' \\(too large\\)"
+    ARGS "--seed|18446744073709551616")
+  pathmpc_mc_test(seed_far_overflow run RC 2 STDERR "--seed: expected a seed"
+    ARGS "--seed|99999999999999999999999")
+  pathmpc_mc_test(seed_last_overflow run RC 2 STDERR "--seed: the last seed, BASE \\+ scenes - 1, must be <= 18446744073709551615"
+    ARGS "--seed|18446744073709551615|--scenes|2")
+  pathmpc_mc_test(write_scenario_overflow run RC 2 STDERR "--write-scenario: expected a seed in .*too large"
+    ARGS "--write-scenario|18446744073709551616")
+  pathmpc_mc_test(write_scenario_space run RC 2 STDERR "--write-scenario: expected a seed"
+    ARGS "--write-scenario| 7")
+  pathmpc_mc_test(replay_seed_2_63 replay ARGS "--write-scenario|9223372036854775808|--classes|ideal")
+  pathmpc_mc_test(replay_seed_max replay ARGS "--write-scenario|18446744073709551615|--classes|ideal")
+  pathmpc_mc_test(run_seed_max run RC 0
+    ARGS "--seed|18446744073709551615|--scenes|1|--classes|ideal|--quiet")
+  pathmpc_mc_test(jobs_bound run RC 2 STDERR "--jobs: must be in \\[1, 256\\], got 257" ARGS "--jobs|257")
+  pathmpc_mc_test(scenes_bound run RC 2 STDERR "--scenes: must be in \\[1, 100000\\], got 100001"
+    ARGS "--scenes|100001")
+  pathmpc_mc_test(horizon_bound run RC 2 STDERR "--horizon: must be in \\[1, 100\\], got 101"
+    ARGS "--horizon|101")
+  pathmpc_mc_test(integer_overflow run RC 2 STDERR "--max-delay: must be in" ARGS "--max-delay|4294967298")
+
+  # Issue 27 item 6: a worker thread that cannot be started (here: the test hook, and a virtual
+  # memory limit too small for the threads' stacks) no longer terminates the program: the batch
+  # runs on the threads that did start.
+  pathmpc_mc_test(threads_unavailable_hook run RC 0
+    ARGS "--scenes|4|--classes|ideal|--jobs|4|--quiet")
+  set_tests_properties(pathmpc_montecarlo:threads_unavailable_hook PROPERTIES
+    ENVIRONMENT PATHMPC_TEST_THREAD_LIMIT=1)
+  if(NOT CMAKE_CXX_FLAGS MATCHES "sanitize")  # the sanitizers' shadow memory needs more
+    add_test(NAME pathmpc_montecarlo:threads_unavailable_ulimit
+      COMMAND sh -c "ulimit -v 200000 && exec \"$0\" --scenes 12 --classes ideal --jobs 12 --quiet --out \"$1\""
+              $<TARGET_FILE:pathmpc-montecarlo> ${_mc_work}/threads_unavailable_ulimit)
+    set_tests_properties(pathmpc_montecarlo:threads_unavailable_ulimit PROPERTIES
+      LABELS tool TIMEOUT 300)
+  endif()
 endif()
 # ---- pathmpc-montecarlo (end)

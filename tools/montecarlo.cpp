@@ -15,11 +15,15 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <cerrno>
 #include <chrono>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <functional>
+#include <limits>
 #include <map>
 #include <stdexcept>
 #include <string>
@@ -38,11 +42,12 @@ constexpr const char* kUsage =
     "Scene i of a class uses seed BASE + i; results do not depend on --jobs.\n"
     "\n"
     "Run:\n"
-    "  --scenes N              scenes per class (default 100)\n"
-    "  --seed BASE             seed of the first scene (default 1)\n"
+    "  --scenes N              scenes per class, 1..100000 (default 100)\n"
+    "  --seed BASE             seed of the first scene, 0..2^64-1 (default 1)\n"
     "  --classes LIST          comma-separated: ideal,wheelbase,lag,delay,noise,\n"
     "                          lag_unmodelled (default all)\n"
-    "  --jobs J                worker threads (default 2)\n"
+    "  --jobs J                worker threads, 1..256 (default 2; fewer if the system cannot\n"
+    "                          start them)\n"
     "  --out DIR               output folder (default pathmpc-montecarlo-out)\n"
     "  --fail-on LIST          exit 1 when any scene shows one of: body_collision,\n"
     "                          reference_collision, road_departure, reference_road_departure,\n"
@@ -95,10 +100,35 @@ double parse_number(const std::string& option, const std::string& text) {
   return v;
 }
 
+/// A decimal integer of the int range: an optional '-' and digits only (no spaces, no '+'),
+/// without overflow.
 long long parse_integer(const std::string& option, const std::string& text) {
-  char* end = nullptr;
-  const long long v = std::strtoll(text.c_str(), &end, 10);
-  if (text.empty() || *end != '\0') bad(option, fmt::format("expected an integer, got '{}'", text));
+  const std::size_t first = !text.empty() && text[0] == '-' ? 1 : 0;
+  bool digits = text.size() > first;
+  for (std::size_t i = first; i < text.size(); ++i)
+    digits = digits && text[i] >= '0' && text[i] <= '9';
+  if (!digits) bad(option, fmt::format("expected an integer, got '{}'", text));
+  errno = 0;
+  const long long v = std::strtoll(text.c_str(), nullptr, 10);
+  if (errno == ERANGE || v < std::numeric_limits<int>::min() || v > std::numeric_limits<int>::max())
+    bad(option, fmt::format("must be in [{}, {}], got '{}'", std::numeric_limits<int>::min(),
+                            std::numeric_limits<int>::max(), text));
+  return v;
+}
+
+/// A seed: a decimal integer in [0, 2^64 - 1], digits only (no sign, no spaces), without overflow.
+std::uint64_t parse_seed(const std::string& option, const std::string& text) {
+  constexpr std::uint64_t max = std::numeric_limits<std::uint64_t>::max();
+  if (text.empty() || text.size() > 20 ||
+      !std::all_of(text.begin(), text.end(), [](char c) { return c >= '0' && c <= '9'; }))
+    bad(option, fmt::format("expected a seed in [0, {}] (digits only), got '{}'", max, text));
+  std::uint64_t v = 0;
+  for (const char c : text) {
+    const auto d = static_cast<std::uint64_t>(c - '0');
+    if (v > (max - d) / 10)
+      bad(option, fmt::format("expected a seed in [0, {}], got '{}' (too large)", max, text));
+    v = v * 10 + d;
+  }
   return v;
 }
 
@@ -141,12 +171,11 @@ int positive_int(S option, S value, long long max) {
 std::map<std::string, Handler> run_options() {
   using O = Options;
   return {
-      {"--scenes", [](O& x, S o, S v) { x.batch.scenes_per_class = positive_int(o, v, 10000000); }},
-      {"--seed",
+      {"--scenes",
        [](O& x, S o, S v) {
-         if (v.empty() || v[0] == '-') bad(o, fmt::format("expected an integer >= 0, got '{}'", v));
-         x.batch.base_seed = static_cast<std::uint64_t>(parse_integer(o, v));
+         x.batch.scenes_per_class = positive_int(o, v, mc::BatchSettings::kMaxScenesPerClass);
        }},
+      {"--seed", [](O& x, S o, S v) { x.batch.base_seed = parse_seed(o, v); }},
       {"--classes",
        [](O& x, S o, S v) {
          x.batch.classes.clear();
@@ -159,7 +188,8 @@ std::map<std::string, Handler> run_options() {
            x.batch.classes.push_back(*c);
          }
        }},
-      {"--jobs", [](O& x, S o, S v) { x.batch.jobs = positive_int(o, v, 256); }},
+      {"--jobs",
+       [](O& x, S o, S v) { x.batch.jobs = positive_int(o, v, mc::BatchSettings::kMaxJobs); }},
       {"--out",
        [](O& x, S o, S v) {
          if (v.empty()) bad(o, "needs a folder name");
@@ -173,11 +203,7 @@ std::map<std::string, Handler> run_options() {
            x.fail_on.push_back(*p);
          }
        }},
-      {"--write-scenario",
-       [](O& x, S o, S v) {
-         if (v.empty() || v[0] == '-') bad(o, fmt::format("expected a seed >= 0, got '{}'", v));
-         x.write_scenario = static_cast<std::uint64_t>(parse_integer(o, v));
-       }},
+      {"--write-scenario", [](O& x, S o, S v) { x.write_scenario = parse_seed(o, v); }},
   };
 }
 
@@ -280,7 +306,7 @@ std::optional<Options> parse_arguments(int argc, char** argv) {
     it->second(opt, a, value);
   }
   try {
-    opt.batch.generator.validate();
+    opt.batch.validate();  // the generator's settings, the counts and the seeds
   } catch (const std::invalid_argument& e) {
     throw UsageError(e.what());  // its message starts with the option's name
   }

@@ -140,11 +140,23 @@ SceneOutcome run_scene(const Scene& scene);
 
 /// A batch: `scenes_per_class` scenes per class, seeds base_seed .. base_seed + n - 1.
 struct BatchSettings {
+  /// The most scenes per class (--scenes): 6 classes x 100000 outcomes with their scenario text
+  /// stay within about 1 GiB.
+  static constexpr int kMaxScenesPerClass = 100000;
+  /// The most worker threads (--jobs).
+  static constexpr int kMaxJobs = 256;
+
   GeneratorSettings generator{};
   std::vector<MismatchClass> classes{all_classes()};
-  int scenes_per_class{100};
+  int scenes_per_class{100};  ///< 0..kMaxScenesPerClass
+  /// The first seed, 0..2^64 - 1; the last one, base_seed + scenes_per_class - 1, must not pass
+  /// 2^64 - 1 (every seed of a batch is then one that --write-scenario takes)
   std::uint64_t base_seed{1};
-  int jobs{2};  ///< worker threads, >= 1
+  int jobs{2};  ///< worker threads, 1..kMaxJobs (fewer when the system cannot start more)
+
+  /// @throws std::invalid_argument whose message starts with the option's name ("--jobs: ..."),
+  ///   also for generator.validate().
+  void validate() const;
 };
 
 /// Called after each finished scene with the number done and the total (from any thread, under a
@@ -152,7 +164,11 @@ struct BatchSettings {
 using BatchProgress = std::function<void(int done, int total)>;
 
 /// Generates and runs the batch on `jobs` threads. The outcomes come in (class, seed) order
-/// whatever the thread count.
+/// whatever the thread count. When the system cannot start a thread (std::thread throws
+/// std::system_error: a process or thread limit) the batch runs on the threads started so far,
+/// the calling one included, with the same outcomes. Test hook: the environment variable
+/// PATHMPC_TEST_THREAD_LIMIT=K makes the start of more than K extra threads fail so.
+/// @throws std::invalid_argument when batch.validate() does.
 std::vector<SceneOutcome> run_batch(const BatchSettings& batch, const BatchProgress& progress = {});
 
 /// The rows of DIR/scenes.csv with a header line. timings = false leaves the timing column

@@ -14,11 +14,13 @@
 #include <array>
 #include <atomic>
 #include <cmath>
+#include <cstdlib>
 #include <exception>
 #include <limits>
 #include <mutex>
 #include <random>
 #include <stdexcept>
+#include <system_error>
 #include <thread>
 
 namespace pathmpc {
@@ -503,9 +505,36 @@ SceneOutcome run_scene(const Scene& scene) {
   return out;
 }
 
+void BatchSettings::validate() const {
+  generator.validate();
+  if (!(scenes_per_class >= 0 && scenes_per_class <= kMaxScenesPerClass))
+    throw std::invalid_argument(
+        fmt::format("--scenes: must be in [0, {}], got {}", kMaxScenesPerClass, scenes_per_class));
+  if (!(jobs >= 1 && jobs <= kMaxJobs))
+    throw std::invalid_argument(fmt::format("--jobs: must be in [1, {}], got {}", kMaxJobs, jobs));
+  const std::uint64_t last_seed = std::numeric_limits<std::uint64_t>::max();
+  if (scenes_per_class > 0 &&
+      base_seed > last_seed - static_cast<std::uint64_t>(scenes_per_class - 1))
+    throw std::invalid_argument(fmt::format(
+        "--seed: the last seed, BASE + scenes - 1, must be <= {}, got BASE = {} with {} scenes",
+        last_seed, base_seed, scenes_per_class));
+}
+
+namespace {
+
+/// PATHMPC_TEST_THREAD_LIMIT (run_batch's test hook): the extra threads that may start, or -1.
+int thread_limit_for_tests() {
+  const char* v = std::getenv("PATHMPC_TEST_THREAD_LIMIT");
+  if (v == nullptr || *v == '\0') return -1;
+  char* end = nullptr;
+  const long n = std::strtol(v, &end, 10);
+  return *end == '\0' && n >= 0 && n <= BatchSettings::kMaxJobs ? static_cast<int>(n) : -1;
+}
+
+}  // namespace
+
 std::vector<SceneOutcome> run_batch(const BatchSettings& batch, const BatchProgress& progress) {
-  batch.generator.validate();
-  if (batch.jobs < 1) throw std::invalid_argument(fmt::format("--jobs: must be >= 1"));
+  batch.validate();
   struct Job {
     MismatchClass mismatch;
     std::uint64_t seed;
@@ -528,10 +557,34 @@ std::vector<SceneOutcome> run_batch(const BatchSettings& batch, const BatchProgr
     }
   };
   const int threads = std::min<int>(batch.jobs, std::max<int>(1, static_cast<int>(jobs.size())));
+  // An exception of a worker (from `progress`) stops the others and is rethrown here, after every
+  // thread has been joined (one escaping a std::thread, or a joinable one destroyed, terminates).
+  std::exception_ptr error;
+  auto guarded_worker = [&]() {
+    try {
+      worker();
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(progress_mutex);
+      if (!error) error = std::current_exception();
+      next = jobs.size();
+    }
+  };
   std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
-  worker();
+  pool.reserve(static_cast<std::size_t>(threads));
+  const int limit = thread_limit_for_tests();
+  try {
+    for (int t = 1; t < threads; ++t) {
+      if (limit >= 0 && t > limit)
+        throw std::system_error(std::make_error_code(std::errc::resource_unavailable_try_again),
+                                "PATHMPC_TEST_THREAD_LIMIT");
+      pool.emplace_back(guarded_worker);
+    }
+  } catch (const std::system_error&) {
+    // No more threads (a process or thread limit): the ones started, and this one, do the rest.
+  }
+  guarded_worker();
   for (std::thread& t : pool) t.join();
+  if (error) std::rethrow_exception(error);
   return outcomes;
 }
 

@@ -58,11 +58,19 @@ template <>
 struct Validator<mc::BatchSettings> {
   static void run(const mc::BatchSettings& b) {
     Validator<mc::GeneratorSettings>::run(b.generator);
-    if (b.scenes_per_class < 0)
-      throw py::value_error("BatchSettings.scenes_per_class: must be >= 0, got " +
-                            std::to_string(b.scenes_per_class));
-    if (b.jobs < 1)
-      throw py::value_error("BatchSettings.jobs: must be >= 1, got " + std::to_string(b.jobs));
+    // The C++ rules (mc::BatchSettings::validate(): the counts' bounds, the last seed), named by
+    // the field instead of the command line's option.
+    static const std::map<std::string, std::string> fields = {
+        {"--scenes", "scenes_per_class"}, {"--jobs", "jobs"}, {"--seed", "base_seed"}};
+    try {
+      b.validate();
+    } catch (const std::invalid_argument& e) {
+      const std::string what = e.what();
+      const std::size_t colon = what.find(':');
+      const auto it = fields.find(what.substr(0, colon));
+      if (colon == std::string::npos || it == fields.end()) throw;
+      throw py::value_error("BatchSettings." + it->second + what.substr(colon));
+    }
   }
 };
 
@@ -299,9 +307,10 @@ void bind_outcomes(py::module_& m) {
   SettingsClass<B>(m, "BatchSettings", "A Monte Carlo batch: scenes per class and seeds.")
       .field("generator", &B::generator, "GeneratorSettings")
       .field("classes", &B::classes, "list of MismatchClass")
-      .field("scenes_per_class", &B::scenes_per_class, "seeds base_seed .. + n - 1 per class")
-      .field("base_seed", &B::base_seed, "")
-      .field("jobs", &B::jobs, "worker threads, >= 1");
+      .field("scenes_per_class", &B::scenes_per_class,
+             "seeds base_seed .. + n - 1 per class, 0..100000")
+      .field("base_seed", &B::base_seed, "0..2^64-1; base_seed + scenes_per_class - 1 too")
+      .field("jobs", &B::jobs, "worker threads, 1..256 (fewer when the system cannot start them)");
   m.def("run_batch", &run_batch, "batch"_a, "progress"_a = py::none(),
         "Generates and runs the batch on batch.jobs threads (without the GIL); the outcomes in "
         "(class, seed) order. progress(done, total) is called after each scene; if it raises, "

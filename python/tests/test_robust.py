@@ -1,4 +1,6 @@
-"""Defects found by adversarial testing (issue 27, items 6-12), one test per defect."""
+"""Defects found by adversarial testing (issue 27, items 6-12), one test per defect: objects made
+without their constructor, out-of-range enum values, settings without bounds, endless files,
+64-bit seeds, thread creation failures, and reads of objects a run uses in another thread."""
 
 import os
 import pathlib
@@ -144,6 +146,48 @@ def test_endless_files_stop_at_the_read_limit(tmp_path):
         pathmpc.ReferencePath.from_csv("/dev/zero")
     with pytest.raises(ValueError, match="larger than 67108864 bytes"):
         pathmpc.read_qps("/dev/zero")
+
+
+# ---- item 10: every seed of a batch can be written for replay ---------------------------------
+
+def test_batch_seeds_are_full_64_bit_and_replayable(tmp_path):
+    with pytest.raises(ValueError, match="BatchSettings.base_seed: the last seed"):
+        pathmpc.BatchSettings(base_seed=2**64 - 1, scenes_per_class=2)
+    with pytest.raises(TypeError):
+        pathmpc.BatchSettings(base_seed=2**64)
+    batch = pathmpc.BatchSettings(classes=[pathmpc.MismatchClass.ideal], scenes_per_class=1,
+                                  base_seed=2**64 - 1, jobs=1)
+    (outcome,) = pathmpc.run_batch(batch)
+    assert outcome.scene.seed == 2**64 - 1 and not outcome.error
+    exe = os.environ.get("PATHMPC_MONTECARLO")
+    if not exe:
+        pytest.skip("PATHMPC_MONTECARLO is not set (run the tests through ctest)")
+    for seed in (2**63, 2**64 - 1):
+        out = subprocess.run([exe, "--write-scenario", str(seed), "--classes", "ideal", "--out",
+                              str(tmp_path)], capture_output=True, text=True, check=True)
+        written = pathlib.Path(out.stdout.strip()).read_text()
+        scene = pathmpc.generate_scene(pathmpc.GeneratorSettings(), pathmpc.MismatchClass.ideal,
+                                       seed)
+        assert written == scene.scenario_json
+        if seed == 2**64 - 1:
+            assert written == outcome.scene.scenario_json
+
+
+# ---- item 6: a thread that cannot be started does not end the process -------------------------
+
+def test_run_batch_runs_on_the_threads_it_could_start(monkeypatch):
+    with pytest.raises(ValueError, match="BatchSettings.jobs: must be in \\[1, 256\\]"):
+        pathmpc.BatchSettings(jobs=257)
+    with pytest.raises(ValueError, match="BatchSettings.scenes_per_class"):
+        pathmpc.BatchSettings(scenes_per_class=100001)
+    batch = pathmpc.BatchSettings(classes=[pathmpc.MismatchClass.ideal], scenes_per_class=3,
+                                  jobs=1)
+    serial = pathmpc.scenes_csv(pathmpc.run_batch(batch), timings=False)
+    batch.jobs = 3
+    monkeypatch.setenv("PATHMPC_TEST_THREAD_LIMIT", "1")  # the second extra thread fails
+    assert pathmpc.scenes_csv(pathmpc.run_batch(batch), timings=False) == serial
+    monkeypatch.setenv("PATHMPC_TEST_THREAD_LIMIT", "0")  # no extra thread at all
+    assert pathmpc.scenes_csv(pathmpc.run_batch(batch), timings=False) == serial
 
 
 # ---- item 12: an object in use by a run refuses every call -----------------------------------

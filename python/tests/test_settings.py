@@ -48,7 +48,7 @@ def test_messages_are_the_libraries():
         pathmpc.VehicleParameters(max_steer=2.0)
     with pytest.raises(ValueError, match=r"^GeneratorSettings\.speed_m_s: must satisfy"):
         pathmpc.GeneratorSettings(speed_m_s=(0.5, 0.1))
-    with pytest.raises(ValueError, match=r"^BatchSettings\.jobs: must be >= 1"):
+    with pytest.raises(ValueError, match=r"^BatchSettings\.jobs: must be in \[1, 256\]"):
         pathmpc.BatchSettings(jobs=0)
     with pytest.raises(TypeError, match="unknown field 'horizn'"):
         pathmpc.ControllerSettings(horizn=3)
