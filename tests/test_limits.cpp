@@ -40,7 +40,7 @@ TEST_CASE("size-like controller settings have an upper bound", "[limits][control
               "ControllerSettings.qp.max_iterations: must be <= 1000, got 1001");
   check_bound([](auto& s, long long v) { s.corridor.boundary_samples = Index(v); },
               limits::max_boundary_samples,
-              "CorridorSettings.boundary_samples: must be <= 100, got 101");
+              "CorridorSettings.boundary_samples: must be <= 50, got 51");
   check_bound([](auto& s, long long v) { s.projection.max_iterations = int(v); },
               limits::max_projection_iterations,
               "ProjectionSettings.max_iterations: must be <= 100, got 101");

@@ -895,7 +895,7 @@ TEST_CASE("Size-like and time-like keys have the library's bounds", "[scenario][
                         "1000"));
   CHECK_THAT(error_of(R"({"controller": {"corridor": {"boundary_samples": 10000}}})"),
              StartsWith("controller.corridor.boundary_samples | controller.corridor."
-                        "boundary_samples: must be <= 100"));
+                        "boundary_samples: must be <= 50"));
   // 1e-3 s x 1e6 steps = 1000 s.
   CHECK_THAT(
       error_of(R"({"controller": {"sample_time_s": 0.001}, "simulation": {"max_time_s": 1001}})"),

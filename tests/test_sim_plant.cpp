@@ -256,10 +256,13 @@ TEST_CASE("plant internal step too short for the sample time is a setting error"
                                            Catch::Contains("dt = 0.05 s"));
   Plant<double> plant(ps);
   CHECK_THROWS_WITH(plant.step(0.1, 0.5, 0.05), Catch::Contains("PlantSettings.internal_step"));
-  // The bound is dt / 1e6: just inside it the step runs (1e6 internal steps of 5e-8 s here).
-  ps.internal_step = 0.05 / 1e6 * 1.0000001;
+  // The bound is dt / 1e5 (limits::max_plant_internal_steps; it was 1e6, about 0.5 s per step):
+  // just inside it the step runs (1e5 internal steps of 5e-7 s here).
+  ps.internal_step = 0.05 / 1e5 * 1.0000001;
   CHECK_NOTHROW(ps.validate(0.05));
-  ps.internal_step = 0.05 / 1e6 * 0.99;
+  ps.internal_step = 0.05 / 1e5 * 0.99;
+  CHECK_THROWS_WITH(ps.validate(0.05), Catch::Contains("must be >= dt / 100000 = 5e-07 s"));
+  ps.internal_step = 0.05 / 1e6 * 1.0000001;  // 1e6 steps: accepted before
   CHECK_THROWS(ps.validate(0.05));
 }
 

@@ -8,8 +8,11 @@
 /// combination makes one MpcController::step() or set_obstacles() (up to max_obstacles
 /// obstacles) take more than about 100 ms on a 2-core x86-64 build machine, or any object
 /// allocate more than 1 GiB, and so that a closed-loop run has a bounded number of steps. The
-/// worst accepted controller (horizon 100, 10 body points per side, longitudinal control, 1000
-/// working-set changes) was measured at about 40 ms per step there.
+/// worst accepted controller (horizon 100, 10 body points per side, longitudinal control, moving
+/// linearisation, delay 100, up to 1000 working-set changes) stepped in 32-89 ms at most there
+/// (400-570 working-set changes; the machine loaded by parallel builds; about 0.05 ms per change
+/// above a base of 25-30 ms), and set_obstacles() of 1000 obstacles at 50 samples took 32 ms
+/// (tests/test_limits.cpp prints both).
 
 #include <cstdint>
 
@@ -28,7 +31,7 @@ inline constexpr std::int64_t max_delay_steps = 100;
 inline constexpr std::int64_t max_obstacles = 1000;
 /// CorridorSettings::boundary_samples <= this [samples per rectangle edge]: set_obstacles()
 /// projects 4 x boundary_samples points per obstacle onto the path.
-inline constexpr std::int64_t max_boundary_samples = 100;
+inline constexpr std::int64_t max_boundary_samples = 50;
 /// ControllerSettings::qp.max_iterations <= this [working-set changes per step()] (QpSettings
 /// alone, outside a controller, has no such bound).
 inline constexpr std::int64_t max_controller_qp_iterations = 1000;
@@ -38,6 +41,9 @@ inline constexpr std::int64_t max_projection_iterations = 100;
 inline constexpr double min_sample_time = 1e-3;
 /// sim::run_closed_loop(): SimulationSettings::max_time / Ts <= this [steps].
 inline constexpr double max_run_steps = 1e6;
+/// sim::Plant::step() / drive(): dt / PlantSettings::internal_step <= this [RK4 steps per step]
+/// (1e6 took about 0.5 s per step).
+inline constexpr double max_plant_internal_steps = 1e5;
 /// [bytes] the largest file read (path CSV, QPS, scenario JSON; also from a stream, a pipe or a
 /// device): 64 MiB. Reading stops there with an error naming the file.
 inline constexpr std::uint64_t max_file_bytes = std::uint64_t(64) << 20;

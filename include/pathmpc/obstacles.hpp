@@ -137,7 +137,7 @@ struct CorridorSettings {
   Scalar center_tolerance{Scalar(1e-3)};  ///< |ey_center| below this counts as "on the path" [m]
   Scalar turn_weight{Scalar(1)};          ///< w_turn of the side-selection cost
   Scalar relevance_distance{Scalar(5)};   ///< obstacles farther from the path are ignored [m]
-  /// samples per rectangle edge, 1..limits::max_boundary_samples (100); set_obstacles() projects
+  /// samples per rectangle edge, 1..limits::max_boundary_samples (50); set_obstacles() projects
   /// 4 x boundary_samples points per obstacle onto the path
   Index boundary_samples{8};
   Scalar match_tolerance{Scalar(0.05)};  ///< [m] an obstacle re-sent within this keeps its side

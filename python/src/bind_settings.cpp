@@ -118,7 +118,7 @@ void bind_projection_and_corridor(py::module_& m) {
       .field("turn_weight", &C::turn_weight, "w_turn of the side-selection cost, >= 0")
       .field("relevance_distance", &C::relevance_distance, "[m] farther obstacles are ignored")
       .field("boundary_samples", &C::boundary_samples,
-             "samples per rectangle edge, 1..limits.max_boundary_samples (100)")
+             "samples per rectangle edge, 1..limits.max_boundary_samples (50)")
       .field("match_tolerance", &C::match_tolerance, "[m] a re-sent obstacle keeps its side")
       .field("preview_distance", &C::preview_distance, "[m] obstacle preview beyond the body")
       .field("preview_clearance", &C::preview_clearance, "[m] preview offset inside the bound");
@@ -225,6 +225,7 @@ void bind_limits(py::module_& m) {
   l.attr("max_projection_iterations") = limits::max_projection_iterations;
   l.attr("min_sample_time") = limits::min_sample_time;
   l.attr("max_run_steps") = limits::max_run_steps;
+  l.attr("max_plant_internal_steps") = limits::max_plant_internal_steps;
 }
 
 void bind_settings(py::module_& m) {

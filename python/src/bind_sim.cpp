@@ -21,7 +21,8 @@ void bind_plant(py::module_& m) {
   using PS = sim::PlantSettings<Real>;
   SettingsClass<PS>(m, "PlantSettings", "The simulated vehicle (its own, true parameters).")
       .field("vehicle", &PS::vehicle, "VehicleParameters of the plant")
-      .field("internal_step", &PS::internal_step, "[s] longest RK4 step, >= 0 (0: dt / 10)")
+      .field("internal_step", &PS::internal_step,
+             "[s] longest RK4 step, >= 0 (0: dt / 10); >= dt / limits.max_plant_internal_steps")
       .field("delay_steps", &PS::delay_steps, "[samples] command delay, >= 0")
       .field("noise_lateral", &PS::noise_lateral, "[m] std of the measured lateral position")
       .field("noise_yaw", &PS::noise_yaw, "[rad] std of the measured yaw")

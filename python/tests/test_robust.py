@@ -100,7 +100,7 @@ def test_size_and_time_settings_have_the_documented_bounds():
     lim = pathmpc.limits
     assert (lim.max_horizon, lim.max_body_points_per_side, lim.max_delay_steps, lim.max_obstacles,
             lim.max_boundary_samples, lim.max_controller_qp_iterations,
-            lim.max_projection_iterations) == (100, 10, 100, 1000, 100, 1000, 100)
+            lim.max_projection_iterations) == (100, 10, 100, 1000, 50, 1000, 100)
     assert lim.min_sample_time == 1e-3 and lim.max_run_steps == 1e6
     for field, good, bad in (("horizon", 100, 101), ("body_points_per_side", 10, 11),
                              ("delay_steps", 100, 10**9), ("max_obstacles", 1000, 1001),
@@ -108,12 +108,16 @@ def test_size_and_time_settings_have_the_documented_bounds():
         assert getattr(pathmpc.ControllerSettings(**{field: good}), field) == good
         with pytest.raises(ValueError, match="ControllerSettings." + field):
             pathmpc.ControllerSettings(**{field: bad})
-    with pytest.raises(ValueError, match="CorridorSettings.boundary_samples: must be <= 100"):
+    with pytest.raises(ValueError, match="CorridorSettings.boundary_samples: must be <= 50"):
         pathmpc.CorridorSettings(boundary_samples=10**9)
     with pytest.raises(ValueError, match="ProjectionSettings.max_iterations"):
         pathmpc.ProjectionSettings(max_iterations=101)
     with pytest.raises(ValueError, match="PlantSettings.delay_steps"):
         pathmpc.PlantSettings(delay_steps=10**9)
+    assert lim.max_plant_internal_steps == 1e5
+    plant = pathmpc.Plant(pathmpc.PlantSettings(internal_step=1e-7))  # 5e5 steps per 0.05 s
+    with pytest.raises(ValueError, match="PlantSettings.internal_step: must be >= dt / 100000"):
+        plant.step(0.0, 0.5, 0.05)
     # The QP's budget is bounded in a controller (a QpSettings alone keeps its own).
     s = pathmpc.ControllerSettings()
     s.qp.max_iterations = 10**6

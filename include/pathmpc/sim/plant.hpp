@@ -56,7 +56,8 @@ struct PlantSettings {
   /// The plant's true geometry and actuator: max_steer and max_steer_rate are enforced, and
   /// steer_time_constant is the lag of its steering (0: none).
   VehicleParameters<Scalar> vehicle{};
-  /// [s] longest RK4 internal step, > 0; 0 = one tenth of each step()'s dt (i.e. Ts / 10).
+  /// [s] longest RK4 internal step, > 0; 0 = one tenth of each step()'s dt (i.e. Ts / 10). At
+  /// least dt / kMaxInternalSteps (validate(dt)).
   Scalar internal_step{Scalar(0)};
   /// [samples] commands take effect this many step() calls after they are issued,
   /// 0..limits::max_delay_steps (100).
@@ -75,9 +76,10 @@ struct PlantSettings {
   /// Seed of the measurement-noise generator (std::mt19937_64).
   std::uint64_t seed{20180601u};
 
-  /// The most RK4 internal steps one step() may take: dt / internal_step beyond this is a
-  /// setting error (1e-12 s against Ts = 0.05 s would be 5e10 steps, and overflow the count).
-  static constexpr double kMaxInternalSteps = 1e6;
+  /// The most RK4 internal steps one step() may take (limits::max_plant_internal_steps, 1e5:
+  /// about 50 ms): dt / internal_step beyond this is a setting error (1e-12 s against Ts = 0.05 s
+  /// would be 5e10 steps, and overflow the count).
+  static constexpr double kMaxInternalSteps = limits::max_plant_internal_steps;
 
   /// Throws std::invalid_argument when internal_step is too short for steps of `dt` [s]
   /// (more than kMaxInternalSteps internal steps), and for what validate() rejects.
@@ -90,7 +92,8 @@ struct PlantSettings {
   void validate_internal_step(Scalar dt) const {
     if (!(internal_step > 0) || double(dt) / double(internal_step) <= kMaxInternalSteps) return;
     using pathmpc::detail::format_number;
-    const std::string rule = ">= dt / 1e6 = " + format_number(double(dt) / 1e6) +
+    const std::string rule = ">= dt / " + format_number(kMaxInternalSteps) + " = " +
+                             format_number(double(dt) / kMaxInternalSteps) +
                              " s (dt = " + format_number(double(dt)) + " s)";
     pathmpc::detail::require(false, "PlantSettings", "internal_step", double(internal_step),
                              rule.c_str());
