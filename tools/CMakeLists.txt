@@ -382,8 +382,8 @@ if(PATHMPC_BUILD_TESTS)
   pathmpc_mc_test(run_seed_max run RC 0
     ARGS "--seed|18446744073709551615|--scenes|1|--classes|ideal|--quiet")
   pathmpc_mc_test(jobs_bound run RC 2 STDERR "--jobs: must be in \\[1, 256\\], got 257" ARGS "--jobs|257")
-  pathmpc_mc_test(scenes_bound run RC 2 STDERR "--scenes: must be in \\[1, 100000\\], got 100001"
-    ARGS "--scenes|100001")
+  pathmpc_mc_test(scenes_bound run RC 2 STDERR "--scenes: must be in \\[1, 20000\\], got 20001"
+    ARGS "--scenes|20001")
   pathmpc_mc_test(horizon_bound run RC 2 STDERR "--horizon: must be in \\[1, 100\\], got 101"
     ARGS "--horizon|101")
   pathmpc_mc_test(integer_overflow run RC 2 STDERR "--max-delay: must be in" ARGS "--max-delay|4294967298")

@@ -42,7 +42,7 @@ constexpr const char* kUsage =
     "Scene i of a class uses seed BASE + i; results do not depend on --jobs.\n"
     "\n"
     "Run:\n"
-    "  --scenes N              scenes per class, 1..100000 (default 100)\n"
+    "  --scenes N              scenes per class, 1..20000 (default 100)\n"
     "  --seed BASE             seed of the first scene, 0..2^64-1 (default 1)\n"
     "  --classes LIST          comma-separated: ideal,wheelbase,lag,delay,noise,\n"
     "                          lag_unmodelled (default all)\n"

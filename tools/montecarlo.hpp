@@ -140,9 +140,9 @@ SceneOutcome run_scene(const Scene& scene);
 
 /// A batch: `scenes_per_class` scenes per class, seeds base_seed .. base_seed + n - 1.
 struct BatchSettings {
-  /// The most scenes per class (--scenes): 6 classes x 100000 outcomes with their scenario text
-  /// stay within about 1 GiB.
-  static constexpr int kMaxScenesPerClass = 100000;
+  /// The most scenes per class (--scenes): an outcome keeps its scenario text (about 4.5 kB),
+  /// so that 6 classes x 20000 outcomes stay near 0.5 GiB.
+  static constexpr int kMaxScenesPerClass = 20000;
   /// The most worker threads (--jobs).
   static constexpr int kMaxJobs = 256;
 

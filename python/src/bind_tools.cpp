@@ -308,7 +308,7 @@ void bind_outcomes(py::module_& m) {
       .field("generator", &B::generator, "GeneratorSettings")
       .field("classes", &B::classes, "list of MismatchClass")
       .field("scenes_per_class", &B::scenes_per_class,
-             "seeds base_seed .. + n - 1 per class, 0..100000")
+             "seeds base_seed .. + n - 1 per class, 0..20000")
       .field("base_seed", &B::base_seed, "0..2^64-1; base_seed + scenes_per_class - 1 too")
       .field("jobs", &B::jobs, "worker threads, 1..256 (fewer when the system cannot start them)");
   m.def("run_batch", &run_batch, "batch"_a, "progress"_a = py::none(),

@@ -183,7 +183,7 @@ def test_run_batch_runs_on_the_threads_it_could_start(monkeypatch):
     with pytest.raises(ValueError, match="BatchSettings.jobs: must be in \\[1, 256\\]"):
         pathmpc.BatchSettings(jobs=257)
     with pytest.raises(ValueError, match="BatchSettings.scenes_per_class"):
-        pathmpc.BatchSettings(scenes_per_class=100001)
+        pathmpc.BatchSettings(scenes_per_class=20001)
     batch = pathmpc.BatchSettings(classes=[pathmpc.MismatchClass.ideal], scenes_per_class=3,
                                   jobs=1)
     serial = pathmpc.scenes_csv(pathmpc.run_batch(batch), timings=False)
