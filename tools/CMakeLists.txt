@@ -389,15 +389,16 @@ if(PATHMPC_BUILD_TESTS)
   pathmpc_mc_test(integer_overflow run RC 2 STDERR "--max-delay: must be in" ARGS "--max-delay|4294967298")
 
   # Issue 27 item 6: a worker thread that cannot be started (here: the test hook, and a virtual
-  # memory limit too small for the threads' stacks) no longer terminates the program: the batch
-  # runs on the threads that did start.
+  # memory limit smaller than one thread's stack, which glibc sizes by ulimit -s) no longer ends
+  # the program (it aborted, or exited 1 when no thread at all could start): the batch runs on the
+  # threads that did start, here the calling one alone.
   pathmpc_mc_test(threads_unavailable_hook run RC 0
     ARGS "--scenes|4|--classes|ideal|--jobs|4|--quiet")
   set_tests_properties(pathmpc_montecarlo:threads_unavailable_hook PROPERTIES
     ENVIRONMENT PATHMPC_TEST_THREAD_LIMIT=1)
   if(NOT CMAKE_CXX_FLAGS MATCHES "sanitize")  # the sanitizers' shadow memory needs more
     add_test(NAME pathmpc_montecarlo:threads_unavailable_ulimit
-      COMMAND sh -c "ulimit -v 200000 && exec \"$0\" --scenes 12 --classes ideal --jobs 12 --quiet --out \"$1\""
+      COMMAND sh -c "ulimit -s 1000000 && ulimit -v 900000 && exec \"$0\" --scenes 12 --classes ideal --jobs 12 --quiet --out \"$1\""
               $<TARGET_FILE:pathmpc-montecarlo> ${_mc_work}/threads_unavailable_ulimit)
     set_tests_properties(pathmpc_montecarlo:threads_unavailable_ulimit PROPERTIES
       LABELS tool TIMEOUT 300)
