@@ -12,18 +12,23 @@ namespace python {
 namespace {
 
 void bind_enums(py::module_& m) {
-  py::enum_<Linearisation>(m, "Linearisation", "Where each stage is linearised.")
-      .value("fixed", Linearisation::fixed, "the path's steady state")
+  py::enum_<Linearisation> e_linearisation(m, "Linearisation", "Where each stage is linearised.");
+  e_linearisation.value("fixed", Linearisation::fixed, "the path's steady state")
       .value("moving", Linearisation::moving, "the previous prediction, shifted (LTV)");
-  py::enum_<Discretisation>(m, "Discretisation", "How each stage is discretised over ds.")
-      .value("euler", Discretisation::euler, "forward Euler (the thesis)")
+  strict_enum(e_linearisation);
+  py::enum_<Discretisation> e_discretisation(m, "Discretisation",
+                                             "How each stage is discretised over ds.");
+  e_discretisation.value("euler", Discretisation::euler, "forward Euler (the thesis)")
       .value("exact", Discretisation::exact, "zero-order hold (matrix exponential)");
-  py::enum_<PassSide>(m, "PassSide", "The side on which an obstacle is passed.")
-      .value("undecided", PassSide::undecided)
+  strict_enum(e_discretisation);
+  py::enum_<PassSide> e_passside(m, "PassSide", "The side on which an obstacle is passed.");
+  e_passside.value("undecided", PassSide::undecided)
       .value("left", PassSide::left)
       .value("right", PassSide::right);
-  py::enum_<ControllerStatus>(m, "ControllerStatus", "How step() obtained its command.")
-      .value("optimal", ControllerStatus::optimal)
+  strict_enum(e_passside);
+  py::enum_<ControllerStatus> e_controllerstatus(m, "ControllerStatus",
+                                                 "How step() obtained its command.");
+  e_controllerstatus.value("optimal", ControllerStatus::optimal)
       .value("relaxed", ControllerStatus::relaxed)
       .value("suboptimal", ControllerStatus::suboptimal)
       .value("fallback_shifted", ControllerStatus::fallback_shifted)
@@ -34,13 +39,16 @@ void bind_enums(py::module_& m) {
       .def_property_readonly(
           "usable", [](ControllerStatus s) { return usable(s); },
           "True when the command came from this step's optimisation.");
-  py::enum_<MotionStatus>(m, "MotionStatus", "What the longitudinal plan does.")
-      .value("constant_speed", MotionStatus::constant_speed)
+  strict_enum(e_controllerstatus);
+  py::enum_<MotionStatus> e_motionstatus(m, "MotionStatus", "What the longitudinal plan does.");
+  e_motionstatus.value("constant_speed", MotionStatus::constant_speed)
       .value("driving", MotionStatus::driving)
       .value("stopping", MotionStatus::stopping)
       .value("stopped", MotionStatus::stopped);
-  py::enum_<ProjectionStatus>(m, "ProjectionStatus", "Outcome of a projection onto the path.")
-      .value("ok", ProjectionStatus::ok)
+  strict_enum(e_motionstatus);
+  py::enum_<ProjectionStatus> e_projectionstatus(m, "ProjectionStatus",
+                                                 "Outcome of a projection onto the path.");
+  e_projectionstatus.value("ok", ProjectionStatus::ok)
       .value("too_far_from_path", ProjectionStatus::too_far_from_path)
       .value("before_start", ProjectionStatus::before_start)
       .value("beyond_end", ProjectionStatus::beyond_end)
@@ -48,14 +56,16 @@ void bind_enums(py::module_& m) {
       .def_property_readonly(
           "usable", [](ProjectionStatus s) { return usable(s); },
           "True when the state can be used (ok, before_start, beyond_end).");
-  py::enum_<QpStatus>(m, "QpStatus", "Why the QP solver stopped.")
-      .value("optimal", QpStatus::optimal)
+  strict_enum(e_projectionstatus);
+  py::enum_<QpStatus> e_qpstatus(m, "QpStatus", "Why the QP solver stopped.");
+  e_qpstatus.value("optimal", QpStatus::optimal)
       .value("iteration_limit", QpStatus::iteration_limit)
       .value("time_limit", QpStatus::time_limit)
       .value("infeasible", QpStatus::infeasible)
       .value("nonconvex", QpStatus::nonconvex)
       .value("invalid_input", QpStatus::invalid_input)
       .value("cycling", QpStatus::cycling);
+  strict_enum(e_qpstatus);
 }
 
 void bind_vehicle(py::module_& m) {
@@ -97,7 +107,8 @@ void bind_projection_and_corridor(py::module_& m) {
   SettingsClass<P>(m, "ProjectionSettings", "Projection of a pose onto the path.")
       .field("max_distance", &P::max_distance, "[m] farther -> too_far_from_path, > 0")
       .field("search_window", &P::search_window, "[m] half-width of the local search, > 0")
-      .field("max_iterations", &P::max_iterations, "Newton iterations per refinement, >= 1")
+      .field("max_iterations", &P::max_iterations,
+             "Newton iterations per refinement, 1..limits.max_projection_iterations (100)")
       .field("global_fallback", &P::global_fallback, "scan the whole path when the local fails");
   using C = CorridorSettings<Real>;
   SettingsClass<C>(m, "CorridorSettings", "The corridor planner (docs/formulation.md §12).")
@@ -107,7 +118,8 @@ void bind_projection_and_corridor(py::module_& m) {
       .field("center_tolerance", &C::center_tolerance, "[m] |ey_center| below: on the path")
       .field("turn_weight", &C::turn_weight, "w_turn of the side-selection cost, >= 0")
       .field("relevance_distance", &C::relevance_distance, "[m] farther obstacles are ignored")
-      .field("boundary_samples", &C::boundary_samples, "samples per rectangle edge, >= 1")
+      .field("boundary_samples", &C::boundary_samples,
+             "samples per rectangle edge, 1..limits.max_boundary_samples (50)")
       .field("match_tolerance", &C::match_tolerance, "[m] a re-sent obstacle keeps its side")
       .field("preview_distance", &C::preview_distance, "[m] obstacle preview beyond the body")
       .field("preview_clearance", &C::preview_clearance, "[m] preview offset inside the bound");
@@ -145,23 +157,27 @@ void bind_controller_settings(py::module_& m) {
   SettingsClass<S> s(m, "ControllerSettings",
                      "Everything the controller needs besides the vehicle and the path. Defaults: "
                      "the thesis's reference scenario.");
-  s.field("sample_time", &S::sample_time, "Ts [s], > 0")
-      .field("horizon", &S::horizon, "Np, number of stages, >= 1")
+  s.field("sample_time", &S::sample_time, "Ts [s], >= limits.min_sample_time (0.001)")
+      .field("horizon", &S::horizon, "Np, number of stages, 1..limits.max_horizon (100)")
       .field("weights", &S::weights, "CostWeights")
       .field("max_steer_increment", &S::max_steer_increment, "du_max [rad] per step, > 0")
       .field("linearisation", &S::linearisation, "Linearisation.fixed or .moving")
       .field("discretisation", &S::discretisation, "Discretisation.euler or .exact")
       .field("safety_margin", &S::safety_margin, "[m] body distance kept from obstacles, >= 0")
-      .field("body_points_per_side", &S::body_points_per_side, "constrained points per side, >= 2")
-      .field("delay_steps", &S::delay_steps, "input delay [samples] compensated, >= 0")
+      .field("body_points_per_side", &S::body_points_per_side,
+             "constrained points per side, 2..limits.max_body_points_per_side (10)")
+      .field("delay_steps", &S::delay_steps,
+             "input delay [samples] compensated, 0..limits.max_delay_steps (100)")
       .field("min_speed", &S::min_speed, "[m/s] > 0 (see the C++ documentation)")
       .field("steer_reference_from_curvature", &S::steer_reference_from_curvature,
              "Q4 penalises u - atan(l kappa), not u")
       .field("relaxed_threshold", &S::relaxed_threshold, "[m or rad] a larger slack: 'relaxed'")
-      .field("max_obstacles", &S::max_obstacles, "obstacles storable without reallocation")
+      .field("max_obstacles", &S::max_obstacles,
+             "obstacles storable without reallocation, 0..limits.max_obstacles (1000)")
       .field("projection", &S::projection, "ProjectionSettings")
       .field("corridor", &S::corridor, "CorridorSettings")
-      .field("qp", &S::qp, "QpSettings (max_iterations 500)")
+      .field("qp", &S::qp,
+             "QpSettings (max_iterations 500; at most limits.max_controller_qp_iterations, 1000)")
       .field("longitudinal", &S::longitudinal, "LongitudinalSettings");
   s.cls().def("stage_length", &S::stage_length,
               "[m] the stages' spacing with longitudinal control.");
@@ -198,7 +214,23 @@ void bind_obstacle_and_pose(py::module_& m) {
 
 }  // namespace
 
+void bind_limits(py::module_& m) {
+  py::module_ l = m.def_submodule(
+      "limits", "The bounds of the size-like and time-like settings (C++: pathmpc/limits.hpp).");
+  l.attr("max_horizon") = limits::max_horizon;
+  l.attr("max_body_points_per_side") = limits::max_body_points_per_side;
+  l.attr("max_delay_steps") = limits::max_delay_steps;
+  l.attr("max_obstacles") = limits::max_obstacles;
+  l.attr("max_boundary_samples") = limits::max_boundary_samples;
+  l.attr("max_controller_qp_iterations") = limits::max_controller_qp_iterations;
+  l.attr("max_projection_iterations") = limits::max_projection_iterations;
+  l.attr("min_sample_time") = limits::min_sample_time;
+  l.attr("max_run_steps") = limits::max_run_steps;
+  l.attr("max_plant_internal_steps") = limits::max_plant_internal_steps;
+}
+
 void bind_settings(py::module_& m) {
+  bind_limits(m);
   bind_enums(m);
   bind_vehicle(m);
   bind_weights(m);

@@ -21,7 +21,8 @@ void bind_plant(py::module_& m) {
   using PS = sim::PlantSettings<Real>;
   SettingsClass<PS>(m, "PlantSettings", "The simulated vehicle (its own, true parameters).")
       .field("vehicle", &PS::vehicle, "VehicleParameters of the plant")
-      .field("internal_step", &PS::internal_step, "[s] longest RK4 step, >= 0 (0: dt / 10)")
+      .field("internal_step", &PS::internal_step,
+             "[s] longest RK4 step, >= 0 (0: dt / 10); >= dt / limits.max_plant_internal_steps")
       .field("delay_steps", &PS::delay_steps, "[samples] command delay, >= 0")
       .field("noise_lateral", &PS::noise_lateral, "[m] std of the measured lateral position")
       .field("noise_yaw", &PS::noise_yaw, "[rad] std of the measured yaw")
@@ -55,23 +56,36 @@ void bind_plant(py::module_& m) {
           },
           "command"_a, "accel_command"_a, "dt"_a,
           "Advances by dt [s] with the steering [rad] and acceleration [m/s^2] commands.")
-      .def_property_readonly("settings", &Plant::settings, py::return_value_policy::copy,
-                             "A copy of the settings.")
-      .def_property_readonly("true_pose", &Plant::true_pose, py::return_value_policy::copy)
-      .def_property_readonly("substep_poses", &Plant::substep_poses, py::return_value_policy::copy,
-                             "The true poses at the ends of the last step's internal steps (a "
-                             "list of Pose2; the last is true_pose): the motion within the "
-                             "sample, on one circular arc between consecutive ones.")
-      .def_property_readonly("measured_pose", &Plant::measured_pose, py::return_value_policy::copy)
-      .def_property_readonly("steering", &Plant::steering, "[rad] the wheel angle")
-      .def_property_readonly("applied_command", &Plant::applied_command)
-      .def_property_readonly("speed", &Plant::speed, "[m/s] true speed")
-      .def_property_readonly("measured_speed", &Plant::measured_speed)
-      .def_property_readonly("acceleration", &Plant::acceleration)
-      .def_property_readonly("time", &Plant::time)
-      .def_property_readonly("distance_travelled", &Plant::distance_travelled)
+      // Every read too: a run in another thread writes the plant without the GIL.
+      .def_property_readonly(
+          "settings", [idle](const Plant& p) { return (idle(p), p.settings()); },
+          "A copy of the settings.")
+      .def_property_readonly("true_pose",
+                             [idle](const Plant& p) { return (idle(p), p.true_pose()); })
+      .def_property_readonly(
+          "substep_poses", [idle](const Plant& p) { return (idle(p), p.substep_poses()); },
+          "The true poses at the ends of the last step's internal steps (a list of Pose2; the "
+          "last is true_pose): the motion within the sample, on one circular arc between "
+          "consecutive ones.")
+      .def_property_readonly("measured_pose",
+                             [idle](const Plant& p) { return (idle(p), p.measured_pose()); })
+      .def_property_readonly(
+          "steering", [idle](const Plant& p) { return (idle(p), p.steering()); },
+          "[rad] the wheel angle")
+      .def_property_readonly("applied_command",
+                             [idle](const Plant& p) { return (idle(p), p.applied_command()); })
+      .def_property_readonly(
+          "speed", [idle](const Plant& p) { return (idle(p), p.speed()); }, "[m/s] true speed")
+      .def_property_readonly("measured_speed",
+                             [idle](const Plant& p) { return (idle(p), p.measured_speed()); })
+      .def_property_readonly("acceleration",
+                             [idle](const Plant& p) { return (idle(p), p.acceleration()); })
+      .def_property_readonly("time", [idle](const Plant& p) { return (idle(p), p.time()); })
+      .def_property_readonly("distance_travelled",
+                             [idle](const Plant& p) { return (idle(p), p.distance_travelled()); })
       .def(
-          "copy", [](const Plant& p) { return Plant(p); }, "An independent copy (state too).");
+          "copy", [idle](const Plant& p) { return (idle(p), Plant(p)); },
+          "An independent copy (state too).");
 }
 
 void bind_simulation_settings(py::module_& m) {

@@ -61,9 +61,11 @@ struct PlantSettings {
   /// The plant's true geometry and actuator: max_steer and max_steer_rate are enforced, and
   /// steer_time_constant is the lag of its steering (0: none).
   VehicleParameters<Scalar> vehicle{};
-  /// [s] longest RK4 internal step, > 0; 0 = one tenth of each step()'s dt (i.e. Ts / 10).
+  /// [s] longest RK4 internal step, > 0; 0 = one tenth of each step()'s dt (i.e. Ts / 10). At
+  /// least dt / kMaxInternalSteps (validate(dt)).
   Scalar internal_step{Scalar(0)};
-  /// [samples] commands take effect this many step() calls after they are issued, >= 0.
+  /// [samples] commands take effect this many step() calls after they are issued,
+  /// 0..limits::max_delay_steps (100).
   int delay_steps{0};
   /// [m] standard deviation of the measured position's offset across the heading, >= 0.
   Scalar noise_lateral{Scalar(0)};
@@ -79,9 +81,10 @@ struct PlantSettings {
   /// Seed of the measurement-noise generator (std::mt19937_64).
   std::uint64_t seed{20180601u};
 
-  /// The most RK4 internal steps one step() may take: dt / internal_step beyond this is a
-  /// setting error (1e-12 s against Ts = 0.05 s would be 5e10 steps, and overflow the count).
-  static constexpr double kMaxInternalSteps = 1e6;
+  /// The most RK4 internal steps one step() may take (limits::max_plant_internal_steps, 1e5:
+  /// about 50 ms): dt / internal_step beyond this is a setting error (1e-12 s against Ts = 0.05 s
+  /// would be 5e10 steps, and overflow the count).
+  static constexpr double kMaxInternalSteps = limits::max_plant_internal_steps;
 
   /// Throws std::invalid_argument when internal_step is too short for steps of `dt` [s]
   /// (more than kMaxInternalSteps internal steps), and for what validate() rejects.
@@ -94,7 +97,8 @@ struct PlantSettings {
   void validate_internal_step(Scalar dt) const {
     if (!(internal_step > 0) || double(dt) / double(internal_step) <= kMaxInternalSteps) return;
     using pathmpc::detail::format_number;
-    const std::string rule = ">= dt / 1e6 = " + format_number(double(dt) / 1e6) +
+    const std::string rule = ">= dt / " + format_number(kMaxInternalSteps) + " = " +
+                             format_number(double(dt) / kMaxInternalSteps) +
                              " s (dt = " + format_number(double(dt)) + " s)";
     pathmpc::detail::require(false, "PlantSettings", "internal_step", double(internal_step),
                              rule.c_str());
@@ -108,6 +112,8 @@ struct PlantSettings {
     require(std::isfinite(internal_step) && internal_step >= 0, owner, "internal_step",
             double(internal_step), "finite and >= 0 (0 = dt/10)");
     require(delay_steps >= 0, owner, "delay_steps", double(delay_steps), ">= 0");
+    pathmpc::detail::require_at_most(owner, "delay_steps", double(delay_steps),
+                                     double(limits::max_delay_steps));
     pathmpc::detail::require_non_negative(owner, "noise_lateral", double(noise_lateral));
     pathmpc::detail::require_non_negative(owner, "noise_yaw", double(noise_yaw));
     pathmpc::detail::require_non_negative(owner, "accel_time_constant",
