@@ -59,3 +59,17 @@ TEST_CASE("/dev/zero as a path CSV or QPS file is an error naming the file", "[l
   CHECK_THROWS_WITH(pathmpc::read_qps_file("/dev/zero"),
                     Contains("QPS file '/dev/zero': larger than 67108864 bytes"));
 }
+
+// A 64 MiB CSV of short rows held 6.7 million waypoints (1.45 GB as a path): at most
+// limits::max_path_csv_rows are read.
+TEST_CASE("a path CSV has at most max_path_csv_rows waypoints", "[limits][io]") {
+  std::string text = "x,y\n";
+  for (long i = 0; i < pathmpc::limits::max_path_csv_rows; ++i) text += std::to_string(i) + ",0\n";
+  std::istringstream at_limit(text);
+  CHECK(pathmpc::read_path_csv<double>(at_limit, 1.0, "big.csv").xy.rows() ==
+        pathmpc::limits::max_path_csv_rows);
+  text += "1e7,0\n";
+  std::istringstream over(text);
+  CHECK_THROWS_WITH(pathmpc::read_path_csv<double>(over, 1.0, "big.csv"),
+                    Contains("big.csv:1000002: more than 1000000 waypoints"));
+}

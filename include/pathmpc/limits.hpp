@@ -47,6 +47,10 @@ inline constexpr double max_plant_internal_steps = 1e5;
 /// [bytes] the largest file read (path CSV, QPS, scenario JSON; also from a stream, a pipe or a
 /// device): 64 MiB. Reading stops there with an error naming the file.
 inline constexpr std::uint64_t max_file_bytes = std::uint64_t(64) << 20;
+/// The most waypoints a path CSV file may give: a 64 MiB file of short rows held 6.7 million,
+/// whose path took 1.45 GB; 10^6 waypoints take about 0.2 GB (the longest example track has a
+/// few thousand).
+inline constexpr std::int64_t max_path_csv_rows = 1000000;
 
 }  // namespace limits
 }  // namespace pathmpc

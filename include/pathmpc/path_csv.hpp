@@ -149,8 +149,8 @@ PathCsvData<Scalar> csv_to_data(CsvRows&& rows, Scalar scale) {
 
 }  // namespace detail
 
-/// Reads waypoints from a stream (at most limits::max_file_bytes, 64 MiB, of it). `source` names
-/// it in error messages.
+/// Reads waypoints from a stream (at most limits::max_file_bytes, 64 MiB, of it, and at most
+/// limits::max_path_csv_rows waypoints). `source` names it in error messages.
 /// @throws std::runtime_error on malformed content or a stream longer than the limit,
 ///   std::invalid_argument when scale is not finite and > 0.
 template <typename Scalar = double>
@@ -175,7 +175,12 @@ PathCsvData<Scalar> read_path_csv(std::istream& in, Scalar scale = Scalar(1),
     double first = 0;
     const bool header = header_allowed && !detail::csv_parse_double(fields[0], first);
     header_allowed = false;
-    if (!header) detail::csv_add_row(fields, line_no, source, rows);
+    if (header) continue;
+    if (rows.lines.size() >= std::size_t(limits::max_path_csv_rows))
+      detail::csv_fail(source, line_no,
+                       "more than " + detail::format_number(double(limits::max_path_csv_rows)) +
+                           " waypoints (limits::max_path_csv_rows)");
+    detail::csv_add_row(fields, line_no, source, rows);
   }
   if (rows.columns == 0) {
     throw std::runtime_error("pathmpc: " + source + ": no data rows (" + std::to_string(line_no) +
