@@ -221,6 +221,7 @@ def plant_calls(p):
         "settings": lambda: p.settings,
         "true_pose": lambda: p.true_pose,
         "measured_pose": lambda: p.measured_pose,
+        "substep_poses": lambda: p.substep_poses,
         "steering": lambda: p.steering,
         "applied_command": lambda: p.applied_command,
         "speed": lambda: p.speed,
