@@ -38,8 +38,8 @@ ControllerSettings<double> emergency_settings(double cruise, double stage_length
 
 struct SurpriseRun {
   double min_clearance{std::numeric_limits<double>::infinity()};  // [m] body to the obstacles
-  double impact_speed{-1};          // [m/s] the true speed at first contact, -1: none
-  double max_abs_y{0};              // [m] largest |y| of a body corner
+  double impact_speed{-1};  // [m/s] the true speed at first contact, -1: none
+  double max_abs_y{0};      // [m] largest |y| of a body corner
   double final_speed{0};
   std::vector<ControllerStatus> statuses;  // of the steps from the obstacles' appearance on
   std::vector<MotionStatus> motions;
@@ -73,8 +73,8 @@ SurpriseRun surprise(const ControllerSettings<double>& cs, double v,
     }
     for (int j = 0; j < substeps; ++j) {
       plant.drive(r.steering, r.acceleration, cs.sample_time / substeps);
-      const auto body = detail::vehicle_footprint(plant.true_pose(), car.length, car.width,
-                                                  car.rear_overhang);
+      const auto body =
+          detail::vehicle_footprint(plant.true_pose(), car.length, car.width, car.rear_overhang);
       for (const auto& corner : detail::rectangle_corners(body))
         run.max_abs_y = std::max(run.max_abs_y, std::abs(corner.y()));
       if (k < 10) continue;

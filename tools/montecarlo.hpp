@@ -73,11 +73,11 @@ struct GeneratorSettings {
   double start_offset_m{0.25};     ///< |start e_y| <= this
   double start_heading_deg{15.0};  ///< |start e_psi| <= this
   // Mismatch classes.
-  double wheelbase_error_pct{10.0};  ///< wheelbase: plant = l (1 + u), |u| <= this %
-  Range lag_s{0.03, 0.10};           ///< lag, lag_unmodelled: the plant's steering time constant
-  int max_delay_steps{2};            ///< lag, lag_unmodelled and delay: 0..this steps
-  Range noise_e_y_m{0.0, 0.01};      ///< noise: simulation.noise.e_y_m
-  Range noise_yaw_deg{0.0, 1.0};     ///< noise: simulation.noise.yaw_deg
+  double wheelbase_error_pct{10.0};    ///< wheelbase: plant = l (1 + u), |u| <= this %
+  Range lag_s{0.03, 0.10};             ///< lag, lag_unmodelled: the plant's steering time constant
+  int max_delay_steps{2};              ///< lag, lag_unmodelled and delay: 0..this steps
+  Range noise_e_y_m{0.0, 0.01};        ///< noise: simulation.noise.e_y_m
+  Range noise_yaw_deg{0.0, 1.0};       ///< noise: simulation.noise.yaw_deg
   Range surprise_speed_m_s{0.5, 3.0};  ///< surprise: the cruise (and start) speed
   /// surprise: the distance from the body's front to the obstacle when it appears, as a multiple
   /// of the braking distance at max_decel from the cruise speed
@@ -111,7 +111,7 @@ struct Scene {
   std::string surprise_kind;
   double surprise_appear_time_s{0};  ///< surprise: when the obstacles appear [s]
   double surprise_distance_m{0};     ///< surprise: the drawn distance ahead of the front [m]
-  std::string scenario_json;  ///< the scene in the scenario file format
+  std::string scenario_json;         ///< the scene in the scenario file format
 };
 
 /// How a surprise scene went (docs/montecarlo.md, "The surprise class"), measured from the log:
@@ -119,8 +119,8 @@ struct Scene {
 /// front to the nearest obstacle along the path and the true speed v; a stop exists when
 /// v^2 / (2 max_decel) + safety margin + 0.02 m <= d.
 struct SurpriseOutcome {
-  double speed_m_s{0};     ///< v
-  double distance_m{0};    ///< d
+  double speed_m_s{0};      ///< v
+  double distance_m{0};     ///< d
   bool stop_exists{false};  ///< braking at max_decel from that step stops before the obstacle
   /// [m/s] the true speed when the body first touched an obstacle; none without contact
   std::optional<double> impact_speed_m_s;

@@ -276,9 +276,8 @@ double path_length_bound(const GeneratorSettings& g) {
   const double obstacle = std::sqrt(2.0) * g.obstacle_size_m.max;
   const double per_obstacle = spacing + obstacle + 0.1;  // + the nudges of draw_obstacle
   const double tail = g.horizon * g.speed_m_s.max * ControllerSettings<double>{}.sample_time + 1.0;
-  const double obstacles_need =
-      kStartS + g.max_obstacles * per_obstacle + std::max(kMinDistance, v.length + kExitLength) +
-      tail;
+  const double obstacles_need = kStartS + g.max_obstacles * per_obstacle +
+                                std::max(kMinDistance, v.length + kExitLength) + tail;
   // The surprise class: its obstacles at their farthest, the exit, and its horizon's tail.
   const double v_max = g.surprise_speed_m_s.max;
   const double surprise_need = kStartS + v_max * 1.0 + v.length +
@@ -291,8 +290,8 @@ double path_length_bound(const GeneratorSettings& g) {
 
 const std::vector<MismatchClass>& all_classes() {
   static const std::vector<MismatchClass> classes{
-      MismatchClass::ideal, MismatchClass::wheelbase, MismatchClass::lag,
-      MismatchClass::delay, MismatchClass::noise,     MismatchClass::lag_unmodelled,
+      MismatchClass::ideal,   MismatchClass::wheelbase, MismatchClass::lag,
+      MismatchClass::delay,   MismatchClass::noise,     MismatchClass::lag_unmodelled,
       MismatchClass::surprise};
   return classes;
 }
@@ -530,8 +529,7 @@ Scene generate_scene(const GeneratorSettings& g, MismatchClass mismatch, std::ui
                      scene.surprise_distance_m + kSurpriseDepth;
   }
   scene.obstacles = static_cast<int>(obstacles.size());
-  scene.distance_m =
-      r3(std::max(kMinDistance, previous.s_max - from.s_m + v.length + kExitLength));
+  scene.distance_m = r3(std::max(kMinDistance, previous.s_max - from.s_m + v.length + kExitLength));
   draw_mismatch(scene, g);
   scene.scenario_json = scenario_text(scene, g, path, from, obstacles);
   return scene;
@@ -557,8 +555,8 @@ std::optional<double> impact_speed(const RunResult& run, const VehicleParameters
       const double f = j / 50.0;
       const double yaw = a.yaw + f * wrap_angle(b.yaw - a.yaw);
       const Pose2<double> p{a.x + f * (b.x - a.x), a.y + f * (b.y - a.y), yaw};
-      const auto box = pathmpc::detail::vehicle_footprint(p, body.length, body.width,
-                                                          body.rear_overhang);
+      const auto box =
+          pathmpc::detail::vehicle_footprint(p, body.length, body.width, body.rear_overhang);
       for (const Obstacle<double>& o : run.obstacles) {
         const pathmpc::detail::OrientedRectangle<double> r{o.x, o.y, o.length, o.width, o.yaw};
         if (pathmpc::detail::rectangle_rectangle_signed_distance(box, r) < 0)

@@ -205,7 +205,7 @@ enum class MotionStatus : int {
   /// brakes to a stop before it; also while ControllerStatus::emergency_braking brakes at
   /// max_decel, until standstill
   stopping = 2,
-  stopped = 3,         ///< at standstill (<= standstill_speed) before a closed corridor
+  stopped = 3,  ///< at standstill (<= standstill_speed) before a closed corridor
 };
 
 /// The enumerator's name, e.g. "stopping".
@@ -577,9 +577,9 @@ class MpcController {
   Scalar stop_ahead_{infinity<Scalar>()};  // [m] the stop point known before the corridor
   Scalar front_reach_{0};                  // [m] front_reach() of this step
   Scalar d_stop_{infinity<Scalar>()};      // [m] from s_0 to this step's stop point
-  bool plan_overlap_{false};  // this step's plan meets an obstacle that no stop avoids
-  bool stop_planned_{false};              // the stop point lies within the horizon
-  bool stop_near_{false};                 // ... and at most a stage ahead
+  bool plan_overlap_{false};               // this step's plan meets an obstacle that no stop avoids
+  bool stop_planned_{false};               // the stop point lies within the horizon
+  bool stop_near_{false};                  // ... and at most a stage ahead
   StageData<Scalar> stage_;
   QpProblem<Scalar> qp_;
   VectorX<Scalar> kappa_, plan_z_, delay_buffer_;
@@ -959,8 +959,8 @@ void MpcController<Scalar>::speed_profile(Scalar ds) {
     if (beyond) {
       if (stopping_slope == 0) {  // the first stage at or past the stop point
         const Scalar e_start = k == 0 ? Scalar(0.5) * speed_ * speed_ : profile_(k);
-        stopping_slope = ahead > 0 ? std::max(-vehicle_.max_decel, -e_start / ahead)
-                                   : -vehicle_.max_decel;
+        stopping_slope =
+            ahead > 0 ? std::max(-vehicle_.max_decel, -e_start / ahead) : -vehicle_.max_decel;
         beyond_reference = e_start;
       }
       beyond_reference += ds * stopping_slope;
@@ -1078,8 +1078,8 @@ bool MpcController<Scalar>::latch_stop_before_overlap(const QpResult<Scalar>& qr
     const Scalar node = s0 + Scalar(k + 1) * ds;
     const Scalar to_obstacle =
         planner_.distance_to_bounding(s0, node - vehicle_.rear_overhang - ds, node + front + ds);
-    const Scalar d = std::isfinite(to_obstacle) ? to_obstacle - front - Scalar(kStopTolerance)
-                                                : Scalar(k) * ds;
+    const Scalar d =
+        std::isfinite(to_obstacle) ? to_obstacle - front - Scalar(kStopTolerance) : Scalar(k) * ds;
     if (!stop_possible(d)) {
       // No stop: emergency braking. Braking in lane meets the obstacle at v^2 - 2 a d_contact;
       // where that is faster than braking over the vehicle's width would stop from, the plan's
@@ -1252,8 +1252,7 @@ const StepResult<Scalar>& MpcController<Scalar>::apply(const VectorX<Scalar>& z,
       !stop ? MotionStatus::driving : (standing ? MotionStatus::stopped : MotionStatus::stopping);
   // Stopped, the vehicle holds its brake: the stop row of a stage that begins at the stop point
   // no longer reaches the acceleration, and a plan at rest would creep on.
-  const Scalar accel =
-      standing ? -vehicle_.max_decel : last_accel_ + z(layout.increment(0, 1));
+  const Scalar accel = standing ? -vehicle_.max_decel : last_accel_ + z(layout.increment(0, 1));
   if (!emergency()) return command(z(layout.increment(0)), accel, status, t0);
   // The plan's steering (its corridor slack keeps the predicted overlap least) with the
   // acceleration at -max_decel; the prediction's speed is that braking's.
@@ -1282,7 +1281,8 @@ bool MpcController<Scalar>::emergency() const {
 template <typename Scalar>
 bool MpcController<Scalar>::stop_possible(Scalar d) const {
   const Scalar e0 = Scalar(0.5) * speed_ * speed_;
-  return e0 <= vehicle_.max_decel * (d + Scalar(kStopTolerance) + kStopIntoMargin * settings_.safety_margin);
+  return e0 <= vehicle_.max_decel *
+                   (d + Scalar(kStopTolerance) + kStopIntoMargin * settings_.safety_margin);
 }
 
 // The plan in path and world coordinates, and its corridor, for the caller.

@@ -497,8 +497,7 @@ class CorridorPlanner {
     while (first < order_.size()) {
       std::size_t last = first;
       Scalar s_hi = intervals_[std::size_t(order_[first])].s_max;
-      while (last + 1 < order_.size() &&
-             intervals_[std::size_t(order_[last + 1])].s_min <= s_hi) {
+      while (last + 1 < order_.size() && intervals_[std::size_t(order_[last + 1])].s_min <= s_hi) {
         ++last;
         s_hi = std::max(s_hi, intervals_[std::size_t(order_[last])].s_max);
       }
@@ -520,7 +519,8 @@ class CorridorPlanner {
       left = std::min(left, edge_left(s));
       right = std::min(right, edge_right(s));
     }
-    ahead_.assign(order_.begin() + std::ptrdiff_t(first), order_.begin() + std::ptrdiff_t(last + 1));
+    ahead_.assign(order_.begin() + std::ptrdiff_t(first),
+                  order_.begin() + std::ptrdiff_t(last + 1));
     std::sort(ahead_.begin(), ahead_.end(), [&](Index a, Index b) {
       return intervals_[std::size_t(a)].ey_min < intervals_[std::size_t(b)].ey_min;
     });
