@@ -17,8 +17,12 @@ namespace pathmpc {
 template <typename Scalar>
 struct VehicleParameters {
   Scalar wheelbase{Scalar(0.32)};       ///< l [m], rear axle to front axle, > 0
-  Scalar width{Scalar(0.20)};           ///< [m], > 0 (obstacles are inflated by half of it)
-  Scalar length{Scalar(0.45)};          ///< [m] overall length, > 0 (footprint metrics only)
+  /// [m], > 0: the body rectangle's width; the corridor bounds points along both of its sides
+  /// (docs/formulation.md §12, "Body constraints")
+  Scalar width{Scalar(0.20)};
+  /// [m] overall length, > 0: the body rectangle's length (its body points, the stop point's
+  /// front, the metrics' clearance and road margin)
+  Scalar length{Scalar(0.45)};
   Scalar rear_overhang{Scalar(0.065)};  ///< [m] rear bumper behind the rear axle, >= 0
   Scalar max_steer{Scalar(30) * pi<Scalar>() / Scalar(180)};       ///< [rad], in (0, pi/2)
   Scalar max_steer_rate{Scalar(60) * pi<Scalar>() / Scalar(180)};  ///< [rad/s] actuator, > 0
