@@ -2,9 +2,9 @@
 //
 // A 0.14 m box sits on the centre line of a straight path. The controller keeps the car's body
 // (points along both of its sides) out of the box grown by settings.safety_margin (a soft
-// corridor on the body points' lateral offsets). Which side it passes on is its own choice unless a behaviour planner pins
-// it with set_obstacle_side(index, PassSide::left / right) (index into the last
-// set_obstacles()). Here the side is pinned both ways in turn; the car must pass on that side,
+// corridor on the body points' lateral offsets). Which side it passes on is its own choice unless a
+// behaviour planner pins it with set_obstacle_side(index, PassSide::left / right) (index into the
+// last set_obstacles()). Here the side is pinned both ways in turn; the car must pass on that side,
 // clear of the box, and return to the path.
 // Exit status 0 when both runs pass on the pinned side without touching the inflated box.
 #include <pathmpc/pathmpc.hpp>

@@ -542,26 +542,49 @@ bool finite_row(const sim::SimulationRow<double>& r) {
          std::isfinite(r.x) && std::isfinite(r.y) && std::isfinite(r.yaw);
 }
 
-/// The true speed [m/s] when the body first touches an obstacle at or after row `from`, or none:
-/// the motion between rows is interpolated (pose linearly, speed linearly in time: exact while
-/// the acceleration is constant over a sample) on 50 sub-samples.
+/// True when the body at `pose` overlaps one of the run's obstacles.
+bool touches(const RunResult& run, const VehicleParameters<double>& body,
+             const Pose2<double>& pose) {
+  const auto box =
+      pathmpc::detail::vehicle_footprint(pose, body.length, body.width, body.rear_overhang);
+  for (const Obstacle<double>& o : run.obstacles) {
+    const pathmpc::detail::OrientedRectangle<double> r{o.x, o.y, o.length, o.width, o.yaw};
+    if (pathmpc::detail::rectangle_rectangle_signed_distance(box, r) < 0) return true;
+  }
+  return false;
+}
+
+/// The true speed [m/s] when the body first touches an obstacle in the sample of row `from` or
+/// later, or none. The motion is the one the metrics measure: each row's pose, then its sample's
+/// trace poses (the plant's internal steps), joined by the arcs the plant drove
+/// (detail/swept.hpp), each looked at on 10 sub-samples; the speed is linear in time within a
+/// sample (exact while the acceleration is constant over it).
 std::optional<double> impact_speed(const RunResult& run, const VehicleParameters<double>& body,
                                    std::size_t from) {
   const auto& rows = run.log.rows;
+  const auto& trace = run.log.trace;
+  std::size_t next = 0;
+  while (next < trace.size() && trace[next].row < static_cast<Index>(from)) ++next;
   for (std::size_t k = from; k + 1 < rows.size(); ++k) {
     const auto& a = rows[k];
     const auto& b = rows[k + 1];
-    for (int j = 0; j <= 50; ++j) {
-      const double f = j / 50.0;
-      const double yaw = a.yaw + f * wrap_angle(b.yaw - a.yaw);
-      const Pose2<double> p{a.x + f * (b.x - a.x), a.y + f * (b.y - a.y), yaw};
-      const auto box =
-          pathmpc::detail::vehicle_footprint(p, body.length, body.width, body.rear_overhang);
-      for (const Obstacle<double>& o : run.obstacles) {
-        const pathmpc::detail::OrientedRectangle<double> r{o.x, o.y, o.length, o.width, o.yaw};
-        if (pathmpc::detail::rectangle_rectangle_signed_distance(box, r) < 0)
-          return a.speed + f * (b.speed - a.speed);
+    Pose2<double> knot{a.x, a.y, a.yaw};
+    double t = a.t;
+    for (;; ++next) {
+      const bool in_sample = next < trace.size() && trace[next].row == static_cast<Index>(k);
+      const Pose2<double> end = in_sample
+                                    ? Pose2<double>{trace[next].x, trace[next].y, trace[next].yaw}
+                                    : Pose2<double>{b.x, b.y, b.yaw};
+      const double t_end = in_sample ? trace[next].t : b.t;
+      const pathmpc::detail::ArcPiece<double> piece = pathmpc::detail::arc_piece(knot, end);
+      for (int j = 0; j < 10; ++j) {
+        if (!touches(run, body, piece.at(j / 10.0))) continue;
+        const double at = t + (t_end - t) * (j / 10.0);
+        return a.speed + (at - a.t) / (b.t - a.t) * (b.speed - a.speed);
       }
+      knot = end;
+      t = t_end;
+      if (!in_sample) break;
     }
   }
   return std::nullopt;

@@ -16,7 +16,7 @@ namespace pathmpc {
 /// Geometry and actuator limits of the vehicle. Defaults: the thesis's 1:10 R/C car.
 template <typename Scalar>
 struct VehicleParameters {
-  Scalar wheelbase{Scalar(0.32)};       ///< l [m], rear axle to front axle, > 0
+  Scalar wheelbase{Scalar(0.32)};  ///< l [m], rear axle to front axle, > 0
   /// [m], > 0: the body rectangle's width; the corridor bounds points along both of its sides
   /// (docs/formulation.md §12, "Body constraints")
   Scalar width{Scalar(0.20)};

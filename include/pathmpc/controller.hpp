@@ -168,9 +168,10 @@ enum class ControllerStatus : int {
   projection_failed = -4,  ///< the pose is too far from the path: steering held
   /// Longitudinal control only: no plan stops before an obstacle or a closed road ahead, nor
   /// passes it with the body clear, within the limits (the stop point is nearer than the
-  /// braking distance at max_decel). The acceleration command is -max_decel until standstill
-  /// and the steering is this step's plan (which keeps the predicted overlap least); positive,
-  /// so usable(): the command must be applied (docs/conventions.md, "Emergency braking").
+  /// braking distance at max_decel). The acceleration command is -max_decel until standstill;
+  /// the steering is this step's plan, whose swerve keeps the predicted overlap least, where
+  /// braking in lane would still hit fast, else the plan that brakes in lane. Positive, so
+  /// usable(): the command must be applied (docs/conventions.md, "Emergency braking").
   emergency_braking = 4,
 };
 
@@ -260,7 +261,7 @@ struct StepResult {
   /// declares no actuator lag
   VectorX<Scalar> predicted_wheel_angle;
   /// N [m/s]: the planned speed at s_0 + (k+1) ds (the measured speed without longitudinal
-  /// control)
+  /// control; with emergency_braking the speed of braking at max_decel)
   VectorX<Scalar> predicted_speed;
   /// N [m/s]: the speed profile that bounds it (cruise speed, the path's speed limits, the
   /// lateral-acceleration limit on the path, braking to a stop before a closed corridor); +inf
@@ -521,6 +522,7 @@ class MpcController {
   void linearise(Scalar ds);
   Scalar front_reach() const;
   Scalar known_stop_distance(Scalar ds) const;
+  Scalar latched_distance(Scalar s, Scalar s0) const;
   void constrain_body(Scalar ds);
   void linearise_body_points(Index k, const FrenetState<Scalar>& x, Scalar reach_stages);
   Index bound_body_points(Index k, Scalar ds, bool obstacles, Scalar front_cap);
@@ -951,13 +953,15 @@ void MpcController<Scalar>::speed_profile(Scalar ds) {
   // win over the stop row's slack as the stop point nears the stage's start (measured: 9 mm
   // past the stop with 4.5 m stages).
   Scalar beyond_reference = 0, stopping_slope = 0;
+  bool first_beyond = true;
   for (Index k = 0; k < n; ++k) {
     const Scalar ahead = d_stop - Scalar(k) * ds;  // from stage k's start to the stop point
     const bool beyond = ahead < ds;                // the stop lies in or before stage k
     stage_.energy_max(k) = profile_(k + 1);
     stage_.energy_reference(k) = profile_(k + 1);
     if (beyond) {
-      if (stopping_slope == 0) {  // the first stage at or past the stop point
+      if (first_beyond) {  // the first stage at or past the stop point
+        first_beyond = false;
         const Scalar e_start = k == 0 ? Scalar(0.5) * speed_ * speed_ : profile_(k);
         stopping_slope =
             ahead > 0 ? std::max(-vehicle_.max_decel, -e_start / ahead) : -vehicle_.max_decel;
@@ -1017,14 +1021,18 @@ Scalar MpcController<Scalar>::known_stop_distance(Scalar ds) const {
   const Scalar front = front_reach_;
   const Scalar reach = Scalar(profile_.size() - 1) * ds + front;
   Scalar d = planner_.distance_to_blockage(s0, reach) - front - Scalar(kStopTolerance);
-  if (std::isfinite(overlap_stop_s_)) {
-    // On a closed path the latched point is ahead by less than 3/4 lap or behind by less than
-    // 1/4 (as the closure's below).
-    Scalar latched = overlap_stop_s_ - s0;
-    if (path_.closed()) latched = path_.wrap_s(latched + path_.length() / 4) - path_.length() / 4;
-    d = std::min(d, latched);
-  }
+  if (std::isfinite(overlap_stop_s_)) d = std::min(d, latched_distance(overlap_stop_s_, s0));
   return d;
+}
+
+// Arc length [m] from s0 to a stop point latched at arc length s: on a closed path it is ahead
+// by less than 3/4 lap or behind by less than 1/4.
+template <typename Scalar>
+Scalar MpcController<Scalar>::latched_distance(Scalar s, Scalar s0) const {
+  const Scalar d = s - s0;
+  if (!path_.closed()) return d;
+  const Scalar quarter = path_.length() / 4;
+  return path_.wrap_s(d + quarter) - quarter;
 }
 
 // The stop distance of this step (after the corridor): known_stop_distance(), and the stages' own
@@ -1040,9 +1048,7 @@ Scalar MpcController<Scalar>::stop_distance(Scalar ds) {
     closure_s_ = infinity<Scalar>();
     return d;
   }
-  // On a closed path the latched point is ahead by less than 3/4 lap or behind by less than 1/4.
-  Scalar latched = closure_s_ - s0;
-  if (path_.closed()) latched = path_.wrap_s(latched + path_.length() / 4) - path_.length() / 4;
+  Scalar latched = latched_distance(closure_s_, s0);
   const Scalar now = Scalar(first_closed_) * ds;
   // The grid's estimate lies within two stages before the closure: a later one means the
   // closure moved away.
@@ -1254,8 +1260,8 @@ const StepResult<Scalar>& MpcController<Scalar>::apply(const VectorX<Scalar>& z,
   // no longer reaches the acceleration, and a plan at rest would creep on.
   const Scalar accel = standing ? -vehicle_.max_decel : last_accel_ + z(layout.increment(0, 1));
   if (!emergency()) return command(z(layout.increment(0)), accel, status, t0);
-  // The plan's steering (its corridor slack keeps the predicted overlap least) with the
-  // acceleration at -max_decel; the prediction's speed is that braking's.
+  // The plan's steering (the swerve, or the stop plan's in lane: latch_stop_before_overlap())
+  // with the acceleration at -max_decel; the prediction's speed is that braking's.
   r.motion = speed_ <= standstill ? MotionStatus::stopped : MotionStatus::stopping;
   for (Index k = 0; k < settings_.horizon; ++k)
     r.predicted_speed(k) = std::sqrt(std::max(

@@ -390,11 +390,10 @@ class CorridorPlanner {
   }
 
   /// Arc length [m] from s0 to the start (s_min) of the nearest relevant obstacle within
-  /// [s0, s0 + reach] that closes the road: neither between it and the left edge nor between it
-  /// and the right edge is there gap_width of room. +inf when none does. The controller's
-  /// longitudinal stop beyond the horizon (docs/formulation.md §17, "Safe stop"); within the
-  /// horizon the stages' own corridors also find closures made by several obstacles together.
-  /// Allocation-free.
+  /// [s0, s0 + reach] that closes the road (ObstacleInterval::closes_road: alone or with the
+  /// obstacles beside it, no gap of gap_width across the road). +inf when none does. The
+  /// controller's stop point (docs/formulation.md §17, "Safe stop"); the stages' own corridors
+  /// also find closures the groups miss (obstacles staggered in s). Allocation-free.
   Scalar distance_to_blockage(Scalar s0, Scalar reach) const {
     Scalar nearest = infinity<Scalar>();
     for (const Index i : order_) {
