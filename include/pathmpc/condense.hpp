@@ -39,7 +39,7 @@
 /// matrices (A_k, B_k) and the weights are bit-for-bit those of the previous call, H and A are
 /// kept and only g, the bounds and the constant are refreshed; the returned update mask says so.
 
-#include <pathmpc/detail/condensed_stages.hpp>
+#include <pathmpc/condense/condensed_stages.hpp>
 #include <pathmpc/detail/validate.hpp>
 #include <pathmpc/discretise.hpp>
 #include <pathmpc/ocp_layout.hpp>

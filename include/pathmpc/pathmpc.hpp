@@ -23,5 +23,7 @@
 #include <pathmpc/condense.hpp>
 #include <pathmpc/qp/problem.hpp>
 #include <pathmpc/qp/active_set.hpp>
+#include <pathmpc/controller_settings.hpp>
+#include <pathmpc/step_result.hpp>
 #include <pathmpc/controller.hpp>
 // clang-format on
