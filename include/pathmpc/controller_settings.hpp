@@ -14,6 +14,33 @@
 #include <pathmpc/qp/settings.hpp>
 
 namespace pathmpc {
+/// Fixed values of the controller's step that are not settings, each with the reason for its
+/// value (as QpScaleFreeDefaults for the QP solver).
+struct ControllerConstants {
+  /// Substeps of the actuator model per sample time when the wheel angle is estimated from the
+  /// commands (docs/formulation.md §9): the simulator's plant integrates on as many.
+  static constexpr int wheel_estimate_substeps = 10;
+  /// [m] the body's front stops this far before an obstacle's inflated start (the safety
+  /// margin): the stop row is exact within a stage (docs/formulation.md §17, "Safe stop"), so the
+  /// tolerance only covers the plant's rounding of the last centimetres, whatever the stage
+  /// length; a stop that would pass it at max_decel is impossible (emergency_braking).
+  static constexpr double stop_tolerance = 0.005;
+  /// [m] a predicted body row violated by more than the safety margin plus this overlaps the
+  /// real obstacle: the plan drives into it (LongitudinalPlanner::latch_stop_before_overlap()).
+  static constexpr double overlap_tolerance = 0.001;
+  /// A stop may use this share of the safety margin: braking at max_decel is judged against the
+  /// obstacle's start inflated by the rest of it.
+  static constexpr double stop_into_margin = 0.5;
+  /// A closure of the stages' corridor latched in arc length stays latched while the grid's
+  /// estimate of it lies at most this many stages before the latched point (the grid rounds it
+  /// down by up to a stage); a later estimate means the closure moved away.
+  static constexpr int closure_latch_stages = 2;
+  /// Working-set changes per step of the controller's QP solves by default: about 20x what a
+  /// warm-started step needs at Np = 25, and room for a cold start at Np = 100 to finish (a
+  /// starved solve keeps its working set, so the next step continues where it stopped).
+  static constexpr int qp_max_iterations = 500;
+};
+
 /// Longitudinal control: the acceleration as a second input of the same QP (docs/formulation.md
 /// §17). Off by default: the speed is then the measured one, held constant over the horizon (the
 /// thesis's controller).
@@ -93,10 +120,8 @@ struct ControllerSettings {
                                          : longitudinal.cruise_speed * sample_time;
   }
 
-  /// Bounded work per step: 500 working-set changes is ~20x what a warm-started step needs at
-  /// Np = 25 and leaves a cold start at Np = 100 room to finish (a starved solve keeps its
-  /// working set, so the next step continues where it stopped).
-  ControllerSettings() { qp.max_iterations = 500; }
+  /// Bounded work per step: ControllerConstants::qp_max_iterations.
+  ControllerSettings() { qp.max_iterations = ControllerConstants::qp_max_iterations; }
 
   /// Throws std::invalid_argument naming the first bad field and its value.
   void validate() const {

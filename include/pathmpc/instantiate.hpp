@@ -21,10 +21,11 @@
 #include <pathmpc/pathmpc.hpp>
 
 /// Explicit instantiation definitions of pathmpc's heavy class templates for `Scalar`.
-#define PATHMPC_INSTANTIATE(Scalar)                \
-  template class pathmpc::ReferencePath<Scalar>;   \
-  template class pathmpc::FrenetProjector<Scalar>; \
-  template class pathmpc::CorridorPlanner<Scalar>; \
-  template class pathmpc::Condenser<Scalar>;       \
-  template class pathmpc::ActiveSetSolver<Scalar>; \
+#define PATHMPC_INSTANTIATE(Scalar)                    \
+  template class pathmpc::ReferencePath<Scalar>;       \
+  template class pathmpc::FrenetProjector<Scalar>;     \
+  template class pathmpc::CorridorPlanner<Scalar>;     \
+  template class pathmpc::Condenser<Scalar>;           \
+  template class pathmpc::ActiveSetSolver<Scalar>;     \
+  template class pathmpc::LongitudinalPlanner<Scalar>; \
   template class pathmpc::MpcController<Scalar>;

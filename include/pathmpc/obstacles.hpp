@@ -278,7 +278,7 @@ class CorridorPlanner {
   /// Their intervals in path coordinates, one per obstacle in the same order (irrelevant ones
   /// included, with relevant = false).
   const std::vector<ObstacleInterval<Scalar>>& intervals() const { return intervals_; }
-  /// The current side choice for obstacle i: undecided until update() decides it (relevant
+  /// The current side choice for obstacle i: undecided until decide_sides() decides it (relevant
   /// obstacles ahead only) or set_side() pins it, or kept from a matching previous obstacle.
   /// @pre 0 <= i < obstacles().size() (not checked, unlike set_side()).
   PassSide side(Index i) const { return sides_[std::size_t(i)]; }
@@ -287,7 +287,66 @@ class CorridorPlanner {
   /// How far obstacles are grown and the road edges shrunk.
   const CorridorInflation<Scalar>& inflation() const { return inflation_; }
 
-  /// Fills lower(k), upper(k) (k = 0..N-1, N = lower.size()) with the corridor of e_y at
+  /// Decides the sides of the obstacles ahead of s0 within horizon_length; e_y0 is the vehicle's
+  /// current offset. The controller calls it at every step, then takes the body points' bounds
+  /// from bounds_over() (update() calls it too, for the corridor at the reference point). A dynamic
+  /// programme over the obstacles not yet passed, nearest first; frozen ones keep their side.
+  /// Allocation-free after set_obstacles(): the work vectors were reserved for the obstacle count.
+  /// docs/formulation.md §12, "Side selection"; generalises the thesis's rule (§IV).
+  void decide_sides(Scalar s0, Scalar horizon_length, Scalar e_y0) {
+    ahead_.clear();
+    for (const Index i : order_) {
+      const auto& iv = intervals_[std::size_t(i)];
+      if (stop_at_blockages_ && !frozen_[std::size_t(i)] && iv.closes_road) continue;
+      if (relative(iv.s_max, s0) >= 0) ahead_.push_back(i);
+    }
+    std::sort(ahead_.begin(), ahead_.end(), [&](Index a, Index b) {
+      return relative(intervals_[std::size_t(a)].s_min, s0) <
+             relative(intervals_[std::size_t(b)].s_min, s0);
+    });
+    const std::size_t count = ahead_.size();
+    if (count == 0) return;
+    dp_cost_.assign(2 * count, infinity<Scalar>());
+    dp_from_.assign(2 * count, -1);
+    for (std::size_t j = 0; j < count; ++j) {
+      const std::size_t i = std::size_t(ahead_[j]);
+      const auto& iv = intervals_[i];
+      for (int si = 0; si < 2; ++si) {
+        const int side = si == 0 ? 1 : -1;  // left first: exact ties resolve to the left
+        if (frozen_[i] && int(sides_[i]) != side) continue;
+        const Scalar own = side_cost(iv, side);
+        if (j == 0) {
+          // Where the vehicle is now matters a little (thesis: least lateral deviation).
+          dp_cost_[std::size_t(si)] =
+              own + settings_.turn_weight * Scalar(0.1) * std::abs(offset(iv, side) - e_y0);
+          continue;
+        }
+        const auto& prev = intervals_[std::size_t(ahead_[j - 1])];
+        for (int sp = 0; sp < 2; ++sp) {
+          const Scalar base = dp_cost_[2 * (j - 1) + std::size_t(sp)];
+          if (!(base < infinity<Scalar>())) continue;
+          const Scalar c =
+              base + own + pair_cost(prev, sp == 0 ? 1 : -1, iv, side, s0, horizon_length);
+          if (c < dp_cost_[2 * j + std::size_t(si)]) {
+            dp_cost_[2 * j + std::size_t(si)] = c;
+            dp_from_[2 * j + std::size_t(si)] = sp;
+          }
+        }
+      }
+    }
+    // Backtrack; freeze the obstacles that have entered the horizon.
+    int si = dp_cost_[2 * (count - 1)] <= dp_cost_[2 * (count - 1) + 1] ? 0 : 1;
+    for (std::size_t j = count; j-- > 0;) {
+      const std::size_t i = std::size_t(ahead_[j]);
+      sides_[i] = si == 0 ? PassSide::left : PassSide::right;
+      if (relative(intervals_[i].s_min, s0) <= horizon_length) frozen_[i] = 1;
+      if (j > 0) si = dp_from_[2 * j + std::size_t(si)];
+    }
+  }
+
+  /// The corridor of the reference point alone (the thesis's obstacle rows; the controller bounds
+  /// the body's points instead: decide_sides() and bounds_over()). Fills lower(k), upper(k)
+  /// (k = 0..N-1, N = lower.size()) with the corridor of e_y at
   /// s_k = s_0 + (k + 1) ds, deciding the sides of obstacles ahead. e_y0 is the vehicle's current
   /// offset. An obstacle narrows stage k when its interval meets [s_k - ds, s_k + ds], the two
   /// stage intervals next to s_k, so that one lying between two stage points (ds longer than the
@@ -584,65 +643,6 @@ class CorridorPlanner {
     return c;
   }
 
- public:
-  /// Decides the sides of the obstacles ahead of s0 within horizon_length (what update() does
-  /// first), for callers that take their bounds from bounds_at() or bounds_over(); e_y0 is the
-  /// vehicle's current offset. A dynamic programme over the obstacles not yet passed, nearest
-  /// first; frozen ones keep their side. Allocation-free after set_obstacles(): the work vectors
-  /// were reserved for the obstacle count. docs/formulation.md §12, "Side selection"; generalises
-  /// the thesis's rule (§IV).
-  void decide_sides(Scalar s0, Scalar horizon_length, Scalar e_y0) {
-    ahead_.clear();
-    for (const Index i : order_) {
-      const auto& iv = intervals_[std::size_t(i)];
-      if (stop_at_blockages_ && !frozen_[std::size_t(i)] && iv.closes_road) continue;
-      if (relative(iv.s_max, s0) >= 0) ahead_.push_back(i);
-    }
-    std::sort(ahead_.begin(), ahead_.end(), [&](Index a, Index b) {
-      return relative(intervals_[std::size_t(a)].s_min, s0) <
-             relative(intervals_[std::size_t(b)].s_min, s0);
-    });
-    const std::size_t count = ahead_.size();
-    if (count == 0) return;
-    dp_cost_.assign(2 * count, infinity<Scalar>());
-    dp_from_.assign(2 * count, -1);
-    for (std::size_t j = 0; j < count; ++j) {
-      const std::size_t i = std::size_t(ahead_[j]);
-      const auto& iv = intervals_[i];
-      for (int si = 0; si < 2; ++si) {
-        const int side = si == 0 ? 1 : -1;  // left first: exact ties resolve to the left
-        if (frozen_[i] && int(sides_[i]) != side) continue;
-        const Scalar own = side_cost(iv, side);
-        if (j == 0) {
-          // Where the vehicle is now matters a little (thesis: least lateral deviation).
-          dp_cost_[std::size_t(si)] =
-              own + settings_.turn_weight * Scalar(0.1) * std::abs(offset(iv, side) - e_y0);
-          continue;
-        }
-        const auto& prev = intervals_[std::size_t(ahead_[j - 1])];
-        for (int sp = 0; sp < 2; ++sp) {
-          const Scalar base = dp_cost_[2 * (j - 1) + std::size_t(sp)];
-          if (!(base < infinity<Scalar>())) continue;
-          const Scalar c =
-              base + own + pair_cost(prev, sp == 0 ? 1 : -1, iv, side, s0, horizon_length);
-          if (c < dp_cost_[2 * j + std::size_t(si)]) {
-            dp_cost_[2 * j + std::size_t(si)] = c;
-            dp_from_[2 * j + std::size_t(si)] = sp;
-          }
-        }
-      }
-    }
-    // Backtrack; freeze the obstacles that have entered the horizon.
-    int si = dp_cost_[2 * (count - 1)] <= dp_cost_[2 * (count - 1) + 1] ? 0 : 1;
-    for (std::size_t j = count; j-- > 0;) {
-      const std::size_t i = std::size_t(ahead_[j]);
-      sides_[i] = si == 0 ? PassSide::left : PassSide::right;
-      if (relative(intervals_[i].s_min, s0) <= horizon_length) frozen_[i] = 1;
-      if (j > 0) si = dp_from_[2 * j + std::size_t(si)];
-    }
-  }
-
- private:
   const ReferencePath<Scalar>* path_;
   CorridorSettings<Scalar> settings_;
   CorridorInflation<Scalar> inflation_;

@@ -135,8 +135,6 @@ class ReferencePath {
   /// Arc length [m] at waypoint i, 0 <= i <= num_segments(); i == num_segments() gives length()
   /// (on a closed path: the first waypoint again, one lap later).
   Scalar waypoint_s(Index i) const { return knots_[static_cast<std::size_t>(i)]; }
-  /// Number of re-knotting fits the construction needed (1 for a straight path).
-  int fit_iterations() const { return fit_iterations_; }
   /// Largest |dr/ds| - 1 of the arc-length map found by the construction's own check (9 points
   /// inside each map piece, computed in double): the arc-length tolerance of this path.
   double arc_length_error() const { return arc_length_error_; }
@@ -418,7 +416,6 @@ class ReferencePath {
   Scalar length_{0};
   bool closed_{false};
   bool has_widths_{false};
-  int fit_iterations_{0};
   double arc_length_error_{0};
 };
 
@@ -441,9 +438,7 @@ void ReferencePath<Scalar>::build(const MatrixX<Scalar>& wp, const VectorX<Scala
   segments_.assign(ns, Segment{});
   map_.clear();
   arc_length_error_ = 0.0;
-  if (!closed && build_straight(px, py, knots)) {
-    fit_iterations_ = 1;
-  } else {
+  if (closed || !build_straight(px, py, knots)) {
     fit_spline(px, py, knots);
   }
   knots_.resize(ns + 1);
@@ -531,7 +526,6 @@ void ReferencePath<Scalar>::fit_spline(const std::vector<double>& px, const std:
     fail("arc-length re-knotting did not converge (residual " + num(fit.knot_residual) + " after " +
          std::to_string(fit.iterations) + " fits)");
   }
-  fit_iterations_ = fit.iterations;
   for (std::size_t i = 0; i < segments_.size(); ++i) {
     check_no_cusp(fit.pieces[i], i, px.size());
     store_piece(fit.pieces[i], fit.length[i], i);

@@ -25,5 +25,9 @@
 #include <pathmpc/qp/active_set.hpp>
 #include <pathmpc/controller_settings.hpp>
 #include <pathmpc/step_result.hpp>
+#include <pathmpc/wheel_estimator.hpp>
+#include <pathmpc/body_corridor.hpp>
+#include <pathmpc/longitudinal_planner.hpp>
+#include <pathmpc/plan.hpp>
 #include <pathmpc/controller.hpp>
 // clang-format on
