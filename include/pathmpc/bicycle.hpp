@@ -59,7 +59,8 @@ struct VehicleParameters {
 /// towards `command` through the first-order lag of time constant tau [s] (exactly, by its
 /// exponential), by at most max_rate h; with tau = 0 it jumps to the command within that rate
 /// limit. Returns the new wheel angle. The simulated plant and the controller's own actuator
-/// estimate both use it (docs/formulation.md §9, "Steering actuator"; §15, step 3).
+/// estimate both use it (docs/formulation.md §9, "Steering actuator"; §15, "Predict through the
+/// delay").
 template <typename Scalar>
 Scalar steer_actuator_step(Scalar wheel, Scalar command, Scalar tau, Scalar max_rate, Scalar h) {
   const Scalar limit = max_rate * h;

@@ -371,13 +371,9 @@ bool MpcController<Scalar>::predict_start(const FrenetState<Scalar>& measured, S
   FrenetVector q(measured.s, measured.e_y, measured.e_psi);
   const auto curvature = [this](Scalar s) { return path_.curvature(s); };
   Scalar wheel = wheel_.angle();
-  for (Index j = 0; j < delay_buffer_.size(); ++j) {
-    if (model_.models_actuator())
-      q = model_.integrate_time(q, wheel, delay_buffer_(j), vehicle_.max_steer_rate, speed,
-                                settings_.sample_time, curvature);
-    else
-      q = model_.integrate_time(q, delay_buffer_(j), speed, settings_.sample_time, curvature);
-  }
+  for (Index j = 0; j < delay_buffer_.size(); ++j)
+    q = model_.act_for(q, wheel, delay_buffer_(j), vehicle_.max_steer_rate, speed,
+                       settings_.sample_time, curvature);
   if (!q.allFinite() || std::abs(q(2)) >= pi<Scalar>() / 2) return false;
   result_.predicted_start = FrenetState<Scalar>{q(0), q(1), q(2)};
   start_wheel_ = wheel;
@@ -405,9 +401,7 @@ void MpcController<Scalar>::linearise(Scalar ds) {
     // and, as stage k's input, the command held over the stage after it.
     if (longitudinal_) plan_.move_to(path_, start.s, ds);
     const Index nx = model_.num_states(), steer = condenser_.steering_index();
-    x_bar_(0, 0) = start.e_y;
-    x_bar_(1, 0) = start.e_psi;
-    if (model_.models_actuator()) x_bar_(2, 0) = start_wheel_;
+    x_bar_.col(0) = model_.state(start.e_y, start.e_psi, start_wheel_);
     for (Index k = 1; k < n; ++k)
       for (Index r = 0; r < nx; ++r) x_bar_(r, k) = plan_(r, k - 1);
     for (Index k = 0; k < n; ++k) u_bar_(0, k) = plan_(steer, k);
@@ -463,9 +457,7 @@ template <typename Scalar>
 std::uint32_t MpcController<Scalar>::condense() {
   const FrenetState<Scalar>& start = result_.predicted_start;
   typename Condenser<Scalar>::AugmentedVector xa0(condenser_.augmented_size());
-  xa0(0) = start.e_y;
-  xa0(1) = start.e_psi;
-  if (model_.models_actuator()) xa0(2) = start_wheel_;
+  xa0.head(model_.num_states()) = model_.state(start.e_y, start.e_psi, start_wheel_);
   const Index steer = condenser_.steering_index();
   xa0(steer) = last_command_;
   if (longitudinal_) {

@@ -81,6 +81,29 @@ class SpatialBicycle {
   /// nu: 1, the steering command u [rad].
   static constexpr Index num_inputs() { return 1; }
 
+  /// The model's state at offset e_y [m] and heading error e_psi [rad] with the wheels at
+  /// `wheel` [rad] (a state only with the lag): where the plan starts.
+  ModelVector<Scalar> state(Scalar e_y, Scalar e_psi, Scalar wheel) const {
+    ModelVector<Scalar> x(num_states());
+    x(0) = e_y;
+    x(1) = e_psi;
+    if (models_actuator()) x(2) = wheel;
+    return x;
+  }
+
+  /// The Frenet state (s, e_y, e_psi) after one queued `command` [rad] acted for `duration` [s]
+  /// at speed v [m/s] (the delay predictor of docs/formulation.md §15, "Predict through the
+  /// delay"): held at the wheels without the lag; with it through the actuator (rate limit
+  /// max_rate [rad/s]), `wheel` [rad] receiving the angle at the end. Allocation-free.
+  template <typename CurvatureAt>
+  Eigen::Matrix<Scalar, 3, 1> act_for(const Eigen::Matrix<Scalar, 3, 1>& state, Scalar& wheel,
+                                      Scalar command, Scalar max_rate, Scalar v, Scalar duration,
+                                      const CurvatureAt& curvature) const {
+    if (models_actuator())
+      return integrate_time(state, wheel, command, max_rate, v, duration, curvature);
+    return integrate_time(state, command, v, duration, curvature);
+  }
+
   /// The path's steady state at curvature kappa, x = (0, 0[, atan(l kappa)]), and its input
   /// u = atan(l kappa): the fixed linearisation point (docs/formulation.md §7).
   void steady_state(Scalar kappa, ModelVector<Scalar>& x, InputVector<Scalar>& u) const {
@@ -178,9 +201,9 @@ class SpatialBicycle {
 
   /// The Frenet state (s, e_y, e_psi) after `duration` [s] at speed v [m/s] with the steering
   /// delta held, by `substeps` classical RK4 steps of time_derivative(); `curvature(s)` gives the
-  /// path's kappa at arc length s. The delay predictor of docs/formulation.md §15, step 3: the
-  /// commands still queued in the actuator act in time, before the spatial horizon starts.
-  /// Allocation-free. @pre substeps >= 1.
+  /// path's kappa at arc length s. The delay predictor of docs/formulation.md §15, "Predict through
+  /// the delay": the commands still queued in the actuator act in time, before the spatial horizon
+  /// starts. Allocation-free. @pre substeps >= 1.
   template <typename CurvatureAt>
   Eigen::Matrix<Scalar, 3, 1> integrate_time(Eigen::Matrix<Scalar, 3, 1> state, Scalar delta,
                                              Scalar v, Scalar duration,
@@ -203,7 +226,7 @@ class SpatialBicycle {
   /// limit max_rate [rad/s]) and the bicycle is integrated by one RK4 step at the substep's mean
   /// wheel angle, as the simulated plant does. `wheel` [rad] is the angle at the start and
   /// receives the angle at the end. The delay predictor with the lag modelled
-  /// (docs/formulation.md §15, step 3). Allocation-free. @pre substeps >= 1.
+  /// (docs/formulation.md §15, "Predict through the delay"). Allocation-free. @pre substeps >= 1.
   template <typename CurvatureAt>
   Eigen::Matrix<Scalar, 3, 1> integrate_time(Eigen::Matrix<Scalar, 3, 1> state, Scalar& wheel,
                                              Scalar command, Scalar max_rate, Scalar v,
