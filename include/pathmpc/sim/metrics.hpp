@@ -100,6 +100,7 @@
 #include <ostream>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 namespace pathmpc {
@@ -270,76 +271,184 @@ struct Metrics {
   /// [m] with outcome "stopped": the body's distance to the nearest obstacle at the end
   std::optional<Scalar> stop_clearance_m;
 
-  /// One JSON object on one line (null for empty optionals and non-finite numbers).
-  void write_json(std::ostream& os) const {
-    const auto flags = os.flags();
-    const auto precision = os.precision();
-    os << std::setprecision(6);
-    auto num = [&os](Scalar v) {
-      if (std::isfinite(v))
-        os << static_cast<double>(v);
-      else
-        os << "null";
-    };
-    auto opt = [&num, &os](const std::optional<Scalar>& v) {
-      if (v)
-        num(*v);
-      else
-        os << "null";
-    };
-    auto flag = [](bool b) { return b ? "true" : "false"; };
-    os << "{\"steps\": " << steps << ", \"completed\": " << flag(completed)
-       << ", \"termination\": \"" << termination << "\", \"distance_m\": ";
-    num(distance_m);
-    os << ", \"settling_distance_m\": ";
-    opt(settling_distance_m);
-    os << ", \"overshoot_m\": " << overshoot_m << ", \"max_abs_e_y_m\": " << max_abs_e_y_m
-       << ", \"collisions\": " << collisions
-       << ", \"reference_point_collisions\": " << reference_point_collisions
-       << ", \"min_clearance_m\": ";
-    opt(min_clearance_m);
-    os << ", \"max_clearance_m\": ";
-    opt(max_clearance_m);
-    os << ", \"reference_point_min_clearance_m\": ";
-    opt(reference_point_min_clearance_m);
-    os << ", \"reference_point_max_clearance_m\": ";
-    opt(reference_point_max_clearance_m);
-    os << ", \"road_departure\": " << flag(road_departure) << ", \"min_road_margin_m\": ";
-    opt(min_road_margin_m);
-    os << ", \"reference_point_road_departure\": " << flag(reference_point_road_departure)
-       << ", \"reference_point_min_road_margin_m\": ";
-    opt(reference_point_min_road_margin_m);
-    os << ", \"obstacles\": [";
-    for (std::size_t i = 0; i < obstacles.size(); ++i) {
-      const auto& o = obstacles[i];
-      os << (i ? ", " : "") << "{\"clearance_m\": ";
-      num(o.clearance_m);
-      os << ", \"reference_point_clearance_m\": ";
-      num(o.reference_point_clearance_m);
-      os << ", \"side\": \"" << o.side << "\", \"closest_s\": " << o.closest_s << "}";
-    }
-    os << "], \"solve_time_us\": {\"median\": " << solve_time_median_us
-       << ", \"p99\": " << solve_time_p99_us << ", \"max\": " << solve_time_max_us
-       << "}, \"step_time_us\": {\"median\": " << step_time_median_us
-       << ", \"p99\": " << step_time_p99_us << ", \"max\": " << step_time_max_us
-       << "}, \"qp_iterations\": {\"median\": " << qp_iterations_median
-       << ", \"max\": " << qp_iterations_max << "}, \"status_counts\": {";
-    bool first = true;
-    for (const auto& kv : status_counts) {
-      os << (first ? "" : ", ") << '"' << kv.first << "\": " << kv.second;
-      first = false;
-    }
-    os << "}, \"max_slack\": " << max_slack << ", \"outcome\": \"" << outcome
-       << "\", \"time_s\": " << time_s << ", \"peak_lat_accel_m_s2\": " << peak_lat_accel_m_s2
-       << ", \"peak_lat_jerk_m_s3\": " << peak_lat_jerk_m_s3
-       << ", \"min_speed_m_s\": " << min_speed_m_s << ", \"max_speed_m_s\": " << max_speed_m_s
-       << ", \"stop_clearance_m\": ";
-    opt(stop_clearance_m);
-    os << "}";
-    os.flags(flags);
-    os.precision(precision);
-  }
+  /// Writes the metrics as one JSON object on one line: the keys of for_each_field() in its
+  /// order, numbers with 6 significant digits, null for empty optionals and non-finite numbers,
+  /// closest_pose as [x, y, yaw].
+  void write_json(std::ostream& os) const;
 };
+
+/// What a number of the metrics is measured in (for_each_field()), so that a serialiser may
+/// format by quantity (pathmpc-sim rounds lengths to 1 um and times to 10 ns).
+enum class MetricUnit {
+  none,               ///< a count, a flag, a text, the status counts, the obstacle list
+  metre,              ///< [m]
+  second,             ///< [s]
+  microsecond,        ///< [us] computation time
+  metre_per_second,   ///< [m/s]
+  metre_per_second2,  ///< [m/s^2]
+  metre_per_second3,  ///< [m/s^3]
+  slack,              ///< [m or rad] a QP slack (the unit of its constraint)
+  pose,               ///< a Pose2: [m], [m], [rad]
+  iterations,         ///< QP iterations (a median may be a half-integer)
+};
+
+/// The one description of ObstacleMetrics' fields for its serialisers (write_json(), the Python
+/// dict, pathmpc-sim's summary.json): calls visit(key, value, unit) for each field, in
+/// declaration order, with the field's name as key. value: const Scalar&, const std::string&,
+/// const Index& or const Pose2<Scalar>&.
+template <typename Scalar, typename Visitor>
+void for_each_field(const ObstacleMetrics<Scalar>& o, Visitor&& visit) {
+  visit("clearance_m", o.clearance_m, MetricUnit::metre);
+  visit("reference_point_clearance_m", o.reference_point_clearance_m, MetricUnit::metre);
+  visit("side", o.side, MetricUnit::none);
+  visit("closest_row", o.closest_row, MetricUnit::none);
+  visit("closest_s", o.closest_s, MetricUnit::metre);
+  visit("closest_t", o.closest_t, MetricUnit::second);
+  visit("closest_pose", o.closest_pose, MetricUnit::pose);
+}
+
+/// The one description of Metrics' fields for its serialisers (write_json(), the Python dict,
+/// pathmpc-sim's summary.json): calls visit(key, value, unit) for each field, in declaration
+/// order, with the field's name as key. value: const Index&, const bool&, const std::string&,
+/// const Scalar&, const std::optional<Scalar>& (std::nullopt: null), const double&, const int&,
+/// the status counts (const std::map<std::string, Index>&) or the obstacles (const
+/// std::vector<ObstacleMetrics<Scalar>>&, each described by the other for_each_field()).
+template <typename Scalar, typename Visitor>
+void for_each_field(const Metrics<Scalar>& m, Visitor&& visit) {
+  using U = MetricUnit;
+  visit("steps", m.steps, U::none);
+  visit("completed", m.completed, U::none);
+  visit("termination", m.termination, U::none);
+  visit("distance_m", m.distance_m, U::metre);
+  visit("settling_distance_m", m.settling_distance_m, U::metre);
+  visit("overshoot_m", m.overshoot_m, U::metre);
+  visit("max_abs_e_y_m", m.max_abs_e_y_m, U::metre);
+  visit("obstacles", m.obstacles, U::none);
+  visit("collisions", m.collisions, U::none);
+  visit("reference_point_collisions", m.reference_point_collisions, U::none);
+  visit("min_clearance_m", m.min_clearance_m, U::metre);
+  visit("max_clearance_m", m.max_clearance_m, U::metre);
+  visit("reference_point_min_clearance_m", m.reference_point_min_clearance_m, U::metre);
+  visit("reference_point_max_clearance_m", m.reference_point_max_clearance_m, U::metre);
+  visit("road_departure", m.road_departure, U::none);
+  visit("min_road_margin_m", m.min_road_margin_m, U::metre);
+  visit("reference_point_road_departure", m.reference_point_road_departure, U::none);
+  visit("reference_point_min_road_margin_m", m.reference_point_min_road_margin_m, U::metre);
+  visit("solve_time_median_us", m.solve_time_median_us, U::microsecond);
+  visit("solve_time_p99_us", m.solve_time_p99_us, U::microsecond);
+  visit("solve_time_max_us", m.solve_time_max_us, U::microsecond);
+  visit("step_time_median_us", m.step_time_median_us, U::microsecond);
+  visit("step_time_p99_us", m.step_time_p99_us, U::microsecond);
+  visit("step_time_max_us", m.step_time_max_us, U::microsecond);
+  visit("qp_iterations_median", m.qp_iterations_median, U::iterations);
+  visit("qp_iterations_max", m.qp_iterations_max, U::iterations);
+  visit("status_counts", m.status_counts, U::none);
+  visit("max_slack", m.max_slack, U::slack);
+  visit("outcome", m.outcome, U::none);
+  visit("time_s", m.time_s, U::second);
+  visit("peak_lat_accel_m_s2", m.peak_lat_accel_m_s2, U::metre_per_second2);
+  visit("peak_lat_jerk_m_s3", m.peak_lat_jerk_m_s3, U::metre_per_second3);
+  visit("min_speed_m_s", m.min_speed_m_s, U::metre_per_second);
+  visit("max_speed_m_s", m.max_speed_m_s, U::metre_per_second);
+  visit("stop_clearance_m", m.stop_clearance_m, U::metre);
+}
+
+namespace detail {
+
+/// text as a JSON string: quoted, with '"', '\\' and control characters escaped.
+inline void write_json_string(std::ostream& os, const std::string& text) {
+  static constexpr char kHex[] = "0123456789abcdef";
+  os << '"';
+  for (const char c : text) {
+    const auto u = static_cast<unsigned char>(c);
+    if (c == '"' || c == '\\')
+      os << '\\' << c;
+    else if (u < 0x20)
+      os << "\\u00" << kHex[u >> 4] << kHex[u & 0xf];
+    else
+      os << c;
+  }
+  os << '"';
+}
+
+/// The visitor of Metrics::write_json(): one JSON value per field (its doc comment).
+template <typename Scalar>
+class MetricsJsonWriter {
+ public:
+  explicit MetricsJsonWriter(std::ostream& os) : os_(os) {}
+
+  template <typename T>
+  void operator()(const char* key, const T& value, MetricUnit /*unit*/) {
+    os_ << (first_ ? "" : ", ");
+    first_ = false;
+    write_json_string(os_, key);
+    os_ << ": ";
+    write(value);
+  }
+
+ private:
+  void write(bool b) { os_ << (b ? "true" : "false"); }
+  void write(const std::string& text) { write_json_string(os_, text); }
+  template <typename T>
+  void write(const T& v) {
+    static_assert(std::is_arithmetic<T>::value, "a field type without a JSON form");
+    if constexpr (std::is_floating_point<T>::value) {
+      if (std::isfinite(v))
+        os_ << static_cast<double>(v);
+      else
+        os_ << "null";
+    } else {
+      os_ << v;
+    }
+  }
+  void write(const std::optional<Scalar>& v) {
+    if (v)
+      write(*v);
+    else
+      os_ << "null";
+  }
+  void write(const Pose2<Scalar>& p) {
+    os_ << '[';
+    write(p.x);
+    os_ << ", ";
+    write(p.y);
+    os_ << ", ";
+    write(p.yaw);
+    os_ << ']';
+  }
+  void write(const std::map<std::string, Index>& counts) {
+    os_ << '{';
+    MetricsJsonWriter inner(os_);
+    for (const auto& kv : counts) inner(kv.first.c_str(), kv.second, MetricUnit::none);
+    os_ << '}';
+  }
+  void write(const std::vector<ObstacleMetrics<Scalar>>& obstacles) {
+    os_ << '[';
+    for (std::size_t i = 0; i < obstacles.size(); ++i) {
+      os_ << (i ? ", {" : "{");
+      for_each_field(obstacles[i], MetricsJsonWriter(os_));
+      os_ << '}';
+    }
+    os_ << ']';
+  }
+
+  std::ostream& os_;
+  bool first_{true};
+};
+
+}  // namespace detail
+
+template <typename Scalar>
+void Metrics<Scalar>::write_json(std::ostream& os) const {
+  const auto flags = os.flags();
+  const auto precision = os.precision();
+  os << std::setprecision(6);
+  os << '{';
+  for_each_field(*this, detail::MetricsJsonWriter<Scalar>(os));
+  os << '}';
+  os.flags(flags);
+  os.precision(precision);
+}
 
 /// The q-quantile of values that are already sorted ascending, by linear interpolation between
 /// order statistics (Hyndman and Fan's definition 7, numpy's and R's default): with h = (n - 1) q
