@@ -4,13 +4,15 @@
 /// @file python/src/sim_convert.hpp
 /// The simulator's log and metrics as Python objects: the log as one numpy array per column
 /// (the columns of SimulationLog::write_csv, in its order), the metrics as a dict with the names
-/// of sim::Metrics (full precision; None where C++ has std::nullopt).
+/// and in the order of sim::for_each_field() (full precision; None where C++ has std::nullopt).
 
 #include "bind_common.hpp"
 
 #include <pathmpc/sim/metrics.hpp>
 
 #include <memory>
+#include <optional>
+#include <vector>
 
 namespace pathmpc {
 namespace python {
@@ -107,59 +109,45 @@ inline py::dict log_dict(const sim::SimulationLog<Real>& log) {
   return d;
 }
 
-inline py::object optional_value(const std::optional<Real>& v) {
-  return v ? py::object(py::float_(*v)) : py::object(py::none());
-}
+/// The visitor of metrics_dict(): each field of sim::Metrics (sim::for_each_field()) as a Python
+/// value under its name; numbers at full precision, None for std::nullopt, closest_pose as a
+/// tuple (x, y, yaw), the status counts as a dict and the obstacles as a list of dicts.
+class MetricsDictWriter {
+ public:
+  explicit MetricsDictWriter(py::dict& d) : d_(d) {}
 
+  template <typename T>
+  void operator()(const char* key, const T& value, sim::MetricUnit /*unit*/) {
+    d_[key] = to_python(value);
+  }
+
+ private:
+  template <typename T>
+  static py::object to_python(const T& v) {
+    return py::cast(v);  // bool, int, Index, Real, std::string, std::map<std::string, Index>
+  }
+  static py::object to_python(const std::optional<Real>& v) {
+    return v ? py::object(py::float_(*v)) : py::object(py::none());
+  }
+  static py::object to_python(const Pose2<Real>& p) { return py::make_tuple(p.x, p.y, p.yaw); }
+  static py::object to_python(const std::vector<sim::ObstacleMetrics<Real>>& obstacles) {
+    py::list list;
+    for (const auto& o : obstacles) {
+      py::dict e;
+      sim::for_each_field(o, MetricsDictWriter(e));
+      list.append(e);
+    }
+    return list;
+  }
+
+  py::dict& d_;
+};
+
+/// The metrics as a dict: the keys of sim::for_each_field(), in its order (those of
+/// Metrics::write_json() and of pathmpc-sim's summary.json).
 inline py::dict metrics_dict(const sim::Metrics<Real>& m) {
   py::dict d;
-  d["steps"] = m.steps;
-  d["completed"] = m.completed;
-  d["termination"] = m.termination;
-  d["outcome"] = m.outcome;
-  d["time_s"] = m.time_s;
-  d["distance_m"] = m.distance_m;
-  d["settling_distance_m"] = optional_value(m.settling_distance_m);
-  d["overshoot_m"] = m.overshoot_m;
-  d["max_abs_e_y_m"] = m.max_abs_e_y_m;
-  py::list obstacles;
-  for (const auto& o : m.obstacles) {
-    py::dict e;
-    e["clearance_m"] = o.clearance_m;
-    e["reference_point_clearance_m"] = o.reference_point_clearance_m;
-    e["side"] = o.side;
-    e["closest_row"] = o.closest_row;
-    e["closest_s"] = o.closest_s;
-    e["closest_t"] = o.closest_t;
-    e["closest_pose"] = py::make_tuple(o.closest_pose.x, o.closest_pose.y, o.closest_pose.yaw);
-    obstacles.append(e);
-  }
-  d["obstacles"] = obstacles;
-  d["collisions"] = m.collisions;
-  d["reference_point_collisions"] = m.reference_point_collisions;
-  d["min_clearance_m"] = optional_value(m.min_clearance_m);
-  d["max_clearance_m"] = optional_value(m.max_clearance_m);
-  d["reference_point_min_clearance_m"] = optional_value(m.reference_point_min_clearance_m);
-  d["reference_point_max_clearance_m"] = optional_value(m.reference_point_max_clearance_m);
-  d["road_departure"] = m.road_departure;
-  d["min_road_margin_m"] = optional_value(m.min_road_margin_m);
-  d["reference_point_road_departure"] = m.reference_point_road_departure;
-  d["reference_point_min_road_margin_m"] = optional_value(m.reference_point_min_road_margin_m);
-  d["solve_time_median_us"] = m.solve_time_median_us;
-  d["solve_time_p99_us"] = m.solve_time_p99_us;
-  d["solve_time_max_us"] = m.solve_time_max_us;
-  d["step_time_median_us"] = m.step_time_median_us;
-  d["step_time_p99_us"] = m.step_time_p99_us;
-  d["step_time_max_us"] = m.step_time_max_us;
-  d["qp_iterations_median"] = m.qp_iterations_median;
-  d["qp_iterations_max"] = m.qp_iterations_max;
-  d["status_counts"] = m.status_counts;
-  d["max_slack"] = m.max_slack;
-  d["peak_lat_accel_m_s2"] = m.peak_lat_accel_m_s2;
-  d["peak_lat_jerk_m_s3"] = m.peak_lat_jerk_m_s3;
-  d["min_speed_m_s"] = m.min_speed_m_s;
-  d["max_speed_m_s"] = m.max_speed_m_s;
-  d["stop_clearance_m"] = optional_value(m.stop_clearance_m);
+  sim::for_each_field(m, MetricsDictWriter(d));
   return d;
 }
 
