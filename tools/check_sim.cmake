@@ -26,8 +26,8 @@ if(DEFINED CHECKS)
   else()
     foreach(_key name completed collisions steps settling_distance_m overshoot_m max_abs_e_y_m
             obstacles min_clearance_m max_clearance_m road_departure min_road_margin_m
-            solve_time_us.median solve_time_us.p99 solve_time_us.max qp_iterations.median
-            qp_iterations.max status_counts max_slack reference_point_collisions
+            solve_time_median_us solve_time_p99_us solve_time_max_us qp_iterations_median
+            qp_iterations_max status_counts max_slack reference_point_collisions
             reference_point_min_clearance_m reference_point_max_clearance_m
             reference_point_road_departure reference_point_min_road_margin_m)
       string(REPLACE "." ";" _path "${_key}")
@@ -40,7 +40,8 @@ if(DEFINED CHECKS)
     if(_n GREATER 0)
       math(EXPR _last "${_n} - 1")
       foreach(_i RANGE ${_last})
-        foreach(_k index side clearance_m reference_point_clearance_m)
+        foreach(_k side clearance_m reference_point_clearance_m closest_row closest_s closest_t
+                closest_pose)
           string(JSON _t ERROR_VARIABLE _kerr TYPE "${out}" obstacles ${_i} ${_k})
           if(_kerr)
             string(APPEND _failed "summary key 'obstacles[${_i}].${_k}' missing\n")

@@ -10,6 +10,12 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <optional>
+#include <string>
+#include <type_traits>
+#include <utility>
+#include <vector>
 
 namespace pathmpc {
 namespace tools {
@@ -25,8 +31,67 @@ double round_to(double v, int decimals) {
   if (!std::isfinite(v)) return v;
   return std::strtod(fmt::format("{:.{}f}", v, decimals).c_str(), nullptr);
 }
-json length_json(double v) { return std::isfinite(v) ? json(round_to(v, 6)) : json(nullptr); }
-json optional_length(const std::optional<double>& v) { return v ? length_json(*v) : json(nullptr); }
+
+/// The decimals a number of this unit keeps in the summary: 2 for computation times (10 ns), 9
+/// for a slack, else 6 (1 um, 1 us, 1 urad, ...). Iterations are written as they are.
+int summary_decimals(sim::MetricUnit unit) {
+  switch (unit) {
+    case sim::MetricUnit::microsecond:
+      return 2;
+    case sim::MetricUnit::slack:
+      return 9;
+    default:
+      return 6;
+  }
+}
+
+/// The visitor that writes sim::Metrics into the summary (sim::for_each_field()): each field
+/// under its name, numbers rounded by unit (summary_decimals()), null for std::nullopt and for
+/// non-finite numbers, closest_pose as [x, y, yaw].
+class MetricsJson {
+ public:
+  explicit MetricsJson(json& j) : j_(j) {}
+
+  template <typename T>
+  void operator()(const char* key, const T& value, sim::MetricUnit unit) {
+    j_[key] = value_of(value, unit);
+  }
+
+ private:
+  template <typename T>
+  static json value_of(const T& v, sim::MetricUnit unit) {
+    if constexpr (std::is_floating_point<T>::value) {
+      if (!std::isfinite(v)) return json(nullptr);
+      return unit == sim::MetricUnit::iterations ? json(v)
+                                                 : json(round_to(v, summary_decimals(unit)));
+    } else {
+      return json(v);  // bool, integers, text
+    }
+  }
+  static json value_of(const std::optional<double>& v, sim::MetricUnit unit) {
+    return v ? value_of(*v, unit) : json(nullptr);
+  }
+  static json value_of(const Pose2<double>& p, sim::MetricUnit unit) {
+    return json::array({value_of(p.x, unit), value_of(p.y, unit), value_of(p.yaw, unit)});
+  }
+  static json value_of(const std::map<std::string, Index>& counts, sim::MetricUnit /*unit*/) {
+    json o = json::object();
+    for (const auto& kv : counts) o[kv.first] = kv.second;
+    return o;
+  }
+  static json value_of(const std::vector<sim::ObstacleMetrics<double>>& obstacles,
+                       sim::MetricUnit /*unit*/) {
+    json list = json::array();
+    for (const auto& o : obstacles) {
+      json e = json::object();
+      sim::for_each_field(o, MetricsJson(e));
+      list.push_back(std::move(e));
+    }
+    return list;
+  }
+
+  json& j_;
+};
 
 }  // namespace
 
@@ -126,62 +191,9 @@ sim::Metrics<double> run_metrics(const sim::SimulationLog<double>& log,
 
 std::string summary_json(const Scenario& sc, const RunResult& run, const std::string& plot,
                          int indent) {
-  const sim::Metrics<double>& m = run.metrics;
   json j;
   j["name"] = sc.name;
-  j["completed"] = m.completed;
-  j["collisions"] = m.collisions;
-  j["steps"] = m.steps;
-  j["settling_distance_m"] = optional_length(m.settling_distance_m);
-  j["overshoot_m"] = length_json(m.overshoot_m);
-  j["max_abs_e_y_m"] = length_json(m.max_abs_e_y_m);
-  json obs = json::array();
-  for (std::size_t i = 0; i < m.obstacles.size(); ++i) {
-    const auto& o = m.obstacles[i];
-    json e;
-    e["index"] = i;
-    e["side"] = o.side;
-    e["clearance_m"] = length_json(o.clearance_m);
-    e["reference_point_clearance_m"] = length_json(o.reference_point_clearance_m);
-    obs.push_back(e);
-  }
-  j["obstacles"] = obs;
-  j["min_clearance_m"] = optional_length(m.min_clearance_m);
-  j["max_clearance_m"] = optional_length(m.max_clearance_m);
-  j["road_departure"] = m.road_departure;
-  j["min_road_margin_m"] = optional_length(m.min_road_margin_m);
-  auto timing = [](double median, double p99, double max) {
-    json t;
-    t["median"] = round_to(median, 2);
-    t["p99"] = round_to(p99, 2);
-    t["max"] = round_to(max, 2);
-    return t;
-  };
-  j["solve_time_us"] = timing(m.solve_time_median_us, m.solve_time_p99_us, m.solve_time_max_us);
-  json it;
-  it["median"] = m.qp_iterations_median;
-  it["max"] = m.qp_iterations_max;
-  j["qp_iterations"] = it;
-  json counts = json::object();
-  for (const auto& kv : m.status_counts) counts[kv.first] = kv.second;
-  j["status_counts"] = counts;
-  j["max_slack"] = round_to(m.max_slack, 9);
-  j["outcome"] = m.outcome;
-  j["time_s"] = round_to(m.time_s, 6);
-  j["peak_lat_accel_m_s2"] = round_to(m.peak_lat_accel_m_s2, 6);
-  j["peak_lat_jerk_m_s3"] = round_to(m.peak_lat_jerk_m_s3, 6);
-  j["min_speed_m_s"] = round_to(m.min_speed_m_s, 6);
-  j["max_speed_m_s"] = round_to(m.max_speed_m_s, 6);
-  j["stop_clearance_m"] = optional_length(m.stop_clearance_m);
-  // Beyond the required keys:
-  j["termination"] = m.termination;
-  j["distance_m"] = length_json(m.distance_m);
-  j["reference_point_collisions"] = m.reference_point_collisions;
-  j["reference_point_min_clearance_m"] = optional_length(m.reference_point_min_clearance_m);
-  j["reference_point_max_clearance_m"] = optional_length(m.reference_point_max_clearance_m);
-  j["reference_point_road_departure"] = m.reference_point_road_departure;
-  j["reference_point_min_road_margin_m"] = optional_length(m.reference_point_min_road_margin_m);
-  j["step_time_us"] = timing(m.step_time_median_us, m.step_time_p99_us, m.step_time_max_us);
+  sim::for_each_field(run.metrics, MetricsJson(j));
   j["wall_time_s"] = round_to(run.wall_time_s, 3);
   json derived = json::object();
   for (const DerivedSetting& d : sc.derived)

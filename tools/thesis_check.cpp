@@ -59,7 +59,7 @@ Metrics<double> read_summary(const std::string& dir) {
   m.max_clearance_m = optional_number(j, "max_clearance_m");
   m.road_departure = j.at("road_departure").get<bool>();
   m.min_road_margin_m = optional_number(j, "min_road_margin_m");
-  m.step_time_median_us = j.at("step_time_us").at("median").get<double>();
+  m.step_time_median_us = j.at("step_time_median_us").get<double>();
   return m;
 }
 

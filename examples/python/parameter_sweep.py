@@ -44,7 +44,7 @@ def main():
         print(f"{'Np':>3} {'du_max':>7} {'done':>5} {'coll':>4} {'clearance':>10} {'max|e_y|':>9}")
         for (horizon, du), s in zip(runs, summaries):
             row = [horizon, round(math.degrees(du), 3), s["completed"], s["collisions"],
-                   s["min_clearance_m"], s["max_abs_e_y_m"], s["solve_time_us"]["median"]]
+                   s["min_clearance_m"], s["max_abs_e_y_m"], s["solve_time_median_us"]]
             w.writerow(row)
             print(f"{horizon:>3} {row[1]:>6}° {str(s['completed']):>5} {s['collisions']:>4} "
                   f"{s['min_clearance_m']:>10} {s['max_abs_e_y_m']:>9}")

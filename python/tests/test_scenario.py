@@ -11,7 +11,8 @@ import pytest
 import pathmpc
 
 TIMING_COLUMNS = {"solve_time_us", "step_time_us"}
-TIMING_KEYS = {"solve_time_us", "step_time_us", "wall_time_s"}
+TIMING_KEYS = {"solve_time_median_us", "solve_time_p99_us", "solve_time_max_us",
+               "step_time_median_us", "step_time_p99_us", "step_time_max_us", "wall_time_s"}
 
 
 def run_sim(sim_exe, scenario, out_dir, overrides=()):
