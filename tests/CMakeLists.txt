@@ -57,6 +57,15 @@ else()
   set_source_files_properties(${PROJECT_SOURCE_DIR}/tools/scenario.cpp
     PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 endif()
+# The metrics' serialisers (test_metrics_fields.cpp) include pathmpc-sim's summary writer: the
+# tool's runner, linked when the tools are built, else compiled in like the parser.
+if(TARGET pathmpc_runner)
+  target_link_libraries(pathmpc_tests PRIVATE pathmpc_runner)
+else()
+  target_sources(pathmpc_tests PRIVATE ${PROJECT_SOURCE_DIR}/tools/runner.cpp)
+  set_source_files_properties(${PROJECT_SOURCE_DIR}/tools/runner.cpp
+    PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
+endif()
 target_link_libraries(pathmpc_tests PRIVATE nlohmann_json::nlohmann_json fmt::fmt)
 target_compile_definitions(pathmpc_tests PRIVATE
   PATHMPC_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")

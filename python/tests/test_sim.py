@@ -190,3 +190,104 @@ def test_metrics_measure_the_body_between_the_samples():
     assert o["closest_row"] == 0
     assert o["closest_t"] == pytest.approx((0.41 - 0.16) / 5.0, abs=1e-4)
     assert o["closest_pose"][0] == pytest.approx(0.41 - 0.16, abs=2e-4)
+
+
+# The keys of sim::Metrics and sim::ObstacleMetrics in declaration order
+# (include/pathmpc/sim/metrics.hpp), written out here: the metrics dict and summary.json's metrics
+# carry exactly these, in this order (tests/test_metrics_fields.cpp checks Metrics::write_json
+# and summary.json against the same list).
+METRICS_KEYS = [
+    "steps", "completed", "termination", "distance_m", "settling_distance_m", "overshoot_m",
+    "max_abs_e_y_m", "obstacles", "collisions", "reference_point_collisions", "min_clearance_m",
+    "max_clearance_m", "reference_point_min_clearance_m", "reference_point_max_clearance_m",
+    "road_departure", "min_road_margin_m", "reference_point_road_departure",
+    "reference_point_min_road_margin_m", "solve_time_median_us", "solve_time_p99_us",
+    "solve_time_max_us", "step_time_median_us", "step_time_p99_us", "step_time_max_us",
+    "qp_iterations_median", "qp_iterations_max", "status_counts", "max_slack", "outcome",
+    "time_s", "peak_lat_accel_m_s2", "peak_lat_jerk_m_s3", "min_speed_m_s", "max_speed_m_s",
+    "stop_clearance_m",
+]
+OBSTACLE_KEYS = ["clearance_m", "reference_point_clearance_m", "side", "closest_row",
+                 "closest_s", "closest_t", "closest_pose"]
+# summary.json: the scenario's name, the metrics, then the tool's own keys.
+SUMMARY_KEYS = ["name"] + METRICS_KEYS + ["wall_time_s", "derived_settings", "plot"]
+
+
+def summary_tolerance(key):
+    """How far summary.json's number may lie from the full-precision one: half of its rounding
+    (docs/scenario-format.md: computation times to 2 decimals, max_slack to 9, else 6)."""
+    if key.endswith("_us"):
+        return 0.5e-2 + 1e-9
+    if key == "max_slack":
+        return 0.5e-9 + 1e-15
+    return 0.5e-6 + 1e-12
+
+
+def assert_summary_value(key, full, rounded):
+    if full is None or isinstance(full, (bool, int, str, dict)):
+        assert rounded == full, key
+    elif isinstance(full, tuple):  # closest_pose: (x, y, yaw) in Python, [x, y, yaw] in JSON
+        assert len(rounded) == len(full) == 3
+        for a, b in zip(full, rounded):
+            assert b == pytest.approx(a, abs=summary_tolerance(key)), key
+    elif math.isfinite(full):
+        assert rounded == pytest.approx(full, abs=summary_tolerance(key)), key
+    else:
+        assert rounded is None, key  # non-finite numbers have no JSON form
+
+
+def test_metrics_dict_and_summary_have_the_same_keys_and_values(scenarios):
+    sc = pathmpc.load_scenario(str(scenarios / "thesis_obstacles.json"))
+    run = pathmpc.run_scenario(sc)
+    m, summary, log = run["metrics"], run["summary"], run["log"]
+    assert list(m) == METRICS_KEYS
+    assert list(summary) == SUMMARY_KEYS
+    assert len(m["obstacles"]) == len(summary["obstacles"]) == len(sc.obstacles) == 3
+    for o, s in zip(m["obstacles"], summary["obstacles"]):
+        assert list(o) == list(s) == OBSTACLE_KEYS
+        for key in OBSTACLE_KEYS:
+            assert_summary_value(key, o[key], s[key])
+    for key in METRICS_KEYS:
+        if key != "obstacles":
+            assert_summary_value(key, m[key], summary[key])
+
+    # The values against the log, computed here (definitions: sim/metrics.hpp).
+    n = len(log["t"])
+    assert m["steps"] == n > 300
+    assert (m["completed"], m["termination"], m["time_s"]) == \
+        (run["completed"], run["termination"], run["end_time"])
+    assert m["outcome"] == "completed" and m["stop_clearance_m"] is None
+    assert m["distance_m"] == log["s"][-1] - log["s"][0]
+    assert m["max_abs_e_y_m"] == np.max(np.abs(log["e_y"]))
+    assert m["max_slack"] == np.max(log["max_slack"])
+    statuses, counts = np.unique(log["status"], return_counts=True)
+    assert m["status_counts"] == dict(zip(statuses.tolist(), counts.tolist()))
+    for column in ("solve_time", "step_time"):
+        values = log[f"{column}_us"]
+        assert m[f"{column}_median_us"] == pytest.approx(np.median(values), rel=1e-12)
+        assert m[f"{column}_p99_us"] == pytest.approx(np.percentile(values, 99), rel=1e-12)
+        assert m[f"{column}_max_us"] == np.max(values)
+    assert m["qp_iterations_median"] == np.median(log["qp_iterations"])
+    assert m["qp_iterations_max"] == np.max(log["qp_iterations"])
+    assert (m["min_speed_m_s"], m["max_speed_m_s"]) == (np.min(log["speed"]), np.max(log["speed"]))
+    # The lateral acceleration v^2 tan(delta) / l with the wheel angle at the end of each sample
+    # and the speed there (the next row's), and its change per sample.
+    v_end = np.append(log["speed"][1:], log["speed"][-1])
+    lat = v_end ** 2 * np.tan(log["steering_actual"]) / sc.plant.vehicle.wheelbase
+    assert m["peak_lat_accel_m_s2"] == pytest.approx(np.max(np.abs(lat)), rel=1e-12)
+    jerk = np.abs(np.diff(lat)) / np.diff(log["t"])
+    assert m["peak_lat_jerk_m_s3"] == pytest.approx(np.max(jerk), rel=1e-9)
+    # The per-obstacle figures and their extremes.
+    clearances = [o["clearance_m"] for o in m["obstacles"]]
+    reference = [o["reference_point_clearance_m"] for o in m["obstacles"]]
+    assert m["collisions"] == sum(c < 0 for c in clearances) == 0
+    assert m["reference_point_collisions"] == sum(c < 0 for c in reference) == 0
+    assert (m["min_clearance_m"], m["max_clearance_m"]) == (min(clearances), max(clearances))
+    assert (m["reference_point_min_clearance_m"], m["reference_point_max_clearance_m"]) == \
+        (min(reference), max(reference))
+    for o in m["obstacles"]:
+        k = o["closest_row"]
+        assert 0 <= k < n - 1 and log["t"][k] <= o["closest_t"] <= log["t"][k + 1]
+        assert log["s"][k] <= o["closest_s"] <= log["s"][k + 1]
+        assert o["side"] in ("left", "right")
+    assert [o["side"] for o in m["obstacles"]] == ["right", "left", "left"]
