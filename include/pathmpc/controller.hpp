@@ -401,7 +401,7 @@ void MpcController<Scalar>::linearise(Scalar ds) {
     // and, as stage k's input, the command held over the stage after it.
     if (longitudinal_) plan_.move_to(path_, start.s, ds);
     const Index nx = model_.num_states(), steer = condenser_.steering_index();
-    x_bar_.col(0) = model_.state(start.e_y, start.e_psi, start_wheel_);
+    model_.write_state(start.e_y, start.e_psi, start_wheel_, x_bar_.col(0));
     for (Index k = 1; k < n; ++k)
       for (Index r = 0; r < nx; ++r) x_bar_(r, k) = plan_(r, k - 1);
     for (Index k = 0; k < n; ++k) u_bar_(0, k) = plan_(steer, k);
@@ -457,7 +457,7 @@ template <typename Scalar>
 std::uint32_t MpcController<Scalar>::condense() {
   const FrenetState<Scalar>& start = result_.predicted_start;
   typename Condenser<Scalar>::AugmentedVector xa0(condenser_.augmented_size());
-  xa0.head(model_.num_states()) = model_.state(start.e_y, start.e_psi, start_wheel_);
+  model_.write_state(start.e_y, start.e_psi, start_wheel_, xa0);
   const Index steer = condenser_.steering_index();
   xa0(steer) = last_command_;
   if (longitudinal_) {

@@ -81,14 +81,15 @@ class SpatialBicycle {
   /// nu: 1, the steering command u [rad].
   static constexpr Index num_inputs() { return 1; }
 
-  /// The model's state at offset e_y [m] and heading error e_psi [rad] with the wheels at
-  /// `wheel` [rad] (a state only with the lag): where the plan starts.
-  ModelVector<Scalar> state(Scalar e_y, Scalar e_psi, Scalar wheel) const {
-    ModelVector<Scalar> x(num_states());
+  /// Writes the model's state at offset e_y [m] and heading error e_psi [rad] with the wheels at
+  /// `wheel` [rad] (a state only with the lag) into the first num_states() entries of x: where
+  /// the plan starts. Entry by entry: GCC 12 with AVX-512 warns (-Warray-bounds, a false
+  /// positive) on a vectorised copy from a small fixed-capacity vector.
+  template <typename Vector>
+  void write_state(Scalar e_y, Scalar e_psi, Scalar wheel, Vector&& x) const {
     x(0) = e_y;
     x(1) = e_psi;
     if (models_actuator()) x(2) = wheel;
-    return x;
   }
 
   /// The Frenet state (s, e_y, e_psi) after one queued `command` [rad] acted for `duration` [s]
