@@ -26,8 +26,10 @@ TEST_CASE("controller settings are validated by name", "[controller]") {
   // One message format everywhere: "Owner.field: must be RULE, got VALUE", the value printed
   // exactly (std::to_string used to print -1e-9 as "-0.000000").
   expect([](auto& s) { s.sample_time = 0; },
-         "ControllerSettings.sample_time: must be finite and > 0, got 0");
-  expect([](auto& s) { s.horizon = 0; }, "ControllerSettings.horizon: must be >= 1, got 0");
+         "ControllerSettings.sample_time: must be finite and >= 0.001 (limits::min_sample_time), "
+         "got 0");
+  expect([](auto& s) { s.horizon = 0; },
+         "ControllerSettings.horizon: must be in [1, 100] (limits::max_horizon), got 0");
   expect([](auto& s) { s.max_steer_increment = -1; }, "max_steer_increment");
   expect([](auto& s) { s.delay_steps = -1; }, "delay_steps");
   expect([](auto& s) { s.min_speed = 0; }, "min_speed");
@@ -42,9 +44,9 @@ TEST_CASE("controller settings are validated by name", "[controller]") {
   expect([](auto& s) { s.safety_margin = -0.1; },
          "ControllerSettings.safety_margin: must be finite and >= 0, got -0.1");
   expect([](auto& s) { s.projection.max_distance = 0; },
-         "ProjectionSettings.max_distance: must be > 0, got 0");
+         "ProjectionSettings.max_distance: must be > 0 (inf: no check), got 0");
   expect([](auto& s) { s.corridor.road_left = 0; },
-         "CorridorSettings.road_left: must be > 0, got 0");
+         "CorridorSettings.road_left: must be > 0 (inf: none), got 0");
   expect([](auto& s) { s.corridor.relevance_distance = -1; },
          "CorridorSettings.relevance_distance: must be > 0, got -1");
   VehicleParameters<double> bad;

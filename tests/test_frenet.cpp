@@ -345,10 +345,13 @@ TEST_CASE("settings are validated with the field and value in the message", "[fr
   ProjectionSettings<double> s;
   CHECK_NOTHROW(s.validate());
   s.max_distance = 0;
-  CHECK_THROWS_WITH(s.validate(), Contains("ProjectionSettings.max_distance: must be > 0, got 0"));
+  CHECK_THROWS_WITH(
+      s.validate(),
+      Contains("ProjectionSettings.max_distance: must be > 0 (inf: no check), got 0"));
   s.max_distance = std::numeric_limits<double>::quiet_NaN();
-  CHECK_THROWS_WITH(s.validate(),
-                    Contains("ProjectionSettings.max_distance: must be > 0, got nan"));
+  CHECK_THROWS_WITH(
+      s.validate(),
+      Contains("ProjectionSettings.max_distance: must be > 0 (inf: no check), got nan"));
   s.max_distance = std::numeric_limits<double>::infinity();  // allowed: no distance check
   CHECK_NOTHROW(s.validate());
   s.search_window = -1;
@@ -359,8 +362,8 @@ TEST_CASE("settings are validated with the field and value in the message", "[fr
                     Contains("ProjectionSettings.search_window: must be finite and > 0, got inf"));
   s.search_window = 2;
   s.max_iterations = 0;
-  CHECK_THROWS_WITH(s.validate(),
-                    Contains("ProjectionSettings.max_iterations: must be >= 1, got 0"));
+  CHECK_THROWS_WITH(s.validate(), Contains("ProjectionSettings.max_iterations: must be in [1, 100] "
+                                           "(limits::max_projection_iterations), got 0"));
   const auto path = ellipse<double>();
   CHECK_THROWS_AS(FrenetProjector<double>(path, s), std::invalid_argument);
   const ReferencePath<double> empty;

@@ -27,23 +27,29 @@ void check_bound(Mutate set, long long at_limit, const char* message) {
 
 TEST_CASE("size-like controller settings have an upper bound", "[limits][controller]") {
   check_bound([](auto& s, long long v) { s.horizon = Index(v); }, limits::max_horizon,
-              "ControllerSettings.horizon: must be <= 100, got 101");
+              "ControllerSettings.horizon: must be in [1, 100] (limits::max_horizon), got 101");
   check_bound([](auto& s, long long v) { s.body_points_per_side = Index(v); },
               limits::max_body_points_per_side,
-              "ControllerSettings.body_points_per_side: must be <= 10, got 11");
-  check_bound([](auto& s, long long v) { s.delay_steps = Index(v); }, limits::max_delay_steps,
-              "ControllerSettings.delay_steps: must be <= 100, got 101");
-  check_bound([](auto& s, long long v) { s.max_obstacles = Index(v); }, limits::max_obstacles,
-              "ControllerSettings.max_obstacles: must be <= 1000, got 1001");
+              "ControllerSettings.body_points_per_side: must be in [2, 10] "
+              "(limits::max_body_points_per_side), got 11");
+  check_bound(
+      [](auto& s, long long v) { s.delay_steps = Index(v); }, limits::max_delay_steps,
+      "ControllerSettings.delay_steps: must be in [0, 100] (limits::max_delay_steps), got 101");
+  check_bound(
+      [](auto& s, long long v) { s.max_obstacles = Index(v); }, limits::max_obstacles,
+      "ControllerSettings.max_obstacles: must be in [0, 1000] (limits::max_obstacles), got 1001");
   check_bound([](auto& s, long long v) { s.qp.max_iterations = int(v); },
               limits::max_controller_qp_iterations,
-              "ControllerSettings.qp.max_iterations: must be <= 1000, got 1001");
+              "ControllerSettings.qp.max_iterations: must be <= 1000 "
+              "(limits::max_controller_qp_iterations), got 1001");
   check_bound([](auto& s, long long v) { s.corridor.boundary_samples = Index(v); },
               limits::max_boundary_samples,
-              "CorridorSettings.boundary_samples: must be <= 50, got 51");
+              "CorridorSettings.boundary_samples: must be in [1, 50] "
+              "(limits::max_boundary_samples), got 51");
   check_bound([](auto& s, long long v) { s.projection.max_iterations = int(v); },
               limits::max_projection_iterations,
-              "ProjectionSettings.max_iterations: must be <= 100, got 101");
+              "ProjectionSettings.max_iterations: must be in [1, 100] "
+              "(limits::max_projection_iterations), got 101");
   // The values of the report: 10^9 boundary samples took ~7 minutes per set_obstacles().
   ControllerSettings<double> s = thesis_settings<double>();
   s.corridor.boundary_samples = 1000000000;
@@ -67,8 +73,10 @@ TEST_CASE("the sample time has a lower bound", "[limits][controller]") {
   s.sample_time = 1e-3;
   CHECK_NOTHROW(s.validate());
   s.sample_time = 1e-7;
-  CHECK_THROWS_WITH(s.validate(), Contains("ControllerSettings.sample_time: must be >= 0.001") &&
-                                      Contains("got 1e-07"));
+  CHECK_THROWS_WITH(s.validate(),
+                    Contains("ControllerSettings.sample_time: must be finite and >= 0.001 "
+                             "(limits::min_sample_time)") &&
+                        Contains("got 1e-07"));
   ControllerSettings<float> f;
   f.sample_time = 1e-3f;
   CHECK_NOTHROW(f.validate());
@@ -79,7 +87,7 @@ TEST_CASE("the plant's delay has an upper bound", "[limits][sim]") {
   ps.delay_steps = int(limits::max_delay_steps);
   CHECK_NOTHROW(ps.validate());
   ps.delay_steps = 1000000000;
-  CHECK_THROWS_WITH(ps.validate(), Contains("PlantSettings.delay_steps: must be <= 100"));
+  CHECK_THROWS_WITH(ps.validate(), Contains("PlantSettings.delay_steps: must be in [0, 100]"));
 }
 
 TEST_CASE("a closed-loop run has a step cap", "[limits][sim]") {

@@ -7,51 +7,73 @@
 
 #include <pathmpc/common.hpp>
 #include <pathmpc/detail/validate.hpp>
+#include <pathmpc/settings_table.hpp>
 
 #include <stdexcept>
 #include <string>
 
 namespace pathmpc {
 
-/// Geometry and actuator limits of the vehicle. Defaults: the thesis's 1:10 R/C car.
+/// Geometry and actuator limits of the vehicle. Defaults: the thesis's 1:10 R/C car. Each field's
+/// unit, accepted range and meaning: settings_table().
 template <typename Scalar>
 struct VehicleParameters {
-  Scalar wheelbase{Scalar(0.32)};  ///< l [m], rear axle to front axle, > 0
-  /// [m], > 0: the body rectangle's width; the corridor bounds points along both of its sides
+  Scalar wheelbase{Scalar(0.32)};  ///< l [m], rear axle to front axle
+  /// [m] the body rectangle's width; the corridor bounds points along both of its sides
   /// (docs/formulation.md §12, "Body constraints")
   Scalar width{Scalar(0.20)};
-  /// [m] overall length, > 0: the body rectangle's length (its body points, the stop point's
-  /// front, the metrics' clearance and road margin)
+  /// [m] overall length: the body rectangle's length (its body points, the stop point's front, the
+  /// metrics' clearance and road margin)
   Scalar length{Scalar(0.45)};
-  Scalar rear_overhang{Scalar(0.065)};  ///< [m] rear bumper behind the rear axle, >= 0
-  Scalar max_steer{Scalar(30) * pi<Scalar>() / Scalar(180)};       ///< [rad], in (0, pi/2)
-  Scalar max_steer_rate{Scalar(60) * pi<Scalar>() / Scalar(180)};  ///< [rad/s] actuator, > 0
-  /// tau [s] of the steering actuator's first-order lag, d delta/dt = (u - delta) / tau, >= 0;
+  Scalar rear_overhang{Scalar(0.065)};  ///< [m] rear bumper behind the rear axle
+  Scalar max_steer{Scalar(30) * pi<Scalar>() / Scalar(180)};       ///< [rad] steering limit
+  Scalar max_steer_rate{Scalar(60) * pi<Scalar>() / Scalar(180)};  ///< [rad/s] actuator rate
+  /// tau [s] of the steering actuator's first-order lag, d delta/dt = (u - delta) / tau;
   /// 0: the wheels follow the command at once (the thesis's model). With tau > 0 the controller
   /// predicts the wheel angle as a state (docs/formulation.md §9, "Steering actuator").
   Scalar steer_time_constant{Scalar(0)};
   // Longitudinal limits (used with longitudinal control, docs/formulation.md §17).
-  Scalar max_accel{Scalar(2)};  ///< a_max [m/s^2], > 0
-  Scalar max_decel{Scalar(4)};  ///< a_brake [m/s^2], > 0: the acceleration is >= -a_brake
-  /// a_lat,max [m/s^2], > 0: |v^2 tan(delta) / l| stays below it (soft); +inf: no limit
+  Scalar max_accel{Scalar(2)};  ///< a_max [m/s^2]
+  Scalar max_decel{Scalar(4)};  ///< a_brake [m/s^2]: the acceleration is >= -a_brake
+  /// a_lat,max [m/s^2]: |v^2 tan(delta) / l| stays below it (soft); +inf: no limit
   Scalar max_lat_accel{infinity<Scalar>()};
 
-  /// Throws std::invalid_argument naming the first field that is out of range.
+  /// The table of these fields: name, unit, rule, meaning (settings_table.hpp).
+  static auto settings_table() {
+    using V = VehicleParameters;
+    return make_settings_table(
+        "VehicleParameters",
+        setting("wheelbase", &V::wheelbase, Unit::metre, Rule::positive(),
+                "l, rear axle to front axle (the controller's model)"),
+        setting("width", &V::width, Unit::metre, Rule::positive(),
+                "the body rectangle's width: the corridor bounds points along both of its sides"),
+        setting("length", &V::length, Unit::metre, Rule::positive(),
+                "the body rectangle's overall length: its body points, the front at a stop point, "
+                "the metrics' clearance and road margin"),
+        setting("rear_overhang", &V::rear_overhang, Unit::metre, Rule::non_negative(),
+                "the rear bumper behind the rear axle; < length"),
+        setting("max_steer", &V::max_steer, Unit::radian,
+                Rule().above(0).below(pi<double>() / 2, "pi/2"), "the steering limit"),
+        setting("max_steer_rate", &V::max_steer_rate, Unit::radian_per_second, Rule::positive(),
+                "the steering actuator's rate limit"),
+        setting("steer_time_constant", &V::steer_time_constant, Unit::second,
+                Rule::non_negative().note("0: none"),
+                "tau, the steering actuator's first-order lag (the wheel angle becomes a state)"),
+        setting("max_accel", &V::max_accel, Unit::metre_per_second2, Rule::positive(),
+                "a_max, the acceleration limit (longitudinal control)"),
+        setting("max_decel", &V::max_decel, Unit::metre_per_second2, Rule::positive(),
+                "a_brake, the braking limit: the acceleration is >= -max_decel"),
+        setting("max_lat_accel", &V::max_lat_accel, Unit::metre_per_second2,
+                Rule().above(0).note("inf: none"),
+                "a_lat,max, the soft limit on |v² tan(delta) / l| (longitudinal control)"));
+  }
+
+  /// Throws std::invalid_argument (SettingError) naming the first field that is out of range.
   void validate() const {
-    using detail::require;
-    const char* owner = "VehicleParameters";
-    detail::require_positive(owner, "wheelbase", double(wheelbase));
-    detail::require_positive(owner, "width", double(width));
-    detail::require_positive(owner, "length", double(length));
-    require(std::isfinite(rear_overhang) && rear_overhang >= 0 && rear_overhang < length, owner,
-            "rear_overhang", double(rear_overhang), "in [0, length)");
-    require(max_steer > 0 && max_steer < pi<Scalar>() / 2, owner, "max_steer", double(max_steer),
-            "in (0, pi/2)");
-    detail::require_positive(owner, "max_steer_rate", double(max_steer_rate));
-    detail::require_non_negative(owner, "steer_time_constant", double(steer_time_constant));
-    detail::require_positive(owner, "max_accel", double(max_accel));
-    detail::require_positive(owner, "max_decel", double(max_decel));
-    require(max_lat_accel > 0, owner, "max_lat_accel", double(max_lat_accel), "> 0 (inf: none)");
+    validate_fields(*this, settings_table());
+    detail::require(rear_overhang < length, "VehicleParameters", "rear_overhang",
+                    double(rear_overhang),
+                    ("< length (" + detail::format_number(double(length)) + ")").c_str());
   }
 };
 

@@ -44,6 +44,7 @@
 #include <pathmpc/discretise.hpp>
 #include <pathmpc/ocp_layout.hpp>
 #include <pathmpc/qp/problem.hpp>
+#include <pathmpc/settings_table.hpp>
 #include <pathmpc/stage_data.hpp>
 
 #include <cstring>
@@ -54,41 +55,55 @@
 
 namespace pathmpc {
 
-/// Weights of the MPC cost. Units: Q1 [1/m^2], Q2, Q4, R [1/rad^2]; all >= 0 (the cost is
-/// dimensionless). Defaults: the thesis's experiments (Q1 0.8, Q2 0.03, Q4 0.0015, R 0.1).
-/// See docs/formulation.md §10-11; thesis Eq. (10a) (its Q3 eps^2 is replaced by rho eps +
-/// q_eps eps^2 per constraint group).
+/// Weights of the MPC cost. Units: Q1 [1/m^2], Q2, Q4, R [1/rad^2] (the cost is dimensionless);
+/// each field's rule and meaning: settings_table(). Defaults: the thesis's experiments (Q1 0.8, Q2
+/// 0.03, Q4 0.0015, R 0.1). See docs/formulation.md §10-11; thesis Eq. (10a) (its Q3 eps^2 is
+/// replaced by rho eps + q_eps eps^2 per constraint group).
 template <typename Scalar>
 struct CostWeights {
   Scalar e_y{Scalar(0.8)};              ///< Q1, lateral offset
   Scalar e_psi{Scalar(0.03)};           ///< Q2, heading error
   Scalar steer{Scalar(0.0015)};         ///< Q4, steering (relative to the reference steering)
-  Scalar steer_rate{Scalar(0.1)};       ///< R, steering increment per step, > 0
+  Scalar steer_rate{Scalar(0.1)};       ///< R, steering increment per step
   Scalar terminal_e_y{Scalar(0)};       ///< extra weight on e_y at the last stage
   Scalar terminal_e_psi{Scalar(0)};     ///< extra weight on e_psi at the last stage
-  Scalar slack_linear{Scalar(1000)};    ///< rho: exact-penalty weight of each slack, >= 0
-  Scalar slack_quadratic{Scalar(100)};  ///< q_eps: quadratic weight of each slack, > 0
+  Scalar slack_linear{Scalar(1000)};    ///< rho: exact-penalty weight of each slack
+  Scalar slack_quadratic{Scalar(100)};  ///< q_eps: quadratic weight of each slack
   /// Qv [s^2/m^2] on the speed's deviation from the profile, (E - E_ref)^2 / v_s^2 with
   /// E = v^2/2 (longitudinal control only, docs/formulation.md §17)
   Scalar speed{Scalar(1)};
   Scalar accel{Scalar(0.05)};       ///< Qa [s^4/m^2] on the acceleration a_k (longitudinal)
-  Scalar accel_rate{Scalar(0.05)};  ///< Ra [s^4/m^2] on its change per stage (longitudinal), > 0
+  Scalar accel_rate{Scalar(0.05)};  ///< Ra [s^4/m^2] on its change per stage (longitudinal)
 
-  /// Throws std::invalid_argument naming the first bad field.
-  void validate() const {
-    const char* owner = "CostWeights";
-    detail::require_non_negative(owner, "e_y", double(e_y));
-    detail::require_non_negative(owner, "e_psi", double(e_psi));
-    detail::require_non_negative(owner, "steer", double(steer));
-    detail::require_positive(owner, "steer_rate", double(steer_rate));
-    detail::require_non_negative(owner, "terminal_e_y", double(terminal_e_y));
-    detail::require_non_negative(owner, "terminal_e_psi", double(terminal_e_psi));
-    detail::require_non_negative(owner, "slack_linear", double(slack_linear));
-    detail::require_positive(owner, "slack_quadratic", double(slack_quadratic));
-    detail::require_non_negative(owner, "speed", double(speed));
-    detail::require_non_negative(owner, "accel", double(accel));
-    detail::require_positive(owner, "accel_rate", double(accel_rate));
+  /// The table of these fields: name, unit, rule, meaning (settings_table.hpp).
+  static auto settings_table() {
+    using W = CostWeights;
+    const Rule weight = Rule::non_negative();
+    return make_settings_table(
+        "CostWeights", setting("e_y", &W::e_y, Unit::per_metre2, weight, "Q1, the lateral offset"),
+        setting("e_psi", &W::e_psi, Unit::per_radian2, weight, "Q2, the heading error"),
+        setting("steer", &W::steer, Unit::per_radian2, weight,
+                "Q4, the steering angle (relative to the reference steering)"),
+        setting("steer_rate", &W::steer_rate, Unit::per_radian2, Rule::positive(),
+                "R, the steering increment per step"),
+        setting("terminal_e_y", &W::terminal_e_y, Unit::per_metre2, weight,
+                "the extra weight on e_y at the last stage"),
+        setting("terminal_e_psi", &W::terminal_e_psi, Unit::per_radian2, weight,
+                "the extra weight on e_psi at the last stage"),
+        setting("slack_linear", &W::slack_linear, Unit::none, weight,
+                "rho, the linear (exact-penalty) weight of each slack"),
+        setting("slack_quadratic", &W::slack_quadratic, Unit::none, Rule::positive(),
+                "q_eps, the quadratic weight of each slack"),
+        setting("speed", &W::speed, Unit::second2_per_metre2, weight,
+                "Qv, the speed's deviation from the speed profile (longitudinal control)"),
+        setting("accel", &W::accel, Unit::second4_per_metre2, weight,
+                "Qa, the acceleration (longitudinal control)"),
+        setting("accel_rate", &W::accel_rate, Unit::second4_per_metre2, Rule::positive(),
+                "Ra, the acceleration's change per stage (longitudinal control)"));
   }
+
+  /// Throws std::invalid_argument (SettingError) naming the first bad field.
+  void validate() const { validate_fields(*this, settings_table()); }
 
   /// True when every weight is exactly equal (the Condenser's test for reusing H and A).
   bool operator==(const CostWeights& o) const {

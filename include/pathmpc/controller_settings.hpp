@@ -12,6 +12,7 @@
 #include <pathmpc/limits.hpp>
 #include <pathmpc/obstacles.hpp>
 #include <pathmpc/qp/settings.hpp>
+#include <pathmpc/settings_table.hpp>
 
 namespace pathmpc {
 /// Fixed values of the controller's step that are not settings, each with the reason for its
@@ -43,39 +44,52 @@ struct ControllerConstants {
 
 /// Longitudinal control: the acceleration as a second input of the same QP (docs/formulation.md
 /// §17). Off by default: the speed is then the measured one, held constant over the horizon (the
-/// thesis's controller).
+/// thesis's controller). Each field's rule: settings_table().
 template <typename Scalar>
 struct LongitudinalSettings {
   bool enabled{false};  ///< decide the acceleration too
-  /// v_c [m/s] > 0: the desired (cruise) speed, and the speed weight's scale
+  /// v_c [m/s]: the desired (cruise) speed, and the speed weight's scale
   Scalar cruise_speed{Scalar(1)};
-  /// ds [m] >= 0: the stages' fixed spacing; 0: cruise_speed x sample_time. The horizon is N ds
-  /// long whatever the speed, so a stop ahead stays where it is on the stage grid.
+  /// ds [m]: the stages' fixed spacing; 0: cruise_speed x sample_time. The horizon is N ds long
+  /// whatever the speed, so a stop ahead stays where it is on the stage grid.
   Scalar stage_length{Scalar(0)};
-  /// [m/s^2] >= 0: the most the acceleration command changes per stage; 0: no limit of its own
+  /// [m/s^2]: the most the acceleration command changes per stage; 0: no limit of its own
   /// (max_accel + max_decel)
   Scalar max_accel_increment{Scalar(0)};
-  /// [m/s] >= 0: at or below this speed, with a stop planned, the motion status is `stopped`
+  /// [m/s]: at or below this speed, with a stop planned, the motion status is `stopped`
   Scalar standstill_speed{Scalar(0.02)};
 
-  /// Throws std::invalid_argument naming the first bad field and its value.
-  void validate() const {
-    const char* owner = "LongitudinalSettings";
-    detail::require_positive(owner, "cruise_speed", double(cruise_speed));
-    detail::require_non_negative(owner, "stage_length", double(stage_length));
-    detail::require_non_negative(owner, "max_accel_increment", double(max_accel_increment));
-    detail::require_non_negative(owner, "standstill_speed", double(standstill_speed));
+  /// The table of these fields: name, unit, rule, meaning (settings_table.hpp).
+  static auto settings_table() {
+    using L = LongitudinalSettings;
+    return make_settings_table(
+        "LongitudinalSettings", setting("enabled", &L::enabled, "decide the acceleration too"),
+        setting("cruise_speed", &L::cruise_speed, Unit::metre_per_second, Rule::positive(),
+                "v_c, the desired (cruise) speed, and the speed weight's scale"),
+        setting("stage_length", &L::stage_length, Unit::metre,
+                Rule::non_negative().note("0: cruise_speed x sample_time"),
+                "ds, the stages' fixed spacing (the horizon is N ds long whatever the speed)"),
+        setting("max_accel_increment", &L::max_accel_increment, Unit::metre_per_second2,
+                Rule::non_negative().note("0: max_accel + max_decel"),
+                "the most the acceleration command changes per stage"),
+        setting("standstill_speed", &L::standstill_speed, Unit::metre_per_second,
+                Rule::non_negative(),
+                "at or below this speed, with a stop planned, the motion status is stopped"));
   }
+
+  /// Throws std::invalid_argument (SettingError) naming the first bad field and its value.
+  void validate() const { validate_fields(*this, settings_table()); }
 };
 
 /// Everything the controller needs besides the vehicle and the path. Defaults: the thesis's
-/// reference scenario (Ts 0.05 s, Np 25, its weights, du_max = pi/60, fixed point, Euler).
+/// reference scenario (Ts 0.05 s, Np 25, its weights, max_steer_increment pi/60, fixed point,
+/// Euler). Each field's unit, rule (the bounds of limits.hpp) and meaning: settings_table().
 template <typename Scalar>
 struct ControllerSettings {
-  Scalar sample_time{Scalar(0.05)};  ///< Ts [s], finite and >= limits::min_sample_time (1 ms)
-  Index horizon{25};                 ///< Np, number of stages, 1..limits::max_horizon (100)
+  Scalar sample_time{Scalar(0.05)};  ///< Ts [s]
+  Index horizon{25};                 ///< Np, number of stages
   CostWeights<Scalar> weights{};     ///< Q1, Q2, Q4, R, terminal and slack weights
-  /// du_max [rad] per step, hard, > 0. With the actuator lag modelled (vehicle
+  /// du_max [rad] per step, hard. With the actuator lag modelled (vehicle
   /// steer_time_constant > 0) the controller uses min(du_max, max_steer_rate Ts): the predicted
   /// wheel then never turns faster than the actuator can (docs/formulation.md §9).
   Scalar max_steer_increment{pi<Scalar>() / Scalar(60)};
@@ -86,21 +100,20 @@ struct ControllerSettings {
   /// (s + ds/2) instead of its start.
   Discretisation discretisation{Discretisation::euler};
   Scalar safety_margin{Scalar(0)};  ///< [m] the body's distance to keep from every obstacle
-  /// Points constrained along each long side of the body (>= 2; 2: the corners only). An obstacle
+  /// Points constrained along each long side of the body (2: the corners only). An obstacle
   /// bounds the points next to the part of the side beside it, so with spacing h = length / (P -
   /// 1) the corridor is conservative by up to h |sin e_psi| (docs/formulation.md §12, "Body
-  /// constraints"); each point adds 2 N rows to the QP. At most limits::max_body_points_per_side
-  /// (10).
+  /// constraints"); each point adds 2 N rows to the QP.
   Index body_points_per_side{3};
-  /// input delay [samples] compensated by prediction, 0..limits::max_delay_steps (100)
+  /// input delay [samples] compensated by prediction
   Index delay_steps{0};
-  /// [m/s] > 0: without longitudinal control step() refuses speeds below this (ds = v Ts -> 0);
+  /// [m/s]: without longitudinal control step() refuses speeds below this (ds = v Ts -> 0);
   /// with it, the smallest speed the actuator lag's time per stage is computed at (at rest the
   /// wheel reaches its command within a stage)
   Scalar min_speed{Scalar(0.05)};
   bool steer_reference_from_curvature{true};  ///< Q4 penalises u - atan(l kappa), not u
   Scalar relaxed_threshold{Scalar(1e-4)};     ///< [m or rad] a slack above this marks "relaxed"
-  /// obstacles storable without reallocation, 0..limits::max_obstacles (1000)
+  /// obstacles storable without reallocation
   Index max_obstacles{64};
   /// Projection of the measured pose; farther than projection.max_distance from the path,
   /// step() returns projection_failed.
@@ -123,36 +136,67 @@ struct ControllerSettings {
   /// Bounded work per step: ControllerConstants::qp_max_iterations.
   ControllerSettings() { qp.max_iterations = ControllerConstants::qp_max_iterations; }
 
-  /// Throws std::invalid_argument naming the first bad field and its value.
+  /// The table of these fields: name, unit, rule, meaning (settings_table.hpp).
+  static auto settings_table() {
+    using S = ControllerSettings;
+    return make_settings_table(
+        "ControllerSettings",
+        setting("sample_time", &S::sample_time, Unit::second,
+                Rule().finite().at_least(limits::min_sample_time).from("limits::min_sample_time"),
+                "Ts, the sample time"),
+        setting("horizon", &S::horizon, Unit::stage,
+                Rule::count(1, double(limits::max_horizon)).from("limits::max_horizon"),
+                "Np, the number of stages"),
+        setting("weights", &S::weights, "the cost's weights (CostWeights)"),
+        setting("max_steer_increment", &S::max_steer_increment, Unit::radian, Rule::positive(),
+                "du_max, the hard limit on the steering command's change per step (with the "
+                "actuator's lag modelled: min(du_max, max_steer_rate Ts))"),
+        setting("linearisation", &S::linearisation,
+                "where each stage is linearised: fixed (the path's steady state) or moving (the "
+                "previous prediction, shifted)"),
+        setting("discretisation", &S::discretisation,
+                "how each stage is discretised: euler (the thesis's) or exact (zero-order hold)"),
+        setting("safety_margin", &S::safety_margin, Unit::metre, Rule::non_negative(),
+                "the body's distance to keep from every obstacle"),
+        setting("body_points_per_side", &S::body_points_per_side, Unit::none,
+                Rule::count(2, double(limits::max_body_points_per_side))
+                    .from("limits::max_body_points_per_side"),
+                "points constrained along each long side of the body (2: the corners only; each "
+                "adds 2 Np rows to the QP)"),
+        setting("delay_steps", &S::delay_steps, Unit::sample,
+                Rule::count(0, double(limits::max_delay_steps)).from("limits::max_delay_steps"),
+                "the input delay compensated by prediction through the queued commands"),
+        setting("min_speed", &S::min_speed, Unit::metre_per_second, Rule::positive(),
+                "below this speed step() refuses (without longitudinal control); with it, the "
+                "speed the actuator lag's time per stage is computed at, at least"),
+        setting("steer_reference_from_curvature", &S::steer_reference_from_curvature,
+                "Q4 penalises u - atan(l kappa) (the steady-state steering), not u"),
+        setting("relaxed_threshold", &S::relaxed_threshold, Unit::metre_or_radian,
+                Rule().at_least(0), "a slack above this marks the step relaxed"),
+        setting("max_obstacles", &S::max_obstacles, Unit::none,
+                Rule::count(0, double(limits::max_obstacles)).from("limits::max_obstacles"),
+                "obstacles storable without reallocation"),
+        setting("projection", &S::projection,
+                "the projection of the measured pose onto the path (ProjectionSettings)"),
+        setting("corridor", &S::corridor,
+                "the corridor planner: road edges, side selection, obstacle relevance and "
+                "matching, the preview (CorridorSettings)"),
+        setting("qp", &S::qp,
+                "the active-set QP solver (QpSettings; max_iterations 500 here, at most "
+                "limits::max_controller_qp_iterations)"),
+        setting("longitudinal", &S::longitudinal,
+                "longitudinal control (LongitudinalSettings; off: constant speed)"));
+  }
+
+  /// Throws std::invalid_argument (SettingError) naming the first bad field and its value.
   void validate() const {
-    using detail::require;
-    const char* owner = "ControllerSettings";
-    detail::require_positive(owner, "sample_time", double(sample_time));
-    require(double(sample_time) >= limits::min_sample_time, owner, "sample_time",
-            double(sample_time), ">= 0.001 (limits::min_sample_time)");
-    require(horizon >= 1, owner, "horizon", double(horizon), ">= 1");
-    detail::require_at_most(owner, "horizon", double(horizon), double(limits::max_horizon));
-    detail::require_positive(owner, "max_steer_increment", double(max_steer_increment));
-    detail::require_non_negative(owner, "safety_margin", double(safety_margin));
-    require(delay_steps >= 0, owner, "delay_steps", double(delay_steps), ">= 0");
-    detail::require_at_most(owner, "delay_steps", double(delay_steps),
-                            double(limits::max_delay_steps));
-    require(body_points_per_side >= 2, owner, "body_points_per_side", double(body_points_per_side),
-            ">= 2");
-    detail::require_at_most(owner, "body_points_per_side", double(body_points_per_side),
-                            double(limits::max_body_points_per_side));
-    detail::require_positive(owner, "min_speed", double(min_speed));
-    require(relaxed_threshold >= 0, owner, "relaxed_threshold", double(relaxed_threshold), ">= 0");
-    require(max_obstacles >= 0, owner, "max_obstacles", double(max_obstacles), ">= 0");
-    detail::require_at_most(owner, "max_obstacles", double(max_obstacles),
-                            double(limits::max_obstacles));
-    weights.validate();
-    corridor.validate();
-    projection.validate();
-    qp.validate();
-    detail::require_at_most("ControllerSettings.qp", "max_iterations", double(qp.max_iterations),
-                            double(limits::max_controller_qp_iterations));
-    longitudinal.validate();
+    validate_fields(*this, settings_table());
+    // In a controller the QP's work per step is bounded.
+    detail::require(qp.max_iterations <= limits::max_controller_qp_iterations, "ControllerSettings",
+                    "qp.max_iterations", double(qp.max_iterations),
+                    ("<= " + detail::format_number(double(limits::max_controller_qp_iterations)) +
+                     " (limits::max_controller_qp_iterations)")
+                        .c_str());
   }
 };
 

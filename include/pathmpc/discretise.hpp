@@ -14,9 +14,11 @@
 ///     xa_{k+1} = [A_k B_k; 0 I] xa_k + [B_k; I] du_k + [c_k; 0].
 
 #include <pathmpc/detail/expm.hpp>
+#include <pathmpc/settings_table.hpp>
 #include <pathmpc/spatial_model.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <vector>
@@ -44,6 +46,18 @@ inline const char* to_string(Discretisation d) {
 inline const char* to_string(Linearisation l) {
   return l == Linearisation::fixed ? "fixed" : "moving";
 }
+
+/// The choices of Discretisation (settings_table.hpp).
+template <>
+struct EnumValues<Discretisation> {
+  static constexpr std::array<Discretisation, 2> values{Discretisation::euler,
+                                                        Discretisation::exact};
+};
+/// The choices of Linearisation (settings_table.hpp).
+template <>
+struct EnumValues<Linearisation> {
+  static constexpr std::array<Linearisation, 2> values{Linearisation::fixed, Linearisation::moving};
+};
 
 /// The most entries of an augmented state xa = (x, u_prev).
 inline constexpr int kMaxAugmentedStates = kMaxModelStates + kMaxModelInputs;

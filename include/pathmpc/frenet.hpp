@@ -17,7 +17,9 @@
 
 #include <pathmpc/common.hpp>
 #include <pathmpc/detail/validate.hpp>
+#include <pathmpc/limits.hpp>
 #include <pathmpc/path.hpp>
+#include <pathmpc/settings_table.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -70,26 +72,36 @@ inline const char* to_string(ProjectionStatus status) {
   return "unknown";
 }
 
-/// Settings of FrenetProjector.
+/// Settings of FrenetProjector; each field's rule: settings_table().
 template <typename Scalar>
 struct ProjectionSettings {
   Scalar max_distance{1.0};    ///< [m] farther than this from the path -> too_far_from_path
-                               ///< (> 0; +inf disables the check)
+                               ///< (+inf disables the check)
   Scalar search_window{2.0};   ///< [m] half-width of the local search around the warm start
-                               ///< (> 0, finite)
   int max_iterations{20};      ///< Newton iterations of each refinement
-                               ///< (1..limits::max_projection_iterations, 100)
   bool global_fallback{true};  ///< scan the whole path when the local search fails
 
-  /// @throws std::invalid_argument naming the field and its value when a setting is out of range.
-  void validate() const {
-    const char* owner = "ProjectionSettings";
-    detail::require(max_distance > Scalar(0), owner, "max_distance", double(max_distance), "> 0");
-    detail::require_positive(owner, "search_window", double(search_window));
-    detail::require(max_iterations >= 1, owner, "max_iterations", double(max_iterations), ">= 1");
-    detail::require_at_most(owner, "max_iterations", double(max_iterations),
-                            double(limits::max_projection_iterations));
+  /// The table of these fields: name, unit, rule, meaning (settings_table.hpp).
+  static auto settings_table() {
+    using P = ProjectionSettings;
+    return make_settings_table(
+        "ProjectionSettings",
+        setting("max_distance", &P::max_distance, Unit::metre,
+                Rule().above(0).note("inf: no check"),
+                "farther than this from the path: too_far_from_path"),
+        setting("search_window", &P::search_window, Unit::metre, Rule::positive(),
+                "the half-width of the local search around the warm start"),
+        setting("max_iterations", &P::max_iterations, Unit::none,
+                Rule::count(1, double(limits::max_projection_iterations))
+                    .from("limits::max_projection_iterations"),
+                "Newton iterations of each refinement"),
+        setting("global_fallback", &P::global_fallback,
+                "scan the whole path when the local search fails"));
   }
+
+  /// @throws std::invalid_argument (SettingError) naming the field and its value when a setting is
+  /// out of range.
+  void validate() const { validate_fields(*this, settings_table()); }
 };
 
 /// Result of FrenetProjector::project.

@@ -126,19 +126,20 @@ struct CorridorInflation {
   }
 };
 
-/// Settings of the corridor planner (ControllerSettings::corridor; docs/formulation.md §12).
+/// Settings of the corridor planner (ControllerSettings::corridor; docs/formulation.md §12); each
+/// field's rule: settings_table().
 template <typename Scalar>
 struct CorridorSettings {
-  /// [m] distance from the centre line to the left road edge, > 0 (+inf: none); with path
-  /// widths in use the smaller of the two applies
+  /// [m] distance from the centre line to the left road edge (+inf: none); with path widths in
+  /// use the smaller of the two applies
   Scalar road_left{infinity<Scalar>()};
-  /// [m] distance from the centre line to the right road edge, > 0, as road_left
+  /// [m] distance from the centre line to the right road edge, as road_left
   Scalar road_right{infinity<Scalar>()};
   bool use_path_widths{true};  ///< take the edges from the path's widths when it has them
   Scalar center_tolerance{Scalar(1e-3)};  ///< |ey_center| below this counts as "on the path" [m]
   Scalar turn_weight{Scalar(1)};          ///< w_turn of the side-selection cost
   Scalar relevance_distance{Scalar(5)};   ///< obstacles farther from the path are ignored [m]
-  /// samples per rectangle edge, 1..limits::max_boundary_samples (50); set_obstacles() projects
+  /// samples per rectangle edge (at most limits::max_boundary_samples); set_obstacles() projects
   /// 4 x boundary_samples points per obstacle onto the path
   Index boundary_samples{8};
   Scalar match_tolerance{Scalar(0.05)};  ///< [m] an obstacle re-sent within this keeps its side
@@ -147,28 +148,46 @@ struct CorridorSettings {
   /// (formulation §12, "Preview"), so that the plan does not steer back to the path just before
   /// an obstacle the horizon cannot see yet; 0 turns the preview off
   Scalar preview_distance{Scalar(1)};
-  /// [m] how far inside its side's bound the preview offset lies, >= 0: a reference exactly at the
+  /// [m] how far inside its side's bound the preview offset lies: a reference exactly at the
   /// bound leaves the QP degenerate (its unconstrained optimum on the constraint), so that the
   /// active set changes at every step (over the thesis scenario 1636 working-set changes, 160 with
   /// 0.02)
   Scalar preview_clearance{Scalar(0.02)};
 
-  /// @throws std::invalid_argument naming the first field that is out of range and its value.
-  void validate() const {
-    using detail::require;
-    const char* owner = "CorridorSettings";
-    require(road_left > 0, owner, "road_left", double(road_left), "> 0");
-    require(road_right > 0, owner, "road_right", double(road_right), "> 0");
-    require(center_tolerance >= 0, owner, "center_tolerance", double(center_tolerance), ">= 0");
-    require(turn_weight >= 0, owner, "turn_weight", double(turn_weight), ">= 0");
-    require(relevance_distance > 0, owner, "relevance_distance", double(relevance_distance), "> 0");
-    require(boundary_samples >= 1, owner, "boundary_samples", double(boundary_samples), ">= 1");
-    detail::require_at_most(owner, "boundary_samples", double(boundary_samples),
-                            double(limits::max_boundary_samples));
-    require(match_tolerance >= 0, owner, "match_tolerance", double(match_tolerance), ">= 0");
-    detail::require_non_negative(owner, "preview_distance", double(preview_distance));
-    detail::require_non_negative(owner, "preview_clearance", double(preview_clearance));
+  /// The table of these fields: name, unit, rule, meaning (settings_table.hpp).
+  static auto settings_table() {
+    using C = CorridorSettings;
+    return make_settings_table(
+        "CorridorSettings",
+        setting("road_left", &C::road_left, Unit::metre, Rule().above(0).note("inf: none"),
+                "the centre line's distance to the left road edge (with path widths in use, the "
+                "smaller of the two)"),
+        setting("road_right", &C::road_right, Unit::metre, Rule().above(0).note("inf: none"),
+                "the centre line's distance to the right road edge, as road_left"),
+        setting("use_path_widths", &C::use_path_widths,
+                "take the road edges from the path's widths when it has them"),
+        setting("center_tolerance", &C::center_tolerance, Unit::metre, Rule().at_least(0),
+                "an obstacle centre within this of the path counts as on it"),
+        setting("turn_weight", &C::turn_weight, Unit::none, Rule::non_negative(),
+                "w_turn of the side-selection cost"),
+        setting("relevance_distance", &C::relevance_distance, Unit::metre, Rule().above(0),
+                "obstacles farther from the path are ignored"),
+        setting("boundary_samples", &C::boundary_samples, Unit::none,
+                Rule::count(1, double(limits::max_boundary_samples))
+                    .from("limits::max_boundary_samples"),
+                "samples per rectangle edge when an obstacle is mapped to the path frame"),
+        setting("match_tolerance", &C::match_tolerance, Unit::metre, Rule().at_least(0),
+                "an obstacle re-sent within this keeps its side"),
+        setting("preview_distance", &C::preview_distance, Unit::metre,
+                Rule::non_negative().note("0: off"),
+                "how far beyond the body's front obstacles set the e_y reference (the preview)"),
+        setting("preview_clearance", &C::preview_clearance, Unit::metre, Rule::non_negative(),
+                "how far inside its side's bound the preview reference lies"));
   }
+
+  /// @throws std::invalid_argument (SettingError) naming the first field that is out of range and
+  /// its value.
+  void validate() const { validate_fields(*this, settings_table()); }
 };
 
 /// Maps obstacles to corridor bounds over the horizon; keeps the side choices between steps

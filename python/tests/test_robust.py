@@ -108,7 +108,8 @@ def test_size_and_time_settings_have_the_documented_bounds():
         assert getattr(pathmpc.ControllerSettings(**{field: good}), field) == good
         with pytest.raises(ValueError, match="ControllerSettings." + field):
             pathmpc.ControllerSettings(**{field: bad})
-    with pytest.raises(ValueError, match="CorridorSettings.boundary_samples: must be <= 50"):
+    with pytest.raises(ValueError,
+                       match=r"CorridorSettings.boundary_samples: must be in \[1, 50\]"):
         pathmpc.CorridorSettings(boundary_samples=10**9)
     with pytest.raises(ValueError, match="ProjectionSettings.max_iterations"):
         pathmpc.ProjectionSettings(max_iterations=101)

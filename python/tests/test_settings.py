@@ -40,7 +40,8 @@ def test_every_number_field_rejects_nan_and_names_itself(cls):
 
 def test_messages_are_the_libraries():
     s = pathmpc.ControllerSettings()
-    with pytest.raises(ValueError, match=r"^ControllerSettings\.horizon: must be >= 1, got 0$"):
+    with pytest.raises(ValueError, match=r"^ControllerSettings\.horizon: must be in \[1, 100\] "
+                                         r"\(limits::max_horizon\), got 0$"):
         s.horizon = 0
     with pytest.raises(ValueError, match=r"^CostWeights\.steer_rate: must be finite and > 0"):
         s.weights.steer_rate = 0.0

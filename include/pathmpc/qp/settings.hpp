@@ -7,6 +7,7 @@
 /// See docs/formulation.md §14.
 
 #include <pathmpc/detail/validate.hpp>
+#include <pathmpc/settings_table.hpp>
 
 #include <cmath>
 #include <cstddef>
@@ -75,7 +76,8 @@ struct QpDefaultTolerances<float> : QpScaleFreeDefaults<float> {
   static constexpr float nonconvex = 1e-3f;     ///< eigenvalue bound, relative to |H|_inf
 };
 
-/// Settings of ActiveSetSolver<Scalar>. All tolerances are dimensionless (relative).
+/// Settings of ActiveSetSolver<Scalar>. All tolerances are dimensionless (relative); each field's
+/// rule: settings_table().
 template <typename Scalar>
 struct QpSettings {
   static_assert(std::is_floating_point<Scalar>::value, "QpSettings needs a floating-point Scalar");
@@ -109,42 +111,61 @@ struct QpSettings {
   /// 8 digits, say) and are absorbed by the proximal weight [-].
   Scalar nonconvex_tol = QpDefaultTolerances<Scalar>::nonconvex;
   /// When H + eps I is not positive definite, eps is multiplied by prox_eps_raise (up to the
-  /// nonconvexity bound) until it is [-], > 1.
+  /// nonconvexity bound) until it is [-].
   Scalar prox_eps_raise = Scalar(10);
   /// Slow proximal convergence: a step counts as slow when |x_k+1 - x_k|_inf exceeds
-  /// prox_slow_ratio times the previous one [-], in (0, 1).
+  /// prox_slow_ratio times the previous one [-].
   Scalar prox_slow_ratio = Scalar(0.5);
   /// After prox_slow_steps slow steps in a row eps is multiplied by prox_eps_shrink (not below
-  /// prox_eps_min) and H + eps I refactorised, >= 1.
+  /// prox_eps_min) and H + eps I refactorised.
   int prox_slow_steps = 3;
-  /// Factor on eps after slow convergence [-], in (0, 1).
+  /// Factor on eps after slow convergence [-].
   Scalar prox_eps_shrink = Scalar(0.01);
 
-  /// Throws std::invalid_argument naming the first bad field and its value.
+  /// The table of these fields: name, unit, rule, meaning (settings_table.hpp).
+  static auto settings_table() {
+    using Q = QpSettings;
+    const Rule count = Rule().at_least(1);
+    const Rule fraction = Rule().above(0).below(1);
+    return make_settings_table(
+        "QpSettings",
+        setting("primal_tol", &Q::primal_tol, Unit::none, Rule::positive(),
+                "a constraint counts as satisfied when violated by at most primal_tol (1 + "
+                "|bound|)"),
+        setting("dual_tol", &Q::dual_tol, Unit::none, Rule::positive(),
+                "multipliers of the wrong sign below this (relative) count as zero; the proximal "
+                "loop's stationarity tolerance"),
+        setting("zero_tol", &Q::zero_tol, Unit::none, fraction,
+                "linear dependence of a normal on the active ones, and the Cholesky pivot "
+                "threshold (relative)"),
+        setting("max_iterations", &Q::max_iterations, Unit::none, count,
+                "the most working-set changes (additions plus removals) of one solve"),
+        setting("time_limit", &Q::time_limit, Unit::second, Rule::non_negative().note("0: none"),
+                "the wall-clock budget of one solve"),
+        setting("prox_eps", &Q::prox_eps, Unit::none, Rule::positive(),
+                "the first proximal weight (semidefinite H), relative to max(max_i H_ii, 1)"),
+        setting("prox_eps_min", &Q::prox_eps_min, Unit::none, Rule::positive(),
+                "the smallest proximal weight, relative like prox_eps; <= prox_eps"),
+        setting("max_prox_iterations", &Q::max_prox_iterations, Unit::none, count,
+                "the most proximal steps of one solve"),
+        setting("nonconvex_tol", &Q::nonconvex_tol, Unit::none, Rule::positive(),
+                "H counts as nonconvex when H + nonconvex_tol max(|H|_inf, 1) I is not positive "
+                "definite"),
+        setting("prox_eps_raise", &Q::prox_eps_raise, Unit::none, Rule().finite().above(1),
+                "the factor that raises eps while H + eps I is not positive definite"),
+        setting("prox_slow_ratio", &Q::prox_slow_ratio, Unit::none, fraction,
+                "a proximal step is slow when it is longer than this times the previous one"),
+        setting("prox_slow_steps", &Q::prox_slow_steps, Unit::none, count,
+                "slow steps in a row before eps shrinks"),
+        setting("prox_eps_shrink", &Q::prox_eps_shrink, Unit::none, fraction,
+                "the factor on eps after slow convergence"));
+  }
+
+  /// Throws std::invalid_argument (SettingError) naming the first bad field and its value.
   void validate() const {
-    using detail::require;
-    using detail::require_positive;
-    const char* owner = "QpSettings";
-    require_positive(owner, "primal_tol", double(primal_tol));
-    require_positive(owner, "dual_tol", double(dual_tol));
-    require_positive(owner, "zero_tol", double(zero_tol));
-    require(zero_tol < Scalar(1), owner, "zero_tol", double(zero_tol), "< 1");
-    require(max_iterations >= 1, owner, "max_iterations", double(max_iterations), ">= 1");
-    require(std::isfinite(time_limit) && time_limit >= 0.0, owner, "time_limit", time_limit,
-            "finite and >= 0 (0 = none)");
-    require_positive(owner, "prox_eps", double(prox_eps));
-    require_positive(owner, "prox_eps_min", double(prox_eps_min));
-    require(prox_eps_min <= prox_eps, owner, "prox_eps_min", double(prox_eps_min), "<= prox_eps");
-    require_positive(owner, "nonconvex_tol", double(nonconvex_tol));
-    require(max_prox_iterations >= 1, owner, "max_prox_iterations", double(max_prox_iterations),
-            ">= 1");
-    require(prox_eps_raise > Scalar(1) && std::isfinite(prox_eps_raise), owner, "prox_eps_raise",
-            double(prox_eps_raise), "finite and > 1");
-    require(prox_slow_ratio > Scalar(0) && prox_slow_ratio < Scalar(1), owner, "prox_slow_ratio",
-            double(prox_slow_ratio), "in (0, 1)");
-    require(prox_slow_steps >= 1, owner, "prox_slow_steps", double(prox_slow_steps), ">= 1");
-    require(prox_eps_shrink > Scalar(0) && prox_eps_shrink < Scalar(1), owner, "prox_eps_shrink",
-            double(prox_eps_shrink), "in (0, 1)");
+    validate_fields(*this, settings_table());
+    detail::require(prox_eps_min <= prox_eps, "QpSettings", "prox_eps_min", double(prox_eps_min),
+                    "<= prox_eps");
   }
 };
 

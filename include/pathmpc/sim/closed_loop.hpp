@@ -25,6 +25,7 @@
 #include <pathmpc/detail/validate.hpp>
 #include <pathmpc/frenet.hpp>
 #include <pathmpc/path.hpp>
+#include <pathmpc/settings_table.hpp>
 #include <pathmpc/sim/metrics.hpp>
 #include <pathmpc/sim/plant.hpp>
 
@@ -40,42 +41,60 @@
 namespace pathmpc {
 namespace sim {
 
-/// How long a run lasts and what ends it. Aggregate with defaults; call validate().
+/// How long a run lasts and what ends it. Aggregate with defaults; call validate(). Each field's
+/// rule: settings_table().
 template <typename Scalar>
 struct SimulationSettings {
-  /// [m] along the path to travel, >= 0; 0 = one lap of a closed path, or to the end of an open
+  /// [m] along the path to travel; 0 = one lap of a closed path, or to the end of an open
   /// one (from the start's projection).
   Scalar distance{Scalar(0)};
-  /// [s] the run stops (not completed) at this time, > 0; run_closed_loop() refuses a max_time
+  /// [s] the run stops (not completed) at this time; run_closed_loop() refuses a max_time
   /// of more than limits::max_run_steps (1e6) samples of the controller's sample time
   Scalar max_time{Scalar(300)};
-  Scalar speed{Scalar(0.5)};  ///< [m/s] constant speed, finite and > 0
+  Scalar speed{Scalar(0.5)};  ///< [m/s] constant speed
   /// [m] the run stops when e_y > road_left; unset: the path's width_left(s) if it has widths,
-  /// else +inf. Must be > 0 when set.
+  /// else +inf.
   std::optional<Scalar> road_left{};
   /// [m] the run stops when e_y < -road_right; unset as for road_left.
   std::optional<Scalar> road_right{};
   /// Give the controller the plant's wheel angle at every step (a steering-angle sensor); without
   /// it a controller that models the actuator's lag estimates the angle from its commands.
   bool measure_steering{false};
-  /// [s] >= 0: with longitudinal control the run ends, as stopped, once the controller has
+  /// [s]: with longitudinal control the run ends, as stopped, once the controller has
   /// reported MotionStatus::stopped for this long (0: it never ends so; the vehicle waits for
   /// the road to open, e.g. through set_obstacles() from `progress`)
   Scalar stop_time{Scalar(2)};
   /// Called with every logged row (optional).
   std::function<void(const SimulationRow<Scalar>&)> progress{};
 
-  /// Throws std::invalid_argument naming the first field that is out of range.
-  void validate() const {
-    using pathmpc::detail::require;
-    const char* owner = "SimulationSettings";
-    pathmpc::detail::require_non_negative(owner, "distance", double(distance));
-    require(max_time > 0, owner, "max_time", double(max_time), "> 0");
-    pathmpc::detail::require_positive(owner, "speed", double(speed));
-    if (road_left) require(*road_left > 0, owner, "road_left", double(*road_left), "> 0");
-    if (road_right) require(*road_right > 0, owner, "road_right", double(*road_right), "> 0");
-    pathmpc::detail::require_non_negative(owner, "stop_time", double(stop_time));
+  /// The table of these fields: name, unit, rule, meaning (settings_table.hpp); `progress` is a
+  /// callback, not a setting.
+  static auto settings_table() {
+    using S = SimulationSettings;
+    return make_settings_table(
+        "SimulationSettings",
+        setting("distance", &S::distance, Unit::metre,
+                Rule::non_negative().note("0: a lap of a closed path, to the end of an open one"),
+                "how far to travel along the path (from the start's projection)"),
+        setting("max_time", &S::max_time, Unit::second, Rule::positive(),
+                "the run stops, not completed, at this time (at most limits::max_run_steps "
+                "sample times)"),
+        setting("speed", &S::speed, Unit::metre_per_second, Rule::positive(),
+                "the constant speed (without longitudinal control)"),
+        setting("road_left", &S::road_left, Unit::metre, Rule().above(0).note("unset: the path's"),
+                "the run stops when e_y > road_left"),
+        setting("road_right", &S::road_right, Unit::metre,
+                Rule().above(0).note("unset: the path's"), "the run stops when e_y < -road_right"),
+        setting("measure_steering", &S::measure_steering,
+                "give the controller the plant's wheel angle at every step (a steering-angle "
+                "sensor)"),
+        setting("stop_time", &S::stop_time, Unit::second, Rule::non_negative().note("0: never"),
+                "with longitudinal control the run ends, stopped, once the controller has "
+                "reported stopped this long"));
   }
+
+  /// Throws std::invalid_argument (SettingError) naming the first field that is out of range.
+  void validate() const { validate_fields(*this, settings_table()); }
 };
 
 namespace detail {

@@ -42,6 +42,7 @@
 #include <pathmpc/bicycle.hpp>
 #include <pathmpc/common.hpp>
 #include <pathmpc/detail/validate.hpp>
+#include <pathmpc/settings_table.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -55,26 +56,26 @@
 namespace pathmpc {
 namespace sim {
 
-/// Description of the simulated vehicle. Aggregate with defaults; call validate().
+/// Description of the simulated vehicle. Aggregate with defaults; call validate(). Each field's
+/// rule: settings_table().
 template <typename Scalar>
 struct PlantSettings {
   /// The plant's true geometry and actuator: max_steer and max_steer_rate are enforced, and
   /// steer_time_constant is the lag of its steering (0: none).
   VehicleParameters<Scalar> vehicle{};
-  /// [s] longest RK4 internal step, > 0; 0 = one tenth of each step()'s dt (i.e. Ts / 10). At
-  /// least dt / kMaxInternalSteps (validate(dt)).
+  /// [s] longest RK4 internal step; 0 = one tenth of each step()'s dt (i.e. Ts / 10). At least
+  /// dt / kMaxInternalSteps (validate(dt)).
   Scalar internal_step{Scalar(0)};
-  /// [samples] commands take effect this many step() calls after they are issued,
-  /// 0..limits::max_delay_steps (100).
+  /// [samples] commands take effect this many step() calls after they are issued.
   int delay_steps{0};
-  /// [m] standard deviation of the measured position's offset across the heading, >= 0.
+  /// [m] standard deviation of the measured position's offset across the heading.
   Scalar noise_lateral{Scalar(0)};
-  /// [rad] standard deviation of the measured yaw's offset, >= 0.
+  /// [rad] standard deviation of the measured yaw's offset.
   Scalar noise_yaw{Scalar(0)};
-  /// tau_a [s] >= 0 of the first-order response of the acceleration to its command in drive()
+  /// tau_a [s] of the first-order response of the acceleration to its command in drive()
   /// (0: at once); the response is clamped to [-max_decel, max_accel] of `vehicle`
   Scalar accel_time_constant{Scalar(0)};
-  /// [m/s] >= 0: standard deviation of the measured speed's noise (for drive(); clamped to >= 0).
+  /// [m/s] standard deviation of the measured speed's noise (for drive(); clamped to >= 0).
   /// It is drawn at every measurement after the pose's, so a non-zero value changes the pose
   /// noise's sequence of a seed too
   Scalar noise_speed{Scalar(0)};
@@ -104,22 +105,34 @@ struct PlantSettings {
                              rule.c_str());
   }
 
-  /// Throws std::invalid_argument naming the first field that is out of range.
-  void validate() const {
-    vehicle.validate();
-    using pathmpc::detail::require;
-    const char* owner = "PlantSettings";
-    require(std::isfinite(internal_step) && internal_step >= 0, owner, "internal_step",
-            double(internal_step), "finite and >= 0 (0 = dt/10)");
-    require(delay_steps >= 0, owner, "delay_steps", double(delay_steps), ">= 0");
-    pathmpc::detail::require_at_most(owner, "delay_steps", double(delay_steps),
-                                     double(limits::max_delay_steps));
-    pathmpc::detail::require_non_negative(owner, "noise_lateral", double(noise_lateral));
-    pathmpc::detail::require_non_negative(owner, "noise_yaw", double(noise_yaw));
-    pathmpc::detail::require_non_negative(owner, "accel_time_constant",
-                                          double(accel_time_constant));
-    pathmpc::detail::require_non_negative(owner, "noise_speed", double(noise_speed));
+  /// The table of these fields: name, unit, rule, meaning (settings_table.hpp).
+  static auto settings_table() {
+    using P = PlantSettings;
+    return make_settings_table(
+        "PlantSettings",
+        setting("vehicle", &P::vehicle,
+                "the plant's true geometry and actuator (VehicleParameters): max_steer and "
+                "max_steer_rate are enforced, steer_time_constant is its steering's lag"),
+        setting("internal_step", &P::internal_step, Unit::second,
+                Rule::non_negative().note("0: dt / 10"),
+                "the longest RK4 internal step; at least dt / limits::max_plant_internal_steps"),
+        setting("delay_steps", &P::delay_steps, Unit::sample,
+                Rule::count(0, double(limits::max_delay_steps)).from("limits::max_delay_steps"),
+                "commands take effect this many step() calls after they are issued"),
+        setting("noise_lateral", &P::noise_lateral, Unit::metre, Rule::non_negative(),
+                "the standard deviation of the measured position's offset across the heading"),
+        setting("noise_yaw", &P::noise_yaw, Unit::radian, Rule::non_negative(),
+                "the standard deviation of the measured yaw's offset"),
+        setting("accel_time_constant", &P::accel_time_constant, Unit::second,
+                Rule::non_negative().note("0: at once"),
+                "tau_a, the first-order response of the acceleration to its command (drive())"),
+        setting("noise_speed", &P::noise_speed, Unit::metre_per_second, Rule::non_negative(),
+                "the standard deviation of the measured speed (drive())"),
+        setting("seed", &P::seed, "the seed of the measurement noise (std::mt19937_64)"));
   }
+
+  /// Throws std::invalid_argument (SettingError) naming the first field that is out of range.
+  void validate() const { validate_fields(*this, settings_table()); }
 };
 
 /// The simulated vehicle: true state, actuator state and noisy measurement (see the file
