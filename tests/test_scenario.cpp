@@ -14,6 +14,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -142,18 +143,20 @@ TEST_CASE("The issue's example scenario parses with every key", "[scenario]") {
     "obstacles": [{"x_m": 2.0, "y_m": 0.03, "length_m": 0.14, "width_m": 0.14, "yaw_deg": 0.0}],
     "controller": {"sample_time_s": 0.05, "horizon": 25,
                    "weights": {"e_y": 0.8, "e_psi": 0.03, "steer": 0.0015, "steer_rate": 0.1,
-                               "slack": 1000.0},
-                   "max_steer_step_rad": 0.05236, "linearization": "fixed",
-                   "discretization": "euler", "safety_margin_m": 0.0, "delay_steps": 0},
-    "simulation": {"distance_m": 9.0, "max_time_s": 60.0, "delay_steps": 0,
-                   "plant_wheelbase_m": 0.32, "noise": {"e_y_m": 0.0, "yaw_deg": 0.0, "seed": 1}}
+                               "slack_linear": 1000.0},
+                   "max_steer_increment_deg": 3, "linearisation": "fixed",
+                   "discretisation": "euler", "safety_margin_m": 0.0, "delay_steps": 0},
+    "simulation": {"distance_m": 9.0, "max_time_s": 60.0},
+    "plant": {"delay_steps": 0, "vehicle": {"wheelbase_m": 0.32}, "noise_lateral_m": 0.0,
+              "noise_yaw_deg": 0.0, "seed": 1}
   })";
   const Scenario s = parse_scenario(text);
   CHECK(s.name == "thesis-obstacles");
   REQUIRE(s.obstacles.size() == 1);
   CHECK(s.obstacles[0].x_m == 2.0);
   CHECK(s.obstacles[0].y_m == 0.03);
-  CHECK(s.controller.max_steer_increment == 0.05236);
+  CHECK(s.controller.max_steer_increment == 3 * kPi / 180);
+  CHECK(s.warnings.empty());
   CHECK(*s.road.left_m == 1.0);
   CHECK(s.plant.vehicle.wheelbase == 0.32);
   CHECK(s.plant.seed == 1u);
@@ -172,19 +175,32 @@ TEST_CASE("Every key is read into its field with its unit", "[scenario]") {
                   "width_m": 0.1, "yaw_deg": 45}],
     "controller": {"sample_time_s": 0.1, "horizon": 35,
                    "weights": {"e_y": 1.0, "e_psi": 0.0, "steer": 0.5, "steer_rate": 0.2,
-                               "slack": 500, "slack_quadratic": 10, "terminal_e_y": 2,
-                               "terminal_e_psi": 3},
-                   "max_steer_step_rad": 0.0349, "linearization": "moving",
-                   "discretization": "exact", "safety_margin_m": 0.02, "delay_steps": 1,
-                   "steer_reference_from_curvature": false, "max_qp_iterations": 50,
-                   "min_speed_m_s": 0.2,
+                               "slack_linear": 500, "slack_quadratic": 10, "terminal_e_y": 2,
+                               "terminal_e_psi": 3, "speed": 1.5, "accel": 0.25,
+                               "accel_rate": 0.125},
+                   "max_steer_increment_deg": 2, "linearisation": "moving",
+                   "discretisation": "exact", "safety_margin_m": 0.02, "delay_steps": 1,
+                   "body_points_per_side": 4, "steer_reference_from_curvature": false,
+                   "relaxed_threshold": 0.002, "max_obstacles": 80, "min_speed_m_s": 0.2,
+                   "projection": {"max_distance_m": 2.5, "search_window_m": 3.5,
+                                  "max_iterations": 30, "global_fallback": false},
+                   "qp": {"primal_tol": 1e-8, "dual_tol": 2e-8, "zero_tol": 1e-11,
+                          "max_iterations": 50, "time_limit_s": 0.5, "prox_eps": 1e-5,
+                          "prox_eps_min": 1e-9, "max_prox_iterations": 200,
+                          "nonconvex_tol": 1e-4, "prox_eps_raise": 5, "prox_slow_ratio": 0.25,
+                          "prox_slow_steps": 4, "prox_eps_shrink": 0.125},
+                   "longitudinal": {"enabled": false, "stage_length_m": 0.25,
+                                    "max_accel_increment_m_s2": 0,
+                                    "standstill_speed_m_s": 0.03},
                    "corridor": {"turn_weight": 2.5, "relevance_distance_m": 3.0,
                                 "center_tolerance_m": 0.002, "boundary_samples": 12,
-                                "match_tolerance_m": 0.1, "use_path_widths": false}},
-    "simulation": {"distance_m": 0, "max_time_s": 30.0, "delay_steps": 2,
-                   "plant_wheelbase_m": 0.352, "plant_steer_time_constant_s": 0.12,
-                   "measure_steering": true, "noise": {"e_y_m": 0.005, "yaw_deg": 0.5,
-                   "seed": 18446744073709551615}}
+                                "match_tolerance_m": 0.1, "use_path_widths": false,
+                                "preview_distance_m": 0.5, "preview_clearance_m": 0.03}},
+    "simulation": {"distance_m": 0, "max_time_s": 30.0, "measure_steering": true,
+                   "stop_time_s": 1.25},
+    "plant": {"vehicle": {"wheelbase_m": 0.352, "steer_time_constant_s": 0.12},
+              "internal_step_s": 0.001, "delay_steps": 2, "noise_lateral_m": 0.005,
+              "noise_yaw_deg": 0.5, "seed": 18446744073709551615}
   })";
   const Scenario s = parse_scenario(text);
   CHECK(s.name == "all-keys");
@@ -195,7 +211,7 @@ TEST_CASE("Every key is read into its field with its unit", "[scenario]") {
   CHECK(s.vehicle.max_steer == 25.0 * kPi / 180.0);
   CHECK(s.vehicle.max_steer_rate == 90.0 * kPi / 180.0);
   CHECK(s.vehicle.steer_time_constant == 0.05);        // the controller's model
-  CHECK(s.plant.vehicle.steer_time_constant == 0.12);  // simulation.plant_steer_time_constant_s
+  CHECK(s.plant.vehicle.steer_time_constant == 0.12);  // plant.vehicle.steer_time_constant_s
   CHECK(s.simulation.measure_steering);
   // The plant's vehicle is the controller's but for the wheelbase and the lag.
   CHECK(s.plant.vehicle.width == 0.25);
@@ -229,22 +245,53 @@ TEST_CASE("Every key is read into its field with its unit", "[scenario]") {
   CHECK(c.weights.slack_quadratic == 10.0);
   CHECK(c.weights.terminal_e_y == 2.0);
   CHECK(c.weights.terminal_e_psi == 3.0);
-  CHECK(c.max_steer_increment == 0.0349);
+  CHECK(c.weights.speed == 1.5);
+  CHECK(c.weights.accel == 0.25);
+  CHECK(c.weights.accel_rate == 0.125);
+  CHECK(c.max_steer_increment == 2 * kPi / 180);
   CHECK(c.linearisation == Linearisation::moving);
   CHECK(c.discretisation == Discretisation::exact);
   CHECK(c.safety_margin == 0.02);
   CHECK(c.delay_steps == 1);
+  CHECK(c.body_points_per_side == 4);
   CHECK_FALSE(c.steer_reference_from_curvature);
-  CHECK(c.qp.max_iterations == 50);
+  CHECK(c.relaxed_threshold == 0.002);
+  CHECK(c.max_obstacles == 80);  // more than the obstacles: the file's
   CHECK(c.min_speed == 0.2);
+  // The projection's two derived settings keep the file's values where they are the larger.
+  CHECK(c.projection.max_distance == 2.5);
+  CHECK(c.projection.search_window == 3.5);
+  CHECK(c.projection.max_iterations == 30);
+  CHECK_FALSE(c.projection.global_fallback);
+  CHECK(c.qp.primal_tol == 1e-8);
+  CHECK(c.qp.dual_tol == 2e-8);
+  CHECK(c.qp.zero_tol == 1e-11);
+  CHECK(c.qp.max_iterations == 50);
+  CHECK(c.qp.time_limit == 0.5);
+  CHECK(c.qp.prox_eps == 1e-5);
+  CHECK(c.qp.prox_eps_min == 1e-9);
+  CHECK(c.qp.max_prox_iterations == 200);
+  CHECK(c.qp.nonconvex_tol == 1e-4);
+  CHECK(c.qp.prox_eps_raise == 5.0);
+  CHECK(c.qp.prox_slow_ratio == 0.25);
+  CHECK(c.qp.prox_slow_steps == 4);
+  CHECK(c.qp.prox_eps_shrink == 0.125);
+  CHECK_FALSE(c.longitudinal.enabled);
+  CHECK(c.longitudinal.stage_length == 0.25);
+  CHECK(c.longitudinal.max_accel_increment == 0.0);
+  CHECK(c.longitudinal.standstill_speed == 0.03);
   CHECK(c.corridor.turn_weight == 2.5);
   CHECK(c.corridor.relevance_distance == 3.0);
   CHECK(c.corridor.center_tolerance == 0.002);
   CHECK(c.corridor.boundary_samples == 12);
   CHECK(c.corridor.match_tolerance == 0.1);
   CHECK_FALSE(c.corridor.use_path_widths);
+  CHECK(c.corridor.preview_distance == 0.5);
+  CHECK(c.corridor.preview_clearance == 0.03);
   CHECK(s.simulation.distance_m == 0.0);
   CHECK(s.simulation.max_time_s == 30.0);
+  CHECK(s.simulation.stop_time_s == 1.25);
+  CHECK(s.plant.internal_step == 0.001);
   CHECK(s.plant.delay_steps == 2);
   CHECK(s.plant.vehicle.wheelbase == 0.352);
   CHECK(s.plant.noise_lateral == 0.005);
@@ -319,6 +366,12 @@ TEST_CASE("Unknown keys are errors that name the key path", "[scenario][bad-inpu
              StartsWith("obstacles[1].r | obstacles[1].r: unknown key"));
   CHECK_THAT(error_of(R"({"simulation": {"noise": {"sed": 3}}})"),
              StartsWith("simulation.noise.sed | simulation.noise.sed: unknown key"));
+  CHECK_THAT(error_of(R"({"plant": {"sed": 3}})"),
+             StartsWith("plant.sed | plant.sed: unknown key (expected one of: vehicle, "
+                        "internal_step_s, delay_steps,"));
+  CHECK_THAT(error_of(R"({"plant": {"vehicle": {"wheelbase": 0.3}}})"),
+             StartsWith("plant.vehicle.wheelbase | plant.vehicle.wheelbase: unknown key "
+                        "(expected one of: wheelbase_m,"));
   CHECK_THAT(error_of(R"({"start": {"pose": {"x": 3}}})"),
              StartsWith("start.pose.x | start.pose.x: unknown key"));
   CHECK_THAT(error_of(R"({"horizon": 3, "horizon": 4})"),
@@ -351,6 +404,16 @@ TEST_CASE("Values of the wrong type are errors that name the key path", "[scenar
              StartsWith("path.waypoints[1][1] | path.waypoints[1][1]: expected a number"));
   CHECK_THAT(error_of(R"({"path": {"csv": 5}})"),
              StartsWith("path.csv | path.csv: expected a file name (string)"));
+  CHECK_THAT(error_of(R"({"controller": {"linearisation": 1}})"),
+             StartsWith("controller.linearisation | controller.linearisation: expected \"fixed\" "
+                        "or \"moving\""));
+  CHECK_THAT(error_of(R"({"controller": {"weights": {"slack_linear": null}}})"),
+             Equals("controller.weights.slack_linear | controller.weights.slack_linear: expected "
+                    "a number, got null null"));
+  CHECK_THAT(error_of(R"({"controller": {"longitudinal": "on"}})"),
+             StartsWith("controller.longitudinal | controller.longitudinal: expected a boolean "
+                        "(the shorthand for {\"enabled\": ...}) or an object"));
+  // A renamed key's error names the key as written.
   CHECK_THAT(error_of(R"({"controller": {"linearization": 1}})"),
              StartsWith("controller.linearization | controller.linearization: expected \"fixed\" "
                         "or \"moving\""));
@@ -359,29 +422,58 @@ TEST_CASE("Values of the wrong type are errors that name the key path", "[scenar
                     "null null"));
   CHECK_THAT(error_of(R"({"simulation": {"noise": {"seed": 1.5}}})"),
              StartsWith("simulation.noise.seed | simulation.noise.seed: expected an integer"));
+  CHECK_THAT(error_of(R"({"plant": {"seed": 1.5}})"),
+             StartsWith("plant.seed | plant.seed: expected an integer"));
+  CHECK_THAT(error_of(R"({"controller": {"qp": {"max_iterations": 1e3}}})"),
+             StartsWith("controller.qp.max_iterations | controller.qp.max_iterations: expected an "
+                        "integer"));
 }
 
 TEST_CASE("Values out of range are errors that name the key path and the value",
           "[scenario][bad-input]") {
+  // The rules are the library's own (the settings tables), in the key's unit.
   CHECK_THAT(error_of(R"({"controller": {"horizon": 0}})"),
-             Equals("controller.horizon | controller.horizon: must be >= 1, got 0"));
+             Equals("controller.horizon | controller.horizon: must be in [1, 100] "
+                    "(limits::max_horizon), got 0"));
   CHECK_THAT(error_of(R"({"controller": {"horizon": 100000}})"),
-             Equals("controller.horizon | controller.horizon: must be <= 100, got 100000"));
-  CHECK_THAT(
-      error_of(R"({"controller": {"sample_time_s": 0}})"),
-      Equals("controller.sample_time_s | controller.sample_time_s: must be >= 0.001, got 0"));
+             Equals("controller.horizon | controller.horizon: must be in [1, 100] "
+                    "(limits::max_horizon), got 100000"));
+  CHECK_THAT(error_of(R"({"controller": {"sample_time_s": 0}})"),
+             Equals("controller.sample_time_s | controller.sample_time_s: must be finite and >= "
+                    "0.001 (limits::min_sample_time), got 0"));
+  CHECK_THAT(error_of(R"({"controller": {"max_steer_increment_deg": -1}})"),
+             Equals("controller.max_steer_increment_deg | controller.max_steer_increment_deg: "
+                    "must be finite and > 0, got -1"));
   CHECK_THAT(error_of(R"({"controller": {"max_steer_step_rad": -0.1}})"),
-             Equals("controller.max_steer_step_rad | controller.max_steer_step_rad: must be > 0, "
-                    "got -0.1"));
+             Equals("controller.max_steer_step_rad | controller.max_steer_step_rad: must be "
+                    "finite and > 0, got -0.1"));
   CHECK_THAT(error_of(R"({"controller": {"delay_steps": -1}})"),
-             Equals("controller.delay_steps | controller.delay_steps: must be >= 0, got -1"));
+             Equals("controller.delay_steps | controller.delay_steps: must be in [0, 100] "
+                    "(limits::max_delay_steps), got -1"));
+  CHECK_THAT(error_of(R"({"controller": {"body_points_per_side": 1}})"),
+             Equals("controller.body_points_per_side | controller.body_points_per_side: must be "
+                    "in [2, 10] (limits::max_body_points_per_side), got 1"));
   CHECK_THAT(error_of(R"({"controller": {"weights": {"steer_rate": 0}}})"),
-             Equals("controller.weights.steer_rate | controller.weights.steer_rate: must be > 0, "
-                    "got 0"));
+             Equals("controller.weights.steer_rate | controller.weights.steer_rate: must be "
+                    "finite and > 0, got 0"));
   CHECK_THAT(error_of(R"({"controller": {"weights": {"e_y": -1}}})"),
-             Equals("controller.weights.e_y | controller.weights.e_y: must be >= 0, got -1"));
-  CHECK_THAT(error_of(R"({"controller": {"linearization": "ltv"}})"),
-             Equals("controller.linearization | controller.linearization: must be \"fixed\" or "
+             Equals("controller.weights.e_y | controller.weights.e_y: must be finite and >= 0, "
+                    "got -1"));
+  CHECK_THAT(error_of(R"({"controller": {"qp": {"zero_tol": 1}}})"),
+             Equals("controller.qp.zero_tol | controller.qp.zero_tol: must be in (0, 1), got 1"));
+  // A rule between two fields (QpSettings::validate()), named by its key.
+  CHECK_THAT(error_of(R"({"controller": {"qp": {"prox_eps_min": 0.1}}})"),
+             Equals("controller.qp.prox_eps_min | controller.qp.prox_eps_min: must be <= "
+                    "prox_eps, got 0.1"));
+  CHECK_THAT(error_of(R"({"controller": {"projection": {"max_iterations": 0}}})"),
+             Equals("controller.projection.max_iterations | controller.projection.max_iterations: "
+                    "must be in [1, 100] (limits::max_projection_iterations), got 0"));
+  CHECK_THAT(
+      error_of(R"({"controller": {"longitudinal": {"standstill_speed_m_s": -1}}})"),
+      Equals("controller.longitudinal.standstill_speed_m_s | "
+             "controller.longitudinal.standstill_speed_m_s: must be finite and >= 0, got -1"));
+  CHECK_THAT(error_of(R"({"controller": {"linearisation": "ltv"}})"),
+             Equals("controller.linearisation | controller.linearisation: must be \"fixed\" or "
                     "\"moving\", got \"ltv\""));
   CHECK_THAT(error_of(R"({"controller": {"discretization": "rk4"}})"),
              Equals("controller.discretization | controller.discretization: must be \"euler\" or "
@@ -389,10 +481,13 @@ TEST_CASE("Values out of range are errors that name the key path and the value",
   CHECK_THAT(error_of(R"({"vehicle": {"max_steer_deg": 90}})"),
              Equals("vehicle.max_steer_deg | vehicle.max_steer_deg: must be in (0, 90), got 90"));
   CHECK_THAT(error_of(R"({"vehicle": {"wheelbase_m": 0}})"),
-             Equals("vehicle.wheelbase_m | vehicle.wheelbase_m: must be > 0, got 0"));
+             Equals("vehicle.wheelbase_m | vehicle.wheelbase_m: must be finite and > 0, got 0"));
   CHECK_THAT(error_of(R"({"vehicle": {"length_m": 0.05}})"),
-             Equals("vehicle.rear_overhang_m | vehicle.rear_overhang_m: must be < "
-                    "vehicle.length_m (0.05), got 0.065"));
+             Equals("vehicle.rear_overhang_m | vehicle.rear_overhang_m: must be < length (0.05), "
+                    "got 0.065"));
+  CHECK_THAT(error_of(R"({"plant": {"vehicle": {"length_m": 0.05}}})"),
+             Equals("plant.vehicle.rear_overhang_m | plant.vehicle.rear_overhang_m: must be < "
+                    "length (0.05), got 0.065"));
   CHECK_THAT(error_of(R"({"speed_m_s": 0})"), Equals("speed_m_s | speed_m_s: must be > 0, got 0"));
   CHECK_THAT(error_of(R"({"road": {"left_m": 0}})"),
              Equals("road.left_m | road.left_m: must be > 0, got 0"));
@@ -403,14 +498,31 @@ TEST_CASE("Values out of range are errors that name the key path and the value",
   CHECK_THAT(error_of(R"({"obstacles": [{"x_m": 1, "y_m": 0, "width_m": -0.1}]})"),
              Equals("obstacles[0].width_m | obstacles[0].width_m: must be >= 0, got -0.1"));
   CHECK_THAT(error_of(R"({"simulation": {"distance_m": -1}})"),
-             Equals("simulation.distance_m | simulation.distance_m: must be >= 0, got -1"));
+             Equals("simulation.distance_m | simulation.distance_m: must be finite and >= 0 (0: a "
+                    "lap of a closed path, to the end of an open one), got -1"));
   CHECK_THAT(error_of(R"({"simulation": {"max_time_s": 0}})"),
-             Equals("simulation.max_time_s | simulation.max_time_s: must be > 0, got 0"));
+             Equals("simulation.max_time_s | simulation.max_time_s: must be finite and > 0, got "
+                    "0"));
+  CHECK_THAT(error_of(R"({"plant": {"vehicle": {"wheelbase_m": -0.3}}})"),
+             Equals("plant.vehicle.wheelbase_m | plant.vehicle.wheelbase_m: must be finite and > "
+                    "0, got -0.3"));
   CHECK_THAT(error_of(R"({"simulation": {"plant_wheelbase_m": -0.3}})"),
-             Equals("simulation.plant_wheelbase_m | simulation.plant_wheelbase_m: must be > 0, "
-                    "got -0.3"));
+             Equals("simulation.plant_wheelbase_m | simulation.plant_wheelbase_m: must be finite "
+                    "and > 0, got -0.3"));
+  CHECK_THAT(error_of(R"({"plant": {"noise_lateral_m": -0.01}})"),
+             Equals("plant.noise_lateral_m | plant.noise_lateral_m: must be finite and >= 0, got "
+                    "-0.01"));
+  CHECK_THAT(error_of(R"({"plant": {"noise_yaw_deg": -1}})"),
+             Equals("plant.noise_yaw_deg | plant.noise_yaw_deg: must be finite and >= 0, got -1"));
+  CHECK_THAT(error_of(R"({"plant": {"internal_step_s": -1}})"),
+             Equals("plant.internal_step_s | plant.internal_step_s: must be finite and >= 0 (0: "
+                    "dt / 10), got -1"));
+  CHECK_THAT(error_of(R"({"plant": {"internal_step_s": 1e-9}})"),
+             Equals("plant.internal_step_s | plant.internal_step_s: must be >= dt / 100000 = "
+                    "5e-07 s (dt = 0.05 s), got 1e-09"));
   CHECK_THAT(error_of(R"({"simulation": {"noise": {"e_y_m": -0.01}}})"),
-             Equals("simulation.noise.e_y_m | simulation.noise.e_y_m: must be >= 0, got -0.01"));
+             Equals("simulation.noise.e_y_m | simulation.noise.e_y_m: must be finite and >= 0, "
+                    "got -0.01"));
   CHECK_THAT(error_of(R"({"simulation": {"noise": {"seed": -1}}})"),
              Equals("simulation.noise.seed | simulation.noise.seed: must be >= 0, got -1"));
   CHECK_THAT(error_of(R"({"path": {"csv": "a.csv", "scale": 0}})"),
@@ -497,16 +609,137 @@ TEST_CASE("Overrides are applied before parsing and validated like the file", "[
   CHECK(s.name == "swept");
   CHECK(s.plant.seed == 7u);
   CHECK_THROWS_WITH(load_scenario(f, {"controller.horizon=0"}),
-                    Equals("controller.horizon: must be >= 1, got 0"));
+                    Equals("controller.horizon: must be in [1, 100] (limits::max_horizon), got 0"));
   CHECK_THROWS_WITH(load_scenario(f, {"controller.horizn=3"}),
                     StartsWith("controller.horizn: unknown key"));
   CHECK_THROWS_WITH(load_scenario(f, {"horizon"}), Contains("expected KEY=VALUE"));
   CHECK_THROWS_WITH(load_scenario(f, {"name.x=1"}), Contains("not an object"));
 }
 
+// The keys of the previous release that the settings tables renamed: each is read for one release
+// as its new key (the same resolved scenario, every value), with one warning naming both.
+TEST_CASE("Renamed keys are read as their new keys, with a warning each", "[scenario]") {
+  struct Case {
+    const char* old_json;
+    const char* new_json;
+    const char* old_key;
+    const char* new_key;
+  };
+  const Case cases[] = {
+      {R"({"controller": {"max_steer_step_rad": 0.03490658503988659}})",
+       R"({"controller": {"max_steer_increment_deg": 2}})", "controller.max_steer_step_rad",
+       "controller.max_steer_increment_deg"},
+      {R"({"controller": {"linearization": "moving"}})",
+       R"({"controller": {"linearisation": "moving"}})", "controller.linearization",
+       "controller.linearisation"},
+      {R"({"controller": {"discretization": "exact"}})",
+       R"({"controller": {"discretisation": "exact"}})", "controller.discretization",
+       "controller.discretisation"},
+      {R"({"controller": {"max_qp_iterations": 77}})",
+       R"({"controller": {"qp": {"max_iterations": 77}}})", "controller.max_qp_iterations",
+       "controller.qp.max_iterations"},
+      {R"({"controller": {"longitudinal": true, "stage_length_m": 0.2}})",
+       R"({"controller": {"longitudinal": {"enabled": true, "stage_length_m": 0.2}}})",
+       "controller.stage_length_m", "controller.longitudinal.stage_length_m"},
+      {R"({"controller": {"stage_length_m": 0.3}})",
+       R"({"controller": {"longitudinal": {"stage_length_m": 0.3}}})", "controller.stage_length_m",
+       "controller.longitudinal.stage_length_m"},
+      {R"({"controller": {"longitudinal": true, "max_accel_step_m_s2": 7}})",
+       R"({"controller": {"longitudinal": {"enabled": true, "max_accel_increment_m_s2": 7}}})",
+       "controller.max_accel_step_m_s2", "controller.longitudinal.max_accel_increment_m_s2"},
+      {R"({"controller": {"weights": {"slack": 12.5}}})",
+       R"({"controller": {"weights": {"slack_linear": 12.5}}})", "controller.weights.slack",
+       "controller.weights.slack_linear"},
+      {R"({"simulation": {"delay_steps": 2}})", R"({"plant": {"delay_steps": 2}})",
+       "simulation.delay_steps", "plant.delay_steps"},
+      {R"({"simulation": {"plant_wheelbase_m": 0.352}})",
+       R"({"plant": {"vehicle": {"wheelbase_m": 0.352}}})", "simulation.plant_wheelbase_m",
+       "plant.vehicle.wheelbase_m"},
+      {R"({"simulation": {"plant_steer_time_constant_s": 0.1}})",
+       R"({"plant": {"vehicle": {"steer_time_constant_s": 0.1}}})",
+       "simulation.plant_steer_time_constant_s", "plant.vehicle.steer_time_constant_s"},
+      {R"({"simulation": {"plant_accel_time_constant_s": 0.2}})",
+       R"({"plant": {"accel_time_constant_s": 0.2}})", "simulation.plant_accel_time_constant_s",
+       "plant.accel_time_constant_s"},
+      {R"({"simulation": {"noise": {"e_y_m": 0.005}}})", R"({"plant": {"noise_lateral_m": 0.005}})",
+       "simulation.noise.e_y_m", "plant.noise_lateral_m"},
+      {R"({"simulation": {"noise": {"yaw_deg": 0.5}}})", R"({"plant": {"noise_yaw_deg": 0.5}})",
+       "simulation.noise.yaw_deg", "plant.noise_yaw_deg"},
+      {R"({"controller": {"longitudinal": true}, "simulation": {"noise": {"speed_m_s": 0.01}}})",
+       R"({"controller": {"longitudinal": true}, "plant": {"noise_speed_m_s": 0.01}})",
+       "simulation.noise.speed_m_s", "plant.noise_speed_m_s"},
+      {R"({"simulation": {"noise": {"seed": 7}}})", R"({"plant": {"seed": 7}})",
+       "simulation.noise.seed", "plant.seed"}};
+  for (const Case& c : cases) {
+    INFO(c.old_json);
+    const Scenario a = parse_scenario(c.old_json);
+    const Scenario b = parse_scenario(c.new_json);
+    CHECK(scenario_to_json(a) == scenario_to_json(b));
+    CHECK(b.warnings.empty());
+    REQUIRE(a.warnings.size() == 1);
+    CHECK(a.warnings[0].key == c.old_key);
+    CHECK(a.warnings[0].new_key == c.new_key);
+    CHECK_THAT(a.warnings[0].message,
+               StartsWith(std::string(c.old_key) + " is deprecated: it is " + c.new_key));
+  }
+  // The old key's radians are the new key's degrees, bit for bit where a decimal of degrees reads
+  // back as them (pi/90 is 2 degrees); else the nearest such radians (0.0175 has none).
+  CHECK(parse_scenario(cases[0].old_json).controller.max_steer_increment == 0.03490658503988659);
+  const double near = parse_scenario(R"({"controller": {"max_steer_step_rad": 0.0175}})")
+                          .controller.max_steer_increment;
+  CHECK(std::abs(near - 0.0175) <= 4 * std::numeric_limits<double>::epsilon() * 0.0175);
+  // Every old key at once, as the example files had them: one warning each.
+  const Scenario all = parse_scenario(R"({"controller": {"max_steer_step_rad": 0.05,
+      "linearization": "fixed", "discretization": "euler", "max_qp_iterations": 400,
+      "longitudinal": true, "stage_length_m": 0.1, "max_accel_step_m_s2": 5,
+      "weights": {"slack": 10}}, "simulation": {"delay_steps": 1, "plant_wheelbase_m": 0.3,
+      "plant_steer_time_constant_s": 0.05, "plant_accel_time_constant_s": 0.1,
+      "noise": {"e_y_m": 0.01, "yaw_deg": 1, "speed_m_s": 0.02, "seed": 5}}})");
+  CHECK(all.warnings.size() == 15);
+  CHECK(all.controller.longitudinal.enabled);
+  CHECK(all.plant.seed == 5u);
+  CHECK(all.plant.vehicle.wheelbase == 0.3);
+  CHECK(all.vehicle.wheelbase == 0.32);
+}
+
+TEST_CASE("A renamed key together with its new key, and renamed keys in --set",
+          "[scenario][bad-input]") {
+  CHECK(error_of(R"({"controller": {"linearization": "fixed", "linearisation": "moving"}})") ==
+        "controller.linearization | controller.linearization: is the old name of "
+        "controller.linearisation, which is given too: give controller.linearisation only");
+  CHECK(error_of(R"({"simulation": {"noise": {"seed": 3}}, "plant": {"seed": 4}})")
+            .rfind("simulation.noise.seed | ", 0) == 0);
+  TempDir dir("renamed");
+  const std::string f = dir.write(
+      "s.json",
+      R"({"controller": {"max_steer_step_rad": 0.05}, "simulation": {"noise": {"seed": 2}}})");
+  // --set with the new key replaces the file's old one; with an old key it warns as in a file.
+  const Scenario s = load_scenario(
+      f, {"controller.max_steer_increment_deg=2", "controller.max_qp_iterations=300"});
+  CHECK(s.controller.max_steer_increment == 2 * kPi / 180);
+  CHECK(s.controller.qp.max_iterations == 300);
+  REQUIRE(s.warnings.size() == 3);
+  CHECK(s.warnings[0].key == "controller.max_steer_step_rad");
+  CHECK(s.warnings[1].key == "simulation.noise.seed");
+  CHECK(s.warnings[2].key == "controller.max_qp_iterations");
+  CHECK_THAT(s.warnings[2].message, StartsWith("--set controller.max_qp_iterations is deprecated"));
+  // A key given twice (the file and --set) warns once.
+  CHECK(load_scenario(f, {"simulation.noise.seed=9"}).warnings.size() == 2);
+  CHECK(load_scenario(f, {"simulation.noise.seed=9"}).plant.seed == 9u);
+  CHECK_THROWS_WITH(load_scenario(f, {"controller.max_steer_step_rad=0"}),
+                    Equals("controller.max_steer_step_rad: must be finite and > 0, got 0"));
+  CHECK_THROWS_WITH(load_scenario(f, {"controller.max_qp_iterations=0"}),
+                    Equals("controller.max_qp_iterations: must be >= 1, got 0"));
+  // The boolean form of controller.longitudinal takes a member set with --set.
+  const std::string g = dir.write("l.json", R"({"controller": {"longitudinal": true}})");
+  const Scenario l = load_scenario(g, {"controller.longitudinal.stage_length_m=0.25"});
+  CHECK(l.controller.longitudinal.enabled);
+  CHECK(l.controller.longitudinal.stage_length == 0.25);
+}
+
 TEST_CASE("The resolved scenario round-trips through its JSON", "[scenario]") {
   const Scenario a = parse_scenario(R"({"name": "rt", "start": {"e_y_m": 0.4},
-      "obstacles": [{"x_m": 2, "y_m": 0.03}], "controller": {"linearization": "moving"},
+      "obstacles": [{"x_m": 2, "y_m": 0.03}], "controller": {"linearisation": "moving"},
       "road": {"right_m": 0.7}})");
   const std::string text = scenario_to_json(a);
   const Scenario b = parse_scenario(text);
@@ -525,7 +758,7 @@ TEST_CASE("Angles in degrees round-trip to the same radians", "[scenario]") {
     const std::string text =
         "{\"vehicle\": {\"max_steer_deg\": " + fmt::format("{}", std::min(deg, 89.0)) +
         ", \"max_steer_rate_deg_s\": " + fmt::format("{}", deg) +
-        "}, \"simulation\": {\"noise\": {\"yaw_deg\": " + fmt::format("{}", deg) + "}}}";
+        "}, \"plant\": {\"noise_yaw_deg\": " + fmt::format("{}", deg) + "}}";
     const Scenario a = parse_scenario(text);
     CHECK(a.vehicle.max_steer_rate == deg * kPi / 180.0);
     const Scenario b = parse_scenario(scenario_to_json(a));
@@ -765,7 +998,7 @@ TEST_CASE("controller.min_speed_m_s: a speed below it is refused, naming speed_m
   CHECK(parse_scenario(R"({"speed_m_s": 0.04, "controller": {"min_speed_m_s": 0.02}})")
             .controller.min_speed == 0.02);
   CHECK(error_of(R"({"controller": {"min_speed_m_s": 0}})") ==
-        "controller.min_speed_m_s | controller.min_speed_m_s: must be > 0, got 0");
+        "controller.min_speed_m_s | controller.min_speed_m_s: must be finite and > 0, got 0");
 }
 
 // Each controller.corridor key reaches the settings of the controller built from the scenario.
@@ -787,7 +1020,8 @@ TEST_CASE("controller.corridor keys reach the controller's CorridorSettings", "[
 
 TEST_CASE("A bad controller.corridor value is refused, naming its key", "[scenario][bad-input]") {
   CHECK(error_of(R"({"controller": {"corridor": {"turn_weight": -1}}})") ==
-        "controller.corridor.turn_weight | controller.corridor.turn_weight: must be >= 0, got -1");
+        "controller.corridor.turn_weight | controller.corridor.turn_weight: must be finite and "
+        ">= 0, got -1");
   CHECK(error_of(R"({"controller": {"corridor": {"relevance_distance_m": 0}}})") ==
         "controller.corridor.relevance_distance_m | controller.corridor.relevance_distance_m: "
         "must be > 0, got 0");
@@ -796,29 +1030,31 @@ TEST_CASE("A bad controller.corridor value is refused, naming its key", "[scenar
         "be >= 0, got -0.1");
   CHECK(error_of(R"({"controller": {"corridor": {"boundary_samples": 0}}})") ==
         "controller.corridor.boundary_samples | controller.corridor.boundary_samples: must be "
-        ">= 1, got 0");
+        "in [1, 50] (limits::max_boundary_samples), got 0");
   CHECK(error_of(R"({"controller": {"corridor": {"boundary_samples": 2.5}}})") ==
         "controller.corridor.boundary_samples | controller.corridor.boundary_samples: expected "
         "an integer, got a number 2.5");
   CHECK(error_of(R"({"controller": {"corridor": {"match_tolerance_m": "x"}}})") ==
         "controller.corridor.match_tolerance_m | controller.corridor.match_tolerance_m: "
-        "expected a number, got a string \"x\"");
+        "expected a number or null (none), got a string \"x\"");
   CHECK(error_of(R"({"controller": {"corridor": {"use_path_widths": 1}}})") ==
         "controller.corridor.use_path_widths | controller.corridor.use_path_widths: expected a "
         "boolean (true or false), got an integer 1");
   CHECK_THAT(error_of(R"({"controller": {"corridor": {"road_left_m": 1}}})"),
              StartsWith("controller.corridor.road_left_m | controller.corridor.road_left_m: "
-                        "unknown key (expected one of: turn_weight, relevance_distance_m"));
+                        "unknown key (expected one of: use_path_widths, center_tolerance_m, "
+                        "turn_weight, relevance_distance_m"));
 }
 
 TEST_CASE("Longitudinal keys reach the controller, the vehicle and the plant", "[scenario]") {
   const Scenario s = parse_scenario(R"({"speed_m_s": 3.0,
       "vehicle": {"max_accel_m_s2": 1.5, "max_decel_m_s2": 6.0, "max_lat_accel_m_s2": 4.5},
       "start": {"s_m": 0.5, "speed_m_s": 0.0},
-      "controller": {"longitudinal": true, "stage_length_m": 0.2, "max_accel_step_m_s2": 7.0,
+      "controller": {"longitudinal": {"enabled": true, "stage_length_m": 0.2,
+                                      "max_accel_increment_m_s2": 7.0},
                      "weights": {"speed": 2.0, "accel": 0.5, "accel_rate": 0.25}},
-      "simulation": {"plant_accel_time_constant_s": 0.2, "stop_time_s": 1.5,
-                     "noise": {"speed_m_s": 0.01}}})");
+      "simulation": {"stop_time_s": 1.5},
+      "plant": {"accel_time_constant_s": 0.2, "noise_speed_m_s": 0.01}})");
   CHECK(s.vehicle.max_accel == 1.5);
   CHECK(s.vehicle.max_decel == 6.0);
   CHECK(s.vehicle.max_lat_accel == 4.5);
@@ -846,14 +1082,22 @@ TEST_CASE("Longitudinal keys reach the controller, the vehicle and the plant", "
 
 TEST_CASE("Bad longitudinal keys are refused, naming the key", "[scenario][bad-input]") {
   CHECK(error_of(R"({"vehicle": {"max_decel_m_s2": 0}})") ==
-        "vehicle.max_decel_m_s2 | vehicle.max_decel_m_s2: must be > 0, got 0");
+        "vehicle.max_decel_m_s2 | vehicle.max_decel_m_s2: must be finite and > 0, got 0");
   CHECK(error_of(R"({"vehicle": {"max_lat_accel_m_s2": -1}})") ==
-        "vehicle.max_lat_accel_m_s2 | vehicle.max_lat_accel_m_s2: must be > 0, got -1");
+        "vehicle.max_lat_accel_m_s2 | vehicle.max_lat_accel_m_s2: must be > 0 (inf: none), got "
+        "-1");
   CHECK(error_of(R"({"start": {"speed_m_s": -0.5}, "controller": {"longitudinal": true}})") ==
         "start.speed_m_s | start.speed_m_s: must be >= 0, got -0.5");
   CHECK(error_of(R"({"start": {"speed_m_s": 0.5}})").rfind("start.speed_m_s | ", 0) == 0);
+  CHECK(error_of(R"({"plant": {"noise_speed_m_s": 0.1}})").rfind("plant.noise_speed_m_s | ", 0) ==
+        0);
   CHECK(error_of(R"({"simulation": {"noise": {"speed_m_s": 0.1}}})")
             .rfind("simulation.noise.speed_m_s | ", 0) == 0);
+  CHECK(error_of(R"({"controller": {"longitudinal": {"enabled": true,
+                                                      "max_accel_increment_m_s2": 1}}})") ==
+        "controller.longitudinal.max_accel_increment_m_s2 | "
+        "controller.longitudinal.max_accel_increment_m_s2: must be 0 or >= "
+        "vehicle.max_decel_m_s2 (4), got 1");
   CHECK(error_of(R"({"controller": {"longitudinal": true, "max_accel_step_m_s2": 1}})")
             .rfind("controller.max_accel_step_m_s2 | ", 0) == 0);
   CHECK(error_of(R"({"controller": {"longitudinal": 1}})").rfind("controller.longitudinal | ", 0) ==
@@ -882,20 +1126,32 @@ TEST_CASE("path.speed_limits_m_s: one per waypoint, null for none", "[scenario]"
 // same as the library's validate(), and a run has at most limits::max_run_steps steps.
 TEST_CASE("Size-like and time-like keys have the library's bounds", "[scenario][bad-input]") {
   CHECK_THAT(error_of(R"({"controller": {"horizon": 101}})"),
-             Equals("controller.horizon | controller.horizon: must be <= 100, got 101"));
+             Equals("controller.horizon | controller.horizon: must be in [1, 100] "
+                    "(limits::max_horizon), got 101"));
   CHECK_THAT(error_of(R"({"controller": {"sample_time_s": 1e-7}})"),
-             Equals("controller.sample_time_s | controller.sample_time_s: must be >= 0.001, got "
-                    "1e-07"));
+             Equals("controller.sample_time_s | controller.sample_time_s: must be finite and >= "
+                    "0.001 (limits::min_sample_time), got 1e-07"));
   CHECK_THAT(error_of(R"({"controller": {"delay_steps": 1000000000}})"),
-             StartsWith("controller.delay_steps | controller.delay_steps: must be <= 100"));
-  CHECK_THAT(error_of(R"({"simulation": {"delay_steps": 101}})"),
-             StartsWith("simulation.delay_steps | simulation.delay_steps: must be <= 100"));
+             StartsWith("controller.delay_steps | controller.delay_steps: must be in [0, 100]"));
+  CHECK_THAT(error_of(R"({"plant": {"delay_steps": 101}})"),
+             StartsWith("plant.delay_steps | plant.delay_steps: must be in [0, 100]"));
+  CHECK_THAT(
+      error_of(R"({"controller": {"max_obstacles": 1001}})"),
+      StartsWith("controller.max_obstacles | controller.max_obstacles: must be in [0, 1000]"));
+  // QpSettings alone allows more working-set changes; a controller's are bounded
+  // (ControllerSettings::validate()).
+  CHECK_THAT(error_of(R"({"controller": {"qp": {"max_iterations": 1001}}})"),
+             Equals("controller.qp.max_iterations | controller.qp.max_iterations: must be <= "
+                    "1000 (limits::max_controller_qp_iterations), got 1001"));
+  CHECK_THAT(error_of(R"({"controller": {"qp": {"max_iterations": 4294967296}}})"),
+             StartsWith("controller.qp.max_iterations | controller.qp.max_iterations: must be <= "
+                        "2147483647 (the field's integer type)"));
   CHECK_THAT(error_of(R"({"controller": {"max_qp_iterations": 1001}})"),
              StartsWith("controller.max_qp_iterations | controller.max_qp_iterations: must be <= "
                         "1000"));
   CHECK_THAT(error_of(R"({"controller": {"corridor": {"boundary_samples": 10000}}})"),
              StartsWith("controller.corridor.boundary_samples | controller.corridor."
-                        "boundary_samples: must be <= 50"));
+                        "boundary_samples: must be in [1, 50]"));
   // 1e-3 s x 1e6 steps = 1000 s.
   CHECK_THAT(
       error_of(R"({"controller": {"sample_time_s": 0.001}, "simulation": {"max_time_s": 1001}})"),

@@ -82,7 +82,7 @@ if(PATHMPC_BUILD_TESTS)
   # The steering lag declared (0.1 s) but the plant's twice as slow, with the measured wheel angle
   # given to the controller at every step (issue 14): still no collision.
   pathmpc_sim_test(RUN NAME lag_mismatch_measured RC 0
-    ARGS "${_scenarios}/thesis_obstacles.json|--set|vehicle.steer_time_constant_s=0.1|--set|simulation.plant_steer_time_constant_s=0.2|--set|simulation.measure_steering=true"
+    ARGS "${_scenarios}/thesis_obstacles.json|--set|vehicle.steer_time_constant_s=0.1|--set|plant.vehicle.steer_time_constant_s=0.2|--set|simulation.measure_steering=true"
     CHECKS "collisions==0|road_departure==false|min_clearance_m>=0")
 
   # tau = 0 reproduces the results of the model without the actuator lag (commit d56ef1b) bit for
@@ -119,13 +119,35 @@ if(PATHMPC_BUILD_TESTS)
   pathmpc_log_digest_test(curved_preview ${_scenarios}/montecarlo_ideal_22.json
     c1d9940b8287dfa5239019f19feffffd511a74944a5b2e602202d77c43ac919a)
   pathmpc_log_digest_test(exact_moving_delay
-    "${_scenarios}/thesis_obstacles.json|--set|controller.linearization=moving|--set|controller.discretization=exact|--set|controller.delay_steps=2|--set|simulation.delay_steps=2"
+    "${_scenarios}/thesis_obstacles.json|--set|controller.linearisation=moving|--set|controller.discretisation=exact|--set|controller.delay_steps=2|--set|plant.delay_steps=2"
     4f36f240eac6a99f3fd9c2e2ec0e6478f75963614a7631d642a1268bdb916bb8)
 
-  # --set values: pi/90, pi/80 and pi/30 [rad] per step.
-  set(_pi90 0.03490658503988659)
-  set(_pi80 0.039269908169872414)
-  set(_pi30 0.10471975511965977)
+  # Renamed keys (the previous release's names, tools/test_data/renamed_keys.json is
+  # thesis_obstacles.json as it was) still work, each with a warning on stderr, and give the same
+  # run as the new keys: the log's digest is regression_thesis_obstacles's.
+  add_test(NAME pathmpc_sim:renamed_keys_same_run
+    COMMAND ${CMAKE_COMMAND} -DSIM=$<TARGET_FILE:pathmpc-sim> -DARGS=${_data}/renamed_keys.json
+            -DOUT=${_work}/renamed_keys_same_run
+            -DEXPECT_SHA256=bb0a96b030520b62993528a8a7d71e3bca34e1f665bd1caad65bd0493ac024ff
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/check_log_digest.cmake)
+  set_tests_properties(pathmpc_sim:renamed_keys_same_run PROPERTIES LABELS "tool;regression"
+    TIMEOUT 120)
+  pathmpc_sim_test(RUN NAME renamed_keys_warn RC 0
+    ARGS "${_data}/renamed_keys.json|--set|controller.max_qp_iterations=400|--set|simulation.noise.seed=3"
+    STDERR "renamed_keys.json: warning: controller.max_steer_step_rad is deprecated: it is controller.max_steer_increment_deg \\(in degrees\\) now; the old key will be removed in the next release\n.*warning: simulation.noise.e_y_m is deprecated: it is plant.noise_lateral_m now.*warning: --set controller.max_qp_iterations is deprecated: it is controller.qp.max_iterations now"
+    CHECKS "completed==true|collisions==0")
+  # docs/scenario-format.md's settings tables are the settings structs' own (generated).
+  add_test(NAME docs:scenario_settings_tables
+    COMMAND ${CMAKE_COMMAND} -DSIM=$<TARGET_FILE:pathmpc-sim>
+            -DDOC=${PROJECT_SOURCE_DIR}/docs/scenario-format.md
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/check_settings_docs.cmake)
+  set_tests_properties(docs:scenario_settings_tables PROPERTIES LABELS "docs;tool" TIMEOUT 60)
+
+  # --set values: pi/90, pi/80 and pi/30 [rad] per step, in degrees (each read back as exactly
+  # that many radians).
+  set(_pi90 2)
+  set(_pi80 2.25)
+  set(_pi30 6)
 
   # Recovery from +-0.4 m (thesis Fig. 7): requirement (1).
   pathmpc_sim_test(RUN NAME thesis_track_plus RC 0 ARGS ${_scenarios}/thesis_track_0.4.json
@@ -152,7 +174,7 @@ if(PATHMPC_BUILD_TESTS)
   pathmpc_sim_test(RUN NAME thesis_fig9_obstacles RC 0
     ARGS ${_scenarios}/thesis_fig9_obstacles.json CHECKS "name==thesis-fig9-obstacles")
   pathmpc_sim_test(RUN NAME thesis_fig9_obstacles_pi90 RC 0
-    ARGS "${_scenarios}/thesis_fig9_obstacles.json|--set|controller.max_steer_step_rad=${_pi90}")
+    ARGS "${_scenarios}/thesis_fig9_obstacles.json|--set|controller.max_steer_increment_deg=${_pi90}")
   pathmpc_thesis_check(NAME thesis_obstacles RUNS thesis_obstacles ARGS obstacles)
   pathmpc_thesis_check(NAME thesis_fig9_obstacles RUNS thesis_fig9_obstacles ARGS obstacles)
   pathmpc_thesis_check(NAME thesis_fig9_obstacles_pi90 RUNS thesis_fig9_obstacles_pi90
@@ -180,7 +202,7 @@ if(PATHMPC_BUILD_TESTS)
   foreach(_du pi80 pi30)
     foreach(_lin fixed moving)
       pathmpc_sim_test(RUN NAME thesis_linearisation_${_lin}_${_du} RC 0
-        ARGS "${_scenarios}/thesis_linearisation_${_lin}.json|--set|controller.max_steer_step_rad=${_${_du}}|--set|vehicle.max_steer_rate_deg_s=${_servo_${_du}}")
+        ARGS "${_scenarios}/thesis_linearisation_${_lin}.json|--set|controller.max_steer_increment_deg=${_${_du}}|--set|vehicle.max_steer_rate_deg_s=${_servo_${_du}}")
     endforeach()
     pathmpc_thesis_check(NAME thesis_linearisation_${_du} ARGS no-worse obstacles
       RUNS thesis_linearisation_fixed_${_du} thesis_linearisation_moving_${_du})
@@ -228,14 +250,14 @@ if(PATHMPC_BUILD_TESTS)
   pathmpc_sim_test(RUN NAME set_override RC 0
     ARGS "${_scenarios}/thesis_track_0.4.json|--set|controller.weights.steer=0.1|--set|name=\"swept\""
     CHECKS "name==swept|completed==true")
-  # Exit 1: did not complete (time limit) / collided (Np 10 at 1 degree per step: the obstacle is
-  # seen too late to steer around; the thesis's Np 25 at pi/90 now avoids all three with the body
-  # constraints).
+  # Exit 1: did not complete (time limit) / collided (Np 10 at 0.0175 rad, 1.0027 deg, per step:
+  # the obstacle is seen too late to steer around; the thesis's Np 25 at pi/90 now avoids all three
+  # with the body constraints; at exactly 1 deg the body just clears them).
   pathmpc_sim_test(RUN NAME not_completed RC 1
     ARGS "${_scenarios}/thesis_track_0.4.json|--set|simulation.max_time_s=1"
     CHECKS "completed==false|termination==max_time reached")
   pathmpc_sim_test(RUN NAME collision RC 1
-    ARGS "${_scenarios}/thesis_obstacles.json|--set|controller.horizon=10|--set|controller.max_steer_step_rad=0.0175"
+    ARGS "${_scenarios}/thesis_obstacles.json|--set|controller.horizon=10|--set|controller.max_steer_increment_deg=1.0026761414789407"
     CHECKS "completed==true|collisions>0|min_clearance_m<0|reference_point_collisions>0|reference_point_min_clearance_m<0")
   # Exit 1 from the body alone: its front left corner starts 0.015 m into an obstacle (along x;
   # 0.02 across) that the rear-axle centre, 0.28 m from the obstacle inflated by w/2, never
@@ -255,7 +277,7 @@ if(PATHMPC_BUILD_TESTS)
   pathmpc_sim_test(NAME bad_wrong_type RC 2 ARGS ${_data}/wrong_type.json
     STDERR "wrong_type.json: controller.horizon: expected an integer, got a string \"25\"")
   pathmpc_sim_test(NAME bad_out_of_range RC 2 ARGS ${_data}/out_of_range.json
-    STDERR "out_of_range.json: controller.horizon: must be >= 1, got 0")
+    STDERR "out_of_range.json: controller.horizon: must be in \\[1, 100\\] \\(limits::max_horizon\\), got 0")
   pathmpc_sim_test(NAME bad_missing_file RC 2 ARGS ${_data}/no_such_scenario.json
     STDERR "cannot open scenario file '[^']*no_such_scenario.json'")
   pathmpc_sim_test(NAME bad_malformed_csv RC 2 ARGS ${_data}/malformed_csv.json
@@ -265,8 +287,8 @@ if(PATHMPC_BUILD_TESTS)
   pathmpc_sim_test(NAME bad_invalid_json RC 2 ARGS ${_data}/invalid_json.json
     STDERR "invalid JSON: parse error at line 3")
   pathmpc_sim_test(NAME bad_set_value RC 2
-    ARGS "${_scenarios}/thesis_track_0.4.json|--set|controller.linearization=ltv"
-    STDERR "controller.linearization: must be \"fixed\" or \"moving\", got \"ltv\"")
+    ARGS "${_scenarios}/thesis_track_0.4.json|--set|controller.linearisation=ltv"
+    STDERR "controller.linearisation: must be \"fixed\" or \"moving\", got \"ltv\"")
   pathmpc_sim_test(NAME bad_no_arguments RC 2 ARGS "" STDERR "no scenario file given")
   pathmpc_sim_test(NAME bad_unknown_option RC 2
     ARGS "${_scenarios}/thesis_track_0.4.json|--fast" STDERR "unknown option '--fast'")

@@ -76,8 +76,8 @@ struct GeneratorSettings {
   double wheelbase_error_pct{10.0};    ///< wheelbase: plant = l (1 + u), |u| <= this %
   Range lag_s{0.03, 0.10};             ///< lag, lag_unmodelled: the plant's steering time constant
   int max_delay_steps{2};              ///< lag, lag_unmodelled and delay: 0..this steps
-  Range noise_e_y_m{0.0, 0.01};        ///< noise: simulation.noise.e_y_m
-  Range noise_yaw_deg{0.0, 1.0};       ///< noise: simulation.noise.yaw_deg
+  Range noise_e_y_m{0.0, 0.01};        ///< noise: plant.noise_lateral_m
+  Range noise_yaw_deg{0.0, 1.0};       ///< noise: plant.noise_yaw_deg
   Range surprise_speed_m_s{0.5, 3.0};  ///< surprise: the cruise (and start) speed
   /// surprise: the distance from the body's front to the obstacle when it appears, as a multiple
   /// of the braking distance at max_decel from the cruise speed

@@ -31,6 +31,7 @@ namespace {
 
 constexpr const char* kUsage =
     "usage: pathmpc-sim SCENARIO.json [--out DIR] [--quiet] [--set KEY=VALUE]... [--no-plot]\n"
+    "       pathmpc-sim --describe-settings\n"
     "\n"
     "Runs the scenario in closed loop (MPC controller + simulated vehicle) and writes\n"
     "DIR/log.csv, DIR/summary.json and DIR/trajectory.png; prints the summary on stdout.\n"
@@ -38,8 +39,9 @@ constexpr const char* kUsage =
     "  --out DIR        output folder (default: pathmpc-sim-out/<scenario name>)\n"
     "  --quiet          no progress or notes on stderr\n"
     "  --set KEY=VALUE  override a scenario key before it is checked, e.g.\n"
-    "                   --set controller.horizon=35 --set controller.linearization=moving\n"
+    "                   --set controller.horizon=35 --set controller.linearisation=moving\n"
     "  --no-plot        do not write or draw the figure\n"
+    "  --describe-settings  print the reference tables of the settings' keys (Markdown)\n"
     "  --help, --version\n"
     "\n"
     "Exit status: 0 completed, or stopped before a closed road, without collision or leaving\n"
@@ -112,6 +114,9 @@ int parse_arguments(int argc, char** argv, Arguments& args) {
       return 0;
     } else if (a == "--version") {
       fmt::print("pathmpc-sim {}\n", pathmpc::kVersionString);
+      return 0;
+    } else if (a == "--describe-settings") {
+      fmt::print("{}", pathmpc::tools::settings_reference_markdown());
       return 0;
     } else if (a == "--quiet" || a == "-q") {
       args.quiet = true;
@@ -186,6 +191,12 @@ std::string plot(const pathmpc::tools::Scenario& sc, const pathmpc::tools::RunRe
   return "";
 }
 
+/// A warning on stderr for each renamed key the scenario used (once per key; also with --quiet).
+void print_warnings(const pathmpc::tools::Scenario& sc, const std::string& file) {
+  for (const pathmpc::tools::ScenarioWarning& w : sc.warnings)
+    fmt::print(stderr, "pathmpc-sim: {}: warning: {}\n", file, w.message);
+}
+
 /// A note on stderr for each setting the tool derived that departs from the library's default
 /// (docs/scenario-format.md "Settings the tool derives"; summary.json lists them all).
 void print_derived_settings(const pathmpc::tools::Scenario& sc) {
@@ -210,6 +221,7 @@ int main_checked(int argc, char** argv) {
     fmt::print(stderr, "pathmpc-sim: {}: {}\n", args.scenario_file, e.what());
     return 2;
   }
+  print_warnings(sc, args.scenario_file);
   if (!args.quiet) print_derived_settings(sc);
   // The name is the scenario's text; as a folder it must stay inside pathmpc-sim-out/.
   const std::string out_dir = args.out_dir.empty()

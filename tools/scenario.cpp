@@ -10,9 +10,12 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <limits>
+#include <map>
 #include <set>
 #include <sstream>
 
@@ -276,26 +279,249 @@ Enum parse_choice(const json& v, const std::string& key, const char* a, Enum ea,
   throw ScenarioError(key, fmt::format("must be \"{}\" or \"{}\", got {}", a, b, show(v)));
 }
 
-/// vehicle.*: the VehicleParameters of the controller and (unless simulation.* overrides them)
-/// of the plant.
-void parse_vehicle(Object o, VehicleParameters<double>& v) {
-  o.number("wheelbase_m", v.wheelbase, gt(0));
-  o.number("width_m", v.width, gt(0));
-  o.number("length_m", v.length, gt(0));
-  o.number("rear_overhang_m", v.rear_overhang, ge(0));
-  o.degrees("max_steer_deg", v.max_steer, open(0, 90));
-  o.degrees("max_steer_rate_deg_s", v.max_steer_rate, gt(0));
-  o.number("steer_time_constant_s", v.steer_time_constant, ge(0));
-  o.number("max_accel_m_s2", v.max_accel, gt(0));
-  o.number("max_decel_m_s2", v.max_decel, gt(0));
-  std::optional<double> lat;
-  o.optional_number("max_lat_accel_m_s2", lat, gt(0));
-  if (lat) v.max_lat_accel = *lat;
-  o.finish();
-  if (!(v.rear_overhang < v.length))
+// ---- The library's settings structs, read and written through their tables --------------------
+// (include/pathmpc/settings_table.hpp): a field's key is its name plus its unit's suffix, a
+// nested struct is an object, and the accepted values are the table's rules; the struct's own
+// validate() then checks the rules that relate two fields.
+
+/// A unit as the file writes it: the key's suffix, the symbol, and whether the file gives degrees
+/// for the library's radians.
+struct FileUnit {
+  const char* suffix;
+  const char* symbol;
+  bool degrees;
+};
+
+FileUnit file_unit(Unit u) {
+  switch (u) {
+    case Unit::metre:
+      return {"_m", "m", false};
+    case Unit::second:
+      return {"_s", "s", false};
+    case Unit::metre_per_second:
+      return {"_m_s", "m/s", false};
+    case Unit::metre_per_second2:
+      return {"_m_s2", "m/s²", false};
+    case Unit::radian:
+      return {"_deg", "deg", true};
+    case Unit::radian_per_second:
+      return {"_deg_s", "deg/s", true};
+    default:  // counts, samples, stages and weights: no suffix
+      return {"", unit_symbol(u), false};
+  }
+}
+
+/// The factor from the library's unit to the file's (180 / pi for degrees), for messages only:
+/// values are converted by radians_from_degrees() and degrees_for_json().
+double display_scale(Unit u) { return file_unit(u).degrees ? 180.0 / pi<double>() : 1.0; }
+
+/// The key of a table row: the field's name and its unit's suffix.
+template <typename Row>
+std::string key_of(const Row& row) {
+  return std::string(row.name) + file_unit(row.unit).suffix;
+}
+
+/// Fields that a scenario sets through other keys, not as keys of their struct's object: the key
+/// that sets them ("" for every other field).
+std::string set_elsewhere(const char* owner, const char* field) {
+  struct Entry {
+    const char* owner;
+    const char* field;
+    const char* by;
+  };
+  static constexpr Entry kEntries[] = {{"CorridorSettings", "road_left", "road.left_m"},
+                                       {"CorridorSettings", "road_right", "road.right_m"},
+                                       {"LongitudinalSettings", "cruise_speed", "speed_m_s"},
+                                       {"SimulationSettings", "speed", "speed_m_s"},
+                                       {"SimulationSettings", "road_left", "road.left_m"},
+                                       {"SimulationSettings", "road_right", "road.right_m"}};
+  for (const Entry& e : kEntries)
+    if (std::strcmp(e.owner, owner) == 0 && std::strcmp(e.field, field) == 0) return e.by;
+  return "";
+}
+
+template <typename E>
+std::string choice_list() {
+  const auto& values = EnumValues<E>::values;
+  std::string list;
+  for (std::size_t i = 0; i < values.size(); ++i)
+    list += fmt::format("{}\"{}\"", i == 0 ? "" : (i + 1 == values.size() ? " or " : ", "),
+                        to_string(values[i]));
+  return list;
+}
+
+/// A number in the row's unit of the file (degrees converted), null for +inf where the rule
+/// admits it; checked against the row's rule, named by key.
+template <typename Row>
+double read_number(const json& v, const std::string& key, const Row& row) {
+  const bool degrees = file_unit(row.unit).degrees;
+  double value = infinity<double>();
+  if (!v.is_null() || !row.rule.admits_infinity()) {
+    if (!v.is_number())
+      wrong_type(key, row.rule.admits_infinity() ? "a number or null (none)" : "a number", v);
+    value = v.get<double>();
+    if (!std::isfinite(value))
+      throw ScenarioError(key, fmt::format("must be finite, got {}", show(v)));
+    if (degrees) value = radians_from_degrees(value);
+  }
+  if (!row.rule.admits(value))
     throw ScenarioError(
-        o.key("rear_overhang_m"),
-        fmt::format("must be < vehicle.length_m ({}), got {}", v.length, v.rear_overhang));
+        key, fmt::format("must be {}, got {}", row.rule.text(display_scale(row.unit)), show(v)));
+  return value;
+}
+
+/// An integer of the field's type, checked against the row's rule.
+template <typename Int, typename Row>
+Int read_integer(const json& v, const std::string& key, const Row& row) {
+  if (!v.is_number_integer()) wrong_type(key, "an integer", v);
+  const bool is_unsigned = v.is_number_unsigned();
+  const double value = is_unsigned ? double(v.get<std::uint64_t>()) : double(v.get<std::int64_t>());
+  if (!row.rule.admits(value))
+    throw ScenarioError(key, fmt::format("must be {}, got {}", row.rule.text(), show(v)));
+  const bool fits =
+      is_unsigned ? v.get<std::uint64_t>() <= std::uint64_t(std::numeric_limits<Int>::max())
+                  : v.get<std::int64_t>() >= std::int64_t(std::numeric_limits<Int>::min()) &&
+                        v.get<std::int64_t>() <= std::int64_t(std::numeric_limits<Int>::max());
+  if (!fits)
+    throw ScenarioError(key, fmt::format("must be <= {} (the field's integer type), got {}",
+                                         std::numeric_limits<Int>::max(), show(v)));
+  return static_cast<Int>(v.get<std::int64_t>());
+}
+
+template <typename E>
+E read_choice(const json& v, const std::string& key) {
+  const std::string list = choice_list<E>();
+  if (!v.is_string()) wrong_type(key, list.c_str(), v);
+  for (const E e : EnumValues<E>::values)
+    if (v.get<std::string>() == to_string(e)) return e;
+  throw ScenarioError(key, fmt::format("must be {}, got {}", list, show(v)));
+}
+
+template <typename T>
+void read_settings(Object o, T& t);
+
+/// One field from its key's value.
+template <typename Row, typename M>
+void read_setting(const json& v, const std::string& key, const Row& row, M& out) {
+  if constexpr (has_settings_table<M>::value) {
+    if constexpr (std::is_same_v<M, LongitudinalSettings<double>>) {
+      if (v.is_boolean()) {  // "longitudinal": true, the shorthand for {"enabled": true}
+        out.enabled = v.get<bool>();
+        return;
+      }
+      if (!v.is_object())
+        wrong_type(key, "a boolean (the shorthand for {\"enabled\": ...}) or an object", v);
+    }
+    read_settings(Object(v, key), out);
+  } else if constexpr (std::is_same_v<M, bool>) {
+    if (!v.is_boolean()) wrong_type(key, "a boolean (true or false)", v);
+    out = v.get<bool>();
+  } else if constexpr (is_choice<M>::value) {
+    out = read_choice<M>(v, key);
+  } else if constexpr (pathmpc::detail::is_optional_setting<M>::value) {
+    out = read_number(v, key, row);
+  } else if constexpr (std::is_same_v<M, std::uint64_t>) {
+    if (!v.is_number_integer()) wrong_type(key, "an integer", v);
+    if (!v.is_number_unsigned())
+      throw ScenarioError(key, fmt::format("must be >= 0, got {}", show(v)));
+    out = v.get<std::uint64_t>();
+  } else if constexpr (std::is_integral_v<M>) {
+    out = read_integer<M>(v, key, row);
+  } else {
+    static_assert(std::is_floating_point_v<M>, "a setting of a type the file format lacks");
+    out = static_cast<M>(read_number(v, key, row));
+  }
+}
+
+/// The key path (relative to T's object) and the unit of T's field `field` ("qp.max_iterations":
+/// a field of a nested struct); false when T has no such field.
+template <typename T>
+bool field_key(const std::string& field, std::string& key, Unit& unit) {
+  const std::size_t dot = field.find('.');
+  const std::string head = field.substr(0, dot);
+  bool found = false;
+  T::settings_table().for_each([&](const auto& row) {
+    using M = typename std::decay_t<decltype(row)>::Member;
+    if (found || head != row.name) return;
+    if constexpr (has_settings_table<M>::value) {
+      std::string sub;
+      if (dot != std::string::npos && field_key<M>(field.substr(dot + 1), sub, unit)) {
+        key = head + "." + sub;
+        found = true;
+      }
+    } else if (dot == std::string::npos) {
+      key = key_of(row);
+      unit = row.unit;
+      found = true;
+    }
+  });
+  return found;
+}
+
+/// The members of T's object (the object at `o`): every row's key, then T::validate() for the
+/// rules between fields, each error named by its key.
+template <typename T>
+void read_settings(Object o, T& t) {
+  const auto table = T::settings_table();
+  table.for_each([&](const auto& row) {
+    if (!set_elsewhere(table.owner, row.name).empty()) return;
+    const std::string name = key_of(row);
+    if (const json* v = o.get(name.c_str()))
+      read_setting(*v, o.key(name.c_str()), row, t.*(row.member));
+  });
+  o.finish();
+  try {
+    t.validate();
+  } catch (const SettingError& e) {
+    std::string key;
+    Unit unit = Unit::none;
+    if (e.owner() != table.owner || !field_key<T>(e.field(), key, unit))
+      throw ScenarioError(o.path(), e.what());
+    const double scale = display_scale(unit);
+    const std::string value = scale == 1.0 ? pathmpc::detail::format_number(e.value())
+                                           : pathmpc::detail::format_rounded(e.value() * scale);
+    throw ScenarioError(o.key(key.c_str()), fmt::format("must be {}, got {}", e.rule(), value));
+  }
+}
+
+template <typename T>
+json settings_json(const T& t, const T* baseline = nullptr);
+
+/// A field's value as the file writes it: degrees for radians (the shortest that reads back to
+/// the same radians), null for +inf, the name of a choice, an object for a nested struct.
+template <typename Row, typename M>
+json setting_json(const Row& row, const M& v) {
+  if constexpr (has_settings_table<M>::value) {
+    return settings_json(v);
+  } else if constexpr (std::is_same_v<M, bool> || std::is_same_v<M, std::uint64_t>) {
+    return json(v);
+  } else if constexpr (is_choice<M>::value) {
+    return json(to_string(v));
+  } else if constexpr (pathmpc::detail::is_optional_setting<M>::value) {
+    return v ? setting_json(row, *v) : json(nullptr);
+  } else if constexpr (std::is_integral_v<M>) {
+    return json(std::int64_t(v));
+  } else {
+    const double d = double(v);
+    if (std::isinf(d) && d > 0) return json(nullptr);
+    return json(file_unit(row.unit).degrees ? degrees_for_json(d) : d);
+  }
+}
+
+/// T's object: every field that has a key; with a baseline, only the fields that differ from it
+/// (plant.vehicle: what the plant has of its own).
+template <typename T>
+json settings_json(const T& t, const T* baseline) {
+  json j = json::object();
+  const auto table = T::settings_table();
+  table.for_each([&](const auto& row) {
+    using M = typename std::decay_t<decltype(row)>::Member;
+    if (!set_elsewhere(table.owner, row.name).empty()) return;
+    if constexpr (!has_settings_table<M>::value)
+      if (baseline && t.*(row.member) == baseline->*(row.member)) return;
+    j[key_of(row)] = setting_json(row, t.*(row.member));
+  });
+  return j;
 }
 
 void parse_path(Object o, PathSpec& p, const std::string& base_dir) {
@@ -387,91 +613,24 @@ void parse_obstacles(const json& a, std::vector<ObstacleSpec>& out) {
   }
 }
 
-void parse_weights(Object o, CostWeights<double>& w) {
-  o.number("e_y", w.e_y, ge(0));
-  o.number("e_psi", w.e_psi, ge(0));
-  o.number("steer", w.steer, ge(0));
-  o.number("steer_rate", w.steer_rate, gt(0));
-  o.number("slack", w.slack_linear, ge(0));
-  o.number("slack_quadratic", w.slack_quadratic, gt(0));
-  o.number("terminal_e_y", w.terminal_e_y, ge(0));
-  o.number("terminal_e_psi", w.terminal_e_psi, ge(0));
-  o.number("speed", w.speed, ge(0));
-  o.number("accel", w.accel, ge(0));
-  o.number("accel_rate", w.accel_rate, gt(0));
-  o.finish();
+/// simulation.*: the run's SimulationSettings but for the speed and the road edges (speed_m_s,
+/// road), at the scenario's defaults (SimulationSpec).
+sim::SimulationSettings<double> simulation_settings_of(const SimulationSpec& s) {
+  sim::SimulationSettings<double> ss;
+  ss.distance = s.distance_m;
+  ss.max_time = s.max_time_s;
+  ss.measure_steering = s.measure_steering;
+  ss.stop_time = s.stop_time_s;
+  return ss;
 }
 
-/// controller.corridor.*: the corridor planner's CorridorSettings (the road edges come from the
-/// `road` section, as the path's widths).
-void parse_corridor(Object o, CorridorSettings<double>& c) {
-  o.number("turn_weight", c.turn_weight, ge(0));
-  o.number("relevance_distance_m", c.relevance_distance, gt(0));
-  o.number("preview_distance_m", c.preview_distance, ge(0));
-  o.number("preview_clearance_m", c.preview_clearance, ge(0));
-  o.number("center_tolerance_m", c.center_tolerance, ge(0));
-  o.integer("boundary_samples", c.boundary_samples, 1, limits::max_boundary_samples);
-  o.number("match_tolerance_m", c.match_tolerance, ge(0));
-  o.boolean("use_path_widths", c.use_path_widths);
-  o.finish();
-}
-
-void parse_controller(Object o, ControllerSettings<double>& c) {
-  o.number("sample_time_s", c.sample_time, ge(limits::min_sample_time));
-  o.integer("horizon", c.horizon, 1, limits::max_horizon);
-  if (const json* w = o.get("weights")) parse_weights(Object(*w, o.key("weights")), c.weights);
-  o.number("max_steer_step_rad", c.max_steer_increment, gt(0));
-  if (const json* v = o.get("linearization"))
-    c.linearisation = parse_choice(*v, o.key("linearization"), "fixed", Linearisation::fixed,
-                                   "moving", Linearisation::moving);
-  if (const json* v = o.get("discretization"))
-    c.discretisation = parse_choice(*v, o.key("discretization"), "euler", Discretisation::euler,
-                                    "exact", Discretisation::exact);
-  o.number("safety_margin_m", c.safety_margin, ge(0));
-  o.integer("delay_steps", c.delay_steps, 0, limits::max_delay_steps);
-  o.boolean("steer_reference_from_curvature", c.steer_reference_from_curvature);
-  o.integer("max_qp_iterations", c.qp.max_iterations, 1, limits::max_controller_qp_iterations);
-  o.number("min_speed_m_s", c.min_speed, gt(0));
-  o.boolean("longitudinal", c.longitudinal.enabled);
-  o.number("stage_length_m", c.longitudinal.stage_length, ge(0));
-  o.number("max_accel_step_m_s2", c.longitudinal.max_accel_increment, ge(0));
-  if (const json* v = o.get("corridor")) parse_corridor(Object(*v, o.key("corridor")), c.corridor);
-  o.finish();
-}
-
-/// The plant's own values where simulation.* sets them (else the vehicle's).
-struct PlantOverrides {
-  std::optional<double> wheelbase;            ///< simulation.plant_wheelbase_m
-  std::optional<double> steer_time_constant;  ///< simulation.plant_steer_time_constant_s
-};
-
-/// simulation.*: the run's length, and the plant's delay, wheelbase, steering lag and
-/// measurement noise.
-void parse_simulation(Object o, SimulationSpec& s, sim::PlantSettings<double>& plant,
-                      PlantOverrides& overrides) {
-  o.number("distance_m", s.distance_m, ge(0));
-  o.number("max_time_s", s.max_time_s, gt(0));
-  o.boolean("measure_steering", s.measure_steering);
-  o.integer("delay_steps", plant.delay_steps, 0, limits::max_delay_steps);
-  o.optional_number("plant_wheelbase_m", overrides.wheelbase, gt(0));
-  o.optional_number("plant_steer_time_constant_s", overrides.steer_time_constant, ge(0));
-  o.number("plant_accel_time_constant_s", plant.accel_time_constant, ge(0));
-  o.number("stop_time_s", s.stop_time_s, ge(0));
-  if (const json* n = o.get("noise")) {
-    Object no(*n, o.key("noise"));
-    no.number("e_y_m", plant.noise_lateral, ge(0));
-    no.degrees("yaw_deg", plant.noise_yaw, ge(0));
-    no.number("speed_m_s", plant.noise_speed, ge(0));
-    if (const json* seed = no.get("seed")) {
-      const std::string k = no.key("seed");
-      if (!seed->is_number_integer()) wrong_type(k, "an integer", *seed);
-      if (!seed->is_number_unsigned())
-        throw ScenarioError(k, fmt::format("must be >= 0, got {}", show(*seed)));
-      plant.seed = seed->get<std::uint64_t>();
-    }
-    no.finish();
-  }
-  o.finish();
+void parse_simulation(Object o, SimulationSpec& s) {
+  sim::SimulationSettings<double> ss = simulation_settings_of(s);
+  read_settings(std::move(o), ss);
+  s.distance_m = ss.distance;
+  s.max_time_s = ss.max_time;
+  s.measure_steering = ss.measure_steering;
+  s.stop_time_s = ss.stop_time;
 }
 
 /// Fits the path with the effective road edges as its widths.
@@ -565,18 +724,28 @@ void check_consistency(Scenario& sc) {
       !(sc.start.s_m < p.length()))
     throw ScenarioError("simulation.distance_m",
                         "0 means \"to the end of the path\", but the start is at its end");
+  // The plant's internal step against the sample time (Plant::step() would refuse it).
+  try {
+    sc.plant.validate_internal_step(sc.controller.sample_time);
+  } catch (const SettingError& e) {
+    throw ScenarioError(
+        "plant.internal_step_s",
+        fmt::format("must be {}, got {}", e.rule(), pathmpc::detail::format_number(e.value())));
+  }
+  // MpcController's own check (its constructor would refuse the settings).
   const double inc = sc.controller.longitudinal.max_accel_increment;
   if (inc > 0 && inc < sc.vehicle.max_decel)
-    throw ScenarioError("controller.max_accel_step_m_s2",
+    throw ScenarioError("controller.longitudinal.max_accel_increment_m_s2",
                         fmt::format("must be 0 or >= vehicle.max_decel_m_s2 ({}), got {}",
                                     sc.vehicle.max_decel, inc));
   if (sc.plant.noise_speed > 0 && !sc.controller.longitudinal.enabled)
-    throw ScenarioError("simulation.noise.speed_m_s",
-                        "needs controller.longitudinal: true (without it the speed is constant)");
+    throw ScenarioError("plant.noise_speed_m_s",
+                        "needs controller.longitudinal.enabled (without longitudinal control the "
+                        "speed is constant)");
   if (sc.start.speed_m_s && !sc.controller.longitudinal.enabled)
     throw ScenarioError("start.speed_m_s",
-                        "needs controller.longitudinal: true (without it the speed is the "
-                        "constant speed_m_s)");
+                        "needs controller.longitudinal.enabled (without longitudinal control the "
+                        "speed is the constant speed_m_s)");
   // Below min_speed every step() refuses (invalid_input): say so instead of running a car that
   // never steers. With longitudinal control any speed >= 0 works.
   if (!sc.controller.longitudinal.enabled && sc.speed_m_s < sc.controller.min_speed)
@@ -590,6 +759,10 @@ void check_consistency(Scenario& sc) {
 void derive_settings(Scenario& sc) {
   const ControllerSettings<double> lib;
   ControllerSettings<double>& c = sc.controller;
+  // The file's values (the library's where it gives none) are the least each can be.
+  const double max_distance = c.projection.max_distance;
+  const double search_window = c.projection.search_window;
+  const Index max_obstacles = c.max_obstacles;
   // The road edges are the path's widths (build_path): a projection must reach across the
   // widest road, or a car still on the road would be "too far from the path".
   const ReferencePath<double>& p = sc.reference_path;
@@ -598,21 +771,19 @@ void derive_settings(Scenario& sc) {
     const double si = p.waypoint_s(i);
     widest = std::max({widest, p.width_left(si), p.width_right(si)});
   }
-  c.projection.max_distance = std::max(lib.projection.max_distance, 1.5 * widest);
+  c.projection.max_distance = std::max(max_distance, 1.5 * widest);
   // The local search must cover what the car travels between two projections, with room.
   const double travel = sc.speed_m_s * c.sample_time;
-  c.projection.search_window = std::max(lib.projection.search_window, 4.0 * travel);
+  c.projection.search_window = std::max(search_window, 4.0 * travel);
   // Room for every obstacle, so that set_obstacles() does not allocate.
-  c.max_obstacles = std::max<Index>(lib.max_obstacles, Index(sc.obstacles.size()));
+  c.max_obstacles = std::max<Index>(max_obstacles, Index(sc.obstacles.size()));
   sc.derived = {
       {"projection.max_distance", c.projection.max_distance, lib.projection.max_distance,
-       fmt::format("max({}, 1.5 x the widest road half-width {} m)", lib.projection.max_distance,
-                   widest)},
+       fmt::format("max({}, 1.5 x the widest road half-width {} m)", max_distance, widest)},
       {"projection.search_window", c.projection.search_window, lib.projection.search_window,
-       fmt::format("max({}, 4 x speed_m_s x sample_time_s = 4 x {} m)",
-                   lib.projection.search_window, travel)},
+       fmt::format("max({}, 4 x speed_m_s x sample_time_s = 4 x {} m)", search_window, travel)},
       {"max_obstacles", double(c.max_obstacles), double(lib.max_obstacles),
-       fmt::format("max({}, the number of obstacles {})", lib.max_obstacles, sc.obstacles.size()),
+       fmt::format("max({}, the number of obstacles {})", max_obstacles, sc.obstacles.size()),
        true}};
 }
 
@@ -731,11 +902,141 @@ std::vector<std::string> split_key(const std::string& key) {
   return parts;
 }
 
-void apply_override(json& doc, const std::string& assignment) {
+// ---- Keys of the previous release: accepted, with a warning, until the next one ---------------
+
+/// A key renamed by the release that gave every library setting its C++ name as key; `radians`:
+/// the old key gave radians where the new one gives degrees.
+struct RenamedKey {
+  const char* old_key;
+  const char* new_key;
+  bool radians;
+};
+
+constexpr RenamedKey kRenamedKeys[] = {
+    {"controller.max_steer_step_rad", "controller.max_steer_increment_deg", true},
+    {"controller.linearization", "controller.linearisation", false},
+    {"controller.discretization", "controller.discretisation", false},
+    {"controller.max_qp_iterations", "controller.qp.max_iterations", false},
+    {"controller.stage_length_m", "controller.longitudinal.stage_length_m", false},
+    {"controller.max_accel_step_m_s2", "controller.longitudinal.max_accel_increment_m_s2", false},
+    {"controller.weights.slack", "controller.weights.slack_linear", false},
+    {"simulation.delay_steps", "plant.delay_steps", false},
+    {"simulation.plant_wheelbase_m", "plant.vehicle.wheelbase_m", false},
+    {"simulation.plant_steer_time_constant_s", "plant.vehicle.steer_time_constant_s", false},
+    {"simulation.plant_accel_time_constant_s", "plant.accel_time_constant_s", false},
+    {"simulation.noise.e_y_m", "plant.noise_lateral_m", false},
+    {"simulation.noise.yaw_deg", "plant.noise_yaw_deg", false},
+    {"simulation.noise.speed_m_s", "plant.noise_speed_m_s", false},
+    {"simulation.noise.seed", "plant.seed", false}};
+
+/// For the key paths that hold a renamed key's value: the key as it was written, so that an error
+/// in the value names it.
+using MovedKeys = std::map<std::string, std::string>;
+
+void add_warning(std::vector<ScenarioWarning>& warnings, const RenamedKey& r, const char* how) {
+  for (const ScenarioWarning& w : warnings)
+    if (w.key == r.old_key) return;  // once per key
+  warnings.push_back({r.old_key, r.new_key,
+                      fmt::format("{}{} is deprecated: it is {}{} now; the old key will be removed "
+                                  "in the next release",
+                                  how, r.old_key, r.new_key, r.radians ? " (in degrees)" : "")});
+}
+
+/// The value at a dotted key path, nullptr when absent.
+json* find_key(json& doc, const std::string& key) {
+  json* node = &doc;
+  for (const std::string& part : split_key(key)) {
+    if (!node->is_object()) return nullptr;
+    const auto it = node->find(part);
+    if (it == node->end()) return nullptr;
+    node = &*it;
+  }
+  return node;
+}
+
+void erase_key(json& doc, const std::string& key) {
+  const std::size_t dot = key.rfind('.');
+  json* parent = dot == std::string::npos ? &doc : find_key(doc, key.substr(0, dot));
+  if (parent && parent->is_object()) parent->erase(key.substr(dot + 1));
+}
+
+/// The object under which `key`'s last component goes, made where missing; the boolean form of
+/// controller.longitudinal becomes its object form {"enabled": ...}.
+json& parent_object(json& doc, const std::string& key) {
+  json* node = &doc;
+  const std::vector<std::string> parts = split_key(key);
+  std::string at;
+  for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
+    at = join(at, parts[i]);
+    if (!node->contains(parts[i])) (*node)[parts[i]] = json::object();
+    json& next = (*node)[parts[i]];
+    if (next.is_boolean() && at == "controller.longitudinal")
+      next = json{{"enabled", next.get<bool>()}};
+    if (!next.is_object()) wrong_type(at, "an object", next);
+    node = &next;
+  }
+  return *node;
+}
+
+/// An old key's radians as its new key's degrees (the same radians again once read), checked
+/// against the setting's rule first, so that a bad value is reported as it was given.
+json degrees_of_radians(const json& v, const std::string& old_key) {
+  if (!v.is_number()) return v;  // the type error is reported at the (old) key
+  Rule rule;
+  ControllerSettings<double>::settings_table().for_each([&](const auto& row) {
+    if (std::string(row.name) == "max_steer_increment") rule = row.rule;
+  });
+  const double rad = v.get<double>();
+  if (!rule.admits(rad))
+    throw ScenarioError(old_key, fmt::format("must be {}, got {}", rule.text(), show(v)));
+  return degrees_for_json(rad);
+}
+
+/// Moves every renamed key of the document to its new key, with a warning.
+void move_renamed_keys(json& doc, std::vector<ScenarioWarning>& warnings, MovedKeys& moved) {
+  if (!doc.is_object()) return;
+  for (const RenamedKey& r : kRenamedKeys) {
+    const json* old_value = find_key(doc, r.old_key);
+    if (!old_value) continue;
+    if (find_key(doc, r.new_key))
+      throw ScenarioError(r.old_key, fmt::format("is the old name of {}, which is given too: give "
+                                                 "{} only",
+                                                 r.new_key, r.new_key));
+    json value = r.radians ? degrees_of_radians(*old_value, r.old_key) : *old_value;
+    erase_key(doc, r.old_key);
+    parent_object(doc, r.new_key)[split_key(r.new_key).back()] = std::move(value);
+    moved[r.new_key] = r.old_key;
+    add_warning(warnings, r, "");
+  }
+  // simulation.noise held renamed keys only.
+  if (json* noise = find_key(doc, "simulation.noise")) {
+    if (noise->is_object() && !noise->empty())
+      throw ScenarioError(
+          "simulation.noise." + replace_invalid_utf8(noise->begin().key()),
+          "unknown key (simulation.noise is deprecated: its keys e_y_m, yaw_deg, speed_m_s and "
+          "seed are plant.noise_lateral_m, plant.noise_yaw_deg, plant.noise_speed_m_s and "
+          "plant.seed)");
+    if (!noise->is_object()) wrong_type("simulation.noise", "an object", *noise);
+    erase_key(doc, "simulation.noise");
+  }
+}
+
+/// e, named by the key as written where its value came from a renamed key.
+ScenarioError as_written(const ScenarioError& e, const MovedKeys& moved) {
+  const std::string& k = e.key();
+  for (const auto& [now, old] : moved)
+    if (k == now || (k.size() > now.size() && k.compare(0, now.size(), now) == 0 &&
+                     (k[now.size()] == '.' || k[now.size()] == '[')))
+      return ScenarioError(old + k.substr(now.size()), e.message());
+  return e;
+}
+
+void apply_override(json& doc, const std::string& assignment,
+                    std::vector<ScenarioWarning>& warnings, MovedKeys& moved) {
   const auto eq = assignment.find('=');
   if (eq == std::string::npos || eq == 0)
     throw ScenarioError("", fmt::format("--set {}: expected KEY=VALUE", assignment));
-  const std::string key = assignment.substr(0, eq);
+  std::string key = assignment.substr(0, eq);
   const std::string text = assignment.substr(eq + 1);
   if (!valid_utf8(key))
     throw ScenarioError(replace_invalid_utf8(key), "--set: the key is not valid UTF-8");
@@ -750,12 +1051,27 @@ void apply_override(json& doc, const std::string& assignment) {
     const std::string inner = e.key().empty() || e.key()[0] == '[' ? e.key() : "." + e.key();
     throw ScenarioError(key + inner, e.message());
   }
+  for (const RenamedKey& r : kRenamedKeys) {
+    if (key != r.old_key) continue;
+    add_warning(warnings, r, "--set ");
+    if (r.radians) value = degrees_of_radians(value, key);
+    moved[r.new_key] = key;
+    key = r.new_key;
+    break;
+  }
+  // The value replaces the key's old name too (a file that has it, --set with the new name).
+  for (const RenamedKey& r : kRenamedKeys)
+    if (key == r.new_key) erase_key(doc, r.old_key);
   json* node = &doc;
   const std::vector<std::string> parts = split_key(key);
+  std::string at;
   for (std::size_t i = 0; i < parts.size(); ++i) {
     if (parts[i].empty()) throw ScenarioError(key, "--set: empty component in the key");
+    if (node->is_boolean() && at == "controller.longitudinal")  // the shorthand's object form
+      *node = json{{"enabled", node->get<bool>()}};
     if (!node->is_object())
       throw ScenarioError(key, "--set: cannot set a member of a value that is not an object");
+    at = join(at, parts[i]);
     if (i + 1 == parts.size()) {
       (*node)[parts[i]] = value;
     } else {
@@ -765,7 +1081,7 @@ void apply_override(json& doc, const std::string& assignment) {
   }
 }
 
-Scenario parse_document(const json& j, const std::string& base_dir, const std::string& source) {
+Scenario parse_sections(const json& j, const std::string& base_dir, const std::string& source) {
   Scenario sc;
   sc.file = source;
   // A file name is bytes, a scenario name is text (it is written into summary.json).
@@ -773,28 +1089,38 @@ Scenario parse_document(const json& j, const std::string& base_dir, const std::s
                            : replace_invalid_utf8(fs::path(source).stem().string());
   Object top(j, "");
   top.string("name", sc.name);
-  if (const json* v = top.get("vehicle")) parse_vehicle(Object(*v, "vehicle"), sc.vehicle);
+  if (const json* v = top.get("vehicle")) read_settings(Object(*v, "vehicle"), sc.vehicle);
   if (const json* v = top.get("path")) parse_path(Object(*v, "path"), sc.path, base_dir);
   if (const json* v = top.get("road")) parse_road(Object(*v, "road"), sc.road);
   if (const json* v = top.get("start")) parse_start(Object(*v, "start"), sc.start);
   top.number("speed_m_s", sc.speed_m_s, gt(0));
   if (const json* v = top.get("obstacles")) parse_obstacles(*v, sc.obstacles);
-  if (const json* v = top.get("controller"))
-    parse_controller(Object(*v, "controller"), sc.controller);
-  PlantOverrides plant_overrides;
+  if (const json* v = top.get("controller")) read_settings(Object(*v, "controller"), sc.controller);
   if (const json* v = top.get("simulation"))
-    parse_simulation(Object(*v, "simulation"), sc.simulation, sc.plant, plant_overrides);
-  top.finish();
-  // The plant is the controller's vehicle but for a mismatched wheelbase or steering lag.
+    parse_simulation(Object(*v, "simulation"), sc.simulation);
+  // The plant is the controller's vehicle but for what plant.vehicle gives (model mismatch).
   sc.plant.vehicle = sc.vehicle;
-  if (plant_overrides.wheelbase) sc.plant.vehicle.wheelbase = *plant_overrides.wheelbase;
-  if (plant_overrides.steer_time_constant)
-    sc.plant.vehicle.steer_time_constant = *plant_overrides.steer_time_constant;
+  if (const json* v = top.get("plant")) read_settings(Object(*v, "plant"), sc.plant);
+  top.finish();
   sc.controller.longitudinal.cruise_speed = sc.speed_m_s;
   build_path(sc);
   check_consistency(sc);
   derive_settings(sc);
   return sc;
+}
+
+/// The scenario of a document whose renamed keys `moved` already holds (the --set overrides'),
+/// with those warnings.
+Scenario parse_document(json j, const std::string& base_dir, const std::string& source,
+                        std::vector<ScenarioWarning> warnings = {}, MovedKeys moved = {}) {
+  try {
+    move_renamed_keys(j, warnings, moved);
+    Scenario sc = parse_sections(j, base_dir, source);
+    sc.warnings = std::move(warnings);
+    return sc;
+  } catch (const ScenarioError& e) {
+    throw as_written(e, moved);
+  }
 }
 
 }  // namespace
@@ -833,28 +1159,20 @@ Scenario load_scenario(const std::string& file, const std::vector<std::string>& 
     throw ScenarioError("", e.what());
   }
   json doc = parse_json(text, file);
-  for (const std::string& o : overrides) apply_override(doc, o);
+  std::vector<ScenarioWarning> warnings;
+  MovedKeys moved;
+  try {
+    move_renamed_keys(doc, warnings, moved);  // the file's, before --set replaces any
+    for (const std::string& o : overrides) apply_override(doc, o, warnings, moved);
+  } catch (const ScenarioError& e) {
+    throw as_written(e, moved);
+  }
   std::string base = fs::path(file).parent_path().string();
   if (base.empty()) base = ".";
-  return parse_document(doc, base, file);
+  return parse_document(std::move(doc), base, file, std::move(warnings), std::move(moved));
 }
 
 namespace {
-
-json vehicle_json(const Scenario& sc) {
-  const VehicleParameters<double>& v = sc.vehicle;
-  json j = {{"wheelbase_m", v.wheelbase},
-            {"width_m", v.width},
-            {"length_m", v.length},
-            {"rear_overhang_m", v.rear_overhang},
-            {"max_steer_deg", degrees_for_json(v.max_steer)},
-            {"max_steer_rate_deg_s", degrees_for_json(v.max_steer_rate)},
-            {"steer_time_constant_s", v.steer_time_constant},
-            {"max_accel_m_s2", v.max_accel},
-            {"max_decel_m_s2", v.max_decel}};
-  if (std::isfinite(v.max_lat_accel)) j["max_lat_accel_m_s2"] = v.max_lat_accel;
-  return j;
-}
 
 json path_json(const PathSpec& p) {
   json j;
@@ -884,60 +1202,12 @@ json start_json(const StartSpec& s) {
   return j;
 }
 
-json controller_json(const ControllerSettings<double>& c) {
-  const CostWeights<double>& w = c.weights;
-  const CorridorSettings<double>& k = c.corridor;
-  return {{"sample_time_s", c.sample_time},
-          {"horizon", c.horizon},
-          {"weights",
-           {{"e_y", w.e_y},
-            {"e_psi", w.e_psi},
-            {"steer", w.steer},
-            {"steer_rate", w.steer_rate},
-            {"slack", w.slack_linear},
-            {"slack_quadratic", w.slack_quadratic},
-            {"terminal_e_y", w.terminal_e_y},
-            {"terminal_e_psi", w.terminal_e_psi},
-            {"speed", w.speed},
-            {"accel", w.accel},
-            {"accel_rate", w.accel_rate}}},
-          {"max_steer_step_rad", c.max_steer_increment},
-          {"linearization", to_string(c.linearisation)},
-          {"discretization", to_string(c.discretisation)},
-          {"safety_margin_m", c.safety_margin},
-          {"delay_steps", c.delay_steps},
-          {"steer_reference_from_curvature", c.steer_reference_from_curvature},
-          {"max_qp_iterations", c.qp.max_iterations},
-          {"min_speed_m_s", c.min_speed},
-          {"longitudinal", c.longitudinal.enabled},
-          {"stage_length_m", c.longitudinal.stage_length},
-          {"max_accel_step_m_s2", c.longitudinal.max_accel_increment},
-          {"corridor",
-           {{"turn_weight", k.turn_weight},
-            {"relevance_distance_m", k.relevance_distance},
-            {"preview_distance_m", k.preview_distance},
-            {"preview_clearance_m", k.preview_clearance},
-            {"center_tolerance_m", k.center_tolerance},
-            {"boundary_samples", k.boundary_samples},
-            {"match_tolerance_m", k.match_tolerance},
-            {"use_path_widths", k.use_path_widths}}}};
-}
-
-json simulation_json(const Scenario& sc) {
-  const sim::PlantSettings<double>& p = sc.plant;
-  return {{"distance_m", sc.simulation.distance_m},
-          {"max_time_s", sc.simulation.max_time_s},
-          {"measure_steering", sc.simulation.measure_steering},
-          {"delay_steps", p.delay_steps},
-          {"plant_wheelbase_m", p.vehicle.wheelbase},
-          {"plant_steer_time_constant_s", p.vehicle.steer_time_constant},
-          {"plant_accel_time_constant_s", p.accel_time_constant},
-          {"stop_time_s", sc.simulation.stop_time_s},
-          {"noise",
-           {{"e_y_m", p.noise_lateral},
-            {"yaw_deg", degrees_for_json(p.noise_yaw)},
-            {"speed_m_s", p.noise_speed},
-            {"seed", p.seed}}}};
+/// plant.*: the plant's settings, its vehicle as what differs from the `vehicle` section.
+json plant_json(const Scenario& sc) {
+  json j = settings_json(sc.plant);
+  j["vehicle"] = settings_json(sc.plant.vehicle, &sc.vehicle);
+  if (j["vehicle"].empty()) j.erase("vehicle");
+  return j;
 }
 
 }  // namespace
@@ -945,7 +1215,7 @@ json simulation_json(const Scenario& sc) {
 std::string scenario_to_json(const Scenario& sc, int indent) {
   json j;
   j["name"] = sc.name;
-  j["vehicle"] = vehicle_json(sc);
+  j["vehicle"] = settings_json(sc.vehicle);
   j["path"] = path_json(sc.path);
   j["road"] = json::object();
   if (sc.road.left_m) j["road"]["left_m"] = *sc.road.left_m;
@@ -961,9 +1231,139 @@ std::string scenario_to_json(const Scenario& sc, int indent) {
                               {"yaw_deg", o.yaw_deg}});
     if (o.appear_time_s > 0) j["obstacles"].back()["appear_time_s"] = o.appear_time_s;
   }
-  j["controller"] = controller_json(sc.controller);
-  j["simulation"] = simulation_json(sc);
+  j["controller"] = settings_json(sc.controller);
+  j["simulation"] = settings_json(simulation_settings_of(sc.simulation));
+  j["plant"] = plant_json(sc);
   return j.dump(indent, ' ', false, json::error_handler_t::replace);
+}
+
+namespace {
+
+// ---- The reference tables of docs/scenario-format.md, from the settings tables ----------------
+
+/// What a row means in a scenario file beyond the library's description.
+const char* scenario_note(const char* owner, const char* field) {
+  struct Entry {
+    const char* owner;
+    const char* field;
+    const char* note;
+  };
+  static constexpr Entry kEntries[] = {
+      {"ControllerSettings", "sample_time", "; also the simulation's step"},
+      {"ControllerSettings", "delay_steps", "; the plant's own delay is `plant.delay_steps`"},
+      {"ControllerSettings", "min_speed",
+       "; without longitudinal control `speed_m_s` must be at least this, else the file is "
+       "refused"},
+      {"ControllerSettings", "max_obstacles",
+       "; the tool raises it to the number of obstacles (see \"Settings the tool derives\")"},
+      {"ControllerSettings", "longitudinal",
+       "; `true` and `false` are the shorthand for `{\"enabled\": true}` and `{\"enabled\": "
+       "false}`"},
+      {"ProjectionSettings", "max_distance",
+       "; the tool raises it to 1.5 x the widest road half-width (see \"Settings the tool "
+       "derives\")"},
+      {"ProjectionSettings", "search_window",
+       "; the tool raises it to 4 `speed_m_s` `sample_time_s` (see \"Settings the tool "
+       "derives\")"},
+      {"LongitudinalSettings", "max_accel_increment",
+       "; 0 or >= `vehicle.max_decel_m_s2` (the controller refuses less)"},
+      {"PlantSettings", "vehicle",
+       "; an object with the keys of `vehicle`: each one given is the plant's own (model "
+       "mismatch), the others are the `vehicle` section's"}};
+  for (const Entry& e : kEntries)
+    if (std::strcmp(e.owner, owner) == 0 && std::strcmp(e.field, field) == 0) return e.note;
+  return "";
+}
+
+/// text with '|' escaped for a Markdown table cell.
+std::string cell(const std::string& text) {
+  std::string out;
+  for (const char c : text) out += c == '|' ? std::string("\\|") : std::string(1, c);
+  return out;
+}
+
+/// The columns type, unit, default and rule of one row, with the default `v`.
+template <typename Row, typename M>
+std::array<std::string, 4> describe_value(const Row& row, const M& v) {
+  const FileUnit u = file_unit(row.unit);
+  if constexpr (has_settings_table<M>::value) {
+    return {std::is_same_v<M, LongitudinalSettings<double>> ? "object or boolean" : "object", "",
+            "", ""};
+  } else if constexpr (std::is_same_v<M, bool>) {
+    return {"boolean", "", v ? "true" : "false", ""};
+  } else if constexpr (is_choice<M>::value) {
+    return {"string", "", fmt::format("`\"{}\"`", to_string(v)), choice_list<M>()};
+  } else if constexpr (pathmpc::detail::is_optional_setting<M>::value) {
+    return {"number", u.symbol, v ? fmt::format("{}", *v) : std::string("unset"), row.rule.text()};
+  } else if constexpr (std::is_same_v<M, std::uint64_t>) {
+    return {"integer", "", fmt::format("{}", v), ">= 0 (64-bit)"};
+  } else if constexpr (std::is_integral_v<M>) {
+    return {"integer", u.symbol, fmt::format("{}", v), row.rule.text()};
+  } else {
+    const double d = double(v);
+    const std::string shown = std::isinf(d) && d > 0 ? std::string("null (none)")
+                              : u.degrees            ? fmt::format("{}", degrees_for_json(d))
+                                                     : fmt::format("{}", d);
+    return {row.rule.admits_infinity() ? "number or null" : "number", u.symbol, shown,
+            row.rule.text(display_scale(row.unit))};
+  }
+}
+
+template <typename T>
+void describe_settings(std::string& out, const std::string& path, const T& defaults) {
+  const auto table = T::settings_table();
+  out += fmt::format(
+      "<!-- BEGIN settings {} (generated from {}::settings_table() by pathmpc-sim "
+      "--describe-settings; do not edit) -->\n",
+      path, table.owner);
+  out += "| key | field | type | unit | default | rule | meaning |\n";
+  out += "|---|---|---|---|---|---|---|\n";
+  std::string elsewhere;
+  std::vector<std::function<void()>> nested;
+  table.for_each([&](const auto& row) {
+    using M = typename std::decay_t<decltype(row)>::Member;
+    const std::string by = set_elsewhere(table.owner, row.name);
+    if (!by.empty()) {
+      elsewhere += fmt::format("{}`{}` (by `{}`)", elsewhere.empty() ? "" : ", ", row.name, by);
+      return;
+    }
+    const M& v = defaults.*(row.member);
+    std::array<std::string, 4> c = describe_value(row, v);
+    std::string meaning = std::string(row.description) + scenario_note(table.owner, row.name);
+    if constexpr (has_settings_table<M>::value) {
+      if constexpr (std::is_same_v<M, VehicleParameters<double>>) {
+        c[2] = "the `vehicle` section's";
+      } else {
+        const std::string sub = path + "." + row.name;
+        c[2] = fmt::format("see `{}`", sub);
+        nested.push_back([&out, sub, &v] { describe_settings(out, sub, v); });
+      }
+    }
+    out += fmt::format("| `{}` | `{}` | {} | {} | {} | {} | {} |\n", key_of(row), row.name, c[0],
+                       c[1], cell(c[2]), cell(c[3]), cell(meaning));
+  });
+  if (!elsewhere.empty())
+    out += fmt::format("\nNot keys here, set through other keys: {}.\n", elsewhere);
+  out += fmt::format("<!-- END settings {} -->\n", path);
+  for (const auto& f : nested) {
+    out += "\n";
+    f();
+  }
+}
+
+}  // namespace
+
+std::string settings_reference_markdown() {
+  std::string out;
+  describe_settings(out, "vehicle", VehicleParameters<double>{});
+  out += "\n";
+  const ControllerSettings<double> controller;
+  describe_settings(out, "controller", controller);
+  out += "\n";
+  describe_settings(out, "simulation", simulation_settings_of(SimulationSpec{}));
+  out += "\n";
+  describe_settings(out, "plant", sim::PlantSettings<double>{});
+  return out;
 }
 
 }  // namespace tools

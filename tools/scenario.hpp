@@ -3,13 +3,17 @@
 
 /// @file tools/scenario.hpp
 /// Scenario files for `pathmpc-sim` and the examples: a JSON description of the vehicle, the
-/// path, the road, the start, the speed, the obstacles, the controller and the simulation
-/// (docs/scenario-format.md lists every key with its type, unit and default).
+/// path, the road, the start, the speed, the obstacles, the controller, the simulation and the
+/// plant (docs/scenario-format.md lists every key with its type, unit and default). The keys of
+/// the library's settings structs (vehicle, controller, simulation, plant) are their fields'
+/// names plus a unit suffix, read through the structs' settings tables (settings_table.hpp),
+/// with the library's own rules.
 ///
 /// Parsing is strict: an unknown key, a value of the wrong type, a value out of range, a duplicate
 /// key, a missing or malformed path file all throw ScenarioError, whose key() is the key path
 /// ("controller.horizon", "obstacles[1].x_m") and whose what() reads
-/// "controller.horizon: must be >= 1, got 0". Every omitted key takes its default: the library's
+/// "controller.horizon: must be in [1, 100] (limits::max_horizon), got 0". Every omitted key
+/// takes its default: the library's
 /// (ControllerSettings, VehicleParameters, sim::PlantSettings default-constructed, which are the
 /// thesis's reference scenario) and, for the scenario's own keys, the values below.
 ///
@@ -17,6 +21,7 @@
 
 #include <pathmpc/controller.hpp>
 #include <pathmpc/path.hpp>
+#include <pathmpc/sim/closed_loop.hpp>
 #include <pathmpc/sim/plant.hpp>
 
 #include <array>
@@ -113,6 +118,15 @@ struct DerivedSetting {
   bool integer{false};        ///< a count (written as an integer)
 };
 
+/// A key of the previous release that the file (or a --set) used: still accepted, with this
+/// warning, until the next release (docs/scenario-format.md "Renamed keys"). The parser only
+/// collects them; pathmpc-sim prints each on stderr.
+struct ScenarioWarning {
+  std::string key;      ///< the old key, e.g. "controller.max_steer_step_rad"
+  std::string new_key;  ///< its name now, e.g. "controller.max_steer_increment_deg"
+  std::string message;  ///< the warning in words, naming both
+};
+
 /// A parsed scenario with every default filled in and the path fitted. The controller, vehicle
 /// and plant sections are the library's own structs in SI units (angles in radians): the file's
 /// keys are converted once, at the JSON boundary, and every omitted key keeps the default of a
@@ -133,13 +147,14 @@ struct Scenario {
   /// in code keeps the library's values until it goes through scenario_to_json() and the parser
   /// (as pathmpc-montecarlo's scenes do).
   ControllerSettings<double> controller{};
-  /// The simulated vehicle: plant.vehicle is `vehicle` with simulation.plant_wheelbase_m and
-  /// simulation.plant_steer_time_constant_s (when given) as its wheelbase and steering lag;
-  /// simulation.delay_steps and simulation.noise.* (yaw_deg in radians) are its other fields.
+  /// plant.*: the simulated vehicle; plant.vehicle is `vehicle` but for the keys that the plant
+  /// section's `vehicle` object gives (model mismatch, e.g. plant.vehicle.wheelbase_m).
   sim::PlantSettings<double> plant{};
   SimulationSpec simulation{};
   /// The controller settings the tool derived (applied to `controller`).
   std::vector<DerivedSetting> derived{};
+  /// Renamed keys the file or the overrides used, one warning per key.
+  std::vector<ScenarioWarning> warnings{};
 
   /// The fitted path (with the road edges as its widths: path.hpp's width_left/right).
   ReferencePath<double> reference_path{};
@@ -163,7 +178,7 @@ Scenario parse_scenario(const std::string& json_text, const std::string& base_di
 
 /// Reads and parses a scenario file (relative paths inside it are relative to its folder).
 /// `overrides` are "key.path=JSON value" assignments applied before parsing (pathmpc-sim --set),
-/// e.g. "controller.horizon=35" or "controller.linearization=\"moving\"" (a bare word that is
+/// e.g. "controller.horizon=35" or "controller.linearisation=\"moving\"" (a bare word that is
 /// not JSON is taken as a string).
 /// @throws ScenarioError (key "" and "cannot open ..." for a missing file).
 Scenario load_scenario(const std::string& file, const std::vector<std::string>& overrides = {});
@@ -176,6 +191,13 @@ std::string safe_file_name(const std::string& name);
 
 /// The scenario with every value resolved, as JSON text (the file format; reparses to the same).
 std::string scenario_to_json(const Scenario& scenario, int indent = 2);
+
+/// The reference tables of the keys that the library's settings structs give the file (vehicle,
+/// controller and its nested objects, simulation, plant), in Markdown, from the structs' settings
+/// tables (settings_table.hpp): key, field, type, unit, default, rule, meaning; each table between
+/// marker comments. docs/scenario-format.md holds them verbatim (a ctest compares them);
+/// `pathmpc-sim --describe-settings` prints them.
+std::string settings_reference_markdown();
 
 }  // namespace tools
 }  // namespace pathmpc

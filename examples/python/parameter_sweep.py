@@ -8,7 +8,6 @@ import argparse
 import concurrent.futures
 import csv
 import itertools
-import math
 import pathlib
 
 import pathmpc
@@ -26,12 +25,13 @@ def main():
     out.mkdir(parents=True, exist_ok=True)
 
     horizons = [15, 25, 35]
-    steer_steps = [math.pi / 90, math.pi / 60, math.pi / 30]
-    runs = list(itertools.product(horizons, steer_steps))
+    steer_steps_deg = [2, 3, 6]  # max_steer_increment: pi/90, pi/60, pi/30 per step
+    runs = list(itertools.product(horizons, steer_steps_deg))
 
     def run(case):
-        horizon, du = case
-        overrides = [f"controller.horizon={horizon}", f"controller.max_steer_step_rad={du!r}"]
+        horizon, du_deg = case
+        overrides = [f"controller.horizon={horizon}",
+                     f"controller.max_steer_increment_deg={du_deg}"]
         return pathmpc.run_scenario(args.scenario, overrides)["summary"]
 
     with concurrent.futures.ThreadPoolExecutor(max_workers=2) as pool:
@@ -39,11 +39,11 @@ def main():
 
     with open(out / "sweep.csv", "w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(["horizon", "du_max_deg", "completed", "collisions", "min_clearance_m",
-                    "max_abs_e_y_m", "solve_median_us"])
+        w.writerow(["horizon", "max_steer_increment_deg", "completed", "collisions",
+                    "min_clearance_m", "max_abs_e_y_m", "solve_median_us"])
         print(f"{'Np':>3} {'du_max':>7} {'done':>5} {'coll':>4} {'clearance':>10} {'max|e_y|':>9}")
         for (horizon, du), s in zip(runs, summaries):
-            row = [horizon, round(math.degrees(du), 3), s["completed"], s["collisions"],
+            row = [horizon, du, s["completed"], s["collisions"],
                    s["min_clearance_m"], s["max_abs_e_y_m"], s["solve_time_median_us"]]
             w.writerow(row)
             print(f"{horizon:>3} {row[1]:>6}° {str(s['completed']):>5} {s['collisions']:>4} "

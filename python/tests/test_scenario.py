@@ -41,11 +41,13 @@ def csv_without_timings(path):
 
 CASES = [
     ("thesis_obstacles.json", []),
-    ("thesis_linearisation_moving.json", ["controller.discretization=exact"]),
+    ("thesis_linearisation_moving.json", ["controller.discretisation=exact"]),
     ("longitudinal_blocked_road.json", []),
     ("thesis_obstacles.json", ["vehicle.steer_time_constant_s=0.1",
-                               "simulation.noise.e_y_m=0.005", "controller.delay_steps=1",
-                               "simulation.delay_steps=1"]),
+                               "plant.noise_lateral_m=0.005", "controller.delay_steps=1",
+                               "plant.delay_steps=1"]),
+    # A renamed key of the previous release (with a warning on pathmpc-sim's stderr).
+    ("thesis_obstacles.json", ["controller.max_steer_step_rad=0.03490658503988659"]),
 ]
 
 
@@ -90,7 +92,7 @@ def test_bad_scenarios_raise_scenario_error_naming_the_key(scenarios, source_dir
     with pytest.raises(pathmpc.ScenarioError) as e:
         pathmpc.load_scenario(str(scenarios / "thesis_track_0.4.json"), ["controller.horizon=0"])
     assert e.value.key == "controller.horizon"
-    assert "must be >= 1, got 0" in str(e.value)
+    assert "must be in [1, 100] (limits::max_horizon), got 0" in str(e.value)
     assert isinstance(e.value, ValueError)
     with pytest.raises(pathmpc.ScenarioError) as e:
         pathmpc.run_scenario(str(source_dir / "tools" / "test_data" / "unknown_key.json"))
@@ -102,3 +104,4 @@ def test_bad_scenarios_raise_scenario_error_naming_the_key(scenarios, source_dir
     with pytest.raises(ValueError, match="overrides apply to a scenario file"):
         pathmpc.run_scenario(pathmpc.load_scenario(str(scenarios / "thesis_track_0.4.json")),
                              ["controller.horizon=3"])
+

@@ -1,0 +1,48 @@
+# docs/scenario-format.md holds the reference tables of the settings' keys exactly as
+# `pathmpc-sim --describe-settings` prints them (from the settings structs' tables,
+# include/pathmpc/settings_table.hpp), so that the document cannot drift from the library.
+#   cmake -DSIM=<pathmpc-sim> -DDOC=<docs/scenario-format.md> -P check_settings_docs.cmake
+# To update the document: replace each block from "<!-- BEGIN settings X" to
+# "<!-- END settings X -->" by the tool's.
+cmake_minimum_required(VERSION 3.25)
+execute_process(COMMAND "${SIM}" --describe-settings
+  RESULT_VARIABLE rc OUTPUT_VARIABLE generated ERROR_VARIABLE err)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "pathmpc-sim --describe-settings: exit ${rc}: ${err}")
+endif()
+file(READ "${DOC}" doc)
+set(rest "${generated}")
+set(count 0)
+set(stale "")
+while(TRUE)
+  string(FIND "${rest}" "<!-- BEGIN settings " begin)
+  if(begin EQUAL -1)
+    break()
+  endif()
+  string(SUBSTRING "${rest}" ${begin} -1 rest)
+  string(FIND "${rest}" "<!-- END settings " end)
+  string(SUBSTRING "${rest}" ${end} -1 tail)
+  string(FIND "${tail}" " -->" close)
+  math(EXPR length "${end} + ${close} + 4")
+  string(SUBSTRING "${rest}" 0 ${length} block)
+  string(FIND "${doc}" "${block}" at)
+  if(at EQUAL -1)
+    string(REGEX MATCH "^<!-- BEGIN settings [^ ]+" name "${block}")
+    string(APPEND stale "  ${name}\n")
+  endif()
+  math(EXPR count "${count} + 1")
+  string(SUBSTRING "${rest}" ${length} -1 rest)
+endwhile()
+string(REGEX MATCHALL "<!-- BEGIN settings " markers "${doc}")
+list(LENGTH markers in_doc)
+if(count EQUAL 0)
+  message(FATAL_ERROR "pathmpc-sim --describe-settings printed no table")
+endif()
+if(NOT stale STREQUAL "")
+  message(FATAL_ERROR "${DOC}: these settings tables differ from `pathmpc-sim "
+    "--describe-settings` (replace them by its output):\n${stale}")
+endif()
+if(NOT in_doc EQUAL count)
+  message(FATAL_ERROR "${DOC} has ${in_doc} settings tables, pathmpc-sim prints ${count}")
+endif()
+message(STATUS "${count} settings tables match pathmpc-sim --describe-settings")
