@@ -13,6 +13,7 @@
 #include <pybind11/stl.h>
 
 #include <pathmpc/common.hpp>
+#include <pathmpc/settings_table.hpp>
 
 #include <functional>
 #include <map>
@@ -128,6 +129,19 @@ class SettingsClass {
       cls_.def_property(
           name, [member](const T& t) { return t.*member; }, set, doc);
     }
+    return *this;
+  }
+
+  /// Adds every field of T's settings table (settings_table.hpp) under its C++ name, documented
+  /// by its row: "[unit] rule: description".
+  SettingsClass& fields_from_table() {
+    T::settings_table().for_each([this](const auto& row) {
+      std::string doc;
+      if (*unit_symbol(row.unit)) doc = std::string("[") + unit_symbol(row.unit) + "] ";
+      if (row.rule.any()) doc += row.rule.text() + ": ";
+      doc += row.description;
+      field(row.name, row.member, doc.c_str());
+    });
     return *this;
   }
 

@@ -68,117 +68,33 @@ void bind_enums(py::module_& m) {
   strict_enum(e_qpstatus);
 }
 
-void bind_vehicle(py::module_& m) {
-  using V = VehicleParameters<Real>;
-  SettingsClass<V>(m, "VehicleParameters",
-                   "Geometry and actuator limits of the vehicle (SI units, radians). Defaults: "
-                   "the thesis's 1:10 R/C car.")
-      .field("wheelbase", &V::wheelbase, "l [m], rear axle to front axle, > 0")
-      .field("width", &V::width, "[m], > 0")
-      .field("length", &V::length, "[m] overall length, > 0")
-      .field("rear_overhang", &V::rear_overhang, "[m] rear bumper behind the rear axle, >= 0")
-      .field("max_steer", &V::max_steer, "[rad], in (0, pi/2)")
-      .field("max_steer_rate", &V::max_steer_rate, "[rad/s], > 0")
-      .field("steer_time_constant", &V::steer_time_constant,
-             "tau [s] of the steering actuator's first-order lag, >= 0 (0: none)")
-      .field("max_accel", &V::max_accel, "[m/s^2], > 0 (longitudinal control)")
-      .field("max_decel", &V::max_decel, "[m/s^2], > 0 (longitudinal control)")
-      .field("max_lat_accel", &V::max_lat_accel, "[m/s^2], > 0; inf: no limit");
-}
-
-void bind_weights(py::module_& m) {
-  using W = CostWeights<Real>;
-  SettingsClass<W>(m, "CostWeights", "Weights of the MPC cost (docs/formulation.md §10-11).")
-      .field("e_y", &W::e_y, "Q1, lateral offset")
-      .field("e_psi", &W::e_psi, "Q2, heading error")
-      .field("steer", &W::steer, "Q4, steering relative to the reference steering")
-      .field("steer_rate", &W::steer_rate, "R, steering increment per step, > 0")
-      .field("terminal_e_y", &W::terminal_e_y, "extra weight on e_y at the last stage")
-      .field("terminal_e_psi", &W::terminal_e_psi, "extra weight on e_psi at the last stage")
-      .field("slack_linear", &W::slack_linear, "rho, exact-penalty weight of each slack")
-      .field("slack_quadratic", &W::slack_quadratic, "q_eps, quadratic weight of each slack")
-      .field("speed", &W::speed, "Qv on the speed's deviation from the profile (longitudinal)")
-      .field("accel", &W::accel, "Qa on the acceleration (longitudinal)")
-      .field("accel_rate", &W::accel_rate, "Ra on its change per stage (longitudinal), > 0");
-}
-
-void bind_projection_and_corridor(py::module_& m) {
-  using P = ProjectionSettings<Real>;
-  SettingsClass<P>(m, "ProjectionSettings", "Projection of a pose onto the path.")
-      .field("max_distance", &P::max_distance, "[m] farther -> too_far_from_path, > 0")
-      .field("search_window", &P::search_window, "[m] half-width of the local search, > 0")
-      .field("max_iterations", &P::max_iterations,
-             "Newton iterations per refinement, 1..limits.max_projection_iterations (100)")
-      .field("global_fallback", &P::global_fallback, "scan the whole path when the local fails");
-  using C = CorridorSettings<Real>;
-  SettingsClass<C>(m, "CorridorSettings", "The corridor planner (docs/formulation.md §12).")
-      .field("road_left", &C::road_left, "[m] centre line to the left road edge, > 0 (inf: none)")
-      .field("road_right", &C::road_right, "[m] to the right road edge, > 0 (inf: none)")
-      .field("use_path_widths", &C::use_path_widths, "take the edges from the path's widths")
-      .field("center_tolerance", &C::center_tolerance, "[m] |ey_center| below: on the path")
-      .field("turn_weight", &C::turn_weight, "w_turn of the side-selection cost, >= 0")
-      .field("relevance_distance", &C::relevance_distance, "[m] farther obstacles are ignored")
-      .field("boundary_samples", &C::boundary_samples,
-             "samples per rectangle edge, 1..limits.max_boundary_samples (50)")
-      .field("match_tolerance", &C::match_tolerance, "[m] a re-sent obstacle keeps its side")
-      .field("preview_distance", &C::preview_distance, "[m] obstacle preview beyond the body")
-      .field("preview_clearance", &C::preview_clearance, "[m] preview offset inside the bound");
-}
-
-void bind_qp_settings(py::module_& m) {
-  using Q = QpSettings<Real>;
-  SettingsClass<Q>(m, "QpSettings", "Settings of the active-set QP solver (relative tolerances).")
-      .field("primal_tol", &Q::primal_tol, "relative constraint violation, > 0")
-      .field("dual_tol", &Q::dual_tol, "relative multiplier sign / stationarity, > 0")
-      .field("zero_tol", &Q::zero_tol, "linear dependence and pivot threshold, in (0, 1)")
-      .field("max_iterations", &Q::max_iterations, "working-set changes per solve, >= 1")
-      .field("time_limit", &Q::time_limit, "[s] per solve, >= 0 (0: none)")
-      .field("prox_eps", &Q::prox_eps, "first proximal weight (semidefinite H), relative")
-      .field("prox_eps_min", &Q::prox_eps_min, "smallest proximal weight, <= prox_eps")
-      .field("max_prox_iterations", &Q::max_prox_iterations, "proximal steps per solve, >= 1")
-      .field("nonconvex_tol", &Q::nonconvex_tol, "eigenvalue bound of 'nonconvex', relative")
-      .field("prox_eps_raise", &Q::prox_eps_raise, "factor raising eps, > 1")
-      .field("prox_slow_ratio", &Q::prox_slow_ratio, "slow-step ratio, in (0, 1)")
-      .field("prox_slow_steps", &Q::prox_slow_steps, "slow steps before eps shrinks, >= 1")
-      .field("prox_eps_shrink", &Q::prox_eps_shrink, "factor shrinking eps, in (0, 1)");
-}
-
-void bind_controller_settings(py::module_& m) {
-  using L = LongitudinalSettings<Real>;
-  SettingsClass<L>(m, "LongitudinalSettings",
-                   "Longitudinal control: the acceleration in the same QP (formulation §17).")
-      .field("enabled", &L::enabled, "decide the acceleration too")
-      .field("cruise_speed", &L::cruise_speed, "[m/s] desired speed, > 0")
-      .field("stage_length", &L::stage_length, "[m] fixed stage spacing, >= 0 (0: cruise * Ts)")
-      .field("max_accel_increment", &L::max_accel_increment,
-             "[m/s^2] per stage, 0 (no limit) or >= max_decel")
-      .field("standstill_speed", &L::standstill_speed, "[m/s] at or below: 'stopped'");
+/// The settings structs: their fields, docstrings and rules from their settings tables.
+void bind_setting_structs(py::module_& m) {
+  SettingsClass<VehicleParameters<Real>>(m, "VehicleParameters",
+                                         "Geometry and actuator limits of the vehicle (SI units, "
+                                         "radians). Defaults: the thesis's 1:10 R/C car.")
+      .fields_from_table();
+  SettingsClass<CostWeights<Real>>(m, "CostWeights",
+                                   "Weights of the MPC cost (docs/formulation.md §10-11).")
+      .fields_from_table();
+  SettingsClass<ProjectionSettings<Real>>(m, "ProjectionSettings",
+                                          "Projection of a pose onto the path.")
+      .fields_from_table();
+  SettingsClass<CorridorSettings<Real>>(m, "CorridorSettings",
+                                        "The corridor planner (docs/formulation.md §12).")
+      .fields_from_table();
+  SettingsClass<QpSettings<Real>>(m, "QpSettings",
+                                  "Settings of the active-set QP solver (relative tolerances).")
+      .fields_from_table();
+  SettingsClass<LongitudinalSettings<Real>>(
+      m, "LongitudinalSettings",
+      "Longitudinal control: the acceleration in the same QP (formulation §17).")
+      .fields_from_table();
   using S = ControllerSettings<Real>;
   SettingsClass<S> s(m, "ControllerSettings",
                      "Everything the controller needs besides the vehicle and the path. Defaults: "
                      "the thesis's reference scenario.");
-  s.field("sample_time", &S::sample_time, "Ts [s], >= limits.min_sample_time (0.001)")
-      .field("horizon", &S::horizon, "Np, number of stages, 1..limits.max_horizon (100)")
-      .field("weights", &S::weights, "CostWeights")
-      .field("max_steer_increment", &S::max_steer_increment, "du_max [rad] per step, > 0")
-      .field("linearisation", &S::linearisation, "Linearisation.fixed or .moving")
-      .field("discretisation", &S::discretisation, "Discretisation.euler or .exact")
-      .field("safety_margin", &S::safety_margin, "[m] body distance kept from obstacles, >= 0")
-      .field("body_points_per_side", &S::body_points_per_side,
-             "constrained points per side, 2..limits.max_body_points_per_side (10)")
-      .field("delay_steps", &S::delay_steps,
-             "input delay [samples] compensated, 0..limits.max_delay_steps (100)")
-      .field("min_speed", &S::min_speed, "[m/s] > 0 (see the C++ documentation)")
-      .field("steer_reference_from_curvature", &S::steer_reference_from_curvature,
-             "Q4 penalises u - atan(l kappa), not u")
-      .field("relaxed_threshold", &S::relaxed_threshold, "[m or rad] a larger slack: 'relaxed'")
-      .field("max_obstacles", &S::max_obstacles,
-             "obstacles storable without reallocation, 0..limits.max_obstacles (1000)")
-      .field("projection", &S::projection, "ProjectionSettings")
-      .field("corridor", &S::corridor, "CorridorSettings")
-      .field("qp", &S::qp,
-             "QpSettings (max_iterations 500; at most limits.max_controller_qp_iterations, 1000)")
-      .field("longitudinal", &S::longitudinal, "LongitudinalSettings");
+  s.fields_from_table();
   s.cls().def("stage_length", &S::stage_length,
               "[m] the stages' spacing with longitudinal control.");
 }
@@ -232,11 +148,7 @@ void bind_limits(py::module_& m) {
 void bind_settings(py::module_& m) {
   bind_limits(m);
   bind_enums(m);
-  bind_vehicle(m);
-  bind_weights(m);
-  bind_projection_and_corridor(m);
-  bind_qp_settings(m);
-  bind_controller_settings(m);
+  bind_setting_structs(m);
   bind_obstacle_and_pose(m);
 }
 

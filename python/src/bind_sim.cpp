@@ -20,15 +20,7 @@ using Plant = PyPlant;
 void bind_plant(py::module_& m) {
   using PS = sim::PlantSettings<Real>;
   SettingsClass<PS>(m, "PlantSettings", "The simulated vehicle (its own, true parameters).")
-      .field("vehicle", &PS::vehicle, "VehicleParameters of the plant")
-      .field("internal_step", &PS::internal_step,
-             "[s] longest RK4 step, >= 0 (0: dt / 10); >= dt / limits.max_plant_internal_steps")
-      .field("delay_steps", &PS::delay_steps, "[samples] command delay, >= 0")
-      .field("noise_lateral", &PS::noise_lateral, "[m] std of the measured lateral position")
-      .field("noise_yaw", &PS::noise_yaw, "[rad] std of the measured yaw")
-      .field("accel_time_constant", &PS::accel_time_constant, "[s] acceleration lag, >= 0")
-      .field("noise_speed", &PS::noise_speed, "[m/s] std of the measured speed")
-      .field("seed", &PS::seed, "seed of the noise generator");
+      .fields_from_table();
   auto idle = [](const Plant& p) { p.require_idle("Plant"); };
   py::class_<Plant>(m, "Plant", "The simulated vehicle: true state, actuator, noisy measurement.")
       .def(py::init<const PS&>(), "settings"_a = PS{})
@@ -91,13 +83,7 @@ void bind_plant(py::module_& m) {
 void bind_simulation_settings(py::module_& m) {
   using SS = sim::SimulationSettings<Real>;
   SettingsClass<SS>(m, "SimulationSettings", "How long a closed-loop run lasts, what ends it.")
-      .field("distance", &SS::distance, "[m] to travel, >= 0 (0: a lap / to the end)")
-      .field("max_time", &SS::max_time, "[s] > 0")
-      .field("speed", &SS::speed, "[m/s] constant speed (without longitudinal control), > 0")
-      .field("road_left", &SS::road_left, "[m] the run stops beyond it; None: the path's")
-      .field("road_right", &SS::road_right, "[m] as road_left")
-      .field("measure_steering", &SS::measure_steering, "give the controller the wheel angle")
-      .field("stop_time", &SS::stop_time, "[s] stopped this long ends the run, >= 0");
+      .fields_from_table();
 }
 
 /// run_closed_loop() without the GIL (controller and plant flagged as in use, the path copied),

@@ -160,6 +160,17 @@ void bind_scenario(py::module_& m) {
           "[m/s] the plant's speed at the start (as the scenario runner sets it)")
       .def_property_readonly("simulation_settings", &tools::simulation_settings,
                              "SimulationSettings of the run, as the scenario runner sets them")
+      .def_property_readonly(
+          "warnings",
+          [](const S& s) {
+            py::list out;
+            for (const tools::ScenarioWarning& w : s.warnings)
+              out.append(
+                  py::dict("key"_a = w.key, "new_key"_a = w.new_key, "message"_a = w.message));
+            return out;
+          },
+          "The renamed keys the file or the overrides used (each still read as its new key, for "
+          "one release): a list of dicts with 'key', 'new_key' and 'message'.")
       .def(
           "to_json", [](const S& s) { return tools::scenario_to_json(s); },
           "The scenario with every value resolved, as JSON text.");

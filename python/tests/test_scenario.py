@@ -105,3 +105,18 @@ def test_bad_scenarios_raise_scenario_error_naming_the_key(scenarios, source_dir
         pathmpc.run_scenario(pathmpc.load_scenario(str(scenarios / "thesis_track_0.4.json")),
                              ["controller.horizon=3"])
 
+
+def test_renamed_keys_are_read_with_a_warning(scenarios):
+    """A key of the previous release reads as its new key for one release, and says so."""
+    old = pathmpc.load_scenario(str(scenarios / "thesis_track_0.4.json"),
+                                ["controller.max_steer_step_rad=0.03490658503988659",
+                                 "simulation.noise.seed=4"])
+    new = pathmpc.load_scenario(str(scenarios / "thesis_track_0.4.json"),
+                                ["controller.max_steer_increment_deg=2", "plant.seed=4"])
+    assert old.to_json() == new.to_json()
+    assert old.controller.max_steer_increment == 0.03490658503988659  # pi/90 exactly
+    assert [w["key"] for w in old.warnings] == ["controller.max_steer_step_rad",
+                                                "simulation.noise.seed"]
+    assert old.warnings[0]["new_key"] == "controller.max_steer_increment_deg"
+    assert "deprecated" in old.warnings[1]["message"]
+    assert new.warnings == []

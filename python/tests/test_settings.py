@@ -64,6 +64,24 @@ def test_messages_are_the_libraries():
     assert (g.speed_m_s.min, g.speed_m_s.max) == (0.2, 0.4)
 
 
+def test_docstrings_are_the_settings_tables():
+    """Each field's docstring is its row of the C++ settings table: unit, rule, meaning."""
+    doc = pathmpc.ControllerSettings.horizon.__doc__
+    assert doc.startswith("[stages] in [1, 100] (limits::max_horizon): Np"), doc
+    assert pathmpc.VehicleParameters.wheelbase.__doc__.startswith("[m] finite and > 0: l, ")
+    assert pathmpc.VehicleParameters.max_steer.__doc__.startswith("[rad] in (0, pi/2): ")
+    assert pathmpc.ControllerSettings.max_steer_increment.__doc__.startswith(
+        "[rad] finite and > 0: du_max")
+    assert "limits::max_delay_steps" in pathmpc.PlantSettings.delay_steps.__doc__
+    assert pathmpc.LongitudinalSettings.enabled.__doc__ == "decide the acceleration too"
+    # The fields are the table's, in its order; every settings struct has its rows documented.
+    assert list(pathmpc.LongitudinalSettings().to_dict()) == [
+        "enabled", "cruise_speed", "stage_length", "max_accel_increment", "standstill_speed"]
+    for cls in SETTINGS_CLASSES[:7] + [pathmpc.PlantSettings, pathmpc.SimulationSettings]:
+        for name in cls().to_dict():
+            assert getattr(cls, name).__doc__, (cls.__name__, name)
+
+
 def test_nested_settings_are_references_and_accept_dicts():
     s = pathmpc.ControllerSettings()
     s.weights.e_y = 2.5
