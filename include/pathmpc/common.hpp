@@ -4,7 +4,7 @@
 /// @file common.hpp
 /// Scalar aliases, constants and small numeric helpers shared by every module.
 
-#include <Eigen/Dense>
+#include <Eigen/Core>
 
 #include <cmath>
 #include <limits>

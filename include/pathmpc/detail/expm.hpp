@@ -7,7 +7,7 @@
 /// so few squarings are needed and the result is accurate to rounding (docs/formulation.md §8,
 /// "exact"; the thesis discretises with forward Euler only, Eq. (12)).
 
-#include <Eigen/Dense>
+#include <Eigen/Core>
 
 #include <cmath>
 #include <limits>
