@@ -2,13 +2,11 @@
 # wraps the core library, the simulator and the tools' scenario and Monte Carlo libraries. In the
 # build tree it is assembled in ${CMAKE_CURRENT_BINARY_DIR} (PYTHONPATH=build/python).
 
-# The static libraries linked into the shared module must be position-independent. (Debian's g++
-# builds PIE executables by default, so their code is the same for the executables.)
+# The static libraries linked into the shared module must be position-independent (pathmpc::instances
+# is already). (Debian's g++ builds PIE executables by default, so their code is the same for the
+# executables.)
 set_target_properties(pathmpc_scenario pathmpc_runner pathmpc_montecarlo PROPERTIES
   POSITION_INDEPENDENT_CODE ON)
-if(TARGET pathmpc_instances_objects)
-  set_target_properties(pathmpc_instances_objects PROPERTIES POSITION_INDEPENDENT_CODE ON)
-endif()
 
 # One file per part so that they compile in parallel.
 pybind11_add_module(pathmpc_python MODULE NO_EXTRAS

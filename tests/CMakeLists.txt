@@ -34,14 +34,15 @@ catch_discover_tests(pathmpc_tests TEST_PREFIX "unit:" PROPERTIES LABELS unit)
 add_test(NAME unit:longitudinal_laps COMMAND pathmpc_tests "[.lap]")
 set_tests_properties(unit:longitudinal_laps PROPERTIES LABELS "unit;lap" TIMEOUT 900)
 
-# The installed package works for a downstream project (find_package + link + run).
+# The installed package works for a downstream project (find_package + link + run), header-only
+# and with pathmpc::instances.
 add_test(NAME consumer_find_package
   COMMAND ${CMAKE_COMMAND}
     -DPATHMPC_BINARY_DIR=${PROJECT_BINARY_DIR}
     -DCONSUMER_SOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
     -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer_work
     -DCMAKE_CXX_COMPILER=${CMAKE_CXX_COMPILER}
-    "-DCONSUMER_GENERATOR=${CMAKE_GENERATOR}"
+    "-DCONSUMER_GENERATOR=${CMAKE_GENERATOR}" -DINSTANCES=${PATHMPC_INSTALL_INSTANCES}
     -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
 set_tests_properties(consumer_find_package PROPERTIES LABELS "install")
 

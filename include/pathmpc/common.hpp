@@ -6,6 +6,8 @@
 
 #include <Eigen/Core>
 
+#include <pathmpc/detail/instances_abi.hpp>
+
 #include <cmath>
 #include <limits>
 
