@@ -49,6 +49,25 @@ TEST_CASE("axis-aligned obstacles on a straight path map to their inflated boxes
   }
 }
 
+TEST_CASE("Obstacle::box: length along the heading, width across it", "[obstacles]") {
+  const ReferencePath<double> path = straight_path();
+  CorridorPlanner<double> planner(path, thesis_corridor(), kHalfWidth);
+  // 0.4 m long and 0.1 m wide; the second is turned by 90 degrees; yaw defaults to 0.
+  planner.set_obstacles({Obstacle<double>::box(3.0, 0.2, 0.4, 0.1),
+                         Obstacle<double>::box(6.0, -0.2, 0.4, 0.1, pi<double>() / 2)});
+  REQUIRE(planner.intervals().size() == 2);
+  const double half_s[2] = {0.2, 0.05}, half_ey[2] = {0.05, 0.2}, x[2] = {3.0, 6.0},
+               y[2] = {0.2, -0.2};
+  for (std::size_t i = 0; i < 2; ++i) {
+    const auto& iv = planner.intervals()[i];
+    // s = x + 1 on this path; each side grows by the 0.1 m inflation.
+    CHECK(iv.s_min == Approx(x[i] + 1 - half_s[i] - 0.1).margin(1e-9));
+    CHECK(iv.s_max == Approx(x[i] + 1 + half_s[i] + 0.1).margin(1e-9));
+    CHECK(iv.ey_min == Approx(y[i] - half_ey[i] - 0.1).margin(1e-9));
+    CHECK(iv.ey_max == Approx(y[i] + half_ey[i] + 0.1).margin(1e-9));
+  }
+}
+
 TEST_CASE("intervals on a curved path contain the inflated rectangle (brute force)",
           "[obstacles]") {
   // Counter-clockwise circle of radius R about the origin: s = R angle, e_y = R - |p|.

@@ -47,6 +47,12 @@ struct Obstacle {
   Scalar width{Scalar(0.14)};   ///< extent across its heading [m], >= 0
   Scalar yaw{0};                ///< heading [rad]
 
+  /// A rectangle centred at (cx, cy) [m], l long along its heading yaw [rad] and w wide across it
+  /// [m]: the aggregate {cx, cy, l, w, yaw} under a name that says what the numbers are.
+  static Obstacle box(Scalar cx, Scalar cy, Scalar l, Scalar w, Scalar yaw = Scalar(0)) {
+    return {cx, cy, l, w, yaw};
+  }
+
   /// A circle of radius r, as the square that contains it (conservative).
   static Obstacle circle(Scalar cx, Scalar cy, Scalar r) {
     return {cx, cy, 2 * r, 2 * r, Scalar(0)};

@@ -5,7 +5,8 @@
 /// Umbrella header: every public pathmpc header of the core (Eigen only). The optional
 /// pathmpc/format.hpp (fmt formatters) and pathmpc/sim.hpp (closed-loop simulation) are separate.
 /// Data flows one way: path -> frenet -> model -> discretise -> obstacles -> condense -> qp ->
-/// controller (one step's stages, in this order: docs/formulation.md §1).
+/// controller (one step's stages, in this order: docs/formulation.md §1). Last, aliases.hpp: the
+/// double and float names (`MpcControllerd`, `ReferencePathf`, ...).
 
 // Listed in data-flow order, not alphabetically.
 // clang-format off
@@ -24,4 +25,5 @@
 #include <pathmpc/qp/problem.hpp>
 #include <pathmpc/qp/active_set.hpp>
 #include <pathmpc/controller.hpp>
+#include <pathmpc/aliases.hpp>
 // clang-format on
