@@ -8,12 +8,18 @@
 set_target_properties(pathmpc_scenario pathmpc_runner pathmpc_montecarlo PROPERTIES
   POSITION_INDEPENDENT_CODE ON)
 
-# One file per part so that they compile in parallel.
+# One source file per part, compiled as one translation unit (CMake's unity build): each file
+# would otherwise parse pybind11, Eigen and pathmpc again and instantiate the same pybind11
+# machinery, most of their compile time; so their file-local names must not collide. The glue is
+# compiled at -O1, like the tests: what it calls (the controller, the tools' libraries) comes
+# compiled at the build's own level, and -O1 cuts the module's compile time by about a quarter.
 pybind11_add_module(pathmpc_python MODULE NO_EXTRAS
   src/module.cpp src/bind_settings.cpp src/bind_path.cpp src/bind_controller.cpp
   src/bind_sim.cpp src/bind_tools.cpp src/bind_qp.cpp)
 target_link_libraries(pathmpc_python PRIVATE pathmpc::pathmpc pathmpc_instances
                                              pathmpc_montecarlo pathmpc_warnings)
+set_target_properties(pathmpc_python PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)
+target_compile_options(pathmpc_python PRIVATE $<$<NOT:$<CONFIG:Debug>>:-O1>)
 set(_pathmpc_package_dir ${CMAKE_CURRENT_BINARY_DIR}/pathmpc)
 set_target_properties(pathmpc_python PROPERTIES
   OUTPUT_NAME _core

@@ -2,7 +2,7 @@ find_package(Catch2 2 REQUIRED)
 include(Catch)
 
 # Every TEST_CASE is its own ctest test. The test files form one executable, pathmpc_tests,
-# compiled as a few translation units (CMake's unity build): each file would otherwise compile
+# compiled as two translation units (CMake's unity build, below): each file would otherwise compile
 # Catch2's and Eigen's instantiations again, which was most of the test build. So their
 # file-local helpers must not collide: shared ones live in test_helpers.hpp, and no file may
 # configure Eigen before including it (the others would see it).
@@ -26,7 +26,22 @@ target_compile_definitions(pathmpc_tests PRIVATE CATCH_CONFIG_FAST_COMPILE
   PATHMPC_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 # The thesis's acceptance thresholds: one header, shared with the pathmpc-sim checks.
 target_include_directories(pathmpc_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/tools)
-set_target_properties(pathmpc_tests PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 9)
+# Two unity files, grouped by what they instantiate: the files that construct MpcController or
+# call the Condenser and the discretisation themselves share one, so that the inline functions and
+# member templates of those (which the compiled instances do not cover) are compiled once, not in
+# each unity file; Condenser::condense alone costs about 10 s of CPU in each file that calls it.
+set(_pathmpc_controller_tests actuator body_constraints closed_loop condense controller
+    controller_nomalloc emergency limits longitudinal model scenario swept_collision)
+foreach(_src IN LISTS _pathmpc_test_sources)
+  get_filename_component(_name ${_src} NAME_WE)
+  string(REGEX REPLACE "^test_" "" _name ${_name})
+  if(_name IN_LIST _pathmpc_controller_tests)
+    set_source_files_properties(${_src} PROPERTIES UNITY_GROUP controller)
+  else()
+    set_source_files_properties(${_src} PROPERTIES UNITY_GROUP parts)
+  endif()
+endforeach()
+set_target_properties(pathmpc_tests PROPERTIES UNITY_BUILD ON UNITY_BUILD_MODE GROUP)
 catch_discover_tests(pathmpc_tests TEST_PREFIX "unit:" PROPERTIES LABELS unit)
 # The longitudinal laps (tests/test_longitudinal.cpp, hidden tag [.lap]): eight laps of real
 # tracks, about a minute; the sanitizer preset skips them (label lap), as it does the budget
