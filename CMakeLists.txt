@@ -18,7 +18,7 @@ option(PATHMPC_BUILD_EXAMPLES "Build the pathmpc examples and tools" ${PROJECT_I
 option(PATHMPC_BUILD_BENCHMARKS
   "Build the Google Benchmark suites (bench_micro, bench_qp) besides bench_closed_loop and qp_solve"
   ${PROJECT_IS_TOP_LEVEL})
-option(PATHMPC_NATIVE "Compile tests, examples and benchmarks with -march=native" OFF)
+option(PATHMPC_NATIVE "Compile pathmpc::instances, tests, examples and benchmarks with -march=native" OFF)
 option(PATHMPC_BUILD_FUZZERS "Build the libFuzzer targets in tests/fuzz (needs clang)" OFF)
 option(PATHMPC_EXTERN_TEMPLATES
   "Compile the controller's templates once (pathmpc/instantiate.hpp) for tests, tools, benchmarks" ON)
