@@ -4,7 +4,9 @@
 /// @file common.hpp
 /// Scalar aliases, constants and small numeric helpers shared by every module.
 
-#include <Eigen/Dense>
+#include <Eigen/Core>
+
+#include <pathmpc/detail/instances_abi.hpp>
 
 #include <cmath>
 #include <limits>

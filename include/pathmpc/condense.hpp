@@ -138,31 +138,7 @@ class Condenser {
   /// per side and a model of `states` states and `inputs` inputs, and forgets the cached H and A.
   /// @throws std::invalid_argument when horizon < 1, points_per_side < 1, or the sizes are not
   ///   those of a supported model (2 or 3 states and 1 input; 3 or 4 states and 2 inputs).
-  void reserve(Index horizon, Index points_per_side = 2, Index states = 2, Index inputs = 1) {
-    if (horizon < 1)
-      throw std::invalid_argument("Condenser: horizon must be >= 1, got " +
-                                  std::to_string(horizon));
-    if (inputs == 1 && states == 2)
-      stages_.template emplace<detail::CondensedStages<Scalar, 2, 1>>(horizon);
-    else if (inputs == 1 && states == 3)
-      stages_.template emplace<detail::CondensedStages<Scalar, 3, 1>>(horizon);
-    else if (inputs == 2 && states == 3)
-      stages_.template emplace<detail::CondensedStages<Scalar, 3, 2>>(horizon);
-    else if (inputs == 2 && states == 4)
-      stages_.template emplace<detail::CondensedStages<Scalar, 4, 2>>(horizon);
-    else
-      throw std::invalid_argument("Condenser: no model has " + std::to_string(states) +
-                                  " states and " + std::to_string(inputs) +
-                                  " inputs (2 or 3 states and 1 input; 3 or 4 and 2)");
-    layout_ = OcpLayout(horizon, points_per_side, inputs);
-    n_ = horizon;
-    states_ = states;
-    inputs_ = inputs;
-    gain_e_y_.setZero(layout_.body_points(), n_);
-    gain_e_psi_.setZero(layout_.body_points(), n_);
-    lon_.resize(n_);
-    have_structure_ = false;
-  }
+  void reserve(Index horizon, Index points_per_side = 2, Index states = 2, Index inputs = 1);
 
   /// N, the number of stages (0 before reserve()).
   Index horizon() const { return n_; }
@@ -191,45 +167,12 @@ class Condenser {
   /// (14)-(19).
   std::uint32_t condense(const LinearModelSequence<Scalar>& model, const AugmentedVector& xa0,
                          const StageData<Scalar>& data, const CostWeights<Scalar>& w,
-                         QpProblem<Scalar>& qp) {
-    eigen_assert(model.size() == n_ && qp.num_variables() == num_variables() &&
-                 qp.num_constraints() == num_constraints() && xa0.size() == augmented_size());
-    eigen_assert(data.body_gain_e_y.rows() == layout_.body_points() &&
-                 data.body_gain_e_y.cols() == n_ && data.body_gain_e_psi.cols() == n_);
-    std::uint32_t mask = kQpUpdateGradient | kQpUpdateBounds;
-    visit(*this, [&](auto& st) {
-      using Stages = std::decay_t<decltype(st)>;
-      const bool same_stages = st.load(model);
-      bool same = have_structure_ && w == weights_ && same_bits(data.body_gain_e_y, gain_e_y_) &&
-                  same_bits(data.body_gain_e_psi, gain_e_psi_) && same_stages;
-      if constexpr (Stages::kLongitudinal)
-        same = same && data.speed_scale == speed_scale_ && lon_.same_as(data);
-      const auto cw = condensing_weights<Stages::NA, Stages::kInputs>(w, data.speed_scale);
-      if (!same) {
-        weights_ = w;
-        gain_e_y_ = data.body_gain_e_y;
-        gain_e_psi_ = data.body_gain_e_psi;
-        if constexpr (Stages::kLongitudinal) {
-          speed_scale_ = data.speed_scale;
-          lon_.assign(data);
-        }
-        st.build_structure(cw, gain_e_y_, gain_e_psi_, lon_, layout_, qp);
-        have_structure_ = true;
-        mask |= kQpUpdateHessian | kQpUpdateConstraints;
-      }
-      st.build_vectors(xa0, data, cw, layout_, qp);
-    });
-    return mask;
-  }
+                         QpProblem<Scalar>& qp);
 
   /// Predicted augmented states xa_1..xa_N ((nx + nu) x N) for the decision vector z, by the
   /// same linear model the QP was built from: X = Gamma dU + free response (docs/formulation.md
   /// §13, "Prediction"; the condensed form of thesis Eq. (16)), from the last condense()'s xa0.
-  void predict(const VectorX<Scalar>& z, MatrixX<Scalar>& states) const {
-    eigen_assert(states.cols() == n_ && states.rows() == augmented_size() &&
-                 z.size() >= layout_.num_variables());
-    visit(*this, [&](const auto& st) { st.predict(z, layout_, states); });
-  }
+  void predict(const VectorX<Scalar>& z, MatrixX<Scalar>& states) const;
 
   /// Largest violation [m, rad, m/s or m/s^2] of the un-slacked steering, corridor, speed and
   /// lateral-acceleration limits of stage k
@@ -237,26 +180,7 @@ class Condenser {
   /// point's bound, by the linearised offsets the QP was built from — positive where the solution
   /// used the slack (docs/formulation.md §11).
   Scalar stage_violation(const MatrixX<Scalar>& states, const StageData<Scalar>& data,
-                         Index k) const {
-    const Scalar ey = states(0, k), epsi = states(1, k), u = states(steering_index(), k);
-    Scalar v = std::max(std::abs(u) - data.max_steer, Scalar(0));
-    for (Index p = 0; p < data.body_bound.rows(); ++p)
-      v = std::max(v, data.body_violation(p, k, ey, epsi));
-    if (layout_.longitudinal()) {
-      // The speed above its bound [m/s] and the linearised lateral acceleration above its limit
-      // [m/s^2].
-      const Scalar e = states(states_ - 1, k);
-      const Scalar wheel = states(states_ == 4 ? 2 : steering_index(), k);
-      const Scalar row = e - data.energy_accel_gain(k) * states(steering_index() + 1, k);
-      const Scalar speed = std::sqrt(std::max(Scalar(2) * row, Scalar(0)));
-      const Scalar limit = std::sqrt(Scalar(2) * std::max(data.energy_max(k), Scalar(0)));
-      const Scalar w = data.lat_gain_wheel(k) * wheel;
-      const Scalar upper = data.lat_upper_constant(k) + data.lat_upper_gain_energy(k) * e + w;
-      const Scalar lower = data.lat_lower_constant(k) + data.lat_lower_gain_energy(k) * e + w;
-      v = std::max({v, speed - limit, upper - data.max_lat_accel, -data.max_lat_accel - lower});
-    }
-    return v;
-  }
+                         Index k) const;
 
  private:
   // Bit for bit (a memcmp: faster than a coefficient-wise ==; -0 and +0 differ, which only
@@ -316,6 +240,99 @@ class Condenser {
   detail::LongitudinalGains<Scalar> lon_;  // the longitudinal rows' gains in A (N each)
   Scalar speed_scale_{1};
 };
+
+// Defined outside the class: not implicitly inline, so that PATHMPC_EXTERN_TEMPLATES builds
+// compile them once (pathmpc::instances) instead of in every file that uses the controller.
+
+template <typename Scalar>
+void Condenser<Scalar>::reserve(Index horizon, Index points_per_side, Index states, Index inputs) {
+  if (horizon < 1)
+    throw std::invalid_argument("Condenser: horizon must be >= 1, got " + std::to_string(horizon));
+  if (inputs == 1 && states == 2)
+    stages_.template emplace<detail::CondensedStages<Scalar, 2, 1>>(horizon);
+  else if (inputs == 1 && states == 3)
+    stages_.template emplace<detail::CondensedStages<Scalar, 3, 1>>(horizon);
+  else if (inputs == 2 && states == 3)
+    stages_.template emplace<detail::CondensedStages<Scalar, 3, 2>>(horizon);
+  else if (inputs == 2 && states == 4)
+    stages_.template emplace<detail::CondensedStages<Scalar, 4, 2>>(horizon);
+  else
+    throw std::invalid_argument("Condenser: no model has " + std::to_string(states) +
+                                " states and " + std::to_string(inputs) +
+                                " inputs (2 or 3 states and 1 input; 3 or 4 and 2)");
+  layout_ = OcpLayout(horizon, points_per_side, inputs);
+  n_ = horizon;
+  states_ = states;
+  inputs_ = inputs;
+  gain_e_y_.setZero(layout_.body_points(), n_);
+  gain_e_psi_.setZero(layout_.body_points(), n_);
+  lon_.resize(n_);
+  have_structure_ = false;
+}
+
+template <typename Scalar>
+std::uint32_t Condenser<Scalar>::condense(const LinearModelSequence<Scalar>& model,
+                                          const AugmentedVector& xa0, const StageData<Scalar>& data,
+                                          const CostWeights<Scalar>& w, QpProblem<Scalar>& qp) {
+  eigen_assert(model.size() == n_ && qp.num_variables() == num_variables() &&
+               qp.num_constraints() == num_constraints() && xa0.size() == augmented_size());
+  eigen_assert(data.body_gain_e_y.rows() == layout_.body_points() &&
+               data.body_gain_e_y.cols() == n_ && data.body_gain_e_psi.cols() == n_);
+  std::uint32_t mask = kQpUpdateGradient | kQpUpdateBounds;
+  visit(*this, [&](auto& st) {
+    using Stages = std::decay_t<decltype(st)>;
+    const bool same_stages = st.load(model);
+    bool same = have_structure_ && w == weights_ && same_bits(data.body_gain_e_y, gain_e_y_) &&
+                same_bits(data.body_gain_e_psi, gain_e_psi_) && same_stages;
+    if constexpr (Stages::kLongitudinal)
+      same = same && data.speed_scale == speed_scale_ && lon_.same_as(data);
+    const auto cw = condensing_weights<Stages::NA, Stages::kInputs>(w, data.speed_scale);
+    if (!same) {
+      weights_ = w;
+      gain_e_y_ = data.body_gain_e_y;
+      gain_e_psi_ = data.body_gain_e_psi;
+      if constexpr (Stages::kLongitudinal) {
+        speed_scale_ = data.speed_scale;
+        lon_.assign(data);
+      }
+      st.build_structure(cw, gain_e_y_, gain_e_psi_, lon_, layout_, qp);
+      have_structure_ = true;
+      mask |= kQpUpdateHessian | kQpUpdateConstraints;
+    }
+    st.build_vectors(xa0, data, cw, layout_, qp);
+  });
+  return mask;
+}
+
+template <typename Scalar>
+void Condenser<Scalar>::predict(const VectorX<Scalar>& z, MatrixX<Scalar>& states) const {
+  eigen_assert(states.cols() == n_ && states.rows() == augmented_size() &&
+               z.size() >= layout_.num_variables());
+  visit(*this, [&](const auto& st) { st.predict(z, layout_, states); });
+}
+
+template <typename Scalar>
+Scalar Condenser<Scalar>::stage_violation(const MatrixX<Scalar>& states,
+                                          const StageData<Scalar>& data, Index k) const {
+  const Scalar ey = states(0, k), epsi = states(1, k), u = states(steering_index(), k);
+  Scalar v = std::max(std::abs(u) - data.max_steer, Scalar(0));
+  for (Index p = 0; p < data.body_bound.rows(); ++p)
+    v = std::max(v, data.body_violation(p, k, ey, epsi));
+  if (layout_.longitudinal()) {
+    // The speed above its bound [m/s] and the linearised lateral acceleration above its limit
+    // [m/s^2].
+    const Scalar e = states(states_ - 1, k);
+    const Scalar wheel = states(states_ == 4 ? 2 : steering_index(), k);
+    const Scalar row = e - data.energy_accel_gain(k) * states(steering_index() + 1, k);
+    const Scalar speed = std::sqrt(std::max(Scalar(2) * row, Scalar(0)));
+    const Scalar limit = std::sqrt(Scalar(2) * std::max(data.energy_max(k), Scalar(0)));
+    const Scalar w = data.lat_gain_wheel(k) * wheel;
+    const Scalar upper = data.lat_upper_constant(k) + data.lat_upper_gain_energy(k) * e + w;
+    const Scalar lower = data.lat_lower_constant(k) + data.lat_lower_gain_energy(k) * e + w;
+    v = std::max({v, speed - limit, upper - data.max_lat_accel, -data.max_lat_accel - lower});
+  }
+  return v;
+}
 
 }  // namespace pathmpc
 

@@ -52,50 +52,7 @@ class MpcController {
   /// @throws std::invalid_argument for bad parameters or settings (their validate()) or an empty
   ///   path.
   MpcController(const VehicleParameters<Scalar>& vehicle, const ReferencePath<Scalar>& path,
-                const ControllerSettings<Scalar>& settings = {})
-      : vehicle_(validated(vehicle)),
-        settings_(validated(settings)),
-        path_(path),
-        // The one place the model is chosen: the kinematic spatial bicycle, with the steering
-        // actuator's lag as a state when the vehicle declares one (docs/formulation.md §5, §9).
-        model_(vehicle.wheelbase, vehicle.steer_time_constant),
-        wheel_(vehicle_, settings_.sample_time, model_.models_actuator()),
-        projector_(path_, settings.projection),
-        planner_(path_, settings.corridor, corridor_inflation(), settings.max_obstacles),
-        body_(vehicle_, settings.body_points_per_side, settings.discretisation),
-        longitudinal_(settings.longitudinal.enabled),
-        condenser_(settings.horizon, settings.body_points_per_side,
-                   model_.num_states() + (longitudinal_ ? 1 : 0),
-                   SpatialBicycle<Scalar>::num_inputs() + (longitudinal_ ? 1 : 0)),
-        solver_(condenser_.num_variables(), condenser_.num_constraints(), settings.qp),
-        plan_(condenser_.num_variables(), condenser_.augmented_size(), settings.horizon,
-              longitudinal_),
-        wheel_row_(model_.models_actuator() ? 2 : condenser_.steering_index()) {
-    if (path.length() <= Scalar(0)) throw std::invalid_argument("MpcController: the path is empty");
-    const Index n = settings_.horizon;
-    sequence_.resize(n, model_.num_states(), SpatialBicycle<Scalar>::num_inputs());
-    stage_.resize(n, settings_.body_points_per_side);
-    if (longitudinal_) {
-      speed_planner_.emplace(vehicle_, settings_);
-      speed_planner_->set_limits(stage_);
-      full_sequence_.resize(n, model_.num_states() + 1, 2);
-    }
-    planner_.set_stop_at_blockages(longitudinal_);
-    stage_.max_steer = vehicle_.max_steer;
-    stage_.max_steer_increment = model_.models_actuator()
-                                     ? std::min(settings_.max_steer_increment,
-                                                vehicle_.max_steer_rate * settings_.sample_time)
-                                     : settings_.max_steer_increment;
-    const OcpLayout& layout = condenser_.layout();
-    qp_.resize(layout.num_variables(), layout.num_constraints());
-    kappa_.setZero(n);
-    x_bar_.setZero(model_.num_states(), n);
-    u_bar_.setZero(SpatialBicycle<Scalar>::num_inputs(), n);
-    shifted_ws_.setZero(layout.working_set_size());
-    delay_buffer_.setZero(settings_.delay_steps);
-    size_result();
-    reset();
-  }
+                const ControllerSettings<Scalar>& settings = {});
 
   MpcController(const MpcController&) = delete;
   MpcController& operator=(const MpcController&) = delete;
@@ -292,6 +249,56 @@ class MpcController {
   Scalar last_accel_{0};          // the last acceleration command
   VectorX<Scalar> delay_buffer_;  // the commands still in the actuator's queue, oldest first
 };
+
+// Defined outside the class (not implicitly inline): PATHMPC_EXTERN_TEMPLATES builds compile it
+// once, in pathmpc::instances.
+template <typename Scalar>
+MpcController<Scalar>::MpcController(const VehicleParameters<Scalar>& vehicle,
+                                     const ReferencePath<Scalar>& path,
+                                     const ControllerSettings<Scalar>& settings)
+    : vehicle_(validated(vehicle)),
+      settings_(validated(settings)),
+      path_(path),
+      // The one place the model is chosen: the kinematic spatial bicycle, with the steering
+      // actuator's lag as a state when the vehicle declares one (docs/formulation.md §5, §9).
+      model_(vehicle.wheelbase, vehicle.steer_time_constant),
+      wheel_(vehicle_, settings_.sample_time, model_.models_actuator()),
+      projector_(path_, settings.projection),
+      planner_(path_, settings.corridor, corridor_inflation(), settings.max_obstacles),
+      body_(vehicle_, settings.body_points_per_side, settings.discretisation),
+      longitudinal_(settings.longitudinal.enabled),
+      condenser_(settings.horizon, settings.body_points_per_side,
+                 model_.num_states() + (longitudinal_ ? 1 : 0),
+                 SpatialBicycle<Scalar>::num_inputs() + (longitudinal_ ? 1 : 0)),
+      solver_(condenser_.num_variables(), condenser_.num_constraints(), settings.qp),
+      plan_(condenser_.num_variables(), condenser_.augmented_size(), settings.horizon,
+            longitudinal_),
+      wheel_row_(model_.models_actuator() ? 2 : condenser_.steering_index()) {
+  if (path.length() <= Scalar(0)) throw std::invalid_argument("MpcController: the path is empty");
+  const Index n = settings_.horizon;
+  sequence_.resize(n, model_.num_states(), SpatialBicycle<Scalar>::num_inputs());
+  stage_.resize(n, settings_.body_points_per_side);
+  if (longitudinal_) {
+    speed_planner_.emplace(vehicle_, settings_);
+    speed_planner_->set_limits(stage_);
+    full_sequence_.resize(n, model_.num_states() + 1, 2);
+  }
+  planner_.set_stop_at_blockages(longitudinal_);
+  stage_.max_steer = vehicle_.max_steer;
+  stage_.max_steer_increment =
+      model_.models_actuator()
+          ? std::min(settings_.max_steer_increment, vehicle_.max_steer_rate * settings_.sample_time)
+          : settings_.max_steer_increment;
+  const OcpLayout& layout = condenser_.layout();
+  qp_.resize(layout.num_variables(), layout.num_constraints());
+  kappa_.setZero(n);
+  x_bar_.setZero(model_.num_states(), n);
+  u_bar_.setZero(SpatialBicycle<Scalar>::num_inputs(), n);
+  shifted_ws_.setZero(layout.working_set_size());
+  delay_buffer_.setZero(settings_.delay_steps);
+  size_result();
+  reset();
+}
 
 // ---- step() and its stages ------------------------------------------------------------------
 
