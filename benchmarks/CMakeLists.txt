@@ -5,7 +5,7 @@ if(PATHMPC_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
 endif()
 
-# ---- benchmark suite (issue 6): closed loop, micro-benchmarks, 50 ms budget check ---------------
+# ---- benchmark suite: closed loop, micro-benchmarks, 50 ms budget check ---------------------------
 string(TOUPPER "${CMAKE_BUILD_TYPE}" _pathmpc_bench_config)
 set(_pathmpc_bench_flags "${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${_pathmpc_bench_config}}")
 if(PATHMPC_NATIVE)
@@ -44,14 +44,14 @@ endif()
 if(PATHMPC_BUILD_TESTS)
   add_test(NAME budget_closed_loop COMMAND bench_closed_loop --budget)
   set_tests_properties(budget_closed_loop PROPERTIES LABELS budget TIMEOUT 300)
-  # With longitudinal control (the acceleration as a second input) at the issue's Np = 40.
+  # With longitudinal control (the acceleration as a second input) at Np = 40.
   add_test(NAME budget_closed_loop_longitudinal
     COMMAND bench_closed_loop --budget --np 40 --longitudinal on)
   set_tests_properties(budget_closed_loop_longitudinal PROPERTIES LABELS budget TIMEOUT 300)
 endif()
 # ---- end of the benchmark suite -----------------------------------------------------------------
 
-# ---- QP solver (issue 3): qp_solve tool and its tests (bench_qp: above) -------------------------
+# ---- QP solver: qp_solve tool and its tests (bench_qp: above) -----------------------------------
 add_executable(qp_solve qp_solve.cpp)
 target_link_libraries(qp_solve PRIVATE pathmpc::pathmpc pathmpc_instances pathmpc_warnings)
 target_compile_options(qp_solve PRIVATE ${_pathmpc_bench_options})

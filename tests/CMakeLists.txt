@@ -66,22 +66,17 @@ set_tests_properties(consumer_find_package PROPERTIES LABELS "install")
 # core's), so they run with or without PATHMPC_BUILD_EXAMPLES.
 find_package(nlohmann_json 3 REQUIRED)
 find_package(fmt REQUIRED)
-if(TARGET pathmpc_scenario)
-  target_link_libraries(pathmpc_tests PRIVATE pathmpc_scenario)
-else()
-  target_sources(pathmpc_tests PRIVATE ${PROJECT_SOURCE_DIR}/tools/scenario.cpp)
-  set_source_files_properties(${PROJECT_SOURCE_DIR}/tools/scenario.cpp
-    PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
-endif()
 # The metrics' serialisers (test_metrics_fields.cpp) include pathmpc-sim's summary writer: the
-# tool's runner, linked when the tools are built, else compiled in like the parser.
-if(TARGET pathmpc_runner)
-  target_link_libraries(pathmpc_tests PRIVATE pathmpc_runner)
-else()
-  target_sources(pathmpc_tests PRIVATE ${PROJECT_SOURCE_DIR}/tools/runner.cpp)
-  set_source_files_properties(${PROJECT_SOURCE_DIR}/tools/runner.cpp
-    PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
-endif()
+# tool's runner, linked or compiled in the same way.
+foreach(_part scenario runner)
+  if(TARGET pathmpc_${_part})
+    target_link_libraries(pathmpc_tests PRIVATE pathmpc_${_part})
+  else()
+    target_sources(pathmpc_tests PRIVATE ${PROJECT_SOURCE_DIR}/tools/${_part}.cpp)
+    set_source_files_properties(${PROJECT_SOURCE_DIR}/tools/${_part}.cpp
+      PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
+  endif()
+endforeach()
 target_link_libraries(pathmpc_tests PRIVATE nlohmann_json::nlohmann_json fmt::fmt)
 target_compile_definitions(pathmpc_tests PRIVATE
   PATHMPC_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples")

@@ -380,7 +380,7 @@ TEST_CASE("float and double agree with the lag modelled", "[actuator][controller
   CHECK(largest <= 1e-3);
 }
 
-// Issue 27 item 5: a steering lag far below the sample time (tau = 1e-30 s, 1e-300 s, the
+// A steering lag far below the sample time (tau = 1e-30 s, 1e-300 s, the
 // denormals, all accepted by VehicleParameters::validate()) made the exact discretisation's
 // exponential overflow (and 1/tau itself overflows below ~1e-308): every step was
 // invalid_input. Every tau > 0 now gives finite stages that tend to the model without lag.

@@ -307,7 +307,7 @@ TEST_CASE("closed loop (5): a lap of a closed oval at 1 m/s with road edges and 
   const std::vector<Obstacle<double>> obs = {
       {2.0, -2.05, 0.14, 0.14, 0.0}, {6.05, 0.0, 0.14, 0.14, 0.0}, {1.0, 2.1, 0.14, 0.14, 0.3}};
   // The bend is where the body matters: the rear-axle point clears obstacle 2 by 0.01 m while a
-  // corridor on that point alone let the body overlap it by 0.007 m (issue 13).
+  // corridor on that point alone let the body overlap it by 0.007 m.
   const Run r = run<double>("(5) oval, three obstacles", path, obstacle_settings<double>(), {},
                             start, obs, 1.0, 0.0);
   CHECK(r.metrics.completed);

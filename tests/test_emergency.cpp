@@ -101,7 +101,7 @@ int count(const std::vector<ControllerStatus>& v, ControllerStatus s) {
 
 TEST_CASE("emergency: a wall nearer than the braking distance is met at max_decel",
           "[emergency][longitudinal][closed_loop]") {
-  // The cases (1:10 car, max_decel 4 m/s^2): the old controller braked for two steps,
+  // Three cases (1:10 car, max_decel 4 m/s^2): the old controller braked for two steps,
   // then crept into the wall with status optimal (0.33 m, 0.61 m and 9.6 m past its face).
   const double a = VehicleParameters<double>{}.max_decel;
   for (const auto& [v, gap] : {std::pair{1.0, 0.1}, std::pair{2.0, 0.45}, std::pair{3.0, 1.0}}) {

@@ -1,5 +1,5 @@
 // Every file the library reads (path CSV, QPS) stops at limits::max_file_bytes, also from a
-// stream that never ends (issue 27 item 9: /dev/zero was read until the memory ran out).
+// stream that never ends (/dev/zero was once read until the memory ran out).
 #include <pathmpc/detail/read_bounded.hpp>
 #include <pathmpc/path_csv.hpp>
 #include <pathmpc/qp/qps.hpp>

@@ -1,4 +1,4 @@
-// The bounds of the size-like and time-like settings (pathmpc/limits.hpp, issue 27 item 8):
+// The bounds of the size-like and time-like settings (pathmpc/limits.hpp):
 // each is enforced by validate() with a message naming the field, the bound itself is accepted,
 // and the worst accepted combination still steps in bounded time.
 #include <pathmpc/sim.hpp>

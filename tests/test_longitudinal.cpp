@@ -296,7 +296,7 @@ struct LapCase {
   double margin;
 };
 
-// The cars: a full-size one (wheelbase 2.7 m, width 1.8 m) at 20 m/s and the 1:10 car
+// Two cars: a full-size one (wheelbase 2.7 m, width 1.8 m) at 20 m/s and the 1:10 car
 // (the library's default vehicle) at 3 m/s on the track scaled by 0.1; both with a lateral limit
 // of 4 m/s^2, accelerating at up to 2 and braking at up to 5 m/s^2.
 std::vector<LapCase> lap_cases() {

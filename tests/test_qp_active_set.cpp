@@ -296,7 +296,7 @@ TEST_CASE("qp KKT conditions on many seeded random QPs", "[qp][random]") {
                       (!x_checked || x_err <= 1e-6 * (1.0 + k.x_star.norm())) &&
                       std::abs(r.primal_residual - e.primal_abs) <= 1e-12 * (1.0 + e.magnitude) &&
                       std::abs(r.dual_residual - e.stationarity_abs) <= 1e-12 * (1.0 + e.magnitude);
-    // A failing QP is written out so that it can be replayed outside the test (issue 12, item 8).
+    // A failing QP is written out so that it can be replayed outside the test.
     const std::string replay =
         pass ? std::string()
              : write_failing_qp(k.qp, "qp_random_kkt_seed" + std::to_string(Catch::rngSeed()) +
@@ -1065,7 +1065,7 @@ TEST_CASE("qp update mask: a partial mask gives the result of a full one on the 
 }
 
 TEST_CASE("qp cycling is reported as QpStatus::cycling, not as an iteration limit", "[qp]") {
-  // A float QP found by the throwaway check of issue 12, item 4: case 867 of 1000 random QPs
+  // A float QP found by a throwaway random check: case 867 of 1000 random QPs
   // (generator of the random KKT test, std::mt19937_64 seeded 202), re-solved warm after a
   // perturbation of g. Its working sets keep repeating in the proximal iterations however x is
   // refined; the solver used to report iteration_limit long before max_iterations. Rounding
@@ -1161,7 +1161,7 @@ TEMPLATE_TEST_CASE("qp random QPs in float and double", "[qp][random]", float, d
     const auto& r = s.solve(qp);
     const bool pass =
         r.status == QpStatus::optimal && kkt_errors(qp, r.x, r.y_rows, r.y_bounds).worst() <= tol;
-    // The QP as solved (the cast data, exact in double), for replay (issue 12, item 8).
+    // The QP as solved (the cast data, exact in double), for replay.
     const std::string replay =
         pass ? std::string()
              : write_failing_qp(cast_qp<double>(qp),

@@ -281,9 +281,9 @@ TEMPLATE_TEST_CASE("packed rows: A x over sorted rows equals the dense product",
     }
   }
   CHECK(cases == 3 * used);
-  // Condensed MPC rows (issue 16's QPs: 8 blocks of np stage-lower-triangular rows, each with one
-  // of three slack columns) are worth it at a long horizon. (At np = 20 the groups of the first
-  // and of the slack columns span all rows: 86 % of A, the dense product is used.)
+  // Condensed MPC rows (the thesis scenario's QPs: 8 blocks of np stage-lower-triangular rows, each
+  // with one of three slack columns) are worth it at a long horizon. (At np = 20 the groups of the
+  // first and of the slack columns span all rows: 86 % of A, the dense product is used.)
   for (const Index np : {100}) {
     const Index n = np + 3, m = 8 * np;
     MatD A = MatD::Zero(m, n);

@@ -131,7 +131,7 @@ TEST_CASE("Omitted keys take the thesis scenario's defaults", "[scenario]") {
   CHECK(s.run_distance(0.0) == 9.0);
 }
 
-TEST_CASE("The issue's example scenario parses with every key", "[scenario]") {
+TEST_CASE("A scenario with every section parses with every key", "[scenario]") {
   const std::string text = R"({
     "name": "thesis-obstacles",
     "vehicle": {"wheelbase_m": 0.32, "width_m": 0.20, "length_m": 0.45,
@@ -817,7 +817,7 @@ TEST_CASE("fmt formatters print the status enums by name and a step compactly", 
   CHECK_THAT(fmt::format("{}", f), StartsWith("u=+0.00deg du=+0.00deg invalid_input qp=0it("));
 }
 
-// ---- Hardening: inputs found by fuzzing (issue 11)
+// ---- Hardening: inputs found by fuzzing
 // -----------------------------------------------
 
 TEST_CASE("A number beyond the range of double is an error naming its key",
@@ -1122,7 +1122,7 @@ TEST_CASE("path.speed_limits_m_s: one per waypoint, null for none", "[scenario]"
         "path.speed_limits_m_s[1] | path.speed_limits_m_s[1]: must be > 0, got 0");
 }
 
-// Issue 27 item 8: every size-like and time-like key has the bound of pathmpc/limits.hpp, the
+// Every size-like and time-like key has the bound of pathmpc/limits.hpp, the
 // same as the library's validate(), and a run has at most limits::max_run_steps steps.
 TEST_CASE("Size-like and time-like keys have the library's bounds", "[scenario][bad-input]") {
   CHECK_THAT(error_of(R"({"controller": {"horizon": 101}})"),
@@ -1167,7 +1167,7 @@ TEST_CASE("Size-like and time-like keys have the library's bounds", "[scenario][
              Equals("obstacles | obstacles: must have at most 1000 obstacles, got 1001"));
 }
 
-// Issue 27 item 9: a scenario whose path.csv is /dev/zero (or the scenario file itself) was read
+// A scenario whose path.csv is /dev/zero (or the scenario file itself) was read
 // without bound. Every file read stops at limits::max_file_bytes with an error naming it.
 TEST_CASE("Scenario and path files larger than the read limit are errors naming the file",
           "[scenario][bad-input]") {

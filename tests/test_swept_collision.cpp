@@ -1,5 +1,5 @@
 // The body's collisions and road margin measured over the whole motion, not only at the logged
-// samples (issue 27): compute_metrics() on closed-loop runs against a brute force, an
+// samples: compute_metrics() on closed-loop runs against a brute force, an
 // independent replay of the plant's motion at many poses per sample.
 #include <pathmpc/controller.hpp>
 #include <pathmpc/detail/geometry.hpp>
@@ -180,7 +180,7 @@ double brute_road_margin(const std::vector<Pose2<double>>& poses, const VehicleP
   return best;
 }
 
-// The clearance at the logged rows alone (what compute_metrics() measured before issue 27).
+// The clearance at the logged rows alone (what compute_metrics() once measured).
 template <typename S>
 double row_clearance(const SimulationLog<S>& log, const VehicleParameters<S>& v,
                      const Obstacle<S>& o) {
@@ -258,7 +258,7 @@ double check_against_brute_force(const SweptRun<S>& run, const ReferencePath<S>&
 
 TEST_CASE("swept collision: a thin obstacle between two samples is a collision",
           "[sim][metrics][swept]") {
-  // Issue 27: at 5 m/s and Ts = 0.1 s the rear axle moves 0.5 m per sample, longer than the
+  // At 5 m/s and Ts = 0.1 s the rear axle moves 0.5 m per sample, longer than the
   // 0.45 m body. Rows at x = 0, 0.5, 1, ...: the body covers [x - 0.065, x + 0.385], so
   // (2.385, 2.435) is covered by no row's body, and a 0.02 m wall at x = 2.41 is 0.015 m ahead
   // of row 4's front and as far behind row 5's rear. Between them the body runs through it:

@@ -80,7 +80,7 @@ if(PATHMPC_BUILD_TESTS)
       FIXTURES_REQUIRED "${_fixtures}" LABELS tool TIMEOUT 60)
   endfunction()
   # The steering lag declared (0.1 s) but the plant's twice as slow, with the measured wheel angle
-  # given to the controller at every step (issue 14): still no collision.
+  # given to the controller at every step: still no collision.
   pathmpc_sim_test(RUN NAME lag_mismatch_measured RC 0
     ARGS "${_scenarios}/thesis_obstacles.json|--set|vehicle.steer_time_constant_s=0.1|--set|plant.vehicle.steer_time_constant_s=0.2|--set|simulation.measure_steering=true"
     CHECKS "collisions==0|road_departure==false|min_clearance_m>=0")
@@ -90,7 +90,7 @@ if(PATHMPC_BUILD_TESTS)
   # SHA-256 of each run's log without its timing columns (check_log_digest.cmake without
   # EXPECT_SHA256 prints it). The log's speed and acceleration columns came with the
   # longitudinal issue; the digests of the earlier columns alone are unchanged from 6b466a8.
-  # Issue 16's QP solver (A x over sorted rows, x from the stored L^-T, multipliers updated along
+  # The QP solver (A x over sorted rows, x from the stored L^-T, multipliers updated along
   # the dual step) rounds differently: the digests were made again with it (branch issue16),
   # its logs differing from main's (6712e1c) in the last digits only; and again for its screened
   # row values and R solves with the stored reciprocals of R's diagonal (logs within 6.3e-10
@@ -196,7 +196,7 @@ if(PATHMPC_BUILD_TESTS)
     ARGS obstacles)
   # At pi/30 per 0.05 s the plant's servo must allow 120 deg/s, as in the unit test
   # (test_closed_loop.cpp (4)): with the scenario's 60 deg/s it lags the commands the controller's
-  # model assumes, and the body, bounded tightly, grazes obstacles by millimetres (issue 14).
+  # model assumes, and the body, bounded tightly, grazes obstacles by millimetres.
   set(_servo_pi80 60)
   set(_servo_pi30 120)
   foreach(_du pi80 pi30)
@@ -296,7 +296,7 @@ if(PATHMPC_BUILD_TESTS)
     STDERR "more than one scenario file")
   pathmpc_sim_test(NAME help RC 0 ARGS "--help")
 
-  # Inputs that fuzzing found to crash pathmpc-sim (issue 11): each exits 2 naming the key.
+  # Inputs that fuzzing found to crash pathmpc-sim: each exits 2 naming the key.
   pathmpc_sim_test(NAME bad_number_out_of_range RC 2 ARGS ${_data}/number_out_of_range.json
     STDERR "number_out_of_range.json: obstacles\\[1\\].y_m: number out of range: number overflow parsing '1e400'")
   pathmpc_sim_test(NAME bad_set_number_out_of_range RC 2
@@ -310,7 +310,7 @@ if(PATHMPC_BUILD_TESTS)
   file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/deep_nesting.json "{\"name\": ${_open}${_close}}\n")
   pathmpc_sim_test(NAME bad_deep_nesting RC 2 ARGS ${CMAKE_CURRENT_BINARY_DIR}/deep_nesting.json
     STDERR "deep_nesting.json: name: nested more than 16 levels deep")
-  # Issue 27 item 9: a scenario or path file that never ends (/dev/zero) stops at the 64 MiB read
+  # A scenario or path file that never ends (/dev/zero) stops at the 64 MiB read
   # limit with an error naming it, instead of filling the memory.
   if(EXISTS /dev/zero)
     file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/dev_zero_csv.json "{\"path\": {\"csv\": \"/dev/zero\"}}\n")
@@ -360,16 +360,16 @@ if(PATHMPC_BUILD_TESTS)
     set_tests_properties(pathmpc_montecarlo:${name} PROPERTIES LABELS tool TIMEOUT 300)
   endfunction()
 
-  # What holds in the ideal class (issue 13): no body collision and no body corner off the road in
+  # What holds in the ideal class: no body collision and no body corner off the road in
   # 200 seeded scenes (2,000 in docs/reliability.md), nor anything else. docs/montecarlo.md.
   pathmpc_mc_test(ideal_sample run RC 0
     ARGS "--scenes|200|--classes|ideal|--seed|1|--jobs|2|--quiet|--fail-on|body_collision,reference_collision,road_departure,reference_road_departure,nan,incomplete,error")
-  # With the steering lag (0.03-0.1 s) and dead time (0-2 steps) declared to the controller
-  # (issue 14): the same, in 200 scenes (2,000 in docs/reliability.md).
+  # With the steering lag (0.03-0.1 s) and dead time (0-2 steps) declared to the controller:
+  # the same, in 200 scenes (2,000 in docs/reliability.md).
   pathmpc_mc_test(lag_sample run RC 0
     ARGS "--scenes|200|--classes|lag|--seed|1|--jobs|2|--quiet|--fail-on|body_collision,reference_collision,road_departure,reference_road_departure,nan,incomplete,error")
   # Obstacles and road closures that appear ahead, from well beyond the braking distance to
-  # inside it (issue 27): no collision where a stop exists, an impact no faster than braking at
+  # inside it: no collision where a stop exists, an impact no faster than braking at
   # max_decel from the first step (+ 0.05 m/s) and emergency_braking where none does, no body
   # corner off the road, in 200 scenes (2,000 in docs/reliability.md).
   pathmpc_mc_test(surprise_sample run RC 0
@@ -390,7 +390,7 @@ if(PATHMPC_BUILD_TESTS)
     ARGS "--fail-on|crash")
   pathmpc_mc_test(help run RC 0 ARGS "--help")
 
-  # Issue 27 item 10: seeds are full 64-bit, parsed strictly (digits only), and every seed of a
+  # Seeds are full 64-bit, parsed strictly (digits only), and every seed of a
   # batch can be written for replay.
   pathmpc_mc_test(seed_leading_space run RC 2 STDERR "--seed: expected a seed in \\[0, 18446744073709551615\\] \\(digits only\\), got ' -1'"
     ARGS "--seed| -1")
@@ -416,7 +416,7 @@ if(PATHMPC_BUILD_TESTS)
     ARGS "--horizon|101")
   pathmpc_mc_test(integer_overflow run RC 2 STDERR "--max-delay: must be in" ARGS "--max-delay|4294967298")
 
-  # Issue 27 item 6: a worker thread that cannot be started (here: the test hook, and a virtual
+  # A worker thread that cannot be started (here: the test hook, and a virtual
   # memory limit smaller than one thread's stack, which glibc sizes by ulimit -s) no longer ends
   # the program (it aborted, or exited 1 when no thread at all could start): the batch runs on the
   # threads that did start, here the calling one alone.

@@ -1,5 +1,5 @@
 #!/bin/sh
-# pathmpc-sim on inputs that fuzzing found to crash it (issue 11), which need raw bytes or a
+# pathmpc-sim on inputs that fuzzing found to crash it, which need raw bytes or a
 # working directory of their own, so they are not check_sim.cmake tests:
 #   invalid UTF-8 in --set values and in the scenario's file name, and a scenario name that tries
 #   to leave the output folder.

@@ -1,4 +1,4 @@
-# Peer solvers on identical QP sequences (issue 16). Built only when PATHMPC_DAQP_DIR names a DAQP
+# Peer solvers on identical QP sequences. Built only when PATHMPC_DAQP_DIR names a DAQP
 # build: a source tree built with its own CMake (include/api.h, build/libdaqpstat.a) or an
 # install prefix (include/daqp/api.h, lib/libdaqpstat.a). DAQP is never vendored nor required;
 # docs/benchmarks.md ("Against DAQP") says how to fetch and build it.

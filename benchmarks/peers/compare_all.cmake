@@ -1,4 +1,4 @@
-# Dumps the QP sequences of issue 16's table (the thesis obstacle scenario, 320 QPs each) and
+# Dumps the QP sequences of docs/benchmarks.md's table against DAQP (the thesis obstacle scenario, 320 QPs each) and
 # replays each through pathmpc and DAQP side by side (compare_daqp). Pin it to one core for
 # stable figures: taskset -c 1 cmake --build build-bench --target compare_daqp_all.
 #   cmake -DBENCH=<bench_closed_loop> -DCOMPARE=<compare_daqp> -DWORK=<dir> -P compare_all.cmake

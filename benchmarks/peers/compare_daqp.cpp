@@ -1,4 +1,4 @@
-// pathmpc against DAQP on identical QP sequences (issue 16): both solvers replay the QPs that
+// pathmpc against DAQP on identical QP sequences: both solvers replay the QPs that
 // `bench_closed_loop --dump-qps DIR` wrote (step_*.qps, in order), each warm-started as it
 // supports it, interleaved over rounds in one run.
 //

@@ -1,4 +1,4 @@
-"""Obstacles that appear late (issue 27): emergency_braking from Python, the scenario key
+"""Obstacles that appear late: emergency_braking from Python, the scenario key
 obstacles[].appear_time_s, and the Monte Carlo class surprise, with the same names as in C++."""
 
 import json

@@ -1,4 +1,4 @@
-"""Defects found by adversarial testing (issue 27, items 6-12), one test per defect: objects made
+"""Defects found by adversarial testing, one test per defect: objects made
 without their constructor, out-of-range enum values, settings without bounds, endless files,
 64-bit seeds, thread creation failures, and reads of objects a run uses in another thread."""
 

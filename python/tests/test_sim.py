@@ -163,7 +163,7 @@ def test_montecarlo_generator_and_runner():
 
 
 def test_metrics_measure_the_body_between_the_samples():
-    """Issue 27: at 5 m/s and 0.1 s (0.5 m per sample, more than the 0.45 m body) a 0.02 m wall
+    """At 5 m/s and 0.1 s (0.5 m per sample, more than the 0.45 m body) a 0.02 m wall
     across the whole road, 0.015 m ahead of the first row's body, is behind the second row's:
     the body runs through it between the two samples (the controller cannot avoid it so close),
     a collision, with the closest approach in the trace between the rows."""

@@ -383,7 +383,7 @@ void ActiveSetSolver<Scalar>::store_inverse_factor() {
   explicit_inverse_ = !psd_ && !ill_conditioned_ && (n == 0 || inv_nu_.head(n).minCoeff() > 0);
   // Screened row values (§14 "Cost per iteration") need x = L^-T (v - w) from the stored L^-T.
   // Below kScreenMinEntries entries of A the dense A x is one kernel call over an A that fits in
-  // the L1 cache, and screening measured slower (issue 16's Np 20 QPs, m n = 3680).
+  // the L1 cache, and screening measured slower (the thesis scenario's Np 20 QPs, m n = 3680).
   constexpr Index kScreenMinEntries = 8192;
   screening_ = explicit_inverse_ && m_ * n >= kScreenMinEntries;
   if (!explicit_inverse_) return;
