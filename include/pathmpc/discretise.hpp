@@ -50,12 +50,14 @@ inline const char* to_string(Linearisation l) {
 /// The choices of Discretisation (settings_table.hpp).
 template <>
 struct EnumValues<Discretisation> {
+  /// Every value, in the order the scenario format and Python list them.
   static constexpr std::array<Discretisation, 2> values{Discretisation::euler,
                                                         Discretisation::exact};
 };
 /// The choices of Linearisation (settings_table.hpp).
 template <>
 struct EnumValues<Linearisation> {
+  /// Every value, in the order the scenario format and Python list them.
   static constexpr std::array<Linearisation, 2> values{Linearisation::fixed, Linearisation::moving};
 };
 

@@ -30,7 +30,7 @@ namespace pathmpc {
 template <typename Scalar>
 class LongitudinalPlanner {
  public:
-  using Constants = ControllerConstants;
+  using Constants = ControllerConstants;  ///< the fixed values it uses
 
   /// @throws std::invalid_argument when max_accel_increment is in (0, max_decel) (E >= 0 is a
   ///   hard row: from a_prev >= -max_decel the next command must reach a >= 0, or a vehicle

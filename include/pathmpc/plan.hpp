@@ -42,9 +42,11 @@ class Plan {
 
   /// The QP solution of the plan: input increments, then slacks (OcpLayout's order).
   VectorX<Scalar>& solution() { return z_; }
+  /// The QP solution of the plan (read-only).
   const VectorX<Scalar>& solution() const { return z_; }
   /// The augmented states xa_1..xa_N it predicts, (nx + nu) x N.
   MatrixX<Scalar>& states() { return states_; }
+  /// The augmented states it predicts (read-only).
   const MatrixX<Scalar>& states() const { return states_; }
 
   /// A fresh solution `z` becomes the plan (age 0).

@@ -204,13 +204,13 @@ class Rule {
 /// rule and one line of meaning. Flags, choices and nested structs have no unit and no rule.
 template <typename T, typename M>
 struct Setting {
-  using Owner = T;   ///< the settings struct
-  using Member = M;  ///< the field's type
-  const char* name;
-  M T::*member;
-  Unit unit;
-  Rule rule;
-  const char* description;
+  using Owner = T;          ///< the settings struct
+  using Member = M;         ///< the field's type
+  const char* name;         ///< the C++ member's name (the scenario key without its unit suffix)
+  M T::*member;             ///< the member
+  Unit unit;                ///< its unit (Unit::none for flags, choices and nested structs)
+  Rule rule;                ///< the accepted values
+  const char* description;  ///< one line of meaning
 };
 
 /// A row with a unit and a rule (a number or a count).
@@ -228,8 +228,8 @@ constexpr Setting<T, M> setting(const char* name, M T::*member, const char* desc
 /// The rows of one settings struct, and its name in messages ("ControllerSettings").
 template <typename... Rows>
 struct SettingsTable {
-  const char* owner;
-  std::tuple<Rows...> rows;
+  const char* owner;         ///< the struct's name in messages ("ControllerSettings")
+  std::tuple<Rows...> rows;  ///< its rows, in declaration order
 
   /// Calls f(row) for every row, in the table's order (the struct's declaration order).
   template <typename F>

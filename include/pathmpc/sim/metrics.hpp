@@ -375,8 +375,10 @@ inline void write_json_string(std::ostream& os, const std::string& text) {
 template <typename Scalar>
 class MetricsJsonWriter {
  public:
+  /// Writes to `os`.
   explicit MetricsJsonWriter(std::ostream& os) : os_(os) {}
 
+  /// Writes one field as `"key": value` (null for an empty optional or a non-finite number).
   template <typename T>
   void operator()(const char* key, const T& value, MetricUnit /*unit*/) {
     os_ << (first_ ? "" : ", ");
