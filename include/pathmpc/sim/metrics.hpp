@@ -835,6 +835,10 @@ void add_road_metrics(const std::vector<SimulationRow<Scalar>>& rows,
                       Metrics<Scalar>& m) {
   ProjectionSettings<Scalar> ps;
   ps.max_distance = infinity<Scalar>();  // a corner far off the road is measured, not rejected
+  // The warm start is the rear axle's s; the local search must reach the front corners, up to a
+  // body length ahead, or every projection falls back to a scan of the whole path (a full-size
+  // car with the default 2 m window: most of the metrics' cost on a race track).
+  ps.search_window = std::max(ps.search_window, vehicle.length + vehicle.width);
   FrenetProjector<Scalar> projector(path, ps);
   Scalar point = infinity<Scalar>();
   std::vector<Scalar> at_row(rows.size());
