@@ -306,6 +306,12 @@ FileUnit file_unit(Unit u) {
       return {"_deg", "deg", true};
     case Unit::radian_per_second:
       return {"_deg_s", "deg/s", true};
+    case Unit::kilogram:
+      return {"_kg", "kg", false};
+    case Unit::kilogram_metre2:
+      return {"_kg_m2", "kg m²", false};
+    case Unit::newton_per_radian:
+      return {"_N_rad", "N/rad", false};
     default:  // counts, samples, stages and weights: no suffix
       return {"", unit_symbol(u), false};
   }

@@ -37,6 +37,18 @@ struct VehicleParameters {
   Scalar max_decel{Scalar(4)};  ///< a_brake [m/s^2]: the acceleration is >= -a_brake
   /// a_lat,max [m/s^2]: |v^2 tan(delta) / l| stays below it (soft); +inf: no limit
   Scalar max_lat_accel{infinity<Scalar>()};
+  // The single-track model's mass, inertia and tyres (ModelKind::dynamic, docs/formulation.md
+  // §18; the simulator's single-track plant). Defaults: F1TENTH's 1:10 car (its gym's mass,
+  // inertia, friction and normalised cornering stiffnesses, its lr / l ratio on this wheelbase).
+  Scalar mass{Scalar(3.74)};                ///< m [kg]
+  Scalar yaw_inertia{Scalar(0.04712)};      ///< I_z [kg m^2] about the centre of gravity
+  Scalar cg_to_rear_axle{Scalar(0.16615)};  ///< l_r [m], rear axle to the centre of gravity
+  Scalar cg_height{Scalar(0.074)};          ///< h [m] of the centre of gravity (load transfer)
+  /// C_f [N/rad]: front axle's lateral force per slip angle at the static load (tuning.md,
+  /// "Tyres": mu C_S F_z from a normalised stiffness C_S)
+  Scalar cornering_stiffness_front{Scalar(94.27)};
+  Scalar cornering_stiffness_rear{Scalar(100.95)};  ///< C_r [N/rad], as C_f
+  Scalar friction{Scalar(1.0489)};  ///< mu: the tyres' friction coefficient (grip mu F_z)
 
   /// The table of these fields: name, unit, rule, meaning (settings_table.hpp).
   static auto settings_table() {
@@ -65,7 +77,23 @@ struct VehicleParameters {
                 "a_brake, the braking limit: the acceleration is >= -max_decel"),
         setting("max_lat_accel", &V::max_lat_accel, Unit::metre_per_second2,
                 Rule().above(0).note("inf: none"),
-                "a_lat,max, the soft limit on |v² tan(delta) / l| (longitudinal control)"));
+                "a_lat,max, the soft limit on |v² tan(delta) / l| (longitudinal control)"),
+        setting("mass", &V::mass, Unit::kilogram, Rule::positive(),
+                "m, the mass (dynamic model, single-track plant)"),
+        setting("yaw_inertia", &V::yaw_inertia, Unit::kilogram_metre2, Rule::positive(),
+                "I_z, the yaw moment of inertia about the centre of gravity"),
+        setting("cg_to_rear_axle", &V::cg_to_rear_axle, Unit::metre, Rule::positive(),
+                "l_r, the rear axle to the centre of gravity; < wheelbase"),
+        setting("cg_height", &V::cg_height, Unit::metre, Rule::non_negative(),
+                "h, the centre of gravity's height (the plant's load transfer)"),
+        setting("cornering_stiffness_front", &V::cornering_stiffness_front, Unit::newton_per_radian,
+                Rule::positive(),
+                "C_f, the front axle's lateral force per slip angle at the static load"),
+        setting("cornering_stiffness_rear", &V::cornering_stiffness_rear, Unit::newton_per_radian,
+                Rule::positive(),
+                "C_r, the rear axle's lateral force per slip angle at the static load"),
+        setting("friction", &V::friction, Unit::none, Rule::positive(),
+                "mu, the tyres' friction coefficient: an axle's grip is mu times its load"));
   }
 
   /// Throws std::invalid_argument (SettingError) naming the first field that is out of range.
@@ -74,7 +102,13 @@ struct VehicleParameters {
     detail::require(rear_overhang < length, "VehicleParameters", "rear_overhang",
                     double(rear_overhang),
                     ("< length (" + detail::format_number(double(length)) + ")").c_str());
+    detail::require(cg_to_rear_axle < wheelbase, "VehicleParameters", "cg_to_rear_axle",
+                    double(cg_to_rear_axle),
+                    ("< wheelbase (" + detail::format_number(double(wheelbase)) + ")").c_str());
   }
+
+  /// l_f [m]: the centre of gravity to the front axle, wheelbase - cg_to_rear_axle.
+  Scalar cg_to_front_axle() const { return wheelbase - cg_to_rear_axle; }
 };
 
 /// The steering actuator over h [s] with the command held: the wheel angle `wheel` [rad] moves

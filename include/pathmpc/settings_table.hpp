@@ -45,6 +45,9 @@ enum class Unit {
   second2_per_metre2,  ///< s²/m² (a cost weight)
   second4_per_metre2,  ///< s⁴/m² (a cost weight)
   metre_or_radian,     ///< m or rad (a slack of either kind)
+  kilogram,            ///< kg
+  kilogram_metre2,     ///< kg m²
+  newton_per_radian,   ///< N/rad (a cornering stiffness)
 };
 
 /// The unit's symbol ("m/s²"; "" for Unit::none).
@@ -76,6 +79,12 @@ inline const char* unit_symbol(Unit u) {
       return "s⁴/m²";
     case Unit::metre_or_radian:
       return "m or rad";
+    case Unit::kilogram:
+      return "kg";
+    case Unit::kilogram_metre2:
+      return "kg m²";
+    case Unit::newton_per_radian:
+      return "N/rad";
     case Unit::none:
       break;
   }
