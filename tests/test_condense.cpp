@@ -342,5 +342,5 @@ TEST_CASE("cost weights are validated", "[condense]") {
   w.slack_linear = std::numeric_limits<double>::infinity();
   CHECK_THROWS_WITH(w.validate(), Contains("slack_linear"));
   CHECK_THROWS_WITH(Condenser<double>(0), Contains("horizon"));
-  CHECK_THROWS_WITH(Condenser<double>(5, 2, 4), Contains("4 states"));
+  CHECK_THROWS_WITH(Condenser<double>(5, 2, 7), Contains("7 states"));
 }

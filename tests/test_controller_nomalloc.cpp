@@ -21,17 +21,23 @@ TEMPLATE_TEST_CASE("step() allocates nothing after construction", "[controller][
     S tau{0};                  // the actuator's lag: with it the model has a third state
     bool longitudinal{false};  // the acceleration as a second input
     Index body_points{3};      // body_points_per_side
+    ModelKind model{ModelKind::kinematic};  // dynamic: v_y and r as two more states
   };
   const Index default_horizon = thesis_settings<S>().horizon;
-  for (const Case& cs : {Case{Linearisation::fixed, default_horizon, 300},
-                         Case{Linearisation::moving, default_horizon, 300},
-                         Case{Linearisation::fixed, 100, 40}, Case{Linearisation::moving, 100, 40},
-                         Case{Linearisation::moving, limits::max_horizon, 20, S(0), false,
-                              limits::max_body_points_per_side},
-                         Case{Linearisation::fixed, default_horizon, 200, S(0.08)},
-                         Case{Linearisation::moving, default_horizon, 200, S(0.08)},
-                         Case{Linearisation::fixed, 40, 200, S(0), true},
-                         Case{Linearisation::moving, 40, 200, S(0.08), true}}) {
+  for (const Case& cs :
+       {Case{Linearisation::fixed, default_horizon, 300},
+        Case{Linearisation::moving, default_horizon, 300}, Case{Linearisation::fixed, 100, 40},
+        Case{Linearisation::moving, 100, 40},
+        Case{Linearisation::moving, limits::max_horizon, 20, S(0), false,
+             limits::max_body_points_per_side},
+        Case{Linearisation::fixed, default_horizon, 200, S(0.08)},
+        Case{Linearisation::moving, default_horizon, 200, S(0.08)},
+        Case{Linearisation::fixed, 40, 200, S(0), true},
+        Case{Linearisation::moving, 40, 200, S(0.08), true},
+        Case{Linearisation::fixed, default_horizon, 200, S(0), false, 3, ModelKind::dynamic},
+        Case{Linearisation::moving, default_horizon, 200, S(0.08), false, 3, ModelKind::dynamic},
+        Case{Linearisation::moving, 40, 200, S(0), true, 3, ModelKind::dynamic},
+        Case{Linearisation::moving, 40, 200, S(0.08), true, 3, ModelKind::dynamic}}) {
     const Linearisation lin = cs.lin;
     ControllerSettings<S> s = thesis_settings<S>();
     s.horizon = cs.horizon;
@@ -41,6 +47,8 @@ TEMPLATE_TEST_CASE("step() allocates nothing after construction", "[controller][
     s.delay_steps = 2;
     s.longitudinal.enabled = cs.longitudinal;
     s.longitudinal.cruise_speed = S(0.5);
+    s.model = cs.model;
+    s.dynamic_blend_speed = S(0.3);  // the dynamic model's tyres at the loop's 0.5 m/s
     VehicleParameters<S> vehicle;
     vehicle.steer_time_constant = cs.tau;
     vehicle.max_lat_accel = S(2);
@@ -50,14 +58,24 @@ TEMPLATE_TEST_CASE("step() allocates nothing after construction", "[controller][
     for (int i = 0; i < cs.steps; ++i) {
       const long before = heap_allocations();
       // Every third step with a measured wheel angle (the last command's, as a stand-in).
-      const StepResult<S>* r = i % 3 == 2 ? &c.step(loop.pose, loop.speed, c.result().steering)
-                                          : &c.step(loop.pose, loop.speed);
+      // Every fifth with the yaw rate and lateral velocity measured (the last estimates).
+      Measurement<S> m;
+      m.pose = loop.pose;
+      m.speed = loop.speed;
+      m.lateral_velocity = c.result().lateral_motion.lateral_velocity;
+      m.yaw_rate = c.result().lateral_motion.yaw_rate;
+      const StepResult<S>* r = i % 3 == 2   ? &c.step(loop.pose, loop.speed, c.result().steering)
+                               : i % 5 == 4 ? &c.step(m)
+                                            : &c.step(loop.pose, loop.speed);
       const long allocations = heap_allocations() - before;
       // (No CAPTURE/INFO in this loop: Catch allocates for them at every assertion.)
       if (allocations != 0)
         FAIL(allocations << " heap allocations in step() at horizon " << cs.horizon
                          << ", linearisation " << static_cast<int>(lin) << ", step " << i);
-      REQUIRE(usable(r->status));
+      if (!usable(r->status))
+        FAIL("status " << to_string(r->status) << " at step " << i << ", case horizon "
+                       << cs.horizon << " tau " << cs.tau << " longitudinal " << cs.longitudinal
+                       << " model " << to_string(cs.model));
       loop.advance(r->steering, s.sample_time);
     }
     // The failure paths too.

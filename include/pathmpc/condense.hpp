@@ -117,9 +117,9 @@ struct CostWeights {
 };
 
 /// Builds the condensed QP of one MPC step into preallocated storage, for a model of nx = 2 or 3
-/// states (e_y, e_psi[, the wheel angle]) and nu = 1 input (the steering command), or with the
-/// acceleration nx = 3 or 4 (E last) and nu = 2; the augmented state is xa = (x, u_prev), nx + nu
-/// entries.
+/// states (e_y, e_psi[, the wheel angle]), 4 or 5 with the dynamic model's v_y and r after them,
+/// and nu = 1 input (the steering command), or with the acceleration one more state (E last) and
+/// nu = 2; the augmented state is xa = (x, u_prev), nx + nu entries.
 template <typename Scalar>
 class Condenser {
  public:
@@ -137,7 +137,7 @@ class Condenser {
   /// Allocates everything for a horizon of N = horizon stages, P = points_per_side body points
   /// per side and a model of `states` states and `inputs` inputs, and forgets the cached H and A.
   /// @throws std::invalid_argument when horizon < 1, points_per_side < 1, or the sizes are not
-  ///   those of a supported model (2 or 3 states and 1 input; 3 or 4 states and 2 inputs).
+  ///   those of a supported model (2 to 5 states and 1 input; 3 to 6 states and 2 inputs).
   void reserve(Index horizon, Index points_per_side = 2, Index states = 2, Index inputs = 1);
 
   /// N, the number of stages (0 before reserve()).
@@ -198,6 +198,16 @@ class Condenser {
     if (auto* b = std::get_if<detail::CondensedStages<Scalar, 3, 1>>(&self.stages_)) f(*b);
     if (auto* c = std::get_if<detail::CondensedStages<Scalar, 3, 2>>(&self.stages_)) f(*c);
     if (auto* d = std::get_if<detail::CondensedStages<Scalar, 4, 2>>(&self.stages_)) f(*d);
+    if (auto* e = std::get_if<detail::CondensedStages<Scalar, 4, 1>>(&self.stages_)) f(*e);
+    if (auto* g = std::get_if<detail::CondensedStages<Scalar, 5, 1>>(&self.stages_)) f(*g);
+    if (auto* h = std::get_if<detail::CondensedStages<Scalar, 5, 2>>(&self.stages_)) f(*h);
+    if (auto* i = std::get_if<detail::CondensedStages<Scalar, 6, 2>>(&self.stages_)) f(*i);
+  }
+
+  // The augmented state's row that the lateral-acceleration rows bound (CondensedStages::kWheel).
+  Index lateral_row_state() const {
+    const Index lateral = states_ - (inputs_ == 2 ? 1 : 0);
+    return lateral >= 4 ? lateral - 1 : (lateral == 3 ? 2 : steering_index());
   }
 
   // The cost of docs/formulation.md §10 on the augmented state: Q1 on e_y, Q2 on e_psi, nothing
@@ -234,7 +244,9 @@ class Condenser {
   bool have_structure_{false};
   std::variant<std::monostate, detail::CondensedStages<Scalar, 2, 1>,
                detail::CondensedStages<Scalar, 3, 1>, detail::CondensedStages<Scalar, 3, 2>,
-               detail::CondensedStages<Scalar, 4, 2>>
+               detail::CondensedStages<Scalar, 4, 2>, detail::CondensedStages<Scalar, 4, 1>,
+               detail::CondensedStages<Scalar, 5, 1>, detail::CondensedStages<Scalar, 5, 2>,
+               detail::CondensedStages<Scalar, 6, 2>>
       stages_;
   MatrixX<Scalar> gain_e_y_, gain_e_psi_;  // the body points' rows in A (2P x N)
   detail::LongitudinalGains<Scalar> lon_;  // the longitudinal rows' gains in A (N each)
@@ -256,10 +268,18 @@ void Condenser<Scalar>::reserve(Index horizon, Index points_per_side, Index stat
     stages_.template emplace<detail::CondensedStages<Scalar, 3, 2>>(horizon);
   else if (inputs == 2 && states == 4)
     stages_.template emplace<detail::CondensedStages<Scalar, 4, 2>>(horizon);
+  else if (inputs == 1 && states == 4)
+    stages_.template emplace<detail::CondensedStages<Scalar, 4, 1>>(horizon);
+  else if (inputs == 1 && states == 5)
+    stages_.template emplace<detail::CondensedStages<Scalar, 5, 1>>(horizon);
+  else if (inputs == 2 && states == 5)
+    stages_.template emplace<detail::CondensedStages<Scalar, 5, 2>>(horizon);
+  else if (inputs == 2 && states == 6)
+    stages_.template emplace<detail::CondensedStages<Scalar, 6, 2>>(horizon);
   else
     throw std::invalid_argument("Condenser: no model has " + std::to_string(states) +
                                 " states and " + std::to_string(inputs) +
-                                " inputs (2 or 3 states and 1 input; 3 or 4 and 2)");
+                                " inputs (2 to 5 states and 1 input; 3 to 6 and 2)");
   layout_ = OcpLayout(horizon, points_per_side, inputs);
   n_ = horizon;
   states_ = states;
@@ -322,7 +342,7 @@ Scalar Condenser<Scalar>::stage_violation(const MatrixX<Scalar>& states,
     // The speed above its bound [m/s] and the linearised lateral acceleration above its limit
     // [m/s^2].
     const Scalar e = states(states_ - 1, k);
-    const Scalar wheel = states(states_ == 4 ? 2 : steering_index(), k);
+    const Scalar wheel = states(lateral_row_state(), k);
     const Scalar row = e - data.energy_accel_gain(k) * states(steering_index() + 1, k);
     const Scalar speed = std::sqrt(std::max(Scalar(2) * row, Scalar(0)));
     const Scalar limit = std::sqrt(Scalar(2) * std::max(data.energy_max(k), Scalar(0)));

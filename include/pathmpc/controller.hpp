@@ -25,7 +25,9 @@
 #include <pathmpc/controller_settings.hpp>
 #include <pathmpc/discretise.hpp>
 #include <pathmpc/frenet.hpp>
+#include <pathmpc/lateral_motion_estimator.hpp>
 #include <pathmpc/longitudinal_planner.hpp>
+#include <pathmpc/measurement.hpp>
 #include <pathmpc/obstacles.hpp>
 #include <pathmpc/path.hpp>
 #include <pathmpc/plan.hpp>
@@ -88,6 +90,7 @@ class MpcController {
     delay_buffer_.setConstant(last_command_);
     wheel_.reset(last_command_);
     last_accel_ = Scalar(0);
+    motion_.reset();
     forget_plan();
   }
 
@@ -126,7 +129,10 @@ class MpcController {
   /// model of docs/formulation.md §9 over one sample time per step).
   /// See docs/formulation.md §15 (the stages in order, and the status table of "Classify").
   const StepResult<Scalar>& step(const Pose2<Scalar>& pose, Scalar speed) {
-    return step(pose, speed, std::numeric_limits<Scalar>::quiet_NaN(), false);
+    Measurement<Scalar> m;
+    m.pose = pose;
+    m.speed = speed;
+    return step(m);
   }
 
   /// As step() above, with the measured wheel angle [rad] (clamped to +/- max_steer), which
@@ -134,8 +140,17 @@ class MpcController {
   /// has no such state and the angle is only reported; a non-finite angle is invalid_input.
   const StepResult<Scalar>& step(const Pose2<Scalar>& pose, Scalar speed,
                                  Scalar measured_wheel_angle) {
-    return step(pose, speed, measured_wheel_angle, true);
+    Measurement<Scalar> m;
+    m.pose = pose;
+    m.speed = speed;
+    m.wheel_angle = measured_wheel_angle;
+    return step(m);
   }
+
+  /// As step() above with everything the vehicle measures: with the dynamic model the lateral
+  /// velocity and the yaw rate at the rear-axle centre are its states at the start (the ones not
+  /// given are estimated: LateralMotionEstimator); the kinematic model only reports them.
+  const StepResult<Scalar>& step(const Measurement<Scalar>& measurement);
 
  private:
   using Clock = std::chrono::steady_clock;
@@ -159,6 +174,8 @@ class MpcController {
     result_.predicted_s.setZero(n);
     result_.predicted_frenet.setZero(3, n);
     result_.predicted_wheel_angle.setZero(n);
+    result_.predicted_lateral_velocity.setZero(n);
+    result_.predicted_yaw_rate.setZero(n);
     result_.predicted_speed.setZero(n);
     result_.speed_limit.setConstant(n, infinity<Scalar>());
     result_.predicted_world.setZero(3, n);
@@ -193,9 +210,9 @@ class MpcController {
   }
 
   // The stages of step(), in the order of docs/formulation.md §15.
-  const StepResult<Scalar>& step(const Pose2<Scalar>& pose, Scalar speed, Scalar wheel,
-                                 bool wheel_measured);
   void begin_step();
+  bool estimate_state(const Measurement<Scalar>& m);
+  StageMotion<Scalar> stage_motion(Index k) const;
   bool usable_input(const Pose2<Scalar>& pose, Scalar speed) const;
   bool project(const Pose2<Scalar>& pose);
   bool predict_start(const FrenetState<Scalar>& measured, Scalar speed);
@@ -209,6 +226,7 @@ class MpcController {
   void predict_plan();
   const StepResult<Scalar>& apply(ControllerStatus status, Clock::time_point t0);
   void fill_prediction();
+  void predict_motion();
   // Without a plan the steering holds and, with longitudinal control, the vehicle brakes.
   const StepResult<Scalar>& hold(ControllerStatus status, Clock::time_point t0) {
     return command(Scalar(0), -vehicle_.max_decel, status, t0);
@@ -222,6 +240,7 @@ class MpcController {
   ReferencePath<Scalar> path_;
   SpatialBicycle<Scalar> model_;
   WheelAngleEstimator<Scalar> wheel_;
+  LateralMotionEstimator<Scalar> motion_;
   FrenetProjector<Scalar> projector_;
   CorridorPlanner<Scalar> planner_;
   BodyCorridor<Scalar> body_;
@@ -243,10 +262,11 @@ class MpcController {
   StepResult<Scalar> result_;
 
   // The vehicle's state as the controller knows it, carried between steps.
-  Scalar speed_{0};               // the measured speed of this step
-  Scalar start_wheel_{0};         // the wheel angle where the plan starts (after the delay)
-  Scalar last_command_{0};        // u_prev: the rate limit's reference
-  Scalar last_accel_{0};          // the last acceleration command
+  Scalar speed_{0};                       // the measured speed of this step
+  Scalar start_wheel_{0};                 // the wheel angle where the plan starts (after the delay)
+  LateralMotion<Scalar> start_motion_{};  // the dynamic model's v_y and r there
+  Scalar last_command_{0};                // u_prev: the rate limit's reference
+  Scalar last_accel_{0};                  // the last acceleration command
   VectorX<Scalar> delay_buffer_;  // the commands still in the actuator's queue, oldest first
 };
 
@@ -259,9 +279,10 @@ MpcController<Scalar>::MpcController(const VehicleParameters<Scalar>& vehicle,
     : vehicle_(validated(vehicle)),
       settings_(validated(settings)),
       path_(path),
-      // The one place the model is chosen: the kinematic spatial bicycle, with the steering
-      // actuator's lag as a state when the vehicle declares one (docs/formulation.md §5, §9).
-      model_(vehicle.wheelbase, vehicle.steer_time_constant),
+      // The one place the model is chosen: the kinematic spatial bicycle or the dynamic
+      // single-track model, with the steering actuator's lag as a state when the vehicle declares
+      // one (docs/formulation.md §5, §9, §18).
+      model_(vehicle_, settings_.model, settings_.dynamic_blend_speed),
       wheel_(vehicle_, settings_.sample_time, model_.models_actuator()),
       projector_(path_, settings.projection),
       planner_(path_, settings.corridor, corridor_inflation(), settings.max_obstacles),
@@ -303,14 +324,13 @@ MpcController<Scalar>::MpcController(const VehicleParameters<Scalar>& vehicle,
 // ---- step() and its stages ------------------------------------------------------------------
 
 template <typename Scalar>
-const StepResult<Scalar>& MpcController<Scalar>::step(const Pose2<Scalar>& pose, Scalar speed,
-                                                      Scalar wheel, bool wheel_measured) {
+const StepResult<Scalar>& MpcController<Scalar>::step(const Measurement<Scalar>& m) {
   const auto t0 = Clock::now();
   begin_step();
   StepResult<Scalar>& r = result_;
-  // The wheel angle is estimated first: a step that stops early still moves the estimate on.
-  const bool inputs_ok = wheel_.update(wheel, wheel_measured) && usable_input(pose, speed);
-  r.wheel_angle = wheel_.angle();  // the estimate when the measurement is unusable
+  const Pose2<Scalar>& pose = m.pose;
+  const Scalar speed = m.speed;
+  const bool inputs_ok = estimate_state(m) && usable_input(pose, speed);
   if (!inputs_ok) {
     r.projection_status = ProjectionStatus::invalid_input;
     return hold(ControllerStatus::invalid_input, t0);
@@ -348,6 +368,23 @@ void MpcController<Scalar>::begin_step() {
   if (speed_planner_) speed_planner_->begin_step();
 }
 
+// The wheel angle and the lateral motion at this measurement, measured or estimated, into the
+// result; they are estimated first, so that a step that stops early still moves the estimates on.
+// False when a given part is not finite.
+template <typename Scalar>
+bool MpcController<Scalar>::estimate_state(const Measurement<Scalar>& m) {
+  StepResult<Scalar>& r = result_;
+  const bool wheel_ok =
+      wheel_.update(m.wheel_angle ? *m.wheel_angle : Scalar(0), m.wheel_angle.has_value());
+  r.wheel_angle = wheel_.angle();  // the estimate when the measurement is unusable
+  const Scalar v = std::isfinite(m.speed) ? m.speed : Scalar(0);
+  const LateralMotion<Scalar> kinematic{Scalar(0),
+                                        v * std::tan(r.wheel_angle) / vehicle_.wheelbase};
+  const bool motion_ok = motion_.update(m.lateral_velocity, m.yaw_rate, kinematic);
+  r.lateral_motion = motion_.motion();
+  return wheel_ok && motion_ok;
+}
+
 // The measurement is usable: finite, and without longitudinal control a speed of at least
 // min_speed (the stages are v Ts long and need v > 0; with longitudinal control they have a fixed
 // length and any speed >= 0 works: docs/formulation.md §17, "Standstill").
@@ -378,12 +415,17 @@ bool MpcController<Scalar>::predict_start(const FrenetState<Scalar>& measured, S
   FrenetVector q(measured.s, measured.e_y, measured.e_psi);
   const auto curvature = [this](Scalar s) { return path_.curvature(s); };
   Scalar wheel = wheel_.angle();
-  for (Index j = 0; j < delay_buffer_.size(); ++j)
-    q = model_.act_for(q, wheel, delay_buffer_(j), vehicle_.max_steer_rate, speed,
-                       settings_.sample_time, curvature);
+  LateralMotion<Scalar> motion = motion_.motion();
+  const Scalar v = model_.dynamic() ? std::max(speed, settings_.min_speed) : speed;
+  for (Index j = 0; j < delay_buffer_.size(); ++j) {
+    q = model_.act_for(q, wheel, motion, delay_buffer_(j), vehicle_.max_steer_rate, v,
+                       settings_.sample_time, curvature, last_accel_);
+    if (j == 0 && model_.dynamic()) motion_.predict(motion);  // at the next measurement
+  }
   if (!q.allFinite() || std::abs(q(2)) >= pi<Scalar>() / 2) return false;
   result_.predicted_start = FrenetState<Scalar>{q(0), q(1), q(2)};
   start_wheel_ = wheel;
+  start_motion_ = motion;
   return true;
 }
 
@@ -408,23 +450,58 @@ void MpcController<Scalar>::linearise(Scalar ds) {
     // and, as stage k's input, the command held over the stage after it.
     if (longitudinal_) plan_.move_to(path_, start.s, ds);
     const Index nx = model_.num_states(), steer = condenser_.steering_index();
-    model_.write_state(start.e_y, start.e_psi, start_wheel_, x_bar_.col(0));
+    model_.write_state(start.e_y, start.e_psi, start_wheel_, start_motion_, x_bar_.col(0));
     for (Index k = 1; k < n; ++k)
       for (Index r = 0; r < nx; ++r) x_bar_(r, k) = plan_(r, k - 1);
     for (Index k = 0; k < n; ++k) u_bar_(0, k) = plan_(steer, k);
-    linearise_moving(model_, kappa_, x_bar_, u_bar_, ds, speed, settings_.discretisation,
-                     sequence_);
+    if (model_.dynamic())
+      linearise_moving(
+          model_, kappa_, x_bar_, u_bar_, ds, [this](Index k) { return stage_motion(k); },
+          settings_.discretisation, sequence_);
+    else
+      linearise_moving(model_, kappa_, x_bar_, u_bar_, ds, speed, settings_.discretisation,
+                       sequence_);
+  } else if (model_.dynamic()) {
+    linearise_fixed(
+        model_, kappa_, ds, [this](Index k) { return stage_motion(k); }, settings_.discretisation,
+        sequence_);
   } else {
     linearise_fixed(model_, kappa_, ds, speed, settings_.discretisation, sequence_);
   }
   if (longitudinal_) append_energy_state(sequence_, ds, full_sequence_);
   for (Index k = 0; k < n; ++k) {
+    if (model_.dynamic()) {
+      // The dynamic model's steady state at the stage (§18): its understeering steering and the
+      // rear axle's crab angle are the references of Q4 and Q2.
+      LateralMotion<Scalar> motion;
+      Scalar e_psi;
+      const Scalar delta = model_.steady_state(kappa_(k), stage_motion(k).speed, motion, &e_psi);
+      stage_.steer_reference(k) = settings_.steer_reference_from_curvature ? delta : Scalar(0);
+      stage_.e_psi_reference(k) = e_psi;
+      continue;
+    }
     // An atan per stage unless the curvature repeats (a straight or circular stretch).
     const bool repeats = k > 0 && kappa_(k) == kappa_(k - 1);
     stage_.steer_reference(k) = !settings_.steer_reference_from_curvature ? Scalar(0)
                                 : repeats ? stage_.steer_reference(k - 1)
                                           : model_.steady_state_steering(kappa_(k));
   }
+}
+
+// The speed and acceleration the dynamic model's stage k is linearised at (docs/formulation.md
+// §18): with longitudinal control the previous plan's (moving, once there is one: the speed at
+// the stage's start, the acceleration over it), else the measured speed and the last command; the
+// speed at least min_speed, where the spatial model is regular.
+template <typename Scalar>
+StageMotion<Scalar> MpcController<Scalar>::stage_motion(Index k) const {
+  StageMotion<Scalar> m{speed_, last_accel_};
+  const Index steer = condenser_.steering_index();
+  if (longitudinal_ && about_plan()) {
+    if (k > 0) m.speed = std::sqrt(Scalar(2) * std::max(plan_(steer - 1, k - 1), Scalar(0)));
+    m.accel = plan_(steer + 1, k);
+  }
+  m.speed = std::max(m.speed, settings_.min_speed);
+  return m;
 }
 
 // The corridor (docs/formulation.md §12): the stop point known so far (longitudinal control,
@@ -464,7 +541,7 @@ template <typename Scalar>
 std::uint32_t MpcController<Scalar>::condense() {
   const FrenetState<Scalar>& start = result_.predicted_start;
   typename Condenser<Scalar>::AugmentedVector xa0(condenser_.augmented_size());
-  model_.write_state(start.e_y, start.e_psi, start_wheel_, xa0);
+  model_.write_state(start.e_y, start.e_psi, start_wheel_, start_motion_, xa0);
   const Index steer = condenser_.steering_index();
   xa0(steer) = last_command_;
   if (longitudinal_) {
@@ -581,6 +658,7 @@ const StepResult<Scalar>& MpcController<Scalar>::apply(ControllerStatus status,
   const VectorX<Scalar>& z = plan_.solution();
   plan_.applied(r.predicted_start.s);
   fill_prediction();
+  if (model_.dynamic() && delay_buffer_.size() == 0) predict_motion();
   if (!speed_planner_) return command(z(layout.increment(0)), Scalar(0), status, t0);
   const LongitudinalPlanner<Scalar>& lp = *speed_planner_;
   if (status != ControllerStatus::emergency_braking) {
@@ -611,6 +689,11 @@ void MpcController<Scalar>::fill_prediction() {
     r.predicted_s(k) = s;
     r.predicted_frenet.col(k) << states(0, k), states(1, k), states(steer, k);
     r.predicted_wheel_angle(k) = states(wheel_row_, k);
+    const Scalar v =
+        speed_planner_ ? std::sqrt(Scalar(2) * std::max(states(steer - 1, k), Scalar(0))) : speed_;
+    const LateralMotion<Scalar> motion = model_.motion_of(states.col(k), states(wheel_row_, k), v);
+    r.predicted_lateral_velocity(k) = motion.lateral_velocity;
+    r.predicted_yaw_rate(k) = motion.yaw_rate;
     const Pose2<Scalar> p =
         frenet_to_pose(path_, FrenetState<Scalar>{s, states(0, k), states(1, k)});
     r.predicted_world.col(k) << p.x, p.y, p.yaw;
@@ -626,6 +709,20 @@ void MpcController<Scalar>::fill_prediction() {
   const Index p = settings_.body_points_per_side;
   r.corridor_lower = stage_.body_bound.topRows(p).colwise().maxCoeff().transpose();
   r.corridor_upper = stage_.body_bound.bottomRows(p).colwise().minCoeff().transpose();
+}
+
+// Without a delay, the lateral motion the plan predicts one sample on, v Ts along it (linear
+// between its nodes), is the estimate at the next measurement (LateralMotionEstimator).
+template <typename Scalar>
+void MpcController<Scalar>::predict_motion() {
+  const StepResult<Scalar>& r = result_;
+  const Scalar along = std::max(speed_, Scalar(0)) * settings_.sample_time / r.ds;  // in stages
+  const Index k = std::min(static_cast<Index>(along), settings_.horizon - 1);
+  const Scalar f = std::min(along - Scalar(k), Scalar(1));
+  const Scalar vy0 = k == 0 ? start_motion_.lateral_velocity : r.predicted_lateral_velocity(k - 1);
+  const Scalar r0 = k == 0 ? start_motion_.yaw_rate : r.predicted_yaw_rate(k - 1);
+  motion_.predict(LateralMotion<Scalar>{vy0 + f * (r.predicted_lateral_velocity(k) - vy0),
+                                        r0 + f * (r.predicted_yaw_rate(k) - r0)});
 }
 
 // Saturates u_prev + du to the rate and steering limits and moves the delay queue; never lets a

@@ -13,6 +13,7 @@
 #include <pathmpc/obstacles.hpp>
 #include <pathmpc/qp/settings.hpp>
 #include <pathmpc/settings_table.hpp>
+#include <pathmpc/single_track_model.hpp>
 
 namespace pathmpc {
 /// Fixed values of the controller's step that are not settings, each with the reason for its
@@ -58,6 +59,10 @@ struct LongitudinalSettings {
   Scalar max_accel_increment{Scalar(0)};
   /// [m/s]: at or below this speed, with a stop planned, the motion status is `stopped`
   Scalar standstill_speed{Scalar(0.02)};
+  /// The share of max_lat_accel that the speed profile leaves free: it plans the corners at
+  /// (1 - lateral_headroom) max_lat_accel, while the lateral rows bound max_lat_accel, so that
+  /// steering remains to correct an error in a corner (docs/formulation.md §17-18)
+  Scalar lateral_headroom{Scalar(0)};
 
   /// The table of these fields: name, unit, rule, meaning (settings_table.hpp).
   static auto settings_table() {
@@ -74,7 +79,11 @@ struct LongitudinalSettings {
                 "the most the acceleration command changes per stage"),
         setting("standstill_speed", &L::standstill_speed, Unit::metre_per_second,
                 Rule::non_negative(),
-                "at or below this speed, with a stop planned, the motion status is stopped"));
+                "at or below this speed, with a stop planned, the motion status is stopped"),
+        setting("lateral_headroom", &L::lateral_headroom, Unit::none,
+                Rule().finite().at_least(0).below(1),
+                "the share of max_lat_accel the speed profile leaves free in the corners (the "
+                "lateral rows still bound max_lat_accel)"));
   }
 
   /// Throws std::invalid_argument (SettingError) naming the first bad field and its value.
@@ -99,6 +108,12 @@ struct ControllerSettings {
   /// How each stage is discretised over ds; exact also takes a stage's curvature at its middle
   /// (s + ds/2) instead of its start.
   Discretisation discretisation{Discretisation::euler};
+  /// The prediction model: the kinematic bicycle, or the dynamic single-track model with the
+  /// vehicle's mass, inertia and cornering stiffnesses (docs/formulation.md §18)
+  ModelKind model{ModelKind::kinematic};
+  /// [m/s] the dynamic model is blended into the kinematic one below this speed (kinematic up to
+  /// half of it, docs/formulation.md §18, "Low speed")
+  Scalar dynamic_blend_speed{Scalar(2)};
   Scalar safety_margin{Scalar(0)};  ///< [m] the body's distance to keep from every obstacle
   /// Points constrained along each long side of the body (2: the corners only). An obstacle
   /// bounds the points next to the part of the side beside it, so with spacing h = length / (P -
@@ -156,6 +171,13 @@ struct ControllerSettings {
                 "previous prediction, shifted)"),
         setting("discretisation", &S::discretisation,
                 "how each stage is discretised: euler (the thesis's) or exact (zero-order hold)"),
+        setting("model", &S::model,
+                "the prediction model: kinematic (no tyre slip) or dynamic (the single-track "
+                "model with the vehicle's mass, inertia and cornering stiffnesses)"),
+        setting("dynamic_blend_speed", &S::dynamic_blend_speed, Unit::metre_per_second,
+                Rule::positive(),
+                "below this speed the dynamic model blends into the kinematic one (kinematic up "
+                "to half of it)"),
         setting("safety_margin", &S::safety_margin, Unit::metre, Rule::non_negative(),
                 "the body's distance to keep from every obstacle"),
         setting("body_points_per_side", &S::body_points_per_side, Unit::none,

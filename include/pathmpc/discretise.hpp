@@ -21,6 +21,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <type_traits>
 #include <vector>
 
 namespace pathmpc {
@@ -59,6 +60,16 @@ template <>
 struct EnumValues<Linearisation> {
   /// Every value, in the order the scenario format and Python list them.
   static constexpr std::array<Linearisation, 2> values{Linearisation::fixed, Linearisation::moving};
+};
+
+/// The longitudinal motion a stage is linearised at: the speed [m/s] (the lag's time per stage;
+/// the dynamic model's tyres) and the acceleration [m/s^2] (the dynamic model's load transfer).
+template <typename Scalar>
+struct StageMotion {
+  Scalar speed{0};  ///< [m/s]
+  Scalar accel{0};  ///< [m/s^2]
+  /// Both equal, bit for bit.
+  bool operator==(const StageMotion& o) const { return speed == o.speed && accel == o.accel; }
 };
 
 /// The most entries of an augmented state xa = (x, u_prev).
@@ -276,6 +287,54 @@ void discretise_lagged_bicycle(const SpatialBicycle<Scalar>& model,
   assign_coefficients(c, cc);
 }
 
+/// The stage of the dynamic single-track model (docs/formulation.md §18): Euler A = I + ds Jx,
+/// B = ds Ju, c = ds w, on as many equal substeps as keep each one stable; exact the zero-order
+/// hold, one (nx + 2)-square exponential (nx = 4, or 5 with the lag).
+template <typename Scalar, int NX>
+void discretise_dynamic(const SpatialBicycle<Scalar>& model, const ModelVector<Scalar>& x_bar,
+                        const InputVector<Scalar>& u_bar, Scalar kappa, Scalar ds, Scalar speed,
+                        Scalar accel, Discretisation method, ModelMatrix<Scalar>& A,
+                        ModelInputMatrix<Scalar>& B, ModelVector<Scalar>& c) {
+  using M = Eigen::Matrix<Scalar, NX, NX>;
+  using V = Eigen::Matrix<Scalar, NX, 1>;
+  ModelMatrix<Scalar> jxd;
+  ModelInputMatrix<Scalar> jud;
+  const ModelVector<Scalar> fd = model.model(x_bar, u_bar, kappa, speed, &jxd, &jud, accel);
+  M jx;
+  V ju, f, x;
+  for (Index i = 0; i < NX; ++i) {
+    for (Index j = 0; j < NX; ++j) jx(i, j) = jxd(i, j);
+    ju(i) = jud(i, 0);
+    f(i) = fd(i);
+    x(i) = x_bar(i);
+  }
+  const V w = f - jx * x - ju * u_bar(0);
+  M a;
+  V b, cc;
+  if (method == Discretisation::euler) {
+    // Forward Euler on n equal substeps, n the fewest with h ||Jx||_inf <= 1/2: one step (the
+    // plain A = I + ds Jx) at road speeds; at low speed the tyres' rates grow as 1/v^2 per metre
+    // and one Euler step of the stage would diverge.
+    const Scalar rate = jx.cwiseAbs().rowwise().sum().maxCoeff() * ds;
+    const int n = rate > Scalar(0.5) ? int(std::min(Scalar(1e4), std::ceil(Scalar(2) * rate))) : 1;
+    const Scalar h = ds / Scalar(n);
+    const M step = M::Identity() + h * jx;
+    a = step;
+    b = h * ju;
+    cc = h * w;
+    for (int i = 1; i < n; ++i) {
+      a = (step * a).eval();
+      b = (step * b).eval() + h * ju;
+      cc = (step * cc).eval() + h * w;
+    }
+  } else {
+    zero_order_hold<Scalar, NX>(jx, ju, w, ds, a, b, cc);
+  }
+  assign_coefficients(A, a);
+  assign_coefficients(B, b);
+  assign_coefficients(c, cc);
+}
+
 }  // namespace detail
 
 /// Linearises the spatial model about (x_bar, u_bar) at curvature kappa and discretises it over
@@ -285,12 +344,23 @@ void discretise_lagged_bicycle(const SpatialBicycle<Scalar>& model,
 /// B = ds Ju, c = ds w (§8; thesis Eq. (12) on a straight path at the fixed point), with the
 /// actuator's row integrated exactly (§9); exact is the zero-order hold of §8 (one matrix
 /// exponential of size nx + 2). x_bar has model.num_states() entries; A, B and c are resized.
+/// The dynamic model's tyres take the stage's longitudinal acceleration `accel` [m/s^2] (their
+/// load transfer, §18).
 template <typename Scalar>
 void discretise_stage(const SpatialBicycle<Scalar>& model, const ModelVector<Scalar>& x_bar,
                       const InputVector<Scalar>& u_bar, Scalar kappa, Scalar ds, Scalar speed,
                       Discretisation method, ModelMatrix<Scalar>& A, ModelInputMatrix<Scalar>& B,
-                      ModelVector<Scalar>& c) {
+                      ModelVector<Scalar>& c, Scalar accel = Scalar(0)) {
   eigen_assert(x_bar.size() == model.num_states() && u_bar.size() == model.num_inputs());
+  if (model.dynamic()) {
+    if (model.models_actuator())
+      detail::discretise_dynamic<Scalar, 5>(model, x_bar, u_bar, kappa, ds, speed, accel, method, A,
+                                            B, c);
+    else
+      detail::discretise_dynamic<Scalar, 4>(model, x_bar, u_bar, kappa, ds, speed, accel, method, A,
+                                            B, c);
+    return;
+  }
   if (model.models_actuator()) {
     detail::discretise_lagged_bicycle(model, x_bar, u_bar, kappa, ds, speed, method, A, B, c);
     return;
@@ -312,12 +382,25 @@ void discretise_stage(const SpatialBicycle<Scalar>& model, const ModelVector<Sca
 template <typename Scalar>
 void linearise_fixed(const SpatialBicycle<Scalar>& model, const VectorX<Scalar>& kappa, Scalar ds,
                      Scalar speed, Discretisation method, LinearModelSequence<Scalar>& out) {
+  linearise_fixed(
+      model, kappa, ds, [speed](Index) { return StageMotion<Scalar>{speed}; }, method, out);
+}
+
+/// As linearise_fixed() above with the speed and acceleration of stage k given by motion_at(k), a
+/// StageMotion (the dynamic model's steady state and stage depend on them, docs/formulation.md
+/// §18).
+template <typename Scalar, typename MotionAt,
+          typename = std::enable_if_t<std::is_invocable_v<const MotionAt&, Index>>>
+void linearise_fixed(const SpatialBicycle<Scalar>& model, const VectorX<Scalar>& kappa, Scalar ds,
+                     const MotionAt& motion_at, Discretisation method,
+                     LinearModelSequence<Scalar>& out) {
   eigen_assert(out.size() == kappa.size() && out.num_states() == model.num_states());
   ModelVector<Scalar> x;
   InputVector<Scalar> u;
   for (Index k = 0; k < kappa.size(); ++k) {
     const auto i = static_cast<std::size_t>(k);
-    if (k > 0 && kappa(k) == kappa(k - 1)) {
+    const StageMotion<Scalar> m = motion_at(k);
+    if (k > 0 && kappa(k) == kappa(k - 1) && m == motion_at(k - 1)) {
       // The same curvature gives the same stage, bit for bit (a straight or circular stretch):
       // a copy instead of the model's trigonometry, most of this function's cost.
       out.A[i] = out.A[i - 1];
@@ -325,8 +408,9 @@ void linearise_fixed(const SpatialBicycle<Scalar>& model, const VectorX<Scalar>&
       out.c[i] = out.c[i - 1];
       continue;
     }
-    model.steady_state(kappa(k), x, u);
-    discretise_stage(model, x, u, kappa(k), ds, speed, method, out.A[i], out.B[i], out.c[i]);
+    model.steady_state(kappa(k), m.speed, x, u);
+    discretise_stage(model, x, u, kappa(k), ds, m.speed, method, out.A[i], out.B[i], out.c[i],
+                     m.accel);
   }
 }
 
@@ -338,6 +422,18 @@ template <typename Scalar>
 void linearise_moving(const SpatialBicycle<Scalar>& model, const VectorX<Scalar>& kappa,
                       const MatrixX<Scalar>& x_bar, const MatrixX<Scalar>& u_bar, Scalar ds,
                       Scalar speed, Discretisation method, LinearModelSequence<Scalar>& out) {
+  linearise_moving(
+      model, kappa, x_bar, u_bar, ds, [speed](Index) { return StageMotion<Scalar>{speed}; }, method,
+      out);
+}
+
+/// As linearise_moving() above with the speed and acceleration of stage k given by motion_at(k).
+template <typename Scalar, typename MotionAt,
+          typename = std::enable_if_t<std::is_invocable_v<const MotionAt&, Index>>>
+void linearise_moving(const SpatialBicycle<Scalar>& model, const VectorX<Scalar>& kappa,
+                      const MatrixX<Scalar>& x_bar, const MatrixX<Scalar>& u_bar, Scalar ds,
+                      const MotionAt& motion_at, Discretisation method,
+                      LinearModelSequence<Scalar>& out) {
   eigen_assert(out.size() == kappa.size() && x_bar.cols() == kappa.size() &&
                u_bar.cols() == kappa.size() && x_bar.rows() == model.num_states() &&
                u_bar.rows() == model.num_inputs());
@@ -347,7 +443,9 @@ void linearise_moving(const SpatialBicycle<Scalar>& model, const VectorX<Scalar>
     const auto i = static_cast<std::size_t>(k);
     detail::assign_coefficients(x, x_bar.col(k));
     detail::assign_coefficients(u, u_bar.col(k));
-    discretise_stage(model, x, u, kappa(k), ds, speed, method, out.A[i], out.B[i], out.c[i]);
+    const StageMotion<Scalar> m = motion_at(k);
+    discretise_stage(model, x, u, kappa(k), ds, m.speed, method, out.A[i], out.B[i], out.c[i],
+                     m.accel);
   }
 }
 

@@ -43,6 +43,8 @@ class LongitudinalPlanner {
         cruise_speed_(settings.longitudinal.cruise_speed),
         standstill_speed_(settings.longitudinal.standstill_speed),
         safety_margin_(settings.safety_margin),
+        profile_lat_accel_(vehicle.max_lat_accel *
+                           (Scalar(1) - settings.longitudinal.lateral_headroom)),
         accel_increment_(settings.longitudinal.max_accel_increment > 0
                              ? settings.longitudinal.max_accel_increment
                              : vehicle.max_accel + vehicle.max_decel) {
@@ -149,6 +151,7 @@ class LongitudinalPlanner {
   Scalar speed_limit(Index k) const { return std::sqrt(Scalar(2) * profile_(k + 1)); }
 
  private:
+  void yaw_rate_rows(Index k, Scalar e_i, StageData<Scalar>& stage) const;
   Scalar front_reach(const ReferencePath<Scalar>& path,
                      const std::vector<BodyPoint<Scalar>>& points,
                      const FrenetState<Scalar>& x) const;
@@ -165,7 +168,9 @@ class LongitudinalPlanner {
 
   VehicleParameters<Scalar> vehicle_;
   Index horizon_;
-  Scalar cruise_speed_, standstill_speed_, safety_margin_, accel_increment_;
+  Scalar cruise_speed_, standstill_speed_, safety_margin_;
+  Scalar profile_lat_accel_;  // [m/s^2] the profile's corners: max_lat_accel less the headroom
+  Scalar accel_increment_;
   VectorX<Scalar> profile_;  // E_max at the nodes s_0 + j ds, j = 0 .. (beyond the horizon)
   Scalar closure_s_{infinity<Scalar>()};  // where the stages' closure stops the vehicle [m]
   // Where the rear axle stops before an obstacle that this step's first plan would have met
@@ -256,7 +261,9 @@ void LongitudinalPlanner<Scalar>::speed_profile(const ReferencePath<Scalar>& pat
                                                 const VectorX<Scalar>& kappa, Scalar s0,
                                                 Scalar ds) {
   const Index n = horizon_, nodes = profile_.size();
-  const Scalar vc = cruise_speed_, a_lat = vehicle_.max_lat_accel;
+  // The corners at the limit less the headroom, so that steering remains to correct an error
+  // before the lateral rows bind (docs/formulation.md §17, "Speed profile"; §18).
+  const Scalar vc = cruise_speed_, a_lat = profile_lat_accel_;
   const Scalar d_stop = d_stop_;
   for (Index j = 0; j < nodes; ++j) {
     const Scalar s = s0 + Scalar(j) * ds;
@@ -366,6 +373,10 @@ void LongitudinalPlanner<Scalar>::lateral_accel_rows(const SpatialBicycle<Scalar
         about_plan ? plan_at_nodes(energy, k)
                    : std::max(std::min(profile_(k + 1), e0 + vehicle_.max_accel * reach),
                               e0 - vehicle_.max_decel * reach);
+    if (model.dynamic()) {
+      yaw_rate_rows(k, std::max(expected, e_floor), stage);
+      continue;
+    }
     const Scalar d = about_plan ? plan_at_nodes(wheel, k) : model.steady_state_steering(kappa(k));
     const Scalar e_i = std::max(expected, e_floor), t_i = on_limit / e_i;
     const Scalar t = std::tan(d), slope = Scalar(1) + t * t;  // tan(delta) ~ t + slope (delta - d)
@@ -376,6 +387,25 @@ void LongitudinalPlanner<Scalar>::lateral_accel_rows(const SpatialBicycle<Scalar
     stage.lat_lower_gain_energy(k) = -Scalar(2) * t_i / l;
     stage.lat_lower_constant(k) = base + a;
   }
+}
+
+// The dynamic model's lateral acceleration is v r (docs/formulation.md §18, "Lateral
+// acceleration"), the region below the hyperbola v r = a_max; its tangent at (v_i, r_i = a_max /
+// v_i), r_i v + v_i r <= 2 a_max, with v by its tangent in E, v <= v_i + (E - E_i) / v_i (v =
+// sqrt(2 E) is concave), is a conservative linear row in (E, r):
+//     -a_max / 2 + (a_max / v_i^2) E + v_i r <= a_max,
+// and its mirror bounds -a_max. E_i is the energy expected at the stage (floored as for the
+// kinematic rows, where r_i would need more than the steering limit).
+template <typename Scalar>
+void LongitudinalPlanner<Scalar>::yaw_rate_rows(Index k, Scalar e_i,
+                                                StageData<Scalar>& stage) const {
+  const Scalar a = vehicle_.max_lat_accel;
+  const Scalar v_i = std::sqrt(Scalar(2) * e_i);
+  stage.lat_gain_wheel(k) = v_i;
+  stage.lat_upper_gain_energy(k) = a / (v_i * v_i);
+  stage.lat_upper_constant(k) = -a / 2;
+  stage.lat_lower_gain_energy(k) = -a / (v_i * v_i);
+  stage.lat_lower_constant(k) = a / 2;
 }
 
 // When this step's plan overlaps an obstacle (a body row violated by more than the safety margin

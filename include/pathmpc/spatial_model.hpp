@@ -7,9 +7,13 @@
 /// independent variable (docs/formulation.md §6; thesis Eq. (6)-(8b), generalised to a curvature
 /// kappa(s) = 1/rho_s), with analytic Jacobians (docs/formulation.md §6), and the steering
 /// actuator's first-order lag as a third state when the vehicle declares one (§9, "Steering
-/// actuator").
+/// actuator"), or with the dynamic single-track model's lateral velocity and yaw rate as two more
+/// states (§18, single_track_model.hpp).
 
 #include <pathmpc/bicycle.hpp>
+#include <pathmpc/single_track_model.hpp>
+
+#include <optional>
 
 namespace pathmpc {
 
@@ -17,14 +21,14 @@ namespace pathmpc {
 template <typename Scalar>
 using SpatialState = Vector2<Scalar>;
 
-/// The most states and inputs a spatial model has: (e_y, e_psi, wheel angle, E = v^2/2) and the
-/// steering command and the acceleration (the energy state and the acceleration are appended by
-/// append_energy_state(), discretise.hpp). The model-sized vectors and matrices below keep their
-/// storage inline up to these sizes, so sizing them at run time allocates nothing.
-inline constexpr int kMaxModelStates = 4;
+/// The most states and inputs a spatial model has: (e_y, e_psi, wheel angle, v_y, r, E = v^2/2)
+/// and the steering command and the acceleration (the energy state and the acceleration are
+/// appended by append_energy_state(), discretise.hpp). The model-sized vectors and matrices below
+/// keep their storage inline up to these sizes, so sizing them at run time allocates nothing.
+inline constexpr int kMaxModelStates = 6;
 inline constexpr int kMaxModelInputs = 2;  ///< see kMaxModelStates
 
-/// A state of the model that SpatialBicycle::num_states() sizes (2 or 3 entries).
+/// A state of the model that SpatialBicycle::num_states() sizes (2 to 5 entries).
 template <typename Scalar>
 using ModelVector = Eigen::Matrix<Scalar, Eigen::Dynamic, 1, Eigen::ColMajor, kMaxModelStates, 1>;
 /// An input of the model (SpatialBicycle::num_inputs() entries).
@@ -69,6 +73,14 @@ class SpatialBicycle {
   /// @throws std::invalid_argument as the constructor above.
   explicit SpatialBicycle(const VehicleParameters<Scalar>& p)
       : SpatialBicycle(p.wheelbase, p.steer_time_constant) {}
+  /// The model of kind `kind` for vehicle p: the kinematic bicycle as above, or the dynamic
+  /// single-track model with its lateral velocity and yaw rate as two more states, blended into
+  /// the kinematic one below blend_speed [m/s] (docs/formulation.md §18).
+  /// @throws std::invalid_argument for bad parameters (the dynamic model validates all of p).
+  SpatialBicycle(const VehicleParameters<Scalar>& p, ModelKind kind, Scalar blend_speed)
+      : SpatialBicycle(p.wheelbase, p.steer_time_constant) {
+    if (kind == ModelKind::dynamic) dynamics_.emplace(p, blend_speed);
+  }
 
   /// Wheelbase l [m].
   Scalar wheelbase() const { return l_; }
@@ -76,8 +88,17 @@ class SpatialBicycle {
   Scalar steer_time_constant() const { return tau_; }
   /// True when the wheel angle is a state (tau > 0).
   bool models_actuator() const { return tau_ > Scalar(0); }
-  /// nx: 2 (e_y, e_psi), or 3 with the wheel angle delta as the last state.
-  Index num_states() const { return models_actuator() ? 3 : 2; }
+  /// True for the dynamic single-track model (ModelKind::dynamic).
+  bool dynamic() const { return dynamics_.has_value(); }
+  /// nx: 2 (e_y, e_psi), 3 with the wheel angle delta as the third state; the dynamic model adds
+  /// v_y and r after them (4 or 5).
+  Index num_states() const { return (models_actuator() ? 3 : 2) + (dynamic() ? 2 : 0); }
+  /// The index of v_y in the state (the dynamic model; r follows it).
+  Index lateral_velocity_index() const { return models_actuator() ? 3 : 2; }
+  /// The index of the state the lateral-acceleration rows bound (docs/formulation.md §17,
+  /// "Lateral acceleration"; §18): the yaw rate with the dynamic model, else -1 (they bound the
+  /// wheel angle).
+  Index yaw_rate_index() const { return dynamic() ? lateral_velocity_index() + 1 : -1; }
   /// nu: 1, the steering command u [rad].
   static constexpr Index num_inputs() { return 1; }
 
@@ -87,9 +108,26 @@ class SpatialBicycle {
   /// positive) on a vectorised copy from a small fixed-capacity vector.
   template <typename Vector>
   void write_state(Scalar e_y, Scalar e_psi, Scalar wheel, Vector&& x) const {
+    write_state(e_y, e_psi, wheel, LateralMotion<Scalar>{}, x);
+  }
+  /// As above, with the dynamic model's lateral velocity and yaw rate from `motion`.
+  template <typename Vector>
+  void write_state(Scalar e_y, Scalar e_psi, Scalar wheel, const LateralMotion<Scalar>& motion,
+                   Vector&& x) const {
     x(0) = e_y;
     x(1) = e_psi;
     if (models_actuator()) x(2) = wheel;
+    if (!dynamic()) return;
+    x(lateral_velocity_index()) = motion.lateral_velocity;
+    x(lateral_velocity_index() + 1) = motion.yaw_rate;
+  }
+
+  /// The lateral motion in a state x of this model: the dynamic model's states, or the kinematic
+  /// bicycle's (v_y = 0, r = v tan(delta) / l with the wheel angle `wheel` [rad]) at speed v.
+  template <typename Vector>
+  LateralMotion<Scalar> motion_of(const Vector& x, Scalar wheel, Scalar v) const {
+    if (!dynamic()) return LateralMotion<Scalar>{Scalar(0), v * std::tan(wheel) / l_};
+    return LateralMotion<Scalar>{x(lateral_velocity_index()), x(lateral_velocity_index() + 1)};
   }
 
   /// The Frenet state (s, e_y, e_psi) after one queued `command` [rad] acted for `duration` [s]
@@ -105,12 +143,63 @@ class SpatialBicycle {
     return integrate_time(state, command, v, duration, curvature);
   }
 
+  /// As act_for() above, with the dynamic model's lateral motion `motion` integrated with the
+  /// pose and receiving its value at the end (the kinematic model leaves it as it is).
+  /// `accel` [m/s^2]: the longitudinal acceleration meanwhile (the tyres' load transfer).
+  template <typename CurvatureAt>
+  Eigen::Matrix<Scalar, 3, 1> act_for(const Eigen::Matrix<Scalar, 3, 1>& state, Scalar& wheel,
+                                      LateralMotion<Scalar>& motion, Scalar command,
+                                      Scalar max_rate, Scalar v, Scalar duration,
+                                      const CurvatureAt& curvature,
+                                      Scalar accel = Scalar(0)) const {
+    if (!dynamic()) return act_for(state, wheel, command, max_rate, v, duration, curvature);
+    const int substeps = 4;
+    const Scalar h = duration / Scalar(substeps);
+    Eigen::Matrix<Scalar, 5, 1> y;
+    y << state, motion.lateral_velocity, motion.yaw_rate;
+    for (int i = 0; i < substeps; ++i) {
+      Scalar delta = command;
+      if (models_actuator()) {
+        const Scalar next = steer_actuator_step(wheel, command, tau_, max_rate, h);
+        delta = Scalar(0.5) * (wheel + next);
+        wheel = next;
+      }
+      y = rk4_dynamic(y, delta, v, accel, h, curvature);
+    }
+    motion = LateralMotion<Scalar>{y(3), y(4)};
+    return y.template head<3>();
+  }
+
+  /// Time-domain Frenet dynamics of the dynamic model for (s, e_y, e_psi, v_y, r) with the wheels
+  /// at delta [rad] at speed v [m/s] (docs/formulation.md §18, Eq. (18.1)):
+  ///   ds/dt = (v cos e_psi - v_y sin e_psi) / (1 - kappa e_y),
+  ///   de_y/dt = v sin e_psi + v_y cos e_psi,  de_psi/dt = heading rate - kappa ds/dt,
+  /// and the rates of v_y and r of SingleTrackDynamics::rates(). @pre dynamic().
+  Eigen::Matrix<Scalar, 5, 1> time_derivative_dynamic(const Eigen::Matrix<Scalar, 5, 1>& y,
+                                                      Scalar delta, Scalar v, Scalar kappa,
+                                                      Scalar accel = Scalar(0)) const {
+    const auto rt = dynamics_->rates(y(3), y(4), delta, v, accel);
+    const Scalar cp = std::cos(y(2)), sp = std::sin(y(2));
+    const Scalar sdot = (v * cp - y(3) * sp) / (Scalar(1) - kappa * y(1));
+    Eigen::Matrix<Scalar, 5, 1> d;
+    d << sdot, v * sp + y(3) * cp, rt.heading_rate - kappa * sdot, rt.lateral_accel, rt.yaw_accel;
+    return d;
+  }
+
   /// The path's steady state at curvature kappa, x = (0, 0[, atan(l kappa)]), and its input
   /// u = atan(l kappa): the fixed linearisation point (docs/formulation.md §7).
   void steady_state(Scalar kappa, ModelVector<Scalar>& x, InputVector<Scalar>& u) const {
-    const Scalar delta = steady_state_steering(kappa);
+    steady_state(kappa, Scalar(0), x, u);
+  }
+  /// As above at speed v [m/s]: for the dynamic model its steady state on the path
+  /// (SingleTrackDynamics::steady_state(), docs/formulation.md §18, Eq. (18.7)); the kinematic
+  /// model's does not depend on v.
+  void steady_state(Scalar kappa, Scalar v, ModelVector<Scalar>& x, InputVector<Scalar>& u) const {
+    LateralMotion<Scalar> motion;
+    Scalar e_psi;
+    const Scalar delta = steady_state(kappa, v, motion, &e_psi);
     x.setZero(num_states());
-    if (models_actuator()) x(2) = delta;
+    write_state(Scalar(0), e_psi, delta, motion, x);
     u.setConstant(num_inputs(), delta);
   }
 
@@ -119,9 +208,13 @@ class SpatialBicycle {
   /// (nx x 1). Without the lag this is derivative() below with delta = u (v unused); with it
   ///   delta' = g (u - delta),  g = (1 - kappa e_y) / (tau v cos e_psi)
   /// and e_psi' takes delta from the state (docs/formulation.md §9, "Steering actuator").
+  /// The dynamic model's tyres take the longitudinal acceleration `accel` [m/s^2] (their load
+  /// transfer, docs/formulation.md §18); the kinematic model does not use it.
   ModelVector<Scalar> model(const ModelVector<Scalar>& x, const InputVector<Scalar>& u,
                             Scalar kappa, Scalar v, ModelMatrix<Scalar>* jx = nullptr,
-                            ModelInputMatrix<Scalar>* ju = nullptr) const {
+                            ModelInputMatrix<Scalar>* ju = nullptr,
+                            Scalar accel = Scalar(0)) const {
+    if (dynamic()) return dynamic_model(x, u, kappa, v, accel, jx, ju);
     const Index nx = num_states();
     eigen_assert(x.size() == nx && u.size() == num_inputs());
     if (jx != nullptr) jx->setZero(nx, nx);
@@ -154,6 +247,30 @@ class SpatialBicycle {
   /// Steering that holds the vehicle on a path of curvature kappa: atan(l kappa)
   /// (docs/formulation.md §6).
   Scalar steady_state_steering(Scalar kappa) const { return std::atan(l_ * kappa); }
+  /// As above at speed v [m/s]: the dynamic model's steady-state steering (with the understeer of
+  /// its tyres, docs/formulation.md §18, Eq. (18.7)); the kinematic model's atan(l kappa).
+  Scalar steady_state_steering(Scalar kappa, Scalar v) const {
+    LateralMotion<Scalar> motion;
+    return steady_state(kappa, v, motion);
+  }
+  /// The steady state on a path of curvature kappa at speed v: returns the wheel angle, puts the
+  /// lateral motion in `motion` and, when non-null, the heading error in `e_psi` (the kinematic
+  /// model: v_y = 0, r = v kappa, e_psi = 0; the dynamic model's crab angle,
+  /// SingleTrackDynamics::steady_state()).
+  Scalar steady_state(Scalar kappa, Scalar v, LateralMotion<Scalar>& motion,
+                      Scalar* e_psi = nullptr) const {
+    Scalar delta, heading = Scalar(0);
+    if (!dynamic()) {
+      motion = LateralMotion<Scalar>{Scalar(0), v * kappa};
+      delta = steady_state_steering(kappa);
+    } else {
+      dynamics_->steady_state(kappa, v, motion, delta, heading);
+    }
+    if (e_psi != nullptr) *e_psi = heading;
+    return delta;
+  }
+  /// The dynamic model's tyre and blend part; @pre dynamic().
+  const SingleTrackDynamics<Scalar>& dynamics() const { return *dynamics_; }
 
   /// Spatial dynamics dx/ds = f(x, delta; kappa):
   ///   e_y'   = (1 - kappa e_y) tan(e_psi)
@@ -243,8 +360,88 @@ class SpatialBicycle {
   }
 
  private:
+  // The dynamic model's spatial form (docs/formulation.md §18, Eq. (18.6)): every row is its time
+  // derivative g times dt/ds = T = (1 - kappa e_y) / (v cos e_psi - v_y sin e_psi), e_psi's less
+  // kappa, so df/dx = g (dT/dx)^T + T dg/dx, with dT/d(e_y, e_psi, v_y) =
+  // (-kappa, T g_ey, T sin e_psi) / D.
+  ModelVector<Scalar> dynamic_model(const ModelVector<Scalar>& x, const InputVector<Scalar>& u,
+                                    Scalar kappa, Scalar v, Scalar accel, ModelMatrix<Scalar>* jx,
+                                    ModelInputMatrix<Scalar>* ju) const {
+    const Index nx = num_states(), iv = lateral_velocity_index(), ir = iv + 1;
+    const bool lag = models_actuator();
+    const Scalar delta = lag ? x(2) : u(0);
+    const Scalar vy = x(iv), r = x(ir);
+    const auto rt = dynamics_->rates(vy, r, delta, v, accel);
+    const Scalar a = Scalar(1) - kappa * x(0), cp = std::cos(x(1)), sp = std::sin(x(1));
+    const Scalar d = v * cp - vy * sp, t = a / d;
+    const Scalar g_ey = v * sp + vy * cp;
+    // g: the time derivatives, row by row (e_psi's without the path's -kappa ds/dt term, which
+    // becomes the constant -kappa)
+    ModelVector<Scalar> g(nx);
+    g(0) = g_ey;
+    g(1) = rt.heading_rate;
+    if (lag) g(2) = (u(0) - delta) / dynamic_lag();
+    g(iv) = rt.lateral_accel;
+    g(ir) = rt.yaw_accel;
+    ModelVector<Scalar> f = t * g;
+    f(1) -= kappa;
+    if (jx == nullptr && ju == nullptr) return f;
+    // dg/dx and dg/du
+    ModelMatrix<Scalar> gx = ModelMatrix<Scalar>::Zero(nx, nx);
+    ModelInputMatrix<Scalar> gu = ModelInputMatrix<Scalar>::Zero(nx, 1);
+    gx(0, 1) = d;
+    gx(0, iv) = cp;
+    const std::array<Index, 3> rows{1, iv, ir};  // heading, v_y, r: rates' rows 2, 0, 1
+    const std::array<Index, 3> of{2, 0, 1};
+    for (std::size_t i = 0; i < 3; ++i) {
+      gx(rows[i], iv) = rt.jacobian(of[i], 0);
+      gx(rows[i], ir) = rt.jacobian(of[i], 1);
+      if (lag)
+        gx(rows[i], 2) = rt.jacobian(of[i], 2);
+      else
+        gu(rows[i], 0) = rt.jacobian(of[i], 2);
+    }
+    if (lag) {
+      gx(2, 2) = -Scalar(1) / dynamic_lag();
+      gu(2, 0) = Scalar(1) / dynamic_lag();
+    }
+    if (jx != nullptr) {
+      *jx = t * gx;
+      const Scalar dt_ey = -kappa / d, dt_epsi = t * g_ey / d, dt_vy = t * sp / d;
+      for (Index row = 0; row < nx; ++row) {
+        (*jx)(row, 0) += g(row) * dt_ey;
+        (*jx)(row, 1) += g(row) * dt_epsi;
+        (*jx)(row, iv) += g(row) * dt_vy;
+      }
+    }
+    if (ju != nullptr) *ju = t * gu;
+    return f;
+  }
+
+  // The lag's time constant in the dynamic model, at least a microsecond: its matrix exponential
+  // stays accurate (Ts / tau below 1e5 squarings' reach) where a shorter lag is the same wheel
+  // angle to within rounding a sample later.
+  Scalar dynamic_lag() const { return std::max(tau_, Scalar(1e-6)); }
+
+  // One classical RK4 step of time_derivative_dynamic() over h with delta and v held.
+  template <typename CurvatureAt>
+  Eigen::Matrix<Scalar, 5, 1> rk4_dynamic(const Eigen::Matrix<Scalar, 5, 1>& y, Scalar delta,
+                                          Scalar v, Scalar accel, Scalar h,
+                                          const CurvatureAt& curvature) const {
+    using V5 = Eigen::Matrix<Scalar, 5, 1>;
+    auto f = [&](const V5& z) {
+      return time_derivative_dynamic(z, delta, v, curvature(z(0)), accel);
+    };
+    const V5 k1 = f(y);
+    const V5 k2 = f(y + h / 2 * k1);
+    const V5 k3 = f(y + h / 2 * k2);
+    const V5 k4 = f(y + h * k3);
+    return y + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4);
+  }
+
   Scalar l_;
   Scalar tau_{0};
+  std::optional<SingleTrackDynamics<Scalar>> dynamics_;  // the dynamic model's tyres and blend
 };
 
 }  // namespace pathmpc

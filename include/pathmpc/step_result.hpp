@@ -8,6 +8,7 @@
 #include <pathmpc/common.hpp>
 #include <pathmpc/frenet.hpp>
 #include <pathmpc/qp/result.hpp>
+#include <pathmpc/single_track_model.hpp>
 
 namespace pathmpc {
 /// How step() obtained its command. Values > 0 are solutions of this step's QP.
@@ -130,6 +131,16 @@ struct StepResult {
   /// [rad] the wheel angle at the measurement: the one given to step(), else the controller's
   /// estimate from its commands (the command itself without a lag)
   Scalar wheel_angle{0};
+  /// The lateral motion at the measurement: the one given to step(), else the controller's
+  /// estimate (the dynamic model: the previous step's prediction one sample on; the kinematic
+  /// model: v_y = 0 and r = v tan(wheel_angle) / l); docs/formulation.md §18, "Measurements"
+  LateralMotion<Scalar> lateral_motion{};
+  /// N [m/s]: the predicted lateral velocity of the rear-axle centre at s_0 + (k+1) ds (0 with
+  /// the kinematic model)
+  VectorX<Scalar> predicted_lateral_velocity;
+  /// N [rad/s]: the predicted yaw rate at s_0 + (k+1) ds (the kinematic model: v tan(delta) / l
+  /// at the planned speed and wheel angle)
+  VectorX<Scalar> predicted_yaw_rate;
   Eigen::Matrix<Scalar, 3, Eigen::Dynamic> predicted_world;  ///< 3 x N: (x, y, yaw)
   /// N: lb_k [m], the largest lower bound of the body's right side at stage k (the body then
   /// covers about predicted_s(k) - rear_overhang .. predicted_s(k) + length - rear_overhang)

@@ -63,6 +63,16 @@ void bind_step_result(py::module_& m) {
       .def_readonly("predicted_speed", &Result::predicted_speed, "(N,) [m/s]")
       .def_readonly("speed_limit", &Result::speed_limit, "(N,) [m/s] the speed profile")
       .def_readonly("wheel_angle", &Result::wheel_angle, "[rad] at the measurement")
+      .def_property_readonly(
+          "lateral_velocity", [](const Result& r) { return r.lateral_motion.lateral_velocity; },
+          "[m/s] the rear-axle centre's lateral velocity at the measurement (measured or "
+          "estimated)")
+      .def_property_readonly(
+          "yaw_rate", [](const Result& r) { return r.lateral_motion.yaw_rate; },
+          "[rad/s] the yaw rate at the measurement (measured or estimated)")
+      .def_readonly("predicted_lateral_velocity", &Result::predicted_lateral_velocity,
+                    "(N,) [m/s]")
+      .def_readonly("predicted_yaw_rate", &Result::predicted_yaw_rate, "(N,) [rad/s]")
       .def_readonly("predicted_world", &Result::predicted_world, "(3, N): x, y, yaw")
       .def_readonly("corridor_lower", &Result::corridor_lower, "(N,) [m]")
       .def_readonly("corridor_upper", &Result::corridor_upper, "(N,) [m]")
@@ -89,10 +99,16 @@ void bind_step_result(py::module_& m) {
       .def_readonly("closes_road", &I::closes_road);
 }
 
-Result step(Controller& c, const py::handle& pose, Real speed, std::optional<Real> wheel) {
+Result step(Controller& c, const py::handle& pose, Real speed, std::optional<Real> wheel,
+            std::optional<Real> lateral_velocity, std::optional<Real> yaw_rate) {
   c.require_idle("MpcController");
-  const Pose2<Real> p = pose_from(pose);
-  return wheel ? c.step(p, speed, *wheel) : c.step(p, speed);
+  Measurement<Real> m;
+  m.pose = pose_from(pose);
+  m.speed = speed;
+  m.wheel_angle = wheel;
+  m.lateral_velocity = lateral_velocity;
+  m.yaw_rate = yaw_rate;
+  return c.step(m);
 }
 
 /// Index i checked against the obstacles (IndexError rather than C++'s std::out_of_range).
@@ -113,9 +129,12 @@ void bind_mpc_controller(py::module_& m) {
            "settings"_a = CS{},
            "Raises ValueError for bad parameters or settings, naming the field.")
       .def("step", &step, "pose"_a, "speed"_a, "wheel_angle"_a = py::none(),
+           "lateral_velocity"_a = py::none(), "yaw_rate"_a = py::none(),
            "One control step for the measured rear-axle pose (Pose2 or (x, y, yaw)) and speed "
-           "[m/s], optionally with the measured wheel angle [rad]. Returns a new StepResult. "
-           "Never raises for bad measurements: the status says what happened.")
+           "[m/s], optionally with the measured wheel angle [rad] and, for the dynamic model, the "
+           "rear-axle centre's lateral velocity [m/s] and the yaw rate [rad/s] (None: "
+           "estimated). Returns a new StepResult. Never raises for bad measurements: the status "
+           "says what happened.")
       .def(
           "set_obstacles",
           [](Controller& c, const py::handle& obstacles) {

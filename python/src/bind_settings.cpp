@@ -21,6 +21,10 @@ void bind_enums(py::module_& m) {
   e_discretisation.value("euler", Discretisation::euler, "forward Euler (the thesis)")
       .value("exact", Discretisation::exact, "zero-order hold (matrix exponential)");
   strict_enum(e_discretisation);
+  py::enum_<ModelKind> e_modelkind(m, "ModelKind", "The prediction model.");
+  e_modelkind.value("kinematic", ModelKind::kinematic, "the kinematic bicycle (no tyre slip)")
+      .value("dynamic", ModelKind::dynamic, "the dynamic single-track model (linear tyres)");
+  strict_enum(e_modelkind);
   py::enum_<PassSide> e_passside(m, "PassSide", "The side on which an obstacle is passed.");
   e_passside.value("undecided", PassSide::undecided)
       .value("left", PassSide::left)

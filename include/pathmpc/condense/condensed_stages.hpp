@@ -67,8 +67,14 @@ class CondensedStages {
   static constexpr bool kLongitudinal = NU == 2;  ///< the second input is the acceleration
   static constexpr int kEnergy = NX - 1;          ///< E's index in xa (kLongitudinal only)
   static constexpr int kAccel = NX + 1;           ///< a_prev's index in xa (kLongitudinal only)
-  /// The wheel angle's index: the lag's state (NX - NU = 2 lateral states plus it) or the command
-  static constexpr int kWheel = NX - (kLongitudinal ? 1 : 0) == 3 ? 2 : NX;
+  /// The model's lateral states: 2 or 3 (the kinematic bicycle, with the lag's wheel angle
+  /// third), 4 or 5 (the dynamic model: v_y and r after them)
+  static constexpr int kLateralStates = NX - (kLongitudinal ? 1 : 0);
+  /// The state the lateral-acceleration rows bound (docs/formulation.md §17-18): the yaw rate of
+  /// the dynamic model (its last lateral state), else the wheel angle, the lag's state or the
+  /// command
+  static constexpr int kWheel =
+      kLateralStates >= 4 ? kLateralStates - 1 : (kLateralStates == 3 ? 2 : NX);
   using MatA = Eigen::Matrix<Scalar, NA, NA>;         ///< augmented stage matrix
   using MatB = Eigen::Matrix<Scalar, NA, NU>;         ///< augmented input matrix
   using VecA = Eigen::Matrix<Scalar, NA, 1>;          ///< augmented state
@@ -306,6 +312,7 @@ void CondensedStages<Scalar, NX, NU>::build_vectors(const VecA& xa0, const Stage
   // scalars in the loop would also wait for its stores).
   reference_.row(0).tail(n) = data.e_y_reference.transpose();
   reference_.row(kSteer).tail(n) = data.steer_reference.transpose();
+  if constexpr (kLateralStates >= 4) reference_.row(1).tail(n) = data.e_psi_reference.transpose();
   if constexpr (kLongitudinal) reference_.row(kEnergy).tail(n) = data.energy_reference.transpose();
   for (Index m = n; m >= 1; --m) {
     const VecA d = free_.col(m) - reference_.col(m);
