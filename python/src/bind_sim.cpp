@@ -18,6 +18,17 @@ namespace {
 using Plant = PyPlant;
 
 void bind_plant(py::module_& m) {
+  py::enum_<sim::PlantModel> e_plantmodel(m, "PlantModel", "The simulated plant's vehicle model.");
+  e_plantmodel.value("kinematic", sim::PlantModel::kinematic, "the kinematic bicycle")
+      .value("single_track", sim::PlantModel::single_track,
+             "the dynamic single-track vehicle (load transfer, tyres)");
+  strict_enum(e_plantmodel);
+  py::enum_<sim::TyreModel> e_tyremodel(m, "TyreModel",
+                                        "The single-track plant's lateral tyre force.");
+  e_tyremodel.value("linear", sim::TyreModel::linear, "cornering stiffness (CommonRoad's)")
+      .value("magic_formula", sim::TyreModel::magic_formula,
+             "Pacejka's magic formula, saturating at mu F_z");
+  strict_enum(e_tyremodel);
   using PS = sim::PlantSettings<Real>;
   SettingsClass<PS>(m, "PlantSettings", "The simulated vehicle (its own, true parameters).")
       .fields_from_table();
@@ -72,6 +83,23 @@ void bind_plant(py::module_& m) {
                              [idle](const Plant& p) { return (idle(p), p.measured_speed()); })
       .def_property_readonly("acceleration",
                              [idle](const Plant& p) { return (idle(p), p.acceleration()); })
+      .def_property_readonly(
+          "yaw_rate", [idle](const Plant& p) { return (idle(p), p.yaw_rate()); },
+          "[rad/s] the true yaw rate")
+      .def_property_readonly(
+          "lateral_velocity", [idle](const Plant& p) { return (idle(p), p.lateral_velocity()); },
+          "[m/s] the true lateral velocity of the rear-axle centre in the body frame (left "
+          "positive; 0 for the kinematic model)")
+      .def_property_readonly(
+          "measured_yaw_rate", [idle](const Plant& p) { return (idle(p), p.measured_yaw_rate()); },
+          "[rad/s] the measured yaw rate (the true one: no noise)")
+      .def_property_readonly(
+          "measured_lateral_velocity",
+          [idle](const Plant& p) { return (idle(p), p.measured_lateral_velocity()); },
+          "[m/s] the measured lateral velocity of the rear-axle centre (the true one: no noise)")
+      .def_property_readonly(
+          "grip_usage", [idle](const Plant& p) { return (idle(p), p.grip_usage()); },
+          "the largest |F_y| / (mu F_z) of an axle over the last step (< 1: within the grip)")
       .def_property_readonly("time", [idle](const Plant& p) { return (idle(p), p.time()); })
       .def_property_readonly("distance_travelled",
                              [idle](const Plant& p) { return (idle(p), p.distance_travelled()); })

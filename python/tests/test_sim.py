@@ -50,6 +50,36 @@ def test_plant_drives_a_circle():
         plant.step(float("nan"), v, dt)
 
 
+def test_single_track_plant_from_settings_and_scenario_key():
+    """PlantSettings.model / tyre select the single-track plant; its yaw rate in a steady turn
+    is the linear bicycle's v delta / (l + K v^2), K = (m / l) (l_r / C_f - l_f / C_r)."""
+    settings = pathmpc.PlantSettings(model=pathmpc.PlantModel.single_track,
+                                     tyre=pathmpc.TyreModel.linear)
+    assert settings.model == pathmpc.PlantModel.single_track
+    with pytest.raises(ValueError):
+        pathmpc.PlantModel(5)
+    plant = pathmpc.Plant(settings)
+    vehicle = settings.vehicle
+    delta, v = 0.05, 3.0
+    plant.reset(pathmpc.Pose2(0.0, 0.0, 0.0), steering=delta, speed=v)
+    for _ in range(300):
+        plant.step(delta, v, 0.01)
+    lf, lr, l = vehicle.wheelbase - vehicle.cg_to_rear_axle, vehicle.cg_to_rear_axle, vehicle.wheelbase
+    k = vehicle.mass / l * (lr / vehicle.cornering_stiffness_front -
+                            lf / vehicle.cornering_stiffness_rear)
+    assert plant.yaw_rate == pytest.approx(v * delta / (l + k * v * v), rel=5e-3)
+    assert plant.measured_yaw_rate == plant.yaw_rate
+    assert plant.lateral_velocity < 0  # the rear axle slips outwards in a left turn
+    assert plant.measured_lateral_velocity == plant.lateral_velocity
+    assert 0 < plant.grip_usage < 1
+    # the kinematic plant: no slip
+    kinematic = pathmpc.Plant(pathmpc.PlantSettings())
+    kinematic.reset(pathmpc.Pose2(0.0, 0.0, 0.0), steering=delta, speed=v)
+    kinematic.step(delta, v, 0.01)
+    assert kinematic.lateral_velocity == 0
+    assert kinematic.yaw_rate == pytest.approx(v * math.tan(delta) / l, rel=1e-12)
+
+
 def closed_loop_of(scenario):
     """scenario's controller and plant, run with run_closed_loop as tools::run_scenario does."""
     controller, plant = controller_and_plant(scenario)

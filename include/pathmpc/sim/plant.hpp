@@ -2,12 +2,14 @@
 #pragma once
 
 /// @file sim/plant.hpp
-/// The simulated vehicle ("plant") for closed-loop tests: the nonlinear kinematic bicycle
-/// (KinematicBicycle::rk4_step on a fine internal step) behind a steering actuator with a
-/// command delay, saturation, a rate limit and an optional first-order lag, and a pose
-/// measurement with seeded Gaussian noise. Its VehicleParameters may differ from the
-/// controller's, to test robustness to model mismatch. The bicycle is that of docs/formulation.md
-/// §2 (thesis Eq. (4a)-(4c)).
+/// The simulated vehicle ("plant") for closed-loop tests: a vehicle model behind a steering
+/// actuator with a command delay, saturation, a rate limit and an optional first-order lag, and a
+/// pose measurement with seeded Gaussian noise. Its VehicleParameters may differ from the
+/// controller's, to test robustness to model mismatch. The vehicle model (PlantSettings::model):
+///  - kinematic (the default): the nonlinear kinematic bicycle (KinematicBicycle::rk4_step on a
+///    fine internal step) of docs/formulation.md §2 (thesis Eq. (4a)-(4c));
+///  - single_track: the dynamic single-track vehicle with load transfer and the tyres of
+///    PlantSettings::tyre (SingleTrack, sim/single_track.hpp; docs/formulation.md §19).
 ///
 /// Actuator, in the order a command goes through it at each step(command, speed, dt):
 ///  1. delay: the command enters a FIFO of delay_steps samples; the one that leaves it (issued
@@ -30,6 +32,19 @@
 /// straight line for delta = 0); substep_poses() keeps the poses at the ends of the last
 /// sample's internal steps, from which the motion between two samples is known exactly (up to
 /// RK4's error), as the swept collision check of sim/metrics.hpp needs.
+/// The single-track model takes the same internal steps (each of them in as many RK4 substeps as
+/// its stiffness needs, SingleTrack::advance()), the wheel angle held as above and the speed
+/// going linearly over it. Its rear axle moves on a circular arc too where the body's
+/// velocities (v_x, v_y, r) are constant over the internal step (a steady turn, with the rear
+/// axle's slip angle), and the arc through the step's end poses, which the swept check draws,
+/// is then exact; where they change (a transient), the motion departs from that arc by
+/// O(h^2 (|dv_y/dt| + reach |dr/dt|)) over an internal step of h: with the default h = Ts / 10
+/// (5 ms at Ts = 0.05 s) well below a millimetre for the cars of tuning.md, "Tyres".
+///
+/// Further measurements: yaw_rate() and lateral_velocity() (of the rear-axle centre, in the body
+/// frame), and grip_usage(), the largest share |F_y| / (mu F_z) of an axle's grip used over the
+/// last sample; the kinematic model reports its own (v tan(delta) / l, 0, and the grip the
+/// kinematic motion needs: SingleTrack::kinematic_grip_usage()).
 ///
 /// Measurement: after reset() and after every step(), measured_pose() is the true pose moved by
 /// n_lat ~ N(0, noise_lateral^2) perpendicular to the true heading (to the left for n_lat > 0)
@@ -43,8 +58,10 @@
 #include <pathmpc/common.hpp>
 #include <pathmpc/detail/validate.hpp>
 #include <pathmpc/settings_table.hpp>
+#include <pathmpc/sim/single_track.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -54,6 +71,29 @@
 #include <vector>
 
 namespace pathmpc {
+namespace sim {
+
+/// The vehicle model of the simulated plant (file comment).
+enum class PlantModel {
+  kinematic,     ///< the kinematic bicycle (docs/formulation.md §2)
+  single_track,  ///< the dynamic single-track vehicle (sim/single_track.hpp, §19)
+};
+
+/// The enumerator's name: "kinematic" or "single_track".
+inline const char* to_string(PlantModel m) {
+  return m == PlantModel::kinematic ? "kinematic" : "single_track";
+}
+
+}  // namespace sim
+
+/// The choices of sim::PlantModel (settings_table.hpp).
+template <>
+struct EnumValues<sim::PlantModel> {
+  /// Every value, in the order the scenario format and Python list them.
+  static constexpr std::array<sim::PlantModel, 2> values{sim::PlantModel::kinematic,
+                                                         sim::PlantModel::single_track};
+};
+
 namespace sim {
 
 /// Description of the simulated vehicle. Aggregate with defaults; call validate(). Each field's
@@ -81,6 +121,10 @@ struct PlantSettings {
   Scalar noise_speed{Scalar(0)};
   /// Seed of the measurement-noise generator (std::mt19937_64).
   std::uint64_t seed{20180601u};
+  /// The vehicle model: the kinematic bicycle or the dynamic single-track vehicle (file comment).
+  PlantModel model{PlantModel::kinematic};
+  /// The single-track model's tyres (sim/single_track.hpp; unused by the kinematic model).
+  TyreModel tyre{TyreModel::linear};
 
   /// The most RK4 internal steps one step() may take (limits::max_plant_internal_steps, 1e5:
   /// about 50 ms): dt / internal_step beyond this is a setting error (1e-12 s against Ts = 0.05 s
@@ -128,7 +172,13 @@ struct PlantSettings {
                 "tau_a, the first-order response of the acceleration to its command (drive())"),
         setting("noise_speed", &P::noise_speed, Unit::metre_per_second, Rule::non_negative(),
                 "the standard deviation of the measured speed (drive())"),
-        setting("seed", &P::seed, "the seed of the measurement noise (std::mt19937_64)"));
+        setting("seed", &P::seed, "the seed of the measurement noise (std::mt19937_64)"),
+        setting("model", &P::model,
+                "the vehicle model: kinematic (the kinematic bicycle) or single_track (the "
+                "dynamic single-track vehicle with load transfer and tyres)"),
+        setting("tyre", &P::tyre,
+                "the single-track model's lateral tyre force: linear (cornering stiffness, "
+                "CommonRoad's) or magic_formula (Pacejka's, saturating at mu F_z)"));
   }
 
   /// Throws std::invalid_argument (SettingError) naming the first field that is out of range.
@@ -142,7 +192,9 @@ class Plant {
  public:
   /// @throws std::invalid_argument when the settings are out of range.
   explicit Plant(const PlantSettings<Scalar>& settings = {})
-      : settings_(settings), model_((settings.validate(), settings.vehicle)) {
+      : settings_(settings),
+        model_((settings.validate(), settings.vehicle)),
+        single_track_(settings.vehicle, settings.tyre) {
     reset(Pose2<Scalar>{});
   }
 
@@ -170,6 +222,8 @@ class Plant {
     time_ = Scalar(0);
     distance_ = Scalar(0);
     substeps_.clear();
+    single_track_.reset(pose_, steering_, speed_);
+    grip_usage_ = Scalar(0);
     rng_.seed(settings_.seed);
     normal_.reset();
     measure();
@@ -229,6 +283,31 @@ class Plant {
   Scalar measured_speed() const { return measured_speed_; }
   /// [m/s^2] the actual acceleration now (0 at standstill when braking).
   Scalar acceleration() const { return accel_; }
+  /// [rad/s] the true yaw rate now: the single-track model's r, or the kinematic bicycle's
+  /// speed() tan(steering()) / l.
+  Scalar yaw_rate() const {
+    return settings_.model == PlantModel::single_track
+               ? single_track_.yaw_rate()
+               : speed_ * std::tan(steering_) / settings_.vehicle.wheelbase;
+  }
+  /// [m/s] the true lateral velocity of the rear-axle centre in the body frame (positive to the
+  /// left): v_y - l_r r of the single-track model (conventions.md converts a centre-of-gravity
+  /// one), 0 for the kinematic bicycle (no slip).
+  Scalar lateral_velocity() const {
+    return settings_.model == PlantModel::single_track ? single_track_.lateral_velocity()
+                                                       : Scalar(0);
+  }
+  /// [rad/s] the measured yaw rate: the true one (no noise).
+  Scalar measured_yaw_rate() const { return yaw_rate(); }
+  /// [m/s] the measured lateral velocity of the rear-axle centre: the true one (no noise).
+  Scalar measured_lateral_velocity() const { return lateral_velocity(); }
+  /// The largest share |F_y| / (mu F_z) of an axle's grip used over the last step() or drive()
+  /// (at the ends of its internal steps; 0 after reset()): below 1 while no tyre is beyond its
+  /// grip (SingleTrack::grip_usage(); the kinematic model: the grip its motion needs,
+  /// SingleTrack::kinematic_grip_usage()).
+  Scalar grip_usage() const { return grip_usage_; }
+  /// The single-track model's state (meaningful with PlantModel::single_track only).
+  const SingleTrack<Scalar>& single_track() const { return single_track_; }
 
  private:
   // The delay line, the saturation, the actuators and the bicycle over one sample; with
@@ -252,6 +331,8 @@ class Plant {
     if (tau <= 0) steering_ = steer_actuator_step(steering_, target, Scalar(0), rate, dt);
     substeps_.clear();  // keeps its capacity: reserved once for n poses
     substeps_.reserve(static_cast<std::size_t>(n));
+    const bool single_track = settings_.model == PlantModel::single_track;
+    grip_usage_ = Scalar(0);
     for (int i = 0; i < n; ++i) {
       Scalar delta = steering_;
       if (tau > 0) {
@@ -261,7 +342,16 @@ class Plant {
       }
       const Scalar v0 = speed_;
       if (longitudinal) accelerate(accel_target, h);
-      pose_ = model_.rk4_step(pose_, delta, Scalar(0.5) * (v0 + speed_), h);
+      if (single_track) {
+        single_track_.advance(delta, v0, speed_, h);
+        pose_ = single_track_.rear_axle_pose();
+        grip_usage_ = std::max(grip_usage_, single_track_.grip_usage());
+      } else {
+        pose_ = model_.rk4_step(pose_, delta, Scalar(0.5) * (v0 + speed_), h);
+        grip_usage_ = std::max(grip_usage_, SingleTrack<Scalar>::kinematic_grip_usage(
+                                                settings_.vehicle, Scalar(0.5) * (v0 + speed_),
+                                                delta, longitudinal ? accel_ : Scalar(0)));
+      }
       substeps_.push_back(pose_);
       if (longitudinal) distance_ += Scalar(0.5) * (v0 + speed_) * h;
     }
@@ -318,6 +408,8 @@ class Plant {
 
   PlantSettings<Scalar> settings_;
   KinematicBicycle<Scalar> model_;
+  SingleTrack<Scalar> single_track_;
+  Scalar grip_usage_{0};
   Pose2<Scalar> pose_{};
   Pose2<Scalar> measured_{};
   Scalar steering_{0};
