@@ -326,8 +326,9 @@ TEMPLATE_TEST_CASE("single-track plant: steady circle against the linear bicycle
     const double inv_r0 = r_ss[0] / speeds[0], inv_r1 = r_ss[1] / speeds[1];
     const double k_pair = car.l() * (inv_r0 - inv_r1) /
                           (speeds[1] * speeds[1] * inv_r1 - speeds[0] * speeds[0] * inv_r0);
+    INFO(car.name << ": K closed form " << K << ", measured " << k_meas << " (one speed), "
+                  << k_pair << " (two speeds)");
     CHECK(k_pair == Approx(K).margin(3e-5 + 0.02 * std::abs(K)));
-    INFO(car.name << ": K closed form " << K << ", measured " << k_meas);
     // BMW: C_Sf = C_Sr, so neutral steer (K = 0); the terms of second order give ~1e-5
     CHECK(k_meas == Approx(K).margin(3e-5 + 0.02 * std::abs(K)));
   }

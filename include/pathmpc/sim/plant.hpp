@@ -203,7 +203,8 @@ class Plant {
 
   /// Puts the vehicle at `pose` with the wheels at `steering` [rad] (clamped to +-max_steer),
   /// fills the delay buffer with that steering, zeroes time and distance, reseeds the noise and
-  /// draws a new measurement.
+  /// draws a new measurement. The single-track model starts rolling without slip (the yaw rate
+  /// and lateral velocity of the kinematic bicycle at that steering and speed).
   /// @throws std::invalid_argument for a non-finite pose or steering.
   void reset(const Pose2<Scalar>& pose, Scalar steering = Scalar(0), Scalar speed = Scalar(0)) {
     if (!(std::isfinite(pose.x) && std::isfinite(pose.y) && std::isfinite(pose.yaw) &&
