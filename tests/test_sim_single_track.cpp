@@ -543,6 +543,45 @@ TEMPLATE_TEST_CASE("kinematic plant: yaw rate, no lateral velocity, the grip its
             .epsilon(1e-4));
 }
 
+TEST_CASE("plant: yaw-rate and lateral-velocity noise, drawn after the pose's and the speed's",
+          "[sim][single_track]") {
+  PlantSettings<double> quiet;
+  quiet.model = PlantModel::single_track;
+  quiet.noise_lateral = 0.01;
+  quiet.noise_yaw = 0.01;
+  quiet.noise_speed = 0.05;
+  PlantSettings<double> noisy = quiet;
+  noisy.noise_yaw_rate = 0.02;
+  noisy.noise_lateral_velocity = 0.03;
+  Plant<double> a(quiet), b(noisy);
+  a.reset(Pose2<double>{}, 0.1, 2.0);
+  b.reset(Pose2<double>{}, 0.1, 2.0);
+  // the first measurement draws the pose's and the speed's noise first (later ones follow on
+  // from b's extra draws)
+  CHECK(a.measured_pose().x == b.measured_pose().x);
+  CHECK(a.measured_pose().yaw == b.measured_pose().yaw);
+  CHECK(a.measured_speed() == b.measured_speed());
+  const int n = 4000;
+  double sum_r = 0, sum_r2 = 0, sum_v = 0, sum_v2 = 0;
+  for (int k = 0; k < n; ++k) {
+    const double delta = 0.1 * std::sin(0.01 * k);
+    a.drive(delta, 0.0, 0.02);
+    b.drive(delta, 0.0, 0.02);
+    REQUIRE(a.true_pose().x == b.true_pose().x);   // the noise does not touch the motion
+    CHECK(a.measured_yaw_rate() == a.yaw_rate());  // no noise of its own
+    CHECK(a.measured_lateral_velocity() == a.lateral_velocity());
+    const double er = b.measured_yaw_rate() - b.yaw_rate();
+    const double ev = b.measured_lateral_velocity() - b.lateral_velocity();
+    sum_r += er, sum_r2 += er * er, sum_v += ev, sum_v2 += ev * ev;
+  }
+  CHECK(std::abs(sum_r / n) < 4 * 0.02 / std::sqrt(n));
+  CHECK(std::abs(sum_v / n) < 4 * 0.03 / std::sqrt(n));
+  CHECK(std::sqrt(sum_r2 / n) == Approx(0.02).epsilon(0.05));
+  CHECK(std::sqrt(sum_v2 / n) == Approx(0.03).epsilon(0.05));
+  noisy.noise_yaw_rate = -1;
+  CHECK_THROWS_WITH(Plant<double>(noisy), Catch::Contains("PlantSettings.noise_yaw_rate"));
+}
+
 TEST_CASE("single-track plant: step() and drive() allocate nothing", "[sim][single_track]") {
   PlantSettings<double> ps;
   ps.model = PlantModel::single_track;

@@ -92,11 +92,12 @@ void bind_plant(py::module_& m) {
           "positive; 0 for the kinematic model)")
       .def_property_readonly(
           "measured_yaw_rate", [idle](const Plant& p) { return (idle(p), p.measured_yaw_rate()); },
-          "[rad/s] the measured yaw rate (the true one: no noise)")
+          "[rad/s] the measured yaw rate (with noise_yaw_rate)")
       .def_property_readonly(
           "measured_lateral_velocity",
           [idle](const Plant& p) { return (idle(p), p.measured_lateral_velocity()); },
-          "[m/s] the measured lateral velocity of the rear-axle centre (the true one: no noise)")
+          "[m/s] the measured lateral velocity of the rear-axle centre (with "
+          "noise_lateral_velocity)")
       .def_property_readonly(
           "grip_usage", [idle](const Plant& p) { return (idle(p), p.grip_usage()); },
           "the largest |F_y| / (mu F_z) of an axle over the last step (< 1: within the grip)")

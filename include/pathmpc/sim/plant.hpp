@@ -48,9 +48,11 @@
 ///
 /// Measurement: after reset() and after every step(), measured_pose() is the true pose moved by
 /// n_lat ~ N(0, noise_lateral^2) perpendicular to the true heading (to the left for n_lat > 0)
-/// with the yaw offset by n_yaw ~ N(0, noise_yaw^2), wrapped to (-pi, pi]. The generator is
-/// std::mt19937_64 seeded with `seed` at construction and at every reset(), so runs repeat
-/// exactly.
+/// with the yaw offset by n_yaw ~ N(0, noise_yaw^2), wrapped to (-pi, pi]; then the speed, the
+/// yaw rate and the lateral velocity get N(0, noise_speed^2), N(0, noise_yaw_rate^2) and
+/// N(0, noise_lateral_velocity^2), each drawn only when its deviation is > 0, in this order (so a
+/// noise that is 0 leaves the others' sequences as they were). The generator is std::mt19937_64
+/// seeded with `seed` at construction and at every reset(), so runs repeat exactly.
 ///
 /// Conventions: SI units, angles in radians, yaw counter-clockwise from the global x axis.
 
@@ -125,6 +127,13 @@ struct PlantSettings {
   PlantModel model{PlantModel::kinematic};
   /// The single-track model's tyres (sim/single_track.hpp; unused by the kinematic model).
   TyreModel tyre{TyreModel::linear};
+  /// [rad/s] standard deviation of the measured yaw rate's noise. Drawn at every measurement
+  /// after the pose's and the speed's: 0 leaves their sequences of a seed as they were (a
+  /// non-zero value changes them from the second measurement on)
+  Scalar noise_yaw_rate{Scalar(0)};
+  /// [m/s] standard deviation of the measured lateral velocity's noise, drawn after the yaw
+  /// rate's
+  Scalar noise_lateral_velocity{Scalar(0)};
 
   /// The most RK4 internal steps one step() may take (limits::max_plant_internal_steps, 1e5:
   /// about 50 ms): dt / internal_step beyond this is a setting error (1e-12 s against Ts = 0.05 s
@@ -178,7 +187,13 @@ struct PlantSettings {
                 "dynamic single-track vehicle with load transfer and tyres)"),
         setting("tyre", &P::tyre,
                 "the single-track model's lateral tyre force: linear (cornering stiffness, "
-                "CommonRoad's) or magic_formula (Pacejka's, saturating at mu F_z)"));
+                "CommonRoad's) or magic_formula (Pacejka's, saturating at mu F_z)"),
+        setting("noise_yaw_rate", &P::noise_yaw_rate, Unit::radian_per_second, Rule::non_negative(),
+                "the standard deviation of the measured yaw rate"),
+        setting("noise_lateral_velocity", &P::noise_lateral_velocity, Unit::metre_per_second,
+                Rule::non_negative(),
+                "the standard deviation of the measured lateral velocity of the rear-axle "
+                "centre"));
   }
 
   /// Throws std::invalid_argument (SettingError) naming the first field that is out of range.
@@ -298,10 +313,12 @@ class Plant {
     return settings_.model == PlantModel::single_track ? single_track_.lateral_velocity()
                                                        : Scalar(0);
   }
-  /// [rad/s] the measured yaw rate: the true one (no noise).
-  Scalar measured_yaw_rate() const { return yaw_rate(); }
-  /// [m/s] the measured lateral velocity of the rear-axle centre: the true one (no noise).
-  Scalar measured_lateral_velocity() const { return lateral_velocity(); }
+  /// [rad/s] the measured yaw rate: the true one with noise_yaw_rate (after reset() and every
+  /// step).
+  Scalar measured_yaw_rate() const { return measured_yaw_rate_; }
+  /// [m/s] the measured lateral velocity of the rear-axle centre: the true one with
+  /// noise_lateral_velocity.
+  Scalar measured_lateral_velocity() const { return measured_lateral_velocity_; }
   /// The largest share |F_y| / (mu F_z) of an axle's grip used over the last step() or drive()
   /// (at the ends of its internal steps; 0 after reset()): below 1 while no tyre is beyond its
   /// grip (SingleTrack::grip_usage(); the kinematic model: the grip its motion needs,
@@ -405,6 +422,13 @@ class Plant {
     if (settings_.noise_speed > 0)
       measured_speed_ =
           std::max(Scalar(0), speed_ + static_cast<Scalar>(normal_(rng_)) * settings_.noise_speed);
+    measured_yaw_rate_ = yaw_rate();
+    if (settings_.noise_yaw_rate > 0)
+      measured_yaw_rate_ += static_cast<Scalar>(normal_(rng_)) * settings_.noise_yaw_rate;
+    measured_lateral_velocity_ = lateral_velocity();
+    if (settings_.noise_lateral_velocity > 0)
+      measured_lateral_velocity_ +=
+          static_cast<Scalar>(normal_(rng_)) * settings_.noise_lateral_velocity;
   }
 
   PlantSettings<Scalar> settings_;
@@ -417,6 +441,8 @@ class Plant {
   Scalar applied_command_{0};
   Scalar speed_{0};
   Scalar measured_speed_{0};
+  Scalar measured_yaw_rate_{0};
+  Scalar measured_lateral_velocity_{0};
   Scalar accel_{0};
   std::vector<Scalar> buffer_;           // delay line, sized once by reset()
   std::vector<Pose2<Scalar>> substeps_;  // poses at the ends of the last step's internal steps
