@@ -62,6 +62,7 @@ const std::vector<std::string> kMetricsFieldKeys = {
     "min_speed_m_s",
     "max_speed_m_s",
     "stop_clearance_m",
+    "peak_grip_usage",
 };
 /// The keys of sim::ObstacleMetrics in declaration order.
 const std::vector<std::string> kObstacleFieldKeys = {
@@ -125,6 +126,7 @@ pathmpc::sim::Metrics<S> metrics_with_distinct_fields() {
   m.min_speed_m_s = S(0.25);
   m.max_speed_m_s = S(0.75);
   m.stop_clearance_m = S(0.09375);
+  m.peak_grip_usage = S(0.625);
   return m;
 }
 
@@ -200,6 +202,7 @@ void check_metrics_fields_json(const MetricsFieldsJson& j, const pathmpc::sim::M
   number(j.at("min_speed_m_s"), double(m.min_speed_m_s));
   number(j.at("max_speed_m_s"), double(m.max_speed_m_s));
   optional_number(j.at("stop_clearance_m"), m.stop_clearance_m);
+  number(j.at("peak_grip_usage"), double(m.peak_grip_usage));
 }
 
 }  // namespace

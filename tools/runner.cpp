@@ -119,6 +119,7 @@ sim::SimulationSettings<double> simulation_settings(const Scenario& sc) {
   ss.max_time = sc.simulation.max_time_s;
   ss.speed = sc.speed_m_s;
   ss.measure_steering = sc.simulation.measure_steering;
+  ss.measure_motion = sc.simulation.measure_motion;
   ss.stop_time = sc.simulation.stop_time_s;
   return ss;
 }

@@ -626,6 +626,7 @@ sim::SimulationSettings<double> simulation_settings_of(const SimulationSpec& s) 
   ss.distance = s.distance_m;
   ss.max_time = s.max_time_s;
   ss.measure_steering = s.measure_steering;
+  ss.measure_motion = s.measure_motion;
   ss.stop_time = s.stop_time_s;
   return ss;
 }
@@ -636,6 +637,7 @@ void parse_simulation(Object o, SimulationSpec& s) {
   s.distance_m = ss.distance;
   s.max_time_s = ss.max_time;
   s.measure_steering = ss.measure_steering;
+  s.measure_motion = ss.measure_motion;
   s.stop_time_s = ss.stop_time;
 }
 

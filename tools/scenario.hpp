@@ -102,6 +102,8 @@ struct SimulationSpec {
   double distance_m{9.0};   ///< [m] along the path; 0 = a lap (closed) / to the end (open), >= 0
   double max_time_s{60.0};  ///< [s], > 0
   bool measure_steering{false};  ///< the controller gets the plant's wheel angle at every step
+  /// the controller gets the plant's yaw rate and rear-axle lateral velocity at every step
+  bool measure_motion{false};
   /// [s] >= 0: with longitudinal control the run ends as stopped after this long at standstill
   /// before a closed corridor (0: never; sim::SimulationSettings::stop_time)
   double stop_time_s{2.0};

@@ -235,7 +235,7 @@ METRICS_KEYS = [
     "solve_time_max_us", "step_time_median_us", "step_time_p99_us", "step_time_max_us",
     "qp_iterations_median", "qp_iterations_max", "status_counts", "max_slack", "outcome",
     "time_s", "peak_lat_accel_m_s2", "peak_lat_jerk_m_s3", "min_speed_m_s", "max_speed_m_s",
-    "stop_clearance_m",
+    "stop_clearance_m", "peak_grip_usage",
 ]
 OBSTACLE_KEYS = ["clearance_m", "reference_point_clearance_m", "side", "closest_row",
                  "closest_s", "closest_t", "closest_pose"]

@@ -12,8 +12,9 @@
 ///  2. the run ends, before stepping, when the distance has been travelled along the path
 ///     (completed = true), when t_k >= max_time, when the true pose cannot be projected, or when
 ///     the rear-axle centre is off the road: e_y > road_left(s) or e_y < -road_right(s);
-///  3. controller.step(plant.measured_pose(), speed), or with measure_steering also the plant's
-///     wheel angle (controller.step(pose, speed, plant.steering()));
+///  3. controller.step() with the measured pose and speed, with measure_steering also the plant's
+///     wheel angle, with measure_motion also its yaw rate and rear-axle lateral velocity
+///     (a Measurement);
 ///  4. plant.step(command, speed, Ts); a row is logged (the state at t_k, the command, the wheel
 ///     angle at t_k + Ts), and the plant's poses at the ends of its internal steps go to the
 ///     log's trace (Plant::substep_poses(), the motion over the sample); then, if the controller
@@ -60,6 +61,10 @@ struct SimulationSettings {
   /// Give the controller the plant's wheel angle at every step (a steering-angle sensor); without
   /// it a controller that models the actuator's lag estimates the angle from its commands.
   bool measure_steering{false};
+  /// Give the controller the plant's (measured) yaw rate and rear-axle lateral velocity at every
+  /// step (an inertial sensor; the dynamic model's states); without it the controller estimates
+  /// them
+  bool measure_motion{false};
   /// [s]: with longitudinal control the run ends, as stopped, once the controller has
   /// reported MotionStatus::stopped for this long (0: it never ends so; the vehicle waits for
   /// the road to open, e.g. through set_obstacles() from `progress`)
@@ -88,6 +93,9 @@ struct SimulationSettings {
         setting("measure_steering", &S::measure_steering,
                 "give the controller the plant's wheel angle at every step (a steering-angle "
                 "sensor)"),
+        setting("measure_motion", &S::measure_motion,
+                "give the controller the plant's yaw rate and rear-axle lateral velocity at every "
+                "step (an inertial sensor)"),
         setting("stop_time", &S::stop_time, Unit::second, Rule::non_negative().note("0: never"),
                 "with longitudinal control the run ends, stopped, once the controller has "
                 "reported stopped this long"));
@@ -232,6 +240,7 @@ SimulationLog<Scalar> run_closed_loop(MpcController<Scalar>& controller, Plant<S
   SimulationLog<Scalar> log;
   log.path_length = lap;
   log.closed_path = closed;
+  log.single_track_plant = plant.settings().model == PlantModel::single_track;
 
   FrenetProjector<Scalar> projector(path, controller.settings().projection);
   const ProjectionResult<Scalar> first = projector.project(plant.true_pose());
@@ -273,10 +282,15 @@ SimulationLog<Scalar> run_closed_loop(MpcController<Scalar>& controller, Plant<S
     // command comes out; else the speed is settings.speed throughout.
     const Scalar speed_in = longitudinal ? plant.measured_speed() : settings.speed;
     const Scalar speed_now = longitudinal ? plant.speed() : settings.speed;
-    const StepResult<Scalar>& res =
-        settings.measure_steering
-            ? controller.step(plant.measured_pose(), speed_in, plant.steering())
-            : controller.step(plant.measured_pose(), speed_in);
+    Measurement<Scalar> m;
+    m.pose = plant.measured_pose();
+    m.speed = speed_in;
+    if (settings.measure_steering) m.wheel_angle = plant.steering();
+    if (settings.measure_motion) {
+      m.lateral_velocity = plant.measured_lateral_velocity();
+      m.yaw_rate = plant.measured_yaw_rate();
+    }
+    const StepResult<Scalar>& res = controller.step(m);
     if (longitudinal)
       plant.drive(res.steering, res.acceleration, ts);
     else
@@ -285,6 +299,9 @@ SimulationLog<Scalar> run_closed_loop(MpcController<Scalar>& controller, Plant<S
     detail::append_trace(log, plant, t, ts, static_cast<Index>(log.rows.size() - 1));
     log.rows.back().speed = speed_now;
     log.rows.back().accel_actual = longitudinal ? plant.acceleration() : Scalar(0);
+    log.rows.back().yaw_rate = plant.yaw_rate();
+    log.rows.back().lateral_velocity = plant.lateral_velocity();
+    log.rows.back().grip_usage = plant.grip_usage();
     log.end_time = t + ts;
     if (settings.progress) settings.progress(log.rows.back());
     if (res.status == ControllerStatus::projection_failed) {

@@ -128,6 +128,11 @@ struct SimulationRow {
   Scalar accel_command{0};     ///< [m/s^2] the controller's acceleration command (0 without)
   Scalar accel_actual{0};      ///< [m/s^2] the plant's acceleration at the end of the sample
   std::string motion;          ///< to_string of the controller's MotionStatus
+  /// [rad/s] the plant's yaw rate at the end of the sample (PlantModel::single_track: its own;
+  /// kinematic: v tan(delta) / l)
+  Scalar yaw_rate{0};
+  Scalar lateral_velocity{0};  ///< [m/s] the rear-axle centre's, at the end of the sample
+  Scalar grip_usage{0};        ///< the largest |F_y| / (mu F_z) of an axle over the sample
 };
 
 /// A true pose between two samples of a run (SimulationLog::trace).
@@ -161,21 +166,29 @@ struct SimulationLog {
   std::string termination;  ///< why the run ended, in words
   Scalar path_length{0};    ///< [m] of the reference path (one lap if closed)
   bool closed_path{false};  ///< s wraps modulo path_length
+  /// The plant was the single-track model: write_csv() adds the yaw rate, lateral velocity and
+  /// grip usage columns, and the lateral acceleration metrics use v r
+  bool single_track_plant{false};
 
   /// Writes a header line and one comma-separated line per row (full precision).
   void write_csv(std::ostream& os) const {
     os << "t,s,x,y,yaw,e_y,e_psi,e_y_measured,steering_command,steering_actual,status,"
           "qp_iterations,solve_time_us,step_time_us,max_slack,speed,accel_command,accel_actual,"
-          "motion\n";
+          "motion"
+       << (single_track_plant ? ",yaw_rate,lateral_velocity,grip_usage\n" : "\n");
     const auto flags = os.flags();
     const auto precision = os.precision();
     os << std::setprecision(std::numeric_limits<Scalar>::max_digits10);
-    for (const auto& r : rows)
+    for (const auto& r : rows) {
       os << r.t << ',' << r.s << ',' << r.x << ',' << r.y << ',' << r.yaw << ',' << r.e_y << ','
          << r.e_psi << ',' << r.e_y_measured << ',' << r.steering_command << ','
          << r.steering_actual << ',' << r.status << ',' << r.qp_iterations << ',' << r.solve_time_us
          << ',' << r.step_time_us << ',' << r.max_slack << ',' << r.speed << ',' << r.accel_command
-         << ',' << r.accel_actual << ',' << r.motion << '\n';
+         << ',' << r.accel_actual << ',' << r.motion;
+      if (single_track_plant)
+        os << ',' << r.yaw_rate << ',' << r.lateral_velocity << ',' << r.grip_usage;
+      os << '\n';
+    }
     os.flags(flags);
     os.precision(precision);
   }
@@ -263,13 +276,18 @@ struct Metrics {
   /// left the path) or "timeout" (max_time); the first that applies in this order: collision,
   /// left_road, completed, stopped, lost_path, timeout
   std::string outcome;
-  Scalar time_s{0};               ///< [s] SimulationLog::end_time
-  Scalar peak_lat_accel_m_s2{0};  ///< [m/s^2] largest |v^2 tan(delta) / l| of the rows
-  Scalar peak_lat_jerk_m_s3{0};   ///< [m/s^3] largest |change of it| per sample time
-  Scalar min_speed_m_s{0};        ///< [m/s] smallest speed of the rows
-  Scalar max_speed_m_s{0};        ///< [m/s] largest
+  Scalar time_s{0};  ///< [s] SimulationLog::end_time
+  /// [m/s^2] largest lateral acceleration of the rows: |v^2 tan(delta) / l|, with the
+  /// single-track plant |v r|
+  Scalar peak_lat_accel_m_s2{0};
+  Scalar peak_lat_jerk_m_s3{0};  ///< [m/s^3] largest |change of it| per sample time
+  Scalar min_speed_m_s{0};       ///< [m/s] smallest speed of the rows
+  Scalar max_speed_m_s{0};       ///< [m/s] largest
   /// [m] with outcome "stopped": the body's distance to the nearest obstacle at the end
   std::optional<Scalar> stop_clearance_m;
+  /// the largest share of its grip an axle used, |F_y| / (mu F_z) (Plant::grip_usage(); above 1
+  /// the kinematic plant's motion needs more than the tyres give)
+  Scalar peak_grip_usage{0};
 
   /// Writes the metrics as one JSON object on one line: the keys of for_each_field() in its
   /// order, numbers with 6 significant digits, null for empty optionals and non-finite numbers,
@@ -351,6 +369,7 @@ void for_each_field(const Metrics<Scalar>& m, Visitor&& visit) {
   visit("min_speed_m_s", m.min_speed_m_s, U::metre_per_second);
   visit("max_speed_m_s", m.max_speed_m_s, U::metre_per_second);
   visit("stop_clearance_m", m.stop_clearance_m, U::metre);
+  visit("peak_grip_usage", m.peak_grip_usage, U::none);
 }
 
 namespace detail {
@@ -764,7 +783,10 @@ void add_motion_metrics(const SimulationLog<Scalar>& log,
     m.min_speed_m_s = std::min(m.min_speed_m_s, rows[k].speed);
     m.max_speed_m_s = std::max(m.max_speed_m_s, rows[k].speed);
     const Scalar v = k + 1 < rows.size() ? rows[k + 1].speed : rows[k].speed;
-    const Scalar lat = v * v * std::tan(rows[k].steering_actual) / vehicle.wheelbase;
+    const Scalar lat = log.single_track_plant
+                           ? v * rows[k].yaw_rate
+                           : v * v * std::tan(rows[k].steering_actual) / vehicle.wheelbase;
+    m.peak_grip_usage = std::max(m.peak_grip_usage, rows[k].grip_usage);
     m.peak_lat_accel_m_s2 = std::max(m.peak_lat_accel_m_s2, std::abs(lat));
     if (k > 0) {
       const Scalar dt = rows[k].t - rows[k - 1].t;
