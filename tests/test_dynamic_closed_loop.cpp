@@ -1,0 +1,243 @@
+// Closed loop with the dynamic single-track prediction model (docs/formulation.md §18) against the
+// simulator's single-track plant (§19): laps of Monza and Spielberg at road and racing speeds for
+// a full-size car (CommonRoad's BMW 320i) and the 1:10 car (F1TENTH's), against the point-mass
+// lap-time bound, with the kinematic model on the same runs for comparison; a start from rest to
+// 20 m/s and back to a stop through the model's low-speed blend.
+#include "test_helpers.hpp"
+
+#include <pathmpc/controller.hpp>
+#include <pathmpc/path_csv.hpp>
+#include <pathmpc/sim/closed_loop.hpp>
+#include <pathmpc/sim/metrics.hpp>
+
+#include <cstdio>
+#include <string>
+
+using namespace pathmpc;
+
+namespace {
+
+// CommonRoad's BMW 320i (parameters_vehicle2, as its single-track model uses them; docs/tuning.md
+// "Tyres"), with a 1 rad/s steering rate (see dcl_lap_cases) and a 0.05 s steering lag.
+template <typename S>
+VehicleParameters<S> dcl_bmw() {
+  VehicleParameters<S> p;
+  p.wheelbase = S(2.5789);
+  p.cg_to_rear_axle = S(1.4227);
+  p.mass = S(1093.3);
+  p.yaw_inertia = S(1791.6);
+  p.cg_height = S(0.6137);
+  p.cornering_stiffness_front = S(129697);
+  p.cornering_stiffness_rear = S(105400);
+  p.friction = S(1.0489);
+  p.width = S(1.61);
+  p.length = S(4.51);
+  p.rear_overhang = S(0.9);
+  p.max_steer = S(0.9);
+  p.max_steer_rate = S(1.0);
+  p.steer_time_constant = S(0.05);
+  p.max_lat_accel = S(4);
+  p.max_accel = S(2);
+  p.max_decel = S(5);
+  return p;
+}
+
+// F1TENTH's 1:10 car (its gym's defaults; the library's default tyre parameters on its own
+// wheelbase), its steering rate 3.2 rad/s and limit 0.4189 rad.
+VehicleParameters<double> dcl_f1tenth() {
+  VehicleParameters<double> p;
+  p.wheelbase = 0.3302;
+  p.cg_to_rear_axle = 0.17145;
+  p.cornering_stiffness_front = 94.27;
+  p.cornering_stiffness_rear = 100.95;
+  p.width = 0.27;
+  p.length = 0.51;
+  p.rear_overhang = 0.09;
+  p.max_steer = 0.4189;
+  p.max_steer_rate = 3.2;
+  p.steer_time_constant = 0.05;
+  p.max_lat_accel = 4;
+  p.max_accel = 2;
+  p.max_decel = 5;
+  return p;
+}
+
+// The point-mass lap time on the centre line at the lateral limit a_lat (a forward pass with
+// a_max from rest, a backward pass with a_brake, on a 0.25 m grid): the bound the laps are judged
+// against.
+double dcl_point_mass_time(const ReferencePath<double>& path, double cruise, double a_lat,
+                           double a_max, double a_brake) {
+  const Index n = static_cast<Index>(std::ceil(path.length() / 0.25));
+  const double h = path.length() / double(n);
+  std::vector<double> v(std::size_t(n + 1));
+  for (Index i = 0; i <= n; ++i) {
+    const double kappa = std::abs(path.curvature(double(i) * h));
+    v[std::size_t(i)] = kappa > 0 ? std::min(cruise, std::sqrt(a_lat / kappa)) : cruise;
+  }
+  v[0] = 0;
+  for (std::size_t i = 0; i + 1 < v.size(); ++i)
+    v[i + 1] = std::min(v[i + 1], std::sqrt(v[i] * v[i] + 2 * a_max * h));
+  for (std::size_t i = v.size() - 1; i-- > 0;)
+    v[i] = std::min(v[i], std::sqrt(v[i + 1] * v[i + 1] + 2 * a_brake * h));
+  double t = 0;
+  for (std::size_t i = 0; i + 1 < v.size(); ++i) t += 2 * h / std::max(v[i] + v[i + 1], 1e-9);
+  return t;
+}
+
+struct DclRun {
+  sim::Metrics<double> metrics;
+  double bound{0};
+};
+
+// One lap from rest with longitudinal control, Np 60, moving, exact, the wheel angle and the
+// lateral motion measured.
+DclRun dcl_lap(const char* track, double scale, const VehicleParameters<double>& vehicle,
+               double cruise, ModelKind model, sim::TyreModel tyre) {
+  const ReferencePath<double> path = load_path_csv<double>(
+      std::string(PATHMPC_TEST_DATA_DIR) + "/tracks/" + track + ".csv", true, scale);
+  ControllerSettings<double> cs;
+  cs.horizon = 60;
+  cs.linearisation = Linearisation::moving;
+  cs.discretisation = Discretisation::exact;
+  cs.model = model;
+  cs.longitudinal.enabled = true;
+  cs.longitudinal.cruise_speed = cruise;
+  cs.projection.max_distance = 100 * scale;
+  cs.projection.search_window = 4 * cruise * cs.sample_time;
+  MpcController<double> c(vehicle, path, cs);
+  sim::PlantSettings<double> ps;
+  ps.vehicle = vehicle;
+  ps.model = sim::PlantModel::single_track;
+  ps.tyre = tyre;
+  sim::Plant<double> plant(ps);
+  const auto p0 = path.evaluate(0);
+  plant.reset(Pose2<double>{p0.x, p0.y, p0.heading}, 0.0, 0.0);
+  c.reset(0.0);
+  sim::SimulationSettings<double> ss;
+  ss.max_time = 4 * path.length() / cruise + 60;
+  ss.measure_steering = true;
+  ss.measure_motion = true;
+  const sim::SimulationLog<double> log = sim::run_closed_loop(c, plant, c.path(), ss);
+  DclRun r;
+  r.metrics = sim::compute_metrics(log, c.path(), {}, {}, vehicle, cs.horizon, cs.stage_length());
+  r.bound = dcl_point_mass_time(path, cruise, vehicle.max_lat_accel, vehicle.max_accel,
+                                vehicle.max_decel);
+  std::printf(
+      "[dynamic] %s x%g at %g m/s, %s model, %s tyres: max |e_y| %.3f m, lap %.2f s (bound %.2f, "
+      "ratio %.3f), peak a_y %.2f m/s^2, peak grip usage %.3f, outcome %s\n",
+      track, scale, cruise, to_string(model), to_string(tyre), r.metrics.max_abs_e_y_m,
+      r.metrics.time_s, r.bound, r.metrics.time_s / r.bound, r.metrics.peak_lat_accel_m_s2,
+      r.metrics.peak_grip_usage, r.metrics.outcome.c_str());
+  return r;
+}
+
+}  // namespace
+
+TEST_CASE("dynamic model: laps with tyres at road and racing speeds",
+          "[.lap][dynamic][closed_loop]") {
+  struct Case {
+    const char* track;
+    double scale;
+    VehicleParameters<double> vehicle;
+    double cruise;
+    double max_e_y;          // the goal's bound with the dynamic model
+    bool compare_kinematic;  // also run the kinematic model (reported, and no better)
+  };
+  const VehicleParameters<double> bmw = dcl_bmw<double>();
+  for (const Case& lc :
+       {Case{"Monza", 1.0, bmw, 20, 0.10, true}, Case{"Monza", 1.0, bmw, 25, 0.15, false},
+        Case{"Spielberg", 1.0, bmw, 20, 0.10, false},
+        Case{"Monza", 0.1, dcl_f1tenth(), 4, 0.03, true}}) {
+    INFO(lc.track << " x" << lc.scale << " at " << lc.cruise << " m/s");
+    const DclRun d = dcl_lap(lc.track, lc.scale, lc.vehicle, lc.cruise, ModelKind::dynamic,
+                             sim::TyreModel::linear);
+    CHECK(d.metrics.outcome == "completed");
+    CHECK_FALSE(d.metrics.road_departure);
+    CHECK(d.metrics.max_abs_e_y_m <= lc.max_e_y);
+    CHECK(d.metrics.time_s >= d.bound);  // nothing beats the bound
+    CHECK(d.metrics.time_s <= 1.05 * d.bound);
+    if (lc.compare_kinematic) {
+      const DclRun k = dcl_lap(lc.track, lc.scale, lc.vehicle, lc.cruise, ModelKind::kinematic,
+                               sim::TyreModel::linear);
+      CHECK(k.metrics.max_abs_e_y_m > 3 * d.metrics.max_abs_e_y_m);
+    }
+  }
+}
+
+TEST_CASE("dynamic model: saturating tyres stay within their grip at the documented limits",
+          "[.lap][dynamic][closed_loop]") {
+  const DclRun d = dcl_lap("Monza", 1.0, dcl_bmw<double>(), 20, ModelKind::dynamic,
+                           sim::TyreModel::magic_formula);
+  CHECK(d.metrics.outcome == "completed");
+  CHECK_FALSE(d.metrics.road_departure);
+  CHECK(d.metrics.peak_grip_usage < 1.0);
+  CHECK(d.metrics.max_abs_e_y_m <= 0.15);
+}
+
+TEMPLATE_TEST_CASE("dynamic model: from rest to 20 m/s and back to a stop without a jump",
+                   "[dynamic][closed_loop]", float, double) {
+  using S = TestType;
+  // A road that starts on a 60 m circle (the car turns while it passes the blend from the
+  // kinematic model, 1-2 m/s) and runs straight for 500 m to a wall that closes it.
+  const int arc_points = 16;
+  MatrixX<S> wp(arc_points + 2, 2);
+  const S radius = S(60);
+  for (int i = 0; i < arc_points; ++i) {
+    const S ang = S(i) / S(arc_points - 1) * S(pathmpc_test::kPi / 2);
+    wp.row(i) << radius * std::sin(ang), radius * (S(1) - std::cos(ang));
+  }
+  wp.row(arc_points) << radius, radius + S(250);
+  wp.row(arc_points + 1) << radius, radius + S(500);
+  const VectorX<S> w = VectorX<S>::Constant(wp.rows(), S(4));
+  const ReferencePath<S> path(wp, w, w);
+  const VehicleParameters<S> car = dcl_bmw<S>();
+  ControllerSettings<S> cs;
+  cs.horizon = 40;
+  cs.linearisation = Linearisation::moving;
+  cs.discretisation = Discretisation::exact;
+  cs.model = ModelKind::dynamic;
+  cs.safety_margin = S(0.5);
+  cs.longitudinal.enabled = true;
+  cs.longitudinal.cruise_speed = S(20);
+  cs.projection.search_window = S(5);
+  MpcController<S> c(car, path, cs);
+  const auto end = path.evaluate(path.length() - S(10));
+  c.set_obstacles({Obstacle<S>{end.x, end.y, S(1), S(8), end.heading}});
+  sim::PlantSettings<S> ps;
+  ps.vehicle = car;
+  ps.model = sim::PlantModel::single_track;
+  sim::Plant<S> plant(ps);
+  // At rest with the wheels at the circle's steady steering: what the command does next is the
+  // blend's doing, not a start-up transient.
+  const S steer0 = std::atan(car.wheelbase / radius);
+  plant.reset(Pose2<S>{S(0), S(0), S(0)}, steer0, S(0));
+  c.reset(steer0);
+  sim::SimulationSettings<S> ss;
+  ss.max_time = S(120);
+  ss.measure_steering = true;
+  ss.measure_motion = true;
+  const sim::SimulationLog<S> log = sim::run_closed_loop(c, plant, c.path(), ss);
+  REQUIRE(log.stopped);
+  S top = 0, max_jump_blend = 0, max_accel_jump = 0, worst_e_y = 0;
+  for (std::size_t k = 0; k < log.rows.size(); ++k) {
+    const auto& r = log.rows[k];
+    REQUIRE(std::isfinite(r.steering_command));
+    CHECK((r.status == "optimal" || r.status == "relaxed"));
+    top = std::max(top, r.speed);
+    worst_e_y = std::max(worst_e_y, std::abs(r.e_y));
+    if (k == 0) continue;
+    const S du = std::abs(r.steering_command - log.rows[k - 1].steering_command);
+    if (r.speed > S(0.5) && r.speed < S(3)) max_jump_blend = std::max(max_jump_blend, du);
+    max_accel_jump =
+        std::max(max_accel_jump, std::abs(r.accel_command - log.rows[k - 1].accel_command));
+  }
+  CAPTURE(top, max_jump_blend, max_accel_jump, worst_e_y);
+  CHECK(top >= S(19));
+  // The command moves smoothly through the blend (both ways): on the 60 m circle the steady
+  // steering is 0.043 rad; no step changes it by more than a tenth of that in double (measured
+  // 0.0024 rad). float's QP settles the start-up transient in a kink of three steps just above
+  // the blend (measured 0.0103 rad at 2.2-2.6 m/s), a quarter of that steering.
+  CHECK(max_jump_blend <= S(pathmpc_test::tol<S>(0.0043, 0.011)));
+  CHECK(worst_e_y <= S(0.1));
+  CHECK(plant.speed() <= cs.longitudinal.standstill_speed);
+}
