@@ -18,6 +18,7 @@
 //   bench_closed_loop [--np 20,35] [--repeat N] [--steps K] [--json FILE] [--plot FILE.png]
 //                     [--linearisation fixed|moving] [--scalar double|float] [--csv FILE]
 //                     [--steer-time-constant T1,T2,..] [--longitudinal off|on|both]
+//                     [--model kinematic|dynamic|both]
 //   (--steer-time-constant: the steering lag [s] of the plant and of the controller's model,
 //    one configuration per value, side by side in one run; default 0)
 //   (--csv: one row per configuration and step: QP iterations and each stage's median time)
@@ -97,11 +98,14 @@ struct Config {
   bool is_float;
   double tau{0};             // the steering lag [s] of the plant and of the controller's model
   bool longitudinal{false};  // the acceleration as a second input (cruise 0.5 m/s)
+  // the prediction model; dynamic: blended in from 0.3 m/s, fully dynamic at the loop's speed
+  pathmpc::ModelKind model{pathmpc::ModelKind::kinematic};
   std::string label() const {
     char t[32] = "";
     if (tau > 0) std::snprintf(t, sizeof(t), " tau=%g", tau);
     return "Np=" + std::to_string(np) + " " + pathmpc::to_string(lin) + " " +
-           (is_float ? "float" : "double") + t + (longitudinal ? " long" : "");
+           (is_float ? "float" : "double") + t + (longitudinal ? " long" : "") +
+           (model == pathmpc::ModelKind::dynamic ? " dynamic" : "");
   }
 };
 
@@ -130,9 +134,10 @@ class LoopBase {
 template <typename S>
 class Loop : public LoopBase {
  public:
-  Loop(Index np, Linearisation lin, int steps, double tau, bool longitudinal)
+  Loop(Index np, Linearisation lin, int steps, double tau, bool longitudinal,
+       pathmpc::ModelKind model = pathmpc::ModelKind::kinematic)
       : path_(thesis_path<S>()),
-        controller_(vehicle(tau), path_, settings(np, lin, longitudinal)),
+        controller_(vehicle(tau), path_, settings(np, lin, longitudinal, model)),
         plant_(plant_settings(tau)),
         steps_(steps),
         longitudinal_(longitudinal) {
@@ -201,10 +206,16 @@ class Loop : public LoopBase {
     v.max_lat_accel = S(2);  // used with longitudinal control only
     return v;
   }
-  static pathmpc::ControllerSettings<S> settings(Index np, Linearisation lin, bool longitudinal) {
+  static pathmpc::ControllerSettings<S> settings(Index np, Linearisation lin, bool longitudinal,
+                                                 pathmpc::ModelKind model) {
     pathmpc::ControllerSettings<S> cs = thesis_settings<S>(np, lin);
     cs.longitudinal.enabled = longitudinal;
     cs.longitudinal.cruise_speed = S(0.5);
+    cs.model = model;
+    if (model == pathmpc::ModelKind::dynamic) {
+      cs.dynamic_blend_speed = S(0.3);  // the tyres at 0.5 m/s: the model's full cost
+      cs.discretisation = pathmpc::Discretisation::exact;
+    }
     return cs;
   }
   static pathmpc::sim::PlantSettings<S> plant_settings(double tau) {
@@ -222,8 +233,9 @@ class Loop : public LoopBase {
 };
 
 std::unique_ptr<LoopBase> make_loop(const Config& c, int steps) {
-  if (c.is_float) return std::make_unique<Loop<float>>(c.np, c.lin, steps, c.tau, c.longitudinal);
-  return std::make_unique<Loop<double>>(c.np, c.lin, steps, c.tau, c.longitudinal);
+  if (c.is_float)
+    return std::make_unique<Loop<float>>(c.np, c.lin, steps, c.tau, c.longitudinal, c.model);
+  return std::make_unique<Loop<double>>(c.np, c.lin, steps, c.tau, c.longitudinal, c.model);
 }
 
 // ---- statistics --------------------------------------------------------------------------------
@@ -387,6 +399,7 @@ struct Options {
   std::vector<bool> floats{false, true};  // scalar: double, float
   std::vector<double> taus{0.0};          // steering lags [s], each a configuration
   std::vector<bool> longitudinal{false};  // without and/or with the acceleration input
+  std::vector<pathmpc::ModelKind> models{pathmpc::ModelKind::kinematic};  // prediction models
   bool budget = false;
 };
 
@@ -397,7 +410,7 @@ struct Options {
                "                         [--plot FILE.png] [--linearisation fixed|moving]\n"
                "                         [--scalar double|float] [--csv FILE]\n"
                "                         [--steer-time-constant T1,T2,..] "
-               "[--longitudinal off|on|both]\n"
+               "[--longitudinal off|on|both] [--model kinematic|dynamic|both]\n"
                "       bench_closed_loop --dump-qps DIR --np K [--linearisation fixed|moving]\n"
                "       bench_closed_loop --budget [--np 20,25,35] [--repeat N]\n",
                why);
@@ -480,6 +493,16 @@ Options parse(int argc, char** argv) {
         o.longitudinal = {false, true};
       else
         usage(("bad --longitudinal: " + v).c_str());
+    } else if (a == "--model") {
+      const std::string v = value();
+      if (v == "kinematic")
+        o.models = {pathmpc::ModelKind::kinematic};
+      else if (v == "dynamic")
+        o.models = {pathmpc::ModelKind::dynamic};
+      else if (v == "both")
+        o.models = {pathmpc::ModelKind::kinematic, pathmpc::ModelKind::dynamic};
+      else
+        usage(("bad --model: " + v).c_str());
     } else if (a == "--budget") {
       o.budget = true;
     } else if (a == "-h" || a == "--help") {
@@ -536,7 +559,8 @@ std::vector<Config> configs_for(const std::vector<Index>& nps, const Options& o)
     for (bool f : o.floats)
       for (Linearisation lin : o.lins)
         for (double tau : o.taus)
-          for (bool lon : o.longitudinal) cs.push_back(Config{np, lin, f, tau, lon});
+          for (bool lon : o.longitudinal)
+            for (pathmpc::ModelKind m : o.models) cs.push_back(Config{np, lin, f, tau, lon, m});
   return cs;
 }
 
@@ -608,7 +632,8 @@ void write_json(const std::string& file, const Options& o, const std::vector<Rec
       const StageStats& x = stats[i].stage[static_cast<std::size_t>(s)];
       std::fprintf(f,
                    "%s    {\"np\": %ld, \"linearization\": \"%s\", \"scalar\": \"%s\", "
-                   "\"steer_time_constant_s\": %g, \"stage\": \"%s\", \"median_us\": %.4f, "
+                   "\"steer_time_constant_s\": %g, \"longitudinal\": %s, \"model\": \"%s\", "
+                   "\"stage\": \"%s\", \"median_us\": %.4f, "
                    "\"p90_us\": %.4f, \"p99_us\": %.4f, "
                    "\"max_us\": %.4f, \"worst_step_median_us\": %.4f, \"iterations_median\": %g, "
                    "\"iterations_max\": %d, \"over_budget_steps\": %d, "
@@ -617,10 +642,11 @@ void write_json(const std::string& file, const Options& o, const std::vector<Rec
                    "\"samples\": %zu}",
                    first ? "" : ",\n", static_cast<long>(r.config.np),
                    pathmpc::to_string(r.config.lin), r.config.is_float ? "float" : "double",
-                   r.config.tau, kStageNames[s], x.median, x.p90, x.p99, x.max, x.worst_step_median,
-                   stats[i].iterations_median, stats[i].iterations_max, x.over_budget,
-                   r.over_budget_cpu, r.unusable, x.worst_step, x.worst_step_median_warm,
-                   r.us[static_cast<std::size_t>(s)].size());
+                   r.config.tau, r.config.longitudinal ? "true" : "false",
+                   pathmpc::to_string(r.config.model), kStageNames[s], x.median, x.p90, x.p99,
+                   x.max, x.worst_step_median, stats[i].iterations_median, stats[i].iterations_max,
+                   x.over_budget, r.over_budget_cpu, r.unusable, x.worst_step,
+                   x.worst_step_median_warm, r.us[static_cast<std::size_t>(s)].size());
       first = false;
     }
   }
@@ -725,20 +751,24 @@ int benchmark(const Options& o) {
       "times in us over %d steps x %d repetitions; worst = max over steps of the step's "
       "median across repetitions (@ = that step), worst>0 = the same without step 0 (cold start)\n",
       o.steps, o.repeat);
-  std::printf("%4s %-6s %-6s %5s %-17s %9s %9s %9s %9s %9s %4s %9s %6s %5s %4s %4s\n", "Np", "lin",
-              "scalar", "tau", "stage", "median", "p90", "p99", "max", "worst", "@", "worst>0",
-              "it_med", "it_mx", "over", "bad");
+  std::printf("%4s %-6s %-6s %5s %-4s %-17s %9s %9s %9s %9s %9s %4s %9s %6s %5s %4s %4s\n", "Np",
+              "lin", "scalar", "tau", "cfg", "stage", "median", "p90", "p99", "max", "worst", "@",
+              "worst>0", "it_med", "it_mx", "over", "bad");
   int over = 0, over_cpu = 0, bad = 0;
   for (std::size_t i = 0; i < recs.size(); ++i) {
     const Record& r = recs[i];
     for (int s = 0; s < kStages; ++s) {
       const StageStats& x = stats[i].stage[static_cast<std::size_t>(s)];
       std::printf(
-          "%4ld %-6s %-6s %5g %-17s %9.2f %9.2f %9.2f %9.1f %9.2f %4d %9.2f %6g %5d %4d %4d\n",
+          "%4ld %-6s %-6s %5g %-4s %-17s %9.2f %9.2f %9.2f %9.1f %9.2f %4d %9.2f %6g %5d %4d %4d\n",
           static_cast<long>(r.config.np), pathmpc::to_string(r.config.lin),
-          r.config.is_float ? "float" : "double", r.config.tau, kStageNames[s], x.median, x.p90,
-          x.p99, x.max, x.worst_step_median, x.worst_step, x.worst_step_median_warm,
-          stats[i].iterations_median, stats[i].iterations_max, x.over_budget, r.unusable);
+          r.config.is_float ? "float" : "double", r.config.tau,
+          (std::string(r.config.longitudinal ? "L" : "-") +
+           (r.config.model == pathmpc::ModelKind::dynamic ? "D" : "K"))
+              .c_str(),
+          kStageNames[s], x.median, x.p90, x.p99, x.max, x.worst_step_median, x.worst_step,
+          x.worst_step_median_warm, stats[i].iterations_median, stats[i].iterations_max,
+          x.over_budget, r.unusable);
     }
     over += stats[i].stage[3].over_budget;
     over_cpu += r.over_budget_cpu;
@@ -760,7 +790,9 @@ int benchmark(const Options& o) {
           std::vector<double> x, y;
           for (std::size_t i = 0; i < recs.size(); ++i)
             if (recs[i].config.lin == lin && recs[i].config.is_float == fl &&
-                recs[i].config.tau == o.taus.front()) {
+                recs[i].config.tau == o.taus.front() &&
+                recs[i].config.longitudinal == o.longitudinal.front() &&
+                recs[i].config.model == o.models.front()) {
               x.push_back(double(recs[i].config.np));
               y.push_back(std::max(stats[i].stage[static_cast<std::size_t>(s)].median, 1e-3));
             }

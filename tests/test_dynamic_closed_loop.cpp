@@ -89,14 +89,14 @@ struct DclRun {
   double bound{0};
 };
 
-// One lap from rest with longitudinal control, Np 60, moving, exact, the wheel angle and the
+// One lap from rest with longitudinal control, Np 40, moving, exact, the wheel angle and the
 // lateral motion measured.
 DclRun dcl_lap(const char* track, double scale, const VehicleParameters<double>& vehicle,
                double cruise, ModelKind model, sim::TyreModel tyre) {
   const ReferencePath<double> path = load_path_csv<double>(
       std::string(PATHMPC_TEST_DATA_DIR) + "/tracks/" + track + ".csv", true, scale);
   ControllerSettings<double> cs;
-  cs.horizon = 60;
+  cs.horizon = 40;
   cs.linearisation = Linearisation::moving;
   cs.discretisation = Discretisation::exact;
   cs.model = model;

@@ -246,6 +246,11 @@ if(PATHMPC_BUILD_TESTS)
     ARGS ${_scenarios}/longitudinal_monza_full.json
     CHECKS "outcome==completed|collisions==0|road_departure==false|peak_lat_accel_m_s2<=4.2")
   set_tests_properties(pathmpc_sim:longitudinal_monza_full PROPERTIES LABELS "tool;lap")
+  # The dynamic model against the single-track plant: the first 1.5 km of Monza from rest at a
+  # 20 m/s cruise (the kinematic model on the same run: 0.58 m).
+  pathmpc_sim_test(RUN NAME dynamic_monza_bmw RC 0
+    ARGS ${_scenarios}/dynamic_monza_bmw.json
+    CHECKS "outcome==completed|collisions==0|road_departure==false|max_abs_e_y_m<0.05|peak_grip_usage<1")
   # --set sweeps a key without another file.
   pathmpc_sim_test(RUN NAME set_override RC 0
     ARGS "${_scenarios}/thesis_track_0.4.json|--set|controller.weights.steer=0.1|--set|name=\"swept\""

@@ -383,7 +383,10 @@ class SpatialBicycle {
     if (lag) g(2) = (u(0) - delta) / dynamic_lag();
     g(iv) = rt.lateral_accel;
     g(ir) = rt.yaw_accel;
-    ModelVector<Scalar> f = t * g;
+    // Entry by entry here and below: GCC 12 with AVX-512 warns (-Warray-bounds, a false positive)
+    // on the packet loads of an expression over these small fixed-capacity vectors.
+    ModelVector<Scalar> f(nx);
+    for (Index row = 0; row < nx; ++row) f(row) = t * g(row);
     f(1) -= kappa;
     if (jx == nullptr && ju == nullptr) return f;
     // dg/dx and dg/du
@@ -406,7 +409,9 @@ class SpatialBicycle {
       gu(2, 0) = Scalar(1) / dynamic_lag();
     }
     if (jx != nullptr) {
-      *jx = t * gx;
+      jx->resize(nx, nx);
+      for (Index c = 0; c < nx; ++c)
+        for (Index row = 0; row < nx; ++row) (*jx)(row, c) = t * gx(row, c);
       const Scalar dt_ey = -kappa / d, dt_epsi = t * g_ey / d, dt_vy = t * sp / d;
       for (Index row = 0; row < nx; ++row) {
         (*jx)(row, 0) += g(row) * dt_ey;
@@ -414,7 +419,10 @@ class SpatialBicycle {
         (*jx)(row, iv) += g(row) * dt_vy;
       }
     }
-    if (ju != nullptr) *ju = t * gu;
+    if (ju != nullptr) {
+      ju->resize(nx, 1);
+      for (Index row = 0; row < nx; ++row) (*ju)(row, 0) = t * gu(row, 0);
+    }
     return f;
   }
 

@@ -24,7 +24,8 @@ namespace python {
   NUMBER(t) NUMBER(s) NUMBER(x) NUMBER(y) NUMBER(yaw) NUMBER(e_y) NUMBER(e_psi)                \
   NUMBER(e_y_measured) NUMBER(steering_command) NUMBER(steering_actual) TEXT(status)           \
   NUMBER(qp_iterations) NUMBER(solve_time_us) NUMBER(step_time_us) NUMBER(max_slack)           \
-  NUMBER(speed) NUMBER(accel_command) NUMBER(accel_actual) TEXT(motion)
+  NUMBER(speed) NUMBER(accel_command) NUMBER(accel_actual) TEXT(motion) NUMBER(yaw_rate)       \
+  NUMBER(lateral_velocity) NUMBER(grip_usage)
 // clang-format on
 
 using LogRow = sim::SimulationRow<Real>;
