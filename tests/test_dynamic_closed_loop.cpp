@@ -241,3 +241,56 @@ TEMPLATE_TEST_CASE("dynamic model: from rest to 20 m/s and back to a stop withou
   CHECK(worst_e_y <= S(0.1));
   CHECK(plant.speed() <= cs.longitudinal.standstill_speed);
 }
+
+TEST_CASE("friction ellipse: the speed profile's corners and braking stay within the grip",
+          "[dynamic][longitudinal]") {
+  // A straight of 60 m into a 25 m circle; low grip (mu 0.5: 4.41 m/s^2 with the 10 % margin)
+  // and a lateral limit above it, so that the ellipse is what bounds the corner and the braking
+  // into it.
+  const int arc = 24;
+  MatrixX<double> wp(arc + 1, 2);
+  wp.row(0) << -60.0, 0.0;
+  for (int i = 0; i < arc; ++i) {
+    const double a = double(i) / (arc - 1) * pathmpc_test::kPi;
+    wp.row(i + 1) << 25.0 * std::sin(a), 25.0 * (1 - std::cos(a));
+  }
+  const VectorX<double> w = VectorX<double>::Constant(wp.rows(), 4.0);
+  const ReferencePath<double> path(wp, w, w);
+  VehicleParameters<double> car = dcl_bmw<double>();
+  car.friction = 0.5;
+  car.max_lat_accel = 8;
+  car.max_decel = 8;
+  ControllerSettings<double> cs;
+  cs.horizon = 60;
+  cs.model = ModelKind::dynamic;
+  cs.discretisation = Discretisation::euler;  // the stages' curvature at their start: the nodes'
+  cs.longitudinal.enabled = true;
+  cs.longitudinal.cruise_speed = 25;
+  auto profile = [&](bool ellipse) {
+    ControllerSettings<double> s = cs;
+    s.longitudinal.friction_limit = ellipse;
+    MpcController<double> c(car, path, s);
+    const StepResult<double>& r = c.step(Pose2<double>{-50.0, 0.0, 0.0}, 25.0);
+    REQUIRE(usable(r.status));
+    return std::make_pair(r.speed_limit, r.predicted_s);
+  };
+  const auto [on, nodes] = profile(true);
+  const auto off = profile(false).first;
+  const double grip = 0.5 * 9.81 * 0.9, ds = cs.stage_length();
+  bool braked_harder_without = false;
+  for (Index k = 0; k + 1 < on.size(); ++k) {
+    const double kappa = std::abs(path.curvature(nodes(k))),
+                 kappa_next = std::abs(path.curvature(nodes(k + 1)));
+    CHECK(on(k) <= off(k) + 1e-9);
+    CHECK(on(k) * on(k) * kappa <= grip * (1 + 1e-9));
+    // Braking from node k to k + 1 within what the grip leaves beside the lateral acceleration
+    // at k + 1 (the ellipse: a_x^2 + a_y^2 <= grip^2).
+    const double a_y = on(k + 1) * on(k + 1) * kappa_next;
+    const double decel = (on(k) * on(k) - on(k + 1) * on(k + 1)) / (2 * ds);
+    CHECK(decel <= std::sqrt(std::max(grip * grip - a_y * a_y, 0.0)) + 1e-6);
+    const double decel_off = (off(k) * off(k) - off(k + 1) * off(k + 1)) / (2 * ds);
+    const double a_y_off = off(k + 1) * off(k + 1) * kappa_next;
+    if (decel_off * decel_off + a_y_off * a_y_off > 1.2 * grip * grip) braked_harder_without = true;
+  }
+  CHECK(braked_harder_without);  // without the ellipse the profile leaves it
+}

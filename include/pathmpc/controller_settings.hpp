@@ -63,6 +63,13 @@ struct LongitudinalSettings {
   /// (1 - lateral_headroom) max_lat_accel, while the lateral rows bound max_lat_accel, so that
   /// steering remains to correct an error in a corner (docs/formulation.md §17-18)
   Scalar lateral_headroom{Scalar(0)};
+  /// Plan the speed within the friction ellipse: the profile's lateral acceleration at most
+  /// mu g (1 - friction_margin) (mu: VehicleParameters::friction) and its braking into each node
+  /// at most what the grip leaves beside the lateral acceleration there (docs/formulation.md §17,
+  /// "Speed profile"); the acceleration's hard bounds stay max_accel and max_decel
+  bool friction_limit{false};
+  /// The share of the grip mu g the friction ellipse keeps in reserve
+  Scalar friction_margin{Scalar(0.1)};
 
   /// The table of these fields: name, unit, rule, meaning (settings_table.hpp).
   static auto settings_table() {
@@ -83,7 +90,13 @@ struct LongitudinalSettings {
         setting("lateral_headroom", &L::lateral_headroom, Unit::none,
                 Rule().finite().at_least(0).below(1),
                 "the share of max_lat_accel the speed profile leaves free in the corners (the "
-                "lateral rows still bound max_lat_accel)"));
+                "lateral rows still bound max_lat_accel)"),
+        setting("friction_limit", &L::friction_limit,
+                "plan the speed within the friction ellipse at mu g (1 - friction_margin): the "
+                "corners' lateral acceleration and the braking into them"),
+        setting("friction_margin", &L::friction_margin, Unit::none,
+                Rule().finite().at_least(0).below(1),
+                "the share of the grip mu g the friction ellipse keeps in reserve"));
   }
 
   /// Throws std::invalid_argument (SettingError) naming the first bad field and its value.

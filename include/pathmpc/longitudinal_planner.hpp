@@ -45,6 +45,10 @@ class LongitudinalPlanner {
         safety_margin_(settings.safety_margin),
         profile_lat_accel_(vehicle.max_lat_accel *
                            (Scalar(1) - settings.longitudinal.lateral_headroom)),
+        grip_(settings.longitudinal.friction_limit
+                  ? vehicle.friction * SingleTrackDynamics<Scalar>::gravity() *
+                        (Scalar(1) - settings.longitudinal.friction_margin)
+                  : infinity<Scalar>()),
         accel_increment_(settings.longitudinal.max_accel_increment > 0
                              ? settings.longitudinal.max_accel_increment
                              : vehicle.max_accel + vehicle.max_decel) {
@@ -63,6 +67,7 @@ class LongitudinalPlanner {
           "MpcController: the stop from cruise_speed needs more than 1e6 stages of "
           "stage_length");
     profile_.setZero(horizon_ + 1 + static_cast<Index>(extra));
+    node_curvature_.setZero(profile_.size());
   }
 
   /// The limits of the longitudinal rows, written once into the controller's StageData.
@@ -152,6 +157,7 @@ class LongitudinalPlanner {
 
  private:
   void yaw_rate_rows(Index k, Scalar e_i, StageData<Scalar>& stage) const;
+  Scalar braking_at(Index j) const;
   Scalar front_reach(const ReferencePath<Scalar>& path,
                      const std::vector<BodyPoint<Scalar>>& points,
                      const FrenetState<Scalar>& x) const;
@@ -170,8 +176,10 @@ class LongitudinalPlanner {
   Index horizon_;
   Scalar cruise_speed_, standstill_speed_, safety_margin_;
   Scalar profile_lat_accel_;  // [m/s^2] the profile's corners: max_lat_accel less the headroom
+  Scalar grip_;  // [m/s^2] the friction ellipse's radius mu g (1 - margin); +inf: no ellipse
   Scalar accel_increment_;
-  VectorX<Scalar> profile_;  // E_max at the nodes s_0 + j ds, j = 0 .. (beyond the horizon)
+  VectorX<Scalar> profile_;         // E_max at the nodes s_0 + j ds, j = 0 .. (beyond the horizon)
+  VectorX<Scalar> node_curvature_;  // |kappa| at those nodes (the friction ellipse's)
   Scalar closure_s_{infinity<Scalar>()};  // where the stages' closure stops the vehicle [m]
   // Where the rear axle stops before an obstacle that this step's first plan would have met
   // (latch_stop_before_overlap()), in arc length [m]; +inf: none.
@@ -263,14 +271,16 @@ void LongitudinalPlanner<Scalar>::speed_profile(const ReferencePath<Scalar>& pat
   const Index n = horizon_, nodes = profile_.size();
   // The corners at the limit less the headroom, so that steering remains to correct an error
   // before the lateral rows bind (docs/formulation.md §17, "Speed profile"; §18).
-  const Scalar vc = cruise_speed_, a_lat = profile_lat_accel_;
+  const Scalar vc = cruise_speed_, a_lat = std::min(profile_lat_accel_, grip_);
   const Scalar d_stop = d_stop_;
+  const bool ellipse = std::isfinite(grip_);
   for (Index j = 0; j < nodes; ++j) {
     const Scalar s = s0 + Scalar(j) * ds;
     const Scalar v_max = std::min(vc, path.speed_limit(s));
     Scalar cap = Scalar(0.5) * v_max * v_max;
     if (std::isfinite(a_lat)) {
       const Scalar k_abs = std::abs(j < n ? kappa(j) : path.curvature(s));
+      if (ellipse) node_curvature_(j) = k_abs;
       if (k_abs > Scalar(0)) cap = std::min(cap, a_lat / (Scalar(2) * k_abs));
     }
     const Scalar to_stop = d_stop - Scalar(j) * ds;
@@ -283,9 +293,19 @@ void LongitudinalPlanner<Scalar>::speed_profile(const ReferencePath<Scalar>& pat
     if (d >= 0) profile_(j) = std::min(profile_(j), profile_(j + 1) + vehicle_.max_decel * d);
   }
   for (Index j = nodes - 2; j >= 0; --j)
-    profile_(j) = std::min(profile_(j), profile_(j + 1) + vehicle_.max_decel * ds);
+    profile_(j) = std::min(profile_(j), profile_(j + 1) + braking_at(j + 1) * ds);
   stop_planned_ = d_stop <= Scalar(n) * ds;
   stop_near_ = d_stop <= ds;
+}
+
+// The deceleration the profile brakes with into node j: max_decel, or with the friction ellipse
+// (docs/formulation.md §17, "Speed profile") what the grip leaves beside the node's lateral
+// acceleration 2 E_j |kappa_j|, sqrt(grip^2 - a_y^2), at most max_decel.
+template <typename Scalar>
+Scalar LongitudinalPlanner<Scalar>::braking_at(Index j) const {
+  if (!std::isfinite(grip_)) return vehicle_.max_decel;
+  const Scalar a_y = Scalar(2) * profile_(j) * node_curvature_(j);
+  return std::min(vehicle_.max_decel, std::sqrt(std::max(grip_ * grip_ - a_y * a_y, Scalar(0))));
 }
 
 // The energy rows of every stage (docs/formulation.md §17, "Safe stop"): E_k+1 <= E_max and the

@@ -77,7 +77,7 @@ def test_docstrings_are_the_settings_tables():
     # The fields are the table's, in its order; every settings struct has its rows documented.
     assert list(pathmpc.LongitudinalSettings().to_dict()) == [
         "enabled", "cruise_speed", "stage_length", "max_accel_increment", "standstill_speed",
-        "lateral_headroom"]
+        "lateral_headroom", "friction_limit", "friction_margin"]
     for cls in SETTINGS_CLASSES[:7] + [pathmpc.PlantSettings, pathmpc.SimulationSettings]:
         for name in cls().to_dict():
             assert getattr(cls, name).__doc__, (cls.__name__, name)
