@@ -17,6 +17,7 @@
 #include <pathmpc/path_csv.hpp>
 #include <pathmpc/frenet.hpp>
 #include <pathmpc/footprint.hpp>
+#include <pathmpc/single_track_model.hpp>
 #include <pathmpc/spatial_model.hpp>
 #include <pathmpc/discretise.hpp>
 #include <pathmpc/obstacles.hpp>
@@ -27,6 +28,8 @@
 #include <pathmpc/controller_settings.hpp>
 #include <pathmpc/step_result.hpp>
 #include <pathmpc/wheel_estimator.hpp>
+#include <pathmpc/lateral_motion_estimator.hpp>
+#include <pathmpc/measurement.hpp>
 #include <pathmpc/body_corridor.hpp>
 #include <pathmpc/longitudinal_planner.hpp>
 #include <pathmpc/plan.hpp>
