@@ -3,6 +3,7 @@
 // a full-size car (CommonRoad's BMW 320i) and the 1:10 car (F1TENTH's), against the point-mass
 // lap-time bound, with the kinematic model on the same runs for comparison; a start from rest to
 // 20 m/s and back to a stop through the model's low-speed blend.
+#include "lap_bound.hpp"
 #include "test_helpers.hpp"
 
 #include <pathmpc/controller.hpp>
@@ -62,28 +63,6 @@ VehicleParameters<double> dcl_f1tenth() {
   return p;
 }
 
-// The point-mass lap time on the centre line at the lateral limit a_lat (a forward pass with
-// a_max from rest, a backward pass with a_brake, on a 0.25 m grid): the bound the laps are judged
-// against.
-double dcl_point_mass_time(const ReferencePath<double>& path, double cruise, double a_lat,
-                           double a_max, double a_brake) {
-  const Index n = static_cast<Index>(std::ceil(path.length() / 0.25));
-  const double h = path.length() / double(n);
-  std::vector<double> v(std::size_t(n + 1));
-  for (Index i = 0; i <= n; ++i) {
-    const double kappa = std::abs(path.curvature(double(i) * h));
-    v[std::size_t(i)] = kappa > 0 ? std::min(cruise, std::sqrt(a_lat / kappa)) : cruise;
-  }
-  v[0] = 0;
-  for (std::size_t i = 0; i + 1 < v.size(); ++i)
-    v[i + 1] = std::min(v[i + 1], std::sqrt(v[i] * v[i] + 2 * a_max * h));
-  for (std::size_t i = v.size() - 1; i-- > 0;)
-    v[i] = std::min(v[i], std::sqrt(v[i + 1] * v[i + 1] + 2 * a_brake * h));
-  double t = 0;
-  for (std::size_t i = 0; i + 1 < v.size(); ++i) t += 2 * h / std::max(v[i] + v[i + 1], 1e-9);
-  return t;
-}
-
 struct DclRun {
   sim::Metrics<double> metrics;
   double bound{0};
@@ -120,8 +99,8 @@ DclRun dcl_lap(const char* track, double scale, const VehicleParameters<double>&
   const sim::SimulationLog<double> log = sim::run_closed_loop(c, plant, c.path(), ss);
   DclRun r;
   r.metrics = sim::compute_metrics(log, c.path(), {}, {}, vehicle, cs.horizon, cs.stage_length());
-  r.bound = dcl_point_mass_time(path, cruise, vehicle.max_lat_accel, vehicle.max_accel,
-                                vehicle.max_decel);
+  r.bound = pathmpc_test::point_mass_lap_time(path, cruise, vehicle.max_lat_accel,
+                                              vehicle.max_accel, vehicle.max_decel, 0.0);
   std::printf(
       "[dynamic] %s x%g at %g m/s, %s model, %s tyres: max |e_y| %.3f m, lap %.2f s (bound %.2f, "
       "ratio %.3f), peak a_y %.2f m/s^2, peak grip usage %.3f, outcome %s\n",

@@ -8,6 +8,7 @@
 #include <pathmpc/sim.hpp>
 
 #include "controller_fixture.hpp"
+#include "lap_bound.hpp"
 #include "test_helpers.hpp"
 
 #include <cmath>
@@ -65,29 +66,6 @@ LongitudinalRun drive(MpcController<double>& c, const std::vector<Obstacle<doubl
   r.metrics.write_json(os);
   std::printf("[longitudinal] %s: %s\n", label, os.str().c_str());
   return r;
-}
-
-// The lap time of a point mass on the centre line (the bound the laps are judged against):
-// v(s) <= min(cruise, sqrt(a_lat / |kappa(s)|)) on a 0.25 m grid, a forward pass from v0 with
-// the acceleration limit and a backward pass with the braking limit (the end of the lap is free),
-// then the time as the integral of ds / v with v linear between grid points.
-double point_mass_lap_time(const ReferencePath<double>& path, double cruise, double a_lat,
-                           double a_max, double a_brake, double v0) {
-  const Index n = static_cast<Index>(std::ceil(path.length() / 0.25));
-  const double h = path.length() / double(n);
-  std::vector<double> v(std::size_t(n + 1));
-  for (Index i = 0; i <= n; ++i) {
-    const double kappa = std::abs(path.curvature(double(i) * h));
-    v[std::size_t(i)] = kappa > 0 ? std::min(cruise, std::sqrt(a_lat / kappa)) : cruise;
-  }
-  v[0] = std::min(v[0], v0);
-  for (std::size_t i = 0; i + 1 < v.size(); ++i)
-    v[i + 1] = std::min(v[i + 1], std::sqrt(v[i] * v[i] + 2 * a_max * h));
-  for (std::size_t i = v.size() - 1; i-- > 0;)
-    v[i] = std::min(v[i], std::sqrt(v[i + 1] * v[i + 1] + 2 * a_brake * h));
-  double t = 0;
-  for (std::size_t i = 0; i + 1 < v.size(); ++i) t += 2 * h / (v[i] + v[i + 1]);
-  return t;
 }
 
 }  // namespace
@@ -358,7 +336,7 @@ void run_lap(const LapCase& lc, bool with_cars) {
                             (with_cars ? " with parked cars" : "");
   const LongitudinalRun r =
       drive(c, cars, Pose2<double>{p0.x, p0.y, p0.heading}, 0.0, ss, label.c_str());
-  const double bound = point_mass_lap_time(path, lc.cruise, 4, 2, 5, 0.0);
+  const double bound = pathmpc_test::point_mass_lap_time(path, lc.cruise, 4, 2, 5, 0.0);
   std::printf("[longitudinal] %s: lap %.2f s, point-mass bound %.2f s, ratio %.3f\n", label.c_str(),
               double(r.metrics.time_s), bound, double(r.metrics.time_s) / bound);
   INFO(label);
