@@ -45,7 +45,8 @@ constexpr const char* kUsage =
     "  --scenes N              scenes per class, 1..20000 (default 100)\n"
     "  --seed BASE             seed of the first scene, 0..2^64-1 (default 1)\n"
     "  --classes LIST          comma-separated: ideal,wheelbase,lag,delay,noise,\n"
-    "                          lag_unmodelled,surprise (default all)\n"
+    "                          lag_unmodelled,surprise,dynamic,dynamic_kinematic\n"
+    "                          (default all)\n"
     "  --jobs J                worker threads, 1..256 (default 2; fewer if the system cannot\n"
     "                          start them)\n"
     "  --out DIR               output folder (default pathmpc-montecarlo-out)\n"
@@ -82,6 +83,9 @@ constexpr const char* kUsage =
     "  --surprise-speed MIN,MAX    [m/s] surprise class: cruise speed (default 0.5,3)\n"
     "  --surprise-distance MIN,MAX surprise class: distance ahead when the obstacles appear,\n"
     "                              in braking distances at max_decel (default 0.2,3)\n"
+    "  --vehicle small|full        dynamic classes: the 1:10 car at 2-5 m/s or the BMW 320i\n"
+    "                              at 8-25 m/s, the scenes scaled to it (default small)\n"
+    "  --tyre linear|magic_formula dynamic classes: the plant's tyres (default linear)\n"
     "\n"
     "Exit status: 0 ran, 1 a --fail-on property showed (or a file could not be written),\n"
     "2 bad arguments. Details: docs/montecarlo.md.\n";
@@ -186,7 +190,7 @@ std::map<std::string, Handler> run_options() {
            const auto c = mc::parse_class(name);
            if (!c)
              bad(o, fmt::format("unknown class '{}' (expected ideal, wheelbase, lag, delay, "
-                                "noise, lag_unmodelled)",
+                                "noise, lag_unmodelled, surprise, dynamic, dynamic_kinematic)",
                                 name));
            x.batch.classes.push_back(*c);
          }
@@ -260,6 +264,21 @@ std::map<std::string, Handler> generator_options() {
        [](O& x, S o, S v) { x.batch.generator.surprise_speed_m_s = parse_range(o, v); }},
       {"--surprise-distance",
        [](O& x, S o, S v) { x.batch.generator.surprise_distance_factor = parse_range(o, v); }},
+      {"--vehicle",
+       [](O& x, S o, S v) {
+         const auto size = mc::parse_vehicle_size(v);
+         if (!size) bad(o, fmt::format("expected small or full, got '{}'", v));
+         x.batch.generator.vehicle = *size;
+       }},
+      {"--tyre",
+       [](O& x, S o, S v) {
+         if (v == "linear")
+           x.batch.generator.tyre = pathmpc::sim::TyreModel::linear;
+         else if (v == "magic_formula")
+           x.batch.generator.tyre = pathmpc::sim::TyreModel::magic_formula;
+         else
+           bad(o, fmt::format("expected linear or magic_formula, got '{}'", v));
+       }},
   };
 }
 

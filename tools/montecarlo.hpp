@@ -41,11 +41,33 @@ enum class MismatchClass {
   /// longitudinal control at a cruise speed; an obstacle or a road closure appears ahead at a
   /// control step, from well beyond the braking distance to inside it (docs/montecarlo.md)
   surprise,
+  /// the dynamic single-track plant (tyres that slip) at speed, longitudinal control, the
+  /// controller with the dynamic model (formulation §18); the vehicle and the scene's scale from
+  /// GeneratorSettings::vehicle (docs/montecarlo.md, "The dynamic classes")
+  dynamic,
+  /// the dynamic class's scenes and plant, the controller with the kinematic model: what the
+  /// dynamic model buys
+  dynamic_kinematic,
 };
+
+/// The vehicle and the scene scale of the dynamic classes (docs/montecarlo.md, "The dynamic
+/// classes"); the other classes always drive the 1:10 car at --speed.
+enum class VehicleSize {
+  small,  ///< the 1:10 car (VehicleParameters' defaults: F1TENTH's tyres) at 2-5 m/s
+  full,   ///< CommonRoad's BMW 320i at 8-25 m/s, the scene's lengths scaled to it
+};
+/// "small", "full".
+const char* to_string(VehicleSize v);
+/// The size named `name`, or nothing.
+std::optional<VehicleSize> parse_vehicle_size(const std::string& name);
+/// The vehicle of the dynamic classes at `size`: the controller's and the plant's
+/// (docs/montecarlo.md, "The dynamic classes", and docs/tuning.md "Tyres").
+VehicleParameters<double> dynamic_vehicle(VehicleSize size);
 
 /// All classes, in the documented order.
 const std::vector<MismatchClass>& all_classes();
-/// "ideal", "wheelbase", "lag", "delay", "noise", "lag_unmodelled", "surprise".
+/// "ideal", "wheelbase", "lag", "delay", "noise", "lag_unmodelled", "surprise", "dynamic",
+/// "dynamic_kinematic".
 const char* to_string(MismatchClass c);
 /// The class named `name`, or nothing.
 std::optional<MismatchClass> parse_class(const std::string& name);
@@ -82,6 +104,10 @@ struct GeneratorSettings {
   /// surprise: the distance from the body's front to the obstacle when it appears, as a multiple
   /// of the braking distance at max_decel from the cruise speed
   Range surprise_distance_factor{0.2, 3.0};
+  /// dynamic, dynamic_kinematic: the vehicle, its speed range and the scene's scale
+  VehicleSize vehicle{VehicleSize::small};
+  /// dynamic, dynamic_kinematic: the single-track plant's tyres (plant.tyre)
+  sim::TyreModel tyre{sim::TyreModel::linear};
   // Controller.
   int horizon{35};
   double safety_margin_m{0.02};
@@ -111,7 +137,11 @@ struct Scene {
   std::string surprise_kind;
   double surprise_appear_time_s{0};  ///< surprise: when the obstacles appear [s]
   double surprise_distance_m{0};     ///< surprise: the drawn distance ahead of the front [m]
-  std::string scenario_json;         ///< the scene in the scenario file format
+  /// the vehicle: small in every class but the dynamic ones, where GeneratorSettings::vehicle
+  VehicleSize vehicle{VehicleSize::small};
+  /// the single-track plant's tyres (the dynamic classes); none: the kinematic plant
+  std::optional<sim::TyreModel> tyre;
+  std::string scenario_json;  ///< the scene in the scenario file format
 };
 
 /// How a surprise scene went (docs/montecarlo.md, "The surprise class"), measured from the log:
@@ -161,7 +191,11 @@ struct SceneOutcome {
   Index unusable_steps{0};  ///< steps whose status is a failure (usable() false)
   double solve_time_max_us{0};
   double wall_time_s{0};
-  std::string error;  ///< non-empty when the run threw (then nothing else is valid)
+  double max_abs_e_y_m{0};        ///< metrics.max_abs_e_y_m: the largest |e_y| of the rows
+  double peak_grip_usage{0};      ///< metrics.peak_grip_usage (0 with the kinematic plant)
+  double peak_lat_accel_m_s2{0};  ///< metrics.peak_lat_accel_m_s2
+  double time_s{0};               ///< metrics.time_s: the run's simulated time
+  std::string error;              ///< non-empty when the run threw (then nothing else is valid)
   std::optional<SurpriseOutcome> surprise;  ///< the surprise class only
 };
 

@@ -30,6 +30,10 @@ std::string quoted(const std::string& text) {
   return q + "\"";
 }
 
+const char* tyre_text(sim::TyreModel t) {
+  return t == sim::TyreModel::magic_formula ? "magic_formula" : "linear";
+}
+
 /// The surprise class's columns (empty in the other classes).
 std::string surprise_columns(const SceneOutcome& o) {
   if (!o.surprise) return fmt::format("{},,,,,,,", o.scene.surprise_kind);
@@ -47,7 +51,7 @@ std::string csv_row(const SceneOutcome& o, bool timings) {
   };
   return fmt::format(
       "{},{},{:.3f},{:.3f},{:.3f},{},{:.3f},{:.6f},{:.6f},{},{},{},{},{:.6f},{:.6f},{},{},{},{},{},"
-      "{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+      "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.6f},{:.6f},{:.6f},{:.3f}\n",
       to_string(s.mismatch), s.seed, s.speed_m_s, s.road_left_m, s.road_right_m, s.obstacles,
       s.distance_m, s.wheelbase_error_pct, s.steer_time_constant_s, bool_text(s.lag_declared),
       s.plant_delay_steps, s.controller_delay_steps,
@@ -57,7 +61,9 @@ std::string csv_row(const SceneOutcome& o, bool timings) {
       bool_text(o.body_road_departure), length_text(o.road.body_m),
       bool_text(o.reference_road_departure), length_text(o.road.reference_m), bool_text(o.nan),
       o.steps, count("optimal"), count("relaxed"), count("suboptimal"), o.unusable_steps,
-      timings ? fmt::format("{:.2f}", o.solve_time_max_us) : std::string(), surprise_columns(o));
+      timings ? fmt::format("{:.2f}", o.solve_time_max_us) : std::string(), surprise_columns(o),
+      to_string(s.vehicle), s.tyre ? tyre_text(*s.tyre) : "", o.max_abs_e_y_m, o.peak_grip_usage,
+      o.peak_lat_accel_m_s2, o.time_s);
 }
 
 /// Rounded to 1 um (lengths) so the JSON reads well; null for none / non-finite.
@@ -112,6 +118,36 @@ json surprise_json(const std::vector<const SceneOutcome*>& group) {
   return j;
 }
 
+/// The dynamic classes' figures (docs/montecarlo.md, "The dynamic classes"): the tracking and
+/// the grip, per vehicle size; null without dynamic scenes.
+json dynamic_json(const std::vector<const SceneOutcome*>& group) {
+  json j = json::object();
+  for (VehicleSize size : {VehicleSize::small, VehicleSize::full}) {
+    Index n = 0, clean = 0;
+    double e_y = 0, grip = 0, lat = 0, time = 0;
+    for (const SceneOutcome* o : group) {
+      if (!o->scene.tyre || o->scene.vehicle != size) continue;
+      ++n;
+      clean += o->completed && o->body_collisions == 0 && !o->body_road_departure && !o->nan &&
+                       o->error.empty()
+                   ? 1
+                   : 0;
+      e_y = std::max(e_y, o->max_abs_e_y_m);
+      grip = std::max(grip, o->peak_grip_usage);
+      lat = std::max(lat, o->peak_lat_accel_m_s2);
+      time += o->time_s;
+    }
+    if (n == 0) continue;
+    j[to_string(size)] = {{"scenes", n},
+                          {"clean_scenes", clean},
+                          {"max_abs_e_y_m", length_json(e_y)},
+                          {"peak_grip_usage", length_json(grip)},
+                          {"peak_lat_accel_m_s2", length_json(lat)},
+                          {"simulated_time_s", std::round(1e3 * time) / 1e3}};
+  }
+  return j.empty() ? json(nullptr) : j;
+}
+
 /// Counts, rates, extremes and the worst seeds of a group of outcomes.
 json group_json(const std::vector<const SceneOutcome*>& group, bool timings) {
   json j;
@@ -158,6 +194,7 @@ json group_json(const std::vector<const SceneOutcome*>& group, bool timings) {
   }
   j["worst_by_body_clearance"] = worst;
   if (json u = surprise_json(group); !u.is_null()) j["surprise"] = u;
+  if (json d = dynamic_json(group); !d.is_null()) j["dynamic"] = d;
   return j;
 }
 
@@ -173,7 +210,8 @@ std::string scenes_csv(const std::vector<SceneOutcome>& outcomes, bool timings) 
       "reference_road_departure,reference_road_margin_min_m,nan,steps,steps_optimal,"
       "steps_relaxed,steps_suboptimal,steps_unusable,solve_time_max_us,surprise_kind,"
       "surprise_distance_m,surprise_speed_m_s,stop_exists,impact_speed_m_s,"
-      "impact_speed_bound_m_s,steps_emergency,surprise_failure\n";
+      "impact_speed_bound_m_s,steps_emergency,surprise_failure,vehicle,tyre,max_abs_e_y_m,"
+      "peak_grip_usage,peak_lat_accel_m_s2,time_s\n";
   for (const SceneOutcome& o : outcomes) csv += csv_row(o, timings);
   return csv;
 }

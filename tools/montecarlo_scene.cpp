@@ -173,8 +173,8 @@ struct ObstacleDraw {
 /// The free-gap rule: the wider side between the obstacle and the road edge must be >= vehicle
 /// width + 2 safety margin + gap_extra. Returns the passage on that side, or nothing.
 std::optional<Passage> free_passage(const FrenetExtent& e, const GeneratorSettings& g,
-                                    double road_left, double road_right) {
-  const VehicleParameters<double> vehicle{};
+                                    const VehicleParameters<double>& vehicle, double road_left,
+                                    double road_right) {
   const double required = vehicle.width + 2 * g.safety_margin_m + g.gap_extra_m;
   const double gap_left = road_left - e.e_max;
   const double gap_right = e.e_min + road_right;
@@ -190,8 +190,8 @@ std::optional<Passage> free_passage(const FrenetExtent& e, const GeneratorSettin
 /// The spacing rule: between the rear edge of one obstacle (or the start) and the front edge of
 /// the next there must be room for the body (its length) plus an S-curve of radius
 /// manoeuvre_radius from one passage's middle to the other's: 2 sqrt(R |delta e|).
-double required_spacing(const GeneratorSettings& g, double lateral_change) {
-  const VehicleParameters<double> vehicle{};
+double required_spacing(const GeneratorSettings& g, const VehicleParameters<double>& vehicle,
+                        double lateral_change) {
   return vehicle.length + 2 * std::sqrt(g.manoeuvre_radius_m * std::abs(lateral_change));
 }
 
@@ -214,6 +214,7 @@ ObstacleSpec obstacle_at(const ReferencePath<double>& path, double s, double off
 std::optional<ObstacleDraw> draw_obstacle(Random& rng, const GeneratorSettings& g,
                                           const ReferencePath<double>& path,
                                           FrenetProjector<double>& projector,
+                                          const VehicleParameters<double>& vehicle,
                                           const Passage& previous, double road_left,
                                           double road_right) {
   for (int attempt = 0; attempt < kMaxAttempts; ++attempt) {
@@ -228,10 +229,12 @@ std::optional<ObstacleDraw> draw_obstacle(Random& rng, const GeneratorSettings& 
     for (int nudge = 0; nudge < 20; ++nudge) {
       d.spec = obstacle_at(path, s, offset, length, width, yaw);
       d.extent = frenet_extent(projector, d.spec, s);
-      const std::optional<Passage> passage = free_passage(d.extent, g, road_left, road_right);
+      const std::optional<Passage> passage =
+          free_passage(d.extent, g, vehicle, road_left, road_right);
       if (!passage) break;  // redraw: no side is wide enough
       d.passage = *passage;
-      const double needed = std::max(free, required_spacing(g, d.passage.middle - previous.middle));
+      const double needed =
+          std::max(free, required_spacing(g, vehicle, d.passage.middle - previous.middle));
       const double missing = needed - (d.extent.s_min - previous.s_max);
       if (missing <= 0) return d;
       s += missing + 1e-3;  // move it back along the path and check again
@@ -242,11 +245,11 @@ std::optional<ObstacleDraw> draw_obstacle(Random& rng, const GeneratorSettings& 
 
 /// The start: e_y and e_psi drawn, redrawn until every body corner is kStartRoadMargin inside the
 /// road (a centred, aligned start after kMaxAttempts).
-StartSpec draw_start(Random& rng, const GeneratorSettings& g, const ReferencePath<double>& path,
-                     FrenetProjector<double>& projector) {
-  const VehicleParameters<double> v{};
+StartSpec draw_start(Random& rng, const GeneratorSettings& g, const VehicleParameters<double>& v,
+                     const ReferencePath<double>& path, FrenetProjector<double>& projector,
+                     double start_s = kStartS) {
   StartSpec st;
-  st.s_m = kStartS;
+  st.s_m = start_s;
   for (int attempt = 0; attempt < kMaxAttempts; ++attempt) {
     st.e_y_m = r6(rng.symmetric(g.start_offset_m));
     st.e_psi_deg = r6(rng.symmetric(g.start_heading_deg));
@@ -272,7 +275,7 @@ StartSpec draw_start(Random& rng, const GeneratorSettings& g, const ReferencePat
 double path_length_bound(const GeneratorSettings& g) {
   const VehicleParameters<double> v{};
   const double widest_road = 2 * g.road_half_width_m.max;
-  const double spacing = std::max(g.obstacle_spacing_m.max, required_spacing(g, widest_road));
+  const double spacing = std::max(g.obstacle_spacing_m.max, required_spacing(g, v, widest_road));
   const double obstacle = std::sqrt(2.0) * g.obstacle_size_m.max;
   const double per_obstacle = spacing + obstacle + 0.1;  // + the nudges of draw_obstacle
   const double tail = g.horizon * g.speed_m_s.max * ControllerSettings<double>{}.sample_time + 1.0;
@@ -290,10 +293,44 @@ double path_length_bound(const GeneratorSettings& g) {
 
 const std::vector<MismatchClass>& all_classes() {
   static const std::vector<MismatchClass> classes{
-      MismatchClass::ideal,   MismatchClass::wheelbase, MismatchClass::lag,
-      MismatchClass::delay,   MismatchClass::noise,     MismatchClass::lag_unmodelled,
-      MismatchClass::surprise};
+      MismatchClass::ideal,    MismatchClass::wheelbase, MismatchClass::lag,
+      MismatchClass::delay,    MismatchClass::noise,     MismatchClass::lag_unmodelled,
+      MismatchClass::surprise, MismatchClass::dynamic,   MismatchClass::dynamic_kinematic};
   return classes;
+}
+
+const char* to_string(VehicleSize v) { return v == VehicleSize::full ? "full" : "small"; }
+
+std::optional<VehicleSize> parse_vehicle_size(const std::string& name) {
+  if (name == "small") return VehicleSize::small;
+  if (name == "full") return VehicleSize::full;
+  return std::nullopt;
+}
+
+VehicleParameters<double> dynamic_vehicle(VehicleSize size) {
+  VehicleParameters<double> v{};  // small: the 1:10 car, F1TENTH's tyres (tuning.md "Tyres")
+  if (size == VehicleSize::full) {
+    // CommonRoad's BMW 320i (parameters_vehicle2; tuning.md "Tyres"): its wheelbase, centre of
+    // gravity, mass, inertia and tyres; its body 4.51 x 1.61 m with the rear axle 0.9 m ahead
+    // of the rear bumper.
+    v.wheelbase = 2.5789;
+    v.cg_to_rear_axle = 1.4227;
+    v.mass = 1093.3;
+    v.yaw_inertia = 1791.6;
+    v.cg_height = 0.6137;
+    v.cornering_stiffness_front = 129697;
+    v.cornering_stiffness_rear = 105400;
+    v.friction = 1.0489;
+    v.width = 1.61;
+    v.length = 4.51;
+    v.rear_overhang = 0.9;
+    v.max_steer = 0.9;
+    v.max_steer_rate = 1.0;
+    v.max_decel = 5;
+  }
+  v.max_accel = 2;
+  v.max_lat_accel = 4;  // well inside the grip mu g = 10.3 m/s^2
+  return v;
 }
 
 const char* to_string(MismatchClass c) {
@@ -312,6 +349,10 @@ const char* to_string(MismatchClass c) {
       return "lag_unmodelled";
     case MismatchClass::surprise:
       return "surprise";
+    case MismatchClass::dynamic:
+      return "dynamic";
+    case MismatchClass::dynamic_kinematic:
+      return "dynamic_kinematic";
   }
   return "unknown";
 }
@@ -364,6 +405,10 @@ void GeneratorSettings::validate() const {
   number("--safety-margin", safety_margin_m, 0.0, 1.0);
   range("--surprise-speed", surprise_speed_m_s, 0.1, 5.0);
   range("--surprise-distance", surprise_distance_factor, 0.0, 10.0);
+  if (vehicle != VehicleSize::small && vehicle != VehicleSize::full)
+    fail("--vehicle", "must be small or full");
+  if (tyre != sim::TyreModel::linear && tyre != sim::TyreModel::magic_formula)
+    fail("--tyre", "must be linear or magic_formula");
 }
 
 namespace {
@@ -395,6 +440,9 @@ void draw_mismatch(Scene& scene, const GeneratorSettings& g) {
       break;
     case MismatchClass::surprise:
       break;  // draw_surprise()
+    case MismatchClass::dynamic:
+    case MismatchClass::dynamic_kinematic:
+      break;  // the plant's model is the mismatch: dynamic_scene()
   }
 }
 
@@ -490,6 +538,144 @@ std::string scenario_text(const Scene& scene, const GeneratorSettings& g, const 
   return scenario_to_json(sc) + "\n";
 }
 
+/// The dynamic classes' scale (docs/montecarlo.md, "The dynamic classes"): the generator's rules
+/// with lengths, speeds and the controller's horizon for the vehicle of `size`.
+struct DynamicScale {
+  GeneratorSettings rules;
+  double sample_time{0};   ///< [s] Ts
+  double start_s{0};       ///< [m] the start's arc length
+  double min_distance{0};  ///< [m] the shortest run
+  double exit_length{0};   ///< [m] driven after the last obstacle's rear edge
+  /// the spacing rule's S-curve radius is this x v^2 / max_lat_accel at the scene's cruise v
+  double manoeuvre_factor{1.5};
+  double lateral_headroom{0.2};  ///< longitudinal.lateral_headroom
+};
+
+DynamicScale dynamic_scale(VehicleSize size) {
+  DynamicScale d;
+  GeneratorSettings& g = d.rules;
+  if (size == VehicleSize::small) {
+    g.speed_m_s = {2.0, 5.0};
+    g.road_half_width_m = {0.6, 1.0};
+    g.obstacle_size_m = {0.1, 0.4};
+    g.obstacle_offset_m = 0.3;
+    g.obstacle_spacing_m = {3.0, 10.0};
+    g.gap_extra_m = 0.2;
+    g.min_turn_radius_m = 3.0;
+    g.waypoint_spacing_m = 1.5;
+    g.start_offset_m = 0.1;
+    g.start_heading_deg = 5.0;
+    g.horizon = 40;
+    g.safety_margin_m = 0.05;
+    d.sample_time = 0.05;
+    d.start_s = 1.0;
+    d.min_distance = 40.0;
+    d.exit_length = 3.0;
+  } else {
+    g.speed_m_s = {8.0, 25.0};
+    g.road_half_width_m = {2.5, 4.0};
+    g.obstacle_size_m = {0.5, 2.0};
+    g.obstacle_offset_m = 1.5;
+    g.obstacle_spacing_m = {20.0, 80.0};
+    g.gap_extra_m = 1.0;
+    g.min_turn_radius_m = 25.0;
+    g.waypoint_spacing_m = 10.0;
+    g.start_offset_m = 0.5;
+    g.start_heading_deg = 3.0;
+    g.horizon = 40;
+    g.safety_margin_m = 0.3;
+    d.sample_time = 0.1;
+    d.start_s = 5.0;
+    d.min_distance = 400.0;
+    d.exit_length = 20.0;
+  }
+  return d;
+}
+
+/// The dynamic classes' path length: the start, the obstacles at their largest spacing and size,
+/// the exit, the horizon's reach and the braking distance from the cruise speed, which the speed
+/// profile looks beyond the horizon (formulation §17).
+double dynamic_path_length_bound(const DynamicScale& d, const VehicleParameters<double>& v) {
+  const GeneratorSettings& g = d.rules;
+  const double widest_road = 2 * g.road_half_width_m.max;
+  const double spacing = std::max(g.obstacle_spacing_m.max, required_spacing(g, v, widest_road));
+  const double obstacle = std::sqrt(2.0) * g.obstacle_size_m.max;
+  const double per_obstacle = spacing + obstacle + 0.1 * g.waypoint_spacing_m;
+  const double v_max = g.speed_m_s.max;
+  const double tail =
+      g.horizon * v_max * d.sample_time + v_max * v_max / (2 * v.max_decel) + g.waypoint_spacing_m;
+  return d.start_s + g.max_obstacles * per_obstacle +
+         std::max(d.min_distance, v.length + d.exit_length) + tail;
+}
+
+/// A dynamic-class scene (docs/montecarlo.md, "The dynamic classes"): the generator's rules at
+/// the vehicle's scale, the geometry from the seed's geometry stream (so dynamic and
+/// dynamic_kinematic see the same scenes), the single-track plant, longitudinal control.
+void dynamic_scene(const GeneratorSettings& user, Scene& scene) {
+  DynamicScale d = dynamic_scale(user.vehicle);
+  GeneratorSettings& g = d.rules;
+  const VehicleParameters<double> v = dynamic_vehicle(user.vehicle);
+  scene.vehicle = user.vehicle;
+  scene.tyre = user.tyre;
+  Random rng(scene.seed, kGeometry);
+  scene.speed_m_s = r3(rng.uniform(g.speed_m_s));
+  scene.road_left_m = r3(rng.uniform(g.road_half_width_m));
+  scene.road_right_m = r3(rng.uniform(g.road_half_width_m));
+  const int wanted = rng.integer(g.min_obstacles, g.max_obstacles);
+  // The S-curve of the spacing rule is driven at the cruise speed within the lateral limit.
+  g.manoeuvre_radius_m =
+      r6(d.manoeuvre_factor * scene.speed_m_s * scene.speed_m_s / v.max_lat_accel);
+  const PathDraw path =
+      draw_path(rng, g, dynamic_path_length_bound(d, v), scene.road_left_m, scene.road_right_m);
+  ProjectionSettings<double> ps;
+  ps.max_distance = std::numeric_limits<double>::infinity();
+  FrenetProjector<double> projector(path.path, ps);
+  StartSpec start = draw_start(rng, g, v, path.path, projector, d.start_s);
+  std::vector<ObstacleSpec> obstacles;
+  Passage previous{start.s_m, start.e_y_m};
+  for (int i = 0; i < wanted; ++i) {
+    const std::optional<ObstacleDraw> o = draw_obstacle(rng, g, path.path, projector, v, previous,
+                                                        scene.road_left_m, scene.road_right_m);
+    if (!o) break;
+    obstacles.push_back(o->spec);
+    previous = o->passage;
+  }
+  scene.obstacles = static_cast<int>(obstacles.size());
+  scene.distance_m =
+      r3(std::max(d.min_distance, previous.s_max - start.s_m + v.length + d.exit_length));
+  // From the lowest cruise speed of the range, which every corner of the path allows
+  // (v^2 / min_turn_radius <= max_lat_accel); the speed profile accelerates to the cruise.
+  start.speed_m_s = g.speed_m_s.min;
+
+  Scenario sc;
+  sc.name = fmt::format("mc-{}-{}", to_string(scene.mismatch), scene.seed);
+  sc.vehicle = v;
+  sc.path.waypoints = path.waypoints;
+  sc.road.left_m = scene.road_left_m;
+  sc.road.right_m = scene.road_right_m;
+  sc.start = start;
+  sc.speed_m_s = scene.speed_m_s;
+  sc.obstacles = obstacles;
+  ControllerSettings<double>& c = sc.controller;
+  c.horizon = g.horizon;
+  c.sample_time = d.sample_time;
+  c.safety_margin = g.safety_margin_m;
+  c.model = scene.mismatch == MismatchClass::dynamic ? ModelKind::dynamic : ModelKind::kinematic;
+  c.discretisation = Discretisation::exact;  // tuning.md "Dynamic model"
+  c.linearisation = Linearisation::moving;
+  c.longitudinal.enabled = true;
+  c.longitudinal.cruise_speed = scene.speed_m_s;
+  c.longitudinal.lateral_headroom = d.lateral_headroom;
+  sc.simulation.distance_m = scene.distance_m;
+  sc.simulation.measure_motion = true;
+  sc.simulation.max_time_s = r3(3 * scene.distance_m / start.speed_m_s.value() + 5.0);
+  sc.plant.vehicle = v;
+  sc.plant.model = sim::PlantModel::single_track;
+  sc.plant.tyre = user.tyre;
+  sc.plant.seed = scene.seed;
+  scene.scenario_json = scenario_to_json(sc) + "\n";
+}
+
 }  // namespace
 
 Scene generate_scene(const GeneratorSettings& g, MismatchClass mismatch, std::uint64_t seed) {
@@ -497,6 +683,10 @@ Scene generate_scene(const GeneratorSettings& g, MismatchClass mismatch, std::ui
   Scene scene;
   scene.mismatch = mismatch;
   scene.seed = seed;
+  if (mismatch == MismatchClass::dynamic || mismatch == MismatchClass::dynamic_kinematic) {
+    dynamic_scene(g, scene);
+    return scene;
+  }
   Random rng(seed, kGeometry);
   scene.speed_m_s = r3(rng.uniform(g.speed_m_s));
   scene.road_left_m = r3(rng.uniform(g.road_half_width_m));
@@ -507,13 +697,14 @@ Scene generate_scene(const GeneratorSettings& g, MismatchClass mismatch, std::ui
   ProjectionSettings<double> ps;
   ps.max_distance = std::numeric_limits<double>::infinity();  // report, never reject
   FrenetProjector<double> projector(path.path, ps);
-  const StartSpec start = draw_start(rng, g, path.path, projector);
+  const StartSpec start = draw_start(rng, g, VehicleParameters<double>{}, path.path, projector);
 
   std::vector<ObstacleSpec> obstacles;
   Passage previous{start.s_m, start.e_y_m};
   for (int i = 0; i < wanted; ++i) {
-    const std::optional<ObstacleDraw> d = draw_obstacle(rng, g, path.path, projector, previous,
-                                                        scene.road_left_m, scene.road_right_m);
+    const std::optional<ObstacleDraw> d =
+        draw_obstacle(rng, g, path.path, projector, VehicleParameters<double>{}, previous,
+                      scene.road_left_m, scene.road_right_m);
     if (!d) break;  // documented: fewer obstacles (the count is in the outputs)
     obstacles.push_back(d->spec);
     previous = d->passage;
@@ -664,6 +855,10 @@ void evaluate(const RunResult& run, SceneOutcome& out) {
       out.unusable_steps += kv.second;  // the failures: usable(status) is false
   out.solve_time_max_us = m.solve_time_max_us;
   out.wall_time_s = run.wall_time_s;
+  out.max_abs_e_y_m = m.max_abs_e_y_m;
+  out.peak_grip_usage = m.peak_grip_usage;
+  out.peak_lat_accel_m_s2 = m.peak_lat_accel_m_s2;
+  out.time_s = m.time_s;
 }
 
 }  // namespace

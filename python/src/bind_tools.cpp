@@ -43,7 +43,9 @@ struct Validator<mc::GeneratorSettings> {
         {"--horizon", "horizon"},
         {"--safety-margin", "safety_margin_m"},
         {"--surprise-speed", "surprise_speed_m_s"},
-        {"--surprise-distance", "surprise_distance_factor"}};
+        {"--surprise-distance", "surprise_distance_factor"},
+        {"--vehicle", "vehicle"},
+        {"--tyre", "tyre"}};
     try {
       g.validate();
     } catch (const std::invalid_argument& e) {
@@ -196,8 +198,17 @@ void bind_generator(py::module_& m) {
       .value("delay", mc::MismatchClass::delay)
       .value("noise", mc::MismatchClass::noise)
       .value("lag_unmodelled", mc::MismatchClass::lag_unmodelled)
-      .value("surprise", mc::MismatchClass::surprise);
+      .value("surprise", mc::MismatchClass::surprise)
+      .value("dynamic", mc::MismatchClass::dynamic)
+      .value("dynamic_kinematic", mc::MismatchClass::dynamic_kinematic);
   strict_enum(mismatch);
+  py::enum_<mc::VehicleSize> size(m, "VehicleSize",
+                                  "The dynamic classes' vehicle and scene scale (montecarlo.md).");
+  size.value("small", mc::VehicleSize::small, "the 1:10 car at 2-5 m/s")
+      .value("full", mc::VehicleSize::full, "CommonRoad's BMW 320i at 8-25 m/s");
+  strict_enum(size);
+  m.def("dynamic_vehicle", &mc::dynamic_vehicle, "size"_a,
+        "The dynamic classes' VehicleParameters at this VehicleSize (montecarlo.md).");
   py::class_<mc::Range>(m, "Range", "A closed interval [min, max] drawn from uniformly.")
       .def(py::init([](double lo, double hi) {
              return mc::Range{lo, hi};
@@ -239,7 +250,9 @@ void bind_generator(py::module_& m) {
       .field("horizon", &G::horizon, "")
       .field("safety_margin_m", &G::safety_margin_m, "")
       .field("surprise_speed_m_s", &G::surprise_speed_m_s, "Range")
-      .field("surprise_distance_factor", &G::surprise_distance_factor, "Range");
+      .field("surprise_distance_factor", &G::surprise_distance_factor, "Range")
+      .field("vehicle", &G::vehicle, "VehicleSize (the dynamic classes)")
+      .field("tyre", &G::tyre, "TyreModel (the dynamic classes' plant)");
   using Sc = mc::Scene;
   py::class_<Sc>(m, "Scene", "One generated scene: what was drawn and its scenario JSON.")
       .def_readonly("mismatch", &Sc::mismatch)
@@ -259,6 +272,8 @@ void bind_generator(py::module_& m) {
       .def_readonly("surprise_kind", &Sc::surprise_kind)
       .def_readonly("surprise_appear_time_s", &Sc::surprise_appear_time_s)
       .def_readonly("surprise_distance_m", &Sc::surprise_distance_m)
+      .def_readonly("vehicle", &Sc::vehicle)
+      .def_readonly("tyre", &Sc::tyre, "TyreModel (the dynamic classes), else None")
       .def_readonly("scenario_json", &Sc::scenario_json);
   m.def(
       "generate_scene",
@@ -331,6 +346,10 @@ void bind_outcomes(py::module_& m) {
       .def_readonly("unusable_steps", &O::unusable_steps)
       .def_readonly("solve_time_max_us", &O::solve_time_max_us)
       .def_readonly("wall_time_s", &O::wall_time_s)
+      .def_readonly("max_abs_e_y_m", &O::max_abs_e_y_m)
+      .def_readonly("peak_grip_usage", &O::peak_grip_usage)
+      .def_readonly("peak_lat_accel_m_s2", &O::peak_lat_accel_m_s2)
+      .def_readonly("time_s", &O::time_s)
       .def_readonly("error", &O::error)
       .def_readonly("surprise", &O::surprise, "SurpriseOutcome (the surprise class), else None");
   m.def(
