@@ -374,6 +374,24 @@ if(PATHMPC_BUILD_TESTS)
   # corner off the road, in 200 scenes (2,000 in docs/reliability.md).
   pathmpc_mc_test(surprise_sample run RC 0
     ARGS "--scenes|200|--classes|surprise|--seed|1|--jobs|2|--quiet|--fail-on|surprise_failure,road_departure,reference_road_departure,nan,error")
+  # The dynamic classes (the single-track plant at speed, longitudinal control): with the
+  # dynamic model no body collision, no body corner off the road, nor anything else, in a few
+  # scenes of each vehicle size (2,500 in docs/reliability.md); with the kinematic model the
+  # same scenes leave the road (small seed 3: the rear axle slips outward in a swerve).
+  pathmpc_mc_test(dynamic_small_sample run RC 0
+    ARGS "--scenes|6|--classes|dynamic|--vehicle|small|--seed|1|--jobs|2|--quiet|--fail-on|body_collision,reference_collision,road_departure,reference_road_departure,nan,incomplete,error,unusable_status")
+  pathmpc_mc_test(dynamic_full_sample run RC 0
+    ARGS "--scenes|4|--classes|dynamic|--vehicle|full|--tyre|magic_formula|--seed|1|--jobs|2|--quiet|--fail-on|body_collision,reference_collision,road_departure,reference_road_departure,nan,incomplete,error,unusable_status")
+  pathmpc_mc_test(dynamic_kinematic_departs run RC 1 STDERR "--fail-on road_departure: 1 scene\\(s\\), e.g. dynamic_kinematic:3"
+    ARGS "--scenes|3|--classes|dynamic_kinematic|--vehicle|small|--seed|1|--jobs|2|--quiet|--fail-on|road_departure")
+  pathmpc_mc_test(dynamic_deterministic deterministic
+    ARGS "--scenes|2|--classes|dynamic,dynamic_kinematic|--vehicle|full|--seed|5")
+  pathmpc_mc_test(dynamic_replay replay
+    ARGS "--write-scenario|2|--classes|dynamic,dynamic_kinematic|--vehicle|full|--tyre|magic_formula")
+  pathmpc_mc_test(bad_vehicle run RC 2 STDERR "--vehicle: expected small or full, got 'huge'"
+    ARGS "--vehicle|huge")
+  pathmpc_mc_test(bad_tyre run RC 2 STDERR "--tyre: expected linear or magic_formula, got 'brush'"
+    ARGS "--tyre|brush")
   pathmpc_mc_test(deterministic deterministic
     ARGS "--scenes|6|--classes|ideal,delay,noise|--seed|100")
   pathmpc_mc_test(replay replay ARGS "--write-scenario|7")

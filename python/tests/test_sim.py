@@ -192,6 +192,56 @@ def test_montecarlo_generator_and_runner():
         g.horizon = 0
 
 
+
+def test_montecarlo_dynamic_classes_and_vehicle_size():
+    full = pathmpc.GeneratorSettings(vehicle=pathmpc.VehicleSize.full,
+                                     tyre=pathmpc.TyreModel.magic_formula)
+    dyn = pathmpc.generate_scene(full, pathmpc.MismatchClass.dynamic, 3)
+    kin = pathmpc.generate_scene(full, pathmpc.MismatchClass.dynamic_kinematic, 3)
+    # The two models see the same scene: only the controller's model differs.
+    assert (dyn.speed_m_s, dyn.obstacles, dyn.distance_m) == \
+        (kin.speed_m_s, kin.obstacles, kin.distance_m)
+    assert dyn.vehicle == pathmpc.VehicleSize.full and dyn.tyre == pathmpc.TyreModel.magic_formula
+    assert 8.0 <= dyn.speed_m_s <= 25.0
+    a = pathmpc.parse_scenario(dyn.scenario_json)
+    b = pathmpc.parse_scenario(kin.scenario_json)
+    assert a.controller.model == pathmpc.ModelKind.dynamic
+    assert b.controller.model == pathmpc.ModelKind.kinematic
+    for sc in (a, b):
+        assert sc.controller.discretisation == pathmpc.Discretisation.exact
+        assert sc.controller.longitudinal.enabled
+        assert sc.controller.longitudinal.cruise_speed == pytest.approx(dyn.speed_m_s)
+        assert sc.plant.model == pathmpc.PlantModel.single_track
+        assert sc.plant.tyre == pathmpc.TyreModel.magic_formula
+        assert sc.plant.vehicle == sc.vehicle  # no mismatch but the model's form
+    # CommonRoad's BMW 320i (parameters_vehicle2): the cornering stiffnesses from its normalised
+    # C_S = 20.898 1/rad, mu = 1.0489 and the static axle loads, computed here independently.
+    v = a.vehicle
+    lf, lr, m, g = 1.1562, 1.4227, 1093.3, 9.81
+    assert v.wheelbase == pytest.approx(lf + lr, abs=1e-4)
+    assert v.cg_to_rear_axle == pytest.approx(lr) and v.mass == pytest.approx(m)
+    assert v.cornering_stiffness_front == pytest.approx(1.0489 * 20.898 * m * g * lr / (lf + lr),
+                                                        rel=1e-3)
+    assert v.cornering_stiffness_rear == pytest.approx(1.0489 * 20.898 * m * g * lf / (lf + lr),
+                                                       rel=1e-3)
+    assert pathmpc.dynamic_vehicle(pathmpc.VehicleSize.full) == v
+    # The vehicle size changes the dynamic classes only: the other classes stay the 1:10 scenes.
+    for c in (pathmpc.MismatchClass.ideal, pathmpc.MismatchClass.surprise):
+        assert pathmpc.generate_scene(full, c, 3).scenario_json == \
+            pathmpc.generate_scene(pathmpc.GeneratorSettings(), c, 3).scenario_json
+    # A small scene runs, and reports its tracking and grip.
+    small = pathmpc.generate_scene(pathmpc.GeneratorSettings(), pathmpc.MismatchClass.dynamic, 4)
+    assert 2.0 <= small.speed_m_s <= 5.0 and small.vehicle == pathmpc.VehicleSize.small
+    o = pathmpc.run_scene(small)
+    assert o.error == "" and o.completed and o.body_collisions == 0
+    assert not o.body_road_departure and not o.nan
+    assert 0 < o.peak_grip_usage < 1 and 0 < o.max_abs_e_y_m < 0.5
+    assert o.time_s > small.distance_m / 5.0  # never faster than the top of the speed range
+    summary = pathmpc.montecarlo_summary([o])
+    assert summary["classes"]["dynamic"]["dynamic"]["small"]["scenes"] == 1
+    with pytest.raises(ValueError, match=r"VehicleSize"):
+        pathmpc.VehicleSize(5)
+
 def test_metrics_measure_the_body_between_the_samples():
     """At 5 m/s and 0.1 s (0.5 m per sample, more than the 0.45 m body) a 0.02 m wall
     across the whole road, 0.015 m ahead of the first row's body, is behind the second row's:
