@@ -226,13 +226,14 @@ if(PATHMPC_BUILD_TESTS)
   pathmpc_sim_test(RUN NAME montecarlo_ideal_22_no_preview RC 1
     ARGS "${_scenarios}/montecarlo_ideal_22.json|--set|controller.corridor.preview_distance_m=0"
     CHECKS "road_departure==true")
-  # Monte Carlo findings (dynamic class, --vehicle full; docs/reliability.md): passing an
-  # obstacle in a bend at 11-16 m/s, the plan runs the body along a road edge, which the body
-  # constraints bound at 3 points per side at the stage points (1.1-1.6 m apart at Ts 0.1 s),
-  # with no margin to road edges; a body corner crosses the edge by 1.4-7.9 mm (seed 675,
-  # linear tyres: 1.6 mm, 1.8 mm with the kinematic plant and model, so not the tyres; seeds
-  # 179 and 316 with the magic formula). Recorded as they are (exit 1, under 1 cm); 6 points
-  # per side keep the body inside.
+  # Monte Carlo findings (dynamic class, --vehicle full; docs/reliability.md, "The dynamic
+  # classes"): passing an obstacle in a bend at 11-16 m/s, the plan runs the body along a road
+  # edge, which the body constraints bound at 3 points per side at the stage points (1.1-1.6 m
+  # apart at Ts 0.1 s), with no margin to road edges and softly; a body corner crosses the edge
+  # by 0.4-17 mm (never the rear axle, never an obstacle). Not the tyres: with the kinematic
+  # plant and model the same scenes cross too (seed 675: 1.8 mm; seed 1654: 43 mm, where the
+  # plan is relaxed for 55 steps braking into the bend at the lateral limit). Recorded as they
+  # are (exit 1); in three of them 6 body points per side keep the body inside.
   foreach(_scene full_675 full_mf_179 full_mf_316)
     pathmpc_sim_test(RUN NAME montecarlo_dynamic_${_scene} RC 1
       ARGS ${_scenarios}/montecarlo_dynamic_${_scene}.json
@@ -241,6 +242,12 @@ if(PATHMPC_BUILD_TESTS)
       ARGS "${_scenarios}/montecarlo_dynamic_${_scene}.json|--set|controller.body_points_per_side=6"
       CHECKS "completed==true|collisions==0|road_departure==false|min_road_margin_m>0.03")
   endforeach()
+  pathmpc_sim_test(RUN NAME montecarlo_dynamic_full_1654 RC 1
+    ARGS ${_scenarios}/montecarlo_dynamic_full_1654.json
+    CHECKS "completed==true|collisions==0|road_departure==true|min_road_margin_m>-0.02|reference_point_road_departure==false")
+  pathmpc_sim_test(RUN NAME montecarlo_dynamic_full_1654_kinematic RC 1
+    ARGS "${_scenarios}/montecarlo_dynamic_full_1654.json|--set|plant.model=kinematic|--set|controller.model=kinematic"
+    CHECKS "completed==true|collisions==0|road_departure==true|min_road_margin_m>-0.06")
   pathmpc_sim_test(RUN NAME high_speed_short_obstacles RC 0
     ARGS ${_scenarios}/high_speed_short_obstacles.json
     CHECKS "completed==true|collisions==0|min_clearance_m>0|reference_point_collisions==0|reference_point_min_clearance_m>0|road_departure==false")

@@ -9,7 +9,9 @@
 ///
 /// A scene is identified by (class, seed). Its geometry (path, road, obstacles, start, speed)
 /// depends on the seed only, so the classes see the same scenes and differ by their mismatch
-/// alone; the mismatch is drawn from a second stream of the same seed. The random numbers come
+/// alone; the mismatch is drawn from a second stream of the same seed. The dynamic classes draw
+/// their geometry from the same stream at the scale of GeneratorSettings::vehicle: their scenes
+/// are the same in both, and differ from the other classes'. The random numbers come
 /// from std::mt19937_64 with our own conversions to real numbers (the standard distributions are
 /// implementation-defined), so a scene is the same on every platform and for any thread count.
 ///
