@@ -226,6 +226,28 @@ if(PATHMPC_BUILD_TESTS)
   pathmpc_sim_test(RUN NAME montecarlo_ideal_22_no_preview RC 1
     ARGS "${_scenarios}/montecarlo_ideal_22.json|--set|controller.corridor.preview_distance_m=0"
     CHECKS "road_departure==true")
+  # Monte Carlo findings (dynamic class, --vehicle full; docs/reliability.md, "The dynamic
+  # classes"): passing an obstacle in a bend at 11-16 m/s, the plan runs the body along a road
+  # edge, which the body constraints bound at 3 points per side at the stage points (1.1-1.6 m
+  # apart at Ts 0.1 s), with no margin to road edges and softly; a body corner crosses the edge
+  # by 0.4-17 mm (never the rear axle, never an obstacle). Not the tyres: with the kinematic
+  # plant and model the same scenes cross too (seed 675: 1.8 mm; seed 1654: 43 mm, where the
+  # plan is relaxed for 55 steps braking into the bend at the lateral limit). Recorded as they
+  # are (exit 1); in three of them 6 body points per side keep the body inside.
+  foreach(_scene full_675 full_mf_179 full_mf_316)
+    pathmpc_sim_test(RUN NAME montecarlo_dynamic_${_scene} RC 1
+      ARGS ${_scenarios}/montecarlo_dynamic_${_scene}.json
+      CHECKS "completed==true|collisions==0|road_departure==true|min_road_margin_m>-0.01|reference_point_road_departure==false")
+    pathmpc_sim_test(RUN NAME montecarlo_dynamic_${_scene}_body_points_6 RC 0
+      ARGS "${_scenarios}/montecarlo_dynamic_${_scene}.json|--set|controller.body_points_per_side=6"
+      CHECKS "completed==true|collisions==0|road_departure==false|min_road_margin_m>0.03")
+  endforeach()
+  pathmpc_sim_test(RUN NAME montecarlo_dynamic_full_1654 RC 1
+    ARGS ${_scenarios}/montecarlo_dynamic_full_1654.json
+    CHECKS "completed==true|collisions==0|road_departure==true|min_road_margin_m>-0.02|reference_point_road_departure==false")
+  pathmpc_sim_test(RUN NAME montecarlo_dynamic_full_1654_kinematic RC 1
+    ARGS "${_scenarios}/montecarlo_dynamic_full_1654.json|--set|plant.model=kinematic|--set|controller.model=kinematic"
+    CHECKS "completed==true|collisions==0|road_departure==true|min_road_margin_m>-0.06")
   pathmpc_sim_test(RUN NAME high_speed_short_obstacles RC 0
     ARGS ${_scenarios}/high_speed_short_obstacles.json
     CHECKS "completed==true|collisions==0|min_clearance_m>0|reference_point_collisions==0|reference_point_min_clearance_m>0|road_departure==false")
@@ -379,6 +401,24 @@ if(PATHMPC_BUILD_TESTS)
   # corner off the road, in 200 scenes (2,000 in docs/reliability.md).
   pathmpc_mc_test(surprise_sample run RC 0
     ARGS "--scenes|200|--classes|surprise|--seed|1|--jobs|2|--quiet|--fail-on|surprise_failure,road_departure,reference_road_departure,nan,error")
+  # The dynamic classes (the single-track plant at speed, longitudinal control): with the
+  # dynamic model no body collision, no body corner off the road, nor anything else, in a few
+  # scenes of each vehicle size (2,500 in docs/reliability.md); with the kinematic model the
+  # same scenes leave the road (small seed 3: the rear axle slips outward in a swerve).
+  pathmpc_mc_test(dynamic_small_sample run RC 0
+    ARGS "--scenes|6|--classes|dynamic|--vehicle|small|--seed|1|--jobs|2|--quiet|--fail-on|body_collision,reference_collision,road_departure,reference_road_departure,nan,incomplete,error,unusable_status")
+  pathmpc_mc_test(dynamic_full_sample run RC 0
+    ARGS "--scenes|4|--classes|dynamic|--vehicle|full|--tyre|magic_formula|--seed|1|--jobs|2|--quiet|--fail-on|body_collision,reference_collision,road_departure,reference_road_departure,nan,incomplete,error,unusable_status")
+  pathmpc_mc_test(dynamic_kinematic_departs run RC 1 STDERR "--fail-on road_departure: 1 scene\\(s\\), e.g. dynamic_kinematic:3"
+    ARGS "--scenes|3|--classes|dynamic_kinematic|--vehicle|small|--seed|1|--jobs|2|--quiet|--fail-on|road_departure")
+  pathmpc_mc_test(dynamic_deterministic deterministic
+    ARGS "--scenes|2|--classes|dynamic,dynamic_kinematic|--vehicle|full|--seed|5")
+  pathmpc_mc_test(dynamic_replay replay
+    ARGS "--write-scenario|2|--classes|dynamic,dynamic_kinematic|--vehicle|full|--tyre|magic_formula")
+  pathmpc_mc_test(bad_vehicle run RC 2 STDERR "--vehicle: expected small or full, got 'huge'"
+    ARGS "--vehicle|huge")
+  pathmpc_mc_test(bad_tyre run RC 2 STDERR "--tyre: expected linear or magic_formula, got 'brush'"
+    ARGS "--tyre|brush")
   pathmpc_mc_test(deterministic deterministic
     ARGS "--scenes|6|--classes|ideal,delay,noise|--seed|100")
   pathmpc_mc_test(replay replay ARGS "--write-scenario|7")
