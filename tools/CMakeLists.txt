@@ -233,7 +233,8 @@ if(PATHMPC_BUILD_TESTS)
   # by 0.4-17 mm (never the rear axle, never an obstacle). Not the tyres: with the kinematic
   # plant and model the same scenes cross too (seed 675: 1.8 mm; seed 1654: 43 mm, where the
   # plan is relaxed for 55 steps braking into the bend at the lateral limit). Recorded as they
-  # are (exit 1); in three of them 6 body points per side keep the body inside.
+  # are (exit 1, as written by the generator before it set a road margin); in three of them 6
+  # body points per side keep the body inside.
   foreach(_scene full_675 full_mf_179 full_mf_316)
     pathmpc_sim_test(RUN NAME montecarlo_dynamic_${_scene} RC 1
       ARGS ${_scenarios}/montecarlo_dynamic_${_scene}.json
@@ -248,6 +249,13 @@ if(PATHMPC_BUILD_TESTS)
   pathmpc_sim_test(RUN NAME montecarlo_dynamic_full_1654_kinematic RC 1
     ARGS "${_scenarios}/montecarlo_dynamic_full_1654.json|--set|plant.model=kinematic|--set|controller.model=kinematic"
     CHECKS "completed==true|collisions==0|road_departure==true|min_road_margin_m>-0.06")
+  # With controller.road_margin_m 0.1 (the full-size generator's since) all four stay on the
+  # road, with 44-95 mm to spare.
+  foreach(_scene full_675 full_mf_179 full_mf_316 full_1654)
+    pathmpc_sim_test(RUN NAME montecarlo_dynamic_${_scene}_road_margin RC 0
+      ARGS "${_scenarios}/montecarlo_dynamic_${_scene}.json|--set|controller.road_margin_m=0.1"
+      CHECKS "completed==true|collisions==0|road_departure==false|min_road_margin_m>0.02")
+  endforeach()
   pathmpc_sim_test(RUN NAME high_speed_short_obstacles RC 0
     ARGS ${_scenarios}/high_speed_short_obstacles.json
     CHECKS "completed==true|collisions==0|min_clearance_m>0|reference_point_collisions==0|reference_point_min_clearance_m>0|road_departure==false")

@@ -549,6 +549,9 @@ struct DynamicScale {
   /// the spacing rule's S-curve radius is this x v^2 / max_lat_accel at the scene's cruise v
   double manoeuvre_factor{1.5};
   double lateral_headroom{0.2};  ///< longitudinal.lateral_headroom
+  /// [m] controller.road_margin: the full-size car's body corners crossed the edges by up to
+  /// 17 mm between the stage nodes without one (docs/reliability.md, "The dynamic classes")
+  double road_margin{0};
 };
 
 DynamicScale dynamic_scale(VehicleSize size) {
@@ -588,6 +591,7 @@ DynamicScale dynamic_scale(VehicleSize size) {
     d.start_s = 5.0;
     d.min_distance = 400.0;
     d.exit_length = 20.0;
+    d.road_margin = 0.1;
   }
   return d;
 }
@@ -666,6 +670,7 @@ void dynamic_scene(const GeneratorSettings& user, Scene& scene) {
   c.longitudinal.enabled = true;
   c.longitudinal.cruise_speed = scene.speed_m_s;
   c.longitudinal.lateral_headroom = d.lateral_headroom;
+  c.road_margin = d.road_margin;
   sc.simulation.distance_m = scene.distance_m;
   sc.simulation.measure_motion = true;
   sc.simulation.max_time_s = r3(3 * scene.distance_m / start.speed_m_s.value() + 5.0);

@@ -163,10 +163,10 @@ class MpcController {
   }
 
   // The corridor bounds points along the body's sides (docs/formulation.md §12, "Body
-  // constraints"): obstacles grow by the safety margin only, the road edges stay where they are,
-  // and the side selection needs room for the vehicle's width.
+  // constraints"): obstacles grow by the safety margin only, the road edges move in by the road
+  // margin, and the side selection needs room for the vehicle's width.
   CorridorInflation<Scalar> corridor_inflation() const {
-    return {settings_.safety_margin, Scalar(0), vehicle_.width};
+    return {settings_.safety_margin, settings_.road_margin, vehicle_.width};
   }
 
   void size_result() {

@@ -128,6 +128,10 @@ struct ControllerSettings {
   /// half of it, docs/formulation.md §18, "Low speed")
   Scalar dynamic_blend_speed{Scalar(2)};
   Scalar safety_margin{Scalar(0)};  ///< [m] the body's distance to keep from every obstacle
+  /// [m] the body's distance to keep from the road edges: the corridor's edges move inwards by it
+  /// (the body rows bound points of the body at the stage nodes only, so a corner may cross an
+  /// edge by millimetres between them at speed: a margin keeps it on the road)
+  Scalar road_margin{Scalar(0)};
   /// Points constrained along each long side of the body (2: the corners only). An obstacle
   /// bounds the points next to the part of the side beside it, so with spacing h = length / (P -
   /// 1) the corridor is conservative by up to h |sin e_psi| (docs/formulation.md §12, "Body
@@ -193,6 +197,9 @@ struct ControllerSettings {
                 "to half of it)"),
         setting("safety_margin", &S::safety_margin, Unit::metre, Rule::non_negative(),
                 "the body's distance to keep from every obstacle"),
+        setting("road_margin", &S::road_margin, Unit::metre, Rule::non_negative(),
+                "the body's distance to keep from the road edges (the corridor's edges move "
+                "inwards by it)"),
         setting("body_points_per_side", &S::body_points_per_side, Unit::none,
                 Rule::count(2, double(limits::max_body_points_per_side))
                     .from("limits::max_body_points_per_side"),
