@@ -8,8 +8,9 @@
 ///     x_{k+1} = A_k x_k + B_k u_k + c_k
 ///
 /// for the model's state x (nx = 2: e_y, e_psi; nx = 3 with the wheel angle of a lagging
-/// actuator, §9 "Steering actuator") and input u (the steering command), and the augmented
-/// increment form with xa = (x, u_prev) (docs/formulation.md §9; thesis Eq. (11), (13)):
+/// actuator, §9 "Steering actuator"; two more, v_y and r, with the dynamic model, §18) and input u
+/// (the steering command), and the augmented increment form with xa = (x, u_prev)
+/// (docs/formulation.md §9; thesis Eq. (11), (13)):
 ///
 ///     xa_{k+1} = [A_k B_k; 0 I] xa_k + [B_k; I] du_k + [c_k; 0].
 

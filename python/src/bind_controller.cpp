@@ -70,8 +70,7 @@ void bind_step_result(py::module_& m) {
       .def_property_readonly(
           "yaw_rate", [](const Result& r) { return r.lateral_motion.yaw_rate; },
           "[rad/s] the yaw rate at the measurement (measured or estimated)")
-      .def_readonly("predicted_lateral_velocity", &Result::predicted_lateral_velocity,
-                    "(N,) [m/s]")
+      .def_readonly("predicted_lateral_velocity", &Result::predicted_lateral_velocity, "(N,) [m/s]")
       .def_readonly("predicted_yaw_rate", &Result::predicted_yaw_rate, "(N,) [rad/s]")
       .def_readonly("predicted_world", &Result::predicted_world, "(3, N): x, y, yaw")
       .def_readonly("corridor_lower", &Result::corridor_lower, "(N,) [m]")
