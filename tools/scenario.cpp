@@ -406,11 +406,21 @@ E read_choice(const json& v, const std::string& key) {
 template <typename T>
 void read_settings(Object o, T& t);
 
+/// The nested settings whose key also takes a boolean, the shorthand for {"enabled": ...}.
+template <typename M>
+constexpr bool has_enabled_shorthand = std::is_same_v<M, LongitudinalSettings<double>> ||
+                                       std::is_same_v<M, DisturbanceSettings<double>>;
+
+/// The keys of those settings in a scenario file.
+bool is_shorthand_key(const std::string& key) {
+  return key == "controller.longitudinal" || key == "controller.disturbance";
+}
+
 /// One field from its key's value.
 template <typename Row, typename M>
 void read_setting(const json& v, const std::string& key, const Row& row, M& out) {
   if constexpr (has_settings_table<M>::value) {
-    if constexpr (std::is_same_v<M, LongitudinalSettings<double>>) {
+    if constexpr (has_enabled_shorthand<M>) {
       if (v.is_boolean()) {  // "longitudinal": true, the shorthand for {"enabled": true}
         out.enabled = v.get<bool>();
         return;
@@ -978,8 +988,7 @@ json& parent_object(json& doc, const std::string& key) {
     at = join(at, parts[i]);
     if (!node->contains(parts[i])) (*node)[parts[i]] = json::object();
     json& next = (*node)[parts[i]];
-    if (next.is_boolean() && at == "controller.longitudinal")
-      next = json{{"enabled", next.get<bool>()}};
+    if (next.is_boolean() && is_shorthand_key(at)) next = json{{"enabled", next.get<bool>()}};
     if (!next.is_object()) wrong_type(at, "an object", next);
     node = &next;
   }
@@ -1075,7 +1084,7 @@ void apply_override(json& doc, const std::string& assignment,
   std::string at;
   for (std::size_t i = 0; i < parts.size(); ++i) {
     if (parts[i].empty()) throw ScenarioError(key, "--set: empty component in the key");
-    if (node->is_boolean() && at == "controller.longitudinal")  // the shorthand's object form
+    if (node->is_boolean() && is_shorthand_key(at))  // the shorthand's object form
       *node = json{{"enabled", node->get<bool>()}};
     if (!node->is_object())
       throw ScenarioError(key, "--set: cannot set a member of a value that is not an object");
@@ -1267,6 +1276,9 @@ const char* scenario_note(const char* owner, const char* field) {
       {"ControllerSettings", "longitudinal",
        "; `true` and `false` are the shorthand for `{\"enabled\": true}` and `{\"enabled\": "
        "false}`"},
+      {"ControllerSettings", "disturbance",
+       "; `true` and `false` are the shorthand for `{\"enabled\": true}` and `{\"enabled\": "
+       "false}`"},
       {"ProjectionSettings", "max_distance",
        "; the tool raises it to 1.5 x the widest road half-width (see \"Settings the tool "
        "derives\")"},
@@ -1295,8 +1307,7 @@ template <typename Row, typename M>
 std::array<std::string, 4> describe_value(const Row& row, const M& v) {
   const FileUnit u = file_unit(row.unit);
   if constexpr (has_settings_table<M>::value) {
-    return {std::is_same_v<M, LongitudinalSettings<double>> ? "object or boolean" : "object", "",
-            "", ""};
+    return {has_enabled_shorthand<M> ? "object or boolean" : "object", "", "", ""};
   } else if constexpr (std::is_same_v<M, bool>) {
     return {"boolean", "", v ? "true" : "false", ""};
   } else if constexpr (is_choice<M>::value) {

@@ -3,11 +3,13 @@
 
 /// @file controller_settings.hpp
 /// What the controller is configured with besides the vehicle and the path: ControllerSettings
-/// and the LongitudinalSettings it nests (docs/formulation.md §1 lists where each setting acts).
+/// and the LongitudinalSettings and DisturbanceSettings it nests (docs/formulation.md §1 lists
+/// where each setting acts).
 
 #include <pathmpc/condense.hpp>
 #include <pathmpc/detail/validate.hpp>
 #include <pathmpc/discretise.hpp>
+#include <pathmpc/disturbance.hpp>
 #include <pathmpc/frenet.hpp>
 #include <pathmpc/limits.hpp>
 #include <pathmpc/obstacles.hpp>
@@ -103,6 +105,61 @@ struct LongitudinalSettings {
   void validate() const { validate_fields(*this, settings_table()); }
 };
 
+/// Offset-free tracking: the steering offset and the lateral drift (Disturbance) estimated by a
+/// Kalman filter from the measured poses and predicted with (docs/formulation.md §20). Off by
+/// default. The filter's tuning is the random walks it allows the disturbances and the noise of
+/// the measured pose; each field's rule: settings_table().
+template <typename Scalar>
+struct DisturbanceSettings {
+  bool enabled{false};  ///< estimate the disturbances and predict with them
+  /// [rad/s] the standard deviation of the steering offset's change over one second (the random
+  /// walk the filter allows it: larger follows a change sooner, with more noise)
+  Scalar steer_offset_rate{Scalar(0.01)};
+  /// [rad/s] as steer_offset_rate, for the lateral drift
+  Scalar lateral_drift_rate{Scalar(0.01)};
+  /// [m] the standard deviation of the measured lateral offset e_y (the pose's position noise)
+  Scalar position_noise{Scalar(0.01)};
+  /// [rad] the standard deviation of the measured heading error e_psi (the pose's yaw noise)
+  Scalar heading_noise{Scalar(0.01)};
+  /// [rad] the steering offset's bound: an estimate beyond it is clamped (and reported)
+  Scalar max_steer_offset{Scalar(0.07)};
+  /// [rad] the lateral drift's bound: an estimate beyond it is clamped (and reported)
+  Scalar max_lateral_drift{Scalar(0.1)};
+  /// [m/s] below this speed the estimate is frozen: the pose then hardly depends on the
+  /// disturbances, and a standing vehicle's pose not at all
+  Scalar min_speed{Scalar(0.2)};
+
+  /// The table of these fields: name, unit, rule, meaning (settings_table.hpp).
+  static auto settings_table() {
+    using D = DisturbanceSettings;
+    return make_settings_table(
+        "DisturbanceSettings",
+        setting("enabled", &D::enabled,
+                "estimate the steering offset and the lateral drift and predict with them"),
+        setting("steer_offset_rate", &D::steer_offset_rate, Unit::radian_per_second,
+                Rule::positive(),
+                "the standard deviation of the steering offset's change over one second"),
+        setting("lateral_drift_rate", &D::lateral_drift_rate, Unit::radian_per_second,
+                Rule::positive(),
+                "the standard deviation of the lateral drift's change over one second"),
+        setting("position_noise", &D::position_noise, Unit::metre, Rule::positive(),
+                "the standard deviation of the measured lateral offset"),
+        setting("heading_noise", &D::heading_noise, Unit::radian, Rule::positive(),
+                "the standard deviation of the measured heading error"),
+        setting("max_steer_offset", &D::max_steer_offset, Unit::radian,
+                Rule::positive().at_most(0.5),
+                "the steering offset's bound (an estimate beyond it is clamped)"),
+        setting("max_lateral_drift", &D::max_lateral_drift, Unit::radian,
+                Rule::positive().at_most(0.5),
+                "the lateral drift's bound (an estimate beyond it is clamped)"),
+        setting("min_speed", &D::min_speed, Unit::metre_per_second, Rule::positive(),
+                "below this speed the estimate is frozen"));
+  }
+
+  /// Throws std::invalid_argument (SettingError) naming the first bad field and its value.
+  void validate() const { validate_fields(*this, settings_table()); }
+};
+
 /// Everything the controller needs besides the vehicle and the path. Defaults: the thesis's
 /// reference scenario (Ts 0.05 s, Np 25, its weights, max_steer_increment pi/60, fixed point,
 /// Euler). Each field's unit, rule (the bounds of limits.hpp) and meaning: settings_table().
@@ -158,6 +215,8 @@ struct ControllerSettings {
   QpSettings<Scalar> qp{};
   /// Longitudinal control (off: constant speed, the thesis's controller).
   LongitudinalSettings<Scalar> longitudinal{};
+  /// Offset-free tracking: the disturbance estimator (off: the model as it is).
+  DisturbanceSettings<Scalar> disturbance{};
 
   /// The stages' spacing [m] with longitudinal control: stage_length, or cruise_speed Ts.
   Scalar stage_length() const {
@@ -227,7 +286,10 @@ struct ControllerSettings {
                 "the active-set QP solver (QpSettings; max_iterations 500 here, at most "
                 "limits::max_controller_qp_iterations)"),
         setting("longitudinal", &S::longitudinal,
-                "longitudinal control (LongitudinalSettings; off: constant speed)"));
+                "longitudinal control (LongitudinalSettings; off: constant speed)"),
+        setting("disturbance", &S::disturbance,
+                "offset-free tracking: the steering offset and lateral drift estimated and "
+                "predicted with (DisturbanceSettings; off: the model as it is)"));
   }
 
   /// Throws std::invalid_argument (SettingError) naming the first bad field and its value.

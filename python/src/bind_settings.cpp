@@ -94,6 +94,10 @@ void bind_setting_structs(py::module_& m) {
       m, "LongitudinalSettings",
       "Longitudinal control: the acceleration in the same QP (formulation §17).")
       .fields_from_table();
+  SettingsClass<DisturbanceSettings<Real>>(
+      m, "DisturbanceSettings",
+      "Offset-free tracking: the steering offset and lateral drift estimated (formulation §20).")
+      .fields_from_table();
   using S = ControllerSettings<Real>;
   SettingsClass<S> s(m, "ControllerSettings",
                      "Everything the controller needs besides the vehicle and the path. Defaults: "

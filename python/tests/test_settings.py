@@ -11,7 +11,7 @@ import pathmpc
 SETTINGS_CLASSES = [
     pathmpc.VehicleParameters, pathmpc.CostWeights, pathmpc.ProjectionSettings,
     pathmpc.CorridorSettings, pathmpc.QpSettings, pathmpc.LongitudinalSettings,
-    pathmpc.ControllerSettings, pathmpc.Obstacle, pathmpc.PlantSettings,
+    pathmpc.DisturbanceSettings, pathmpc.ControllerSettings, pathmpc.Obstacle, pathmpc.PlantSettings,
     pathmpc.SimulationSettings, pathmpc.GeneratorSettings, pathmpc.BatchSettings,
 ]
 
@@ -78,7 +78,7 @@ def test_docstrings_are_the_settings_tables():
     assert list(pathmpc.LongitudinalSettings().to_dict()) == [
         "enabled", "cruise_speed", "stage_length", "max_accel_increment", "standstill_speed",
         "lateral_headroom", "friction_limit", "friction_margin"]
-    for cls in SETTINGS_CLASSES[:7] + [pathmpc.PlantSettings, pathmpc.SimulationSettings]:
+    for cls in SETTINGS_CLASSES[:8] + [pathmpc.PlantSettings, pathmpc.SimulationSettings]:
         for name in cls().to_dict():
             assert getattr(cls, name).__doc__, (cls.__name__, name)
 
