@@ -22,6 +22,7 @@ TEMPLATE_TEST_CASE("step() allocates nothing after construction", "[controller][
     bool longitudinal{false};  // the acceleration as a second input
     Index body_points{3};      // body_points_per_side
     ModelKind model{ModelKind::kinematic};  // dynamic: v_y and r as two more states
+    bool disturbance{false};                // the disturbance estimator on
   };
   const Index default_horizon = thesis_settings<S>().horizon;
   for (const Case& cs :
@@ -37,7 +38,10 @@ TEMPLATE_TEST_CASE("step() allocates nothing after construction", "[controller][
         Case{Linearisation::fixed, default_horizon, 200, S(0), false, 3, ModelKind::dynamic},
         Case{Linearisation::moving, default_horizon, 200, S(0.08), false, 3, ModelKind::dynamic},
         Case{Linearisation::moving, 40, 200, S(0), true, 3, ModelKind::dynamic},
-        Case{Linearisation::moving, 40, 200, S(0.08), true, 3, ModelKind::dynamic}}) {
+        Case{Linearisation::moving, 40, 200, S(0.08), true, 3, ModelKind::dynamic},
+        Case{Linearisation::fixed, default_horizon, 200, S(0), false, 3, ModelKind::kinematic,
+             true},
+        Case{Linearisation::moving, 40, 200, S(0.08), true, 3, ModelKind::dynamic, true}}) {
     const Linearisation lin = cs.lin;
     ControllerSettings<S> s = thesis_settings<S>();
     s.horizon = cs.horizon;
@@ -48,6 +52,7 @@ TEMPLATE_TEST_CASE("step() allocates nothing after construction", "[controller][
     s.longitudinal.enabled = cs.longitudinal;
     s.longitudinal.cruise_speed = S(0.5);
     s.model = cs.model;
+    s.disturbance.enabled = cs.disturbance;
     s.dynamic_blend_speed = S(0.3);  // the dynamic model's tyres at the loop's 0.5 m/s
     VehicleParameters<S> vehicle;
     vehicle.steer_time_constant = cs.tau;

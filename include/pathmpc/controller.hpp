@@ -15,7 +15,8 @@
 /// and never allocates after construction.
 ///
 /// The controller owns the stages' order and state between steps; the parts own their rooms:
-/// WheelAngleEstimator (wheel_estimator.hpp), SpatialBicycle (the model, spatial_model.hpp),
+/// WheelAngleEstimator (wheel_estimator.hpp), DisturbanceEstimator (disturbance_estimator.hpp),
+/// SpatialBicycle (the model, spatial_model.hpp),
 /// CorridorPlanner (the sides, obstacles.hpp), BodyCorridor (the body rows, body_corridor.hpp),
 /// LongitudinalPlanner (stops and the speed profile, longitudinal_planner.hpp), Plan (plan.hpp),
 /// Condenser (condense.hpp) and ActiveSetSolver (qp/active_set.hpp).
@@ -24,6 +25,7 @@
 #include <pathmpc/condense.hpp>
 #include <pathmpc/controller_settings.hpp>
 #include <pathmpc/discretise.hpp>
+#include <pathmpc/disturbance_estimator.hpp>
 #include <pathmpc/frenet.hpp>
 #include <pathmpc/lateral_motion_estimator.hpp>
 #include <pathmpc/longitudinal_planner.hpp>
@@ -77,6 +79,22 @@ class MpcController {
   /// The QP of the last step (for inspection, dumping and benchmarks).
   const QpProblem<Scalar>& last_qp() const { return qp_; }
 
+  /// The disturbance estimate (docs/formulation.md §20): zero while settings().disturbance is
+  /// off. reset() and set_path() keep it (it belongs to the vehicle, not the path).
+  Disturbance<Scalar> disturbance() const {
+    return settings_.disturbance.enabled ? disturbance_.estimate() : Disturbance<Scalar>{};
+  }
+  /// Sets the disturbance estimate, e.g. one saved from an earlier drive (its uncertainty stays
+  /// the filter's). Between steps.
+  /// @throws std::invalid_argument when the estimator is off, or a value is not finite or beyond
+  ///   its bound (DisturbanceSettings::max_steer_offset, max_lateral_drift).
+  void set_disturbance(const Disturbance<Scalar>& d);
+  /// The disturbance estimate becomes zero with its initial uncertainty.
+  void reset_disturbance() {
+    disturbance_.reset();
+    model_.set_disturbance(Disturbance<Scalar>{});
+  }
+
   /// Forgets the warm start, the plan, the side choices and the projection's warm start; the
   /// previous steering (rate-limit reference) becomes `steering` [rad], clamped to +/- max_steer,
   /// the delay-compensation queue is filled with it, and the wheels are taken to be at it.
@@ -91,6 +109,7 @@ class MpcController {
     wheel_.reset(last_command_);
     last_accel_ = Scalar(0);
     motion_.reset();
+    disturbance_.forget_prediction();  // the vehicle may have been moved
     forget_plan();
   }
 
@@ -119,7 +138,8 @@ class MpcController {
       throw std::invalid_argument("MpcController::set_path: the path is empty");
     path_ = path;
     projector_.set_path(path_);
-    planner_.set_path(path_);  // its own projector must see the new path's pieces too
+    planner_.set_path(path_);          // its own projector must see the new path's pieces too
+    disturbance_.forget_prediction();  // predicted on the old path
     forget_plan();
   }
 
@@ -212,6 +232,14 @@ class MpcController {
   // The stages of step(), in the order of docs/formulation.md §15.
   void begin_step();
   bool estimate_state(const Measurement<Scalar>& m);
+  void estimate_disturbance(Scalar speed);
+  bool estimating() const { return settings_.disturbance.enabled; }
+  // The road wheels' angle for the actuator's angle w: w plus the estimated steering offset
+  // (docs/formulation.md §20); w itself with the estimator off, bit for bit.
+  Scalar road_wheel(Scalar w) const {
+    return estimating() ? w + disturbance_.estimate().steer_offset : w;
+  }
+  void predict_disturbance(Scalar acting);
   StageMotion<Scalar> stage_motion(Index k) const;
   bool usable_input(const Pose2<Scalar>& pose, Scalar speed) const;
   bool project(const Pose2<Scalar>& pose);
@@ -241,6 +269,7 @@ class MpcController {
   SpatialBicycle<Scalar> model_;
   WheelAngleEstimator<Scalar> wheel_;
   LateralMotionEstimator<Scalar> motion_;
+  DisturbanceEstimator<Scalar> disturbance_;
   FrenetProjector<Scalar> projector_;
   CorridorPlanner<Scalar> planner_;
   BodyCorridor<Scalar> body_;
@@ -284,6 +313,7 @@ MpcController<Scalar>::MpcController(const VehicleParameters<Scalar>& vehicle,
       // one (docs/formulation.md §5, §9, §18).
       model_(vehicle_, settings_.model, settings_.dynamic_blend_speed),
       wheel_(vehicle_, settings_.sample_time, model_.models_actuator()),
+      disturbance_(settings_.disturbance, settings_.sample_time),
       projector_(path_, settings.projection),
       planner_(path_, settings.corridor, corridor_inflation(), settings.max_obstacles),
       body_(vehicle_, settings.body_points_per_side, settings.discretisation),
@@ -337,6 +367,7 @@ const StepResult<Scalar>& MpcController<Scalar>::step(const Measurement<Scalar>&
   }
   if (!project(pose)) return hold(ControllerStatus::projection_failed, t0);
   speed_ = speed;
+  if (estimating()) estimate_disturbance(speed);
   const Scalar ds = longitudinal_ ? settings_.stage_length() : speed * settings_.sample_time;
   r.ds = ds;
   if (!predict_start(r.frenet, speed)) return hold(ControllerStatus::invalid_input, t0);
@@ -365,6 +396,7 @@ void MpcController<Scalar>::begin_step() {
   r.time_project_linearise_us = r.time_condense_us = r.time_solve_us = 0;
   r.qp_status = QpStatus::invalid_input;
   r.motion = longitudinal_ ? MotionStatus::driving : MotionStatus::constant_speed;
+  r.disturbance_status = estimating() ? DisturbanceStatus::frozen : DisturbanceStatus::off;
   if (speed_planner_) speed_planner_->begin_step();
 }
 
@@ -378,8 +410,8 @@ bool MpcController<Scalar>::estimate_state(const Measurement<Scalar>& m) {
       wheel_.update(m.wheel_angle ? *m.wheel_angle : Scalar(0), m.wheel_angle.has_value());
   r.wheel_angle = wheel_.angle();  // the estimate when the measurement is unusable
   const Scalar v = std::isfinite(m.speed) ? m.speed : Scalar(0);
-  const LateralMotion<Scalar> kinematic{Scalar(0),
-                                        v * std::tan(r.wheel_angle) / vehicle_.wheelbase};
+  const LateralMotion<Scalar> kinematic{
+      Scalar(0), v * std::tan(road_wheel(r.wheel_angle)) / vehicle_.wheelbase};
   const bool motion_ok = motion_.update(m.lateral_velocity, m.yaw_rate, kinematic);
   r.lateral_motion = motion_.motion();
   return wheel_ok && motion_ok;
@@ -414,7 +446,7 @@ template <typename Scalar>
 bool MpcController<Scalar>::predict_start(const FrenetState<Scalar>& measured, Scalar speed) {
   FrenetVector q(measured.s, measured.e_y, measured.e_psi);
   const auto curvature = [this](Scalar s) { return path_.curvature(s); };
-  Scalar wheel = wheel_.angle();
+  Scalar wheel = road_wheel(wheel_.angle());
   LateralMotion<Scalar> motion = motion_.motion();
   const Scalar v = model_.dynamic() ? std::max(speed, settings_.min_speed) : speed;
   for (Index j = 0; j < delay_buffer_.size(); ++j) {
@@ -468,15 +500,22 @@ void MpcController<Scalar>::linearise(Scalar ds) {
   } else {
     linearise_fixed(model_, kappa_, ds, speed, settings_.discretisation, sequence_);
   }
+  if (estimating())
+    add_disturbance(disturbance_.estimate(), ds, settings_.discretisation, sequence_);
   if (longitudinal_) append_energy_state(sequence_, ds, full_sequence_);
   for (Index k = 0; k < n; ++k) {
-    if (model_.dynamic()) {
-      // The dynamic model's steady state at the stage (§18): its understeering steering and the
-      // rear axle's crab angle are the references of Q4 and Q2.
+    if (model_.dynamic() || estimating()) {
+      // The model's steady state at the stage: the dynamic model's understeering steering and
+      // the rear axle's crab angle (§18), against the estimated disturbances (§20, Eq. (20.4)),
+      // are the references of Q4 and Q2.
       LateralMotion<Scalar> motion;
       Scalar e_psi;
-      const Scalar delta = model_.steady_state(kappa_(k), stage_motion(k).speed, motion, &e_psi);
-      stage_.steer_reference(k) = settings_.steer_reference_from_curvature ? delta : Scalar(0);
+      const Scalar v = stage_motion(k).speed;
+      const Scalar delta = estimating()
+                               ? model_.disturbed_steady_state(kappa_(k), v, motion, &e_psi)
+                               : model_.steady_state(kappa_(k), v, motion, &e_psi);
+      const Scalar straight = estimating() ? -disturbance_.estimate().steer_offset : Scalar(0);
+      stage_.steer_reference(k) = settings_.steer_reference_from_curvature ? delta : straight;
       stage_.e_psi_reference(k) = e_psi;
       continue;
     }
@@ -688,10 +727,14 @@ void MpcController<Scalar>::fill_prediction() {
     const Scalar s = s0 + Scalar(k + 1) * r.ds;
     r.predicted_s(k) = s;
     r.predicted_frenet.col(k) << states(0, k), states(1, k), states(steer, k);
-    r.predicted_wheel_angle(k) = states(wheel_row_, k);
+    // With the lag the state is the road wheels' angle; the actuator's is reported (§20).
+    const Scalar wheel = states(wheel_row_, k);
+    const bool lagged = model_.models_actuator() && estimating();
+    r.predicted_wheel_angle(k) = lagged ? wheel - disturbance_.estimate().steer_offset : wheel;
     const Scalar v =
         speed_planner_ ? std::sqrt(Scalar(2) * std::max(states(steer - 1, k), Scalar(0))) : speed_;
-    const LateralMotion<Scalar> motion = model_.motion_of(states.col(k), states(wheel_row_, k), v);
+    const LateralMotion<Scalar> motion =
+        model_.motion_of(states.col(k), lagged ? wheel : road_wheel(wheel), v);
     r.predicted_lateral_velocity(k) = motion.lateral_velocity;
     r.predicted_yaw_rate(k) = motion.yaw_rate;
     const Pose2<Scalar> p =
@@ -755,8 +798,67 @@ const StepResult<Scalar>& MpcController<Scalar>::command(Scalar du, Scalar accel
     delay_buffer_(delay_buffer_.size() - 1) = u;
   }
   wheel_.acting(acting);
+  if (estimating()) {
+    if (usable(status) && speed_ >= settings_.disturbance.min_speed)
+      predict_disturbance(acting);
+    else
+      disturbance_.forget_prediction();  // frozen at the next measurement
+  }
   r.time_total_us = micros(Clock::now() - t0);
   return r;
+}
+
+// The disturbances at this measurement (docs/formulation.md §20): the filter's update from the
+// measured pose, into the result and the model's time-domain dynamics.
+template <typename Scalar>
+void MpcController<Scalar>::estimate_disturbance(Scalar speed) {
+  StepResult<Scalar>& r = result_;
+  r.disturbance_status = disturbance_.update(r.frenet.e_y, r.frenet.e_psi, speed);
+  r.disturbance = disturbance_.estimate();
+  model_.set_disturbance(r.disturbance);
+}
+
+// The filter's prediction for the next measurement (docs/formulation.md §20, Eq. (20.5)): the
+// pose one sample time on with `acting` at the actuator, by the delay predictor's dynamics, from
+// the filter's pose and disturbances (its Jacobian perturbs them).
+template <typename Scalar>
+void MpcController<Scalar>::predict_disturbance(Scalar acting) {
+  using Filter = DisturbanceEstimator<Scalar>;
+  const Scalar s = result_.frenet.s;
+  const Scalar v = model_.dynamic() ? std::max(speed_, settings_.min_speed) : speed_;
+  const auto curvature = [this](Scalar at) { return path_.curvature(at); };
+  const Disturbance<Scalar> estimate = disturbance_.estimate();
+  const Scalar wheel0 = wheel_.angle();
+  const LateralMotion<Scalar> motion0 = motion_.motion();
+  disturbance_.predict([&](const typename Filter::Vector4& z) {
+    model_.set_disturbance(Disturbance<Scalar>{z(2), z(3)});
+    Scalar wheel = wheel0 + z(2);
+    LateralMotion<Scalar> motion = motion0;
+    const FrenetVector q =
+        model_.act_for(FrenetVector(s, z(0), z(1)), wheel, motion, acting, vehicle_.max_steer_rate,
+                       v, settings_.sample_time, curvature, last_accel_);
+    return typename Filter::Vector2(q(1), q(2));
+  });
+  model_.set_disturbance(estimate);
+}
+
+template <typename Scalar>
+void MpcController<Scalar>::set_disturbance(const Disturbance<Scalar>& d) {
+  const DisturbanceSettings<Scalar>& ds = settings_.disturbance;
+  if (!ds.enabled)
+    throw std::invalid_argument(
+        "MpcController::set_disturbance: the estimator is off (settings.disturbance.enabled)");
+  const auto check = [](Scalar value, Scalar bound, const char* name) {
+    if (!(std::abs(value) <= bound))
+      throw std::invalid_argument(std::string("MpcController::set_disturbance: ") + name +
+                                  " must be finite and within +/- " +
+                                  detail::format_number(double(bound)) + ", got " +
+                                  detail::format_number(double(value)));
+  };
+  check(d.steer_offset, ds.max_steer_offset, "steer_offset");
+  check(d.lateral_drift, ds.max_lateral_drift, "lateral_drift");
+  disturbance_.set(d);
+  model_.set_disturbance(d);
 }
 
 }  // namespace pathmpc

@@ -43,6 +43,11 @@ struct ControllerConstants {
   /// warm-started step needs at Np = 25, and room for a cold start at Np = 100 to finish (a
   /// starved solve keeps its working set, so the next step continues where it stopped).
   static constexpr int qp_max_iterations = 500;
+  /// The disturbance estimator rejects a measurement whose normalised innovation squared exceeds
+  /// this (a 5-sigma jump of the pose: a chi-square with 2 degrees of freedom exceeds it with
+  /// probability 4e-6), e.g. a relocalisation, which no constant disturbance explains
+  /// (docs/formulation.md §20).
+  static constexpr double disturbance_gate = 25;
 };
 
 /// Longitudinal control: the acceleration as a second input of the same QP (docs/formulation.md
@@ -114,15 +119,15 @@ struct DisturbanceSettings {
   bool enabled{false};  ///< estimate the disturbances and predict with them
   /// [rad/s] the standard deviation of the steering offset's change over one second (the random
   /// walk the filter allows it: larger follows a change sooner, with more noise)
-  Scalar steer_offset_rate{Scalar(0.01)};
+  Scalar steer_offset_rate{Scalar(0.003)};
   /// [rad/s] as steer_offset_rate, for the lateral drift
-  Scalar lateral_drift_rate{Scalar(0.01)};
+  Scalar lateral_drift_rate{Scalar(0.003)};
   /// [m] the standard deviation of the measured lateral offset e_y (the pose's position noise)
   Scalar position_noise{Scalar(0.01)};
   /// [rad] the standard deviation of the measured heading error e_psi (the pose's yaw noise)
   Scalar heading_noise{Scalar(0.01)};
   /// [rad] the steering offset's bound: an estimate beyond it is clamped (and reported)
-  Scalar max_steer_offset{Scalar(0.07)};
+  Scalar max_steer_offset{Scalar(0.1)};
   /// [rad] the lateral drift's bound: an estimate beyond it is clamped (and reported)
   Scalar max_lateral_drift{Scalar(0.1)};
   /// [m/s] below this speed the estimate is frozen: the pose then hardly depends on the

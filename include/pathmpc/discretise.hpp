@@ -450,6 +450,27 @@ void linearise_moving(const SpatialBicycle<Scalar>& model, const VectorX<Scalar>
   }
 }
 
+/// Adds the constant disturbances' effect to the stage models' affine terms, linearly
+/// (docs/formulation.md §20, Eq. (20.3)): c_k += B_k d_delta + Gamma_k d_y. The steering offset
+/// acts as a shift of the command, so its column is the command's own B_k, exact for either
+/// discretisation; the lateral drift adds d_y to e_y's spatial rate, Gamma_k = ds e_1 (Euler) or
+/// ds (I + A_k) e_1 / 2 (exact: the trapezoid rule for the hold's integral of exp(Jx s) e_1,
+/// within O(ds^3)). `seq` holds the lateral stages (one input, the steering command).
+template <typename Scalar>
+void add_disturbance(const Disturbance<Scalar>& d, Scalar ds, Discretisation method,
+                     LinearModelSequence<Scalar>& seq) {
+  const Index nx = seq.num_states();
+  for (std::size_t i = 0; i < seq.A.size(); ++i) {
+    ModelVector<Scalar>& c = seq.c[i];
+    for (Index r = 0; r < nx; ++r) {
+      const Scalar drift = method == Discretisation::euler
+                               ? (r == 0 ? ds : Scalar(0))
+                               : ds * (Scalar(r == 0 ? 1 : 0) + seq.A[i](r, 0)) / Scalar(2);
+      c(r) += seq.B[i](r, 0) * d.steer_offset + drift * d.lateral_drift;
+    }
+  }
+}
+
 /// The lateral stage models `lateral` (nx states, the steering command) extended by the
 /// longitudinal state E = v^2/2 [m^2/s^2] and the acceleration a [m/s^2] as a second input, into
 /// `out` (N stages of nx + 1 states and 2 inputs; allocation-free when sized so already):

@@ -11,6 +11,7 @@
 /// states (§18, single_track_model.hpp).
 
 #include <pathmpc/bicycle.hpp>
+#include <pathmpc/disturbance.hpp>
 #include <pathmpc/single_track_model.hpp>
 
 #include <optional>
@@ -138,6 +139,7 @@ class SpatialBicycle {
   Eigen::Matrix<Scalar, 3, 1> act_for(const Eigen::Matrix<Scalar, 3, 1>& state, Scalar& wheel,
                                       Scalar command, Scalar max_rate, Scalar v, Scalar duration,
                                       const CurvatureAt& curvature) const {
+    command += disturbance_.steer_offset;  // §20: the offset acts as a shift of the command
     if (models_actuator())
       return integrate_time(state, wheel, command, max_rate, v, duration, curvature);
     return integrate_time(state, command, v, duration, curvature);
@@ -153,6 +155,7 @@ class SpatialBicycle {
                                       const CurvatureAt& curvature,
                                       Scalar accel = Scalar(0)) const {
     if (!dynamic()) return act_for(state, wheel, command, max_rate, v, duration, curvature);
+    command += disturbance_.steer_offset;  // §20: the offset acts as a shift of the command
     const int substeps = 4;
     const Scalar h = duration / Scalar(substeps);
     Eigen::Matrix<Scalar, 5, 1> y;
@@ -182,7 +185,8 @@ class SpatialBicycle {
     const Scalar cp = std::cos(y(2)), sp = std::sin(y(2));
     const Scalar sdot = (v * cp - y(3) * sp) / (Scalar(1) - kappa * y(1));
     Eigen::Matrix<Scalar, 5, 1> d;
-    d << sdot, v * sp + y(3) * cp, rt.heading_rate - kappa * sdot, rt.lateral_accel, rt.yaw_accel;
+    d << sdot, v * sp + y(3) * cp + disturbance_.lateral_drift * sdot,
+        rt.heading_rate - kappa * sdot, rt.lateral_accel, rt.yaw_accel;
     return d;
   }
 
@@ -272,6 +276,32 @@ class SpatialBicycle {
   /// The dynamic model's tyre and blend part; @pre dynamic().
   const SingleTrackDynamics<Scalar>& dynamics() const { return *dynamics_; }
 
+  /// The constant disturbances the time-domain dynamics act with (docs/formulation.md §20,
+  /// Eq. (20.1)): time_derivative(), time_derivative_dynamic(), act_for() and integrate_time()
+  /// steer at the command plus d.steer_offset and let e_y grow by d.lateral_drift per metre of
+  /// path more; disturbed_steady_state() holds the path against them. The spatial model() and
+  /// steady_state() stay the undisturbed ones the QP's stages are linearised about: there the
+  /// disturbance enters linearly (add_disturbance(), discretise.hpp; §20, Eq. (20.3)).
+  void set_disturbance(const Disturbance<Scalar>& d) { disturbance_ = d; }
+  /// The disturbances set by set_disturbance() (zero at construction).
+  const Disturbance<Scalar>& disturbance() const { return disturbance_; }
+
+  /// The steady state on a path of curvature kappa at speed v against the disturbances
+  /// (docs/formulation.md §20, Eq. (20.4)): the heading error that cancels the lateral drift,
+  /// e_psi = e_psi_0 - atan(d_y) (e_psi_0: the undisturbed model's, 0 or the crab angle), where
+  /// the path turns at kappa cos(atan(d_y)) per metre of the vehicle's travel; returns the
+  /// command, the wheel angle there less the steering offset. `motion` and `e_psi` as
+  /// steady_state(). With zero disturbances this is steady_state().
+  Scalar disturbed_steady_state(Scalar kappa, Scalar v, LateralMotion<Scalar>& motion,
+                                Scalar* e_psi = nullptr) const {
+    const Scalar d_y = disturbance_.lateral_drift;
+    const Scalar turn = kappa / std::sqrt(Scalar(1) + d_y * d_y);  // kappa cos(atan(d_y))
+    Scalar heading;
+    const Scalar wheel = steady_state(turn, v, motion, &heading);
+    if (e_psi != nullptr) *e_psi = heading - std::atan(d_y);
+    return wheel - disturbance_.steer_offset;
+  }
+
   /// Spatial dynamics dx/ds = f(x, delta; kappa):
   ///   e_y'   = (1 - kappa e_y) tan(e_psi)
   ///   e_psi' = (1 - kappa e_y) tan(delta) / (l cos(e_psi)) - kappa
@@ -313,7 +343,8 @@ class SpatialBicycle {
                                               Scalar delta, Scalar v, Scalar kappa) const {
     const Scalar sdot = v * std::cos(state(2)) / (Scalar(1) - kappa * state(1));
     Eigen::Matrix<Scalar, 3, 1> d;
-    d << sdot, v * std::sin(state(2)), v * std::tan(delta) / l_ - kappa * sdot;
+    d << sdot, v * std::sin(state(2)) + disturbance_.lateral_drift * sdot,
+        v * std::tan(delta) / l_ - kappa * sdot;
     return d;
   }
 
@@ -450,6 +481,7 @@ class SpatialBicycle {
   Scalar l_;
   Scalar tau_{0};
   std::optional<SingleTrackDynamics<Scalar>> dynamics_;  // the dynamic model's tyres and blend
+  Disturbance<Scalar> disturbance_{};                    // of the time-domain dynamics (§20)
 };
 
 }  // namespace pathmpc

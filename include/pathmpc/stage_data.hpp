@@ -30,9 +30,9 @@ struct StageData {
   /// eref_k [m] that Q1 (and the terminal weight) measures e_y,k+1 against: 0 (the path), or
   /// where an obstacle ahead will need the vehicle (the controller's preview, formulation §12)
   VectorX<Scalar> e_y_reference;
-  /// [rad] what Q2 measures e_psi,k+1 against with the dynamic model: its steady state's heading
-  /// error on the path (the rear axle's crab angle, formulation §18); the kinematic model's is 0
-  /// and its condensing does not read this
+  /// [rad] what Q2 measures e_psi,k+1 against: the model's steady heading error on the path (0
+  /// for the kinematic model; the rear axle's crab angle with the dynamic model, formulation §18;
+  /// less atan(d_y) against an estimated lateral drift, §20)
   VectorX<Scalar> e_psi_reference;
   Scalar max_steer{Scalar(30) * pi<Scalar>() / Scalar(180)};  ///< u_max [rad], soft
   Scalar max_steer_increment{pi<Scalar>() / Scalar(60)};      ///< du_max [rad] per step, hard

@@ -6,6 +6,7 @@
 /// longitudinal plan does (MotionStatus) and everything step() reports (StepResult).
 
 #include <pathmpc/common.hpp>
+#include <pathmpc/disturbance.hpp>
 #include <pathmpc/frenet.hpp>
 #include <pathmpc/qp/result.hpp>
 #include <pathmpc/single_track_model.hpp>
@@ -135,6 +136,12 @@ struct StepResult {
   /// estimate (the dynamic model: the previous step's prediction one sample on; the kinematic
   /// model: v_y = 0 and r = v tan(wheel_angle) / l); docs/formulation.md §18, "Measurements"
   LateralMotion<Scalar> lateral_motion{};
+  /// The disturbances this step predicted with (docs/formulation.md §20): the estimate after
+  /// this measurement's update, within DisturbanceSettings' bounds; zero with the estimator off
+  Disturbance<Scalar> disturbance{};
+  /// What the estimator did at this step: off, updated, frozen, rejected, or clamped (an
+  /// estimate beyond its bound was clamped to it)
+  DisturbanceStatus disturbance_status{DisturbanceStatus::off};
   /// N [m/s]: the predicted lateral velocity of the rear-axle centre at s_0 + (k+1) ds (0 with
   /// the kinematic model)
   VectorX<Scalar> predicted_lateral_velocity;

@@ -39,6 +39,21 @@ std::vector<Obstacle<Real>> obstacles_from(const py::handle& h) {
 }
 
 void bind_step_result(py::module_& m) {
+  using D = Disturbance<Real>;
+  py::class_<D>(m, "Disturbance",
+                "The constant disturbances of the lateral dynamics (formulation §20).")
+      .def(py::init([](Real steer_offset, Real lateral_drift) {
+             return D{steer_offset, lateral_drift};
+           }),
+           "steer_offset"_a = 0.0, "lateral_drift"_a = 0.0)
+      .def_readwrite("steer_offset", &D::steer_offset,
+                     "[rad] the road wheels steer at the wheel angle plus this")
+      .def_readwrite("lateral_drift", &D::lateral_drift,
+                     "[rad] e_y grows by this per metre of path beyond the model's rate")
+      .def("__repr__", [](const D& d) {
+        return "Disturbance(steer_offset=" + std::to_string(d.steer_offset) +
+               ", lateral_drift=" + std::to_string(d.lateral_drift) + ")";
+      });
   // Arrays are read-only views into the result object (no copies); step() returns a new result
   // object each time, so a result kept from an earlier step does not change.
   py::class_<Result>(m, "StepResult", "Output of one MpcController.step().")
@@ -70,6 +85,9 @@ void bind_step_result(py::module_& m) {
       .def_property_readonly(
           "yaw_rate", [](const Result& r) { return r.lateral_motion.yaw_rate; },
           "[rad/s] the yaw rate at the measurement (measured or estimated)")
+      .def_readonly("disturbance", &Result::disturbance,
+                    "the disturbances this step predicted with (Disturbance)")
+      .def_readonly("disturbance_status", &Result::disturbance_status)
       .def_readonly("predicted_lateral_velocity", &Result::predicted_lateral_velocity, "(N,) [m/s]")
       .def_readonly("predicted_yaw_rate", &Result::predicted_yaw_rate, "(N,) [rad/s]")
       .def_readonly("predicted_world", &Result::predicted_world, "(3, N): x, y, yaw")
@@ -205,6 +223,29 @@ void bind_mpc_controller(py::module_& m) {
                                c.require_idle("MpcController");
                                return c.obstacle_intervals();
                              })
+      .def_property_readonly(
+          "disturbance",
+          [](const Controller& c) {
+            c.require_idle("MpcController");
+            return c.disturbance();
+          },
+          "The disturbance estimate (Disturbance; zero with the estimator off).")
+      .def(
+          "set_disturbance",
+          [](Controller& c, const Disturbance<Real>& d) {
+            c.require_idle("MpcController");
+            c.set_disturbance(d);  // std::invalid_argument becomes ValueError
+          },
+          "disturbance"_a,
+          "Sets the disturbance estimate (e.g. saved from an earlier drive). Raises ValueError "
+          "when the estimator is off or a value is beyond its bound.")
+      .def(
+          "reset_disturbance",
+          [](Controller& c) {
+            c.require_idle("MpcController");
+            c.reset_disturbance();
+          },
+          "The disturbance estimate becomes zero.")
       .def_property_readonly(
           "last_qp",
           [](const Controller& c) {

@@ -50,6 +50,11 @@ void bind_enums(py::module_& m) {
       .value("stopping", MotionStatus::stopping)
       .value("stopped", MotionStatus::stopped);
   strict_enum(e_motionstatus);
+  py::enum_<DisturbanceStatus> e_disturbancestatus(m, "DisturbanceStatus",
+                                                   "What the disturbance estimator did at a step.");
+  for (const DisturbanceStatus s : EnumValues<DisturbanceStatus>::values)
+    e_disturbancestatus.value(to_string(s), s);
+  strict_enum(e_disturbancestatus);
   py::enum_<ProjectionStatus> e_projectionstatus(m, "ProjectionStatus",
                                                  "Outcome of a projection onto the path.");
   e_projectionstatus.value("ok", ProjectionStatus::ok)

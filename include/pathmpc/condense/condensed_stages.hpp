@@ -312,7 +312,7 @@ void CondensedStages<Scalar, NX, NU>::build_vectors(const VecA& xa0, const Stage
   // scalars in the loop would also wait for its stores).
   reference_.row(0).tail(n) = data.e_y_reference.transpose();
   reference_.row(kSteer).tail(n) = data.steer_reference.transpose();
-  if constexpr (kLateralStates >= 4) reference_.row(1).tail(n) = data.e_psi_reference.transpose();
+  reference_.row(1).tail(n) = data.e_psi_reference.transpose();
   if constexpr (kLongitudinal) reference_.row(kEnergy).tail(n) = data.energy_reference.transpose();
   for (Index m = n; m >= 1; --m) {
     const VecA d = free_.col(m) - reference_.col(m);
