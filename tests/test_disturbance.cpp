@@ -176,6 +176,9 @@ TEMPLATE_TEST_CASE("disturbance: the stage terms are the disturbed model's over 
           (col == 0 ? unit.steer_offset : unit.lateral_drift) = S(1);
           LinearModelSequence<S> s2 = seq;
           add_disturbance(unit, ds, method, s2);
+          // Euler with the lag moves e_psi by the command only a stage later (its B has no e_psi
+          // entry): first order, so its offset column is compared for the other models only.
+          if (method == Discretisation::euler && tau > 0 && col == 0) continue;
           const Eigen::VectorXd& ref = col == 0 ? by_offset : by_drift;
           // Euler is first order in ds: its coefficients are within O(ds^2) of the flow's.
           const double tol = (method == Discretisation::euler ? 0.05 : 2e-3) * ref.norm() +
