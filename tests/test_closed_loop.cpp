@@ -419,3 +419,111 @@ TEST_CASE("run_closed_loop: laps, time limit, leaving the road, progress, CSV",
                       Catch::Contains("SimulationSettings.road_left"));
   }
 }
+
+namespace {
+
+// The steady lateral offset e* that a steering offset b leaves (docs/formulation.md §8-§10,
+// transcribed here independently of Condenser): on a straight path the plant holds its heading
+// only with the road wheels at 0, i.e. the command at u = -b. The loop is at rest when the
+// unconstrained optimum of the cost of §10 from xa_0 = (e*, 0, u_prev = -b) keeps the steering,
+// du_0 = 0. The model is the fixed point's Euler stage (§8: A = [1 ds; 0 1], B = [0; ds/l]),
+// u_k = u_prev + du_0 + ... + du_k, and
+//   J = sum_{k=1..N} Q1 e_y,k^2 + Q2 e_psi,k^2 + Q4 u_{k-1}^2 + R du_{k-1}^2.
+// du_0 is linear in (e_y,0, u_prev): du_0 = alpha e_y,0 + beta u_prev, so e* = beta b / alpha.
+double steady_offset_closed_form(const ControllerSettings<double>& cs, double wheelbase,
+                                 double speed, double b) {
+  const int N = cs.horizon;
+  const double ds = speed * cs.sample_time;
+  const auto& w = cs.weights;
+  // States x_k (k = 1..N) as Phi x_0 + Gam u, u = (u_0..u_{N-1}) = 1 u_prev + L du.
+  MatrixX<double> Phi = MatrixX<double>::Zero(2 * N, 2), Gam = MatrixX<double>::Zero(2 * N, N);
+  Eigen::Matrix2d A;
+  A << 1, ds, 0, 1;
+  const Eigen::Vector2d B(0, ds / wheelbase);
+  Eigen::Matrix2d Ak = Eigen::Matrix2d::Identity();
+  for (int k = 0; k < N; ++k) {
+    Ak = A * Ak;  // A^(k+1)
+    Phi.block(2 * k, 0, 2, 2) = Ak;
+    Eigen::Matrix2d Aj = Eigen::Matrix2d::Identity();
+    for (int j = k; j >= 0; --j) {  // x_{k+1} gets A^(k-j) B u_j
+      Gam.block(2 * k, j, 2, 1) = Aj * B;
+      Aj = A * Aj;
+    }
+  }
+  MatrixX<double> L = MatrixX<double>::Zero(N, N);
+  for (int i = 0; i < N; ++i)
+    for (int j = 0; j <= i; ++j) L(i, j) = 1;
+  const VectorX<double> ones = VectorX<double>::Ones(N);
+  VectorX<double> q(2 * N);
+  for (int k = 0; k < N; ++k) {
+    q(2 * k) = w.e_y + (k == N - 1 ? w.terminal_e_y : 0.0);
+    q(2 * k + 1) = w.e_psi + (k == N - 1 ? w.terminal_e_psi : 0.0);
+  }
+  const MatrixX<double> Q = q.asDiagonal();
+  const MatrixX<double> GL = Gam * L;
+  const MatrixX<double> H = GL.transpose() * Q * GL + w.steer * L.transpose() * L +
+                            w.steer_rate * MatrixX<double>::Identity(N, N);
+  // du = -H^-1 (GL' Q (Phi x0 + Gam 1 u_prev) + Q4 L' 1 u_prev)
+  auto du0 = [&](double e0, double u_prev) {
+    const VectorX<double> free = Phi * Eigen::Vector2d(e0, 0) + Gam * ones * u_prev;
+    const VectorX<double> g = GL.transpose() * Q * free + w.steer * L.transpose() * ones * u_prev;
+    return VectorX<double>(-H.ldlt().solve(g))(0);
+  };
+  const double alpha = du0(1, 0), beta = du0(0, 1);
+  return beta * b / alpha;
+}
+
+// The closed loop on a straight at `speed` with the plant's steering offset b (the controller's
+// defaults, no estimator): the true e_y of the last rows of a 30 s run.
+template <typename S>
+std::vector<double> steady_rows(double b, double speed) {
+  MatrixX<S> wp(2, 2);
+  wp << S(-1), S(0), S(60), S(0);
+  const ReferencePath<S> path(wp);
+  ControllerSettings<S> cs;
+  MpcController<S> controller(VehicleParameters<S>{}, path, cs);
+  PlantSettings<S> ps;
+  ps.steer_offset = S(b);
+  Plant<S> plant(ps);
+  plant.reset(Pose2<S>{}, S(0));
+  controller.reset(S(0));
+  SimulationSettings<S> ss;
+  ss.speed = S(speed);
+  ss.distance = S(30 * speed);
+  ss.max_time = S(1000);
+  const SimulationLog<S> log = pathmpc::sim::run_closed_loop(controller, plant, path, ss);
+  std::vector<double> last;
+  for (std::size_t k = log.rows.size() - 20; k < log.rows.size(); ++k)
+    last.push_back(double(log.rows[k].e_y));
+  return last;
+}
+
+}  // namespace
+
+TEMPLATE_TEST_CASE("closed loop: a steering offset leaves the steady lateral offset of the cost",
+                   "[sim][closed_loop][steer_offset]", float, double) {
+  // The 1:10 car at 1 m/s on a straight, the controller's defaults (no disturbance estimator):
+  // the steady e_y against the closed form above, its sign (the car rests on the side the
+  // offset steers to, where the cost's pull back balances Q4's pull of u = -b towards 0) and
+  // its proportionality to b.
+  using S = TestType;
+  const double deg = pathmpc::pi<double>() / 180, v = 1.0;
+  const double tol = std::is_same<S, float>::value ? 2e-5 : 1e-7;
+  double e1 = 0;
+  for (const double b_deg : {1.0, 2.0, -2.0}) {
+    const double b = b_deg * deg;
+    const double expected = steady_offset_closed_form(ControllerSettings<double>{},
+                                                      VehicleParameters<double>{}.wheelbase, v, b);
+    const std::vector<double> rows = steady_rows<S>(b, v);
+    INFO("b = " << b_deg << " deg: closed form " << expected << " m, last row " << rows.back());
+    std::printf(
+        "[closed_loop] steering offset %g deg at %g m/s%s: steady e_y %.6f m (closed "
+        "form %.6f m)\n",
+        b_deg, v, std::is_same<S, float>::value ? " (float)" : "", rows.back(), expected);
+    for (const double e : rows) CHECK(e == Approx(expected).margin(tol));  // at rest
+    CHECK((expected > 0) == (b > 0));
+    if (b_deg == 1.0) e1 = rows.back();
+    if (b_deg == 2.0) CHECK(rows.back() == Approx(2 * e1).epsilon(1e-3));
+    if (b_deg == -2.0) CHECK(rows.back() == Approx(-2 * e1).epsilon(1e-3));
+  }
+}

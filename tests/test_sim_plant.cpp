@@ -303,3 +303,76 @@ TEST_CASE("plant drive(): the acceleration's first-order lag, its limits and the
   CHECK_THROWS_AS(car.drive(0.0, std::nan(""), 0.1), std::invalid_argument);
   CHECK_THROWS_AS(car.reset(Pose2<double>{0, 0, 0}, 0.0, -1.0), std::invalid_argument);
 }
+
+TEMPLATE_TEST_CASE("plant steering offset: a zero command drives the circle of the offset",
+                   "[sim][plant]", float, double) {
+  // The road wheels stand at the actuator's angle + b: with the actuator at 0 the kinematic
+  // bicycle drives the circle of radius l / tan(b), while steering() reports 0.
+  using S = TestType;
+  PlantSettings<S> ps;
+  ps.steer_offset = S(2 * kPi / 180);
+  Plant<S> plant(ps);
+  plant.reset(Pose2<S>{}, S(0));
+  const double l = static_cast<double>(ps.vehicle.wheelbase);
+  const double b = static_cast<double>(ps.steer_offset);
+  const double R = l / std::tan(b), v = 1.0, dt = 0.05;
+  for (int k = 1; k <= 100; ++k) {
+    plant.step(S(0), S(v), S(dt));
+    const double yaw = v * k * dt / R;  // the centre is R to the left of the start
+    const double tol = std::is_same<S, float>::value ? 2e-4 : 1e-10;
+    INFO("k = " << k);
+    CHECK(static_cast<double>(plant.true_pose().x) == Approx(R * std::sin(yaw)).margin(tol));
+    CHECK(static_cast<double>(plant.true_pose().y) == Approx(R - R * std::cos(yaw)).margin(tol));
+    CHECK(plant.steering() == S(0));
+    CHECK(static_cast<double>(plant.road_wheel_angle()) == Approx(b));
+    CHECK(static_cast<double>(plant.yaw_rate()) == Approx(v * std::tan(b) / l));
+  }
+}
+
+TEST_CASE("plant steering offset: the motion of a plant whose command is shifted by the offset",
+          "[sim][plant]") {
+  // Independent check: a plant with offset b under commands c_k moves exactly as a plant without
+  // offset under c_k + b started at the wheel angle + b (within the limits, where the
+  // saturation does not act), for both vehicle models, with and without the lag.
+  using pathmpc::sim::PlantModel;
+  const double b = -0.035;
+  for (const PlantModel model : {PlantModel::kinematic, PlantModel::single_track}) {
+    for (const double tau : {0.0, 0.08}) {
+      INFO("model " << pathmpc::sim::to_string(model) << ", tau " << tau);
+      PlantSettings<double> with, without;
+      with.model = without.model = model;
+      with.vehicle.steer_time_constant = without.vehicle.steer_time_constant = tau;
+      with.steer_offset = b;
+      Plant<double> a(with), c(without);
+      const double start = 0.1, v = 2.0;
+      a.reset(Pose2<double>{0.5, -1.0, 0.3}, start, v);
+      c.reset(Pose2<double>{0.5, -1.0, 0.3}, start + b, v);
+      for (int k = 0; k < 200; ++k) {
+        const double command = 0.3 * std::sin(0.05 * k);  // within +-(30 deg - |b|)
+        a.step(command, v, 0.05);
+        c.step(command + b, v, 0.05);
+        INFO("k = " << k);
+        REQUIRE(a.true_pose().x == Approx(c.true_pose().x).margin(1e-9));
+        REQUIRE(a.true_pose().y == Approx(c.true_pose().y).margin(1e-9));
+        REQUIRE(a.true_pose().yaw == Approx(c.true_pose().yaw).margin(1e-9));
+        REQUIRE(a.steering() + b == Approx(c.steering()).margin(1e-12));
+        REQUIRE(a.road_wheel_angle() == Approx(c.road_wheel_angle()).margin(1e-12));
+        REQUIRE(a.yaw_rate() == Approx(c.yaw_rate()).margin(1e-9));
+        REQUIRE(a.lateral_velocity() == Approx(c.lateral_velocity()).margin(1e-9));
+      }
+    }
+  }
+}
+
+TEST_CASE("plant steering offset: its bound is |b| <= 0.2 rad, named on violation",
+          "[sim][plant]") {
+  PlantSettings<double> ps;
+  ps.steer_offset = 0.2;
+  CHECK_NOTHROW(ps.validate());
+  ps.steer_offset = -0.2;
+  CHECK_NOTHROW(ps.validate());
+  for (const double bad : {0.21, -0.25, std::nan("")}) {
+    ps.steer_offset = bad;
+    CHECK_THROWS_WITH(ps.validate(), Catch::Contains("PlantSettings.steer_offset"));
+  }
+}

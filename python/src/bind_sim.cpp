@@ -74,7 +74,10 @@ void bind_plant(py::module_& m) {
                              [idle](const Plant& p) { return (idle(p), p.measured_pose()); })
       .def_property_readonly(
           "steering", [idle](const Plant& p) { return (idle(p), p.steering()); },
-          "[rad] the wheel angle")
+          "[rad] the actuator's wheel angle (what a steering sensor reports)")
+      .def_property_readonly(
+          "road_wheel_angle", [idle](const Plant& p) { return (idle(p), p.road_wheel_angle()); },
+          "[rad] the road wheels' angle: steering + PlantSettings.steer_offset")
       .def_property_readonly("applied_command",
                              [idle](const Plant& p) { return (idle(p), p.applied_command()); })
       .def_property_readonly(

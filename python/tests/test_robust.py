@@ -224,6 +224,7 @@ def plant_calls(p):
         "measured_pose": lambda: p.measured_pose,
         "substep_poses": lambda: p.substep_poses,
         "steering": lambda: p.steering,
+        "road_wheel_angle": lambda: p.road_wheel_angle,
         "applied_command": lambda: p.applied_command,
         "speed": lambda: p.speed,
         "measured_speed": lambda: p.measured_speed,

@@ -241,6 +241,7 @@ SimulationLog<Scalar> run_closed_loop(MpcController<Scalar>& controller, Plant<S
   log.path_length = lap;
   log.closed_path = closed;
   log.single_track_plant = plant.settings().model == PlantModel::single_track;
+  log.steer_offset = plant.settings().steer_offset;
 
   FrenetProjector<Scalar> projector(path, controller.settings().projection);
   const ProjectionResult<Scalar> first = projector.project(plant.true_pose());

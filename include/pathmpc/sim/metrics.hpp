@@ -169,6 +169,9 @@ struct SimulationLog {
   /// The plant was the single-track model: write_csv() adds the yaw rate, lateral velocity and
   /// grip usage columns, and the lateral acceleration metrics use v r
   bool single_track_plant{false};
+  /// [rad] the plant's steering offset (PlantSettings::steer_offset): the road wheels stood at
+  /// steering_actual + this, which the kinematic plant's lateral acceleration metrics use
+  Scalar steer_offset{0};
 
   /// Writes a header line and one comma-separated line per row (full precision).
   void write_csv(std::ostream& os) const {
@@ -785,7 +788,11 @@ void add_motion_metrics(const SimulationLog<Scalar>& log,
     const Scalar v = k + 1 < rows.size() ? rows[k + 1].speed : rows[k].speed;
     const Scalar lat = log.single_track_plant
                            ? v * rows[k].yaw_rate
-                           : v * v * std::tan(rows[k].steering_actual) / vehicle.wheelbase;
+                           : v * v *
+                                 std::tan(log.steer_offset != Scalar(0)
+                                              ? rows[k].steering_actual + log.steer_offset
+                                              : rows[k].steering_actual) /
+                                 vehicle.wheelbase;
     m.peak_grip_usage = std::max(m.peak_grip_usage, rows[k].grip_usage);
     m.peak_lat_accel_m_s2 = std::max(m.peak_lat_accel_m_s2, std::abs(lat));
     if (k > 0) {

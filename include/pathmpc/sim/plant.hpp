@@ -41,6 +41,13 @@
 /// O(h^2 (|dv_y/dt| + reach |dr/dt|)) over an internal step of h: with the default h = Ts / 10
 /// (5 ms at Ts = 0.05 s) well below a millimetre for the cars of tuning.md, "Tyres".
 ///
+/// Steering offset (PlantSettings::steer_offset, b): the road wheels stand at the actuator's
+/// angle plus b, as with a steering sensor whose zero is off or a misaligned steering linkage.
+/// The vehicle model (the kinematic bicycle's arcs, the single-track model's tyres) moves with
+/// the road-wheel angle delta + b, while steering() (the wheel angle a sensor reports, and the
+/// controller's measured wheel angle) is the actuator's delta; the saturation and the rate limit
+/// act on delta. b = 0 (the default) leaves every result as it was, bit for bit.
+///
 /// Further measurements: yaw_rate() and lateral_velocity() (of the rear-axle centre, in the body
 /// frame), and grip_usage(), the largest share |F_y| / (mu F_z) of an axle's grip used over the
 /// last sample; the kinematic model reports its own (v tan(delta) / l, 0, and the grip the
@@ -134,6 +141,9 @@ struct PlantSettings {
   /// [m/s] standard deviation of the measured lateral velocity's noise, drawn after the yaw
   /// rate's
   Scalar noise_lateral_velocity{Scalar(0)};
+  /// b [rad] the steering offset: the road wheels stand at the actuator's angle + b (file
+  /// comment); |b| <= 0.2
+  Scalar steer_offset{Scalar(0)};
 
   /// The most RK4 internal steps one step() may take (limits::max_plant_internal_steps, 1e5:
   /// about 50 ms): dt / internal_step beyond this is a setting error (1e-12 s against Ts = 0.05 s
@@ -193,7 +203,12 @@ struct PlantSettings {
         setting("noise_lateral_velocity", &P::noise_lateral_velocity, Unit::metre_per_second,
                 Rule::non_negative(),
                 "the standard deviation of the measured lateral velocity of the rear-axle "
-                "centre"));
+                "centre"),
+        setting("steer_offset", &P::steer_offset, Unit::radian,
+                Rule().finite().at_least(-0.2).at_most(0.2),
+                "the steering offset: the road wheels stand at the actuator's angle plus this "
+                "(a steering sensor's zero or the alignment off); the measured wheel angle is the "
+                "actuator's"));
   }
 
   /// Throws std::invalid_argument (SettingError) naming the first field that is out of range.
@@ -238,7 +253,7 @@ class Plant {
     time_ = Scalar(0);
     distance_ = Scalar(0);
     substeps_.clear();
-    single_track_.reset(pose_, steering_, speed_);
+    single_track_.reset(pose_, with_offset(steering_), speed_);
     grip_usage_ = Scalar(0);
     rng_.seed(settings_.seed);
     normal_.reset();
@@ -300,12 +315,14 @@ class Plant {
   /// [m/s^2] the actual acceleration now (0 at standstill when braking).
   Scalar acceleration() const { return accel_; }
   /// [rad/s] the true yaw rate now: the single-track model's r, or the kinematic bicycle's
-  /// speed() tan(steering()) / l.
+  /// speed() tan(road_wheel_angle()) / l.
   Scalar yaw_rate() const {
     return settings_.model == PlantModel::single_track
                ? single_track_.yaw_rate()
-               : speed_ * std::tan(steering_) / settings_.vehicle.wheelbase;
+               : speed_ * std::tan(road_wheel_angle()) / settings_.vehicle.wheelbase;
   }
+  /// [rad] the true angle of the road wheels now: steering() + steer_offset (file comment).
+  Scalar road_wheel_angle() const { return with_offset(steering_); }
   /// [m/s] the true lateral velocity of the rear-axle centre in the body frame (positive to the
   /// left): v_y - l_r r of the single-track model (conventions.md converts a centre-of-gravity
   /// one), 0 for the kinematic bicycle (no slip).
@@ -358,6 +375,7 @@ class Plant {
         delta = Scalar(0.5) * (steering_ + next);
         steering_ = next;
       }
+      delta = with_offset(delta);  // the road wheels' angle moves the vehicle (file comment)
       const Scalar v0 = speed_;
       if (longitudinal) accelerate(accel_target, h);
       if (single_track) {
@@ -395,7 +413,8 @@ class Plant {
   const Pose2<Scalar>& true_pose() const { return pose_; }
   /// The noisy measurement of the pose drawn after the last reset() or step().
   const Pose2<Scalar>& measured_pose() const { return measured_; }
-  /// [rad] the actual wheel angle now.
+  /// [rad] the actuator's wheel angle now (what a steering sensor reports; the road wheels stand
+  /// at road_wheel_angle(), steer_offset from it).
   Scalar steering() const { return steering_; }
   /// [rad] the (unsaturated) command that left the delay buffer at the last step().
   Scalar applied_command() const { return applied_command_; }
@@ -406,6 +425,11 @@ class Plant {
 
  private:
   Scalar saturate(Scalar u) const { return clamp(u, settings_.vehicle.max_steer); }
+  // The road wheels' angle at the actuator's angle `actuator`; without an offset `actuator`
+  // itself (not actuator + 0, which would turn -0 into +0 and so change a logged bit).
+  Scalar with_offset(Scalar actuator) const {
+    return settings_.steer_offset != Scalar(0) ? actuator + settings_.steer_offset : actuator;
+  }
   static Scalar clamp(Scalar u, Scalar limit) { return std::min(limit, std::max(-limit, u)); }
 
   void measure() {
