@@ -379,9 +379,10 @@ install(TARGETS pathmpc-montecarlo RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 if(PATHMPC_BUILD_TESTS)
   set(_mc_work ${CMAKE_CURRENT_BINARY_DIR}/montecarlo_tests)
-  # pathmpc_mc_test(<name> <mode> [RC <n>] [STDERR <regex>] ARGS <a|b|..>)
+  # pathmpc_mc_test(<name> <mode> [RC <n>] [STDERR <regex>] [SUMMARY <regex>] [CSV <regex>]
+  #                 ARGS <a|b|..>): SUMMARY and CSV must each match a line of its file
   function(pathmpc_mc_test name mode)
-    cmake_parse_arguments(T "" "RC;STDERR;ARGS" "" ${ARGN})
+    cmake_parse_arguments(T "" "RC;STDERR;SUMMARY;CSV;ARGS" "" ${ARGN})
     set(_defs -DMC=$<TARGET_FILE:pathmpc-montecarlo> -DSIM=$<TARGET_FILE:pathmpc-sim>
       -DMODE=${mode} -DWORK=${_mc_work}/${name} "-DARGS=${T_ARGS}")
     if(DEFINED T_RC)
@@ -389,6 +390,12 @@ if(PATHMPC_BUILD_TESTS)
     endif()
     if(T_STDERR)
       list(APPEND _defs "-DEXPECT_STDERR=${T_STDERR}")
+    endif()
+    if(T_SUMMARY)
+      list(APPEND _defs "-DEXPECT_SUMMARY=${T_SUMMARY}")
+    endif()
+    if(T_CSV)
+      list(APPEND _defs "-DEXPECT_CSV=${T_CSV}")
     endif()
     add_test(NAME pathmpc_montecarlo:${name}
       COMMAND ${CMAKE_COMMAND} ${_defs} -P ${CMAKE_CURRENT_SOURCE_DIR}/check_montecarlo.cmake)
@@ -427,6 +434,23 @@ if(PATHMPC_BUILD_TESTS)
     ARGS "--vehicle|huge")
   pathmpc_mc_test(bad_tyre run RC 2 STDERR "--tyre: expected linear or magic_formula, got 'brush'"
     ARGS "--tyre|brush")
+  # The disturbance classes (docs/reliability.md, "The disturbance classes"): a steering offset
+  # of 0.5-3 deg in the plant (bias), the delay class's plant delay declared or not; they run,
+  # record their scenes (the offset, the estimator), and --estimator on is accepted and written
+  # into both outputs.
+  pathmpc_mc_test(disturbance_classes_sample run RC 0
+    CSV "^bias,1,.*,-?(0\\.[5-9]|[12]\\.|3\\.0)[0-9]*,off$" SUMMARY "^ *\"estimator\": \"off\",$"
+    ARGS "--scenes|3|--classes|bias,delay_declared,delay_undeclared|--seed|1|--jobs|2|--quiet|--fail-on|nan,error")
+  pathmpc_mc_test(estimator_recorded run RC 0
+    CSV "^ideal,1,.*,0\\.000000,on$" SUMMARY "^ *\"estimator\": \"on\",$"
+    ARGS "--scenes|1|--classes|ideal|--estimator|on|--quiet|--fail-on|nan,error")
+  pathmpc_mc_test(disturbance_deterministic deterministic
+    ARGS "--scenes|3|--classes|bias,delay_declared,delay_undeclared|--seed|40")
+  pathmpc_mc_test(bad_estimator run RC 2 STDERR "--estimator: expected off or on, got 'yes'"
+    ARGS "--estimator|yes")
+  pathmpc_mc_test(bad_steer_offset run RC 2
+    STDERR "--steer-offset: must satisfy 0 <= MIN <= MAX <= 10, got 0.5,20"
+    ARGS "--steer-offset|0.5,20")
   pathmpc_mc_test(deterministic deterministic
     ARGS "--scenes|6|--classes|ideal,delay,noise|--seed|100")
   pathmpc_mc_test(replay replay ARGS "--write-scenario|7")

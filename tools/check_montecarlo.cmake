@@ -1,7 +1,10 @@
 # Checks of pathmpc-montecarlo for ctest (tools/CMakeLists.txt, the pathmpc-montecarlo block).
 #   cmake -DMC=<exe> -DMODE=<mode> -DWORK=<dir> [-DARGS="a|b"] [-DEXPECT_RC=n]
-#         [-DEXPECT_STDERR=regex] [-DSIM=<pathmpc-sim>] -P check_montecarlo.cmake
-# MODE run:           runs MC with ARGS (and --out WORK), checks the exit code and stderr.
+#         [-DEXPECT_STDERR=regex] [-DEXPECT_SUMMARY=regex] [-DEXPECT_CSV=regex]
+#         [-DSIM=<pathmpc-sim>] -P check_montecarlo.cmake
+# MODE run:           runs MC with ARGS (and --out WORK), checks the exit code and stderr, and
+#                     where given that a line of WORK/summary.json and one of WORK/scenes.csv
+#                     match EXPECT_SUMMARY and EXPECT_CSV.
 # MODE deterministic: runs the same sample with --jobs 1 and --jobs 2 (and --no-timing) and
 #                     requires byte-identical scenes.csv and summary.json (but its command_line).
 # MODE replay:        writes the scenes of ARGS' seed with --write-scenario and runs each with
@@ -26,6 +29,19 @@ if(MODE STREQUAL "run")
   if(DEFINED EXPECT_STDERR AND NOT err MATCHES "${EXPECT_STDERR}")
     message(FATAL_ERROR "stderr does not match '${EXPECT_STDERR}'")
   endif()
+  # Each regex must match one line of its file (file(STRINGS): lines without their newline).
+  foreach(_check "summary.json|${EXPECT_SUMMARY}" "scenes.csv|${EXPECT_CSV}")
+    string(FIND "${_check}" "|" _bar)
+    string(SUBSTRING "${_check}" 0 ${_bar} _file)
+    math(EXPR _bar "${_bar} + 1")
+    string(SUBSTRING "${_check}" ${_bar} -1 _expect)
+    if(_expect)
+      file(STRINGS "${WORK}/${_file}" _lines REGEX "${_expect}")
+      if(NOT _lines)
+        message(FATAL_ERROR "no line of ${_file} matches '${_expect}'")
+      endif()
+    endif()
+  endforeach()
 elseif(MODE STREQUAL "deterministic")
   foreach(_jobs 1 2)
     run_mc("${WORK}/jobs${_jobs}" ${_args} --no-timing --quiet --jobs ${_jobs})

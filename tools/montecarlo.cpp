@@ -45,8 +45,8 @@ constexpr const char* kUsage =
     "  --scenes N              scenes per class, 1..20000 (default 100)\n"
     "  --seed BASE             seed of the first scene, 0..2^64-1 (default 1)\n"
     "  --classes LIST          comma-separated: ideal,wheelbase,lag,delay,noise,\n"
-    "                          lag_unmodelled,surprise,dynamic,dynamic_kinematic\n"
-    "                          (default all)\n"
+    "                          lag_unmodelled,surprise,dynamic,dynamic_kinematic,bias,\n"
+    "                          delay_declared,delay_undeclared (default all)\n"
     "  --jobs J                worker threads, 1..256 (default 2; fewer if the system cannot\n"
     "                          start them)\n"
     "  --out DIR               output folder (default pathmpc-montecarlo-out)\n"
@@ -86,6 +86,10 @@ constexpr const char* kUsage =
     "  --vehicle small|full        dynamic classes: the 1:10 car at 2-5 m/s or the BMW 320i\n"
     "                              at 8-25 m/s, the scenes scaled to it (default small)\n"
     "  --tyre linear|magic_formula dynamic classes: the plant's tyres (default linear)\n"
+    "  --steer-offset MIN,MAX      [deg] bias class: |the plant's steering offset|, either\n"
+    "                              sign (default 0.5,3)\n"
+    "  --estimator off|on          every class: the controller's disturbance estimator\n"
+    "                              (controller.disturbance.enabled; default off)\n"
     "\n"
     "Exit status: 0 ran, 1 a --fail-on property showed (or a file could not be written),\n"
     "2 bad arguments. Details: docs/montecarlo.md.\n";
@@ -190,7 +194,8 @@ std::map<std::string, Handler> run_options() {
            const auto c = mc::parse_class(name);
            if (!c)
              bad(o, fmt::format("unknown class '{}' (expected ideal, wheelbase, lag, delay, "
-                                "noise, lag_unmodelled, surprise, dynamic, dynamic_kinematic)",
+                                "noise, lag_unmodelled, surprise, dynamic, dynamic_kinematic, "
+                                "bias, delay_declared, delay_undeclared)",
                                 name));
            x.batch.classes.push_back(*c);
          }
@@ -278,6 +283,17 @@ std::map<std::string, Handler> generator_options() {
            x.batch.generator.tyre = pathmpc::sim::TyreModel::magic_formula;
          else
            bad(o, fmt::format("expected linear or magic_formula, got '{}'", v));
+       }},
+      {"--steer-offset",
+       [](O& x, S o, S v) { x.batch.generator.steer_offset_deg = parse_range(o, v); }},
+      {"--estimator",
+       [](O& x, S o, S v) {
+         if (v == "off")
+           x.batch.generator.estimator = false;
+         else if (v == "on")
+           x.batch.generator.estimator = true;
+         else
+           bad(o, fmt::format("expected off or on, got '{}'", v));
        }},
   };
 }
@@ -371,7 +387,7 @@ int write_scenarios(const Options& opt) {
 
 /// One line per class on stdout: the rates of the summary, in percent.
 void print_table(const std::vector<mc::SceneOutcome>& outcomes) {
-  fmt::print("{:<14} {:>7} {:>9} {:>9} {:>9} {:>9} {:>9} {:>6}\n", "class", "scenes", "body_col%",
+  fmt::print("{:<17} {:>7} {:>9} {:>9} {:>9} {:>9} {:>9} {:>6}\n", "class", "scenes", "body_col%",
              "ref_col%", "road_dep%", "ref_road%", "incompl%", "nan");
   for (mc::MismatchClass c : mc::all_classes()) {
     int n = 0, body = 0, ref = 0, road = 0, ref_road = 0, incomplete = 0, nan = 0;
@@ -387,7 +403,7 @@ void print_table(const std::vector<mc::SceneOutcome>& outcomes) {
     }
     if (n == 0) continue;
     auto pct = [n](int k) { return 100.0 * k / n; };
-    fmt::print("{:<14} {:>7} {:>9.2f} {:>9.2f} {:>9.2f} {:>9.2f} {:>9.2f} {:>6}\n",
+    fmt::print("{:<17} {:>7} {:>9.2f} {:>9.2f} {:>9.2f} {:>9.2f} {:>9.2f} {:>6}\n",
                mc::to_string(c), n, pct(body), pct(ref), pct(road), pct(ref_road), pct(incomplete),
                nan);
   }

@@ -50,6 +50,14 @@ enum class MismatchClass {
   /// the dynamic class's scenes and plant, the controller with the kinematic model: what the
   /// dynamic model buys
   dynamic_kinematic,
+  // The classes below have fixed values: a class's value picks its mismatch stream
+  // (docs/montecarlo.md, "How a scene is generated"), so it must not move when classes are added.
+  /// the ideal class's scenes with a steering offset in the plant (plant.steer_offset_deg)
+  bias = 20,
+  /// the delay class's plant delay of the seed, declared to the controller
+  delay_declared = 21,
+  /// the delay class's plant delay of the seed, not declared to the controller
+  delay_undeclared = 22,
 };
 
 /// The vehicle and the scene scale of the dynamic classes (docs/montecarlo.md, "The dynamic
@@ -69,7 +77,7 @@ VehicleParameters<double> dynamic_vehicle(VehicleSize size);
 /// All classes, in the documented order.
 const std::vector<MismatchClass>& all_classes();
 /// "ideal", "wheelbase", "lag", "delay", "noise", "lag_unmodelled", "surprise", "dynamic",
-/// "dynamic_kinematic".
+/// "dynamic_kinematic", "bias", "delay_declared", "delay_undeclared".
 const char* to_string(MismatchClass c);
 /// The class named `name`, or nothing.
 std::optional<MismatchClass> parse_class(const std::string& name);
@@ -110,6 +118,10 @@ struct GeneratorSettings {
   VehicleSize vehicle{VehicleSize::small};
   /// dynamic, dynamic_kinematic: the single-track plant's tyres (plant.tyre)
   sim::TyreModel tyre{sim::TyreModel::linear};
+  /// bias: the magnitude of the plant's steering offset [deg], its sign drawn separately
+  Range steer_offset_deg{0.5, 3.0};
+  /// every class: the controller's disturbance estimator (controller.disturbance.enabled)
+  bool estimator{false};
   // Controller.
   int horizon{35};
   double safety_margin_m{0.02};
@@ -134,6 +146,8 @@ struct Scene {
   int controller_delay_steps{0};  ///< the delay declared to (compensated by) the controller
   double noise_e_y_m{0};
   double noise_yaw_deg{0};
+  double steer_offset_deg{0};  ///< bias: the plant's steering offset [deg], either sign
+  bool estimator{false};       ///< the controller's disturbance estimator is on
   /// surprise: "obstacle" (one box in the lane), "wall", "gaps_2" or "gaps_3" (two or three
   /// boxes side by side, the gaps narrower than the car); "" in the other classes
   std::string surprise_kind;
@@ -197,7 +211,10 @@ struct SceneOutcome {
   double peak_grip_usage{0};      ///< metrics.peak_grip_usage (0 with the kinematic plant)
   double peak_lat_accel_m_s2{0};  ///< metrics.peak_lat_accel_m_s2
   double time_s{0};               ///< metrics.time_s: the run's simulated time
-  std::string error;              ///< non-empty when the run threw (then nothing else is valid)
+  /// [m] the mean true e_y of the rows of the run's last second (its steady offset, where the
+  /// run ends on its exit leg settled: docs/montecarlo.md); 0 without rows
+  double end_e_y_m{0};
+  std::string error;  ///< non-empty when the run threw (then nothing else is valid)
   std::optional<SurpriseOutcome> surprise;  ///< the surprise class only
 };
 

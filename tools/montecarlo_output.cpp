@@ -30,6 +30,8 @@ std::string quoted(const std::string& text) {
   return q + "\"";
 }
 
+const char* estimator_text(bool on) { return on ? "on" : "off"; }
+
 const char* tyre_text(sim::TyreModel t) {
   return t == sim::TyreModel::magic_formula ? "magic_formula" : "linear";
 }
@@ -51,7 +53,7 @@ std::string csv_row(const SceneOutcome& o, bool timings) {
   };
   return fmt::format(
       "{},{},{:.3f},{:.3f},{:.3f},{},{:.3f},{:.6f},{:.6f},{},{},{},{},{:.6f},{:.6f},{},{},{},{},{},"
-      "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.6f},{:.6f},{:.6f},{:.3f}\n",
+      "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.6f},{:.6f},{:.6f},{:.3f},{:.6f},{:.6f},{}\n",
       to_string(s.mismatch), s.seed, s.speed_m_s, s.road_left_m, s.road_right_m, s.obstacles,
       s.distance_m, s.wheelbase_error_pct, s.steer_time_constant_s, bool_text(s.lag_declared),
       s.plant_delay_steps, s.controller_delay_steps,
@@ -63,7 +65,8 @@ std::string csv_row(const SceneOutcome& o, bool timings) {
       o.steps, count("optimal"), count("relaxed"), count("suboptimal"), o.unusable_steps,
       timings ? fmt::format("{:.2f}", o.solve_time_max_us) : std::string(), surprise_columns(o),
       to_string(s.vehicle), s.tyre ? tyre_text(*s.tyre) : "", o.max_abs_e_y_m, o.peak_grip_usage,
-      o.peak_lat_accel_m_s2, o.time_s);
+      o.peak_lat_accel_m_s2, o.time_s, o.end_e_y_m, s.steer_offset_deg,
+      estimator_text(s.estimator));
 }
 
 /// Rounded to 1 um (lengths) so the JSON reads well; null for none / non-finite.
@@ -153,6 +156,10 @@ json group_json(const std::vector<const SceneOutcome*>& group, bool timings) {
   json j;
   const Index n = static_cast<Index>(group.size());
   j["scenes"] = n;
+  // --estimator: "off" or "on" for the group's scenes ("mixed" for outcomes of two batches)
+  Index estimated = 0;
+  for (const SceneOutcome* o : group) estimated += o->scene.estimator ? 1 : 0;
+  j["estimator"] = estimated == 0 ? "off" : estimated == n ? "on" : "mixed";
   for (Property p : all_properties()) {
     Index k = 0;
     for (const SceneOutcome* o : group) k += shows(*o, p) ? 1 : 0;
@@ -211,7 +218,7 @@ std::string scenes_csv(const std::vector<SceneOutcome>& outcomes, bool timings) 
       "steps_relaxed,steps_suboptimal,steps_unusable,solve_time_max_us,surprise_kind,"
       "surprise_distance_m,surprise_speed_m_s,stop_exists,impact_speed_m_s,"
       "impact_speed_bound_m_s,steps_emergency,surprise_failure,vehicle,tyre,max_abs_e_y_m,"
-      "peak_grip_usage,peak_lat_accel_m_s2,time_s\n";
+      "peak_grip_usage,peak_lat_accel_m_s2,time_s,end_e_y_m,steer_offset_deg,estimator\n";
   for (const SceneOutcome& o : outcomes) csv += csv_row(o, timings);
   return csv;
 }

@@ -293,9 +293,10 @@ double path_length_bound(const GeneratorSettings& g) {
 
 const std::vector<MismatchClass>& all_classes() {
   static const std::vector<MismatchClass> classes{
-      MismatchClass::ideal,    MismatchClass::wheelbase, MismatchClass::lag,
-      MismatchClass::delay,    MismatchClass::noise,     MismatchClass::lag_unmodelled,
-      MismatchClass::surprise, MismatchClass::dynamic,   MismatchClass::dynamic_kinematic};
+      MismatchClass::ideal,    MismatchClass::wheelbase,      MismatchClass::lag,
+      MismatchClass::delay,    MismatchClass::noise,          MismatchClass::lag_unmodelled,
+      MismatchClass::surprise, MismatchClass::dynamic,        MismatchClass::dynamic_kinematic,
+      MismatchClass::bias,     MismatchClass::delay_declared, MismatchClass::delay_undeclared};
   return classes;
 }
 
@@ -353,6 +354,12 @@ const char* to_string(MismatchClass c) {
       return "dynamic";
     case MismatchClass::dynamic_kinematic:
       return "dynamic_kinematic";
+    case MismatchClass::bias:
+      return "bias";
+    case MismatchClass::delay_declared:
+      return "delay_declared";
+    case MismatchClass::delay_undeclared:
+      return "delay_undeclared";
   }
   return "unknown";
 }
@@ -409,6 +416,8 @@ void GeneratorSettings::validate() const {
     fail("--vehicle", "must be small or full");
   if (tyre != sim::TyreModel::linear && tyre != sim::TyreModel::magic_formula)
     fail("--tyre", "must be linear or magic_formula");
+  // within PlantSettings::steer_offset's bound of 0.2 rad (11.46 deg)
+  range("--steer-offset", steer_offset_deg, 0.0, 10.0);
 }
 
 namespace {
@@ -443,6 +452,21 @@ void draw_mismatch(Scene& scene, const GeneratorSettings& g) {
     case MismatchClass::dynamic:
     case MismatchClass::dynamic_kinematic:
       break;  // the plant's model is the mismatch: dynamic_scene()
+    case MismatchClass::bias: {
+      const double magnitude = r6(rng.uniform(g.steer_offset_deg));
+      scene.steer_offset_deg = rng.coin() ? magnitude : -magnitude;
+      break;
+    }
+    case MismatchClass::delay_declared:
+    case MismatchClass::delay_undeclared: {
+      // The delay class's draw from the delay class's stream: seed for seed the same plant delay
+      // as there, with the declaration fixed instead of drawn (its coin is not used).
+      Random delay(scene.seed, kMismatch + 16 * static_cast<std::uint64_t>(MismatchClass::delay));
+      scene.plant_delay_steps = delay.integer(0, g.max_delay_steps);
+      scene.controller_delay_steps =
+          scene.mismatch == MismatchClass::delay_declared ? scene.plant_delay_steps : 0;
+      break;
+    }
   }
 }
 
@@ -535,6 +559,8 @@ std::string scenario_text(const Scene& scene, const GeneratorSettings& g, const 
   plant.noise_lateral = scene.noise_e_y_m;
   plant.noise_yaw = radians_from_degrees(scene.noise_yaw_deg);  // as the parser converts it
   plant.seed = scene.seed;
+  plant.steer_offset = radians_from_degrees(scene.steer_offset_deg);
+  sc.controller.disturbance.enabled = scene.estimator;
   return scenario_to_json(sc) + "\n";
 }
 
@@ -671,6 +697,7 @@ void dynamic_scene(const GeneratorSettings& user, Scene& scene) {
   c.longitudinal.cruise_speed = scene.speed_m_s;
   c.longitudinal.lateral_headroom = d.lateral_headroom;
   c.road_margin = d.road_margin;
+  c.disturbance.enabled = scene.estimator;
   sc.simulation.distance_m = scene.distance_m;
   sc.simulation.measure_motion = true;
   sc.simulation.max_time_s = r3(3 * scene.distance_m / start.speed_m_s.value() + 5.0);
@@ -688,6 +715,7 @@ Scene generate_scene(const GeneratorSettings& g, MismatchClass mismatch, std::ui
   Scene scene;
   scene.mismatch = mismatch;
   scene.seed = seed;
+  scene.estimator = g.estimator;
   if (mismatch == MismatchClass::dynamic || mismatch == MismatchClass::dynamic_kinematic) {
     dynamic_scene(g, scene);
     return scene;
@@ -864,6 +892,12 @@ void evaluate(const RunResult& run, SceneOutcome& out) {
   out.peak_grip_usage = m.peak_grip_usage;
   out.peak_lat_accel_m_s2 = m.peak_lat_accel_m_s2;
   out.time_s = m.time_s;
+  const auto& rows = run.log.rows;
+  double sum = 0;
+  int n = 0;
+  for (auto r = rows.rbegin(); r != rows.rend() && r->t >= rows.back().t - 1.0 - 1e-9; ++r, ++n)
+    sum += r->e_y;
+  out.end_e_y_m = n > 0 ? sum / n : 0.0;
 }
 
 }  // namespace

@@ -45,7 +45,8 @@ struct Validator<mc::GeneratorSettings> {
         {"--surprise-speed", "surprise_speed_m_s"},
         {"--surprise-distance", "surprise_distance_factor"},
         {"--vehicle", "vehicle"},
-        {"--tyre", "tyre"}};
+        {"--tyre", "tyre"},
+        {"--steer-offset", "steer_offset_deg"}};
     try {
       g.validate();
     } catch (const std::invalid_argument& e) {
@@ -200,7 +201,10 @@ void bind_generator(py::module_& m) {
       .value("lag_unmodelled", mc::MismatchClass::lag_unmodelled)
       .value("surprise", mc::MismatchClass::surprise)
       .value("dynamic", mc::MismatchClass::dynamic)
-      .value("dynamic_kinematic", mc::MismatchClass::dynamic_kinematic);
+      .value("dynamic_kinematic", mc::MismatchClass::dynamic_kinematic)
+      .value("bias", mc::MismatchClass::bias)
+      .value("delay_declared", mc::MismatchClass::delay_declared)
+      .value("delay_undeclared", mc::MismatchClass::delay_undeclared);
   strict_enum(mismatch);
   py::enum_<mc::VehicleSize> size(m, "VehicleSize",
                                   "The dynamic classes' vehicle and scene scale (montecarlo.md).");
@@ -252,7 +256,11 @@ void bind_generator(py::module_& m) {
       .field("surprise_speed_m_s", &G::surprise_speed_m_s, "Range")
       .field("surprise_distance_factor", &G::surprise_distance_factor, "Range")
       .field("vehicle", &G::vehicle, "VehicleSize (the dynamic classes)")
-      .field("tyre", &G::tyre, "TyreModel (the dynamic classes' plant)");
+      .field("tyre", &G::tyre, "TyreModel (the dynamic classes' plant)")
+      .field("steer_offset_deg", &G::steer_offset_deg,
+             "Range [deg] (the bias class: |the plant's steering offset|, either sign)")
+      .field("estimator", &G::estimator,
+             "every class: the controller's disturbance estimator (controller.disturbance)");
   using Sc = mc::Scene;
   py::class_<Sc>(m, "Scene", "One generated scene: what was drawn and its scenario JSON.")
       .def_readonly("mismatch", &Sc::mismatch)
@@ -269,6 +277,9 @@ void bind_generator(py::module_& m) {
       .def_readonly("controller_delay_steps", &Sc::controller_delay_steps)
       .def_readonly("noise_e_y_m", &Sc::noise_e_y_m)
       .def_readonly("noise_yaw_deg", &Sc::noise_yaw_deg)
+      .def_readonly("steer_offset_deg", &Sc::steer_offset_deg,
+                    "[deg] the plant's steering offset (the bias class), else 0")
+      .def_readonly("estimator", &Sc::estimator, "the controller's disturbance estimator is on")
       .def_readonly("surprise_kind", &Sc::surprise_kind)
       .def_readonly("surprise_appear_time_s", &Sc::surprise_appear_time_s)
       .def_readonly("surprise_distance_m", &Sc::surprise_distance_m)
@@ -350,6 +361,7 @@ void bind_outcomes(py::module_& m) {
       .def_readonly("peak_grip_usage", &O::peak_grip_usage)
       .def_readonly("peak_lat_accel_m_s2", &O::peak_lat_accel_m_s2)
       .def_readonly("time_s", &O::time_s)
+      .def_readonly("end_e_y_m", &O::end_e_y_m, "[m] the mean true e_y of the run's last second")
       .def_readonly("error", &O::error)
       .def_readonly("surprise", &O::surprise, "SurpriseOutcome (the surprise class), else None");
   m.def(

@@ -371,3 +371,85 @@ def test_metrics_dict_and_summary_have_the_same_keys_and_values(scenarios):
         assert log["s"][k] <= o["closest_s"] <= log["s"][k + 1]
         assert o["side"] in ("left", "right")
     assert [o["side"] for o in m["obstacles"]] == ["right", "left", "left"]
+
+
+def test_plant_steering_offset_and_its_scenario_key(scenarios):
+    """PlantSettings.steer_offset b: the road wheels stand at the actuator's angle + b, so a zero
+    command drives the circle of radius l / tan(b) while steering reads 0; the scenario key is
+    plant.steer_offset_deg (degrees in the file, radians here)."""
+    b = 0.03
+    plant = pathmpc.Plant(pathmpc.PlantSettings(steer_offset=b))
+    plant.reset(pathmpc.Pose2(0.0, 0.0, 0.0))
+    for _ in range(100):
+        plant.step(0.0, 0.5, 0.05)
+    radius = plant.settings.vehicle.wheelbase / math.tan(b)
+    p = plant.true_pose
+    assert math.hypot(p.x, p.y - radius) == pytest.approx(radius, rel=1e-9)
+    assert plant.steering == 0 and plant.road_wheel_angle == pytest.approx(b, rel=1e-15)
+    with pytest.raises(ValueError, match="steer_offset"):
+        pathmpc.PlantSettings(steer_offset=0.25)
+    sc = pathmpc.load_scenario(str(scenarios / "thesis_track_0.4.json"),
+                               ["plant.steer_offset_deg=-2"])
+    assert sc.plant.steer_offset == pytest.approx(math.radians(-2), rel=1e-15)
+    with pytest.raises(pathmpc.ScenarioError) as error:
+        pathmpc.load_scenario(str(scenarios / "thesis_track_0.4.json"),
+                              ["plant.steer_offset_deg=12"])
+    assert error.value.key == "plant.steer_offset_deg"
+
+
+def test_montecarlo_disturbance_classes_and_the_estimator_option():
+    g = pathmpc.GeneratorSettings()
+    signs = set()
+    for seed in range(1, 21):
+        bias = pathmpc.generate_scene(g, pathmpc.MismatchClass.bias, seed)
+        ideal = pathmpc.generate_scene(g, pathmpc.MismatchClass.ideal, seed)
+        assert 0.5 <= abs(bias.steer_offset_deg) <= 3.0
+        signs.add(bias.steer_offset_deg > 0)
+        assert (bias.speed_m_s, bias.obstacles, bias.distance_m) == \
+            (ideal.speed_m_s, ideal.obstacles, ideal.distance_m)  # the ideal class's scene
+        sc = pathmpc.parse_scenario(bias.scenario_json)
+        assert sc.plant.steer_offset == pytest.approx(math.radians(bias.steer_offset_deg),
+                                                      rel=1e-12)
+        assert pathmpc.parse_scenario(ideal.scenario_json).plant.steer_offset == 0
+    assert signs == {True, False}
+    # The two halves of the delay class: its plant delay of the seed, declared or not; where the
+    # delay class drew a half, its scene is that class's scene (up to the name).
+    halves = {True: 0, False: 0}
+    for seed in range(1, 31):
+        mixed = pathmpc.generate_scene(g, pathmpc.MismatchClass.delay, seed)
+        declared = pathmpc.generate_scene(g, pathmpc.MismatchClass.delay_declared, seed)
+        undeclared = pathmpc.generate_scene(g, pathmpc.MismatchClass.delay_undeclared, seed)
+        assert mixed.plant_delay_steps == declared.plant_delay_steps == \
+            undeclared.plant_delay_steps
+        assert declared.controller_delay_steps == declared.plant_delay_steps
+        assert undeclared.controller_delay_steps == 0
+        if mixed.plant_delay_steps == 0:
+            continue
+        is_declared = mixed.controller_delay_steps == mixed.plant_delay_steps
+        halves[is_declared] += 1
+        same = declared if is_declared else undeclared
+        name = "delay_declared" if is_declared else "delay_undeclared"
+        assert same.scenario_json.replace(f"mc-{name}-", "mc-delay-") == mixed.scenario_json
+    assert halves[True] > 0 and halves[False] > 0
+    # --estimator on: every class's controller gets the disturbance estimator, nothing else
+    # changes, and scenes.csv records it.
+    on = pathmpc.GeneratorSettings(estimator=True)
+    for cls in (pathmpc.MismatchClass.ideal, pathmpc.MismatchClass.surprise,
+                pathmpc.MismatchClass.dynamic):
+        a = pathmpc.generate_scene(on, cls, 4)
+        b = pathmpc.generate_scene(g, cls, 4)
+        assert a.estimator and not b.estimator
+        assert pathmpc.parse_scenario(a.scenario_json).controller.disturbance.enabled
+        assert not pathmpc.parse_scenario(b.scenario_json).controller.disturbance.enabled
+        assert a.scenario_json.replace('"disturbance": {\n      "enabled": true',
+                                       '"disturbance": {\n      "enabled": false') == \
+            b.scenario_json
+    batch = pathmpc.BatchSettings(generator=on, classes=[pathmpc.MismatchClass.bias],
+                                  scenes_per_class=1, jobs=1)
+    (outcome,) = pathmpc.run_batch(batch)
+    csv = pathmpc.scenes_csv([outcome], timings=False).splitlines()
+    assert csv[0].endswith(",end_e_y_m,steer_offset_deg,estimator")
+    assert csv[1].endswith(f",{outcome.scene.steer_offset_deg:.6f},on")
+    assert pathmpc.montecarlo_summary([outcome])["classes"]["bias"]["estimator"] == "on"
+    with pytest.raises(ValueError, match=r"GeneratorSettings\.steer_offset_deg"):
+        on.steer_offset_deg = (0.5, 20.0)
