@@ -30,7 +30,7 @@ target_include_directories(pathmpc_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${P
 # call the Condenser and the discretisation themselves share one, so that the inline functions and
 # member templates of those (which the compiled instances do not cover) are compiled once, not in
 # each unity file; Condenser::condense alone costs about 10 s of CPU in each file that calls it.
-set(_pathmpc_controller_tests actuator body_constraints closed_loop condense controller
+set(_pathmpc_controller_tests accel_lag actuator body_constraints closed_loop condense controller
     controller_nomalloc dynamic_closed_loop dynamic_model emergency limits longitudinal model scenario
     swept_collision)
 foreach(_src IN LISTS _pathmpc_test_sources)

@@ -22,6 +22,7 @@ TEMPLATE_TEST_CASE("step() allocates nothing after construction", "[controller][
     bool longitudinal{false};  // the acceleration as a second input
     Index body_points{3};      // body_points_per_side
     ModelKind model{ModelKind::kinematic};  // dynamic: v_y and r as two more states
+    S accel_tau{0};  // the acceleration's lag: with longitudinal control alpha is a state
   };
   const Index default_horizon = thesis_settings<S>().horizon;
   for (const Case& cs :
@@ -37,7 +38,10 @@ TEMPLATE_TEST_CASE("step() allocates nothing after construction", "[controller][
         Case{Linearisation::fixed, default_horizon, 200, S(0), false, 3, ModelKind::dynamic},
         Case{Linearisation::moving, default_horizon, 200, S(0.08), false, 3, ModelKind::dynamic},
         Case{Linearisation::moving, 40, 200, S(0), true, 3, ModelKind::dynamic},
-        Case{Linearisation::moving, 40, 200, S(0.08), true, 3, ModelKind::dynamic}}) {
+        Case{Linearisation::moving, 40, 200, S(0.08), true, 3, ModelKind::dynamic},
+        Case{Linearisation::fixed, 40, 200, S(0), true, 3, ModelKind::kinematic, S(0.3)},
+        Case{Linearisation::moving, 40, 200, S(0.08), true, 3, ModelKind::kinematic, S(0.3)},
+        Case{Linearisation::moving, 40, 200, S(0.08), true, 3, ModelKind::dynamic, S(0.3)}}) {
     const Linearisation lin = cs.lin;
     ControllerSettings<S> s = thesis_settings<S>();
     s.horizon = cs.horizon;
@@ -51,6 +55,7 @@ TEMPLATE_TEST_CASE("step() allocates nothing after construction", "[controller][
     s.dynamic_blend_speed = S(0.3);  // the dynamic model's tyres at the loop's 0.5 m/s
     VehicleParameters<S> vehicle;
     vehicle.steer_time_constant = cs.tau;
+    vehicle.accel_time_constant = cs.accel_tau;
     vehicle.max_lat_accel = S(2);
     MpcController<S> c(vehicle, thesis_path<S>(), s);
     c.set_obstacles(thesis_obstacles<S>());
@@ -75,7 +80,7 @@ TEMPLATE_TEST_CASE("step() allocates nothing after construction", "[controller][
       if (!usable(r->status))
         FAIL("status " << to_string(r->status) << " at step " << i << ", case horizon "
                        << cs.horizon << " tau " << cs.tau << " longitudinal " << cs.longitudinal
-                       << " model " << to_string(cs.model));
+                       << " accel tau " << cs.accel_tau << " model " << to_string(cs.model));
       loop.advance(r->steering, s.sample_time);
     }
     // The failure paths too.

@@ -659,8 +659,11 @@ TEST_CASE("Renamed keys are read as their new keys, with a warning each", "[scen
        R"({"plant": {"vehicle": {"steer_time_constant_s": 0.1}}})",
        "simulation.plant_steer_time_constant_s", "plant.vehicle.steer_time_constant_s"},
       {R"({"simulation": {"plant_accel_time_constant_s": 0.2}})",
-       R"({"plant": {"accel_time_constant_s": 0.2}})", "simulation.plant_accel_time_constant_s",
-       "plant.accel_time_constant_s"},
+       R"({"plant": {"vehicle": {"accel_time_constant_s": 0.2}}})",
+       "simulation.plant_accel_time_constant_s", "plant.vehicle.accel_time_constant_s"},
+      {R"({"plant": {"accel_time_constant_s": 0.2}})",
+       R"({"plant": {"vehicle": {"accel_time_constant_s": 0.2}}})", "plant.accel_time_constant_s",
+       "plant.vehicle.accel_time_constant_s"},
       {R"({"simulation": {"noise": {"e_y_m": 0.005}}})", R"({"plant": {"noise_lateral_m": 0.005}})",
        "simulation.noise.e_y_m", "plant.noise_lateral_m"},
       {R"({"simulation": {"noise": {"yaw_deg": 0.5}}})", R"({"plant": {"noise_yaw_deg": 0.5}})",
@@ -1054,7 +1057,7 @@ TEST_CASE("Longitudinal keys reach the controller, the vehicle and the plant", "
                                       "max_accel_increment_m_s2": 7.0},
                      "weights": {"speed": 2.0, "accel": 0.5, "accel_rate": 0.25}},
       "simulation": {"stop_time_s": 1.5},
-      "plant": {"accel_time_constant_s": 0.2, "noise_speed_m_s": 0.01}})");
+      "plant": {"vehicle": {"accel_time_constant_s": 0.2}, "noise_speed_m_s": 0.01}})");
   CHECK(s.vehicle.max_accel == 1.5);
   CHECK(s.vehicle.max_decel == 6.0);
   CHECK(s.vehicle.max_lat_accel == 4.5);
@@ -1068,7 +1071,8 @@ TEST_CASE("Longitudinal keys reach the controller, the vehicle and the plant", "
   CHECK(s.controller.weights.speed == 2.0);
   CHECK(s.controller.weights.accel == 0.5);
   CHECK(s.controller.weights.accel_rate == 0.25);
-  CHECK(s.plant.accel_time_constant == 0.2);
+  CHECK(s.plant.vehicle.accel_time_constant == 0.2);
+  CHECK(s.vehicle.accel_time_constant == 0.0);  // the plant's alone: a mismatch
   CHECK(s.plant.noise_speed == 0.01);
   CHECK(s.simulation.stop_time_s == 1.5);
   // Without the lateral limit it is infinite; the keys round-trip.
@@ -1077,7 +1081,14 @@ TEST_CASE("Longitudinal keys reach the controller, the vehicle and the plant", "
   CHECK(again.vehicle.max_lat_accel == 4.5);
   CHECK(*again.start.speed_m_s == 0.0);
   CHECK(again.controller.longitudinal.stage_length == 0.2);
-  CHECK(again.plant.accel_time_constant == 0.2);
+  CHECK(again.plant.vehicle.accel_time_constant == 0.2);
+  // The vehicle's acceleration lag is the controller's model and, by default, the plant's.
+  const Scenario lagged = parse_scenario(R"({"vehicle": {"accel_time_constant_s": 0.3}})");
+  CHECK(lagged.vehicle.accel_time_constant == 0.3);
+  CHECK(lagged.plant.vehicle.accel_time_constant == 0.3);
+  CHECK(error_of(R"({"vehicle": {"accel_time_constant_s": 10.5}})") ==
+        "vehicle.accel_time_constant_s | vehicle.accel_time_constant_s: must be in [0, 10] "
+        "(limits::max_accel_time_constant; 0: none), got 10.5");
 }
 
 TEST_CASE("Bad longitudinal keys are refused, naming the key", "[scenario][bad-input]") {

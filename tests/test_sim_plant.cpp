@@ -269,7 +269,7 @@ TEST_CASE("plant internal step too short for the sample time is a setting error"
 TEST_CASE("plant drive(): the acceleration's first-order lag, its limits and the stop at 0",
           "[sim][plant]") {
   PlantSettings<double> ps;
-  ps.accel_time_constant = 0.3;
+  ps.vehicle.accel_time_constant = 0.3;
   ps.internal_step = 1e-4;
   Plant<double> plant(ps);
   plant.reset(Pose2<double>{0, 0, 0}, 0.0, 1.0);

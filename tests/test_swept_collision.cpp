@@ -128,9 +128,11 @@ std::vector<Pose2<double>> replay(const SweptRun<S>& run, int per_sample) {
       }
       const double v0 = speed;
       if (run.longitudinal) {
-        const double a_target = std::max(
-            -double(veh.max_decel), std::min(double(veh.max_accel), double(rows[k].accel_command)));
-        const double ta = double(run.plant.accel_time_constant);
+        // The acceleration command goes through the same delay line (0 before the first).
+        const double a_command = k >= delay ? double(rows[k - delay].accel_command) : 0.0;
+        const double a_target =
+            std::max(-double(veh.max_decel), std::min(double(veh.max_accel), a_command));
+        const double ta = double(run.plant.vehicle.accel_time_constant);
         accel = ta > 0 ? a_target + (accel - a_target) * std::exp(-h / ta) : a_target;
         speed = std::max(0.0, speed + accel * h);
       }
@@ -307,7 +309,7 @@ TEMPLATE_TEST_CASE("swept collision: clearance matches a brute force over the mo
     cs.horizon = 35;
     cs.longitudinal.enabled = true;
     cs.longitudinal.cruise_speed = S(2.5);
-    ps.accel_time_constant = S(0.1);
+    ps.vehicle.accel_time_constant = S(0.1);
     longitudinal = true;
     label = "longitudinal control";
   }

@@ -7,6 +7,7 @@
 
 #include <pathmpc/common.hpp>
 #include <pathmpc/detail/validate.hpp>
+#include <pathmpc/limits.hpp>
 #include <pathmpc/settings_table.hpp>
 
 #include <stdexcept>
@@ -35,6 +36,11 @@ struct VehicleParameters {
   // Longitudinal limits (used with longitudinal control, docs/formulation.md §17).
   Scalar max_accel{Scalar(2)};  ///< a_max [m/s^2]
   Scalar max_decel{Scalar(4)};  ///< a_brake [m/s^2]: the acceleration is >= -a_brake
+  /// tau_a [s] of the acceleration actuator's first-order lag, d alpha/dt = (a - alpha) / tau_a
+  /// from the commanded acceleration a to the actual one alpha; 0: the acceleration follows the
+  /// command at once. With tau_a > 0 and longitudinal control the controller predicts alpha as a
+  /// state (docs/formulation.md §17, "Acceleration actuator"); the simulated plant lags by it.
+  Scalar accel_time_constant{Scalar(0)};
   /// a_lat,max [m/s^2]: |v^2 tan(delta) / l| stays below it (soft); +inf: no limit
   Scalar max_lat_accel{infinity<Scalar>()};
   // The single-track model's mass, inertia and tyres (ModelKind::dynamic, docs/formulation.md
@@ -75,6 +81,13 @@ struct VehicleParameters {
                 "a_max, the acceleration limit (longitudinal control)"),
         setting("max_decel", &V::max_decel, Unit::metre_per_second2, Rule::positive(),
                 "a_brake, the braking limit: the acceleration is >= -max_decel"),
+        setting("accel_time_constant", &V::accel_time_constant, Unit::second,
+                Rule::non_negative()
+                    .at_most(limits::max_accel_time_constant)
+                    .from("limits::max_accel_time_constant")
+                    .note("0: none"),
+                "tau_a, the acceleration actuator's first-order lag (longitudinal control: the "
+                "actual acceleration becomes a state)"),
         setting("max_lat_accel", &V::max_lat_accel, Unit::metre_per_second2,
                 Rule().above(0).note("inf: none"),
                 "a_lat,max, the soft limit on |v² tan(delta) / l| (longitudinal control)"),
@@ -123,6 +136,25 @@ Scalar steer_actuator_step(Scalar wheel, Scalar command, Scalar tau, Scalar max_
   const Scalar target =
       tau > Scalar(0) ? command + (wheel - command) * std::exp(-h / tau) : command;
   return wheel + std::min(limit, std::max(-limit, target - wheel));
+}
+
+/// The acceleration actuator over h [s] with the command held: the actual acceleration `accel`
+/// [m/s^2] moves towards `command` through the first-order lag of time constant tau_a [s]
+/// (exactly, by its exponential); with tau_a = 0 it is the command at once. Returns the new
+/// acceleration. The simulated plant and the controller's own estimate both use it
+/// (docs/formulation.md §17, "Acceleration actuator").
+template <typename Scalar>
+Scalar accel_actuator_step(Scalar accel, Scalar command, Scalar tau_a, Scalar h) {
+  return tau_a > Scalar(0) ? command + (accel - command) * std::exp(-h / tau_a) : command;
+}
+
+/// The speed change [m/s] over h [s] while the actual acceleration goes from `accel` towards
+/// `command` through accel_actuator_step()'s lag: the integral of alpha(t) = command + (accel -
+/// command) e^{-t / tau_a}, command h + (accel - command) tau_a (1 - e^{-h / tau_a}).
+template <typename Scalar>
+Scalar accel_actuator_speed_change(Scalar accel, Scalar command, Scalar tau_a, Scalar h) {
+  if (!(tau_a > Scalar(0))) return command * h;
+  return command * h - (accel - command) * tau_a * std::expm1(-h / tau_a);
 }
 
 /// State of the global-frame model: (X [m], Y [m], psi [rad]) of the rear-axle centre.

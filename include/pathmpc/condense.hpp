@@ -10,9 +10,10 @@
 /// Decision vector z = (du_0 .. du_{N-1}, eps_steer, eps_near, eps_corridor), n = N + 3; with the
 /// acceleration as a second input (docs/formulation.md §17) each du_k holds both increments and
 /// eps_speed, eps_lat follow, n = 2N + 5.
-/// Augmented state xa_k = (e_y, e_psi, [delta,] [E,] u_{k-1}[, a_{k-1}]), with the wheel angle
-/// delta when the actuator's lag is modelled (docs/formulation.md §9, "Steering actuator") and the
-/// energy E = v^2/2 and the acceleration with longitudinal control;
+/// Augmented state xa_k = (e_y, e_psi, [delta,] [v_y, r,] [E, [alpha,]] u_{k-1}[, a_{k-1}]), with
+/// the wheel angle delta when the actuator's lag is modelled (docs/formulation.md §9, "Steering
+/// actuator"), the dynamic model's v_y and r (§18), and the energy E = v^2/2 and the acceleration
+/// with longitudinal control, with the actual acceleration alpha when its actuator lags (§17);
 /// xa_{k+1} = Aa_k xa_k + Ba_k du_k + ca_k.
 /// Cost (docs/formulation.md §10; thesis Eq. (10a), generalised):
 ///     sum_{k=1..N} Q1 (e_y,k - eref_{k-1})^2 + Q2 e_psi,k^2 + Q4 (u_{k-1} - uref_{k-1})^2
@@ -118,8 +119,9 @@ struct CostWeights {
 
 /// Builds the condensed QP of one MPC step into preallocated storage, for a model of nx = 2 or 3
 /// states (e_y, e_psi[, the wheel angle]), 4 or 5 with the dynamic model's v_y and r after them,
-/// and nu = 1 input (the steering command), or with the acceleration one more state (E last) and
-/// nu = 2; the augmented state is xa = (x, u_prev), nx + nu entries.
+/// and nu = 1 input (the steering command), or with the acceleration one more state (E) and
+/// nu = 2, and two more (E, then the actual acceleration alpha) when the acceleration's actuator
+/// lags; the augmented state is xa = (x, u_prev), nx + nu entries.
 template <typename Scalar>
 class Condenser {
  public:
@@ -129,16 +131,22 @@ class Condenser {
 
   Condenser() = default;
   /// Allocates everything for a horizon of N >= 1 stages, P = points_per_side >= 1 body points
-  /// per side and a model of `states` states and `inputs` inputs. @throws std::invalid_argument.
-  explicit Condenser(Index horizon, Index points_per_side = 2, Index states = 2, Index inputs = 1) {
-    reserve(horizon, points_per_side, states, inputs);
+  /// per side and a model of `states` states and `inputs` inputs (`accel_lag`: as reserve()).
+  /// @throws std::invalid_argument.
+  explicit Condenser(Index horizon, Index points_per_side = 2, Index states = 2, Index inputs = 1,
+                     bool accel_lag = false) {
+    reserve(horizon, points_per_side, states, inputs, accel_lag);
   }
 
   /// Allocates everything for a horizon of N = horizon stages, P = points_per_side body points
   /// per side and a model of `states` states and `inputs` inputs, and forgets the cached H and A.
+  /// `accel_lag` (2 inputs only): the last state is the actual acceleration alpha, after E
+  /// (docs/formulation.md §17, "Acceleration actuator").
   /// @throws std::invalid_argument when horizon < 1, points_per_side < 1, or the sizes are not
-  ///   those of a supported model (2 to 5 states and 1 input; 3 to 6 states and 2 inputs).
-  void reserve(Index horizon, Index points_per_side = 2, Index states = 2, Index inputs = 1);
+  ///   those of a supported model (2 to 5 states and 1 input; 3 to 6 states and 2 inputs; 4 to 7
+  ///   and 2 with accel_lag).
+  void reserve(Index horizon, Index points_per_side = 2, Index states = 2, Index inputs = 1,
+               bool accel_lag = false);
 
   /// N, the number of stages (0 before reserve()).
   Index horizon() const { return n_; }
@@ -154,6 +162,13 @@ class Condenser {
   Index augmented_size() const { return states_ + inputs_; }
   /// Index of the steering command's u_prev in an augmented state (after the model's states).
   Index steering_index() const { return states_; }
+  /// True when the model's last state is the actual acceleration alpha (reserve()'s accel_lag).
+  bool models_accel_lag() const { return accel_lag_; }
+  /// Index of E = v^2/2 in an augmented state (2 inputs only): after the lateral states.
+  Index energy_index() const { return states_ - (accel_lag_ ? 2 : 1); }
+  /// Index of the actual acceleration alpha in an augmented state (accel_lag only; else that of
+  /// the acceleration command a_prev, which the wheels then follow at once).
+  Index accel_state_index() const { return accel_lag_ ? states_ - 1 : states_ + 1; }
 
   /// Forgets the cached H and A so that the next condense() rebuilds them.
   void invalidate() { have_structure_ = false; }
@@ -202,18 +217,20 @@ class Condenser {
     if (auto* g = std::get_if<detail::CondensedStages<Scalar, 5, 1>>(&self.stages_)) f(*g);
     if (auto* h = std::get_if<detail::CondensedStages<Scalar, 5, 2>>(&self.stages_)) f(*h);
     if (auto* i = std::get_if<detail::CondensedStages<Scalar, 6, 2>>(&self.stages_)) f(*i);
+    if (auto* j = std::get_if<detail::CondensedStages<Scalar, 7, 2>>(&self.stages_)) f(*j);
   }
 
-  // The augmented state's row that the lateral-acceleration rows bound (CondensedStages::kWheel).
+  // The augmented state's row that the lateral-acceleration rows bound
+  // (CondensedStages::wheel_index()).
   Index lateral_row_state() const {
-    const Index lateral = states_ - (inputs_ == 2 ? 1 : 0);
+    const Index lateral = inputs_ == 2 ? energy_index() : states_;
     return lateral >= 4 ? lateral - 1 : (lateral == 3 ? 2 : steering_index());
   }
 
   // The cost of docs/formulation.md §10 on the augmented state: Q1 on e_y, Q2 on e_psi, nothing
   // on the wheel angle, Q4 on the steering command; the terminal weights add to e_y and e_psi.
   // With the acceleration: Qv / v_s^2 on E (the speed's deviation scaled to m/s near v_s), Qa on
-  // the acceleration, Ra on its increments (§17).
+  // the acceleration command, Ra on its increments, nothing on the actual acceleration (§17).
   template <int NA, int NU>
   detail::CondensingWeights<Scalar, NA, NU> condensing_weights(const CostWeights<Scalar>& w,
                                                                Scalar speed_scale) const {
@@ -223,7 +240,7 @@ class Condenser {
     c.state(1) = w.e_psi;
     c.state(NA - NU) = w.steer;
     if constexpr (NU == 2) {
-      c.state(NA - NU - 1) = w.speed / (speed_scale * speed_scale);
+      c.state(energy_index()) = w.speed / (speed_scale * speed_scale);
       c.state(NA - 1) = w.accel;
     }
     c.terminal = c.state;
@@ -239,6 +256,7 @@ class Condenser {
   Index n_{0};
   Index states_{2};
   Index inputs_{1};
+  bool accel_lag_{false};
   OcpLayout layout_{};
   CostWeights<Scalar> weights_{};
   bool have_structure_{false};
@@ -246,7 +264,7 @@ class Condenser {
                detail::CondensedStages<Scalar, 3, 1>, detail::CondensedStages<Scalar, 3, 2>,
                detail::CondensedStages<Scalar, 4, 2>, detail::CondensedStages<Scalar, 4, 1>,
                detail::CondensedStages<Scalar, 5, 1>, detail::CondensedStages<Scalar, 5, 2>,
-               detail::CondensedStages<Scalar, 6, 2>>
+               detail::CondensedStages<Scalar, 6, 2>, detail::CondensedStages<Scalar, 7, 2>>
       stages_;
   MatrixX<Scalar> gain_e_y_, gain_e_psi_;  // the body points' rows in A (2P x N)
   detail::LongitudinalGains<Scalar> lon_;  // the longitudinal rows' gains in A (N each)
@@ -257,9 +275,15 @@ class Condenser {
 // compile them once (pathmpc::instances) instead of in every file that uses the controller.
 
 template <typename Scalar>
-void Condenser<Scalar>::reserve(Index horizon, Index points_per_side, Index states, Index inputs) {
+void Condenser<Scalar>::reserve(Index horizon, Index points_per_side, Index states, Index inputs,
+                                bool accel_lag) {
   if (horizon < 1)
     throw std::invalid_argument("Condenser: horizon must be >= 1, got " + std::to_string(horizon));
+  if (accel_lag && !(inputs == 2 && states >= 4 && states <= 7))
+    throw std::invalid_argument("Condenser: no model with the acceleration's lag has " +
+                                std::to_string(states) + " states and " + std::to_string(inputs) +
+                                " inputs (4 to 7 states and 2)");
+  // One kernel per size: the layouts that share a size differ in run-time indices only.
   if (inputs == 1 && states == 2)
     stages_.template emplace<detail::CondensedStages<Scalar, 2, 1>>(horizon);
   else if (inputs == 1 && states == 3)
@@ -267,15 +291,17 @@ void Condenser<Scalar>::reserve(Index horizon, Index points_per_side, Index stat
   else if (inputs == 2 && states == 3)
     stages_.template emplace<detail::CondensedStages<Scalar, 3, 2>>(horizon);
   else if (inputs == 2 && states == 4)
-    stages_.template emplace<detail::CondensedStages<Scalar, 4, 2>>(horizon);
+    stages_.template emplace<detail::CondensedStages<Scalar, 4, 2>>(horizon, accel_lag);
   else if (inputs == 1 && states == 4)
     stages_.template emplace<detail::CondensedStages<Scalar, 4, 1>>(horizon);
   else if (inputs == 1 && states == 5)
     stages_.template emplace<detail::CondensedStages<Scalar, 5, 1>>(horizon);
   else if (inputs == 2 && states == 5)
-    stages_.template emplace<detail::CondensedStages<Scalar, 5, 2>>(horizon);
+    stages_.template emplace<detail::CondensedStages<Scalar, 5, 2>>(horizon, accel_lag);
   else if (inputs == 2 && states == 6)
-    stages_.template emplace<detail::CondensedStages<Scalar, 6, 2>>(horizon);
+    stages_.template emplace<detail::CondensedStages<Scalar, 6, 2>>(horizon, accel_lag);
+  else if (inputs == 2 && states == 7 && accel_lag)
+    stages_.template emplace<detail::CondensedStages<Scalar, 7, 2>>(horizon, true);
   else
     throw std::invalid_argument("Condenser: no model has " + std::to_string(states) +
                                 " states and " + std::to_string(inputs) +
@@ -284,6 +310,7 @@ void Condenser<Scalar>::reserve(Index horizon, Index points_per_side, Index stat
   n_ = horizon;
   states_ = states;
   inputs_ = inputs;
+  accel_lag_ = accel_lag;
   gain_e_y_.setZero(layout_.body_points(), n_);
   gain_e_psi_.setZero(layout_.body_points(), n_);
   lon_.resize(n_);
@@ -341,9 +368,9 @@ Scalar Condenser<Scalar>::stage_violation(const MatrixX<Scalar>& states,
   if (layout_.longitudinal()) {
     // The speed above its bound [m/s] and the linearised lateral acceleration above its limit
     // [m/s^2].
-    const Scalar e = states(states_ - 1, k);
+    const Scalar e = states(energy_index(), k);
     const Scalar wheel = states(lateral_row_state(), k);
-    const Scalar row = e - data.energy_accel_gain(k) * states(steering_index() + 1, k);
+    const Scalar row = e - data.energy_accel_gain(k) * states(accel_state_index(), k);
     const Scalar speed = std::sqrt(std::max(Scalar(2) * row, Scalar(0)));
     const Scalar limit = std::sqrt(Scalar(2) * std::max(data.energy_max(k), Scalar(0)));
     const Scalar w = data.lat_gain_wheel(k) * wheel;

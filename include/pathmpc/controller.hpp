@@ -15,11 +15,13 @@
 /// and never allocates after construction.
 ///
 /// The controller owns the stages' order and state between steps; the parts own their rooms:
-/// WheelAngleEstimator (wheel_estimator.hpp), SpatialBicycle (the model, spatial_model.hpp),
+/// WheelAngleEstimator (wheel_estimator.hpp), AccelerationEstimator (accel_estimator.hpp),
+/// SpatialBicycle (the model, spatial_model.hpp),
 /// CorridorPlanner (the sides, obstacles.hpp), BodyCorridor (the body rows, body_corridor.hpp),
 /// LongitudinalPlanner (stops and the speed profile, longitudinal_planner.hpp), Plan (plan.hpp),
 /// Condenser (condense.hpp) and ActiveSetSolver (qp/active_set.hpp).
 
+#include <pathmpc/accel_estimator.hpp>
 #include <pathmpc/body_corridor.hpp>
 #include <pathmpc/condense.hpp>
 #include <pathmpc/controller_settings.hpp>
@@ -79,7 +81,8 @@ class MpcController {
 
   /// Forgets the warm start, the plan, the side choices and the projection's warm start; the
   /// previous steering (rate-limit reference) becomes `steering` [rad], clamped to +/- max_steer,
-  /// the delay-compensation queue is filled with it, and the wheels are taken to be at it.
+  /// the delay-compensation queue is filled with it, and the wheels are taken to be at it; the
+  /// acceleration command, the queued ones and the actual acceleration become 0.
   /// @throws std::invalid_argument when `steering` is not finite (a failed measurement must not
   ///   become the rate-limit reference: clamped, NaN or Inf would command a full lock).
   void reset(Scalar steering = Scalar(0)) {
@@ -90,6 +93,8 @@ class MpcController {
     delay_buffer_.setConstant(last_command_);
     wheel_.reset(last_command_);
     last_accel_ = Scalar(0);
+    accel_delay_buffer_.setZero();
+    accel_.reset();
     motion_.reset();
     forget_plan();
   }
@@ -241,10 +246,12 @@ class MpcController {
   SpatialBicycle<Scalar> model_;
   WheelAngleEstimator<Scalar> wheel_;
   LateralMotionEstimator<Scalar> motion_;
+  AccelerationEstimator<Scalar> accel_;  // the actual acceleration (a lagging actuator, §17)
   FrenetProjector<Scalar> projector_;
   CorridorPlanner<Scalar> planner_;
   BodyCorridor<Scalar> body_;
   bool longitudinal_{false};
+  bool accel_lag_{false};  // longitudinal control with the acceleration's lag as a state (§17)
   Condenser<Scalar> condenser_;
   ActiveSetSolver<Scalar> solver_;
   Plan<Scalar> plan_;  // the last applied plan
@@ -262,12 +269,16 @@ class MpcController {
   StepResult<Scalar> result_;
 
   // The vehicle's state as the controller knows it, carried between steps.
-  Scalar speed_{0};                       // the measured speed of this step
-  Scalar start_wheel_{0};                 // the wheel angle where the plan starts (after the delay)
+  // The speed where the plan starts: the measured one of this step, with longitudinal control
+  // moved through the accelerations still queued (docs/formulation.md §15, stage 3).
+  Scalar speed_{0};
+  Scalar start_accel_{0};  // the actual acceleration there (the last command without the lag)
+  Scalar start_wheel_{0};  // the wheel angle where the plan starts (after the delay)
   LateralMotion<Scalar> start_motion_{};  // the dynamic model's v_y and r there
   Scalar last_command_{0};                // u_prev: the rate limit's reference
   Scalar last_accel_{0};                  // the last acceleration command
-  VectorX<Scalar> delay_buffer_;  // the commands still in the actuator's queue, oldest first
+  VectorX<Scalar> delay_buffer_;        // the commands still in the actuator's queue, oldest first
+  VectorX<Scalar> accel_delay_buffer_;  // the acceleration commands queued with them
 };
 
 // Defined outside the class (not implicitly inline): PATHMPC_EXTERN_TEMPLATES builds compile it
@@ -284,13 +295,17 @@ MpcController<Scalar>::MpcController(const VehicleParameters<Scalar>& vehicle,
       // one (docs/formulation.md §5, §9, §18).
       model_(vehicle_, settings_.model, settings_.dynamic_blend_speed),
       wheel_(vehicle_, settings_.sample_time, model_.models_actuator()),
+      accel_(vehicle_, settings_.sample_time, settings_.longitudinal.standstill_speed),
       projector_(path_, settings.projection),
       planner_(path_, settings.corridor, corridor_inflation(), settings.max_obstacles),
       body_(vehicle_, settings.body_points_per_side, settings.discretisation),
       longitudinal_(settings.longitudinal.enabled),
+      // The acceleration's lag is a state only under longitudinal control (without it the speed
+      // is measured and held; docs/formulation.md §17, "Acceleration actuator").
+      accel_lag_(longitudinal_ && vehicle_.accel_time_constant > 0),
       condenser_(settings.horizon, settings.body_points_per_side,
-                 model_.num_states() + (longitudinal_ ? 1 : 0),
-                 SpatialBicycle<Scalar>::num_inputs() + (longitudinal_ ? 1 : 0)),
+                 model_.num_states() + (longitudinal_ ? 1 : 0) + (accel_lag_ ? 1 : 0),
+                 SpatialBicycle<Scalar>::num_inputs() + (longitudinal_ ? 1 : 0), accel_lag_),
       solver_(condenser_.num_variables(), condenser_.num_constraints(), settings.qp),
       plan_(condenser_.num_variables(), condenser_.augmented_size(), settings.horizon,
             longitudinal_),
@@ -302,7 +317,7 @@ MpcController<Scalar>::MpcController(const VehicleParameters<Scalar>& vehicle,
   if (longitudinal_) {
     speed_planner_.emplace(vehicle_, settings_);
     speed_planner_->set_limits(stage_);
-    full_sequence_.resize(n, model_.num_states() + 1, 2);
+    full_sequence_.resize(n, model_.num_states() + 1 + (accel_lag_ ? 1 : 0), 2);
   }
   planner_.set_stop_at_blockages(longitudinal_);
   stage_.max_steer = vehicle_.max_steer;
@@ -317,6 +332,7 @@ MpcController<Scalar>::MpcController(const VehicleParameters<Scalar>& vehicle,
   u_bar_.setZero(SpatialBicycle<Scalar>::num_inputs(), n);
   shifted_ws_.setZero(layout.working_set_size());
   delay_buffer_.setZero(settings_.delay_steps);
+  accel_delay_buffer_.setZero(settings_.delay_steps);
   size_result();
   reset();
 }
@@ -376,6 +392,7 @@ bool MpcController<Scalar>::estimate_state(const Measurement<Scalar>& m) {
   StepResult<Scalar>& r = result_;
   const bool wheel_ok =
       wheel_.update(m.wheel_angle ? *m.wheel_angle : Scalar(0), m.wheel_angle.has_value());
+  accel_.update(m.speed);
   r.wheel_angle = wheel_.angle();  // the estimate when the measurement is unusable
   const Scalar v = std::isfinite(m.speed) ? m.speed : Scalar(0);
   const LateralMotion<Scalar> kinematic{Scalar(0),
@@ -407,25 +424,43 @@ bool MpcController<Scalar>::project(const Pose2<Scalar>& pose) {
 
 // Where the plan starts: the commands still in the actuator's queue act first, each for one
 // sample time (time-domain Frenet dynamics, RK4 with 4 substeps per sample; with the actuator lag
-// the wheel angle moves through it on each substep). False when that start is unusable (not
-// finite, or |e_psi| >= pi/2 where the spatial model is singular).
-// docs/formulation.md §15, "Predict through the delay" (the dynamics of §5 and §9).
+// the wheel angle moves through it on each substep). With longitudinal control the queued
+// acceleration commands act with them: the speed integrates the actual acceleration (through its
+// lag, when declared) and the pose moves at the mean speed of each sample; the plan starts at that
+// speed (speed_) and acceleration (start_accel_). False when that start is unusable (not finite,
+// or |e_psi| >= pi/2 where the spatial model is singular).
+// docs/formulation.md §15, "Predict through the delay" (the dynamics of §5, §9 and §17).
 template <typename Scalar>
 bool MpcController<Scalar>::predict_start(const FrenetState<Scalar>& measured, Scalar speed) {
   FrenetVector q(measured.s, measured.e_y, measured.e_psi);
   const auto curvature = [this](Scalar s) { return path_.curvature(s); };
   Scalar wheel = wheel_.angle();
   LateralMotion<Scalar> motion = motion_.motion();
-  const Scalar v = model_.dynamic() ? std::max(speed, settings_.min_speed) : speed;
+  const Scalar tau_a = accel_.time_constant(), ts = settings_.sample_time;
+  Scalar v = speed, alpha = accel_lag_ ? accel_.accel() : last_accel_;
   for (Index j = 0; j < delay_buffer_.size(); ++j) {
-    q = model_.act_for(q, wheel, motion, delay_buffer_(j), vehicle_.max_steer_rate, v,
-                       settings_.sample_time, curvature, last_accel_);
+    Scalar v_mean = v, accel = last_accel_;
+    if (longitudinal_) {
+      const Scalar command = accel_delay_buffer_(j);
+      const Scalar next = accel_actuator_step(alpha, command, tau_a, ts);
+      const Scalar v_next =
+          std::max(v + accel_actuator_speed_change(alpha, command, tau_a, ts), Scalar(0));
+      accel = accel_lag_ ? Scalar(0.5) * (alpha + next) : command;
+      v_mean = Scalar(0.5) * (v + v_next);
+      v = v_next;
+      alpha = v > Scalar(0) ? next : std::max(next, Scalar(0));  // at rest: no deceleration
+    }
+    const Scalar vm = model_.dynamic() ? std::max(v_mean, settings_.min_speed) : v_mean;
+    q = model_.act_for(q, wheel, motion, delay_buffer_(j), vehicle_.max_steer_rate, vm, ts,
+                       curvature, accel);
     if (j == 0 && model_.dynamic()) motion_.predict(motion);  // at the next measurement
   }
   if (!q.allFinite() || std::abs(q(2)) >= pi<Scalar>() / 2) return false;
   result_.predicted_start = FrenetState<Scalar>{q(0), q(1), q(2)};
   start_wheel_ = wheel;
   start_motion_ = motion;
+  if (longitudinal_) speed_ = v;
+  start_accel_ = accel_lag_ ? alpha : last_accel_;
   return true;
 }
 
@@ -468,7 +503,9 @@ void MpcController<Scalar>::linearise(Scalar ds) {
   } else {
     linearise_fixed(model_, kappa_, ds, speed, settings_.discretisation, sequence_);
   }
-  if (longitudinal_) append_energy_state(sequence_, ds, full_sequence_);
+  // With the acceleration's lag the longitudinal states are appended with the speed rows
+  // (speed_rows()), whose E >= 0 floor takes the stages' longitudinal model.
+  if (longitudinal_ && !accel_lag_) append_energy_state(sequence_, ds, full_sequence_);
   for (Index k = 0; k < n; ++k) {
     if (model_.dynamic()) {
       // The dynamic model's steady state at the stage (§18): its understeering steering and the
@@ -492,13 +529,18 @@ void MpcController<Scalar>::linearise(Scalar ds) {
 // §18): with longitudinal control the previous plan's (moving, once there is one: the speed at
 // the stage's start, the acceleration over it), else the measured speed and the last command; the
 // speed at least min_speed, where the spatial model is regular.
+// With the acceleration's lag the load transfer takes the actual acceleration: the start's, or
+// the plan's at the stage's start.
 template <typename Scalar>
 StageMotion<Scalar> MpcController<Scalar>::stage_motion(Index k) const {
-  StageMotion<Scalar> m{speed_, last_accel_};
+  StageMotion<Scalar> m{speed_, start_accel_};
   const Index steer = condenser_.steering_index();
   if (longitudinal_ && about_plan()) {
-    if (k > 0) m.speed = std::sqrt(Scalar(2) * std::max(plan_(steer - 1, k - 1), Scalar(0)));
-    m.accel = plan_(steer + 1, k);
+    const Index energy = condenser_.energy_index();
+    if (k > 0) m.speed = std::sqrt(Scalar(2) * std::max(plan_(energy, k - 1), Scalar(0)));
+    m.accel = !accel_lag_ ? plan_(steer + 1, k)
+              : k > 0     ? plan_(condenser_.accel_state_index(), k - 1)
+                          : start_accel_;
   }
   m.speed = std::max(m.speed, settings_.min_speed);
   return m;
@@ -528,10 +570,21 @@ template <typename Scalar>
 void MpcController<Scalar>::speed_rows(Scalar ds) {
   if (!speed_planner_) return;
   const Scalar s0 = result_.predicted_start.s;
+  speed_planner_->set_start_accel(start_accel_);
   speed_planner_->plan_speed(path_, kappa_, s0, ds, body_.first_closed(), speed_, stage_);
-  const Index energy = condenser_.steering_index() - 1;
+  const Index energy = condenser_.energy_index();
   speed_planner_->lateral_accel_rows(model_, kappa_, ds, speed_, about_plan(), plan_, energy,
                                      wheel_row_, stage_);
+  if (accel_lag_) {
+    // The lag's length tau_a v at each stage's speed (docs/formulation.md §17, "Acceleration
+    // actuator"), floored at min_speed as the speed of the steering lag's time per stage.
+    const Scalar tau_a = vehicle_.accel_time_constant, e0 = Scalar(0.5) * speed_ * speed_;
+    append_energy_state(
+        sequence_, ds, [this, tau_a](Index k) { return tau_a * stage_motion(k).speed; },
+        full_sequence_);
+    speed_planner_->floor_energy_under_lag(full_sequence_, energy, e0, start_accel_, last_accel_,
+                                           stage_);
+  }
 }
 
 // The condensed QP (docs/formulation.md §10, §13) from the start xa0 = (e_y, e_psi, [wheel
@@ -545,8 +598,9 @@ std::uint32_t MpcController<Scalar>::condense() {
   const Index steer = condenser_.steering_index();
   xa0(steer) = last_command_;
   if (longitudinal_) {
-    xa0(steer - 1) = Scalar(0.5) * speed_ * speed_;
+    xa0(condenser_.energy_index()) = Scalar(0.5) * speed_ * speed_;
     xa0(steer + 1) = last_accel_;
+    if (accel_lag_) xa0(condenser_.accel_state_index()) = start_accel_;
   }
   return condenser_.condense(longitudinal_ ? full_sequence_ : sequence_, xa0, stage_,
                              settings_.weights, qp_);
@@ -682,7 +736,7 @@ template <typename Scalar>
 void MpcController<Scalar>::fill_prediction() {
   StepResult<Scalar>& r = result_;
   const Scalar s0 = r.predicted_start.s;
-  const Index steer = condenser_.steering_index();
+  const Index steer = condenser_.steering_index(), energy = condenser_.energy_index();
   const MatrixX<Scalar>& states = plan_.states();
   for (Index k = 0; k < settings_.horizon; ++k) {
     const Scalar s = s0 + Scalar(k + 1) * r.ds;
@@ -690,7 +744,7 @@ void MpcController<Scalar>::fill_prediction() {
     r.predicted_frenet.col(k) << states(0, k), states(1, k), states(steer, k);
     r.predicted_wheel_angle(k) = states(wheel_row_, k);
     const Scalar v =
-        speed_planner_ ? std::sqrt(Scalar(2) * std::max(states(steer - 1, k), Scalar(0))) : speed_;
+        speed_planner_ ? std::sqrt(Scalar(2) * std::max(states(energy, k), Scalar(0))) : speed_;
     const LateralMotion<Scalar> motion = model_.motion_of(states.col(k), states(wheel_row_, k), v);
     r.predicted_lateral_velocity(k) = motion.lateral_velocity;
     r.predicted_yaw_rate(k) = motion.yaw_rate;
@@ -698,7 +752,7 @@ void MpcController<Scalar>::fill_prediction() {
         frenet_to_pose(path_, FrenetState<Scalar>{s, states(0, k), states(1, k)});
     r.predicted_world.col(k) << p.x, p.y, p.yaw;
     if (speed_planner_) {
-      const Scalar e = states(steer - 1, k);
+      const Scalar e = states(energy, k);
       r.predicted_speed(k) = std::sqrt(Scalar(2) * std::max(e, Scalar(0)));
       r.speed_limit(k) = speed_planner_->speed_limit(k);
     } else {
@@ -755,6 +809,17 @@ const StepResult<Scalar>& MpcController<Scalar>::command(Scalar du, Scalar accel
     delay_buffer_(delay_buffer_.size() - 1) = u;
   }
   wheel_.acting(acting);
+  if (longitudinal_) {
+    // The acceleration command goes through the same delay (docs/formulation.md §15).
+    Scalar acting_accel = r.acceleration;
+    if (accel_delay_buffer_.size() > 0) {
+      acting_accel = accel_delay_buffer_(0);
+      for (Index j = 0; j + 1 < accel_delay_buffer_.size(); ++j)
+        accel_delay_buffer_(j) = accel_delay_buffer_(j + 1);
+      accel_delay_buffer_(accel_delay_buffer_.size() - 1) = r.acceleration;
+    }
+    accel_.acting(acting_accel);
+  }
   r.time_total_us = micros(Clock::now() - t0);
   return r;
 }

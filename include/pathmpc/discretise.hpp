@@ -477,4 +477,79 @@ void append_energy_state(const LinearModelSequence<Scalar>& lateral, Scalar ds,
   }
 }
 
+/// The acceleration actuator's part of one stage (docs/formulation.md §17, "Acceleration
+/// actuator"): the energy E = v^2/2 and the actual acceleration alpha after ds [m] with the
+/// command a held, for the lag's length L = tau_a v [m] (the distance its time constant covers):
+///     E_k+1     = E_k + energy_alpha alpha_k + energy_accel a_k,
+///     alpha_k+1 =       alpha_alpha  alpha_k + alpha_accel  a_k,
+/// the exact solution of dE/ds = alpha, d alpha/ds = (a - alpha) / L:
+/// alpha_alpha = q = exp(-ds / L), alpha_accel = 1 - q, energy_alpha = L (1 - q),
+/// energy_accel = ds - L (1 - q).
+template <typename Scalar>
+struct AccelLagStage {
+  Scalar energy_alpha{0};  ///< [m] dE_k+1 / d alpha_k
+  Scalar energy_accel{0};  ///< [m] dE_k+1 / d a_k
+  Scalar alpha_alpha{1};   ///< q
+  Scalar alpha_accel{0};   ///< 1 - q
+};
+
+/// AccelLagStage for a stage of ds [m] and the lag's length lag_length = tau_a v > 0 [m].
+/// 1 - (1 - q) L / ds is formed from its series below ds / L = 0.1 (its cancellation would
+/// cost float two of its seven digits there), so that every entry keeps its relative accuracy.
+template <typename Scalar>
+AccelLagStage<Scalar> accel_lag_stage(Scalar ds, Scalar lag_length) {
+  const Scalar x = ds / lag_length;
+  const Scalar settled = -std::expm1(-x);  // 1 - q
+  // g = 1 - (1 - q) / x = (x - 1 + e^-x) / x = x/2 - x^2/6 + x^3/24 - x^4/120 + x^5/720 ...
+  const Scalar g =
+      x < Scalar(0.1)
+          ? x * (Scalar(1) / 2 -
+                 x * (Scalar(1) / 6 - x * (Scalar(1) / 24 - x * (Scalar(1) / 120 - x / 720))))
+          : Scalar(1) - settled / x;
+  AccelLagStage<Scalar> st;
+  st.alpha_alpha = std::exp(-x);
+  st.alpha_accel = settled;
+  st.energy_accel = ds * g;
+  st.energy_alpha = lag_length * settled;  // L (1 - q): no cancellation at any ds / L
+  return st;
+}
+
+/// As append_energy_state() above, with the acceleration actuator's lag (docs/formulation.md §17,
+/// "Acceleration actuator"): `out` has nx + 2 states, E and then the actual acceleration alpha,
+/// and 2 inputs; stage k's longitudinal block is accel_lag_stage(ds, lag_length(k)), lag_length(k)
+/// = tau_a v_k [m] > 0 with v_k the speed the stage is linearised at. The block is the exact
+/// solution for both Discretisation methods: forward Euler's E_k+1 = E_k + ds alpha_k would see a
+/// command only a stage later, ds (a - alpha) of energy, metres of stopping distance on the long
+/// stages of a fast car, where the closed form costs one exponential per stage. Allocation-free.
+template <typename Scalar, typename LagLengthAt,
+          typename = std::enable_if_t<std::is_invocable_v<const LagLengthAt&, Index>>>
+void append_energy_state(const LinearModelSequence<Scalar>& lateral, Scalar ds,
+                         const LagLengthAt& lag_length, LinearModelSequence<Scalar>& out) {
+  const Index nx = lateral.num_states();
+  eigen_assert(lateral.num_inputs() == 1 && out.size() == lateral.size() &&
+               out.num_states() == nx + 2 && out.num_inputs() == 2);
+  for (std::size_t i = 0; i < lateral.A.size(); ++i) {
+    ModelMatrix<Scalar>& a = out.A[i];
+    ModelInputMatrix<Scalar>& b = out.B[i];
+    for (Index r = 0; r < nx; ++r) {
+      for (Index c = 0; c < nx + 2; ++c) a(r, c) = c < nx ? lateral.A[i](r, c) : Scalar(0);
+      b(r, 0) = lateral.B[i](r, 0);
+      b(r, 1) = Scalar(0);
+      out.c[i](r) = lateral.c[i](r);
+    }
+    const AccelLagStage<Scalar> st = accel_lag_stage(ds, lag_length(static_cast<Index>(i)));
+    for (Index r = nx; r < nx + 2; ++r) {
+      for (Index c = 0; c < nx; ++c) a(r, c) = Scalar(0);
+      b(r, 0) = Scalar(0);
+      out.c[i](r) = Scalar(0);
+    }
+    a(nx, nx) = Scalar(1);
+    a(nx, nx + 1) = st.energy_alpha;
+    b(nx, 1) = st.energy_accel;
+    a(nx + 1, nx) = Scalar(0);
+    a(nx + 1, nx + 1) = st.alpha_alpha;
+    b(nx + 1, 1) = st.alpha_accel;
+  }
+}
+
 }  // namespace pathmpc

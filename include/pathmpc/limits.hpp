@@ -37,6 +37,10 @@ inline constexpr std::int64_t max_boundary_samples = 50;
 inline constexpr std::int64_t max_controller_qp_iterations = 1000;
 /// ProjectionSettings::max_iterations <= this [Newton iterations per refinement].
 inline constexpr std::int64_t max_projection_iterations = 100;
+/// VehicleParameters::accel_time_constant <= this [s]: a first-order lag longer than this is a
+/// speed controller rather than an acceleration actuator (a brake or drive responds within
+/// about 0.1-0.5 s), and the braking distance grows by about v tau_a (docs/formulation.md §17).
+inline constexpr double max_accel_time_constant = 10.0;
 /// ControllerSettings::sample_time >= this [s] (a run of max_time needs max_time / Ts steps).
 inline constexpr double min_sample_time = 1e-3;
 /// sim::run_closed_loop(): SimulationSettings::max_time / Ts <= this [steps].

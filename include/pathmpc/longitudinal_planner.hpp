@@ -10,6 +10,7 @@
 
 #include <pathmpc/bicycle.hpp>
 #include <pathmpc/controller_settings.hpp>
+#include <pathmpc/discretise.hpp>
 #include <pathmpc/footprint.hpp>
 #include <pathmpc/frenet.hpp>
 #include <pathmpc/obstacles.hpp>
@@ -91,6 +92,27 @@ class LongitudinalPlanner {
 
   /// At the start of every step: no plan meets an obstacle yet.
   void begin_step() { plan_overlap_ = false; }
+
+  /// The actual acceleration [m/s^2] where this step's plan starts (with the acceleration
+  /// actuator's lag: where braking at max_decel starts from; docs/formulation.md §17, "Safe
+  /// stop"). Before plan_speed().
+  void set_start_accel(Scalar accel) { start_accel_ = accel; }
+
+  /// [m] the distance braking at max_decel takes to stop from `speed` [m/s] when the actual
+  /// acceleration is `accel` [m/s^2] and follows the command through the first-order lag of
+  /// VehicleParameters::accel_time_constant (docs/formulation.md §17, "Safe stop"): v^2 / (2
+  /// max_decel) without the lag; with it about v tau_a more from a start at 0.
+  Scalar braking_distance(Scalar speed, Scalar accel) const;
+
+  /// With the acceleration actuator's lag the hard row E >= 0 (the speed rows' lower side) could
+  /// contradict the start: a vehicle that brakes at a low speed goes on braking for a while
+  /// whatever it commands. Lowers each stage's energy_min, where needed, to the row's value under
+  /// the plan that commands max_accel from the first stage (within max_accel_increment per
+  /// stage), by the stages' own longitudinal model `model` (E in row `energy`, alpha after it):
+  /// that plan meets every hard row, so the QP stays feasible. e0 = v^2/2, alpha0 and a_prev at
+  /// the plan's start. After plan_speed().
+  void floor_energy_under_lag(const LinearModelSequence<Scalar>& model, Index energy, Scalar e0,
+                              Scalar alpha0, Scalar a_prev, StageData<Scalar>& stage) const;
 
   /// Before the corridor: the body's front reach at `start` and the stop point known so far
   /// (known_stop_distance()).
@@ -190,7 +212,54 @@ class LongitudinalPlanner {
   bool plan_overlap_{false};               // this step's plan meets an obstacle that no stop avoids
   bool stop_planned_{false};               // the stop point lies within the horizon
   bool stop_near_{false};                  // ... and at most a stage ahead
+  Scalar start_accel_{0};                  // [m/s^2] the actual acceleration at s_0
 };
+
+// The stop under the lag (docs/formulation.md §17, "Safe stop"): with c = (alpha_0 + a_b) tau_a,
+//     v(t) = v_0 - a_b t + c (1 - e^{-t / tau_a}),
+//     s(t) = v_0 t - a_b t^2 / 2 + c (t - tau_a (1 - e^{-t / tau_a})),
+// and the stop is at v(t*) = 0. v is concave, so Newton's method from t = (v_0 + c) / a_b, where
+// v = -c e^{-t / tau_a} <= 0, falls monotonically onto t*; for t* >> tau_a the distance tends to
+// (v_0 + c)^2 / (2 a_b) - c tau_a, about v_0 tau_a more than without the lag from alpha_0 = 0.
+template <typename Scalar>
+Scalar LongitudinalPlanner<Scalar>::braking_distance(Scalar speed, Scalar accel) const {
+  const Scalar a = vehicle_.max_decel, tau = vehicle_.accel_time_constant;
+  if (!(tau > Scalar(0))) return speed * speed / (Scalar(2) * a);
+  if (!(speed > Scalar(0))) return Scalar(0);
+  const Scalar c = (std::max(accel, -a) + a) * tau;
+  auto v_at = [&](Scalar t) { return speed - a * t - c * std::expm1(-t / tau); };
+  Scalar t = (speed + c) / a;
+  for (int i = 0; i < 50; ++i) {
+    const Scalar slope = -a + c / tau * std::exp(-t / tau);  // alpha(t) < 0 beyond the stop
+    const Scalar step = v_at(t) / slope;
+    if (!(slope < Scalar(0)) || !(std::abs(step) > std::numeric_limits<Scalar>::epsilon() * t))
+      break;
+    t -= step;
+  }
+  return speed * t - Scalar(0.5) * a * t * t + c * (t + tau * std::expm1(-t / tau));
+}
+
+template <typename Scalar>
+void LongitudinalPlanner<Scalar>::floor_energy_under_lag(const LinearModelSequence<Scalar>& model,
+                                                         Index energy, Scalar e0, Scalar alpha0,
+                                                         Scalar a_prev,
+                                                         StageData<Scalar>& stage) const {
+  const Index alpha_row = energy + 1;
+  Scalar e = e0, alpha = alpha0, a = a_prev;
+  for (Index k = 0; k < horizon_; ++k) {
+    const auto i = static_cast<std::size_t>(k);
+    a = std::min(vehicle_.max_accel, a + accel_increment_);
+    const Scalar e_next = model.A[i](energy, energy) * e + model.A[i](energy, alpha_row) * alpha +
+                          model.B[i](energy, 1) * a;
+    alpha = model.A[i](alpha_row, alpha_row) * alpha + model.B[i](alpha_row, 1) * a;
+    e = e_next;
+    const Scalar row = e - stage.energy_accel_gain(k) * alpha;
+    // A little below that plan's value, which the QP's rounding must not make infeasible.
+    if (row < Scalar(0))
+      stage.energy_min(k) =
+          std::min(stage.energy_min(k), row - Scalar(1e-3) * (std::abs(row) + vehicle_.max_decel));
+  }
+}
 
 // How far [m] along the path the body's front corners reach ahead of the rear axle at the start
 // of the plan (docs/formulation.md §12, "Body constraints": each corner's foot on the osculating
@@ -479,8 +548,13 @@ bool LongitudinalPlanner<Scalar>::latch_stop_before_overlap(const MatrixX<Scalar
 // stop_into_margin of the safety margin: the body's front then stops before the real obstacle
 // with half the margin to spare (the stop row is soft, so a stop into the margin brakes at
 // max_decel and is `relaxed`, not an emergency).
+// With the acceleration's lag, braking_distance() from the actual acceleration at s_0 takes the
+// place of v^2 / (2 max_decel).
 template <typename Scalar>
 bool LongitudinalPlanner<Scalar>::stop_possible(Scalar d, Scalar speed) const {
+  if (vehicle_.accel_time_constant > Scalar(0))
+    return braking_distance(speed, start_accel_) <=
+           d + Scalar(Constants::stop_tolerance) + Constants::stop_into_margin * safety_margin_;
   const Scalar e0 = Scalar(0.5) * speed * speed;
   return e0 <= vehicle_.max_decel * (d + Scalar(Constants::stop_tolerance) +
                                      Constants::stop_into_margin * safety_margin_);

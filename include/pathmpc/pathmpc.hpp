@@ -28,6 +28,7 @@
 #include <pathmpc/controller_settings.hpp>
 #include <pathmpc/step_result.hpp>
 #include <pathmpc/wheel_estimator.hpp>
+#include <pathmpc/accel_estimator.hpp>
 #include <pathmpc/lateral_motion_estimator.hpp>
 #include <pathmpc/measurement.hpp>
 #include <pathmpc/body_corridor.hpp>

@@ -21,11 +21,12 @@ namespace pathmpc {
 template <typename Scalar>
 using SpatialState = Vector2<Scalar>;
 
-/// The most states and inputs a spatial model has: (e_y, e_psi, wheel angle, v_y, r, E = v^2/2)
-/// and the steering command and the acceleration (the energy state and the acceleration are
-/// appended by append_energy_state(), discretise.hpp). The model-sized vectors and matrices below
-/// keep their storage inline up to these sizes, so sizing them at run time allocates nothing.
-inline constexpr int kMaxModelStates = 6;
+/// The most states and inputs a spatial model has: (e_y, e_psi, wheel angle, v_y, r, E = v^2/2,
+/// the actual acceleration alpha) and the steering command and the acceleration (the longitudinal
+/// states and the acceleration are appended by append_energy_state(), discretise.hpp). The
+/// model-sized vectors and matrices below keep their storage inline up to these sizes, so sizing
+/// them at run time allocates nothing.
+inline constexpr int kMaxModelStates = 7;
 inline constexpr int kMaxModelInputs = 2;  ///< see kMaxModelStates
 
 /// A state of the model that SpatialBicycle::num_states() sizes (2 to 5 entries).
@@ -451,5 +452,26 @@ class SpatialBicycle {
   Scalar tau_{0};
   std::optional<SingleTrackDynamics<Scalar>> dynamics_;  // the dynamic model's tyres and blend
 };
+
+/// The longitudinal states' spatial dynamics with the acceleration actuator's lag
+/// (docs/formulation.md §17, "Acceleration actuator"), for y = (E, alpha) (E = v^2/2 [m^2/s^2],
+/// alpha the actual acceleration [m/s^2]) and the command a [m/s^2]:
+///     dE/ds = alpha,   d alpha/ds = (a - alpha) / (tau_a v),   v = sqrt(2 E),
+/// the time-domain lag d alpha/dt = (a - alpha) / tau_a per metre of path (dt/ds = 1/v, the path
+/// factor (1 - kappa e_y) / cos e_psi taken as 1, as for E). When jy / ja are non-null they
+/// receive d/dy (2 x 2) and d/da (2 x 1). At a steady point (alpha = a) the E column of the lag's
+/// row vanishes, which is why the stages take the lag's rate at their speed
+/// (append_energy_state(), discretise.hpp). @pre E > 0, tau_a > 0.
+template <typename Scalar>
+Eigen::Matrix<Scalar, 2, 1> accel_lag_derivative(const Eigen::Matrix<Scalar, 2, 1>& y, Scalar a,
+                                                 Scalar tau_a,
+                                                 Eigen::Matrix<Scalar, 2, 2>* jy = nullptr,
+                                                 Eigen::Matrix<Scalar, 2, 1>* ja = nullptr) {
+  const Scalar v = std::sqrt(Scalar(2) * y(0)), e = a - y(1);
+  const Scalar g = Scalar(1) / (tau_a * v);  // the lag's rate per metre
+  if (jy != nullptr) *jy << Scalar(0), Scalar(1), -e * g / (v * v), -g;
+  if (ja != nullptr) *ja << Scalar(0), g;
+  return Eigen::Matrix<Scalar, 2, 1>(y(1), g * e);
+}
 
 }  // namespace pathmpc

@@ -73,6 +73,14 @@ def test_docstrings_are_the_settings_tables():
     assert pathmpc.ControllerSettings.max_steer_increment.__doc__.startswith(
         "[rad] finite and > 0: du_max")
     assert "limits::max_delay_steps" in pathmpc.PlantSettings.delay_steps.__doc__
+    assert pathmpc.VehicleParameters.accel_time_constant.__doc__.startswith(
+        "[s] in [0, 10] (limits::max_accel_time_constant; 0: none): tau_a")
+    with pytest.raises(ValueError, match=r"VehicleParameters\.accel_time_constant"):
+        pathmpc.VehicleParameters(accel_time_constant=-0.1)
+    # The plant's acceleration lag is its vehicle's, as the steering lag is.
+    assert "accel_time_constant" not in pathmpc.PlantSettings().to_dict()
+    assert pathmpc.PlantSettings(vehicle={"accel_time_constant": 0.2}).vehicle.accel_time_constant \
+        == 0.2
     assert pathmpc.LongitudinalSettings.enabled.__doc__ == "decide the acceleration too"
     # The fields are the table's, in its order; every settings struct has its rows documented.
     assert list(pathmpc.LongitudinalSettings().to_dict()) == [

@@ -87,6 +87,7 @@ inline void check_same(const Scenario& a, const Scenario& b) {
   PATHMPC_FUZZ_SAME(vehicle.steer_time_constant);
   PATHMPC_FUZZ_SAME(vehicle.max_accel);
   PATHMPC_FUZZ_SAME(vehicle.max_decel);
+  PATHMPC_FUZZ_SAME(vehicle.accel_time_constant);
   PATHMPC_FUZZ_SAME(vehicle.max_lat_accel);
   PATHMPC_FUZZ_SAME(plant.vehicle.steer_time_constant);
   PATHMPC_FUZZ_EQ(path.source);
@@ -154,7 +155,7 @@ inline void check_same(const Scenario& a, const Scenario& b) {
   PATHMPC_FUZZ_SAME(simulation.max_time_s);
   PATHMPC_FUZZ_EQ(simulation.measure_steering);
   PATHMPC_FUZZ_SAME(simulation.stop_time_s);
-  PATHMPC_FUZZ_SAME(plant.accel_time_constant);
+  PATHMPC_FUZZ_SAME(plant.vehicle.accel_time_constant);
   PATHMPC_FUZZ_SAME(plant.noise_speed);
   PATHMPC_FUZZ_EQ(plant.delay_steps);
   PATHMPC_FUZZ_SAME(plant.vehicle.wheelbase);

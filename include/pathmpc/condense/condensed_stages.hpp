@@ -6,8 +6,12 @@
 /// with fixed-size stage matrices: Condenser (condense.hpp) holds one of these for the model's
 /// sizes and writes the QP through OcpLayout. Augmented state xa = (x, u_prev), NA = NX + NU
 /// entries; e_y and e_psi are its first two, the steering command's u_prev is entry NX. With
-/// NU = 2 the second input is the acceleration: the model's last state is E = v^2/2 (entry
-/// NX - 1) and the acceleration's a_prev is entry NX + 1 (docs/formulation.md §17).
+/// NU = 2 the second input is the acceleration: E = v^2/2 follows the lateral states (entry
+/// NX - 1, or NX - 2 when the actual acceleration alpha of a lagging actuator is the last state)
+/// and the acceleration's a_prev is entry NX + 1 (docs/formulation.md §17). The same (NX, NU)
+/// then holds two layouts (NX = 5: the dynamic model with E, or the lagged bicycle with E and
+/// alpha), so the indices that differ are members set by the constructor, not constants: one
+/// kernel per size serves both.
 
 #include <pathmpc/discretise.hpp>
 #include <pathmpc/ocp_layout.hpp>
@@ -65,24 +69,21 @@ class CondensedStages {
   static constexpr int kInputs = NU;              ///< the model's inputs
   static constexpr int kSteer = NX;               ///< index of the steering command's u_prev in xa
   static constexpr bool kLongitudinal = NU == 2;  ///< the second input is the acceleration
-  static constexpr int kEnergy = NX - 1;          ///< E's index in xa (kLongitudinal only)
   static constexpr int kAccel = NX + 1;           ///< a_prev's index in xa (kLongitudinal only)
-  /// The model's lateral states: 2 or 3 (the kinematic bicycle, with the lag's wheel angle
-  /// third), 4 or 5 (the dynamic model: v_y and r after them)
-  static constexpr int kLateralStates = NX - (kLongitudinal ? 1 : 0);
-  /// The state the lateral-acceleration rows bound (docs/formulation.md §17-18): the yaw rate of
-  /// the dynamic model (its last lateral state), else the wheel angle, the lag's state or the
-  /// command
-  static constexpr int kWheel =
-      kLateralStates >= 4 ? kLateralStates - 1 : (kLateralStates == 3 ? 2 : NX);
-  using MatA = Eigen::Matrix<Scalar, NA, NA>;         ///< augmented stage matrix
-  using MatB = Eigen::Matrix<Scalar, NA, NU>;         ///< augmented input matrix
-  using VecA = Eigen::Matrix<Scalar, NA, 1>;          ///< augmented state
+  using MatA = Eigen::Matrix<Scalar, NA, NA>;     ///< augmented stage matrix
+  using MatB = Eigen::Matrix<Scalar, NA, NU>;     ///< augmented input matrix
+  using VecA = Eigen::Matrix<Scalar, NA, 1>;      ///< augmented state
   using Weights = CondensingWeights<Scalar, NA, NU>;  ///< the cost's weights
 
-  /// Storage for a horizon of n >= 1 stages.
-  explicit CondensedStages(Index n)
-      : n_(n),
+  /// Storage for a horizon of n >= 1 stages. `accel_lag` (NU = 2 only): the model's last state is
+  /// the actual acceleration alpha of a lagging actuator, after E (docs/formulation.md §17,
+  /// "Acceleration actuator").
+  explicit CondensedStages(Index n, bool accel_lag = false)
+      : lateral_(NX - (kLongitudinal ? (accel_lag ? 2 : 1) : 0)),
+        energy_(lateral_),
+        rate_(kLongitudinal && accel_lag ? lateral_ + 1 : kAccel),
+        wheel_(lateral_ >= 4 ? lateral_ - 1 : (lateral_ == 3 ? 2 : NX)),
+        n_(n),
         gamma_t_(MatrixX<Scalar>::Zero(NU * n, NA * n)),
         aa_(static_cast<std::size_t>(n), MatA::Zero()),
         p_(static_cast<std::size_t>(n + 1), MatA::Zero()),
@@ -90,6 +91,19 @@ class CondensedStages {
         ca_(static_cast<std::size_t>(n), VecA::Zero()),
         free_(Eigen::Matrix<Scalar, NA, Eigen::Dynamic>::Zero(NA, n + 1)),
         reference_(Eigen::Matrix<Scalar, NA, Eigen::Dynamic>::Zero(NA, n + 1)) {}
+
+  /// The model's lateral states: 2 or 3 (the kinematic bicycle, with the lag's wheel angle
+  /// third), 4 or 5 (the dynamic model: v_y and r after them).
+  Index lateral_states() const { return lateral_; }
+  /// E's index in xa (NU = 2 only): right after the lateral states.
+  Index energy_index() const { return energy_; }
+  /// The index in xa of the acceleration at a stage's end that the stop row's interpolation
+  /// takes (NU = 2 only): alpha with the actuator's lag, else the command a_prev.
+  Index rate_index() const { return rate_; }
+  /// The state the lateral-acceleration rows bound (docs/formulation.md §17-18): the yaw rate of
+  /// the dynamic model (its last lateral state), else the wheel angle, the lag's state or the
+  /// command.
+  Index wheel_index() const { return wheel_; }
 
   /// Takes the model's stages in the augmented form [A B; 0 I], [B; I], [c; 0] (thesis Eq.
   /// (13)). Returns true when every Aa_k and Ba_k equals, bit for bit, the one stored before.
@@ -242,10 +256,11 @@ class CondensedStages {
         const Index r = NU * j + in;
         auto col = qp.A.col(L.increment(j, in));
         for (Index k = j; k < n_; ++k) {
-          const Scalar e = gamma_t_(r, NA * k + kEnergy), d = gamma_t_(r, NA * k + kWheel);
+          const Scalar e = gamma_t_(r, NA * k + energy_), d = gamma_t_(r, NA * k + wheel_);
           const Scalar a = gamma_t_(r, NA * k + kAccel), wd = lon.lat_wheel(k) * d;
+          const Scalar rate = gamma_t_(r, NA * k + rate_);
           col(L.longitudinal_row(G::accel, k)) = a;
-          col(L.longitudinal_row(G::speed, k)) = e - lon.energy_accel(k) * a;
+          col(L.longitudinal_row(G::speed, k)) = e - lon.energy_accel(k) * rate;
           col(L.longitudinal_row(G::lat_upper, k)) = lon.lat_upper_energy(k) * e + wd;
           col(L.longitudinal_row(G::lat_lower, k)) = lon.lat_lower_energy(k) * e + wd;
         }
@@ -263,8 +278,9 @@ class CondensedStages {
                            QpProblem<Scalar>& qp) const {
     using G = LongitudinalGroup;
     const Scalar inf = infinity<Scalar>();
-    const Scalar a_free = free_(kAccel, k + 1), e_free = free_(kEnergy, k + 1);
-    const Scalar wheel_free = data.lat_gain_wheel(k) * free_(kWheel, k + 1);
+    const Scalar a_free = free_(kAccel, k + 1), e_free = free_(energy_, k + 1);
+    const Scalar rate_free = free_(rate_, k + 1);
+    const Scalar wheel_free = data.lat_gain_wheel(k) * free_(wheel_, k + 1);
     const Scalar upper_free =
         data.lat_upper_constant(k) + data.lat_upper_gain_energy(k) * e_free + wheel_free;
     const Scalar lower_free =
@@ -273,7 +289,7 @@ class CondensedStages {
     const Index ru = L.longitudinal_row(G::lat_upper, k), rl = L.longitudinal_row(G::lat_lower, k);
     qp.lbA(ra) = -data.max_decel - a_free;
     qp.ubA(ra) = data.max_accel - a_free;
-    const Scalar row_free = e_free - data.energy_accel_gain(k) * a_free;
+    const Scalar row_free = e_free - data.energy_accel_gain(k) * rate_free;
     qp.lbA(rs) = data.energy_min(k) - row_free;  // -inf stays -inf
     qp.ubA(rs) = data.energy_max(k) - row_free;
     qp.lbA(ru) = -inf;
@@ -284,6 +300,9 @@ class CondensedStages {
     qp.ub(L.increment(k, 1)) = data.max_accel_increment;
   }
 
+  // The indices that (NX, NU) alone do not fix (the file comment): run-time members, read once
+  // per column or row, which cost nothing beside the products around them.
+  Index lateral_, energy_, rate_, wheel_;
   Index n_;
   MatrixX<Scalar> gamma_t_;   // NU N x NA N: block (j, k) = (d xa_{k+1} / d du_j)'
   std::vector<MatA> aa_, p_;  // augmented stage matrices; backward sums P_m
@@ -312,8 +331,8 @@ void CondensedStages<Scalar, NX, NU>::build_vectors(const VecA& xa0, const Stage
   // scalars in the loop would also wait for its stores).
   reference_.row(0).tail(n) = data.e_y_reference.transpose();
   reference_.row(kSteer).tail(n) = data.steer_reference.transpose();
-  if constexpr (kLateralStates >= 4) reference_.row(1).tail(n) = data.e_psi_reference.transpose();
-  if constexpr (kLongitudinal) reference_.row(kEnergy).tail(n) = data.energy_reference.transpose();
+  if (lateral_ >= 4) reference_.row(1).tail(n) = data.e_psi_reference.transpose();
+  if constexpr (kLongitudinal) reference_.row(energy_).tail(n) = data.energy_reference.transpose();
   for (Index m = n; m >= 1; --m) {
     const VecA d = free_.col(m) - reference_.col(m);
     const VecA qd = (m == n ? w.terminal : w.state).cwiseProduct(d);  // the weight is diagonal

@@ -14,7 +14,8 @@
 /// Actuator, in the order a command goes through it at each step(command, speed, dt):
 ///  1. delay: the command enters a FIFO of delay_steps samples; the one that leaves it (issued
 ///     delay_steps calls earlier; at first the initial steering given to reset()) is the one
-///     acted on during this sample;
+///     acted on during this sample; drive()'s acceleration command goes through a FIFO of the
+///     same length beside it (at first 0);
 ///  2. saturation: that command is clamped to [-max_steer, max_steer];
 ///  3. dynamics:
 ///     - vehicle.steer_time_constant == 0 (ideal servo, zero-order hold): at the start of the
@@ -102,8 +103,9 @@ namespace sim {
 /// rule: settings_table().
 template <typename Scalar>
 struct PlantSettings {
-  /// The plant's true geometry and actuator: max_steer and max_steer_rate are enforced, and
-  /// steer_time_constant is the lag of its steering (0: none).
+  /// The plant's true geometry and actuators: max_steer and max_steer_rate are enforced,
+  /// steer_time_constant is the lag of its steering and accel_time_constant that of its
+  /// acceleration in drive() (0: none), whose response is clamped to [-max_decel, max_accel].
   VehicleParameters<Scalar> vehicle{};
   /// [s] longest RK4 internal step; 0 = one tenth of each step()'s dt (i.e. Ts / 10). At least
   /// dt / kMaxInternalSteps (validate(dt)).
@@ -114,9 +116,6 @@ struct PlantSettings {
   Scalar noise_lateral{Scalar(0)};
   /// [rad] standard deviation of the measured yaw's offset.
   Scalar noise_yaw{Scalar(0)};
-  /// tau_a [s] of the first-order response of the acceleration to its command in drive()
-  /// (0: at once); the response is clamped to [-max_decel, max_accel] of `vehicle`
-  Scalar accel_time_constant{Scalar(0)};
   /// [m/s] standard deviation of the measured speed's noise (for drive(); clamped to >= 0).
   /// It is drawn at every measurement after the pose's, so a non-zero value changes the pose
   /// noise's sequence of a seed too
@@ -164,8 +163,9 @@ struct PlantSettings {
     return make_settings_table(
         "PlantSettings",
         setting("vehicle", &P::vehicle,
-                "the plant's true geometry and actuator (VehicleParameters): max_steer and "
-                "max_steer_rate are enforced, steer_time_constant is its steering's lag"),
+                "the plant's true geometry and actuators (VehicleParameters): max_steer and "
+                "max_steer_rate are enforced, steer_time_constant is its steering's lag and "
+                "accel_time_constant its acceleration's"),
         setting("internal_step", &P::internal_step, Unit::second,
                 Rule::non_negative().note("0: dt / 10"),
                 "the longest RK4 internal step; at least dt / limits::max_plant_internal_steps"),
@@ -176,9 +176,6 @@ struct PlantSettings {
                 "the standard deviation of the measured position's offset across the heading"),
         setting("noise_yaw", &P::noise_yaw, Unit::radian, Rule::non_negative(),
                 "the standard deviation of the measured yaw's offset"),
-        setting("accel_time_constant", &P::accel_time_constant, Unit::second,
-                Rule::non_negative().note("0: at once"),
-                "tau_a, the first-order response of the acceleration to its command (drive())"),
         setting("noise_speed", &P::noise_speed, Unit::metre_per_second, Rule::non_negative(),
                 "the standard deviation of the measured speed (drive())"),
         setting("seed", &P::seed, "the seed of the measurement noise (std::mt19937_64)"),
@@ -234,6 +231,7 @@ class Plant {
     steering_ = saturate(steering);
     applied_command_ = steering_;
     buffer_.assign(static_cast<std::size_t>(settings_.delay_steps), steering_);
+    accel_buffer_.assign(static_cast<std::size_t>(settings_.delay_steps), Scalar(0));
     head_ = 0;
     time_ = Scalar(0);
     distance_ = Scalar(0);
@@ -262,9 +260,10 @@ class Plant {
   }
 
   /// One sample with longitudinal dynamics: as step(), but the speed follows the acceleration
-  /// command `accel_command` [m/s^2] (not delayed): the acceleration responds through a
-  /// first-order lag of accel_time_constant, clamped to [-max_decel, max_accel], and the speed
-  /// integrates it and stops at 0 (no reversing). The measured speed gets its noise.
+  /// command `accel_command` [m/s^2], delayed as the steering is: the acceleration responds
+  /// through a first-order lag of vehicle.accel_time_constant, clamped to [-max_decel,
+  /// max_accel], and the speed integrates it and stops at 0 (no reversing). The measured speed
+  /// gets its noise.
   /// @throws std::invalid_argument for non-finite commands or a dt that is not finite and > 0.
   void drive(Scalar command, Scalar accel_command, Scalar dt) {
     if (!(std::isfinite(command) && std::isfinite(accel_command)))
@@ -275,8 +274,13 @@ class Plant {
       throw std::invalid_argument("Plant::drive: dt must be finite and > 0, got " +
                                   std::to_string(static_cast<double>(dt)));
     settings_.validate_internal_step(dt);
+    Scalar acting = accel_command;
+    if (!accel_buffer_.empty()) {  // the same ring as the steering's: the same head
+      acting = accel_buffer_[head_];
+      accel_buffer_[head_] = accel_command;
+    }
     const VehicleParameters<Scalar>& v = settings_.vehicle;
-    advance(command, dt, true, std::max(-v.max_decel, std::min(v.max_accel, accel_command)));
+    advance(command, dt, true, std::max(-v.max_decel, std::min(v.max_accel, acting)));
   }
 
   /// The number n = ceil(dt / internal_step) of RK4 internal steps a step of dt [s] takes
@@ -381,8 +385,7 @@ class Plant {
   // The acceleration's lag (exact exponential) and the speed over h; at standstill braking
   // holds the vehicle (the acceleration reads 0) instead of reversing it.
   void accelerate(Scalar target, Scalar h) {
-    const Scalar tau = settings_.accel_time_constant;
-    accel_ = tau > Scalar(0) ? target + (accel_ - target) * std::exp(-h / tau) : target;
+    accel_ = accel_actuator_step(accel_, target, settings_.vehicle.accel_time_constant, h);
     speed_ += accel_ * h;
     if (speed_ <= Scalar(0)) {
       speed_ = Scalar(0);
@@ -445,6 +448,7 @@ class Plant {
   Scalar measured_lateral_velocity_{0};
   Scalar accel_{0};
   std::vector<Scalar> buffer_;           // delay line, sized once by reset()
+  std::vector<Scalar> accel_buffer_;     // drive()'s acceleration commands beside it
   std::vector<Pose2<Scalar>> substeps_;  // poses at the ends of the last step's internal steps
   std::size_t head_{0};
   Scalar time_{0};
