@@ -45,8 +45,8 @@ constexpr const char* kUsage =
     "  --scenes N              scenes per class, 1..20000 (default 100)\n"
     "  --seed BASE             seed of the first scene, 0..2^64-1 (default 1)\n"
     "  --classes LIST          comma-separated: ideal,wheelbase,lag,delay,noise,\n"
-    "                          lag_unmodelled,surprise,dynamic,dynamic_kinematic\n"
-    "                          (default all)\n"
+    "                          lag_unmodelled,surprise,dynamic,dynamic_kinematic,\n"
+    "                          accel_lag,accel_lag_unmodelled (default all)\n"
     "  --jobs J                worker threads, 1..256 (default 2; fewer if the system cannot\n"
     "                          start them)\n"
     "  --out DIR               output folder (default pathmpc-montecarlo-out)\n"
@@ -75,6 +75,8 @@ constexpr const char* kUsage =
     "  --start-heading DEG         [deg] |start e_psi| <= DEG (default 15)\n"
     "  --wheelbase-error PCT       [%] wheelbase class: plant error in +-PCT (default 10)\n"
     "  --lag MIN,MAX               [s] lag classes: steering time constant (default 0.03,0.10)\n"
+    "  --accel-lag MIN,MAX         [s] accel_lag classes: acceleration time constant\n"
+    "                              (default 0.1,0.5)\n"
     "  --max-delay N               [steps] lag and delay classes: 0..N (default 2)\n"
     "  --noise-e-y MIN,MAX         [m] noise class: lateral std-dev (default 0,0.01)\n"
     "  --noise-yaw MIN,MAX         [deg] noise class: yaw std-dev (default 0,1)\n"
@@ -190,7 +192,8 @@ std::map<std::string, Handler> run_options() {
            const auto c = mc::parse_class(name);
            if (!c)
              bad(o, fmt::format("unknown class '{}' (expected ideal, wheelbase, lag, delay, "
-                                "noise, lag_unmodelled, surprise, dynamic, dynamic_kinematic)",
+                                "noise, lag_unmodelled, surprise, dynamic, dynamic_kinematic, "
+                                "accel_lag, accel_lag_unmodelled)",
                                 name));
            x.batch.classes.push_back(*c);
          }
@@ -248,6 +251,7 @@ std::map<std::string, Handler> generator_options() {
       {"--wheelbase-error",
        [](O& x, S o, S v) { x.batch.generator.wheelbase_error_pct = parse_number(o, v); }},
       {"--lag", [](O& x, S o, S v) { x.batch.generator.lag_s = parse_range(o, v); }},
+      {"--accel-lag", [](O& x, S o, S v) { x.batch.generator.accel_lag_s = parse_range(o, v); }},
       {"--max-delay",
        [](O& x, S o, S v) {
          x.batch.generator.max_delay_steps = static_cast<int>(parse_integer(o, v));

@@ -50,6 +50,13 @@ enum class MismatchClass {
   /// the dynamic class's scenes and plant, the controller with the kinematic model: what the
   /// dynamic model buys
   dynamic_kinematic,
+  /// the surprise class's road closures (wall, gaps), each at a distance a stop can make, with a
+  /// first-order lag of the acceleration (VehicleParameters::accel_time_constant) in the plant,
+  /// declared to the controller (docs/montecarlo.md, "The accel_lag classes")
+  accel_lag,
+  /// accel_lag's scenes, the lag not declared (the controller's model has none): what declaring
+  /// it buys
+  accel_lag_unmodelled,
 };
 
 /// The vehicle and the scene scale of the dynamic classes (docs/montecarlo.md, "The dynamic
@@ -69,7 +76,7 @@ VehicleParameters<double> dynamic_vehicle(VehicleSize size);
 /// All classes, in the documented order.
 const std::vector<MismatchClass>& all_classes();
 /// "ideal", "wheelbase", "lag", "delay", "noise", "lag_unmodelled", "surprise", "dynamic",
-/// "dynamic_kinematic".
+/// "dynamic_kinematic", "accel_lag", "accel_lag_unmodelled".
 const char* to_string(MismatchClass c);
 /// The class named `name`, or nothing.
 std::optional<MismatchClass> parse_class(const std::string& name);
@@ -106,6 +113,8 @@ struct GeneratorSettings {
   /// surprise: the distance from the body's front to the obstacle when it appears, as a multiple
   /// of the braking distance at max_decel from the cruise speed
   Range surprise_distance_factor{0.2, 3.0};
+  /// accel_lag, accel_lag_unmodelled: the plant's acceleration time constant [s]
+  Range accel_lag_s{0.1, 0.5};
   /// dynamic, dynamic_kinematic: the vehicle, its speed range and the scene's scale
   VehicleSize vehicle{VehicleSize::small};
   /// dynamic, dynamic_kinematic: the single-track plant's tyres (plant.tyre)
@@ -143,7 +152,10 @@ struct Scene {
   VehicleSize vehicle{VehicleSize::small};
   /// the single-track plant's tyres (the dynamic classes); none: the kinematic plant
   std::optional<sim::TyreModel> tyre;
-  std::string scenario_json;  ///< the scene in the scenario file format
+  double accel_time_constant_s{0};  ///< accel_lag classes: the plant's acceleration lag [s]
+  double safety_margin_m{0};        ///< the controller's safety margin [m] (GeneratorSettings')
+  bool accel_lag_declared{false};   ///< the controller's model has the plant's acceleration lag
+  std::string scenario_json;        ///< the scene in the scenario file format
 };
 
 /// How a surprise scene went (docs/montecarlo.md, "The surprise class"), measured from the log:
@@ -199,6 +211,9 @@ struct SceneOutcome {
   double time_s{0};               ///< metrics.time_s: the run's simulated time
   std::string error;              ///< non-empty when the run threw (then nothing else is valid)
   std::optional<SurpriseOutcome> surprise;  ///< the surprise class only
+  /// metrics.stop_clearance_m: the body's distance to the nearest obstacle when the run ended
+  /// stopped (the accel_lag classes' measure); none otherwise
+  std::optional<double> stop_clearance_m;
 };
 
 /// Parses the scene's scenario, runs it and evaluates it. Never throws: a failure of the run is

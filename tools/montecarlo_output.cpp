@@ -118,6 +118,58 @@ json surprise_json(const std::vector<const SceneOutcome*>& group) {
   return j;
 }
 
+/// The accel_lag classes' figures (docs/montecarlo.md, "The accel_lag classes"): how many scenes
+/// ended stopped, the body collisions, and the stop clearance's error against the safety margin
+/// (the goal: within 2 cm) with the worst seeds; null without such scenes.
+json accel_lag_json(const std::vector<const SceneOutcome*>& group) {
+  Index scenes = 0, stopped = 0, collisions = 0, outside = 0;
+  double safety_margin = 0;
+  double worst_error = 0, lowest = infinity<double>(), highest = -infinity<double>();
+  std::vector<const SceneOutcome*> ranked;
+  for (const SceneOutcome* o : group) {
+    if (o->scene.mismatch != MismatchClass::accel_lag &&
+        o->scene.mismatch != MismatchClass::accel_lag_unmodelled)
+      continue;
+    ++scenes;
+    safety_margin = o->scene.safety_margin_m;  // the generator's: one per batch
+    collisions += o->body_collisions > 0 ? 1 : 0;
+    if (!o->stop_clearance_m) {
+      ++outside;  // no stop: counts as outside the goal
+      continue;
+    }
+    ++stopped;
+    const double c = *o->stop_clearance_m, error = std::abs(c - safety_margin);
+    lowest = std::min(lowest, c);
+    highest = std::max(highest, c);
+    worst_error = std::max(worst_error, error);
+    outside += error > 0.02 ? 1 : 0;
+    ranked.push_back(o);
+  }
+  if (scenes == 0) return nullptr;
+  std::stable_sort(ranked.begin(), ranked.end(), [&](const SceneOutcome* a, const SceneOutcome* b) {
+    return std::abs(*a->stop_clearance_m - safety_margin) >
+           std::abs(*b->stop_clearance_m - safety_margin);
+  });
+  json worst = json::array();
+  for (std::size_t i = 0; i < std::min<std::size_t>(10, ranked.size()); ++i)
+    worst.push_back({{"class", to_string(ranked[i]->scene.mismatch)},
+                     {"seed", ranked[i]->scene.seed},
+                     {"accel_time_constant_s", ranked[i]->scene.accel_time_constant_s},
+                     {"speed_m_s", ranked[i]->scene.speed_m_s},
+                     {"stop_clearance_m", optional_json(ranked[i]->stop_clearance_m)}});
+  json j;
+  j["scenes"] = scenes;
+  j["stopped"] = stopped;
+  j["body_collision_scenes"] = collisions;
+  j["safety_margin_m"] = safety_margin;
+  j["min_stop_clearance_m"] = length_json(lowest);
+  j["max_stop_clearance_m"] = length_json(highest);
+  j["max_abs_stop_error_m"] = stopped ? length_json(worst_error) : json(nullptr);
+  j["scenes_outside_2cm"] = outside;  // |stop clearance - margin| > 0.02 m, or no stop
+  j["worst_by_stop_error"] = worst;
+  return j;
+}
+
 /// The dynamic classes' figures (docs/montecarlo.md, "The dynamic classes"): the tracking and
 /// the grip, per vehicle size; null without dynamic scenes.
 json dynamic_json(const std::vector<const SceneOutcome*>& group) {
@@ -195,6 +247,7 @@ json group_json(const std::vector<const SceneOutcome*>& group, bool timings) {
   j["worst_by_body_clearance"] = worst;
   if (json u = surprise_json(group); !u.is_null()) j["surprise"] = u;
   if (json d = dynamic_json(group); !d.is_null()) j["dynamic"] = d;
+  if (json a = accel_lag_json(group); !a.is_null()) j["accel_lag"] = a;
   return j;
 }
 

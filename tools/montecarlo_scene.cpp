@@ -292,10 +292,17 @@ double path_length_bound(const GeneratorSettings& g) {
 }  // namespace
 
 const std::vector<MismatchClass>& all_classes() {
-  static const std::vector<MismatchClass> classes{
-      MismatchClass::ideal,    MismatchClass::wheelbase, MismatchClass::lag,
-      MismatchClass::delay,    MismatchClass::noise,     MismatchClass::lag_unmodelled,
-      MismatchClass::surprise, MismatchClass::dynamic,   MismatchClass::dynamic_kinematic};
+  static const std::vector<MismatchClass> classes{MismatchClass::ideal,
+                                                  MismatchClass::wheelbase,
+                                                  MismatchClass::lag,
+                                                  MismatchClass::delay,
+                                                  MismatchClass::noise,
+                                                  MismatchClass::lag_unmodelled,
+                                                  MismatchClass::surprise,
+                                                  MismatchClass::dynamic,
+                                                  MismatchClass::dynamic_kinematic,
+                                                  MismatchClass::accel_lag,
+                                                  MismatchClass::accel_lag_unmodelled};
   return classes;
 }
 
@@ -353,6 +360,10 @@ const char* to_string(MismatchClass c) {
       return "dynamic";
     case MismatchClass::dynamic_kinematic:
       return "dynamic_kinematic";
+    case MismatchClass::accel_lag:
+      return "accel_lag";
+    case MismatchClass::accel_lag_unmodelled:
+      return "accel_lag_unmodelled";
   }
   return "unknown";
 }
@@ -405,6 +416,7 @@ void GeneratorSettings::validate() const {
   number("--safety-margin", safety_margin_m, 0.0, 1.0);
   range("--surprise-speed", surprise_speed_m_s, 0.1, 5.0);
   range("--surprise-distance", surprise_distance_factor, 0.0, 10.0);
+  range("--accel-lag", accel_lag_s, 0.0, limits::max_accel_time_constant);
   if (vehicle != VehicleSize::small && vehicle != VehicleSize::full)
     fail("--vehicle", "must be small or full");
   if (tyre != sim::TyreModel::linear && tyre != sim::TyreModel::magic_formula)
@@ -443,7 +455,15 @@ void draw_mismatch(Scene& scene, const GeneratorSettings& g) {
     case MismatchClass::dynamic:
     case MismatchClass::dynamic_kinematic:
       break;  // the plant's model is the mismatch: dynamic_scene()
+    case MismatchClass::accel_lag:
+    case MismatchClass::accel_lag_unmodelled:
+      break;  // draw_surprise(), whose distance depends on the lag
   }
+}
+
+/// The accel_lag classes: longitudinal stops before road closures with the acceleration's lag.
+bool accel_lag_class(MismatchClass c) {
+  return c == MismatchClass::accel_lag || c == MismatchClass::accel_lag_unmodelled;
 }
 
 constexpr double kSurpriseAppearTime = 1.0;  // [s] when the surprise obstacles appear
@@ -470,15 +490,35 @@ ObstacleSpec box_on_path(const ReferencePath<double>& path, double s, double e_y
 /// of the braking distance: one box in the lane, a wall across the road, or two or three boxes
 /// side by side across it whose gaps (0 to 0.19 m) are narrower than the 0.2 m car. The vehicle
 /// starts on the path, aligned, at the cruise speed, so that it is at s_0 + v t when they appear.
+/// The accel_lag classes (docs/montecarlo.md, "The accel_lag classes") draw the closures only,
+/// the plant's acceleration lag tau_a, and a distance from the braking distance through that lag
+/// (from an acceleration of 0) plus the safety margin and 3 cm to one braking distance at once
+/// more; both classes draw from accel_lag's stream, so that they see the same scenes.
 std::vector<ObstacleSpec> draw_surprise(Scene& scene, const GeneratorSettings& g,
                                         const ReferencePath<double>& path) {
-  Random rng(scene.seed, kMismatch + 16 * static_cast<std::uint64_t>(scene.mismatch));
+  const bool lagged = accel_lag_class(scene.mismatch);
+  const MismatchClass stream = lagged ? MismatchClass::accel_lag : scene.mismatch;
+  Random rng(scene.seed, kMismatch + 16 * static_cast<std::uint64_t>(stream));
   const VehicleParameters<double> v{};
   scene.speed_m_s = r3(rng.uniform(g.surprise_speed_m_s));
-  const int kind = rng.integer(0, 3);
+  const int kind = lagged ? rng.integer(1, 3) : rng.integer(0, 3);
   scene.surprise_kind = kSurpriseKinds[kind];
   const double braking = scene.speed_m_s * scene.speed_m_s / (2 * v.max_decel);
-  scene.surprise_distance_m = r6(rng.uniform(g.surprise_distance_factor) * braking);
+  if (lagged) {
+    scene.accel_time_constant_s = r6(rng.uniform(g.accel_lag_s));
+    scene.accel_lag_declared = scene.mismatch == MismatchClass::accel_lag;
+    VehicleParameters<double> lagging = v;
+    lagging.accel_time_constant = scene.accel_time_constant_s;
+    ControllerSettings<double> cs;
+    cs.longitudinal.enabled = true;
+    cs.longitudinal.cruise_speed = scene.speed_m_s;
+    const double through_lag =
+        LongitudinalPlanner<double>(lagging, cs).braking_distance(scene.speed_m_s, 0.0);
+    scene.surprise_distance_m =
+        r6(through_lag + g.safety_margin_m + 0.03 + rng.uniform(0.0, 1.0) * braking);
+  } else {
+    scene.surprise_distance_m = r6(rng.uniform(g.surprise_distance_factor) * braking);
+  }
   scene.surprise_appear_time_s = kSurpriseAppearTime;
   const double face = kStartS + scene.speed_m_s * kSurpriseAppearTime +
                       (v.length - v.rear_overhang) + scene.surprise_distance_m;
@@ -520,7 +560,7 @@ std::string scenario_text(const Scene& scene, const GeneratorSettings& g, const 
   sc.controller.horizon = g.horizon;
   sc.controller.safety_margin = g.safety_margin_m;
   sc.controller.delay_steps = scene.controller_delay_steps;
-  if (scene.mismatch == MismatchClass::surprise) {
+  if (scene.mismatch == MismatchClass::surprise || accel_lag_class(scene.mismatch)) {
     sc.controller.longitudinal.enabled = true;
     sc.controller.longitudinal.cruise_speed = scene.speed_m_s;
   }
@@ -531,6 +571,8 @@ std::string scenario_text(const Scene& scene, const GeneratorSettings& g, const 
   plant.delay_steps = scene.plant_delay_steps;
   plant.vehicle.steer_time_constant = scene.steer_time_constant_s;
   if (scene.lag_declared) sc.vehicle.steer_time_constant = scene.steer_time_constant_s;
+  plant.vehicle.accel_time_constant = scene.accel_time_constant_s;
+  if (scene.accel_lag_declared) sc.vehicle.accel_time_constant = scene.accel_time_constant_s;
   plant.vehicle.wheelbase = r6(sc.vehicle.wheelbase * (1 + scene.wheelbase_error_pct / 100));
   plant.noise_lateral = scene.noise_e_y_m;
   plant.noise_yaw = radians_from_degrees(scene.noise_yaw_deg);  // as the parser converts it
@@ -716,7 +758,8 @@ Scene generate_scene(const GeneratorSettings& g, MismatchClass mismatch, std::ui
   }
   const VehicleParameters<double> v{};
   StartSpec from = start;
-  if (mismatch == MismatchClass::surprise) {
+  scene.safety_margin_m = g.safety_margin_m;
+  if (mismatch == MismatchClass::surprise || accel_lag_class(mismatch)) {
     // The seed's path and road, the class's own obstacles, an aligned start on the path.
     obstacles = draw_surprise(scene, g, path.path);
     from.e_y_m = from.e_psi_deg = 0;
@@ -877,6 +920,7 @@ SceneOutcome run_scene(const Scene& scene) {
     const RunResult run = run_scenario(sc);
     evaluate(run, out);
     if (scene.mismatch == MismatchClass::surprise) out.surprise = surprise_outcome(sc, run, out);
+    if (run.metrics.outcome == "stopped") out.stop_clearance_m = run.metrics.stop_clearance_m;
   } catch (const std::exception& e) {
     out.error = e.what();
     out.termination = "error: " + out.error;

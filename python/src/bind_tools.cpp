@@ -200,7 +200,9 @@ void bind_generator(py::module_& m) {
       .value("lag_unmodelled", mc::MismatchClass::lag_unmodelled)
       .value("surprise", mc::MismatchClass::surprise)
       .value("dynamic", mc::MismatchClass::dynamic)
-      .value("dynamic_kinematic", mc::MismatchClass::dynamic_kinematic);
+      .value("dynamic_kinematic", mc::MismatchClass::dynamic_kinematic)
+      .value("accel_lag", mc::MismatchClass::accel_lag)
+      .value("accel_lag_unmodelled", mc::MismatchClass::accel_lag_unmodelled);
   strict_enum(mismatch);
   py::enum_<mc::VehicleSize> size(m, "VehicleSize",
                                   "The dynamic classes' vehicle and scene scale (montecarlo.md).");
@@ -251,6 +253,7 @@ void bind_generator(py::module_& m) {
       .field("safety_margin_m", &G::safety_margin_m, "")
       .field("surprise_speed_m_s", &G::surprise_speed_m_s, "Range")
       .field("surprise_distance_factor", &G::surprise_distance_factor, "Range")
+      .field("accel_lag_s", &G::accel_lag_s, "Range (the accel_lag classes)")
       .field("vehicle", &G::vehicle, "VehicleSize (the dynamic classes)")
       .field("tyre", &G::tyre, "TyreModel (the dynamic classes' plant)");
   using Sc = mc::Scene;
@@ -274,6 +277,9 @@ void bind_generator(py::module_& m) {
       .def_readonly("surprise_distance_m", &Sc::surprise_distance_m)
       .def_readonly("vehicle", &Sc::vehicle)
       .def_readonly("tyre", &Sc::tyre, "TyreModel (the dynamic classes), else None")
+      .def_readonly("accel_time_constant_s", &Sc::accel_time_constant_s)
+      .def_readonly("accel_lag_declared", &Sc::accel_lag_declared)
+      .def_readonly("safety_margin_m", &Sc::safety_margin_m)
       .def_readonly("scenario_json", &Sc::scenario_json);
   m.def(
       "generate_scene",
@@ -351,7 +357,10 @@ void bind_outcomes(py::module_& m) {
       .def_readonly("peak_lat_accel_m_s2", &O::peak_lat_accel_m_s2)
       .def_readonly("time_s", &O::time_s)
       .def_readonly("error", &O::error)
-      .def_readonly("surprise", &O::surprise, "SurpriseOutcome (the surprise class), else None");
+      .def_readonly("surprise", &O::surprise, "SurpriseOutcome (the surprise class), else None")
+      .def_readonly("stop_clearance_m", &O::stop_clearance_m,
+                    "[m] the body's distance to the nearest obstacle when the run ended stopped, "
+                    "else None");
   m.def(
       "run_scene",
       [](mc::Scene scene) {  // a copy: the run must not see the caller's object change
