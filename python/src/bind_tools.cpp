@@ -204,7 +204,9 @@ void bind_generator(py::module_& m) {
       .value("dynamic_kinematic", mc::MismatchClass::dynamic_kinematic)
       .value("bias", mc::MismatchClass::bias)
       .value("delay_declared", mc::MismatchClass::delay_declared)
-      .value("delay_undeclared", mc::MismatchClass::delay_undeclared);
+      .value("delay_undeclared", mc::MismatchClass::delay_undeclared)
+      .value("accel_lag", mc::MismatchClass::accel_lag)
+      .value("accel_lag_unmodelled", mc::MismatchClass::accel_lag_unmodelled);
   strict_enum(mismatch);
   py::enum_<mc::VehicleSize> size(m, "VehicleSize",
                                   "The dynamic classes' vehicle and scene scale (montecarlo.md).");
@@ -255,6 +257,7 @@ void bind_generator(py::module_& m) {
       .field("safety_margin_m", &G::safety_margin_m, "")
       .field("surprise_speed_m_s", &G::surprise_speed_m_s, "Range")
       .field("surprise_distance_factor", &G::surprise_distance_factor, "Range")
+      .field("accel_lag_s", &G::accel_lag_s, "Range (the accel_lag classes)")
       .field("vehicle", &G::vehicle, "VehicleSize (the dynamic classes)")
       .field("tyre", &G::tyre, "TyreModel (the dynamic classes' plant)")
       .field("steer_offset_deg", &G::steer_offset_deg,
@@ -285,6 +288,9 @@ void bind_generator(py::module_& m) {
       .def_readonly("surprise_distance_m", &Sc::surprise_distance_m)
       .def_readonly("vehicle", &Sc::vehicle)
       .def_readonly("tyre", &Sc::tyre, "TyreModel (the dynamic classes), else None")
+      .def_readonly("accel_time_constant_s", &Sc::accel_time_constant_s)
+      .def_readonly("accel_lag_declared", &Sc::accel_lag_declared)
+      .def_readonly("safety_margin_m", &Sc::safety_margin_m)
       .def_readonly("scenario_json", &Sc::scenario_json);
   m.def(
       "generate_scene",
@@ -363,7 +369,10 @@ void bind_outcomes(py::module_& m) {
       .def_readonly("time_s", &O::time_s)
       .def_readonly("end_e_y_m", &O::end_e_y_m, "[m] the mean true e_y of the run's last second")
       .def_readonly("error", &O::error)
-      .def_readonly("surprise", &O::surprise, "SurpriseOutcome (the surprise class), else None");
+      .def_readonly("surprise", &O::surprise, "SurpriseOutcome (the surprise class), else None")
+      .def_readonly("stop_clearance_m", &O::stop_clearance_m,
+                    "[m] the body's distance to the nearest obstacle when the run ended stopped, "
+                    "else None");
   m.def(
       "run_scene",
       [](mc::Scene scene) {  // a copy: the run must not see the caller's object change
