@@ -480,6 +480,9 @@ void MpcController<Scalar>::linearise(Scalar ds) {
   // one term of the lateral model that depends on the speed).
   const Scalar speed =
       longitudinal_ ? std::max(speed_, settings_.min_speed) : ds / settings_.sample_time;
+  // The acceleration's lag takes its length at the previous plan's speeds with either
+  // linearisation (speed_rows()).
+  if (accel_lag_ && !about_plan() && plan_.exists()) plan_.move_to(path_, start.s, ds);
   if (about_plan()) {
     // The old plan at the new nodes (plan_(r, k): at s0 + (k + 1) ds): the state at s0 + k ds
     // and, as stage k's input, the command held over the stage after it.
@@ -577,10 +580,20 @@ void MpcController<Scalar>::speed_rows(Scalar ds) {
                                      wheel_row_, stage_);
   if (accel_lag_) {
     // The lag's length tau_a v at each stage's speed (docs/formulation.md §17, "Acceleration
-    // actuator"), floored at min_speed as the speed of the steering lag's time per stage.
+    // actuator"): the previous plan's at the stage's start, with either linearisation (the
+    // start's before there is one), floored at min_speed as the speed of the steering lag's time
+    // per stage. Not the start's speed throughout: braking to a stop the lag covers ever less
+    // distance, and a plan that took it at the start's speed stopped early (measured: 11 mm
+    // before a wall at 1.3 m/s with a 0.47 s lag, against 2 mm at the plan's speeds).
     const Scalar tau_a = vehicle_.accel_time_constant, e0 = Scalar(0.5) * speed_ * speed_;
     append_energy_state(
-        sequence_, ds, [this, tau_a](Index k) { return tau_a * stage_motion(k).speed; },
+        sequence_, ds,
+        [this, tau_a, energy](Index k) {
+          const Scalar v = plan_.exists() && k > 0
+                               ? std::sqrt(Scalar(2) * std::max(plan_(energy, k - 1), Scalar(0)))
+                               : speed_;
+          return tau_a * std::max(v, settings_.min_speed);
+        },
         full_sequence_);
     speed_planner_->floor_energy_under_lag(full_sequence_, energy, e0, start_accel_, last_accel_,
                                            stage_);
