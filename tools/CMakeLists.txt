@@ -179,6 +179,20 @@ if(PATHMPC_BUILD_TESTS)
   pathmpc_thesis_check(NAME thesis_fig9_obstacles RUNS thesis_fig9_obstacles ARGS obstacles)
   pathmpc_thesis_check(NAME thesis_fig9_obstacles_pi90 RUNS thesis_fig9_obstacles_pi90
     ARGS obstacles)
+  # A steering offset of +-2 deg in the plant, the disturbance estimator on (docs/formulation.md
+  # §20): requirement (2) of the thesis still holds (every clearance within [0, 0.07] m).
+  foreach(_bias IN ITEMS 2 -2)
+    pathmpc_sim_test(RUN NAME thesis_obstacles_bias_${_bias} RC 0
+      ARGS "${_scenarios}/thesis_obstacles.json|--set|plant.steer_offset_deg=${_bias}|--set|controller.disturbance=true"
+      CHECKS "collisions==0|road_departure==false|min_clearance_m>=0")
+    pathmpc_thesis_check(NAME thesis_obstacles_bias_${_bias} RUNS thesis_obstacles_bias_${_bias}
+      ARGS obstacles)
+    pathmpc_sim_test(RUN NAME thesis_fig9_obstacles_bias_${_bias} RC 0
+      ARGS "${_scenarios}/thesis_fig9_obstacles.json|--set|plant.steer_offset_deg=${_bias}|--set|controller.disturbance=true"
+      CHECKS "collisions==0|road_departure==false|min_clearance_m>=0")
+    pathmpc_thesis_check(NAME thesis_fig9_obstacles_bias_${_bias}
+      RUNS thesis_fig9_obstacles_bias_${_bias} ARGS obstacles)
+  endforeach()
   # Model mismatch, delay and noise: no collision (of the body or the reference point) only.
   pathmpc_sim_test(RUN NAME thesis_obstacles_robust RC 0
     ARGS ${_scenarios}/thesis_obstacles_robust.json

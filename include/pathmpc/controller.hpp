@@ -115,6 +115,7 @@ class MpcController {
     accel_.reset();
     motion_.reset();
     disturbance_.forget_prediction();  // the vehicle may have been moved
+    calm_time_ = Scalar(0);
     forget_plan();
   }
 
@@ -306,6 +307,7 @@ class MpcController {
   LateralMotion<Scalar> start_motion_{};  // the dynamic model's v_y and r there
   Scalar last_command_{0};                // u_prev: the rate limit's reference
   Scalar last_accel_{0};                  // the last acceleration command
+  Scalar calm_time_{0};  // [s] since the steering last changed faster than steady_steer_rate
   VectorX<Scalar> delay_buffer_;        // the commands still in the actuator's queue, oldest first
   VectorX<Scalar> accel_delay_buffer_;  // the acceleration commands queued with them
 };
@@ -877,7 +879,13 @@ const StepResult<Scalar>& MpcController<Scalar>::command(Scalar du, Scalar accel
     accel_.acting(acting_accel);
   }
   if (estimating()) {
-    if (usable(status) && speed_ >= settings_.disturbance.min_speed)
+    // Frozen while manoeuvring (§20): the steering changed fast within the calm time.
+    const bool steady = std::abs(r.steering_increment) <=
+                        settings_.disturbance.steady_steer_rate * settings_.sample_time;
+    const Scalar calm_after = Scalar(ControllerConstants::disturbance_calm_time);
+    calm_time_ = steady ? std::min(calm_time_ + settings_.sample_time, calm_after) : Scalar(0);
+    const bool calm = calm_time_ >= calm_after;
+    if (calm && usable(status) && speed_ >= settings_.disturbance.min_speed)
       predict_disturbance(acting);
     else
       disturbance_.forget_prediction();  // frozen at the next measurement

@@ -48,6 +48,10 @@ struct ControllerConstants {
   /// probability 4e-6), e.g. a relocalisation, which no constant disturbance explains
   /// (docs/formulation.md §20).
   static constexpr double disturbance_gate = 25;
+  /// [s] the disturbance estimate stays frozen this long after the steering command last changed
+  /// faster than DisturbanceSettings::steady_steer_rate: the transients of an undeclared lag or
+  /// delay (up to about 0.1 s each in the Monte Carlo classes) have then died out.
+  static constexpr double disturbance_calm_time = 0.5;
 };
 
 /// Longitudinal control: the acceleration as a second input of the same QP (docs/formulation.md
@@ -133,6 +137,11 @@ struct DisturbanceSettings {
   /// [m/s] below this speed the estimate is frozen: the pose then hardly depends on the
   /// disturbances, and a standing vehicle's pose not at all
   Scalar min_speed{Scalar(0.2)};
+  /// [rad/s] the estimate is frozen while the steering command changes faster than this, and for
+  /// ControllerConstants::disturbance_calm_time after: a manoeuvre's errors of the model (an
+  /// unmodelled lag or delay) are no constant disturbance, and learning them as one makes them
+  /// worse (docs/formulation.md §20)
+  Scalar steady_steer_rate{Scalar(0.1)};
 
   /// The table of these fields: name, unit, rule, meaning (settings_table.hpp).
   static auto settings_table() {
@@ -158,7 +167,11 @@ struct DisturbanceSettings {
                 Rule::positive().at_most(0.5),
                 "the lateral drift's bound (an estimate beyond it is clamped)"),
         setting("min_speed", &D::min_speed, Unit::metre_per_second, Rule::positive(),
-                "below this speed the estimate is frozen"));
+                "below this speed the estimate is frozen"),
+        setting("steady_steer_rate", &D::steady_steer_rate, Unit::radian_per_second,
+                Rule::positive(),
+                "the estimate is frozen while the steering command changes faster than this (and "
+                "for ControllerConstants::disturbance_calm_time after)"));
   }
 
   /// Throws std::invalid_argument (SettingError) naming the first bad field and its value.

@@ -211,6 +211,9 @@ def controller_calls(c):
         "result": lambda: c.result,
         "obstacle_intervals": lambda: c.obstacle_intervals,
         "last_qp": lambda: c.last_qp,
+        "disturbance": lambda: c.disturbance,
+        "set_disturbance": lambda: c.set_disturbance(pathmpc.Disturbance()),
+        "reset_disturbance": lambda: c.reset_disturbance(),
     }
 
 
