@@ -368,14 +368,19 @@ TEST_CASE("disturbance: frozen at standstill, after a projection failure, and ke
     CHECK(r.disturbance_status == DisturbanceStatus::frozen);
     CHECK(r.disturbance.steer_offset == set.steer_offset);
   }
-  // Moving: the first step has no prediction (frozen), the next ones update.
-  CHECK(c.step(Pose2<double>{1.0, 0.01, 0.0}, 1.0).disturbance_status == DisturbanceStatus::frozen);
-  CHECK(c.step(Pose2<double>{1.05, 0.01, 0.0}, 1.0).disturbance_status ==
-        DisturbanceStatus::updated);
+  // Moving: the first step has no prediction (frozen); the estimate updates once the steering
+  // has been steady for the calm time (0.5 s: within 11 steps).
+  double x = 1.0;
+  CHECK(c.step(Pose2<double>{x, 0.01, 0.0}, 1.0).disturbance_status == DisturbanceStatus::frozen);
+  DisturbanceStatus st = DisturbanceStatus::frozen;
+  for (int k = 0; k < 11 && st != DisturbanceStatus::updated; ++k)
+    st = c.step(Pose2<double>{x += 0.05, 0.01, 0.0}, 1.0).disturbance_status;
+  CHECK(st == DisturbanceStatus::updated);
+  x += 0.05;
   // Far from the path: projection_failed, and the step after it is frozen too.
   const Disturbance<double> before = c.disturbance();
-  CHECK(c.step(Pose2<double>{1.1, 50.0, 0.0}, 1.0).status == ControllerStatus::projection_failed);
-  CHECK(c.step(Pose2<double>{1.15, 0.01, 0.0}, 1.0).disturbance_status ==
+  CHECK(c.step(Pose2<double>{x, 50.0, 0.0}, 1.0).status == ControllerStatus::projection_failed);
+  CHECK(c.step(Pose2<double>{x + 0.05, 0.01, 0.0}, 1.0).disturbance_status ==
         DisturbanceStatus::frozen);
   CHECK(c.disturbance().steer_offset == before.steer_offset);
   c.reset();

@@ -880,8 +880,11 @@ const StepResult<Scalar>& MpcController<Scalar>::command(Scalar du, Scalar accel
   }
   if (estimating()) {
     // Frozen while manoeuvring (§20): the steering changed fast within the calm time.
+    // Manoeuvring: the steering changes fast, or an obstacle shapes the plan (the preview's
+    // reference is off the path somewhere in the horizon).
     const bool steady = std::abs(r.steering_increment) <=
-                        settings_.disturbance.steady_steer_rate * settings_.sample_time;
+                            settings_.disturbance.steady_steer_rate * settings_.sample_time &&
+                        stage_.e_y_reference.cwiseAbs().maxCoeff() == Scalar(0);
     const Scalar calm_after = Scalar(ControllerConstants::disturbance_calm_time);
     calm_time_ = steady ? std::min(calm_time_ + settings_.sample_time, calm_after) : Scalar(0);
     const bool calm = calm_time_ >= calm_after;

@@ -123,9 +123,9 @@ struct DisturbanceSettings {
   bool enabled{false};  ///< estimate the disturbances and predict with them
   /// [rad/s] the standard deviation of the steering offset's change over one second (the random
   /// walk the filter allows it: larger follows a change sooner, with more noise)
-  Scalar steer_offset_rate{Scalar(0.003)};
+  Scalar steer_offset_rate{Scalar(0.005)};
   /// [rad/s] as steer_offset_rate, for the lateral drift
-  Scalar lateral_drift_rate{Scalar(0.003)};
+  Scalar lateral_drift_rate{Scalar(0.005)};
   /// [m] the standard deviation of the measured lateral offset e_y (the pose's position noise)
   Scalar position_noise{Scalar(0.01)};
   /// [rad] the standard deviation of the measured heading error e_psi (the pose's yaw noise)
@@ -141,7 +141,7 @@ struct DisturbanceSettings {
   /// ControllerConstants::disturbance_calm_time after: a manoeuvre's errors of the model (an
   /// unmodelled lag or delay) are no constant disturbance, and learning them as one makes them
   /// worse (docs/formulation.md §20)
-  Scalar steady_steer_rate{Scalar(0.1)};
+  Scalar steady_steer_rate{Scalar(0.3)};
 
   /// The table of these fields: name, unit, rule, meaning (settings_table.hpp).
   static auto settings_table() {
