@@ -4,6 +4,7 @@
 // loops with a steering offset on straights and circles, 1:10 and full size, with the kinematic
 // and the dynamic model, against the goal's bounds.
 #include "test_helpers.hpp"
+#include "test_vehicles.hpp"
 
 #include <pathmpc/controller.hpp>
 #include <pathmpc/disturbance_estimator.hpp>
@@ -225,28 +226,6 @@ TEMPLATE_TEST_CASE("disturbance: the disturbed steady state holds the disturbed 
 
 namespace {
 
-// CommonRoad's BMW 320i (parameters_vehicle2; docs/tuning.md "Tyres"), the steering rate 1 rad/s
-// and a 0.05 s lag, as the dynamic closed-loop tests.
-VehicleParameters<double> dist_bmw() {
-  VehicleParameters<double> p;
-  p.wheelbase = 2.5789;
-  p.cg_to_rear_axle = 1.4227;
-  p.mass = 1093.3;
-  p.yaw_inertia = 1791.6;
-  p.cg_height = 0.6137;
-  p.cornering_stiffness_front = 129697;
-  p.cornering_stiffness_rear = 105400;
-  p.friction = 1.0489;
-  p.width = 1.61;
-  p.length = 4.51;
-  p.rear_overhang = 0.9;
-  p.max_steer = 0.9;
-  p.max_steer_rate = 1.0;
-  p.steer_time_constant = 0.05;
-  p.max_lat_accel = 4;
-  return p;
-}
-
 struct OffsetRun {
   double steady{0};    // [m] largest |e_y| over the 5 s before the offset's step
   double settle{0};    // [s] after the step, the last time |e_y| was above 1 mm
@@ -272,7 +251,8 @@ OffsetRun offset_run(bool full, ModelKind model, bool curve, bool estimator, boo
     wp << -1.0, 0.0, v * t_end + 50.0, 0.0;
   }
   const ReferencePath<double> path(wp, curve);
-  VehicleParameters<double> vehicle = full ? dist_bmw() : VehicleParameters<double>{};
+  VehicleParameters<double> vehicle =
+      full ? pathmpc_test::bmw320i<double>() : VehicleParameters<double>{};
   if (!full) vehicle.steer_time_constant = 0.05;
   ControllerSettings<double> s;
   s.model = model;

@@ -5,6 +5,7 @@
 // 20 m/s and back to a stop through the model's low-speed blend.
 #include "lap_bound.hpp"
 #include "test_helpers.hpp"
+#include "test_vehicles.hpp"
 
 #include <pathmpc/controller.hpp>
 #include <pathmpc/path_csv.hpp>
@@ -17,31 +18,6 @@
 using namespace pathmpc;
 
 namespace {
-
-// CommonRoad's BMW 320i (parameters_vehicle2, as its single-track model uses them; docs/tuning.md
-// "Tyres"), with a 1 rad/s steering rate (see dcl_lap_cases) and a 0.05 s steering lag.
-template <typename S>
-VehicleParameters<S> dcl_bmw() {
-  VehicleParameters<S> p;
-  p.wheelbase = S(2.5789);
-  p.cg_to_rear_axle = S(1.4227);
-  p.mass = S(1093.3);
-  p.yaw_inertia = S(1791.6);
-  p.cg_height = S(0.6137);
-  p.cornering_stiffness_front = S(129697);
-  p.cornering_stiffness_rear = S(105400);
-  p.friction = S(1.0489);
-  p.width = S(1.61);
-  p.length = S(4.51);
-  p.rear_overhang = S(0.9);
-  p.max_steer = S(0.9);
-  p.max_steer_rate = S(1.0);
-  p.steer_time_constant = S(0.05);
-  p.max_lat_accel = S(4);
-  p.max_accel = S(2);
-  p.max_decel = S(5);
-  return p;
-}
 
 // F1TENTH's 1:10 car (its gym's defaults; the library's default tyre parameters on its own
 // wheelbase), its steering rate 3.2 rad/s and limit 0.4189 rad.
@@ -122,7 +98,7 @@ TEST_CASE("dynamic model: laps with tyres at road and racing speeds",
     double max_e_y;          // the goal's bound with the dynamic model
     bool compare_kinematic;  // also run the kinematic model (reported, and no better)
   };
-  const VehicleParameters<double> bmw = dcl_bmw<double>();
+  const VehicleParameters<double> bmw = pathmpc_test::bmw320i<double>();
   for (const Case& lc :
        {Case{"Monza", 1.0, bmw, 20, 0.10, true}, Case{"Monza", 1.0, bmw, 25, 0.15, false},
         Case{"Spielberg", 1.0, bmw, 20, 0.10, false},
@@ -145,7 +121,7 @@ TEST_CASE("dynamic model: laps with tyres at road and racing speeds",
 
 TEST_CASE("dynamic model: saturating tyres stay within their grip at the documented limits",
           "[.lap][dynamic][closed_loop]") {
-  const DclRun d = dcl_lap("Monza", 1.0, dcl_bmw<double>(), 20, ModelKind::dynamic,
+  const DclRun d = dcl_lap("Monza", 1.0, pathmpc_test::bmw320i<double>(), 20, ModelKind::dynamic,
                            sim::TyreModel::magic_formula);
   CHECK(d.metrics.outcome == "completed");
   CHECK_FALSE(d.metrics.road_departure);
@@ -169,7 +145,7 @@ TEMPLATE_TEST_CASE("dynamic model: from rest to 20 m/s and back to a stop withou
   wp.row(arc_points + 1) << radius, radius + S(500);
   const VectorX<S> w = VectorX<S>::Constant(wp.rows(), S(4));
   const ReferencePath<S> path(wp, w, w);
-  const VehicleParameters<S> car = dcl_bmw<S>();
+  const VehicleParameters<S> car = pathmpc_test::bmw320i<S>();
   ControllerSettings<S> cs;
   cs.horizon = 40;
   cs.linearisation = Linearisation::moving;
@@ -235,7 +211,7 @@ TEST_CASE("friction ellipse: the speed profile's corners and braking stay within
   }
   const VectorX<double> w = VectorX<double>::Constant(wp.rows(), 4.0);
   const ReferencePath<double> path(wp, w, w);
-  VehicleParameters<double> car = dcl_bmw<double>();
+  VehicleParameters<double> car = pathmpc_test::bmw320i<double>();
   car.friction = 0.5;
   car.max_lat_accel = 8;
   car.max_decel = 8;

@@ -458,6 +458,14 @@ if(PATHMPC_BUILD_TESTS)
   pathmpc_mc_test(estimator_recorded run RC 0
     CSV "^ideal,1,.*,0\\.000000,on$" SUMMARY "^ *\"estimator\": \"on\",$"
     ARGS "--scenes|1|--classes|ideal|--estimator|on|--quiet|--fail-on|nan,error")
+  # Regression scenes of the estimator's design (docs/reliability.md, "The disturbance classes"):
+  # lag_unmodelled seeds 1817 and 554 collided (by 0.100 and 0.089 m) with an estimator frozen at
+  # low speed only, which learned a swerve's unmodelled lag as a steering offset; clear without
+  # the estimator (0.009 and 0.021 m) and with the manoeuvre freeze.
+  foreach(_seed IN ITEMS 1817 554)
+    pathmpc_mc_test(estimator_lag_unmodelled_${_seed} run RC 0
+      ARGS "--scenes|1|--classes|lag_unmodelled|--seed|${_seed}|--estimator|on|--quiet|--fail-on|body_collision,road_departure,nan,error")
+  endforeach()
   pathmpc_mc_test(disturbance_deterministic deterministic
     ARGS "--scenes|3|--classes|bias,delay_declared,delay_undeclared|--seed|40")
   pathmpc_mc_test(bad_estimator run RC 2 STDERR "--estimator: expected off or on, got 'yes'"

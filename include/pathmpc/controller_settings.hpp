@@ -141,7 +141,7 @@ struct DisturbanceSettings {
   /// ControllerConstants::disturbance_calm_time after: a manoeuvre's errors of the model (an
   /// unmodelled lag or delay) are no constant disturbance, and learning them as one makes them
   /// worse (docs/formulation.md §20)
-  Scalar steady_steer_rate{Scalar(0.3)};
+  Scalar steady_steer_rate{Scalar(0.25)};
 
   /// The table of these fields: name, unit, rule, meaning (settings_table.hpp).
   static auto settings_table() {
