@@ -28,8 +28,10 @@ struct Disturbance {
 enum class DisturbanceStatus {
   off,       ///< the estimator is off (DisturbanceSettings::enabled false)
   updated,   ///< the estimate was updated from this measurement
-  frozen,    ///< held: below min_speed, or no prediction to compare with (the first step, after
-             ///< reset(), set_path(), a fallback, a projection failure or invalid input)
+  frozen,    ///< held: below min_speed, while manoeuvring (the steering faster than
+             ///< steady_steer_rate or an obstacle shaping the plan, and the calm time after), or
+             ///< no prediction to compare with (the first step, after reset(), set_path(), a
+             ///< fallback, a projection failure or invalid input)
   rejected,  ///< held: the measurement's innovation failed the gate (a jump, not a disturbance)
   clamped,   ///< updated, and an estimate beyond its bound was clamped to it
 };
