@@ -242,6 +242,42 @@ TEST_CASE(
   }
 }
 
+TEST_CASE("longitudinal: a wall across a curve stops the body at the safety margin",
+          "[longitudinal][closed_loop]") {
+  // An arc of radius 3 m turning left, the road +/-0.6 m; a wall 0.3 m deep across it (1.6 m
+  // wide, past both edges), aligned with the path at its centre. Its straight rear face's inner
+  // end lies about 5.5 cm nearer in arc length than its part ahead of the car: a stop from the
+  // whole face's nearest point would stop that much short. The clearance is the exact distance
+  // between the body's and the wall's rectangles at the end (compute_metrics).
+  const double R = 3.0;
+  const int n = 120;
+  MatrixX<double> wp(n, 2);
+  for (int i = 0; i < n; ++i) {
+    const double a = -pi<double>() / 2 + 1.2 * pi<double>() * i / (n - 1);
+    wp.row(i) << R * std::cos(a), R + R * std::sin(a);
+  }
+  const VectorX<double> w = VectorX<double>::Constant(n, 0.6);
+  const ReferencePath<double> path(wp, w, w);
+  const ControllerSettings<double> cs = longitudinal_settings(1.0);
+  MpcController<double> c(VehicleParameters<double>{}, path, cs);
+  const double face_s = 5.0;
+  const Pose2<double> centre = frenet_to_pose(path, FrenetState<double>{face_s + 0.15, 0, 0});
+  const std::vector<Obstacle<double>> wall = {{centre.x, centre.y, 0.3, 1.6, centre.yaw}};
+  c.set_obstacles(wall);
+  REQUIRE(c.obstacle_intervals()[0].closes_road);
+  REQUIRE(face_s - c.obstacle_intervals()[0].s_min > 0.05);  // the inflated face's inner end
+  sim::SimulationSettings<double> ss;
+  ss.distance = 7;
+  ss.max_time = 20;
+  const LongitudinalRun r = drive(c, wall, frenet_to_pose(path, FrenetState<double>{0.5, 0, 0}),
+                                  1.0, ss, "wall across a curve");
+  CHECK(r.metrics.outcome == "stopped");
+  CHECK(r.metrics.collisions == 0);
+  REQUIRE(r.metrics.stop_clearance_m);
+  CHECK(*r.metrics.stop_clearance_m >= cs.safety_margin);
+  CHECK(std::abs(*r.metrics.stop_clearance_m - cs.safety_margin) <= 0.02);
+}
+
 TEST_CASE("longitudinal: from rest to 1 m/s through the thesis obstacles",
           "[longitudinal][closed_loop]") {
   const ReferencePath<double> path = straight_road(10, 1);
@@ -560,4 +596,10 @@ TEST_CASE("longitudinal: which obstacles close the road, and how far ahead they 
   CHECK(planner.distance_to_blockage(6.5, 10.0) == Approx(7.84 - 6.5).margin(1e-6));
   CHECK(std::isinf(planner.distance_to_blockage(1.0, 4.0)));  // beyond the reach
   CHECK(planner.distance_to_blockage(5.9, 1.0) == 0.0);       // inside the wall's interval
+  // From the body's front edge (0.385 m ahead of the rear axle, +-0.1 m): the free distance.
+  const FrontEdge<double> front{0.385, -0.1, 0.385, 0.1, 0.01};
+  CHECK(planner.gap_to_blockage(1.0, 10.0, front) == Approx(5.84 - 1.0 - 0.385).margin(1e-6));
+  // A front edge tilted (the left corner 2 cm ahead): the left corner meets the wall first.
+  const FrontEdge<double> tilted{0.385, -0.1, 0.405, 0.1, 0.01};
+  CHECK(planner.gap_to_blockage(1.0, 10.0, tilted) == Approx(5.84 - 1.0 - 0.405).margin(1e-6));
 }

@@ -125,6 +125,71 @@ TEST_CASE("intervals on a curved path contain the inflated rectangle (brute forc
   }
 }
 
+TEST_CASE("the near face of an obstacle on a curved path, in a lateral band (brute force)",
+          "[obstacles]") {
+  // The circle of the test above (s = R angle, e_y = R - |p|); obstacles across the path as a
+  // closure is, turned a little, and bands of the body's width at random offsets.
+  const double R = 2.0;
+  const int m = 200;
+  MatrixX<double> wp(m, 2);
+  for (int i = 0; i < m; ++i) {
+    const double a = 2 * pi<double>() * i / m;
+    wp.row(i) << R * std::cos(a), R * std::sin(a);
+  }
+  const ReferencePath<double> path(wp, true);
+  const double r = 0.02;  // the inflation
+  CorridorPlanner<double> planner(path, CorridorSettings<double>{},
+                                  CorridorInflation<double>{r, 0, 0.2});
+  auto g = pathmpc_test::rng(41);
+  double largest_gain = 0;  // how much nearer s_min lies than the band's face
+  for (int trial = 0; trial < 40; ++trial) {
+    const double ang = pathmpc_test::uniform(g, 0.5, 5.5), ey = pathmpc_test::uniform(g, -0.1, 0.1);
+    const double yaw = ang + pi<double>() / 2 + pathmpc_test::uniform(g, -0.2, 0.2);
+    const Obstacle<double> o{(R - ey) * std::cos(ang), (R - ey) * std::sin(ang), 0.3,
+                             pathmpc_test::uniform(g, 0.3, 1.2), yaw};
+    planner.set_obstacles({o});
+    const auto& iv = planner.intervals()[0];
+    const double bins = ObstacleInterval<double>::near_face_bins;
+    const double part = (iv.ey_max - iv.ey_min) / bins;
+    // The band's nearest boundary point, in closed form on a dense sampling of the inflated
+    // rectangle; [low, high] as given and widened by one part each side.
+    const double a = o.length / 2 + r, b = o.width / 2 + r;
+    const auto nearest = [&](double low, double high) {
+      double s_near = 1e9;
+      for (int k = 0; k < 8000; ++k) {
+        const double t = 4.0 * k / 8000.0;
+        const int e = int(t);
+        const double f = t - e;
+        const double lx = e == 0 ? -a + 2 * a * f : e == 1 ? a : e == 2 ? a - 2 * a * f : -a;
+        const double ly = e == 0 ? -b : e == 1 ? -b + 2 * b * f : e == 2 ? b : b - 2 * b * f;
+        const double px = o.x + std::cos(o.yaw) * lx - std::sin(o.yaw) * ly;
+        const double py = o.y + std::sin(o.yaw) * lx + std::cos(o.yaw) * ly;
+        const double e_y = R - std::hypot(px, py);
+        if (e_y < low || e_y > high) continue;
+        double angle = std::atan2(py, px);
+        if (angle < 0) angle += 2 * pi<double>();
+        s_near = std::min(s_near, R * angle);
+      }
+      return s_near;
+    };
+    for (int band = 0; band < 5; ++band) {
+      const double centre = pathmpc_test::uniform(g, -0.15, 0.15);
+      const double low = centre - 0.1, high = centre + 0.1;
+      const double face = CorridorPlanner<double>::near_face_in(iv, low, high);
+      INFO("trial " << trial << ", band [" << low << ", " << high << "]");
+      // Never behind the band's true face; never nearer than the face of the band widened by
+      // the one part that the binning may add on each side.
+      CHECK(face <= nearest(low, high) + 2e-3);
+      CHECK(face >= nearest(low - part, high + part) - 2e-3);
+      largest_gain = std::max(largest_gain, face - iv.s_min);
+    }
+    // A band beside the obstacle meets none of it.
+    CHECK(std::isinf(CorridorPlanner<double>::near_face_in(iv, iv.ey_max + 0.01, iv.ey_max + 0.2)));
+  }
+  // The point of the face: on this 2 m radius a straight face's ends lie centimetres nearer.
+  CHECK(largest_gain > 0.02);
+}
+
 TEST_CASE("thesis obstacles: right of the first, left of the second, third follows",
           "[obstacles]") {
   const ReferencePath<double> path = straight_path();

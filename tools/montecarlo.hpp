@@ -174,8 +174,9 @@ struct Scene {
 };
 
 /// How a surprise scene went (docs/montecarlo.md, "The surprise class"), measured from the log:
-/// at the first control step after the obstacles appeared, the free distance d from the body's
-/// front to the nearest obstacle along the path and the true speed v; a stop exists when
+/// at the first control step after the obstacles appeared, the free distance d along the path
+/// from the body's front to the obstacles' nearest point in the body's lane (the lateral extent of
+/// its corners; of their whole outlines when none meets it) and the true speed v; a stop exists when
 /// v^2 / (2 max_decel) + safety margin + 0.02 m <= d.
 struct SurpriseOutcome {
   double speed_m_s{0};      ///< v
@@ -183,7 +184,8 @@ struct SurpriseOutcome {
   bool stop_exists{false};  ///< braking at max_decel from that step stops before the obstacle
   /// [m/s] the true speed when the body first touched an obstacle; none without contact
   std::optional<double> impact_speed_m_s;
-  /// [m/s] braking at max_decel from that step: sqrt(max(v^2 - 2 max_decel d, 0)) + 0.05
+  /// [m/s] braking at max_decel from that step, with 5 mm of the distance and 0.05 m/s allowed:
+  /// sqrt(max(v^2 - 2 max_decel (d - 0.005), 0)) + 0.05
   double impact_speed_bound_m_s{0};
   Index emergency_steps{0};  ///< steps with status emergency_braking
   /// a collision where a stop exists, an impact above the bound, a collision or a closure

@@ -98,6 +98,41 @@ FrenetExtent frenet_extent(FrenetProjector<double>& projector, const ObstacleSpe
   return e;
 }
 
+/// The nearest arc length of the obstacle's outline within the lateral band [e_low, e_high] (the
+/// body's lane): the outline sampled densely (50 points per edge), each piece between two samples
+/// clipped to the band, linear between them; +inf when the outline does not meet the band. On a
+/// curve a straight face's far ends lie nearer in arc length than its part in the lane.
+double nearest_in_lane(FrenetProjector<double>& projector, const ObstacleSpec& o, double s0,
+                       double e_low, double e_high) {
+  const pathmpc::detail::OrientedRectangle<double> rect{o.x_m, o.y_m, o.length_m, o.width_m,
+                                                        o.yaw_deg * kDeg};
+  const auto corners = pathmpc::detail::rectangle_corners(rect);
+  constexpr int per_edge = 50;
+  std::array<double, 2> previous{0, 0};
+  double nearest = std::numeric_limits<double>::infinity();
+  for (int q = 0; q <= 4 * per_edge; ++q) {
+    const Vector2<double>& a = corners[std::size_t(q / per_edge) % 4];
+    const Vector2<double>& b = corners[std::size_t(q / per_edge + 1) % 4];
+    const Vector2<double> p = a + (b - a) * ((q % per_edge) / double(per_edge));
+    const FrenetState<double> f = projector.project(Pose2<double>{p.x(), p.y(), 0.0}, s0).state;
+    const std::array<double, 2> here{f.s, f.e_y};
+    if (q > 0) {
+      // The piece previous-here within the band: its ends clamped to the band's offsets.
+      const double lo = std::max(e_low, std::min(previous[1], here[1]));
+      const double hi = std::min(e_high, std::max(previous[1], here[1]));
+      const double span = here[1] - previous[1];
+      for (const double e : {lo, hi}) {
+        if (lo > hi) break;
+        const double t = std::abs(span) > 0 ? (e - previous[1]) / span : 0.0;
+        nearest =
+            std::min(nearest, previous[0] + std::clamp(t, 0.0, 1.0) * (here[0] - previous[0]));
+      }
+    }
+    previous = here;
+  }
+  return nearest;
+}
+
 /// The random path: equally spaced waypoints whose turn (curvature) is a bounded random walk, so
 /// that it varies smoothly and the fitted spline follows it: curvature within 0.7 /
 /// min_turn_radius, changed by at most half of that per waypoint, and steered back once the heading
@@ -859,6 +894,11 @@ std::optional<double> impact_speed(const RunResult& run, const VehicleParameters
   return std::nullopt;
 }
 
+/// [m/s] the surprise class's impact speed bound above braking at max_decel from the first step
+constexpr double kImpactSpeedAllowance = 0.05;
+/// [m] the distance that bound allows (surprise_outcome())
+constexpr double kImpactDistanceAllowance = 0.005;
+
 /// The surprise class's judgement (SurpriseOutcome, docs/montecarlo.md).
 SurpriseOutcome surprise_outcome(const Scenario& sc, const RunResult& run,
                                  const SceneOutcome& out) {
@@ -874,22 +914,39 @@ SurpriseOutcome surprise_outcome(const Scenario& sc, const RunResult& run,
     ProjectionSettings<double> ps;
     ps.max_distance = std::numeric_limits<double>::infinity();
     FrenetProjector<double> projector(sc.reference_path, ps);
-    double nearest = std::numeric_limits<double>::infinity();
-    for (const ObstacleSpec& o : sc.obstacles)
-      nearest = std::min(nearest, frenet_extent(projector, o, rows[first].s).s_min);
-    // From the body's foremost corner (on a curve the inner one reaches furthest along the path).
+    // From the body's foremost corner (on a curve the inner one reaches furthest along the path)
+    // to the obstacles' nearest point in its lane (the corners' lateral extent), or of their
+    // whole outlines when none meets the lane.
     const auto& row = rows[first];
     const auto body = pathmpc::detail::rectangle_corners(pathmpc::detail::vehicle_footprint(
         Pose2<double>{row.x, row.y, row.yaw}, car.length, car.width, car.rear_overhang));
     double front = -std::numeric_limits<double>::infinity();
-    for (const Vector2<double>& c : body)
-      front = std::max(front, projector.project(Pose2<double>{c.x(), c.y(), 0.0}, row.s).state.s);
+    double lane_low = std::numeric_limits<double>::infinity(), lane_high = -lane_low;
+    for (const Vector2<double>& c : body) {
+      const FrenetState<double> f =
+          projector.project(Pose2<double>{c.x(), c.y(), 0.0}, row.s).state;
+      front = std::max(front, f.s);
+      lane_low = std::min(lane_low, f.e_y);
+      lane_high = std::max(lane_high, f.e_y);
+    }
+    double nearest = std::numeric_limits<double>::infinity(), whole = nearest;
+    for (const ObstacleSpec& o : sc.obstacles) {
+      whole = std::min(whole, frenet_extent(projector, o, row.s).s_min);
+      nearest = std::min(nearest, nearest_in_lane(projector, o, row.s, lane_low, lane_high));
+    }
+    if (!std::isfinite(nearest)) nearest = whole;
     u.speed_m_s = row.speed;
     u.distance_m = nearest - front;
     const double braking = u.speed_m_s * u.speed_m_s / (2 * a);
     u.stop_exists = braking + sc.controller.safety_margin + 0.02 <= u.distance_m;
+    // The path frame's distance is exact on a constant curve; where the curvature changes over
+    // the braking distance the body's corners advance along the path a few millimetres more or
+    // less than its rear axle: the bound allows kImpactDistanceAllowance of it. Near the braking
+    // distance the impact speed sqrt(2 max_decel x) grows fast with such an error x (0.11 m/s for
+    // 1.5 mm at 4 m/s^2), faster than the speed allowance alone covers.
+    const double reach = std::max(u.distance_m - kImpactDistanceAllowance, 0.0);
     u.impact_speed_bound_m_s =
-        std::sqrt(std::max(u.speed_m_s * u.speed_m_s - 2 * a * u.distance_m, 0.0)) + 0.05;
+        std::sqrt(std::max(u.speed_m_s * u.speed_m_s - 2 * a * reach, 0.0)) + kImpactSpeedAllowance;
     u.impact_speed_m_s = impact_speed(run, car, first == 0 ? 0 : first - 1);
   }
   const auto it = out.status_counts.find("emergency_braking");

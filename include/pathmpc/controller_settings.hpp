@@ -35,6 +35,14 @@ struct ControllerConstants {
   /// A stop may use this share of the safety margin: braking at max_decel is judged against the
   /// obstacle's start inflated by the rest of it.
   static constexpr double stop_into_margin = 0.5;
+  /// The stop before a road closure reads the closure's face (ObstacleInterval::near_face) in
+  /// the lane of the body's front edge (at s_0 and on the path there) widened by this share of
+  /// the vehicle's width on each side (CorridorPlanner::gap_to_blockage()), for the body's small
+  /// sideways motion while it stops in lane (a few millimetres in the Monte Carlo classes): on a
+  /// curve a straight face's far ends lie nearer in arc length than its part ahead (up to 7 cm
+  /// on the Monte Carlo roads), and a stop from them would come short; a closure's box beside
+  /// the lane but within the widening stops the body as if it were ahead.
+  static constexpr double stop_band_widening = 0.05;
   /// A closure of the stages' corridor latched in arc length stays latched while the grid's
   /// estimate of it lies at most this many stages before the latched point (the grid rounds it
   /// down by up to a stage); a later estimate means the closure moved away.

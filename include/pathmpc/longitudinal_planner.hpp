@@ -119,7 +119,7 @@ class LongitudinalPlanner {
   void locate_stop(const ReferencePath<Scalar>& path, const CorridorPlanner<Scalar>& planner,
                    const std::vector<BodyPoint<Scalar>>& points, const FrenetState<Scalar>& start,
                    Scalar ds) {
-    front_reach_ = front_reach(path, points, start);
+    measure_front(path, points, start);
     stop_ahead_ = known_stop_distance(path, planner, start.s, ds);
   }
 
@@ -180,9 +180,10 @@ class LongitudinalPlanner {
  private:
   void yaw_rate_rows(Index k, Scalar e_i, StageData<Scalar>& stage) const;
   Scalar braking_at(Index j) const;
-  Scalar front_reach(const ReferencePath<Scalar>& path,
-                     const std::vector<BodyPoint<Scalar>>& points,
-                     const FrenetState<Scalar>& x) const;
+  void measure_front(const ReferencePath<Scalar>& path,
+                     const std::vector<BodyPoint<Scalar>>& points, const FrenetState<Scalar>& x);
+  FrontEdge<Scalar> front_edge(const ReferencePath<Scalar>& path, const BodyPoint<Scalar>& right,
+                               const BodyPoint<Scalar>& left, const FrenetState<Scalar>& x) const;
   Scalar known_stop_distance(const ReferencePath<Scalar>& path,
                              const CorridorPlanner<Scalar>& planner, Scalar s0, Scalar ds) const;
   Scalar latched_distance(const ReferencePath<Scalar>& path, Scalar s, Scalar s0) const;
@@ -207,12 +208,13 @@ class LongitudinalPlanner {
   // (latch_stop_before_overlap()), in arc length [m]; +inf: none.
   Scalar overlap_stop_s_{infinity<Scalar>()};
   Scalar stop_ahead_{infinity<Scalar>()};  // [m] the stop point known before the corridor
-  Scalar front_reach_{0};                  // [m] front_reach() of this step
-  Scalar d_stop_{infinity<Scalar>()};      // [m] from s_0 to this step's stop point
-  bool plan_overlap_{false};               // this step's plan meets an obstacle that no stop avoids
-  bool stop_planned_{false};               // the stop point lies within the horizon
-  bool stop_near_{false};                  // ... and at most a stage ahead
-  Scalar start_accel_{0};                  // [m/s^2] the actual acceleration at s_0
+  Scalar front_reach_{0};                  // [m] front_reach() of this step (measure_front())
+  FrontEdge<Scalar> front_now_{}, front_on_path_{};  // measure_front()
+  Scalar d_stop_{infinity<Scalar>()};                // [m] from s_0 to this step's stop point
+  bool plan_overlap_{false};  // this step's plan meets an obstacle that no stop avoids
+  bool stop_planned_{false};  // the stop point lies within the horizon
+  bool stop_near_{false};     // ... and at most a stage ahead
+  Scalar start_accel_{0};     // [m/s^2] the actual acceleration at s_0
 };
 
 // The stop under the lag (docs/formulation.md §17, "Safe stop"): with c = (alpha_0 + a_b) tau_a,
@@ -262,32 +264,52 @@ void LongitudinalPlanner<Scalar>::floor_energy_under_lag(const LinearModelSequen
 }
 
 // How far [m] along the path the body's front corners reach ahead of the rear axle at the start
-// of the plan (docs/formulation.md §12, "Body constraints": each corner's foot on the osculating
-// circle): on a curve the inner corner reaches further than length - rear_overhang (2 cm on a
-// 2 m radius for the 1:10 car), and a stop point from the centre line alone would let it touch.
+// of the plan (front_reach_; docs/formulation.md §12, "Body constraints": each corner's foot on
+// the osculating circle): on a curve the inner corner reaches further than length -
+// rear_overhang (2 cm on a 2 m radius for the 1:10 car), and a stop point from the centre line
+// alone would let it touch. Also the front edge there (front_now_) and on the path at s_0
+// (front_on_path_, e_y = e_psi = 0: where the plan returns to while it stops), for the stop
+// before a closure.
 template <typename Scalar>
-Scalar LongitudinalPlanner<Scalar>::front_reach(const ReferencePath<Scalar>& path,
+void LongitudinalPlanner<Scalar>::measure_front(const ReferencePath<Scalar>& path,
                                                 const std::vector<BodyPoint<Scalar>>& points,
-                                                const FrenetState<Scalar>& x) const {
+                                                const FrenetState<Scalar>& x) {
   const std::size_t per_side = points.size() / 2;
-  Scalar reach = vehicle_.length - vehicle_.rear_overhang;
-  for (const std::size_t i : {per_side - 1, 2 * per_side - 1})
-    reach = std::max(reach, body_point_offset(path, x, points[i]).s - x.s);
-  return reach;
+  front_now_ = front_edge(path, points[per_side - 1], points[2 * per_side - 1], x);
+  front_on_path_ = front_edge(path, points[per_side - 1], points[2 * per_side - 1],
+                              FrenetState<Scalar>{x.s, Scalar(0), Scalar(0)});
+  front_reach_ = std::max(
+      {vehicle_.length - vehicle_.rear_overhang, front_now_.left_reach, front_now_.right_reach});
+}
+
+// The front edge of the body at `x` (right and left front corners), its lane widened by
+// stop_band_widening of the width each side.
+template <typename Scalar>
+FrontEdge<Scalar> LongitudinalPlanner<Scalar>::front_edge(const ReferencePath<Scalar>& path,
+                                                          const BodyPoint<Scalar>& right,
+                                                          const BodyPoint<Scalar>& left,
+                                                          const FrenetState<Scalar>& x) const {
+  const BodyPointOffset<Scalar> r = body_point_offset(path, x, right);
+  const BodyPointOffset<Scalar> l = body_point_offset(path, x, left);
+  return {r.s - x.s, r.e_y, l.s - x.s, l.e_y,
+          Scalar(Constants::stop_band_widening) * vehicle_.width};
 }
 
 // Distance [m] from s_0 to where the rear axle must stand still, as far as it is known before
 // the corridor: the body's front stop_tolerance before the nearest obstacle (group) that closes
-// the road (CorridorPlanner::distance_to_blockage(), exact in space), or before the obstacle
-// that an earlier plan of this step or of a step since the obstacles were set would have met
-// (overlap_stop_s_). +inf when nothing stops the vehicle. docs/formulation.md §17, "Safe stop".
+// the road (CorridorPlanner::gap_to_blockage(), exact in space: the closure's face in the lane
+// of the front edge now and of that edge on the path, less the edge's reach there), or before
+// the obstacle that an earlier plan of this step or of a step since the obstacles were set would
+// have met (overlap_stop_s_). +inf when nothing stops the vehicle. docs/formulation.md §17,
+// "Safe stop".
 template <typename Scalar>
 Scalar LongitudinalPlanner<Scalar>::known_stop_distance(const ReferencePath<Scalar>& path,
                                                         const CorridorPlanner<Scalar>& planner,
                                                         Scalar s0, Scalar ds) const {
-  const Scalar front = front_reach_;
-  const Scalar reach = Scalar(profile_.size() - 1) * ds + front;
-  Scalar d = planner.distance_to_blockage(s0, reach) - front - Scalar(Constants::stop_tolerance);
+  const Scalar reach = Scalar(profile_.size() - 1) * ds + front_reach_;
+  Scalar d = std::min(planner.gap_to_blockage(s0, reach, front_now_),
+                      planner.gap_to_blockage(s0, reach, front_on_path_)) -
+             Scalar(Constants::stop_tolerance);
   if (std::isfinite(overlap_stop_s_)) d = std::min(d, latched_distance(path, overlap_stop_s_, s0));
   return d;
 }

@@ -31,6 +31,8 @@
 #include <pathmpc/path.hpp>
 
 #include <algorithm>
+#include <array>
+#include <cmath>
 #include <cstdint>
 #include <stdexcept>
 #include <string>
@@ -90,6 +92,15 @@ struct ObstacleInterval {
   /// (between the narrowest edges over the group's span and the union of the members' lateral
   /// extents): no way past (docs/formulation.md §17, "Safe stop")
   bool closes_road{false};
+  /// Lateral bins of near_face.
+  static constexpr int near_face_bins = 32;
+  /// [m] the nearest arc length of the inflated rectangle's boundary in each of near_face_bins
+  /// equal parts of [ey_min, ey_max] (right to left; +inf in a part the boundary does not reach):
+  /// the face met driving along the path in that lane. On a curve a straight face's far ends lie
+  /// nearer in arc length than the part ahead of the vehicle (s_min), so a stop before a closure
+  /// reads the parts the body covers (CorridorPlanner::distance_to_blockage()). Conservative by
+  /// at most the face's change in arc length across one part.
+  std::array<Scalar, near_face_bins> near_face{};
 };
 
 /// On which side of an obstacle the vehicle passes, relative to the path direction.
@@ -109,6 +120,32 @@ template <typename Scalar>
 struct CorridorBounds {
   Scalar lower{-infinity<Scalar>()};  ///< [m] smallest allowed e_y
   Scalar upper{infinity<Scalar>()};   ///< [m] largest allowed e_y
+};
+
+/// The body's front edge in path coordinates, for a stop before a road closure
+/// (CorridorPlanner::gap_to_blockage()): its two corners' reach along the path ahead of the rear
+/// axle's s_0 and their lateral offsets, and how far the lane it drives in is widened beyond them
+/// on each side. On a curve the edge is tilted in these coordinates (the inner corner reaches
+/// furthest).
+template <typename Scalar>
+struct FrontEdge {
+  Scalar right_reach{0};  ///< [m] the front right corner's arc length less s_0
+  Scalar right_e_y{0};    ///< [m] its lateral offset, positive left
+  Scalar left_reach{0};   ///< [m] the front left corner's arc length less s_0
+  Scalar left_e_y{0};     ///< [m] its lateral offset
+  Scalar widening{0};     ///< [m] the lane's extent beyond each corner, >= 0
+
+  /// [m] the edge's reach at lateral offset e_y: linear between the corners, the nearer corner's
+  /// beyond them.
+  Scalar reach_at(Scalar e_y) const {
+    const Scalar span = left_e_y - right_e_y;
+    if (!(std::abs(span) > 0)) return std::max(left_reach, right_reach);
+    const Scalar t = std::clamp((e_y - right_e_y) / span, Scalar(0), Scalar(1));
+    return right_reach + t * (left_reach - right_reach);
+  }
+  /// [m] the lane's lower and upper lateral offsets.
+  Scalar lane_low() const { return std::min(left_e_y, right_e_y) - widening; }
+  Scalar lane_high() const { return std::max(left_e_y, right_e_y) + widening; }  ///< see lane_low()
 };
 
 /// How far the corridor planner grows obstacles and shrinks the road, and how wide a gap the
@@ -212,6 +249,7 @@ class CorridorPlanner {
         projector_(path, projection_settings()) {
     settings_.validate();
     inflation_.validate();
+    outline_.resize(std::size_t(4 * settings_.boundary_samples));
     reserve(max_obstacles);
   }
 
@@ -488,12 +526,51 @@ class CorridorPlanner {
     return nearest;
   }
 
+  /// Free distance [m] along the path from the body's front edge `front` (at s0) to the nearest
+  /// closing obstacle within [s0, s0 + reach] in the body's lane (front.lane_low() to
+  /// lane_high()): for each lateral part of the obstacle (ObstacleInterval::near_face) that the
+  /// lane meets, the part's face less the edge's reach there. On a curve a straight closure's far
+  /// ends lie nearer in arc length than its part ahead of the body, and the edge is tilted: the
+  /// whole outline's nearest start less the edge's largest reach stops short by centimetres.
+  /// When no closing obstacle within reach meets the lane, that whole-outline distance; +inf when
+  /// none closes the road within reach. Allocation-free.
+  Scalar gap_to_blockage(Scalar s0, Scalar reach, const FrontEdge<Scalar>& front) const {
+    Scalar gap = infinity<Scalar>(), whole = infinity<Scalar>();
+    const Scalar largest = std::max(front.left_reach, front.right_reach);
+    for (const Index i : order_) {
+      const auto& iv = intervals_[std::size_t(i)];
+      if (!iv.closes_road || !meets(iv, s0, s0 + reach)) continue;
+      whole = std::min(whole, forward_distance(iv, s0) - largest);
+      gap = std::min(gap, lane_gap(iv, s0, front));
+    }
+    return std::isfinite(gap) ? gap : whole;
+  }
+
+  /// [m] the nearest arc length of the interval's near_face over the parts that meet
+  /// [ey_low, ey_high]; +inf when none does.
+  static Scalar near_face_in(const ObstacleInterval<Scalar>& iv, Scalar ey_low, Scalar ey_high) {
+    if (!(ey_high >= iv.ey_min && ey_low <= iv.ey_max)) return infinity<Scalar>();
+    const Scalar width = (iv.ey_max - iv.ey_min) / Scalar(ObstacleInterval<Scalar>::near_face_bins);
+    const int first = near_face_bin(iv, ey_low, width), last = near_face_bin(iv, ey_high, width);
+    Scalar face = infinity<Scalar>();
+    for (int k = first; k <= last; ++k) face = std::min(face, iv.near_face[std::size_t(k)]);
+    return face;
+  }
+
   /// Arc length [m] from s0 forward to the interval's start: 0 when s0 lies inside it; on a
   /// closed path the start may be more than half a lap ahead.
   Scalar forward_distance(const ObstacleInterval<Scalar>& iv, Scalar s0) const {
     return covers(iv, s0)    ? Scalar(0)
            : path_->closed() ? path_->wrap_s(iv.s_min - s0)
                              : std::max(Scalar(0), iv.s_min - s0);
+  }
+
+  /// Arc length [m] from s0 forward to `face`, a point of the interval in [s_min, s_max]: 0 when
+  /// s0 lies inside the interval past it.
+  Scalar forward_distance(const ObstacleInterval<Scalar>& iv, Scalar face, Scalar s0) const {
+    if (!path_->closed()) return std::max(Scalar(0), face - s0);
+    if (covers(iv, s0) && path_->wrap_s(s0 - face) <= iv.s_max - face) return Scalar(0);
+    return path_->wrap_s(face - s0);
   }
 
   /// With `stop` true, decide_sides() leaves an obstacle that closes the road
@@ -556,15 +633,77 @@ class CorridorPlanner {
         ds_max = std::max(ds_max, rel);
         iv.ey_min = std::min(iv.ey_min, pr.state.e_y);
         iv.ey_max = std::max(iv.ey_max, pr.state.e_y);
+        outline_[std::size_t(e * m + j)] = {iv.s_center + rel, pr.state.e_y};
       }
     }
     iv.s_min = iv.s_center + ds_min;
     iv.s_max = iv.s_center + ds_max;
+    fill_near_face(iv, 4 * m);
     // Off the road entirely: it cannot constrain the corridor.
     const Scalar road_l = edge_left(iv.s_center) + inflation_.road_edge;
     const Scalar road_r = edge_right(iv.s_center) + inflation_.road_edge;
     iv.relevant = (iv.ey_min < road_l) && (iv.ey_max > -road_r);
     return iv;
+  }
+
+  // gap_to_blockage() for one interval: per lateral part that the lane meets, the part's face
+  // less the edge's largest reach over the part's share of the lane (the reach is linear in
+  // e_y: the largest at an end); +inf when the lane misses the interval.
+  Scalar lane_gap(const ObstacleInterval<Scalar>& iv, Scalar s0,
+                  const FrontEdge<Scalar>& front) const {
+    const Scalar low = std::max(front.lane_low(), iv.ey_min);
+    const Scalar high = std::min(front.lane_high(), iv.ey_max);
+    if (!(low <= high)) return infinity<Scalar>();
+    const Scalar width = (iv.ey_max - iv.ey_min) / Scalar(ObstacleInterval<Scalar>::near_face_bins);
+    Scalar gap = infinity<Scalar>();
+    for (int k = near_face_bin(iv, low, width); k <= near_face_bin(iv, high, width); ++k) {
+      const Scalar face = iv.near_face[std::size_t(k)];
+      if (!std::isfinite(face)) continue;
+      const Scalar from = std::max(low, iv.ey_min + Scalar(k) * width);
+      const Scalar to = std::min(high, iv.ey_min + Scalar(k + 1) * width);
+      const Scalar edge = std::max(front.reach_at(from), front.reach_at(to));
+      gap = std::min(gap, forward_distance(iv, face, s0) - edge);
+    }
+    return gap;
+  }
+
+  // ObstacleInterval::near_face from the first `count` points of outline_ (the boundary samples
+  // in order, a closed polygon in (s, e_y)): each of its sides, clipped to each lateral part it
+  // crosses, lowers that part's value to the side's smaller arc length there (linear between the
+  // samples, which lie boundary_samples to a rectangle's edge).
+  void fill_near_face(ObstacleInterval<Scalar>& iv, Index count) const {
+    constexpr int bins = ObstacleInterval<Scalar>::near_face_bins;
+    iv.near_face.fill(infinity<Scalar>());
+    const Scalar width = (iv.ey_max - iv.ey_min) / Scalar(bins);
+    for (Index q = 0; q < count; ++q) {
+      const auto& a = outline_[std::size_t(q)];
+      const auto& b = outline_[std::size_t((q + 1) % count)];
+      const int first = near_face_bin(iv, std::min(a[1], b[1]), width);
+      const int last = near_face_bin(iv, std::max(a[1], b[1]), width);
+      for (int k = first; k <= last; ++k) {
+        const Scalar lo = iv.ey_min + Scalar(k) * width, hi = lo + width;
+        iv.near_face[std::size_t(k)] = std::min(iv.near_face[std::size_t(k)],
+                                                std::min(s_on_side(a, b, lo), s_on_side(a, b, hi)));
+      }
+    }
+  }
+
+  // The lateral part of `iv` (of `width`) that e_y lies in, clamped to the parts.
+  static int near_face_bin(const ObstacleInterval<Scalar>& iv, Scalar e_y, Scalar width) {
+    constexpr int bins = ObstacleInterval<Scalar>::near_face_bins;
+    if (!(width > 0)) return 0;
+    const Scalar k = std::floor((e_y - iv.ey_min) / width);
+    return int(std::clamp(k, Scalar(0), Scalar(bins - 1)));
+  }
+
+  // The arc length of the side a-b (points (s, e_y)) at lateral offset e_y clamped to the side's
+  // own lateral range: linear between its ends.
+  static Scalar s_on_side(const std::array<Scalar, 2>& a, const std::array<Scalar, 2>& b,
+                          Scalar e_y) {
+    const Scalar span = b[1] - a[1];
+    if (!(std::abs(span) > 0)) return std::min(a[0], b[0]);
+    const Scalar t = std::clamp((e_y - a[1]) / span, Scalar(0), Scalar(1));
+    return a[0] + t * (b[0] - a[0]);
   }
 
   // ObstacleInterval::closes_road, decided on the obstacles together once they are all mapped
@@ -683,6 +822,8 @@ class CorridorPlanner {
   std::vector<Index> ahead_;       // those not yet passed, nearest first (per step)
   std::vector<Scalar> dp_cost_;
   std::vector<int> dp_from_;
+  // map_to_path()'s boundary samples as (s, e_y), 4 boundary_samples (sized at construction)
+  std::vector<std::array<Scalar, 2>> outline_;
 };
 
 }  // namespace pathmpc
