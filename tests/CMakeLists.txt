@@ -45,10 +45,10 @@ endforeach()
 set_target_properties(pathmpc_tests PROPERTIES UNITY_BUILD ON UNITY_BUILD_MODE GROUP)
 catch_discover_tests(pathmpc_tests TEST_PREFIX "unit:" PROPERTIES LABELS unit)
 # The longitudinal laps (tests/test_longitudinal.cpp, hidden tag [.lap]): eight laps of real
-# tracks, about a minute; the sanitizer preset skips them (label lap), as it does the budget
-# check.
+# tracks, about 45 s; label long: the long test preset runs them (CI does, after the README's
+# test command), and the sanitizer preset skips them (label lap), as it does the budget check.
 add_test(NAME unit:longitudinal_laps COMMAND pathmpc_tests "[.lap]")
-set_tests_properties(unit:longitudinal_laps PROPERTIES LABELS "unit;lap" TIMEOUT 900)
+set_tests_properties(unit:longitudinal_laps PROPERTIES LABELS "unit;lap;long" TIMEOUT 900)
 
 # The installed package works for a downstream project (find_package + link + run), header-only
 # and with pathmpc::instances.
@@ -60,7 +60,8 @@ add_test(NAME consumer_find_package
     -DCMAKE_CXX_COMPILER=${CMAKE_CXX_COMPILER}
     "-DCONSUMER_GENERATOR=${CMAKE_GENERATOR}" -DINSTANCES=${PATHMPC_INSTALL_INSTANCES}
     -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
-set_tests_properties(consumer_find_package PROPERTIES LABELS "install")
+# Label long: the README example compiled header-only costs about a minute of CPU.
+set_tests_properties(consumer_find_package PROPERTIES LABELS "install;long")
 
 # The scenario-file parser tests (test_scenario.cpp) link the tool's parser, or compile it in
 # when the tools are not built (nlohmann_json and fmt are tool-only dependencies, never the

@@ -289,7 +289,7 @@ if(PATHMPC_BUILD_TESTS)
   pathmpc_sim_test(RUN NAME longitudinal_monza_full RC 0
     ARGS ${_scenarios}/longitudinal_monza_full.json
     CHECKS "outcome==completed|collisions==0|road_departure==false|peak_lat_accel_m_s2<=4.2")
-  set_tests_properties(pathmpc_sim:longitudinal_monza_full PROPERTIES LABELS "tool;lap")
+  set_tests_properties(pathmpc_sim:longitudinal_monza_full PROPERTIES LABELS "tool;lap;long")
   # The dynamic model against the single-track plant: the first 1.5 km of Monza from rest at a
   # 20 m/s cruise (the kinematic model on the same run: 0.58 m).
   pathmpc_sim_test(RUN NAME dynamic_monza_bmw RC 0
@@ -417,13 +417,21 @@ if(PATHMPC_BUILD_TESTS)
   endfunction()
 
   # What holds in the ideal class: no body collision and no body corner off the road in
-  # 200 seeded scenes (2,000 in docs/reliability.md), nor anything else. docs/montecarlo.md.
+  # seeded scenes (2,000 in docs/reliability.md), nor anything else: 50 in the test preset, 200
+  # in the long one (about 10 s). docs/montecarlo.md.
+  set(_pathmpc_clean "body_collision,reference_collision,road_departure,reference_road_departure,nan,incomplete,error")
   pathmpc_mc_test(ideal_sample run RC 0
-    ARGS "--scenes|200|--classes|ideal|--seed|1|--jobs|2|--quiet|--fail-on|body_collision,reference_collision,road_departure,reference_road_departure,nan,incomplete,error")
+    ARGS "--scenes|50|--classes|ideal|--seed|1|--jobs|2|--quiet|--fail-on|${_pathmpc_clean}")
+  pathmpc_mc_test(ideal_sample_200 run RC 0
+    ARGS "--scenes|200|--classes|ideal|--seed|1|--jobs|2|--quiet|--fail-on|${_pathmpc_clean}")
   # With the steering lag (0.03-0.1 s) and dead time (0-2 steps) declared to the controller:
-  # the same, in 200 scenes (2,000 in docs/reliability.md).
+  # the same (2,000 in docs/reliability.md).
   pathmpc_mc_test(lag_sample run RC 0
-    ARGS "--scenes|200|--classes|lag|--seed|1|--jobs|2|--quiet|--fail-on|body_collision,reference_collision,road_departure,reference_road_departure,nan,incomplete,error")
+    ARGS "--scenes|50|--classes|lag|--seed|1|--jobs|2|--quiet|--fail-on|${_pathmpc_clean}")
+  pathmpc_mc_test(lag_sample_200 run RC 0
+    ARGS "--scenes|200|--classes|lag|--seed|1|--jobs|2|--quiet|--fail-on|${_pathmpc_clean}")
+  set_tests_properties(pathmpc_montecarlo:ideal_sample_200 pathmpc_montecarlo:lag_sample_200
+    PROPERTIES LABELS "tool;long")
   # Obstacles and road closures that appear ahead, from well beyond the braking distance to
   # inside it: no collision where a stop exists, an impact no faster than braking at
   # max_decel from the first step (+ 0.05 m/s) and emergency_braking where none does, no body
