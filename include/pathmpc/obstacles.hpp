@@ -98,7 +98,7 @@ struct ObstacleInterval {
   /// equal parts of [ey_min, ey_max] (right to left; +inf in a part the boundary does not reach):
   /// the face met driving along the path in that lane. On a curve a straight face's far ends lie
   /// nearer in arc length than the part ahead of the vehicle (s_min), so a stop before a closure
-  /// reads the parts the body covers (CorridorPlanner::distance_to_blockage()). Conservative by
+  /// reads the parts the body covers (CorridorPlanner::gap_to_blockage()). Conservative by
   /// at most the face's change in arc length across one part.
   std::array<Scalar, near_face_bins> near_face{};
 };
@@ -693,7 +693,8 @@ class CorridorPlanner {
     constexpr int bins = ObstacleInterval<Scalar>::near_face_bins;
     if (!(width > 0)) return 0;
     const Scalar k = std::floor((e_y - iv.ey_min) / width);
-    return int(std::clamp(k, Scalar(0), Scalar(bins - 1)));
+    if (!(k > 0)) return 0;  // NaN included
+    return k >= Scalar(bins - 1) ? bins - 1 : int(k);
   }
 
   // The arc length of the side a-b (points (s, e_y)) at lateral offset e_y clamped to the side's
