@@ -29,6 +29,17 @@ std::vector<Obstacle<double>> thesis_obstacles() {
   return {{2.0, 0.03, 0.14, 0.14, 0.0}, {4.0, -0.03, 0.14, 0.14, 0.0}, {6.0, 0.0, 0.14, 0.14, 0.0}};
 }
 
+// A counter-clockwise circle of radius R about the origin, closed: s = R angle, e_y = R - |p|.
+ReferencePath<double> circle_path(double R) {
+  const int m = 200;
+  MatrixX<double> wp(m, 2);
+  for (int i = 0; i < m; ++i) {
+    const double a = 2 * pi<double>() * i / m;
+    wp.row(i) << R * std::cos(a), R * std::sin(a);
+  }
+  return ReferencePath<double>(wp, true);
+}
+
 }  // namespace
 
 TEST_CASE("axis-aligned obstacles on a straight path map to their inflated boxes", "[obstacles]") {
@@ -72,13 +83,7 @@ TEST_CASE("intervals on a curved path contain the inflated rectangle (brute forc
           "[obstacles]") {
   // Counter-clockwise circle of radius R about the origin: s = R angle, e_y = R - |p|.
   const double R = 2.0;
-  const int m = 200;
-  MatrixX<double> wp(m, 2);
-  for (int i = 0; i < m; ++i) {
-    const double a = 2 * pi<double>() * i / m;
-    wp.row(i) << R * std::cos(a), R * std::sin(a);
-  }
-  const ReferencePath<double> path(wp, true);
+  const ReferencePath<double> path = circle_path(R);
   CorridorPlanner<double> planner(path, CorridorSettings<double>{}, kHalfWidth);
   auto g = pathmpc_test::rng(40);
   for (int trial = 0; trial < 20; ++trial) {
@@ -130,13 +135,7 @@ TEST_CASE("the near face of an obstacle on a curved path, in a lateral band (bru
   // The circle of the test above (s = R angle, e_y = R - |p|); obstacles across the path as a
   // closure is, turned a little, and bands of the body's width at random offsets.
   const double R = 2.0;
-  const int m = 200;
-  MatrixX<double> wp(m, 2);
-  for (int i = 0; i < m; ++i) {
-    const double a = 2 * pi<double>() * i / m;
-    wp.row(i) << R * std::cos(a), R * std::sin(a);
-  }
-  const ReferencePath<double> path(wp, true);
+  const ReferencePath<double> path = circle_path(R);
   const double r = 0.02;  // the inflation
   CorridorPlanner<double> planner(path, CorridorSettings<double>{},
                                   CorridorInflation<double>{r, 0, 0.2});
