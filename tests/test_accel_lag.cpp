@@ -268,6 +268,42 @@ TEST_CASE("accel lag: the braking distance against a brute-force integration of 
   CHECK(LongitudinalPlanner<double>(none, cs).braking_distance(3.0, 0.0) == 9.0 / 8.0);
 }
 
+TEST_CASE("accel lag: the speed while braking against a brute-force integration of the lag",
+          "[accel_lag][longitudinal]") {
+  VehicleParameters<double> v;
+  v.accel_time_constant = 0.3;
+  v.max_decel = 4.0;
+  const LongitudinalPlanner<double> planner(v, accel_lag_settings(3.0));
+  for (const auto& [v0, alpha0] : std::vector<std::pair<double, double>>{
+           {1.0, 0.0}, {3.0, 0.0}, {2.0, 1.5}, {0.3, -2.0}, {20.0, 0.0}}) {
+    CAPTURE(v0, alpha0);
+    const double total = planner.braking_distance(v0, alpha0);
+    // RK4 in time under the command -max_decel; the speed where the distance crosses each mark,
+    // linear within the 1e-5 s step.
+    std::vector<double> marks;
+    for (const double f : {0.0, 0.1, 0.3, 0.5, 0.7, 0.9, 0.99}) marks.push_back(f * total);
+    Eigen::Vector3d y(0.0, v0, alpha0);
+    std::size_t next = 0;
+    while (next < marks.size() && y(1) > 0) {
+      const Eigen::Vector3d after = lag_rk4(y, -4.0, 0.3, 1e-5);
+      while (next < marks.size() && after(0) >= marks[next]) {
+        const double w = after(0) > y(0) ? (marks[next] - y(0)) / (after(0) - y(0)) : 0.0;
+        CAPTURE(marks[next]);
+        CHECK(std::abs(planner.braking_speed(v0, alpha0, marks[next]) -
+                       (y(1) + w * (after(1) - y(1)))) <= 1e-6 * (1 + v0));
+        ++next;
+      }
+      y = after;
+    }
+    CHECK(next == marks.size());
+    CHECK(planner.braking_speed(v0, alpha0, total * 1.01) == 0.0);  // stopped before it
+  }
+  VehicleParameters<double> none = v;
+  none.accel_time_constant = 0;
+  CHECK(LongitudinalPlanner<double>(none, accel_lag_settings(3.0)).braking_speed(3.0, 0.0, 0.5) ==
+        std::sqrt(9.0 - 2 * 4.0 * 0.5));
+}
+
 TEST_CASE("accel lag: a wall nearer than the lag's braking distance is an emergency",
           "[accel_lag][emergency]") {
   // At 2 m/s braking at 4 m/s^2 takes 0.5 m at once, 0.92 m through a 0.3 s lag from 0. A wall
@@ -286,6 +322,16 @@ TEST_CASE("accel lag: a wall nearer than the lag's braking distance is an emerge
     const StepResult<double>& r = c.step(Pose2<double>{0, 0, 0}, 2.0);
     CHECK(usable(r.status));
     CHECK((r.status == ControllerStatus::emergency_braking) == (tau > 0));
+    if (tau > 0) {
+      // The predicted speed is the braking's through the lag: slower to fall than at once, and
+      // 0 at the lag's braking distance (0.92 m) rather than at 0.5 m.
+      const double ds = r.ds;
+      for (Index k = 0; k < r.predicted_speed.size(); ++k) {
+        const double at_once = std::sqrt(std::max(4.0 - 8.0 * (k + 1) * ds, 0.0));
+        if ((k + 1) * ds < 0.9) CHECK(r.predicted_speed(k) > at_once);
+        if ((k + 1) * ds > 0.95) CHECK(r.predicted_speed(k) == 0.0);
+      }
+    }
   }
 }
 

@@ -777,11 +777,12 @@ const StepResult<Scalar>& MpcController<Scalar>::apply(ControllerStatus status,
     return command(z(layout.increment(0)), accel, status, t0);
   }
   // The plan's steering (the swerve, or the stop plan's in lane: latch_stop_before_overlap())
-  // with the acceleration at -max_decel; the prediction's speed is that braking's.
+  // with the acceleration at -max_decel; the prediction's speed is that braking's, through the
+  // acceleration's lag from the actual acceleration at the start (LongitudinalPlanner::
+  // braking_speed()).
   r.motion = lp.at_standstill(speed_) ? MotionStatus::stopped : MotionStatus::stopping;
   for (Index k = 0; k < settings_.horizon; ++k)
-    r.predicted_speed(k) = std::sqrt(std::max(
-        speed_ * speed_ - Scalar(2) * vehicle_.max_decel * Scalar(k + 1) * r.ds, Scalar(0)));
+    r.predicted_speed(k) = lp.braking_speed(speed_, start_accel_, Scalar(k + 1) * r.ds);
   return command(z(layout.increment(0)), -vehicle_.max_decel, status, t0);
 }
 

@@ -103,6 +103,11 @@ class LongitudinalPlanner {
   /// VehicleParameters::accel_time_constant (docs/formulation.md §17, "Safe stop"): v^2 / (2
   /// max_decel) without the lag; with it about v tau_a more from a start at 0.
   Scalar braking_distance(Scalar speed, Scalar accel) const;
+  /// [m/s] the speed after `distance` [m] of braking at max_decel from `speed` [m/s] with the
+  /// actual acceleration `accel` [m/s^2] following the command through the lag (0 once stopped):
+  /// sqrt(v^2 - 2 max_decel d) without the lag. What ControllerStatus::emergency_braking
+  /// predicts.
+  Scalar braking_speed(Scalar speed, Scalar accel, Scalar distance) const;
 
   /// With the acceleration actuator's lag the hard row E >= 0 (the speed rows' lower side) could
   /// contradict the start: a vehicle that brakes at a low speed goes on braking for a while
@@ -180,6 +185,7 @@ class LongitudinalPlanner {
  private:
   void yaw_rate_rows(Index k, Scalar e_i, StageData<Scalar>& stage) const;
   Scalar braking_at(Index j) const;
+  Scalar braking_time(Scalar speed, Scalar c) const;
   void measure_front(const ReferencePath<Scalar>& path,
                      const std::vector<BodyPoint<Scalar>>& points, const FrenetState<Scalar>& x);
   FrontEdge<Scalar> front_edge(const ReferencePath<Scalar>& path, const BodyPoint<Scalar>& right,
@@ -229,6 +235,15 @@ Scalar LongitudinalPlanner<Scalar>::braking_distance(Scalar speed, Scalar accel)
   if (!(tau > Scalar(0))) return speed * speed / (Scalar(2) * a);
   if (!(speed > Scalar(0))) return Scalar(0);
   const Scalar c = (std::max(accel, -a) + a) * tau;
+  const Scalar t = braking_time(speed, c);
+  return speed * t - Scalar(0.5) * a * t * t + c * (t + tau * std::expm1(-t / tau));
+}
+
+// [s] when braking_distance()'s motion stops, v(t*) = 0 (speed > 0, tau > 0, c >= 0): Newton's
+// method from (v_0 + c) / a, where v <= 0 (v is concave: it converges from above).
+template <typename Scalar>
+Scalar LongitudinalPlanner<Scalar>::braking_time(Scalar speed, Scalar c) const {
+  const Scalar a = vehicle_.max_decel, tau = vehicle_.accel_time_constant;
   auto v_at = [&](Scalar t) { return speed - a * t - c * std::expm1(-t / tau); };
   Scalar t = (speed + c) / a;
   for (int i = 0; i < 50; ++i) {
@@ -238,7 +253,38 @@ Scalar LongitudinalPlanner<Scalar>::braking_distance(Scalar speed, Scalar accel)
       break;
     t -= step;
   }
-  return speed * t - Scalar(0.5) * a * t * t + c * (t + tau * std::expm1(-t / tau));
+  return t;
+}
+
+// braking_distance()'s motion, v(t) = v_0 - a t + c (1 - e^{-t/tau}) and its integral s(t), at
+// the time that s(t) = distance: Newton's method kept inside [0, t*] (s rises there), from t*'s
+// side when the distance is past the stop.
+template <typename Scalar>
+Scalar LongitudinalPlanner<Scalar>::braking_speed(Scalar speed, Scalar accel,
+                                                  Scalar distance) const {
+  const Scalar a = vehicle_.max_decel, tau = vehicle_.accel_time_constant;
+  if (!(tau > Scalar(0)))
+    return std::sqrt(std::max(speed * speed - Scalar(2) * a * distance, Scalar(0)));
+  if (!(speed > Scalar(0))) return Scalar(0);
+  if (!(distance > Scalar(0))) return speed;
+  const Scalar c = (std::max(accel, -a) + a) * tau;
+  auto v_at = [&](Scalar t) { return speed - a * t - c * std::expm1(-t / tau); };
+  auto s_at = [&](Scalar t) {
+    return speed * t - Scalar(0.5) * a * t * t + c * (t + tau * std::expm1(-t / tau));
+  };
+  Scalar lo = 0, hi = braking_time(speed, c);
+  if (!(distance < s_at(hi))) return Scalar(0);  // stopped before it
+  Scalar t = std::min(distance / speed, Scalar(0.5) * hi);
+  for (int i = 0; i < 60; ++i) {
+    const Scalar miss = s_at(t) - distance;
+    (miss > Scalar(0) ? hi : lo) = t;
+    const Scalar v = v_at(t);
+    Scalar next = v > Scalar(0) ? t - miss / v : Scalar(0.5) * (lo + hi);
+    if (!(next > lo && next < hi)) next = Scalar(0.5) * (lo + hi);
+    if (!(std::abs(next - t) > std::numeric_limits<Scalar>::epsilon() * (t + tau))) break;
+    t = next;
+  }
+  return std::max(v_at(t), Scalar(0));
 }
 
 template <typename Scalar>

@@ -123,7 +123,8 @@ struct StepResult {
   /// declares no actuator lag
   VectorX<Scalar> predicted_wheel_angle;
   /// N [m/s]: the planned speed at s_0 + (k+1) ds (the measured speed without longitudinal
-  /// control; with emergency_braking the speed of braking at max_decel)
+  /// control; with emergency_braking the speed of braking at max_decel, through the
+  /// acceleration's lag when VehicleParameters::accel_time_constant declares one)
   VectorX<Scalar> predicted_speed;
   /// N [m/s]: the speed profile that bounds it (cruise speed, the path's speed limits, the
   /// lateral-acceleration limit on the path, braking to a stop before a closed corridor); +inf
