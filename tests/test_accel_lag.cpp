@@ -304,6 +304,34 @@ TEST_CASE("accel lag: the speed while braking against a brute-force integration 
         std::sqrt(9.0 - 2 * 4.0 * 0.5));
 }
 
+TEST_CASE("accel lag: the step reports the actual acceleration the plant has",
+          "[accel_lag][longitudinal]") {
+  // From 0.5 m/s towards a 2 m/s cruise through a 0.3 s lag: the controller's estimate from its
+  // own commands against the simulated actuator's state (sim::Plant, exact exponential).
+  const ReferencePath<double> path = accel_lag_road(12);
+  VehicleParameters<double> v;
+  v.accel_time_constant = 0.3;
+  MpcController<double> c(v, path, accel_lag_settings(2.0));
+  sim::PlantSettings<double> ps;
+  ps.vehicle = v;
+  sim::Plant<double> plant(ps);
+  plant.reset(Pose2<double>{0, 0, 0}, 0.0, 0.5);
+  double largest = 0;
+  for (int k = 0; k < 40; ++k) {
+    const StepResult<double>& r = c.step(plant.measured_pose(), plant.speed());
+    REQUIRE(usable(r.status));
+    CHECK(std::abs(r.actual_acceleration - plant.acceleration()) <= 1e-9);
+    largest = std::max(largest, r.actual_acceleration);
+    plant.drive(r.steering, r.acceleration, c.settings().sample_time);
+  }
+  CHECK(largest > 0.5);  // it did accelerate: the check saw the lag at work
+  VehicleParameters<double> none = v;
+  none.accel_time_constant = 0;
+  MpcController<double> without(none, path, accel_lag_settings(2.0));
+  const double first = without.step(Pose2<double>{0, 0, 0}, 0.5).acceleration;
+  CHECK(without.step(Pose2<double>{0.025, 0, 0}, 0.5).actual_acceleration == first);
+}
+
 TEST_CASE("accel lag: a wall nearer than the lag's braking distance is an emergency",
           "[accel_lag][emergency]") {
   // At 2 m/s braking at 4 m/s^2 takes 0.5 m at once, 0.92 m through a 0.3 s lag from 0. A wall

@@ -427,6 +427,7 @@ bool MpcController<Scalar>::estimate_state(const Measurement<Scalar>& m) {
   const bool wheel_ok =
       wheel_.update(m.wheel_angle ? *m.wheel_angle : Scalar(0), m.wheel_angle.has_value());
   accel_.update(m.speed);
+  r.actual_acceleration = !longitudinal_ ? Scalar(0) : accel_lag_ ? accel_.accel() : last_accel_;
   r.wheel_angle = wheel_.angle();  // the estimate when the measurement is unusable
   const Scalar v = std::isfinite(m.speed) ? m.speed : Scalar(0);
   const LateralMotion<Scalar> kinematic{

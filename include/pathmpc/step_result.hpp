@@ -133,6 +133,10 @@ struct StepResult {
   /// [rad] the wheel angle at the measurement: the one given to step(), else the controller's
   /// estimate from its commands (the command itself without a lag)
   Scalar wheel_angle{0};
+  /// [m/s^2] the actual acceleration at the measurement, as the controller estimates it from
+  /// its commands through VehicleParameters::accel_time_constant (AccelerationEstimator); the
+  /// last command without a lag; 0 without longitudinal control
+  Scalar actual_acceleration{0};
   /// The lateral motion at the measurement: the one given to step(), else the controller's
   /// estimate (the dynamic model: the previous step's prediction one sample on; the kinematic
   /// model: v_y = 0 and r = v tan(wheel_angle) / l); docs/formulation.md §18, "Measurements"

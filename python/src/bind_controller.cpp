@@ -78,6 +78,8 @@ void bind_step_result(py::module_& m) {
       .def_readonly("predicted_speed", &Result::predicted_speed, "(N,) [m/s]")
       .def_readonly("speed_limit", &Result::speed_limit, "(N,) [m/s] the speed profile")
       .def_readonly("wheel_angle", &Result::wheel_angle, "[rad] at the measurement")
+      .def_readonly("actual_acceleration", &Result::actual_acceleration,
+                    "[m/s^2] the estimated actual acceleration at the measurement")
       .def_property_readonly(
           "lateral_velocity", [](const Result& r) { return r.lateral_motion.lateral_velocity; },
           "[m/s] the rear-axle centre's lateral velocity at the measurement (measured or "

@@ -4,6 +4,7 @@ obstacles[].appear_time_s, and the Monte Carlo class surprise, with the same nam
 import json
 
 import numpy as np
+import pytest
 
 import pathmpc
 
@@ -35,6 +36,22 @@ def test_a_wall_nearer_than_the_braking_distance_is_emergency_braking():
     r = controller.step((0.0, 0.0, 0.0), 1.0)
     assert r.status == pathmpc.ControllerStatus.optimal
     assert r.motion == pathmpc.MotionStatus.stopping
+
+
+def test_the_step_reports_the_actual_acceleration_through_the_lag():
+    # A 0.3 s acceleration lag declared: the estimate of the actual acceleration at the next
+    # measurement is the first command through the lag, a (1 - exp(-Ts / tau)).
+    vehicle = pathmpc.VehicleParameters(accel_time_constant=0.3)
+    settings = pathmpc.ControllerSettings()
+    settings.longitudinal.enabled = True
+    settings.longitudinal.cruise_speed = 2.0
+    road = pathmpc.ReferencePath(np.array([[-1.0, 0.0], [30.0, 0.0]]))
+    controller = pathmpc.MpcController(vehicle, road, settings)
+    first = controller.step((0.0, 0.0, 0.0), 0.5)
+    assert first.actual_acceleration == 0.0
+    second = controller.step((0.025, 0.0, 0.0), 0.5)
+    lagged = first.acceleration * -np.expm1(-settings.sample_time / 0.3)
+    assert second.actual_acceleration == pytest.approx(lagged, rel=1e-9)
 
 
 def test_appear_time_is_a_scenario_key():
