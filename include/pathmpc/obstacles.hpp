@@ -514,8 +514,9 @@ class CorridorPlanner {
   /// Arc length [m] from s0 to the start (s_min) of the nearest relevant obstacle within
   /// [s0, s0 + reach] that closes the road (ObstacleInterval::closes_road: alone or with the
   /// obstacles beside it, no gap of gap_width across the road). +inf when none does. The
-  /// controller's stop point (docs/formulation.md §17, "Safe stop"); the stages' own corridors
-  /// also find closures the groups miss (obstacles staggered in s). Allocation-free.
+  /// whole outline's start: the controller's stop point takes the body's lane
+  /// (gap_to_blockage(), docs/formulation.md §17, "Safe stop"); the stages' own corridors also
+  /// find closures the groups miss (obstacles staggered in s). Allocation-free.
   Scalar distance_to_blockage(Scalar s0, Scalar reach) const {
     Scalar nearest = infinity<Scalar>();
     for (const Index i : order_) {
@@ -576,7 +577,7 @@ class CorridorPlanner {
   /// With `stop` true, decide_sides() leaves an obstacle that closes the road
   /// (ObstacleInterval::closes_road)
   /// undecided unless set_side() pinned it: it then bounds no corridor, and a controller with
-  /// longitudinal control stops before it (distance_to_blockage()) instead of swerving against
+  /// longitudinal control stops before it (gap_to_blockage()) instead of swerving against
   /// a road edge. Off by default (the lateral-only controller passes on the cheaper side).
   void set_stop_at_blockages(bool stop) { stop_at_blockages_ = stop; }
 
