@@ -427,6 +427,16 @@ TEST_CASE("accel lag: the plant delays the acceleration command as it does the s
     CHECK(std::abs(plant.speed() - v) <= 1e-12);
     CHECK(plant.acceleration() == acting[k]);
   }
+  // Two samples of step() (the speed held at 2 m/s) fill the queue with no command: the drive()
+  // after them is not acted on by the -1.0 commands from before them.
+  plant.step(0.0, 2.0, ts);
+  plant.step(0.0, 2.0, ts);
+  plant.drive(0.0, 0.5, ts);
+  CHECK(plant.acceleration() == 0.0);
+  CHECK(std::abs(plant.speed() - 2.0) <= 1e-12);
+  plant.drive(0.0, 0.5, ts);
+  plant.drive(0.0, 0.5, ts);
+  CHECK(plant.acceleration() == 0.5);  // the first drive()'s command, two samples on
 }
 
 TEST_CASE("accel lag: the controller predicts the start's speed through the queued accelerations",

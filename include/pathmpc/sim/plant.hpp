@@ -271,6 +271,9 @@ class Plant {
                                   std::to_string(static_cast<double>(dt)));
     settings_.validate_internal_step(dt);  // bounds the internal step count (no int overflow)
     speed_ = speed;
+    // This sample's place in drive()'s acceleration queue: no command (the speed is held), so
+    // that a drive() delay_steps later does not act on a command from before this step().
+    if (!accel_buffer_.empty()) accel_buffer_[head_] = Scalar(0);
     advance(command, dt, false, Scalar(0));
   }
 
