@@ -436,6 +436,15 @@ if(PATHMPC_BUILD_TESTS)
   # inside it: no collision where a stop exists, an impact no faster than braking at
   # max_decel from the first step (+ 0.05 m/s) and emergency_braking where none does, no body
   # corner off the road, in 200 scenes (2,000 in docs/reliability.md).
+  # Regression scenes of the stop in the body's lane (docs/reliability.md, "The accel_lag
+  # classes"): accel_lag seed 515 (two boxes across a curve, the gap between them in the lane)
+  # stopped 3 cm short while a box beside the lane counted as ahead; surprise seed 1440 braked
+  # at max_decel from the first step and touched at 0.12 m/s, over a bound without a distance
+  # allowance (0.097 m/s).
+  pathmpc_mc_test(accel_lag_515 run RC 0 SUMMARY "\"scenes_outside_2cm\": 0,?$"
+    ARGS "--scenes|1|--classes|accel_lag|--seed|515|--jobs|1|--quiet|--fail-on|body_collision,error")
+  pathmpc_mc_test(surprise_1440 run RC 0
+    ARGS "--scenes|1|--classes|surprise|--seed|1440|--jobs|1|--quiet|--fail-on|surprise_failure,error")
   pathmpc_mc_test(surprise_sample run RC 0
     ARGS "--scenes|200|--classes|surprise|--seed|1|--jobs|2|--quiet|--fail-on|surprise_failure,road_departure,reference_road_departure,nan,error")
   # The dynamic classes (the single-track plant at speed, longitudinal control): with the

@@ -176,8 +176,8 @@ struct Scene {
 /// How a surprise scene went (docs/montecarlo.md, "The surprise class"), measured from the log:
 /// at the first control step after the obstacles appeared, the free distance d along the path
 /// from the body's front to the obstacles' nearest point in the body's lane (the lateral extent of
-/// its corners; of their whole outlines when none meets it) and the true speed v; a stop exists when
-/// v^2 / (2 max_decel) + safety margin + 0.02 m <= d.
+/// its corners; of their whole outlines when none meets it) and the true speed v; a stop exists
+/// when v^2 / (2 max_decel) + safety margin + 0.02 m <= d.
 struct SurpriseOutcome {
   double speed_m_s{0};      ///< v
   double distance_m{0};     ///< d

@@ -881,9 +881,8 @@ const StepResult<Scalar>& MpcController<Scalar>::command(Scalar du, Scalar accel
     accel_.acting(acting_accel);
   }
   if (estimating()) {
-    // Frozen while manoeuvring (§20): the steering changed fast within the calm time.
-    // Manoeuvring: the steering changes fast, or an obstacle shapes the plan (the preview's
-    // reference is off the path somewhere in the horizon).
+    // Frozen while manoeuvring and for the calm time after (§20): the steering changes fast, or
+    // an obstacle shapes the plan (the preview's reference is off the path in the horizon).
     const bool steady = std::abs(r.steering_increment) <=
                             settings_.disturbance.steady_steer_rate * settings_.sample_time &&
                         stage_.e_y_reference.cwiseAbs().maxCoeff() == Scalar(0);
